@@ -1,0 +1,157 @@
+"""One data object for a closed-loop run, whatever the model: trajectory, events and metrics."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .io import atomic_write
+
+
+def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
+    """Wrap to (-pi, pi]."""
+    y = np.pi - np.mod(np.pi - np.asarray(x, float), 2 * np.pi)
+    return float(y) if np.ndim(y) == 0 else y
+
+
+@dataclass
+class SimulationResult:
+    """Trajectory and diagnostics of one closed-loop run.
+
+    Attributes
+    ----------
+    t
+        sample times [s], shape (N,). A switch time appears twice: end of one stage, start of next.
+    q, u
+        states (N, 3) and inputs (N, 2), in the system's coordinate and input order.
+    stage
+        VCC stage at each sample (0 departure, 1, 2).
+    H, F, N
+        control constraint, first integral and zero dynamics along the run.
+    p2_margin
+        det(R1)/H: crosses zero at the P2 singularity (see :meth:`VCCController.p2_margin`).
+    extra
+        model-specific columns (MuJoCo: angular momentum, centre of mass, ...).
+    """
+
+    scenario: str
+    model: str
+    system: str
+    coordinates: tuple[str, ...]
+    inputs: tuple[str, ...]
+    angles: tuple[str, ...]
+    q_target: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    stage: np.ndarray
+    H: np.ndarray
+    F: np.ndarray
+    N: np.ndarray
+    F0: float
+    p2_margin: np.ndarray
+    switch_times: list[float] = field(default_factory=list)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+    events: list[dict[str, Any]] = field(default_factory=list)
+    status: str = "ok"
+    reason: str | None = None
+    message: str | None = None
+    wall_time_s: float = float("nan")
+
+    # ---------------------------------------------------------------------------------------
+    def coord(self, name: str) -> np.ndarray:
+        """Column of q by coordinate name."""
+        return self.q[:, self.coordinates.index(name)]
+
+    @property
+    def body_angle(self) -> str:
+        """Name of the coordinate the posture problem is about (theta; q3 for the chained form)."""
+        return self.coordinates[-1]
+
+    def final_error(self) -> dict[str, float]:
+        err = {}
+        for i, c in enumerate(self.coordinates):
+            e = float(self.q[-1, i] - self.q_target[i])
+            err[c] = float(wrap_angle(e)) if c in self.angles else e
+        return err
+
+    def metrics(self) -> dict[str, Any]:
+        """The run's summary (written to metrics.json)."""
+        fe = self.final_error()
+        out: dict[str, Any] = {
+            "scenario": self.scenario,
+            "model": self.model,
+            "system": self.system,
+            "status": self.status,
+            "reason": self.reason,
+            "message": self.message,
+            "final_time": float(self.t[-1]) if len(self.t) else 0.0,
+            "final_state": {c: float(self.q[-1, i]) for i, c in enumerate(self.coordinates)},
+            "target_state": {c: float(self.q_target[i]) for i, c in enumerate(self.coordinates)},
+            "final_error": fe,
+            "theta_error": abs(fe[self.body_angle]),
+            "final_F_error": float(self.F[-1] - self.F0) if len(self.F) else None,
+            "switch_time": self.switch_times[0] if self.switch_times else None,
+            "switch_times": list(self.switch_times),
+            "peak_input": {
+                name: float(np.max(np.abs(self.u[:, j]))) if len(self.u) else 0.0
+                for j, name in enumerate(self.inputs)
+            },
+            "min_abs_p2_margin": _nanmin_abs(self.p2_margin[self.stage == 1]),
+            "wall_time_s": self.wall_time_s,
+            "events": self.events,
+        }
+        out.update(self.info)
+        return out
+
+    def columns(self) -> dict[str, np.ndarray]:
+        cols: dict[str, np.ndarray] = {"time": self.t}
+        for i, c in enumerate(self.coordinates):
+            cols[c] = self.q[:, i]
+        for j, name in enumerate(self.inputs):
+            cols[name] = self.u[:, j]
+        cols.update({"H": self.H, "F": self.F, "N": self.N, "stage": self.stage})
+        cols["p2_margin"] = self.p2_margin
+        cols.update(self.extra)
+        return cols
+
+    def write_csv(self, path: str | Path) -> Path:
+        cols = self.columns()
+        names = list(cols)
+        data = np.column_stack([np.asarray(cols[n], float) for n in names]) if len(self.t) else []
+
+        def writer(f) -> None:
+            w = csv.writer(f)
+            w.writerow(names)
+            for row in data:
+                w.writerow(
+                    [
+                        int(v) if n == "stage" else f"{v:.17g}"
+                        for n, v in zip(names, row, strict=True)
+                    ]
+                )
+
+        return atomic_write(path, writer)
+
+
+def _nanmin_abs(x: np.ndarray) -> float | None:
+    x = np.abs(np.asarray(x, float))
+    x = x[np.isfinite(x)]
+    return float(x.min()) if x.size else None
+
+
+def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a trajectory.csv by name."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    names, body = rows[0], rows[1:]
+    arr = np.array([[float(v) for v in r] for r in body]) if body else np.zeros((0, len(names)))
+    return {n: arr[:, i] for i, n in enumerate(names)}
+
+
+__all__ = ["SimulationResult", "read_trajectory_csv", "wrap_angle"]

@@ -1,0 +1,110 @@
+"""The interface every system plugs into the generic VCC core.
+
+A system is a reduced (kinematic) model of eq. (3), :math:`\\dot q = B(q)u`, derived from the
+Pfaffian constraint :math:`A(q)\\dot q = 0` of eq. (1), together with the VCC design for a target
+:math:`q_r`: the control constraint :math:`H` (eq. 4), the first integral :math:`F` of the
+constrained system (eqs. 6-7) and the zero dynamics :math:`N` of stage 1, each with its gradient.
+
+Every method takes ``q`` of shape ``(..., 3)`` and broadcasts over the leading axes, and the
+parameters may themselves be arrays broadcastable to those axes: one code path serves a single
+run, a batch of initial states and a sweep over robot parameters.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..config import Config
+
+
+class ReducedSystem(ABC):
+    """Base class of the three reduced models (n = 3, m = 2, l = 1: eqs. 12-13)."""
+
+    #: config name of the system
+    name: ClassVar[str]
+    #: names of q in order (actuated coordinates q1 first, body angle last: eq. 2)
+    coordinates: ClassVar[tuple[str, ...]]
+    #: names of the inputs u = dq1/dt (eq. 3)
+    inputs: ClassVar[tuple[str, ...]]
+    #: coordinates that are angles
+    angles: ClassVar[tuple[str, ...]] = ()
+    #: the coordinate the control constraint H fixes
+    constrained: ClassVar[str]
+
+    def __init__(self, params: dict[str, Any], qr: ArrayLike) -> None:
+        self.params = {k: np.asarray(v, float) for k, v in params.items()}
+        self.qr = np.asarray(qr, float)
+        #: integral constants of eq. (11)
+        self.F0 = self.F(self.qr)
+        self.N0 = self.N(self.qr)
+
+    # ---- the Pfaffian model (eqs. 1-3) ------------------------------------------------------
+    @abstractmethod
+    def A(self, q: ArrayLike) -> np.ndarray:
+        """Row of the Pfaffian constraint A(q) q_dot = 0, shape (..., 3)."""
+
+    def B(self, q: ArrayLike) -> np.ndarray:
+        """Input matrix of eq. (3): [I_2; -A_2^{-1} A_1], shape (..., 3, 2)."""
+        A = self.A(q)
+        out = np.zeros((*A.shape[:-1], 3, 2))
+        out[..., 0, 0] = 1.0
+        out[..., 1, 1] = 1.0
+        out[..., 2, 0] = -A[..., 0] / A[..., 2]
+        out[..., 2, 1] = -A[..., 1] / A[..., 2]
+        return out
+
+    def dynamics(self, t: float, q: ArrayLike, u: ArrayLike) -> np.ndarray:
+        """Pure right-hand side q_dot = B(q) u (python-control convention f(t, x, u))."""
+        return np.einsum("...ij,...j->...i", self.B(q), np.asarray(u, float))
+
+    # ---- the VCC design (eqs. 4-11) ------------------------------------------------------------
+    @abstractmethod
+    def H(self, q: ArrayLike) -> np.ndarray:
+        """Control constraint H(q), zero at the target (eq. 4)."""
+
+    @abstractmethod
+    def dH(self, q: ArrayLike) -> np.ndarray:
+        """Gradient dH/dq, shape (..., 3)."""
+
+    @abstractmethod
+    def F(self, q: ArrayLike) -> np.ndarray:
+        """First integral of the constrained system (eq. 7)."""
+
+    @abstractmethod
+    def dF(self, q: ArrayLike) -> np.ndarray:
+        """Gradient dF/dq, equal to the constrained Pfaffian row A_hat (eq. 6), shape (..., 3)."""
+
+    @abstractmethod
+    def N(self, q: ArrayLike) -> np.ndarray:
+        """Zero dynamics of stage 1 (the coordinate stage 2 steers)."""
+
+    @abstractmethod
+    def dN(self, q: ArrayLike) -> np.ndarray:
+        """Gradient dN/dq, shape (..., 3)."""
+
+    # ---- checks ------------------------------------------------------------------------------
+    def momentum_scale(self) -> float | np.ndarray:
+        """Factor s with L = A(q) q_dot / s for the physical angular momentum (1 if none)."""
+        return 1.0
+
+    def check_config(self, cfg: Config) -> None:
+        """System-specific validation beyond the schema. Raises :class:`ConfigError`."""
+        q0 = np.asarray(cfg.q0())
+        H0 = float(self.H(q0))
+        tol = cfg.schedule["H_tol"]
+        if abs(H0) <= tol and cfg.schedule["kind"] != "cycles":
+            name = self.constrained
+            raise ConfigError(
+                f"initial.{name}: H(q0) = {H0:.3g} is already at the control constraint "
+                f"(|H| <= schedule.H_tol = {tol:g}): stage 1 (eq. 16) is singular there, "
+                "since R1 has a zero row when H = 0 (P1). Start away from the target value of "
+                f"{name}, or use schedule.kind: cycles, which first makes a short departure "
+                "motion as the paper suggests"
+            )

@@ -1,0 +1,44 @@
+"""The 3-state chained form of Section 2.3 (eqs. 20-32): a test bench without P2 and P3."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .base import ReducedSystem
+
+
+class ChainedForm(ReducedSystem):
+    """q_dot = [u1, u2, q2 u1] (eq. 20), from A(q) q_dot = q3_dot - q2 q1_dot = 0 (eq. 21).
+
+    Control constraint H = q2 - q2r (eq. 22), first integral F = q3 - q2r q1 (eq. 24),
+    zero dynamics N = q1 (eq. 30).
+    """
+
+    name = "chained_form"
+    coordinates = ("q1", "q2", "q3")
+    constrained = "q2"
+    inputs = ("u1", "u2")
+
+    def A(self, q: ArrayLike) -> np.ndarray:
+        q = np.asarray(q, float)
+        return np.stack([-q[..., 1], np.zeros_like(q[..., 1]), np.ones_like(q[..., 1])], axis=-1)
+
+    def H(self, q: ArrayLike) -> np.ndarray:
+        return np.asarray(q, float)[..., 1] - self.qr[1]
+
+    def dH(self, q: ArrayLike) -> np.ndarray:
+        return np.broadcast_to(np.array([0.0, 1.0, 0.0]), np.shape(q)).copy()
+
+    def F(self, q: ArrayLike) -> np.ndarray:
+        q = np.asarray(q, float)
+        return q[..., 2] - self.qr[1] * q[..., 0]
+
+    def dF(self, q: ArrayLike) -> np.ndarray:
+        return np.broadcast_to(np.array([-self.qr[1], 0.0, 1.0]), np.shape(q)).copy()
+
+    def N(self, q: ArrayLike) -> np.ndarray:
+        return np.asarray(q, float)[..., 0]
+
+    def dN(self, q: ArrayLike) -> np.ndarray:
+        return np.broadcast_to(np.array([1.0, 0.0, 0.0]), np.shape(q)).copy()

@@ -1,0 +1,142 @@
+"""The generic Variable Constraint Control law (Section 2.2), shared by every system and model.
+
+Stage 1 (eqs. 14-16) imposes the decay models H_dot = -lambda1 H and F_dot = -lambda2 (F - F0):
+    u = -R1^{-1} [lambda1 H, lambda2 (F - F0)],   R1 = [dH/dq; dF/dq] B(q).
+Stage 2 (eqs. 17-19) keeps H_dot = -lambda1 H and steers the zero dynamics,
+N_dot = -lambda3 (N - N0):
+    u = -R2^{-1} [lambda1 H, lambda3 (N - N0)],   R2 = [dH/dq; dN/dq] B(q).
+Stage 0 is the departure motion the paper asks for when H(q0) = 0 (Section 2.3): it moves H to a
+small offset with N held, so that stage 1 starts where R1 is regular.
+
+The closed forms (27), (42) and (53) are not coded anywhere: they come out of this one law, and
+tests/test_vcc_core.py checks that they do.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .systems.base import ReducedSystem
+
+STAGE_DEPARTURE = 0
+STAGE_1 = 1
+STAGE_2 = 2
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Decay rates of the VCC decay models [1/s]: eq. (8) and eq. (10)."""
+
+    lambda1: float
+    lambda2: float
+    lambda3: float
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Gains:
+        return cls(float(d["lambda1"]), float(d["lambda2"]), float(d["lambda3"]))
+
+
+def _rows_times_B(rows: tuple[np.ndarray, np.ndarray], B: np.ndarray) -> np.ndarray:
+    """[row0; row1] @ B for stacked rows of shape (..., 3) and B of shape (..., 3, 2)."""
+    R = np.empty((*B.shape[:-2], 2, 2))
+    R[..., 0, :] = np.einsum("...i,...ij->...j", rows[0], B)
+    R[..., 1, :] = np.einsum("...i,...ij->...j", rows[1], B)
+    return R
+
+
+def solve2(R: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve the 2x2 systems R u = rhs (Cramer's rule, vectorised). Returns (u, det R)."""
+    det = R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = (R[..., 1, 1] * rhs[..., 0] - R[..., 0, 1] * rhs[..., 1]) / det
+        u1 = (R[..., 0, 0] * rhs[..., 1] - R[..., 1, 0] * rhs[..., 0]) / det
+    return np.stack([u0, u1], axis=-1), det
+
+
+class VCCController:
+    """VCC for one reduced system and one set of gains.
+
+    ``controller(q, stage)`` returns the input u of shape (..., 2); ``q`` may be a batch.
+
+    Parameters
+    ----------
+    system
+        the reduced model with its design (H, F, N) for the target.
+    gains
+        lambda1, lambda2, lambda3 [1/s].
+    """
+
+    def __init__(self, system: ReducedSystem, gains: Gains) -> None:
+        self.system = system
+        self.gains = gains
+
+    def R1(self, q: ArrayLike) -> np.ndarray:
+        """Stage-1 decoupling matrix of eq. (15)."""
+        s = self.system
+        return _rows_times_B((s.dH(q), s.dF(q)), s.B(q))
+
+    def R2(self, q: ArrayLike) -> np.ndarray:
+        """Stage-2 decoupling matrix of eq. (19)."""
+        s = self.system
+        return _rows_times_B((s.dH(q), s.dN(q)), s.B(q))
+
+    def input(
+        self,
+        q: ArrayLike,
+        stage: int,
+        *,
+        lambda2: float | None = None,
+        H_ref: float = 0.0,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The VCC input of a stage and the determinant of its decoupling matrix.
+
+        Parameters
+        ----------
+        q
+            state(s), shape (..., 3).
+        stage
+            0 (departure), 1 (eq. 16) or 2 (eq. 18).
+        lambda2
+            overrides the stage-1 gain lambda2 (schedules with stage-specific gains).
+        H_ref
+            target value of H in the departure stage.
+
+        Returns
+        -------
+        u, det
+            input of shape (..., 2); det(R1) or det(R2) of shape (...).
+        """
+        s, g = self.system, self.gains
+        q = np.asarray(q, float)
+        H = s.H(q)
+        rhs = np.empty((*H.shape, 2))
+        if stage == STAGE_1:
+            lam2 = g.lambda2 if lambda2 is None else lambda2
+            rhs[..., 0] = -g.lambda1 * H
+            rhs[..., 1] = -lam2 * (s.F(q) - s.F0)
+            return solve2(self.R1(q), rhs)
+        if stage == STAGE_2:
+            rhs[..., 0] = -g.lambda1 * H
+            rhs[..., 1] = -g.lambda3 * (s.N(q) - s.N0)
+            return solve2(self.R2(q), rhs)
+        if stage == STAGE_DEPARTURE:
+            rhs[..., 0] = -g.lambda1 * (H - H_ref)
+            rhs[..., 1] = 0.0
+            return solve2(self.R2(q), rhs)
+        raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
+
+    def p2_margin(self, q: ArrayLike) -> np.ndarray:
+        """det(R1) / H: the part of det(R1) that is *not* the expected P1 zero at H = 0.
+
+        For the chained form it is -1; for the hopping robot D/(l a a_hat) -> -m1 (h1 + h2 cos
+        psi)/(a a_hat) (eq. 44-45); for the space robot D/((psi1 - psi1r) a a_hat). It crossing zero
+        is the singularity of P2 (the D = 0 curves of Fig. 5).
+        """
+        q = np.asarray(q, float)
+        R = self.R1(q)
+        det = R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return det / self.system.H(q)
