@@ -1,0 +1,180 @@
+"""Figures in the style of the paper (Figs. 1, 3, 5, 6, 7), with units and the switch time marked.
+
+Every function takes results or a system and a path, writes a PNG through matplotlib's Agg
+backend (no display needed) and returns the path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .io import atomic_write
+from .result import SimulationResult
+from .systems.base import ReducedSystem
+from .vcc import Gains, VCCController
+
+#: axis labels with units, by coordinate / input name
+LABELS = {
+    "q1": "$q_1$",
+    "q2": "$q_2$",
+    "q3": "$q_3$",
+    "u1": "$u_1$",
+    "u2": "$u_2$",
+    "l": "$l$ [m]",
+    "psi": r"$\psi$ [rad]",
+    "theta": r"$\theta$ [rad]",
+    "psi1": r"$\psi_1$ [rad]",
+    "psi2": r"$\psi_2$ [rad]",
+    "l_dot": r"$u_1 = \dot l$ [m/s]",
+    "psi_dot": r"$u_2 = \dot\psi$ [rad/s]",
+    "psi1_dot": r"$u_1 = \dot\psi_1$ [rad/s]",
+    "psi2_dot": r"$u_2 = \dot\psi_2$ [rad/s]",
+}
+
+_STYLES = {"reduced": {"ls": "-", "lw": 1.8}, "mujoco": {"ls": "--", "lw": 1.4}}
+_COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def _save(fig: plt.Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=130), binary=True)
+    plt.close(fig)
+    return path
+
+
+def _mark_switches(ax: plt.Axes, res: SimulationResult) -> None:
+    for k, ts in enumerate(res.switch_times):
+        ax.axvline(ts, color="0.5", lw=0.8, ls=":", label="switch $T_s$" if k == 0 else None)
+
+
+def response_figure(
+    results: SimulationResult | Sequence[SimulationResult],
+    path: str | Path,
+    *,
+    title: str | None = None,
+) -> Path:
+    """States, inputs and the VCC quantities H, |F - F0| against time (paper Figs. 1, 3, 6).
+
+    Several results (e.g. reduced and MuJoCo runs of one scenario) are overlaid: solid for the
+    reduced model, dashed for MuJoCo. Targets are dashed grey lines.
+    """
+    runs = [results] if isinstance(results, SimulationResult) else list(results)
+    ref = runs[0]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True, constrained_layout=True)
+    for i, c in enumerate(ref.coordinates):
+        ax = axes[0, i]
+        for res in runs:
+            ax.plot(res.t, res.coord(c), color=_COLORS[i], label=res.model, **_STYLES[res.model])
+        ax.axhline(ref.q_target[i], color="0.3", ls="--", lw=0.9, label="target")
+        _mark_switches(ax, ref)
+        ax.set_ylabel(LABELS.get(c, c))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8, loc="best")
+    for j, name in enumerate(ref.inputs):
+        ax = axes[1, j]
+        for res in runs:
+            ax.plot(res.t, res.u[:, j], color=_COLORS[3 + j], label=res.model, **_STYLES[res.model])
+        _mark_switches(ax, ref)
+        ax.set_ylabel(LABELS.get(name, name))
+        ax.set_xlabel("time $t$ [s]")
+        ax.grid(alpha=0.3)
+    ax = axes[1, 2]
+    for res in runs:
+        st = _STYLES[res.model]
+        ax.semilogy(res.t, np.abs(res.H) + 1e-300, color="C7", label=f"|H| ({res.model})", **st)
+        ax.semilogy(
+            res.t,
+            np.abs(res.F - res.F0) + 1e-300,
+            color="C8",
+            label=f"|F - F0| ({res.model})",
+            **st,
+        )
+    _mark_switches(ax, ref)
+    ax.set_ylabel("constraint and first-integral error")
+    ax.set_xlabel("time $t$ [s]")
+    ax.set_ylim(bottom=max(1e-12, ax.get_ylim()[0]))
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3, which="both")
+    fig.suptitle(title or f"{ref.scenario}: VCC response")
+    return _save(fig, path)
+
+
+def overlay_figure(results: Sequence[SimulationResult], path: str | Path) -> Path:
+    """MuJoCo over reduced-model response of one scenario (same axes as :func:`response_figure`)."""
+    runs = list(results)
+    models = " vs ".join(r.model for r in runs)
+    return response_figure(runs, path, title=f"{runs[0].scenario}: {models}")
+
+
+def singular_curves(
+    system: ReducedSystem,
+    n: int = 361,
+    span1: tuple[float, float] = (-np.pi, np.pi),
+    span2: tuple[float, float] = (-np.pi, np.pi),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Grid (psi1, psi2), D on it and the P2 margin det(R1)/H; their zero sets are Fig. 5.
+
+    D = a_hat c - c_hat a vanishes trivially on psi1 = psi1r (that is P1, handled by lambda2 >
+    lambda1); dividing by H = psi1 - psi1r leaves the curves that interrupt convergence (P2).
+    """
+    ctl = VCCController(system, Gains(1.0, 2.0, 1.0))
+    p1, p2 = np.meshgrid(np.linspace(*span1, n), np.linspace(*span2, n), indexing="ij")
+    q = np.stack([p1, p2, np.zeros_like(p1)], axis=-1)
+    return p1, p2, system.D(q), ctl.p2_margin(q)
+
+
+def singular_curve_figure(
+    system: ReducedSystem,
+    path: str | Path,
+    *,
+    q0: Sequence[float] | None = None,
+    trajectories: Sequence[SimulationResult] = (),
+) -> Path:
+    """Fig. 5 (singular curves D = 0 in the (psi1, psi2) plane) and Fig. 7 (with trajectories).
+
+    The window is [-pi, pi]^2, widened to hold the trajectories (psi2 may leave it in stage 1).
+    """
+    lo1, hi1, lo2, hi2 = -np.pi, np.pi, -np.pi, np.pi
+    for res in trajectories:
+        lo1, hi1 = min(lo1, res.coord("psi1").min()), max(hi1, res.coord("psi1").max())
+        lo2, hi2 = min(lo2, res.coord("psi2").min()), max(hi2, res.coord("psi2").max())
+    p1, p2, D, margin = singular_curves(system, span1=(lo1, hi1), span2=(lo2, hi2))
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
+    ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
+    ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
+    ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
+    qr = system.qr
+    ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label=r"$D = 0$ on $\psi_1 = \psi_{1r}$ (P1)")
+    ax.fill_between([], [], color="#eef3fb", label="$D > 0$")
+    ax.fill_between([], [], color="#fbeeee", label="$D < 0$")
+    ax.plot(qr[0], qr[1], marker="*", ms=14, color="k", ls="none", label="target $q_r$")
+    if q0 is not None:
+        ax.plot(q0[0], q0[1], marker="o", ms=8, color="C0", ls="none", label="initial $q(0)$")
+    for k, res in enumerate(trajectories):
+        ax.plot(
+            res.coord("psi1"),
+            res.coord("psi2"),
+            color=_COLORS[k % len(_COLORS)],
+            label=f"trajectory ({res.model})",
+            **_STYLES[res.model],
+        )
+    ax.set_xlabel(r"$\psi_1$ [rad]")
+    ax.set_ylabel(r"$\psi_2$ [rad]")
+    ax.set_xlim(p1.min(), p1.max())
+    ax.set_ylim(p2.min(), p2.max())
+    ax.set_title(
+        rf"space robot: singular curves for $\psi_{{1r}}$ = {qr[0] / np.pi:.2f}$\pi$, "
+        rf"$\psi_{{2r}}$ = {qr[1] / np.pi:.2f}$\pi$",
+        fontsize=10,
+    )
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
