@@ -26,8 +26,8 @@ simulation:
   atol: 1.0e-12
   output_dt: 0.005
 mujoco:
-  timestep: 1.0e-4   # [s]
+  timestep: 5.0e-5   # [s] RK4; chosen by measurement (docs/physics.md)
   integrator: RK4
   control_rate: 1000 # [Hz]
-  kv: 200            # velocity-servo gain [N s/m, N m s/rad]
-  u_max: 50          # actuator ctrlrange [m/s, rad/s]
+  kv: 1000           # velocity-servo gain [N s/m, N m s/rad] (docs/physics.md)
+  u_max: 150         # actuator ctrlrange [m/s, rad/s]; this start needs psi_dot = -104.5

@@ -25,8 +25,8 @@ simulation:
   atol: 1.0e-12
   output_dt: 0.005
 mujoco:
-  timestep: 1.0e-4   # [s]
+  timestep: 5.0e-5   # [s] RK4; chosen by measurement (docs/physics.md)
   integrator: RK4
   control_rate: 1000 # [Hz]
-  kv: 200            # velocity-servo gain [N m s/rad]
-  u_max: 20          # actuator ctrlrange [rad/s]
+  kv: 500            # velocity-servo gain [N m s/rad] (docs/physics.md)
+  u_max: 100         # actuator ctrlrange [rad/s]; the paper start needs psi2_dot = 65.7

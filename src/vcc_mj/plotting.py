@@ -38,7 +38,16 @@ LABELS = {
     "psi2_dot": r"$u_2 = \dot\psi_2$ [rad/s]",
 }
 
-_STYLES = {"reduced": {"ls": "-", "lw": 1.8}, "mujoco": {"ls": "--", "lw": 1.4}}
+_STYLES = {"reduced": {"ls": "-", "lw": 2.2}, "mujoco": {"ls": "--", "lw": 1.2}}
+# MuJoCo runs are drawn dashed black over the reduced model's coloured line: where they agree,
+# the black dashes sit on the colour; where they differ, both stay readable.
+_MODEL_COLOR = {"mujoco": "k"}
+
+
+def _style(model: str, color: str) -> dict:
+    return {"color": _MODEL_COLOR.get(model, color), **_STYLES[model]}
+
+
 _COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
@@ -72,7 +81,7 @@ def response_figure(
     for i, c in enumerate(ref.coordinates):
         ax = axes[0, i]
         for res in runs:
-            ax.plot(res.t, res.coord(c), color=_COLORS[i], label=res.model, **_STYLES[res.model])
+            ax.plot(res.t, res.coord(c), label=res.model, **_style(res.model, _COLORS[i]))
         ax.axhline(ref.q_target[i], color="0.3", ls="--", lw=0.9, label="target")
         _mark_switches(ax, ref)
         ax.set_ylabel(LABELS.get(c, c))
@@ -81,7 +90,7 @@ def response_figure(
     for j, name in enumerate(ref.inputs):
         ax = axes[1, j]
         for res in runs:
-            ax.plot(res.t, res.u[:, j], color=_COLORS[3 + j], label=res.model, **_STYLES[res.model])
+            ax.plot(res.t, res.u[:, j], label=res.model, **_style(res.model, _COLORS[3 + j]))
         _mark_switches(ax, ref)
         ax.set_ylabel(LABELS.get(name, name))
         ax.set_xlabel("time $t$ [s]")
@@ -162,9 +171,8 @@ def singular_curve_figure(
         ax.plot(
             res.coord("psi1"),
             res.coord("psi2"),
-            color=_COLORS[k % len(_COLORS)],
             label=f"trajectory ({res.model})",
-            **_STYLES[res.model],
+            **_style(res.model, _COLORS[k % len(_COLORS)]),
         )
     ax.set_xlabel(r"$\psi_1$ [rad]")
     ax.set_ylabel(r"$\psi_2$ [rad]")

@@ -24,6 +24,12 @@ if TYPE_CHECKING:
     from ..config import Config
 
 
+def as_params(params: dict[str, Any]) -> dict[str, float | np.ndarray]:
+    """Scalars as plain floats (numpy's 0-d arrays cost ~1 us per operation on the control
+    loop's hot path), arrays (parameter sweeps) as float arrays."""
+    return {k: float(v) if np.ndim(v) == 0 else np.asarray(v, float) for k, v in params.items()}
+
+
 class ReducedSystem(ABC):
     """Base class of the three reduced models (n = 3, m = 2, l = 1: eqs. 12-13)."""
 
@@ -39,7 +45,7 @@ class ReducedSystem(ABC):
     constrained: ClassVar[str]
 
     def __init__(self, params: dict[str, Any], qr: ArrayLike) -> None:
-        self.params = {k: np.asarray(v, float) for k, v in params.items()}
+        self.params = as_params(params)
         self.qr = np.asarray(qr, float)
         #: integral constants of eq. (11)
         self.F0 = self.F(self.qr)
@@ -99,12 +105,16 @@ class ReducedSystem(ABC):
         q0 = np.asarray(cfg.q0())
         H0 = float(self.H(q0))
         tol = cfg.schedule["H_tol"]
-        if abs(H0) <= tol and cfg.schedule["kind"] != "cycles":
+        depart = cfg.schedule.get("depart", False)
+        if abs(H0) <= tol and cfg.schedule["kind"] != "cycles" and not depart:
             name = self.constrained
             raise ConfigError(
-                f"initial.{name}: H(q0) = {H0:.3g} is already at the control constraint "
-                f"(|H| <= schedule.H_tol = {tol:g}): stage 1 (eq. 16) is singular there, "
-                "since R1 has a zero row when H = 0 (P1). Start away from the target value of "
-                f"{name}, or use schedule.kind: cycles, which first makes a short departure "
-                "motion as the paper suggests"
+                f"initial.{name} = {float(q0[self.coordinates.index(name)]):g}: H(q0) = "
+                f"{H0:.3g} is already at the control constraint (|H| <= schedule.H_tol = "
+                f"{tol:g}, target.{name} = {float(self.qr[self.coordinates.index(name)]):g}): "
+                "stage 1 (eq. 16) is singular there, since R1 has a zero row when H = 0 (P1). "
+                f"Start with |initial.{name} - target.{name}| > {tol:g}, or set "
+                "schedule.depart: true (or use schedule.kind: cycles) to make the short "
+                "departure motion the paper suggests first",
+                fields=(f"initial.{name}", f"target.{name}", "schedule.depart"),
             )

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..first_integral import check_closed_form, closed_form_integral, integrand
-from .base import ReducedSystem
+from .base import ReducedSystem, as_params
 
 
 class SpaceRobot(ReducedSystem):
@@ -28,7 +28,7 @@ class SpaceRobot(ReducedSystem):
     angles = ("psi1", "psi2", "theta")
 
     def __init__(self, params: dict, qr: ArrayLike) -> None:
-        p = {k: np.asarray(v, float) for k, v in params.items()}
+        p = as_params(params)
         self.params = p
         M, J, r, m1, m2, l1, l2 = (p[k] for k in ("M", "J", "r", "m1", "m2", "l1", "l2"))
         self.m0 = m1 + m2 + M
