@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -22,10 +24,9 @@ def _quad(f, x: float) -> float:
         for k in range(-2 * TURNS - 1, 2 * TURNS + 2, 2)
         if 0 < abs(k * np.pi) < abs(x) and np.sign(k) == np.sign(x)
     ]
-    pts = sorted(set(pts + [x]), key=abs)
+    pts = sorted({*pts, x}, key=abs)
     return sum(
-        quad(f, a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
-        for a, b in zip(pts[:-1], pts[1:], strict=False)
+        quad(f, a, b, epsabs=1e-14, epsrel=1e-13, limit=200)[0] for a, b in itertools.pairwise(pts)
     )
 
 

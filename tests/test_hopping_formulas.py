@@ -42,7 +42,7 @@ def test_code_D_and_h1_h2_agree_with_eq34(rng):
     h1n, h2n = s.h1_h2(q[:, 0])
     Dn = -s.params["m1"] * q[:, 0] * (h1n + h2n * np.cos(q[:, 1]))
     np.testing.assert_allclose(s.D(q), Dn, rtol=1e-10, atol=1e-12)
-    h1p, h2p = s.h1_h2(q[:, 0], printed=True)
+    _, h2p = s.h1_h2(q[:, 0], printed=True)
     assert np.max(np.abs(h2p - h2n)) > 1e-3  # the printed h2 is really different for l != 0
     np.testing.assert_allclose(s.h1_h2(0.0, printed=True), s.h1_h2(0.0), rtol=1e-14)
 

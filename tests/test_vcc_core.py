@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from vcc_mj.config import load_config
@@ -130,7 +129,7 @@ def test_first_integral_invariant_while_H_held_zero(cfg):
     s = make_system(cfg)
     q0 = np.array(cfg.q0(), float)
     q0[s.coordinates.index(s.constrained)] = s.qr[s.coordinates.index(s.constrained)]
-    k_free = [i for i in range(2) if s.coordinates[i] != s.constrained][0]
+    k_free = next(i for i in range(2) if s.coordinates[i] != s.constrained)
 
     def rhs(t, q):
         u = np.zeros(2)
@@ -174,7 +173,7 @@ def _chained_stage1_inputs(lambda1, lambda2, t_end):
 
 def test_P1_inputs_bounded_when_lambda2_above_lambda1():
     # (H is q2 - 2: below ~1e-12 it is lost to rounding, so the runs stop before that)
-    t, u, H = _chained_stage1_inputs(3.0, 5.0, 4.0)
+    _, u, H = _chained_stage1_inputs(3.0, 5.0, 4.0)
     assert abs(H[-1]) < 1e-4  # H -> 0 ...
     assert u[:, 0].max() <= u[0, 0] * (1 + 1e-9)  # ... and |u1| only decays
     np.testing.assert_allclose(u[-1, 0] / u[0, 0], np.exp(-2.0 * 4.0), rtol=1e-6)  # eq. (28)

@@ -1,19 +1,26 @@
 """Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``.
 
-Exit codes: 0 success; 1 the run failed (singularity, NaN, MuJoCo warning: partial results are
-saved); 2 a user mistake (bad config, bad option, existing output folder), told in one paragraph
-without a traceback (``--debug`` shows it); 130 interrupted.
+Exit codes:
+
+* 0 success;
+* 1 the run failed (P2 singularity, NaN, MuJoCo warning; partial results are saved), or an
+  internal error (a bug: traceback shown);
+* 2 a user mistake (bad config or override, bad option, existing output folder, unwritable
+  path), told in one paragraph without a traceback (``--debug`` shows it);
+* 130 interrupted (Ctrl-C or SIGTERM; the partial results are saved).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from . import __version__
-from .errors import ConfigError
+from .errors import ConfigError, Terminated
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -31,9 +38,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="simulate one scenario and write its outputs")
-    r.add_argument("config", help="YAML config file, or a bundled scenario name (vcc-mj list)")
-    r.add_argument("--model", default="reduced", choices=("reduced", "mujoco"))
+    r = sub.add_parser(
+        "run",
+        help="simulate one scenario and write its outputs",
+        description="Simulate one scenario. CONFIG is a YAML file, a bundled scenario name "
+        "(vcc-mj list) or the metrics.json of an earlier run, which is rerun with its saved "
+        "config (and its model, unless --model is given).",
+    )
+    r.add_argument(
+        "config",
+        nargs="?",
+        default=None,
+        help="YAML config, bundled scenario name, or metrics.json of a run to rerun",
+    )
+    r.add_argument(
+        "--from",
+        dest="from_metrics",
+        default=None,
+        metavar="METRICS_JSON",
+        help="rerun the config saved in an earlier run's metrics.json",
+    )
+    r.add_argument(
+        "--model",
+        default=None,
+        choices=("reduced", "mujoco"),
+        help="model to simulate (default: reduced, or the saved run's model when rerunning)",
+    )
     r.add_argument(
         "--out", default=None, help="output folder (default: runs/<scenario>-<model>-<time>)"
     )
@@ -45,7 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a config value by its dotted path, e.g. gains.lambda2=6",
     )
-    r.add_argument("--force", action="store_true", help="write into a non-empty --out folder")
+    r.add_argument(
+        "--force", action="store_true", help="write into a non-empty --out folder (replaces files)"
+    )
     r.add_argument("--no-figures", action="store_true", help="skip the response figure")
     r.add_argument("--video", action="store_true", help="render an MP4 (MuJoCo model only)")
     r.add_argument("--speed", type=float, default=None, help="video playback speed factor")
@@ -75,16 +107,66 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _notes(metrics: dict) -> list[str]:
+    """Warnings worth a line on stderr even for a successful run."""
+    out = []
+    sat = (metrics.get("guards") or {}).get("saturation") or {}
+    if sat.get("saturated_instants"):
+        peaks = ", ".join(f"{k} up to {v:.3g}" for k, v in sat["peak_command"].items())
+        would = "would saturate" if metrics.get("model") == "reduced" else "saturated"
+        out.append(
+            f"note: the commanded joint speed exceeds mujoco.u_max = {sat['u_max']:g} at "
+            f"{sat['saturated_instants']} of {sat['instants']} instants (t = "
+            f"{sat['first_time']:.4g} to {sat['last_time']:.4g} s; {peaks}): the actuators "
+            f"{would}"
+        )
+    if metrics.get("replaced_files"):
+        out.append(
+            "note: --force: the folder already held "
+            + ", ".join(metrics["replaced_files"])
+            + "; files of the same name were replaced"
+        )
+    if metrics.get("figure_error"):
+        out.append(f"note: the response figure was skipped: {metrics['figure_error']}")
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .config import load_config
+    from .config import load_config, read_raw_config
     from .runner import run
 
-    cfg = load_config(args.config, args.overrides)
-    if args.video and args.model != "mujoco":
+    if args.config is not None and args.from_metrics is not None:
+        raise ConfigError("run: give either CONFIG or --from METRICS_JSON, not both")
+    source = args.from_metrics if args.from_metrics is not None else args.config
+    if source is None:
+        raise ConfigError(
+            "run: give a CONFIG (a YAML file, a bundled scenario name from 'vcc-mj list', or an "
+            "earlier run's metrics.json) or --from METRICS_JSON"
+        )
+    _, path, saved = read_raw_config(source)
+    if args.from_metrics is not None and saved is None:
+        raise ConfigError(
+            f"--from {source!r}: not a metrics.json of a vcc-mj run (it has no 'config' and "
+            "'config_hash'); give a YAML config as CONFIG instead"
+        )
+    cfg = load_config(source, args.overrides)
+    model = args.model or (str(saved.get("model", "reduced")) if saved else "reduced")
+    if saved is not None:
+        msg = f"rerunning the config saved in {path} on the {model} model"
+        if not args.overrides and saved.get("config_hash") not in (None, cfg.hash()):
+            msg += (
+                " (note: its config_hash differs from the re-validated config's, probably "
+                "because newer versions add fields with defaults)"
+            )
+        print(msg, file=sys.stderr)
+    if args.speed is not None and not args.speed > 0:
+        raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
+    if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
-    out = run(cfg, args.model, args.out, force=args.force, figures=not args.no_figures)
+    command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
+    out = run(cfg, model, args.out, force=args.force, figures=not args.no_figures, command=command)
     m = out.metrics
-    if args.video:
+    if args.video and m["status"] != "interrupted":  # a failed run's video shows why
         from .video import render_result_video
 
         note = render_result_video(cfg, out, speed=args.speed)
@@ -94,9 +176,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{m['theta_error']:.3e} rad at t = {m['final_time']:g} s "
         f"(wall {m['wall_time_s']:.2f} s) -> {out.out_dir}"
     )
+    for line in _notes(m):
+        print(line, file=sys.stderr)
     if m["status"] != "ok":
-        print(f"vcc-mj: run failed ({m['reason']}): {m['message']}", file=sys.stderr)
-        return EXIT_INTERRUPTED if m["reason"] == "interrupted" else EXIT_FAILED
+        print(
+            f"vcc-mj: run {m['status']} ({m['reason']}): {m['message']} "
+            f"[partial results in {out.out_dir}]",
+            file=sys.stderr,
+        )
+        if m["status"] == "interrupted" or m["reason"] == "interrupted":
+            return EXIT_INTERRUPTED
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -130,19 +220,55 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 COMMANDS = {"run": _cmd_run, "check": _cmd_check, "list": _cmd_list, "reproduce": _cmd_reproduce}
 
 
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """``kill <pid>`` saves partial results like Ctrl-C (only possible in the main thread)."""
+    try:
+        old = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = None if argv is None else list(argv)
     debug = getattr(args, "debug", False)
     try:
-        return COMMANDS[args.command](args)
+        with _sigterm_as_interrupt():
+            return COMMANDS[args.command](args)
     except ConfigError as exc:
         if debug:
             traceback.print_exc()
         print(f"vcc-mj: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("vcc-mj: interrupted", file=sys.stderr)
+    except NotImplementedError as exc:  # an option that exists in the schema but not yet in code
+        if debug:
+            traceback.print_exc()
+        print(f"vcc-mj: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a path the user gave cannot be read or written
+        if debug:
+            traceback.print_exc()
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"vcc-mj: error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        from .errors import interruption_name
+
+        print(
+            f"vcc-mj: interrupted by {interruption_name(exc)}; files already written are complete",
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
 
 

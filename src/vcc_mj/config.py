@@ -15,12 +15,14 @@ import hashlib
 import json
 import math
 import operator
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .errors import ConfigError
@@ -91,24 +93,51 @@ def _eval_expr(node: ast.AST) -> float:
     raise ValueError("only numbers, pi, + - * / ** and parentheses are allowed")
 
 
+#: Longest accepted number expression: a guard against pathological input, not a style rule.
+MAX_EXPRESSION_LENGTH = 200
+
+
 def parse_number(value: Any, field: str) -> float:
     """A finite float from a YAML number or an expression such as ``-0.65*pi``."""
     if isinstance(value, bool):
-        raise ConfigError(f"{field}: expected a number, got the boolean {value!r}")
+        raise ConfigError(f"{field}: expected a number, got the boolean {value!r}", fields=[field])
     if isinstance(value, int | float):
-        out = float(value)
-    elif isinstance(value, str):
         try:
-            out = _eval_expr(ast.parse(value.strip(), mode="eval").body)
-        except (SyntaxError, ValueError, ZeroDivisionError, OverflowError) as exc:
+            out = float(value)
+        except OverflowError:
+            raise ConfigError(f"{field}: {value!r} is too large", fields=[field]) from None
+    elif isinstance(value, str):
+        text = value.strip()
+        if len(text) > MAX_EXPRESSION_LENGTH:
+            raise ConfigError(
+                f"{field}: the expression {text[:40]!r}... is longer than "
+                f"{MAX_EXPRESSION_LENGTH} characters",
+                fields=[field],
+            )
+        try:
+            out = _eval_expr(ast.parse(text, mode="eval").body)
+            if not isinstance(out, float):  # e.g. (-1)**0.5 is complex
+                raise ValueError("the result is not a real number")
+        except (
+            SyntaxError,
+            ValueError,
+            TypeError,
+            ZeroDivisionError,
+            OverflowError,
+            RecursionError,
+            MemoryError,
+        ) as exc:
             raise ConfigError(
                 f"{field}: cannot read {value!r} as a number ({exc}); write a number or an "
-                "expression of pi such as '-0.65*pi'"
+                "expression of pi such as '-0.65*pi'",
+                fields=[field],
             ) from None
     else:
-        raise ConfigError(f"{field}: expected a number, got {type(value).__name__} {value!r}")
+        raise ConfigError(
+            f"{field}: expected a number, got {type(value).__name__} {value!r}", fields=[field]
+        )
     if not math.isfinite(out):
-        raise ConfigError(f"{field}: must be finite, got {value!r}")
+        raise ConfigError(f"{field}: must be finite, got {value!r}", fields=[field])
     return out
 
 
@@ -125,6 +154,8 @@ class Num:
     required: bool = True
     default: float | None = None
     integer: bool = False
+    #: why the range is what it is, appended to an out-of-range message
+    why: str = ""
 
     def describe(self) -> str:
         parts = []
@@ -140,7 +171,10 @@ class Num:
         return rng + (f" [{self.unit}]" if self.unit else "")
 
     def check(self, value: Any, field: str) -> float:
-        v = parse_number(value, field)
+        try:
+            v = parse_number(value, field)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (allowed: {self.describe()})", fields=exc.fields) from None
         ok = (
             (self.gt is None or v > self.gt)
             and (self.ge is None or v >= self.ge)
@@ -148,10 +182,17 @@ class Num:
             and (self.le is None or v <= self.le)
         )
         if not ok:
-            raise ConfigError(f"{field} = {value!r} is out of range: allowed {self.describe()}")
+            raise ConfigError(
+                f"{field} = {value!r} is out of range: allowed {self.describe()}"
+                + (f". {self.why}" if self.why else ""),
+                fields=[field],
+            )
         if self.integer:
             if v != int(v):
-                raise ConfigError(f"{field} = {value!r} must be a whole number")
+                raise ConfigError(
+                    f"{field} = {value!r} must be a whole number ({self.describe()})",
+                    fields=[field],
+                )
             return int(v)
         return v
 
@@ -166,7 +207,9 @@ class Choice:
         if not isinstance(value, str) or value not in self.choices:
             hint = _did_you_mean(str(value), self.choices)
             raise ConfigError(
-                f"{field} = {value!r} is not allowed: choose one of {', '.join(self.choices)}{hint}"
+                f"{field} = {value!r} is not allowed: choose one of {', '.join(self.choices)}"
+                f"{hint}",
+                fields=[field],
             )
         return value
 
@@ -175,11 +218,24 @@ class Choice:
 class Text:
     required: bool = True
     default: str | None = None
+    #: a name that becomes part of a folder name: letters, digits, '_', '-', '.'
+    name: bool = False
 
     def check(self, value: Any, field: str) -> str:
         if not isinstance(value, str) or not value.strip():
-            raise ConfigError(f"{field}: expected a non-empty string, got {value!r}")
+            raise ConfigError(
+                f"{field}: expected a non-empty string, got {value!r}", fields=[field]
+            )
+        if self.name and not _NAME_RE.fullmatch(value):
+            raise ConfigError(
+                f"{field} = {value!r}: allowed are 1 to 64 letters, digits, '_', '-' and '.', "
+                "starting with a letter or digit (it becomes part of the output folder's name)",
+                fields=[field],
+            )
         return value
+
+
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}")
 
 
 @dataclass(frozen=True)
@@ -189,8 +245,14 @@ class Flag:
 
     def check(self, value: Any, field: str) -> bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{field}: expected true or false, got {value!r}")
+            raise ConfigError(f"{field}: expected true or false, got {value!r}", fields=[field])
         return value
+
+
+def _show_key(key: Any) -> str:
+    """A key as written in messages: plain if it is a simple name, else quoted (newlines...)."""
+    text = str(key)
+    return text if re.fullmatch(r"[A-Za-z0-9_]+", text) else repr(key)
 
 
 def _did_you_mean(word: str, options: Iterable[str]) -> str:
@@ -205,13 +267,15 @@ def _check_section(
         raw = {}
     if not isinstance(raw, Mapping):
         raise ConfigError(
-            f"{section}: expected a mapping of keys to values, got {type(raw).__name__}"
+            f"{section}: expected a mapping of keys to values, got {type(raw).__name__} {raw!r}",
+            fields=[section],
         )
     for key in raw:
         if key not in spec:
             raise ConfigError(
-                f"{section}.{key}: unknown key{_did_you_mean(str(key), spec)}; "
-                f"allowed keys: {', '.join(spec) or '(none)'}"
+                f"{section}.{_show_key(key)}: unknown key{_did_you_mean(str(key), spec)}; "
+                f"allowed keys: {', '.join(spec) or '(none)'}",
+                fields=[f"{section}.{key}"],
             )
     out: dict[str, Any] = {}
     for key, field_spec in spec.items():
@@ -220,9 +284,10 @@ def _check_section(
             out[key] = field_spec.check(raw[key], name)
         elif field_spec.required and not allow_missing:
             extra = f" (allowed {field_spec.describe()})" if isinstance(field_spec, Num) else ""
-            raise ConfigError(f"{name}: required field is missing{extra}")
+            raise ConfigError(f"{name}: required field is missing{extra}", fields=[name])
         elif field_spec.default is not None:
-            out[key] = field_spec.default
+            # through check, so that a resolved config validates to itself (30.0 -> 30)
+            out[key] = field_spec.check(field_spec.default, name)
     return out
 
 
@@ -243,7 +308,14 @@ SCHEDULE_SPEC = {
     "theta_tol": Num("rad", gt=0, required=False, default=1e-5),
     "max_cycles": Num("", ge=1, le=100, required=False, default=5, integer=True),
     "departure": Num("same unit as H", gt=0, required=False, default=0.2),
+    # stage 0 (departure) first when H(q0) = 0, for any kind (vcc_mj.departure); otherwise
+    # such a start is refused
+    "depart": Flag(),
     "lambda2_stage1": Num("1/s", gt=0, required=False),
+    # cycles: stage 2 of a cycle ends once |H| <= H_tol and |N - N0| <= N_tol
+    "N_tol": Num("same unit as N", gt=0, required=False, default=1e-6),
+    # any kind: bound on max |u_i| by scaling both inputs by one factor (vcc.scale_to_limit)
+    "u_limit": Num("rad/s or m/s", gt=0, required=False),
 }
 
 SIMULATION_SPEC = {
@@ -251,7 +323,8 @@ SIMULATION_SPEC = {
     "rtol": Num("", gt=0, lt=1e-2, required=False, default=1e-10),
     "atol": Num("", gt=0, lt=1e-2, required=False, default=1e-12),
     "output_dt": Num("s", gt=0, required=False, default=0.005),
-    "singular_threshold": Num("", gt=0, required=False, default=1e-3),
+    # stop when the normalised P2 margin falls below this (vcc_mj.guards); mu <= 1 at the start
+    "singular_threshold": Num("", gt=0, lt=1, required=False, default=1e-3),
 }
 
 MUJOCO_SPEC = {
@@ -345,35 +418,80 @@ class Config:
         return validate(apply_overrides(self.to_dict(), overrides))
 
 
+def _param_spec(system: str) -> dict[str, Num]:
+    spec = {}
+    for key, text in PARAMS[system].items():
+        unit = text.split("[")[-1].rstrip("]")
+        why = ""
+        if key == "J" and system == "hopping_robot":
+            why = (
+                "The closed form of g (eq. 40) exists only if alpha > |beta|; since "
+                "alpha + beta cos(psi) is m0 times the robot's moment of inertia at l = l_r, "
+                "alpha - |beta| >= m0 J, so J > 0 guarantees it"
+            )
+        spec[key] = Num(unit, gt=0, le=_PARAM_MAX[unit], why=why)
+    if "r" in spec:
+        # r = 0 puts the joint(s) on the body CG: the paper's trivial case h2 = 0 (eq. 47)
+        spec["r"] = Num("m", ge=0, le=_PARAM_MAX["m"])
+    return spec
+
+
+#: Upper bounds of the structural parameters by unit: far beyond any robot, and low enough that
+#: the products of eqs. (34), (50), (52) (up to mass^3 length^2) cannot overflow a double.
+_PARAM_MAX = {"kg": 1e9, "kg m^2": 1e12, "m": 1e4}
+
+
+#: Coordinates with a physical lower bound: the hopping robot's leg length l.
+COORDINATE_SPEC: dict[str, dict[str, Num]] = {
+    "chained_form": {c: Num("") for c in COORDINATES["chained_form"]},
+    "hopping_robot": {
+        "l": Num("m", ge=0, why="l is the length of the lower leg"),
+        "psi": Num("rad"),
+        "theta": Num("rad"),
+    },
+    "space_robot": {c: Num("rad") for c in COORDINATES["space_robot"]},
+}
+
+#: Largest number of output samples T / output_dt (memory of the trajectory).
+MAX_SAMPLES = 10_000_000
+
+
 def validate(raw: Any) -> Config:
     """Check a raw mapping (from YAML) and return the resolved :class:`Config`.
+
+    Every field is checked against its type and range, unknown keys are refused with a "did you
+    mean", and the cross-field rules of the paper are applied (see :func:`_check_consistency`).
+    ``validate(cfg.to_dict())`` returns ``cfg`` again (a resolved config is a valid raw config).
 
     Raises
     ------
     ConfigError
         naming the field, the value and the allowed range.
     """
+    if raw is None:
+        raise ConfigError("the config is empty: expected a mapping of sections (system, ...)")
     if not isinstance(raw, Mapping):
         raise ConfigError(f"the config must be a mapping of sections, got {type(raw).__name__}")
     for key in raw:
         if key not in TOP_SPEC:
             raise ConfigError(
-                f"{key}: unknown top-level key{_did_you_mean(str(key), TOP_SPEC)}; "
-                f"allowed keys: {', '.join(TOP_SPEC)}"
+                f"{_show_key(key)}: unknown top-level key{_did_you_mean(str(key), TOP_SPEC)}; "
+                f"allowed keys: {', '.join(TOP_SPEC)}",
+                fields=[str(key)],
             )
+    if "system" not in raw:
+        raise ConfigError(
+            f"system: required field is missing (choose one of {', '.join(SYSTEMS)})",
+            fields=["system"],
+        )
     system = Choice(SYSTEMS).check(raw.get("system"), "system")
     out: dict[str, Any] = {"system": system}
-    out["scenario"] = Text().check(raw.get("scenario", system), "scenario")
+    out["scenario"] = Text(name=True).check(raw.get("scenario", system), "scenario")
     if "description" in raw:
         out["description"] = Text().check(raw["description"], "description")
 
-    pspec = {k: Num(unit.split("[")[-1].rstrip("]"), gt=0) for k, unit in PARAMS[system].items()}
-    if system == "hopping_robot":
-        pspec["r"] = Num("m", ge=0)  # r = 0 is the paper's trivial case h2 = 0
-    out["params"] = _check_section(raw.get("params"), pspec, "params")
-
-    coords = COORDINATES[system]
-    coord_spec = {c: Num("m" if c == "l" else ("" if c.startswith("q") else "rad")) for c in coords}
+    out["params"] = _check_section(raw.get("params"), _param_spec(system), "params")
+    coord_spec = COORDINATE_SPEC[system]
     out["initial"] = _check_section(raw.get("initial"), coord_spec, "initial")
     out["target"] = _check_section(raw.get("target"), coord_spec, "target")
     out["gains"] = _check_section(raw.get("gains"), GAIN_SPEC, "gains")
@@ -394,29 +512,96 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
         raise ConfigError(
             f"gains.lambda2 = {g['lambda2']:g} must be greater than gains.lambda1 = "
             f"{g['lambda1']:g} (the paper's condition P1, eq. 29/46: otherwise the stage-1 input "
-            "grows like exp((lambda1 - lambda2) t) as H -> 0)"
+            "grows like exp((lambda1 - lambda2) t) as H -> 0)",
+            fields=["gains.lambda2", "gains.lambda1"],
         )
     sch, sim = cfg["schedule"], cfg["simulation"]
+    lam2s = sch.get("lambda2_stage1")
+    if lam2s is not None and lam2s <= g["lambda1"]:
+        raise ConfigError(
+            f"schedule.lambda2_stage1 = {lam2s:g} must be greater than gains.lambda1 = "
+            f"{g['lambda1']:g} (P1, eq. 29/46)",
+            fields=["schedule.lambda2_stage1", "gains.lambda1"],
+        )
     if sch["Ts"] > sim["T"]:
         raise ConfigError(
             f"schedule.Ts = {sch['Ts']:g} s is beyond simulation.T = {sim['T']:g} s: allowed "
-            f"0 < Ts <= T"
+            f"0 < Ts <= T",
+            fields=["schedule.Ts", "simulation.T"],
         )
     if sim["output_dt"] > sim["T"]:
         raise ConfigError(
             f"simulation.output_dt = {sim['output_dt']:g} s must be <= simulation.T = "
-            f"{sim['T']:g} s"
+            f"{sim['T']:g} s",
+            fields=["simulation.output_dt", "simulation.T"],
+        )
+    if sim["T"] / sim["output_dt"] > MAX_SAMPLES:
+        raise ConfigError(
+            f"simulation.output_dt = {sim['output_dt']:g} s gives T / output_dt = "
+            f"{sim['T'] / sim['output_dt']:.3g} samples: allowed at most {MAX_SAMPLES:.0e}, "
+            f"i.e. output_dt >= {sim['T'] / MAX_SAMPLES:g} s for simulation.T = {sim['T']:g} s",
+            fields=["simulation.output_dt", "simulation.T"],
         )
     mj = cfg["mujoco"]
-    if 1.0 / mj["control_rate"] < mj["timestep"] * (1 - 1e-9):
+    steps = 1.0 / (mj["control_rate"] * mj["timestep"])
+    if steps < 1 - 1e-9:
         raise ConfigError(
             f"mujoco.control_rate = {mj['control_rate']:g} Hz is faster than the physics: "
-            f"allowed control_rate <= 1/timestep = {1 / mj['timestep']:g} Hz"
+            f"allowed control_rate <= 1/timestep = {1 / mj['timestep']:g} Hz",
+            fields=["mujoco.control_rate", "mujoco.timestep"],
         )
-    # Physics-level checks (closed form of g, H(q0) != 0, ...) belong to the systems.
+    if abs(steps - round(steps)) > 1e-6 * steps:
+        raise ConfigError(
+            f"mujoco.control_rate = {mj['control_rate']:g} Hz: the control period must be a "
+            f"whole number of physics steps (mujoco.timestep = {mj['timestep']:g} s), got "
+            f"{steps:.6g}; allowed control_rate = 1/(k timestep), e.g. "
+            f"{1 / (max(1, round(steps)) * mj['timestep']):g} Hz",
+            fields=["mujoco.control_rate", "mujoco.timestep"],
+        )
+    _check_design(cfg)
+
+
+def _check_design(cfg: dict[str, Any]) -> None:
+    """The reduced model's design must exist for these parameters and this target."""
     from .systems import make_system  # local import: systems depend on config constants
 
-    make_system(Config(cfg)).check_config(Config(cfg))
+    c = Config(cfg)
+    pfields = [f"params.{k}" for k in cfg["params"]]
+    tfields = [f"target.{k}" for k in cfg["target"]]
+    try:
+        with np.errstate(all="ignore"):
+            system = make_system(c)
+    except ConfigError as exc:  # ClosedFormError: alpha <= |beta|
+        values = ", ".join(f"{k} = {v:g}" for k, v in cfg["params"].items())
+        raise ConfigError(
+            f"params ({values}) with target {c.qr()}: {exc}",
+            fields=exc.fields or (*pfields, *tfields),
+        ) from None
+    with np.errstate(all="ignore"):
+        design = {"F0": float(system.F0), "N0": float(system.N0)}
+        q0 = np.asarray(c.q0())
+        design["F(q0)"] = float(system.F(q0))
+    bad = [k for k, v in design.items() if not math.isfinite(v)]
+    if bad:
+        values = ", ".join(f"{k} = {v:g}" for k, v in cfg["params"].items())
+        raise ConfigError(
+            f"params ({values}): the VCC design quantities {', '.join(bad)} are not finite for "
+            "these parameters (overflow or underflow in the inertias); choose parameters of "
+            "ordinary physical size",
+            fields=pfields,
+        )
+    system.check_config(c)
+    sch = cfg["schedule"]
+    if sch.get("depart") and abs(float(system.H(q0))) <= sch["H_tol"]:
+        t_dep = math.log(10) / cfg["gains"]["lambda1"]
+        if t_dep + sch["Ts"] > cfg["simulation"]["T"]:
+            raise ConfigError(
+                f"simulation.T = {cfg['simulation']['T']:g} s is too short: the departure "
+                f"motion (schedule.depart, about ln(10)/lambda1 = {t_dep:.3g} s) plus "
+                f"schedule.Ts = {sch['Ts']:g} s does not fit; allowed T >= "
+                f"{t_dep + sch['Ts']:.3g} s",
+                fields=["simulation.T", "schedule.Ts", "schedule.depart", "gains.lambda1"],
+            )
 
 
 # --------------------------------------------------------------------------------------------
@@ -460,11 +645,59 @@ def bundled_config_names() -> list[str]:
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
 
 
-def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
-    """Read, override and validate a YAML config.
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would silently keep the last)."""
 
-    ``path`` is a file, or the name of a bundled config (``vcc-mj run space_robot``).
-    Errors in overrides name the override (``--set gains.lambda2=...``).
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
+    seen: dict[Any, Any] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            dup = key in seen
+        except TypeError:  # unhashable key: let the base constructor report it
+            break
+        if dup:
+            raise yaml.constructor.ConstructorError(
+                "while reading a mapping",
+                node.start_mark,
+                f"the key {key!r} is given twice",
+                key_node.start_mark,
+            )
+        seen[key] = True
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def read_yaml(text: str, source: str = "config") -> Any:
+    """Parse YAML (or JSON) text; any parse problem becomes a :class:`ConfigError`."""
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: not valid YAML: nested too deeply") from None
+
+
+def is_metrics_document(doc: Any) -> bool:
+    """A metrics.json written by :func:`vcc_mj.runner.run` (it carries the resolved config)."""
+    return (
+        isinstance(doc, Mapping)
+        and isinstance(doc.get("config"), Mapping)
+        and ("config_hash" in doc or "provenance" in doc)
+    )
+
+
+def read_raw_config(path: str | Path) -> tuple[dict[str, Any] | Any, Path, dict[str, Any] | None]:
+    """The raw config mapping of a YAML file, a bundled scenario name or a saved metrics.json.
+
+    Returns
+    -------
+    raw, path, metrics
+        the unvalidated mapping, the file it came from, and the metrics document when the file
+        was a metrics.json (so that ``vcc-mj run runs/.../metrics.json`` reruns it), else None.
     """
     p = Path(path)
     if not p.exists():
@@ -478,17 +711,50 @@ def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
                 f"config {str(path)!r}: no such file, and no bundled scenario of that name{hint}; "
                 f"bundled: {', '.join(names)}"
             )
+    if p.is_dir():
+        raise ConfigError(f"config {str(p)!r} is a folder; give a YAML file or a metrics.json")
     try:
-        raw = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML: {exc}") from None
-    except OSError as exc:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{p}: cannot read: {exc}") from None
+    doc = read_yaml(text, str(p))
+    if is_metrics_document(doc):
+        return copy.deepcopy(dict(doc["config"])), p, dict(doc)
+    return doc, p, None
+
+
+def _culprits(exc: ConfigError, overrides: list[str]) -> list[str]:
+    """The overrides an error is about: those whose key is, contains or is inside a field."""
+    out = []
+    for item in overrides:
+        key = item.partition("=")[0].strip()
+        for f in exc.fields:
+            if key == f or f.startswith(key + ".") or key.startswith(f + "."):
+                out.append(item)
+                break
+    return out or overrides
+
+
+def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
+    """Read, override and validate a YAML config.
+
+    ``path`` is a file, the name of a bundled config (``vcc-mj run space_robot``), or a
+    metrics.json of an earlier run (its ``config`` is rerun). Errors in overrides name the
+    override (``--set gains.lambda2=...``).
+    """
+    raw, p, metrics = read_raw_config(path)
     overrides = list(overrides)
-    base = validate(raw)  # errors here are errors of the file
+    try:
+        base = validate(raw)  # errors here are errors of the file
+    except ConfigError as exc:
+        where = f"{p} (the config saved in this metrics.json)" if metrics else str(p)
+        raise ConfigError(f"{where}: {exc}", fields=exc.fields) from None
     if not overrides:
         return base
     try:
         return base.with_overrides(overrides)
     except ConfigError as exc:
-        raise ConfigError(f"after --set {' '.join(overrides)}: {exc}") from None
+        if str(exc).startswith("--set "):
+            raise
+        names = " ".join(f"--set {item}" for item in _culprits(exc, overrides))
+        raise ConfigError(f"{names}: {exc}", fields=exc.fields) from None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 
 class VCCError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -12,7 +14,19 @@ class ConfigError(VCCError):
 
     The message names the field, the offending value and the allowed range, and is meant to be
     shown to the user as it is, without a traceback.
+
+    Parameters
+    ----------
+    message
+        the one-paragraph explanation.
+    fields
+        dotted names of the config fields the error is about (``"gains.lambda2"``); used to name
+        the ``--set`` override that caused it.
     """
+
+    def __init__(self, message: str, *, fields: Iterable[str] = ()) -> None:
+        super().__init__(message)
+        self.fields: tuple[str, ...] = tuple(fields)
 
 
 class ClosedFormError(ConfigError):
@@ -29,3 +43,18 @@ class RunFailure(VCCError):
         super().__init__(message)
         self.reason = reason
         self.message = message
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM turned into an interruption, so that it saves partial results like Ctrl-C does.
+
+    A subclass of :class:`KeyboardInterrupt`: every ``except KeyboardInterrupt`` that saves a
+    partial result handles ``kill <pid>`` too.
+    """
+
+    signal_name = "SIGTERM"
+
+
+def interruption_name(exc: BaseException) -> str:
+    """``"SIGTERM"`` for :class:`Terminated`, ``"SIGINT (Ctrl-C)"`` for a KeyboardInterrupt."""
+    return getattr(exc, "signal_name", "SIGINT (Ctrl-C)")

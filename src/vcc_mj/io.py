@@ -1,13 +1,69 @@
-"""Atomic file writing: a file is either complete or absent, never truncated."""
+"""Atomic file writing: a file is either complete or absent, never truncated.
+
+Every output goes to a hidden temporary file in the destination folder (``.NAME.XXXX.tmp``),
+is flushed and fsync'ed, and is then renamed over the destination with :func:`os.replace`, which
+is atomic on POSIX. A run killed at any moment (Ctrl-C, ``kill``, ``kill -9``, power loss after
+the rename) leaves the previous file or the new one, complete; at worst a stray ``.tmp`` file,
+never a truncated result.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make the rename itself durable (best effort: not every filesystem allows it)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` for writers that want a file name (savefig, imageio).
+
+    The file is renamed to ``path`` when the block ends without an exception, and removed
+    otherwise. The temporary name keeps ``path``'s suffix, so writers that choose the format by
+    extension work.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent
+    )
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        with open(tmp_path, "rb+") as f:
+            os.fsync(f.fileno())
+        os.chmod(tmp_path, 0o666 & ~_umask())
+        os.replace(tmp_path, path)
+        _fsync_dir(path.parent)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
 
 
 def atomic_write(
@@ -22,20 +78,45 @@ def atomic_write(
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would otherwise stick to the result
         with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as f:
             writer(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+        _fsync_dir(path.parent)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
 
 
+def json_safe(obj: Any) -> Any:
+    """``obj`` with NaN/Inf floats replaced by the strings ``"nan"``, ``"inf"``, ``"-inf"``.
+
+    Strict JSON has no NaN; a failed run's metrics may contain one, and must still be readable
+    by every JSON parser.
+    """
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return repr(obj)
+    return obj
+
+
 def write_json(path: str | Path, data: Any) -> Path:
+    """Write strict JSON (no NaN; see :func:`json_safe`) atomically."""
+    safe = json_safe(data)
     return atomic_write(
-        path, lambda f: json.dump(data, f, indent=2, sort_keys=False, default=_jsonable)
+        path, lambda f: json.dump(safe, f, indent=2, allow_nan=False, default=_jsonable)
     )
 
 

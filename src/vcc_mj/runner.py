@@ -1,8 +1,23 @@
-"""Run one scenario on one model and write its outputs (metrics.json, trajectory.csv, figures)."""
+"""Run one scenario on one model and write its outputs (metrics.json, trajectory.csv, figures).
+
+Nothing is lost:
+
+* the output folder is new (``runs/<scenario>-<model>-<timestamp>``), or an empty folder, or a
+  non-empty one only with ``force=True`` (``--force``);
+* every file is written atomically (:mod:`vcc_mj.io`), trajectory.csv first and metrics.json
+  last, so a folder with a metrics.json is a complete run;
+* a run that fails (P2 singularity, NaN, MuJoCo warning) or is interrupted still writes its
+  partial trajectory and its metrics, with ``status`` and ``reason``;
+* metrics.json holds the resolved config, its hash and the provenance (package, MuJoCo and
+  Python versions, git commit, command line), and ``vcc-mj run metrics.json`` reruns it.
+"""
 
 from __future__ import annotations
 
 import datetime as _dt
+import os
+import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,22 +31,27 @@ from .result import SimulationResult
 MODELS = ("reduced", "mujoco")
 
 
+def check_model(cfg: Config, model: str) -> None:
+    """Refuse a model the config cannot run on, before any folder is made."""
+    if model not in MODELS:
+        raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
+    if model == "mujoco" and cfg.system == "chained_form":
+        raise ConfigError(
+            "--model mujoco: the chained form is a kinematic test system with no multibody "
+            "model; use --model reduced, or a hopping_robot / space_robot config"
+        )
+
+
 def simulate(cfg: Config, model: str) -> SimulationResult:
     """Closed-loop run of ``cfg`` on the reduced model or on the MuJoCo multibody model."""
+    check_model(cfg, model)
     if model == "reduced":
         from .reduced_sim import simulate_reduced
 
         return simulate_reduced(cfg)
-    if model == "mujoco":
-        if cfg.system == "chained_form":
-            raise ConfigError(
-                "--model mujoco: the chained form is a kinematic test system with no multibody "
-                "model; use --model reduced, or a hopping_robot / space_robot config"
-            )
-        from .multibody.sim import simulate_mujoco
+    from .multibody.sim import simulate_mujoco
 
-        return simulate_mujoco(cfg)
-    raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
+    return simulate_mujoco(cfg)
 
 
 def default_out_dir(cfg: Config, model: str, root: str | Path = "runs") -> Path:
@@ -39,18 +59,53 @@ def default_out_dir(cfg: Config, model: str, root: str | Path = "runs") -> Path:
     return Path(root) / f"{cfg.scenario}-{model}-{stamp}"
 
 
-def prepare_out_dir(out: str | Path | None, cfg: Config, model: str, *, force: bool) -> Path:
-    """The folder to write into; an existing non-empty folder is refused unless ``force``."""
-    path = default_out_dir(cfg, model) if out is None else Path(out)
+def prepare_out_dir(
+    out: str | Path | None, cfg: Config, model: str, *, force: bool
+) -> tuple[Path, list[str], bool]:
+    """The folder to write into.
+
+    Returns
+    -------
+    path, existing, created
+        the folder; the names of the files already in it (non-empty only with ``force``); and
+        whether this call created it.
+
+    Raises
+    ------
+    ConfigError
+        if the folder is not empty and ``force`` is false, or cannot be created or written.
+    """
+    if out is None:
+        base = default_out_dir(cfg, model)
+        for i in range(1000):  # mkdir is the atomic claim: two runs never share a folder
+            path = base if i == 0 else base.with_name(f"{base.name}-{i}")
+            try:
+                path.mkdir(parents=True, exist_ok=False)
+            except FileExistsError:
+                continue
+            except OSError as exc:
+                raise ConfigError(f"cannot create the output folder {str(path)!r}: {exc}") from None
+            return path, [], True
+        raise ConfigError(f"cannot find a free output folder name beside {str(base)!r}")
+    path = Path(out)
     if path.exists() and not path.is_dir():
         raise ConfigError(f"--out {str(path)!r}: exists and is not a folder")
-    if path.is_dir() and any(path.iterdir()) and not force:
+    existing = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
+    if existing and not force:
+        shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
         raise ConfigError(
-            f"--out {str(path)!r}: the folder exists and is not empty; nothing was overwritten. "
-            "Pass --force to replace its files, or omit --out for a new timestamped folder"
+            f"--out {str(path)!r}: the folder exists and is not empty ({shown}); nothing was "
+            "overwritten. Pass --force to replace its files, or omit --out for a new "
+            "timestamped folder"
         )
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    created = not path.exists()
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {str(path)!r}: cannot create the folder: {exc}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {str(path)!r}: the folder is not writable")
+    return path, existing, created
 
 
 @dataclass
@@ -59,29 +114,64 @@ class RunOutput:
     metrics: dict[str, Any]
     out_dir: Path
     files: list[Path] = field(default_factory=list)
+    #: files of an earlier run that were in the folder (``--force``)
+    replaced: list[str] = field(default_factory=list)
 
 
-def metrics_document(cfg: Config, result: SimulationResult) -> dict[str, Any]:
+def metrics_document(
+    cfg: Config, result: SimulationResult, *, command: Sequence[str] | None = None
+) -> dict[str, Any]:
     """metrics.json: the run's numbers, the resolved config and what is needed to rerun it."""
     doc = result.metrics()
     doc["config"] = cfg.to_dict()
     doc["config_hash"] = cfg.hash()
-    doc["provenance"] = provenance()
+    doc["provenance"] = provenance(command)
     return doc
 
 
 def write_outputs(
-    cfg: Config, result: SimulationResult, out_dir: Path, *, figures: bool = True
+    cfg: Config,
+    result: SimulationResult,
+    out_dir: Path,
+    *,
+    figures: bool = True,
+    command: Sequence[str] | None = None,
+    replaced: Sequence[str] = (),
 ) -> RunOutput:
-    """Write trajectory.csv, metrics.json and (optionally) the response figure into out_dir."""
+    """Write trajectory.csv, the response figure (optional) and, last, metrics.json."""
     files = [result.write_csv(out_dir / "trajectory.csv")]
-    doc = metrics_document(cfg, result)
-    files.append(write_json(out_dir / "metrics.json", doc))
+    notes: dict[str, Any] = {}
     if figures and len(result.t) > 1:
-        from .plotting import response_figure
+        try:
+            from .plotting import response_figure
 
-        files.append(response_figure(result, out_dir / "response.png"))
-    return RunOutput(result, doc, out_dir, files)
+            files.append(response_figure(result, out_dir / "response.png"))
+        except Exception as exc:  # a figure must never cost the run its metrics
+            notes["figure_error"] = f"{type(exc).__name__}: {exc}"
+    doc = metrics_document(cfg, result, command=command)
+    doc.update(notes)
+    doc["files"] = [p.name for p in files] + ["metrics.json"]
+    if replaced:
+        doc["replaced_files"] = list(replaced)
+    files.append(write_json(out_dir / "metrics.json", doc))
+    return RunOutput(result, doc, out_dir, files, list(replaced))
+
+
+def write_internal_error(cfg: Config, model: str, out_dir: Path, exc: BaseException) -> Path:
+    """metrics.json for a run that crashed (a bug): the config, so that it can be rerun."""
+    doc = {
+        "scenario": cfg.scenario,
+        "model": model,
+        "system": cfg.system,
+        "status": "failed",
+        "reason": "internal_error",
+        "message": f"{type(exc).__name__}: {exc}",
+        "traceback": traceback.format_exception(exc),
+        "config": cfg.to_dict(),
+        "config_hash": cfg.hash(),
+        "provenance": provenance(),
+    }
+    return write_json(out_dir / "metrics.json", doc)
 
 
 def run(
@@ -91,10 +181,27 @@ def run(
     *,
     force: bool = False,
     figures: bool = True,
+    command: Sequence[str] | None = None,
 ) -> RunOutput:
-    """Simulate and write every output; the returned metrics are those written to disk."""
-    if model not in MODELS:
-        raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
-    out_dir = prepare_out_dir(out, cfg, model, force=force)
-    result = simulate(cfg, model)
-    return write_outputs(cfg, result, out_dir, figures=figures)
+    """Simulate and write every output; the returned metrics are those written to disk.
+
+    A failed or interrupted simulation is written like a successful one (its ``status`` says
+    which); a crash of the simulator itself writes a metrics.json with ``reason =
+    "internal_error"`` and re-raises.
+    """
+    check_model(cfg, model)
+    out_dir, existing, created = prepare_out_dir(out, cfg, model, force=force)
+    try:
+        result = simulate(cfg, model)
+    except ConfigError:
+        if created and not any(out_dir.iterdir()):
+            out_dir.rmdir()  # a config problem found late leaves no empty folder behind
+        raise
+    except KeyboardInterrupt:
+        if created and not any(out_dir.iterdir()):
+            out_dir.rmdir()
+        raise
+    except Exception as exc:
+        write_internal_error(cfg, model, out_dir, exc)
+        raise
+    return write_outputs(cfg, result, out_dir, figures=figures, command=command, replaced=existing)

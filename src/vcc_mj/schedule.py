@@ -78,7 +78,19 @@ def register_schedule(kind: str, factory: Callable[[dict, float, VCCController],
 
 def make_schedule(schedule_cfg: dict, T: float, controller: VCCController) -> Schedule:
     """The schedule a config asks for."""
+    from . import adaptive_schedule  # noqa: F401  (registers kinds "event" and "cycles")
+
+    if schedule_cfg.get("u_limit") is not None:  # joint-speed bound: vcc.scale_to_limit
+        controller.u_limit = float(schedule_cfg["u_limit"])
     kind = schedule_cfg.get("kind", "fixed")
     if kind not in _FACTORIES:
         raise NotImplementedError(f"schedule.kind = {kind!r} is not implemented yet")
-    return _FACTORIES[kind](schedule_cfg, T, controller)
+    schedule = _FACTORIES[kind](schedule_cfg, T, controller)
+    if schedule_cfg.get("depart", False) and kind != "cycles":  # cycles departs by itself
+        # stage 0 first if H(q0) = 0 (vcc_mj.departure)
+        from .departure import DepartureSchedule
+
+        schedule = DepartureSchedule(
+            schedule, controller, size=schedule_cfg["departure"], H_tol=schedule_cfg["H_tol"]
+        )
+    return schedule

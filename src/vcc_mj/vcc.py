@@ -56,6 +56,41 @@ def solve2(R: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([u0, u1], axis=-1), det
 
 
+def scale_to_limit(u: np.ndarray, u_limit: float) -> np.ndarray:
+    """u times min(1, u_limit / max_i |u_i|): the same direction of q_dot, at most u_limit fast.
+
+    The closed loop q_dot = B(q) u(q) is autonomous, so multiplying u by a positive function of
+    q only re-times it: the path through q is the law's own, and a stage that ends on a state
+    condition (an event, not a fixed time) ends at the same state, while the speed stays within
+    the actuators' range (clipping each input separately would turn q_dot off the path).
+    Equivalently, all decay rates lambda1..3 are scaled by one factor wherever the law is too
+    fast. Non-finite inputs stay non-finite, so the run's guards still see a singularity.
+    """
+    u = np.asarray(u, float)
+    peak = np.max(np.abs(u), axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        factor = np.where(peak > u_limit, u_limit / peak, 1.0)
+    return u * factor
+
+
+def limit_second_row(u_H: np.ndarray, u_N: np.ndarray, u_limit: float) -> np.ndarray:
+    """u_H + sigma u_N with the largest sigma in [0, 1] that keeps max_i |u_i| <= u_limit.
+
+    For stages 0 and 2, where u = R2^{-1} [rate of H, rate of N] is split into the part that
+    drives H (u_H) and the part that steers N (u_N): a fast N is slowed first, and the decay of
+    H -- on whose zero F = F0 is invariant -- keeps its rate lambda1. Only if u_H alone is too
+    fast is it scaled as :func:`scale_to_limit` does.
+    """
+    u_H, u_N = np.asarray(u_H, float), np.asarray(u_N, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # per input: the sigma at which |u_H + sigma u_N| reaches u_limit (inf where u_N = 0)
+        bound = np.where(u_N > 0, (u_limit - u_H) / u_N, (-u_limit - u_H) / u_N)
+        bound = np.where(u_N == 0, np.inf, bound)
+    sigma = np.clip(np.min(bound, axis=-1, keepdims=True), 0.0, 1.0)
+    sigma = np.where(np.isnan(sigma), 1.0, sigma)  # non-finite inputs stay non-finite below
+    return scale_to_limit(u_H + sigma * u_N, u_limit)
+
+
 class VCCController:
     """VCC for one reduced system and one set of gains.
 
@@ -67,11 +102,18 @@ class VCCController:
         the reduced model with its design (H, F, N) for the target.
     gains
         lambda1, lambda2, lambda3 [1/s].
+    u_limit
+        optional bound on max_i |u_i| [the inputs' units]: stage 1 scales both inputs by one
+        factor (:func:`scale_to_limit`, the path is kept), stages 0 and 2 slow the steering of N
+        first (:func:`limit_second_row`, H keeps its decay). ``None``: the paper's law unchanged.
     """
 
-    def __init__(self, system: ReducedSystem, gains: Gains) -> None:
+    def __init__(
+        self, system: ReducedSystem, gains: Gains, *, u_limit: float | None = None
+    ) -> None:
         self.system = system
         self.gains = gains
+        self.u_limit = u_limit
 
     def R1(self, q: ArrayLike) -> np.ndarray:
         """Stage-1 decoupling matrix of eq. (15)."""
@@ -107,7 +149,8 @@ class VCCController:
         Returns
         -------
         u, det
-            input of shape (..., 2); det(R1) or det(R2) of shape (...).
+            input of shape (..., 2), limited to ``u_limit`` if one is set; det(R1) or det(R2)
+            of shape (...).
         """
         s, g = self.system, self.gains
         q = np.asarray(q, float)
@@ -117,16 +160,26 @@ class VCCController:
             lam2 = g.lambda2 if lambda2 is None else lambda2
             rhs[..., 0] = -g.lambda1 * H
             rhs[..., 1] = -lam2 * (s.F(q) - s.F0)
-            return solve2(self.R1(q), rhs)
+            u, det = solve2(self.R1(q), rhs)
+            if self.u_limit is not None:
+                u = scale_to_limit(u, self.u_limit)
+            return u, det
         if stage == STAGE_2:
             rhs[..., 0] = -g.lambda1 * H
             rhs[..., 1] = -g.lambda3 * (s.N(q) - s.N0)
-            return solve2(self.R2(q), rhs)
-        if stage == STAGE_DEPARTURE:
+        elif stage == STAGE_DEPARTURE:
             rhs[..., 0] = -g.lambda1 * (H - H_ref)
             rhs[..., 1] = 0.0
-            return solve2(self.R2(q), rhs)
-        raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
+        else:
+            raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
+        R2 = self.R2(q)
+        u, det = solve2(R2, rhs)
+        if self.u_limit is not None:
+            only_H = rhs.copy()
+            only_H[..., 1] = 0.0
+            u_H, _ = solve2(R2, only_H)
+            u = limit_second_row(u_H, u - u_H, self.u_limit)
+        return u, det
 
     def p2_margin(self, q: ArrayLike) -> np.ndarray:
         """det(R1) / H: the part of det(R1) that is *not* the expected P1 zero at H = 0.

@@ -1,0 +1,288 @@
+"""Run-time guards: P2 singularities, non-finite values, saturation, MuJoCo warnings, departure."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import vcc_mj.reduced_sim as reduced_sim
+from vcc_mj.config import bundled_config_names, load_config
+from vcc_mj.guards import MujocoWarningWatch, RunGuard
+from vcc_mj.reduced_sim import build, simulate_reduced
+
+PI = math.pi
+
+
+def space_margin_along_psi1(psi2: float):
+    """det(R1)/H of the paper's space robot (psi1r = -0.45 pi, psi2r = 0.45 pi) on a line."""
+    ctl, _ = build(load_config("space_robot"))
+    return ctl, lambda p1: float(ctl.p2_margin([p1, psi2, 0.0]))
+
+
+def space_singular_psi1(psi2: float = 0.5 * PI) -> float:
+    """The D = 0 curve of Fig. 5 crossing the line psi2 = const, found from SpaceRobot.D.
+
+    On psi1 in (-0.3 pi, 0.2 pi) the margin det(R1)/H = D / ((psi1 - psi1r) a a_hat) changes
+    sign once (the paper's start, psi1 = -0.65 pi, is on the target's side of it).
+    """
+    ctl, m = space_margin_along_psi1(psi2)
+    root = brentq(m, -0.3 * PI, 0.2 * PI, xtol=1e-14)
+    # it is a zero of D itself, not of the P1 factor H
+    q = np.array([root, psi2, 0.0])
+    assert abs(float(ctl.system.D(q))) < 1e-12 * abs(float(ctl.system.D(q + np.array([0.3, 0, 0]))))
+    assert abs(root - ctl.system.qr[0]) > 0.5
+    return root
+
+
+@pytest.mark.parametrize("name", bundled_config_names())
+def test_paper_scenarios_are_not_flagged(name):
+    """The normalised P2 margin of every bundled scenario stays >= 0.6 (threshold 1e-3).
+
+    Measured minima: chained form, hopping robot and space robot 1.0 (the margin only grows
+    from its start; the space robot's |det R1 / H| goes 0.0197 -> 0.08), literal hopping 0.646.
+    """
+    res = simulate_reduced(load_config(name))
+    assert res.status == "ok", res.message
+    g = res.info["guards"]
+    assert g["min_normalised_margin"] >= 0.6
+    assert g["singular_threshold"] == 1e-3
+
+
+def test_the_papers_space_start_is_on_the_targets_side():
+    _, m = space_margin_along_psi1(0.25 * PI)
+    assert np.sign(m(-0.65 * PI)) == np.sign(m(-0.45 * PI + 1e-6)) == -1
+
+
+def test_start_beyond_a_D0_curve_stops_at_the_threshold_and_saves_the_trajectory():
+    psi1_0 = 0.3 * PI
+    assert psi1_0 > space_singular_psi1() + 0.5  # the other side of the curve from the target
+    cfg = load_config("space_robot", [f"initial.psi1={psi1_0}", "initial.psi2=0.5*pi"])
+    res = simulate_reduced(cfg)
+    assert res.status == "failed" and res.reason == "singular_P2"
+    ev = res.events[-1]
+    assert ev["reason"] == "singular_P2"
+    assert ev["start_side"] == "det(R1)/H > 0" and ev["target_side"] == "det(R1)/H < 0"
+    for text in ("t = ", "psi1 = ", "psi2 = ", "theta = ", "a D = 0 curve (Fig. 5) lies"):
+        assert text in res.message
+    # stopped on the near side, at the threshold, before convergence
+    assert math.isclose(ev["normalised_margin"], 1e-3, rel_tol=1e-6)
+    assert abs(ev["H"]) > 1.0
+    D0 = float(build(cfg)[0].system.D(res.q[0]))
+    D_end = ev["D"]
+    assert np.sign(D_end) == np.sign(D0) and abs(D_end) < 0.01 * abs(D0)
+    # the partial trajectory ends at the trip and is finite
+    assert res.t[-1] == pytest.approx(ev["t"], abs=1e-12) and len(res.t) > 2
+    assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.u))
+    assert res.stage[-1] == 1
+
+
+def test_the_trip_is_the_finite_time_blow_up_not_an_artefact_of_the_threshold():
+    """u2 ~ 1/D: D reaches 0 in finite time; thresholds 1e-3 and 1e-6 trip within 1e-6 s."""
+    psi1_0 = space_singular_psi1() + 0.3
+    over = [f"initial.psi1={psi1_0}", "initial.psi2=0.5*pi"]
+    t3 = simulate_reduced(load_config("space_robot", over)).t[-1]
+    t6 = simulate_reduced(
+        load_config("space_robot", [*over, "simulation.singular_threshold=1e-6"])
+    ).t[-1]
+    assert t3 < t6 < t3 + 1e-6
+
+
+def test_without_the_guard_the_integrator_dies_at_the_singularity():
+    psi1_0 = space_singular_psi1() + 0.3
+    cfg = load_config(
+        "space_robot",
+        [f"initial.psi1={psi1_0}", "initial.psi2=0.5*pi", "simulation.singular_threshold=1e-15"],
+    )
+    res = simulate_reduced(cfg)
+    assert res.status == "failed" and res.reason in (
+        "integration_failed",
+        "non_finite",
+        "singular_P2",
+    )
+    assert np.max(np.abs(res.u[:, 1])) > 1e7  # rad/s: what the guard spares the user
+
+
+def test_a_start_on_the_singular_curve_fails_at_t0():
+    psi1_star = space_singular_psi1()
+    cfg = load_config("space_robot", [f"initial.psi1={psi1_star}", "initial.psi2=0.5*pi"])
+    res = simulate_reduced(cfg)
+    assert res.status == "failed" and res.reason == "singular_P2"
+    assert "stage 1 starts on a P2 singular curve at t = 0 s" in res.message
+    assert len(res.t) == 1 and res.t[0] == 0.0
+
+
+def test_drift_of_the_zero_dynamics_onto_a_curve_is_reported_as_such():
+    cfg = load_config("space_robot", ["initial.psi1=-0.1*pi", "initial.psi2=0.9*pi"])
+    res = simulate_reduced(cfg)
+    assert res.reason == "singular_P2"
+    assert res.events[-1]["start_side"] == res.events[-1]["target_side"]
+    assert "carried it onto a D = 0 curve" in res.message
+
+
+def test_hopping_robot_that_violates_h1_gt_h2_hits_P2():
+    """r = 5 gives h2 > h1 (eq. 47 violated): D = 0 at cos psi = -h1/h2 (psi* = 2.364 at l = 0)."""
+    cfg = load_config("hopping_robot", ["params.r=5", "initial.psi=3.0"])
+    h1, h2 = build(cfg)[0].system.h1_h2(0.0)
+    assert h2 > h1
+    assert math.acos(-h1 / h2) == pytest.approx(2.3643, abs=1e-4)
+    res = simulate_reduced(cfg)
+    assert res.reason == "singular_P2"
+    assert res.events[-1]["start_side"] != res.events[-1]["target_side"]
+
+
+@pytest.mark.parametrize("psi0", [-3.0, -2.0, -1.0, 1.0, 2.0, 3.0])
+def test_hopping_robot_with_h1_gt_h2_never_hits_P2(psi0):
+    """The paper's remedy for P2 (eq. 47): the Fig. 3 robot (h1 > h2) from any waist angle."""
+    cfg = load_config("hopping_robot", [f"initial.psi={psi0}"])
+    h1, h2 = build(cfg)[0].system.h1_h2(0.0)
+    assert h1 > h2
+    res = simulate_reduced(cfg)
+    assert res.status == "ok", res.message
+
+
+# ---- non-finite values -------------------------------------------------------------------------
+def test_a_nan_in_the_loop_fails_with_the_trajectory_up_to_it(monkeypatch):
+    orig = reduced_sim.closed_loop_rhs
+
+    def poisoned(ctl, seg):
+        f = orig(ctl, seg)
+        return lambda t, q: f(t, q) * (np.nan if t > 0.3 else 1.0)
+
+    monkeypatch.setattr(reduced_sim, "closed_loop_rhs", poisoned)
+    res = simulate_reduced(load_config("space_robot"))
+    assert res.status == "failed" and res.reason == "non_finite"
+    assert 0.25 < res.t[-1] <= 0.3 + 1e-9
+    assert np.all(np.isfinite(res.q))
+    assert "t = " in res.message
+
+
+def test_guard_check_reports_nan_state_and_input():
+    cfg = load_config("space_robot")
+    ctl, _ = build(cfg)
+    g = RunGuard.from_config(cfg, ctl)
+    assert g.begin_segment(0.0, cfg.q0(), 1) is None
+    trip = g.check(0.1, [np.nan, 1.0, 0.0], [0.0, 0.0], 1)
+    assert trip.reason == "non_finite" and "state" in trip.message
+    trip = g.check(0.1, cfg.q0(), [np.inf, 0.0], 2)
+    assert trip.reason == "non_finite" and "input" in trip.message
+
+
+def test_guard_is_silent_after_convergence_and_in_stage_2():
+    cfg = load_config("space_robot")
+    ctl, _ = build(cfg)
+    g = RunGuard.from_config(cfg, ctl)
+    g.begin_segment(0.0, cfg.q0(), 1)
+    near = ctl.system.qr + np.array([1e-9, 0, 0])
+    assert g.converged(near)
+    assert g.check(1.0, near, [0, 0], 1) is None
+    psi1_star = space_singular_psi1()
+    on_curve = [psi1_star, 0.5 * PI, 0.0]
+    assert g.check(1.0, on_curve, [0, 0], 2) is None  # R2 = I: stage 2 cannot be singular
+    assert g.check(1.0, on_curve, [0, 0], 1).reason == "singular_P2"
+
+
+# ---- saturation -------------------------------------------------------------------------------
+def test_saturation_is_counted_against_u_max():
+    cfg = load_config("space_robot", ["mujoco.u_max=20"])
+    ctl, _ = build(cfg)
+    g = RunGuard.from_config(cfg, ctl)
+    g.count_saturation([0.0, 0.1, 0.2, 0.3], [[1, 25], [-21, 0], [0, 0], [30, -40]])
+    s = g.summary()["saturation"]
+    assert s["saturated_instants"] == 3 and s["instants"] == 4
+    assert s["per_input"] == {"psi1_dot": 2, "psi2_dot": 2}
+    assert s["first_time"] == 0.0 and s["last_time"] == 0.3
+    assert s["peak_command"] == {"psi1_dot": 30.0, "psi2_dot": 40.0}
+
+
+def test_the_space_robot_start_would_saturate_a_20_rad_s_servo():
+    """The paper's start commands psi2_dot = 65.7 rad/s: beyond u_max = 20 for t < 0.03 s."""
+    res = simulate_reduced(load_config("space_robot", ["mujoco.u_max=20"]))
+    s = res.info["guards"]["saturation"]
+    assert s["saturated_instants"] > 0 and s["per_input"]["psi1_dot"] == 0
+    assert s["first_time"] == 0.0 and s["last_time"] < 0.05
+    assert s["peak_command"]["psi2_dot"] == pytest.approx(65.69, abs=0.01)
+
+
+# ---- MuJoCo warnings -------------------------------------------------------------------------
+def test_a_mujoco_warning_becomes_a_trip():
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><joint type='hinge'/><geom size='0.1' mass='1'/></body>"
+        "</worldbody></mujoco>"
+    )
+    data = mujoco.MjData(model)
+    watch = MujocoWarningWatch(data, ("theta",))
+    mujoco.mj_step(model, data)
+    assert watch.check(0.0, data, [0.0]) is None
+    data.qvel[0] = 1e12  # beyond mjMAXVAL: MuJoCo warns and resets
+    mujoco.mj_step(model, data)
+    trip = watch.check(0.002, data, [0.0], stage=1)
+    assert trip is not None and trip.reason == "mujoco_warning"
+    assert "mjWARN_BADQVEL" in trip.message and "t = 0.002 s" in trip.message
+    assert watch.check(0.004, data, [0.0]) is None  # reported once
+
+
+# ---- departure (H(q0) = 0) -------------------------------------------------------------------
+def test_departure_moves_H_off_the_constraint_with_N_held():
+    cfg = load_config("chained_form", ["initial.q2=2.0", "schedule.depart=true"])
+    res = simulate_reduced(cfg)
+    assert res.status == "ok"
+    lam1 = cfg.gains["lambda1"]
+    dep = res.stage == 0
+    assert dep.any() and res.stage[0] == 0
+    # H_dot = -lambda1 (H - H_ref) from H = 0 reaches 0.9 H_ref after ln(10)/lambda1
+    # (to the ODE's accuracy: rtol 1e-10 on H ~ 0.2 gives event times good to ~1e-8 s)
+    assert res.switch_times[0] == pytest.approx(math.log(10) / lam1, abs=1e-8)
+    assert abs(res.H[dep][-1]) == pytest.approx(0.9 * 0.2, rel=1e-9)
+    assert np.ptp(res.N[dep]) < 1e-12  # q1 held
+    assert res.switch_times[1] - res.switch_times[0] == pytest.approx(cfg.schedule["Ts"])
+    assert abs(res.final_error()["q3"]) < 1e-2
+
+
+def test_departure_keeps_the_hopping_leg_length_non_negative():
+    cfg = load_config("hopping_robot", ["initial.l=0", "schedule.depart=true", "simulation.T=10"])
+    res = simulate_reduced(cfg)
+    assert res.status == "ok" and res.info["departure_H_ref"] == 0.2
+    assert res.coord("l").min() >= -1e-9
+
+
+# ---- the same guard in the MuJoCo simulator -------------------------------------------------
+def test_mujoco_run_beyond_a_D0_curve_fails_singular_P2_with_its_trajectory():
+    from vcc_mj.multibody.sim import simulate_mujoco
+
+    cfg = load_config(
+        "space_robot", ["initial.psi1=0.3*pi", "initial.psi2=0.5*pi", "simulation.T=1"]
+    )
+    res = simulate_mujoco(cfg)
+    assert res.status == "failed" and res.reason == "singular_P2", res.message
+    assert res.events[-1]["start_side"] != res.events[-1]["target_side"]
+    # the reduced model trips at 0.01745 s; MuJoCo checks at 1 kHz with clamped servos
+    assert 0.01 < res.t[-1] < 0.05 and len(res.t) > 2
+    assert np.all(np.isfinite(res.q))
+
+
+def test_paper_mujoco_runs_move_well_within_the_jump_limit():
+    """The instability check allows 2 u_max; the paper's MuJoCo runs peak at 0.66 u_max."""
+    from vcc_mj.multibody.sim import simulate_mujoco
+
+    res = simulate_mujoco(load_config("space_robot", ["simulation.T=0.6"]))
+    assert res.status == "ok", res.message
+    u_max = res.info["guards"]["saturation"]["u_max"]
+    peak = max(np.max(np.abs(res.extra[f"qdot_{c}"])) for c in ("psi1", "psi2"))
+    assert peak < 0.7 * u_max
+
+
+def test_an_unstable_mujoco_run_is_not_mistaken_for_P2():
+    """Euler with a 1 ms step and kv = 1e6 diverges; the joints jump far beyond the servo range."""
+    from vcc_mj.multibody.sim import simulate_mujoco
+
+    cfg = load_config(
+        "space_robot",
+        ["simulation.T=0.6", "mujoco.kv=1e6", "mujoco.timestep=0.001", "mujoco.integrator=Euler"],
+    )
+    res = simulate_mujoco(cfg)
+    assert res.status == "failed" and res.reason == "unstable", res.message
+    assert "mujoco.timestep" in res.message and res.t[-1] < 0.01
