@@ -346,18 +346,24 @@ def reproduce(
 
     notes = []
     if video and "mujoco" in models:
-        from .video import render_result_video, save_poster_frame
+        from .video import render_result_video, save_frame_strip, write_gif
 
-        for name in ("hopping_robot", "space_robot"):
+        for name in _progress(["hopping_robot", "space_robot"], "videos"):
             ro = outputs.get((name, "mujoco"))
             if ro is None:
                 continue
             cfg = load_config(name)
-            notes.append(render_result_video(cfg, ro))
-            try:
-                files[f"poster_{name}"] = save_poster_frame(cfg, ro.result, figs / f"{name}.png")
-            except Exception as exc:  # a missing GL backend must not lose the report
-                notes.append(f"{name}: poster frame skipped ({exc})")
+            notes.append(f"{name}: {render_result_video(cfg, ro)}")
+            try:  # stills for the README; a missing GL backend must not lose the report
+                files[f"strip_{name}"] = save_frame_strip(
+                    cfg, ro.result, figs / f"{name}_strip.png"
+                )
+                # the hopping robot's motion is over in ~2 s: play its GIF twice as fast
+                files[f"gif_{name}"] = write_gif(
+                    cfg, ro.result, figs / f"{name}.gif", speed=2.0 if "hopping" in name else 1.0
+                )[0]
+            except Exception as exc:
+                notes.append(f"{name}: README stills skipped ({exc})")
 
     claims = claims_chained(results["chained_form"]["reduced"], load_config("chained_form"))
     claims += claims_hopping(
@@ -377,7 +383,15 @@ def reproduce(
         if report is None:  # the README's images live beside the default report
             img = README_IMAGES
             img.mkdir(parents=True, exist_ok=True)
-            for key in ("fig3", "fig6", "fig7", "poster_hopping_robot", "poster_space_robot"):
+            for key in (
+                "fig3",
+                "fig6",
+                "fig7",
+                "strip_hopping_robot",
+                "strip_space_robot",
+                "gif_hopping_robot",
+                "gif_space_robot",
+            ):
                 if key in files and Path(files[key]).exists():
                     shutil.copyfile(files[key], img / Path(files[key]).name)
 

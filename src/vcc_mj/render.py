@@ -1,0 +1,344 @@
+"""Offscreen MuJoCo rendering of a robot posture, with a translucent ghost of the target posture.
+
+The camera looks straight at the plane of motion -- found from how the root body turns with
+theta, so it does not depend on how the MJCF names or orients its joints -- from the side where
+a positive theta turns counter-clockwise, follows the centre of mass, and keeps one distance per
+clip, chosen so that every posture of the clip fits in the frame.
+
+Any failure to create an OpenGL context (no EGL, no display for GLFW, rendering switched off) is
+reported as :class:`RenderUnavailable` with the reason, so that callers can skip a video without
+losing the simulation.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from .config import Config
+from .gl_backend import gl_note, requested_backend
+
+#: Ghost colour: a light cyan, translucent enough to read as "where the robot should end up".
+GHOST_RGBA = (0.30, 0.80, 1.0, 0.35)
+#: Free space around the robot's bounding box of the clip, as a factor on its size.
+FRAME_MARGIN = 1.08
+#: Brightest sum of headlight (ambient + diffuse) and scene-light diffuse intensities; above
+#: this, lit faces saturate to white and the materials' colours are lost.
+MAX_EXPOSURE = 1.0
+
+
+class RenderUnavailable(RuntimeError):
+    """No OpenGL backend could render; the message says why and what to do."""
+
+
+def backend_in_use() -> str:
+    """The MUJOCO_GL value MuJoCo read at import (or will read, if not imported yet)."""
+    ctx = sys.modules.get("mujoco.rendering.classic.gl_context")
+    used = getattr(ctx, "_MUJOCO_GL", None) if ctx is not None else None
+    return used if used is not None else os.environ.get("MUJOCO_GL", "")
+
+
+def _why_no_gl(exc: BaseException) -> str:
+    backend = backend_in_use()
+    text = " ".join(str(exc).split()).rstrip(".")
+    if len(text) > 200:
+        text = text[:197] + "..."
+    if backend in ("", "glfw", "glx", "enable", "enabled", "on", "true", "1"):
+        if requested_backend() is None:
+            hint = "mujoco was imported before vcc_mj; set MUJOCO_GL=egl for headless rendering"
+        else:
+            hint = "GLFW needs a display; set MUJOCO_GL=egl for headless rendering"
+    elif backend == "egl":
+        hint = "install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) for software rendering"
+    elif backend == "osmesa":
+        hint = "install libosmesa6, or set MUJOCO_GL=egl"
+    else:
+        hint = "unset MUJOCO_GL to use EGL"
+    return f"no OpenGL context (MUJOCO_GL={backend or 'unset'}): {text}; {hint}"
+
+
+def _import_mujoco() -> Any:
+    note = gl_note()
+    if note:
+        raise RenderUnavailable(note)
+    import mujoco
+
+    return mujoco
+
+
+def _rotation_vector(R0: np.ndarray, R1: np.ndarray) -> np.ndarray:
+    """Axis * angle of the small rotation R1 R0^T (world frame)."""
+    dR = R1 @ R0.T
+    return 0.5 * np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+
+
+class RobotScene:
+    """One robot (and the ghost of its target posture) in an offscreen renderer.
+
+    Parameters
+    ----------
+    cfg
+        scenario; the MuJoCo model is built from it by :func:`vcc_mj.multibody.model.build_model`.
+    width, height
+        image size [px].
+    shadows
+        MuJoCo's shadow maps; off by default: with software EGL they cost ~4x the render time,
+        and a view straight onto the plane of motion gains nothing from them.
+
+    Raises
+    ------
+    RenderUnavailable
+        if no OpenGL context can be created.
+    """
+
+    def __init__(self, cfg: Config, width: int, height: int, *, shadows: bool = False) -> None:
+        mujoco = _import_mujoco()
+        from .multibody.model import RobotHandles, build_model
+
+        self._mj = mujoco
+        self.cfg = cfg
+        self.model = model = build_model(cfg)  # a private copy: visual tweaks stay here
+        vis = model.vis
+        vis.global_.offwidth = max(int(vis.global_.offwidth), width)
+        vis.global_.offheight = max(int(vis.global_.offheight), height)
+        exposure = float(vis.headlight.ambient[0] + vis.headlight.diffuse[0])
+        exposure += float(model.light_diffuse[:, 0].sum()) if model.nlight else 0.0
+        if exposure > MAX_EXPOSURE:
+            k = MAX_EXPOSURE / exposure
+            vis.headlight.ambient[:] *= k
+            vis.headlight.diffuse[:] *= k
+            model.light_diffuse[:] *= k
+        self.handles = RobotHandles.from_model(model, cfg.system)
+        self.data = mujoco.MjData(model)
+        self.ghost_data = mujoco.MjData(model)
+        try:
+            with warnings.catch_warnings():  # GLFW warns, then fails; the failure says it all
+                warnings.filterwarnings("ignore", module="glfw")
+                self.renderer = mujoco.Renderer(model, height, width)
+        except Exception as exc:  # EGL, GLFW and OSMesa each fail with their own type
+            raise RenderUnavailable(_why_no_gl(exc)) from exc
+        self.width, self.height = width, height
+        self.option = mujoco.MjvOption()
+        self.perturb = mujoco.MjvPerturb()
+        self.shadows = shadows
+        self.root = int(model.body_rootid[self.handles.base_body])  # its subtree: the robot
+        self._slides = [
+            j
+            for j in range(model.njnt)
+            if model.jnt_bodyid[j] == self.root and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
+        ]
+        self._robot_geoms = np.array(
+            [g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] == self.root]
+        )
+        # limbs: robot geoms not on the root body. In a view onto the plane of motion they are
+        # drawn over the body (lifted towards the camera), so that an arm or leg swinging across
+        # the body -- in the same plane, physically -- stays visible.
+        self._limb_geoms = {int(g) for g in self._robot_geoms if model.geom_bodyid[g] != self.root}
+        self.limb_lift = 0.0
+        self.normal = self._plane_normal()
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        forward = -self.normal
+        if abs(forward[2]) > 0.999:
+            # looking straight down (up): MuJoCo takes "up" on screen from the azimuth; +y up
+            self.camera.elevation = float(np.sign(forward[2]) * 90.0)
+            self.camera.azimuth = 90.0 if forward[2] < 0 else -90.0
+        else:
+            self.camera.elevation = float(np.degrees(np.arcsin(forward[2])))
+            self.camera.azimuth = float(np.degrees(np.arctan2(forward[1], forward[0])))
+        self.camera.distance = 5.0
+        self.ghost_offset = 0.0
+        self._offset = np.zeros(3)
+        self._backdrop_depth = -np.inf
+
+    # ---------------------------------------------------------------------------------------
+    def _plane_normal(self) -> np.ndarray:
+        """Unit normal of the plane of motion, oriented so that theta turns positively about it."""
+        q = np.asarray(self.cfg.q0(), float)
+        R = []
+        for dtheta in (0.0, 1e-3):
+            self.pose(self.data, q + np.array([0.0, 0.0, dtheta]))
+            R.append(self.data.xmat[self.root].reshape(3, 3).copy())
+        w = _rotation_vector(R[0], R[1])
+        n = float(np.linalg.norm(w))
+        if n < 1e-6:
+            raise RuntimeError("theta does not turn the robot's root body; cannot find its plane")
+        return w / n
+
+    def pose(self, data: Any, q: Iterable[float], com: Iterable[float] | None = None) -> None:
+        """Set the joints to the reduced coordinates q; with ``com``, put the CG there.
+
+        The base's slide joints carry the translation, so the centre of mass ends where the
+        simulation logged it (it stays put: zero linear momentum) while the joints move.
+        """
+        mj, m = self._mj, self.model
+        data.qpos[self.handles.qpos_index] = np.asarray(q, float)
+        mj.mj_kinematics(m, data)
+        mj.mj_comPos(m, data)
+        if com is not None and self._slides:
+            delta = np.asarray(com, float) - data.subtree_com[self.root]
+            for j in self._slides:
+                data.qpos[m.jnt_qposadr[j]] += float(delta @ data.xaxis[j])
+            mj.mj_kinematics(m, data)
+            mj.mj_comPos(m, data)
+
+    def com(self, data: Any) -> np.ndarray:
+        """Centre of mass of the robot [m] (the root body's subtree)."""
+        return data.subtree_com[self.root].copy()
+
+    def half_extent(self, data: Any, g: int, axis: np.ndarray) -> float:
+        """Half the extent of geom g along the world unit vector ``axis`` [m]."""
+        mjg = self._mj.mjtGeom
+        R = data.geom_xmat[g].reshape(3, 3)
+        size = self.model.geom_size[g]
+        a = R.T @ axis  # axis in the geom's frame
+        kind = self.model.geom_type[g]
+        if kind == mjg.mjGEOM_SPHERE:
+            return float(size[0])
+        if kind == mjg.mjGEOM_CAPSULE:
+            return float(abs(a[2]) * size[1] + size[0])
+        if kind == mjg.mjGEOM_CYLINDER:
+            return float(abs(a[2]) * size[1] + size[0] * np.sqrt(max(0.0, 1 - a[2] ** 2)))
+        if kind == mjg.mjGEOM_BOX:
+            return float(np.abs(a) @ size)
+        if kind == mjg.mjGEOM_ELLIPSOID:
+            return float(np.sqrt(np.sum((a * size) ** 2)))
+        return float(self.model.geom_rbound[g])
+
+    def bounds(self, data: Any, axes: Iterable[np.ndarray]) -> np.ndarray:
+        """(min, max) of the robot's geoms along each axis, relative to the CG: shape (k, 2)."""
+        c = self.com(data)
+        out = []
+        for axis in axes:
+            lo, hi = np.inf, -np.inf
+            for g in self._robot_geoms:
+                x = float((data.geom_xpos[g] - c) @ axis)
+                e = self.half_extent(data, g, axis)
+                lo, hi = min(lo, x - e), max(hi, x + e)
+            out.append((lo, hi))
+        return np.array(out)
+
+    def fit(
+        self,
+        qs: Iterable[Iterable[float]],
+        region: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0),
+        margin: float = FRAME_MARGIN,
+    ) -> None:
+        """Fix the camera so that every posture in ``qs`` fits in ``region`` of the image.
+
+        ``region`` = (left, top, right, bottom) as fractions of the image width and height; the
+        rest is left to the overlay. The camera keeps following the centre of mass, with a
+        fixed offset that centres the postures in the region.
+        """
+        self.pose(self.data, np.asarray(self.cfg.q0(), float))
+        self.camera.lookat[:] = self.com(self.data)
+        self.renderer.update_scene(self.data, self.camera, self.option)
+        gl = self.renderer.scene.camera[0]
+        up = np.array(gl.up, float)
+        right = np.cross(np.array(gl.forward, float), up)
+        b = np.array([[np.inf, -np.inf]] * 3)
+        for q in qs:
+            self.pose(self.data, q)
+            bq = self.bounds(self.data, (right, up, self.normal))
+            b[:, 0] = np.minimum(b[:, 0], bq[:, 0])
+            b[:, 1] = np.maximum(b[:, 1], bq[:, 1])
+        left, top, rgt, bottom = region
+        ndc_x = (2 * left - 1, 2 * rgt - 1)
+        ndc_y = (1 - 2 * bottom, 1 - 2 * top)
+        tan_v = np.tan(np.radians(float(self.model.vis.global_.fovy)) / 2)
+        tan_h = tan_v * self.width / self.height
+        (x0, x1), (y0, y1), (z0, z1) = b
+        cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        # perspective: the near faces (z1 towards the camera) look largest
+        D = margin * max(
+            (x1 - x0) / (tan_h * (ndc_x[1] - ndc_x[0])), (y1 - y0) / (tan_v * (ndc_y[1] - ndc_y[0]))
+        )
+        self.limb_lift = z1 - z0
+        D += z1 + self.limb_lift
+        self._offset = (cx - D * tan_h * 0.5 * sum(ndc_x)) * right + (
+            cy - D * tan_v * 0.5 * sum(ndc_y)
+        ) * up
+        self.camera.distance = float(D)
+        # the ghost sits just behind the robot: the robot stays crisp in front of it, and
+        # coincident faces of the two cannot fight for depth
+        self.ghost_offset = 1.05 * (z1 - z0)
+        # a backdrop plane of the scene must stay behind the ghost whatever the robot's size
+        self._backdrop_depth = z0 - self.ghost_offset - 0.5 * (z1 - z0)
+
+    # ---------------------------------------------------------------------------------------
+    def render(
+        self,
+        q: Iterable[float],
+        q_ghost: Iterable[float] | None = None,
+        *,
+        com: Iterable[float] | None = None,
+    ) -> np.ndarray:
+        """RGB image (height, width, 3) uint8 of posture q; the ghost of q_ghost at the same CG."""
+        mj = self._mj
+        self.pose(self.data, q, com)
+        c = self.com(self.data)
+        self.camera.lookat[:] = c + self._offset
+        self.renderer.update_scene(self.data, self.camera, self.option)
+        scene = self.renderer.scene
+        scene.flags[mj.mjtRndFlag.mjRND_SHADOW] = int(self.shadows)
+        self._push_back_backdrop(scene, c)
+        self._lift_limbs(scene)
+        if q_ghost is not None:
+            self.pose(self.ghost_data, q_ghost)
+            shift = c - self.com(self.ghost_data) - self.ghost_offset * self.normal
+            n0 = scene.ngeom
+            mj.mjv_addGeoms(
+                self.model,
+                self.ghost_data,
+                self.option,
+                self.perturb,
+                int(mj.mjtCatBit.mjCAT_DYNAMIC),
+                scene,
+            )
+            for i in range(n0, scene.ngeom):
+                g = scene.geoms[i]
+                g.pos[:] = g.pos + shift
+                g.rgba[:] = GHOST_RGBA
+                g.matid = -1
+                g.transparent = 1
+                g.castshadow = 0
+                g.reflectance = 0.0
+        return self.renderer.render().copy()
+
+    def _lift_limbs(self, scene: Any) -> None:
+        geom = self._mj.mjtObj.mjOBJ_GEOM
+        lift = self.limb_lift * self.normal
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.objtype == geom and g.objid in self._limb_geoms:
+                g.pos[:] = np.asarray(g.pos) + lift
+
+    def _push_back_backdrop(self, scene: Any, com: np.ndarray) -> None:
+        """Move static planes facing the camera behind the robot and its ghost if needed."""
+        mj = self._mj
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.type != mj.mjtGeom.mjGEOM_PLANE or g.category != mj.mjtCatBit.mjCAT_STATIC:
+                continue
+            if abs(float(np.asarray(g.mat).reshape(3, 3)[:, 2] @ self.normal)) < 0.99:
+                continue
+            depth = float((np.asarray(g.pos) - com) @ self.normal)
+            if depth > self._backdrop_depth:
+                g.pos[:] = np.asarray(g.pos) + (self._backdrop_depth - depth) * self.normal
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def __enter__(self) -> RobotScene:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+__all__ = ["GHOST_RGBA", "RenderUnavailable", "RobotScene", "backend_in_use"]
