@@ -166,7 +166,7 @@ def test_interrupt_returns_the_partial_result(monkeypatch) -> None:
 
     monkeypatch.setattr(mujoco, "mj_step", step)
     res = simulate_mujoco(cfg)
-    assert res.status == "failed" and res.reason == "interrupted"
+    assert res.status == "interrupted" and res.reason == "interrupted"
     assert 0.04 < res.t[-1] < 0.06
 
 

@@ -277,7 +277,8 @@ def test_without_imageio_the_video_is_skipped(space_run, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "imageio.v2", None)
     rep = video.make_video(cfg, res, tmp_path / "clip.mp4")
     assert rep.path is None
-    assert rep.note.startswith("video skipped:") and "pip install 'vcc-mj[video]'" in rep.note
+    assert rep.note.startswith("video skipped:")
+    assert "pip install imageio imageio-ffmpeg" in rep.note
     assert not (tmp_path / "clip.mp4").exists()
 
 

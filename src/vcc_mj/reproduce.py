@@ -10,6 +10,7 @@ import shutil
 import sys
 import time
 from collections.abc import Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,35 @@ def _progress(iterable: Sequence[Any], desc: str) -> Any:
     except ImportError:  # progress bars are a convenience, never a requirement
         return iterable
     return tqdm(iterable, desc=desc, unit="run", file=sys.stderr, disable=None)
+
+
+@contextmanager
+def _time_bar(desc: str, T: float, *, enabled: bool):
+    """A progress bar over simulated time; yields the callback ``tick(t)`` (or None)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        enabled = False
+    if not enabled:
+        yield None
+        return
+    bar = tqdm(
+        total=T,
+        desc=desc,
+        unit="sim s",
+        file=sys.stderr,
+        leave=False,
+        disable=None,
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}<{remaining}]",
+    )
+
+    def tick(t: float) -> None:
+        bar.update(t - bar.n)
+
+    try:
+        yield tick
+    finally:
+        bar.close()
 
 
 def _stage1_end(res: SimulationResult) -> int:
@@ -314,7 +344,8 @@ def reproduce(
     jobs = [(n, m) for n, ms in SCENARIOS for m in ms if m in models]
     for name, model in _progress(jobs, "scenarios"):
         cfg = load_config(name)
-        ro = run(cfg, model, out / name / model, force=True)
+        with _time_bar(f"{name} [{model}]", cfg.simulation["T"], enabled=model == "mujoco") as tick:
+            ro = run(cfg, model, out / name / model, force=True, progress=tick)
         results.setdefault(name, {})[model] = ro.result
         metrics.setdefault(name, {})[model] = ro.metrics
         outputs[(name, model)] = ro

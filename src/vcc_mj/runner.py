@@ -17,7 +17,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,8 +42,14 @@ def check_model(cfg: Config, model: str) -> None:
         )
 
 
-def simulate(cfg: Config, model: str) -> SimulationResult:
-    """Closed-loop run of ``cfg`` on the reduced model or on the MuJoCo multibody model."""
+def simulate(
+    cfg: Config, model: str, *, progress: Callable[[float], None] | None = None
+) -> SimulationResult:
+    """Closed-loop run of ``cfg`` on the reduced model or on the MuJoCo multibody model.
+
+    ``progress`` is called with the simulated time [s] as the run advances (MuJoCo runs, whose
+    wall time is worth a progress bar; reduced runs finish in well under a second).
+    """
     check_model(cfg, model)
     if model == "reduced":
         from .reduced_sim import simulate_reduced
@@ -51,7 +57,7 @@ def simulate(cfg: Config, model: str) -> SimulationResult:
         return simulate_reduced(cfg)
     from .multibody.sim import simulate_mujoco
 
-    return simulate_mujoco(cfg)
+    return simulate_mujoco(cfg, progress=progress)
 
 
 def default_out_dir(cfg: Config, model: str, root: str | Path = "runs") -> Path:
@@ -182,6 +188,7 @@ def run(
     force: bool = False,
     figures: bool = True,
     command: Sequence[str] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> RunOutput:
     """Simulate and write every output; the returned metrics are those written to disk.
 
@@ -192,7 +199,7 @@ def run(
     check_model(cfg, model)
     out_dir, existing, created = prepare_out_dir(out, cfg, model, force=force)
     try:
-        result = simulate(cfg, model)
+        result = simulate(cfg, model, progress=progress)
     except ConfigError:
         if created and not any(out_dir.iterdir()):
             out_dir.rmdir()  # a config problem found late leaves no empty folder behind

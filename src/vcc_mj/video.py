@@ -378,8 +378,8 @@ def _imageio() -> Any:
         import imageio_ffmpeg  # noqa: F401  (the writer needs its bundled ffmpeg)
     except ImportError as exc:
         raise VideoSkipped(
-            f"{exc.name or 'imageio'} is not installed; install the video extra: "
-            "pip install 'vcc-mj[video]'"
+            f"{exc.name or 'imageio'} is not installed (a dependency of vcc-mj): "
+            "pip install imageio imageio-ffmpeg"
         ) from None
     return iio
 

@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
 
 from ..config import Config
 from ..errors import ConfigError
-from ..guards import RunGuard
+from ..guards import RunGuard, interrupted_fields
 from ..reduced_sim import build
 from ..result import SimulationResult
 from ..schedule import Segment
@@ -52,13 +53,17 @@ def _warning_text(data: mujoco.MjData) -> str | None:
     )
 
 
-def simulate_mujoco(cfg: Config) -> SimulationResult:
+def simulate_mujoco(
+    cfg: Config, *, progress: Callable[[float], None] | None = None
+) -> SimulationResult:
     """Run the config's scenario on the multibody model.
 
     Parameters
     ----------
     cfg
         validated scenario of the hopping or the space robot.
+    progress
+        called with the simulated time [s] about every 0.1 s of it (progress bars).
 
     Returns
     -------
@@ -79,6 +84,7 @@ def simulate_mujoco(cfg: Config) -> SimulationResult:
     T = sim["T"]
     n_ctrl = max(1, round(T / dt_ctrl))
     log_every = max(1, round(sim["output_dt"] / dt_ctrl))
+    progress_every = max(1, round(0.1 / dt_ctrl))
     u_max = mj["u_max"]
 
     model = build_model(cfg)
@@ -183,6 +189,8 @@ def simulate_mujoco(cfg: Config) -> SimulationResult:
                 record(t, q, u, seg.stage, L, share)
             if k == n_ctrl:
                 break
+            if progress is not None and k % progress_every == 0:
+                progress(t)
             mujoco.mj_step(model, data, nstep=n_sub)
             k += 1
             warn = _warning_text(data)
@@ -190,9 +198,9 @@ def simulate_mujoco(cfg: Config) -> SimulationResult:
                 status, reason = "failed", "mujoco_warning"
                 message = f"MuJoCo warned during the step to t = {k * dt_ctrl:.4g} s: {warn}"
                 break
-    except KeyboardInterrupt:
-        status, reason = "failed", "interrupted"
-        message = f"interrupted by the user at t = {k * dt_ctrl:.4g} s"
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (errors.Terminated)
+        status, reason, message = interrupted_fields(exc, k * dt_ctrl)
+        events.append({"kind": "interrupted", "t": k * dt_ctrl, "message": message})
 
     arr = np.array(rows, float).reshape(-1, 16)
     ts, qs, us, stages = arr[:, 0], arr[:, 1:4], arr[:, 4:6], arr[:, 6].astype(int)
