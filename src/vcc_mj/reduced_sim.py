@@ -190,7 +190,6 @@ def simulate_reduced(
     atol = sim["atol"] if atol is None else atol
     T, dt_out = sim["T"], sim["output_dt"]
     ctl, schedule = build(cfg)
-    system = ctl.system
     guard = RunGuard.from_config(cfg, ctl)
 
     pieces: list[_Piece] = []
@@ -256,8 +255,6 @@ def simulate_reduced(
     with np.errstate(all="ignore"):
         for k, sg in enumerate(seg_of):
             us[k], _ = ctl.input(qs[k], sg.stage, lambda2=sg.lambda2, H_ref=sg.H_ref)
-        margin = ctl.p2_margin(qs)
-        H, F, N = system.H(qs), system.F(qs), system.N(qs)
     # The reduced model has no actuator limit: count where the MuJoCo servos would saturate.
     guard.count_saturation(ts, us)
     info = {"rtol": rtol, "atol": atol, "ode_method": "DOP853", "guards": guard.summary()}
@@ -265,23 +262,14 @@ def simulate_reduced(
     if departure is not None:
         info["departure_H_ref"] = departure
         events_log.insert(0, {"kind": "departure", "t": 0.0, "H_ref": departure})
-    res = SimulationResult(
+    res = SimulationResult.from_states(
+        ctl,
         scenario=cfg.scenario,
         model="reduced",
-        system=system.name,
-        coordinates=system.coordinates,
-        inputs=system.inputs,
-        angles=system.angles,
-        q_target=system.qr.copy(),
         t=ts,
         q=qs,
         u=us,
         stage=stages,
-        H=H,
-        F=F,
-        N=N,
-        F0=float(system.F0),
-        p2_margin=margin,
         switch_times=switch_times,
         status=status,
         reason=reason,

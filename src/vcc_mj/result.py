@@ -64,6 +64,49 @@ class SimulationResult:
     wall_time_s: float = float("nan")
 
     # ---------------------------------------------------------------------------------------
+    @classmethod
+    def from_states(
+        cls,
+        controller: Any,
+        *,
+        scenario: str,
+        model: str,
+        t: np.ndarray,
+        q: np.ndarray,
+        u: np.ndarray,
+        stage: np.ndarray,
+        **fields: Any,
+    ) -> SimulationResult:
+        """A result from sampled states and inputs; H, F, N and the P2 margin are evaluated
+        here, from the controller's system, so every model derives them the same way.
+
+        ``controller`` is the run's :class:`vcc_mj.vcc.VCCController`; ``fields`` are the
+        remaining attributes (switch_times, extra, info, events, status, reason, message).
+        """
+        system = controller.system
+        with np.errstate(all="ignore"):
+            H, F, N = system.H(q), system.F(q), system.N(q)
+            margin = controller.p2_margin(q)
+        return cls(
+            scenario=scenario,
+            model=model,
+            system=system.name,
+            coordinates=system.coordinates,
+            inputs=system.inputs,
+            angles=system.angles,
+            q_target=system.qr.copy(),
+            t=t,
+            q=q,
+            u=u,
+            stage=stage,
+            H=H,
+            F=F,
+            N=N,
+            F0=float(system.F0),
+            p2_margin=margin,
+            **fields,
+        )
+
     def coord(self, name: str) -> np.ndarray:
         """Column of q by coordinate name."""
         return self.q[:, self.coordinates.index(name)]

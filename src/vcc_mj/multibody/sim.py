@@ -209,9 +209,6 @@ def simulate_mujoco(
         extra[f"qdot_{c}"] = arr[:, 11 + i]
     for j, name in enumerate(system.inputs):
         extra[f"ctrl_{name}"] = arr[:, 14 + j]
-    with np.errstate(all="ignore"):
-        H, F, N = system.H(qs), system.F(qs), system.N(qs)
-        margin = ctl.p2_margin(qs)
     info = {
         "max_abs_angular_momentum": L_max,
         "peak_base_angular_momentum": share_max,
@@ -229,23 +226,14 @@ def simulate_mujoco(
         "saturation_count_per_input": dict(zip(system.inputs, sat_per_input.tolist(), strict=True)),
         "guards": guard.summary(),
     }
-    res = SimulationResult(
+    res = SimulationResult.from_states(
+        ctl,
         scenario=cfg.scenario,
         model="mujoco",
-        system=system.name,
-        coordinates=system.coordinates,
-        inputs=system.inputs,
-        angles=system.angles,
-        q_target=system.qr.copy(),
         t=ts,
         q=qs,
         u=us,
         stage=stages,
-        H=H,
-        F=F,
-        N=N,
-        F0=float(system.F0),
-        p2_margin=margin,
         switch_times=switch_times,
         extra=extra,
         info=info,

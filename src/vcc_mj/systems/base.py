@@ -43,6 +43,8 @@ class ReducedSystem(ABC):
     angles: ClassVar[tuple[str, ...]] = ()
     #: the coordinate the control constraint H fixes
     constrained: ClassVar[str]
+    #: the coordinate that is the zero dynamics N of stage 1
+    zero_dynamics: ClassVar[str]
 
     def __init__(self, params: dict[str, Any], qr: ArrayLike) -> None:
         self.params = as_params(params)
@@ -71,13 +73,21 @@ class ReducedSystem(ABC):
         return np.einsum("...ij,...j->...i", self.B(q), np.asarray(u, float))
 
     # ---- the VCC design (eqs. 4-11) ------------------------------------------------------------
-    @abstractmethod
-    def H(self, q: ArrayLike) -> np.ndarray:
-        """Control constraint H(q), zero at the target (eq. 4)."""
+    # In all three systems of the paper H fixes one actuated coordinate at its target
+    # (eqs. 22, 36, 51) and N is the other actuated coordinate (eqs. 30, 48, 55); only F differs.
+    def _unit(self, q: ArrayLike, name: str) -> np.ndarray:
+        e = np.zeros(3)
+        e[self.coordinates.index(name)] = 1.0
+        return np.broadcast_to(e, np.shape(q)).copy()
 
-    @abstractmethod
+    def H(self, q: ArrayLike) -> np.ndarray:
+        """Control constraint H(q) = q_c - q_c,r of the constrained coordinate (eq. 4)."""
+        i = self.coordinates.index(self.constrained)
+        return np.asarray(q, float)[..., i] - self.qr[i]
+
     def dH(self, q: ArrayLike) -> np.ndarray:
         """Gradient dH/dq, shape (..., 3)."""
+        return self._unit(q, self.constrained)
 
     @abstractmethod
     def F(self, q: ArrayLike) -> np.ndarray:
@@ -87,13 +97,13 @@ class ReducedSystem(ABC):
     def dF(self, q: ArrayLike) -> np.ndarray:
         """Gradient dF/dq, equal to the constrained Pfaffian row A_hat (eq. 6), shape (..., 3)."""
 
-    @abstractmethod
     def N(self, q: ArrayLike) -> np.ndarray:
-        """Zero dynamics of stage 1 (the coordinate stage 2 steers)."""
+        """Zero dynamics of stage 1: the free actuated coordinate, which stage 2 steers."""
+        return np.asarray(q, float)[..., self.coordinates.index(self.zero_dynamics)]
 
-    @abstractmethod
     def dN(self, q: ArrayLike) -> np.ndarray:
         """Gradient dN/dq, shape (..., 3)."""
+        return self._unit(q, self.zero_dynamics)
 
     # ---- checks ------------------------------------------------------------------------------
     def momentum_scale(self) -> float | np.ndarray:

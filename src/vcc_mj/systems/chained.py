@@ -17,6 +17,7 @@ class ChainedForm(ReducedSystem):
 
     name = "chained_form"
     coordinates = ("q1", "q2", "q3")
+    zero_dynamics = "q1"
     constrained = "q2"
     inputs = ("u1", "u2")
 
@@ -24,21 +25,9 @@ class ChainedForm(ReducedSystem):
         q = np.asarray(q, float)
         return np.stack([-q[..., 1], np.zeros_like(q[..., 1]), np.ones_like(q[..., 1])], axis=-1)
 
-    def H(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 1] - self.qr[1]
-
-    def dH(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([0.0, 1.0, 0.0]), np.shape(q)).copy()
-
     def F(self, q: ArrayLike) -> np.ndarray:
         q = np.asarray(q, float)
         return q[..., 2] - self.qr[1] * q[..., 0]
 
     def dF(self, q: ArrayLike) -> np.ndarray:
         return np.broadcast_to(np.array([-self.qr[1], 0.0, 1.0]), np.shape(q)).copy()
-
-    def N(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 0]
-
-    def dN(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([1.0, 0.0, 0.0]), np.shape(q)).copy()

@@ -25,6 +25,7 @@ class HoppingRobot(ReducedSystem):
 
     name = "hopping_robot"
     coordinates = ("l", "psi", "theta")
+    zero_dynamics = "psi"
     constrained = "l"
     inputs = ("l_dot", "psi_dot")
     angles = ("psi", "theta")
@@ -113,12 +114,6 @@ class HoppingRobot(ReducedSystem):
         )
         return h1, h2
 
-    def H(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 0] - self.qr[0]
-
-    def dH(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([1.0, 0.0, 0.0]), np.shape(q)).copy()
-
     def F(self, q: ArrayLike) -> np.ndarray:
         q = np.asarray(q, float)
         return q[..., 2] + self.g(q[..., 1])
@@ -128,9 +123,3 @@ class HoppingRobot(ReducedSystem):
         psi = q[..., 1]
         slope = integrand(psi, self.alpha, self.beta, self.gamma, self.eta)
         return np.stack([np.zeros_like(psi), slope, np.ones_like(psi)], axis=-1)
-
-    def N(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 1]
-
-    def dN(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([0.0, 1.0, 0.0]), np.shape(q)).copy()

@@ -23,6 +23,7 @@ class SpaceRobot(ReducedSystem):
 
     name = "space_robot"
     coordinates = ("psi1", "psi2", "theta")
+    zero_dynamics = "psi2"
     constrained = "psi1"
     inputs = ("psi1_dot", "psi2_dot")
     angles = ("psi1", "psi2", "theta")
@@ -97,12 +98,6 @@ class SpaceRobot(ReducedSystem):
         psi2 = np.asarray(q, float)[..., 1]
         return self.a_hat(psi2) * c - self.c_hat(psi2) * a
 
-    def H(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 0] - self.qr[0]
-
-    def dH(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([1.0, 0.0, 0.0]), np.shape(q)).copy()
-
     def F(self, q: ArrayLike) -> np.ndarray:
         q = np.asarray(q, float)
         return q[..., 2] - self.G(q[..., 1])
@@ -112,9 +107,3 @@ class SpaceRobot(ReducedSystem):
         psi2 = q[..., 1]
         slope = integrand(psi2 - self.phi, self.W1, self.R, self.W4, 0.5 * self.R)
         return np.stack([np.zeros_like(psi2), -slope, np.ones_like(psi2)], axis=-1)
-
-    def N(self, q: ArrayLike) -> np.ndarray:
-        return np.asarray(q, float)[..., 1]
-
-    def dN(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([0.0, 1.0, 0.0]), np.shape(q)).copy()
