@@ -168,7 +168,8 @@ class CyclesSchedule(EventSchedule):
     theta_tol
         body-angle error [rad] that ends the cycling.
     max_cycles
-        most stage-1/stage-2 cycles.
+        most stage-1/stage-2 cycles; another cycle also needs at least as much time left in the
+        run as the last one took (a cycle cut off at T would end away from the target).
     departure
         |H_ref| of the departure motion [unit of H]; its sign is the side of the constraint with
         the larger P2 margin (:func:`vcc_mj.departure.departure_direction`).
@@ -210,6 +211,8 @@ class CyclesSchedule(EventSchedule):
     def _depart(self, t: float, q: np.ndarray) -> Segment:
         from .departure import departure_direction
 
+        self._cycle_start = float(t)
+
         sign = departure_direction(self.controller, np.asarray(q, float), self.departure)
         t_end = t + DEPART_MAX_TIME_CONSTANTS / self.controller.gains.lambda1
         return Segment(
@@ -221,6 +224,7 @@ class CyclesSchedule(EventSchedule):
         return self.stage1(t)
 
     def start(self, t0: float, q0: np.ndarray) -> Segment:
+        self._cycle_start = float(t0)
         if abs(float(self.controller.system.H(q0))) <= self.H_tol:
             return self._depart(t0, q0)
         return self._stage1(t0)
@@ -233,8 +237,13 @@ class CyclesSchedule(EventSchedule):
         if seg.event is None:  # the final stage 2 ran to T
             return None
         err = float(body_angle_error(self.controller.system, q))
-        again = abs(err) > self.theta_tol and self.cycles < self.max_cycles
-        self.log.append({"t": float(t), "theta_error": err, "another_cycle": again})
+        # a cycle cut off by the end of the run would leave the robot away from the target:
+        # start one only if the time left is at least as long as the last cycle took
+        fits = self.T - t >= t - self._cycle_start
+        again = abs(err) > self.theta_tol and self.cycles < self.max_cycles and fits
+        self.log.append(
+            {"t": float(t), "theta_error": err, "another_cycle": again, "time_left": fits}
+        )
         if again:
             return self._depart(t, q)
         return Segment(STAGE_2, self.T)  # hold the target to the end of the run

@@ -70,7 +70,7 @@ def scale_to_limit(u: np.ndarray, u_limit: float) -> np.ndarray:
     peak = np.max(np.abs(u), axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         factor = np.where(peak > u_limit, u_limit / peak, 1.0)
-    return u * factor
+        return u * factor
 
 
 def limit_second_row(u_H: np.ndarray, u_N: np.ndarray, u_limit: float) -> np.ndarray:

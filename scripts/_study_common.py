@@ -1,0 +1,92 @@
+"""Shared pieces of the study scripts (scripts/study_*.py): output folder, CSV, grids, notes.
+
+Not a module of the package: the studies are scripts that use the package's batch simulators
+(:mod:`vcc_mj.batch_reduced`, :mod:`vcc_mj.batch_mujoco`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vcc_mj.io import atomic_write
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = ROOT / "docs" / "studies"
+
+#: convergence tolerance of the maps: final |theta - theta_r| below this counts as converged
+THETA_TOL = 1e-3
+
+
+def parser(description: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder for the PNG and CSV")
+    p.add_argument("--quick", action="store_true", help="coarse grid (for a smoke test)")
+    return p
+
+
+def write_csv(path: Path, columns: Mapping[str, Sequence[Any] | np.ndarray]) -> Path:
+    """One row per run; floats with 10 significant digits."""
+    names = list(columns)
+    n = len(np.asarray(columns[names[0]]))
+    cols = [np.asarray(columns[k]) for k in names]
+
+    def fmt(v: Any) -> str:
+        if isinstance(v, float | np.floating):
+            return f"{float(v):.10g}"
+        return str(v.item() if isinstance(v, np.generic) else v)
+
+    def writer(f) -> None:
+        w = csv.writer(f)
+        w.writerow(names)
+        for i in range(n):
+            w.writerow([fmt(c[i]) for c in cols])
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write(path, writer)
+
+
+def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
+    """The numbers docs/studies.md quotes, with the machine they were measured on."""
+    doc = dict(summary)
+    doc["machine"] = {
+        "nproc": os.cpu_count(),
+        "platform": platform.platform(),
+        "load_average": list(os.getloadavg()),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+    def writer(f) -> None:
+        json.dump(doc, f, indent=2, default=_json_default)
+        f.write("\n")
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write(path, writer)
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o))
+
+
+def cell_centres(lo: float, hi: float, n: int) -> np.ndarray:
+    """n cell centres of [lo, hi): no grid point on an interval end."""
+    edges = np.linspace(lo, hi, n + 1)
+    return 0.5 * (edges[:-1] + edges[1:])
+
+
+def pct(mask: np.ndarray) -> float:
+    """Percentage of True in mask."""
+    return float(100.0 * np.mean(np.asarray(mask, bool)))

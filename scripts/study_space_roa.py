@@ -1,0 +1,232 @@
+"""Space robot: region of attraction over the initial arm angles (psi1, psi2), paper's targets.
+
+For every point of an n x n grid of initial (psi1, psi2) in [-pi, pi)^2 (cell centres; theta(0)
+and the target are the paper's), the final |theta - theta_r| and whether stage 1 ran into a
+singular curve of Fig. 5 (the P2 guard of vcc_mj.guards stopped it), for
+
+* the paper's schedule (configs/space_robot.yaml: Ts = 0.5 s, T = 4 s), reduced model and MuJoCo;
+* the converged schedule (configs/space_robot_converged.yaml), reduced model on the whole grid
+  and MuJoCo on the points the paper's schedule turns to within 1e-2 rad in MuJoCo, checked
+  against the issue's criteria (theta and joints within 1e-4, relative momentum drift <= 1e-5,
+  no joint faster than mujoco.u_max).
+
+Writes space_roa.png, space_roa.csv and space_roa.json (the numbers of docs/studies.md).
+
+Usage::
+
+    python scripts/study_space_roa.py [--n 60] [--models reduced,mujoco] [--out docs/studies]
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from _study_common import cell_centres, parser, pct, write_csv, write_summary
+
+from vcc_mj.batch_mujoco import simulate_batch_mujoco
+from vcc_mj.batch_reduced import SINGULAR, simulate_batch_reduced
+from vcc_mj.config import load_config
+from vcc_mj.systems import make_system
+from vcc_mj.vcc import Gains, VCCController
+
+PAPER_TOL = 1e-2  # the paper's schedule "turns" a point when it ends within this [rad]
+GOAL_TOL = 1e-4  # the converged schedule's target precision [rad]
+DRIFT_TOL = 1e-5
+
+
+def singular_curves(cfg, n: int = 721):
+    """det(R1)/H on a fine grid: its zero level is the D = 0 curves of Fig. 5."""
+    ctl = VCCController(make_system(cfg), Gains.from_dict(cfg.gains))
+    x = np.linspace(-np.pi, np.pi, n)
+    X1, X2 = np.meshgrid(x, x, indexing="ij")
+    q = np.stack([X1, X2, np.zeros_like(X1)], -1)
+    with np.errstate(all="ignore"):
+        m = ctl.p2_margin(q)
+    return x, m
+
+
+def criteria_met(res, u_max: float) -> np.ndarray:
+    e = res.error
+    ok = (res.status == 0) & (np.abs(e[:, 2]) <= GOAL_TOL) & np.all(np.abs(e[:, :2]) <= GOAL_TOL, 1)
+    if "relative_momentum_drift" in res.extra:
+        ok &= res.extra["relative_momentum_drift"] <= DRIFT_TOL
+        ok &= res.extra["peak_joint_speed"] <= u_max
+    return ok
+
+
+def main() -> None:
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=60, help="grid points per axis")
+    p.add_argument("--models", default="reduced,mujoco", help="comma-separated: reduced,mujoco")
+    p.add_argument("--replot", action="store_true", help="only redraw the PNG from the CSV")
+    args = p.parse_args()
+    if args.replot:
+        x, maps = maps_from_csv(args.out / "space_roa.csv")
+        plot(args.out / "space_roa.png", x, maps, load_config("space_robot"))
+        return
+    n = 12 if args.quick else args.n
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    paper = load_config("space_robot")
+    conv = load_config("space_robot_converged")
+    x = cell_centres(-np.pi, np.pi, n)
+    P1, P2 = np.meshgrid(x, x, indexing="ij")
+    q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, paper.q0()[2])], -1)
+    cols: dict[str, np.ndarray] = {"psi1_0": q0[:, 0], "psi2_0": q0[:, 1]}
+    summary: dict = {"grid": n, "points": n * n, "theta0": paper.q0()[2]}
+    maps: dict[str, np.ndarray] = {}
+
+    def record(tag: str, res, mask=None) -> None:
+        full = np.full(n * n, np.nan)
+        sel = np.arange(n * n) if mask is None else np.flatnonzero(mask)
+
+        def put(v):
+            out = full.copy()
+            out[sel] = v
+            return out
+
+        cols[f"{tag}_theta_error"] = put(res.theta_error)
+        cols[f"{tag}_status"] = put(res.status)
+        cols[f"{tag}_D_crossed"] = put((res.status == SINGULAR) | (res.min_margin < 0))
+        cols[f"{tag}_peak_u2"] = put(res.peak_u[:, 1])
+        for k, v in res.extra.items():
+            cols[f"{tag}_{k}"] = put(v)
+        maps[tag] = put(np.where(res.status == 0, res.theta_error, np.nan))
+        maps[tag + "_sing"] = put(res.status == SINGULAR)
+        summary[tag] = {
+            "runs": len(sel),
+            "wall_time_s": res.info["wall_time_s"],
+            "runs_per_wall_second": res.info["runs_per_wall_second"],
+            "simulated_seconds_per_wall_second": res.info["simulated_seconds_per_wall_second"],
+            "pct_singular": pct(res.status == SINGULAR),
+            "pct_ok": pct(res.status == 0),
+            "pct_within_1e-2": pct((res.status == 0) & (res.theta_error <= 1e-2)),
+            "pct_within_1e-3": pct((res.status == 0) & (res.theta_error <= 1e-3)),
+            "pct_within_1e-4": pct((res.status == 0) & (res.theta_error <= 1e-4)),
+        }
+        print(tag, summary[tag], flush=True)
+
+    t0 = time.perf_counter()
+    if "reduced" in models:
+        record("reduced_paper", simulate_batch_reduced(paper, q0=q0))
+        res = simulate_batch_reduced(conv, q0=q0)
+        record("reduced_converged", res)
+        summary["reduced_converged"]["pct_criteria"] = pct(criteria_met(res, np.inf))
+    if "mujoco" in models:
+        mj = simulate_batch_mujoco(paper, q0=q0)
+        record("mujoco_paper", mj)
+        turned = (mj.status == 0) & (mj.theta_error <= PAPER_TOL)
+        summary["mujoco_paper_turned"] = int(turned.sum())
+        if turned.any():
+            res = simulate_batch_mujoco(conv, q0=q0[turned])
+            record("mujoco_converged", res, turned)
+            met = criteria_met(res, conv.mujoco["u_max"])
+            summary["mujoco_converged"]["pct_criteria_of_turned"] = pct(met)
+            summary["mujoco_converged"]["criteria_met"] = int(met.sum())
+            summary["mujoco_converged"]["worst_theta_error_met"] = float(
+                np.max(res.theta_error[met]) if met.any() else np.nan
+            )
+            summary["mujoco_converged"]["max_drift"] = float(
+                np.nanmax(res.extra["relative_momentum_drift"])
+            )
+            summary["mujoco_converged"]["max_joint_speed"] = float(
+                np.max(res.extra["peak_joint_speed"])
+            )
+            summary["mujoco_converged"]["max_converged_time_s"] = float(np.max(res.t_final))
+            crit = np.full(n * n, np.nan)
+            crit[turned] = met
+            cols["mujoco_converged_criteria_met"] = crit
+    summary["total_wall_time_s"] = time.perf_counter() - t0
+
+    out = args.out
+    write_csv(out / "space_roa.csv", cols)
+    write_summary(out / "space_roa.json", summary)
+    plot(out / "space_roa.png", x, maps, paper)
+    print(f"wrote {out / 'space_roa.png'}, .csv, .json in {summary['total_wall_time_s']:.0f} s")
+
+
+def maps_from_csv(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The grid and the panels' arrays back from space_roa.csv (for --replot)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    names, body = rows[0], np.array(rows[1:], float)
+    col = {k: body[:, i] for i, k in enumerate(names)}
+    x = np.unique(col["psi1_0"])
+    maps = {}
+    for tag in ("reduced_paper", "mujoco_paper", "reduced_converged", "mujoco_converged"):
+        if f"{tag}_status" not in col:
+            continue
+        st, err = col[f"{tag}_status"], col[f"{tag}_theta_error"]
+        maps[tag] = np.where(st == 0, err, np.nan)
+        maps[tag + "_sing"] = st == SINGULAR
+    return x, maps
+
+
+def plot(path: Path, x: np.ndarray, maps: dict[str, np.ndarray], paper) -> None:
+    xs, margin = singular_curves(paper)
+    panels = [
+        ("reduced_paper", "reduced model, paper schedule (Ts = 0.5 s, T = 4 s)"),
+        ("mujoco_paper", "MuJoCo, paper schedule"),
+        ("reduced_converged", "reduced model, converged schedule (T = 20 s)"),
+        (
+            "mujoco_converged",
+            "MuJoCo, converged schedule, on the points the\n"
+            "paper's schedule turns to 1e-2 rad in MuJoCo",
+        ),
+    ]
+    fig, axes = plt.subplots(2, 2, figsize=(10.5, 9.5), squeeze=False)
+    n = len(x)
+    h = (x[1] - x[0]) / 2
+    extent = [x[0] - h, x[-1] + h, x[0] - h, x[-1] + h]
+    im = None
+    for ax, (tag, title) in zip(axes.ravel(), panels, strict=True):
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("psi1(0) [rad]")
+        ax.set_ylabel("psi2(0) [rad]")
+        ax.contour(xs, xs, margin.T, levels=[0.0], colors="r", linewidths=1.2)
+        ax.plot(*paper.q0()[:2], "w*", ms=11, mec="k")
+        ax.plot(*paper.qr()[:2], "wo", ms=7, mec="k")
+        if tag not in maps:
+            ax.text(0, 0, "not run", ha="center")
+            continue
+        err = np.log10(np.clip(maps[tag], 1e-12, None)).reshape(n, n)
+        im = ax.imshow(
+            err.T, origin="lower", extent=extent, cmap="viridis_r", vmin=-7, vmax=0, aspect="auto"
+        )
+        sing = np.where(maps[tag + "_sing"].reshape(n, n), 1.0, np.nan)
+        ax.imshow(
+            sing.T,
+            origin="lower",
+            extent=extent,
+            cmap="Greys",
+            vmin=0,
+            vmax=1.5,
+            aspect="auto",
+            alpha=0.9,
+        )
+        ax.set_xlim(extent[:2])
+        ax.set_ylim(extent[2:])
+    if im is not None:
+        cb = fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8)
+        cb.set_label(
+            "log10 final |theta - theta_r| [rad];  grey: stopped at a D = 0 curve "
+            "(P2 guard);  white: not run / failed otherwise"
+        )
+    fig.suptitle(
+        "Space robot, region of attraction over the initial arm angles (paper's "
+        "theta(0) and target)\nred: singular curve det(R1)/H = 0 (D = 0, Fig. 5); "
+        "star: paper's start; circle: target",
+        fontsize=10,
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
