@@ -42,6 +42,19 @@ def grid(cfg, n: int) -> np.ndarray:
     return np.stack([P1.ravel(), P2.ravel(), np.full(n * n, cfg.q0()[2])], -1)
 
 
+def head(load0: tuple[float, float, float]) -> list[str]:
+    return [
+        "# Performance of the batch simulators",
+        "",
+        "Measured by `scripts/bench_batch.py` (a benchmark, not a test). "
+        f"Machine: {platform.processor() or platform.machine()}, nproc = {os.cpu_count()}, "
+        f"{platform.platform()}; MuJoCo {mujoco.__version__}, numpy {np.__version__}. Load "
+        f"average at the start {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}: the machine is "
+        "shared, so absolute times vary; the ratio is timed in the same process.",
+        "",
+    ]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=60, help="grid points per axis (runs = n^2)")
@@ -95,10 +108,14 @@ def main() -> None:
         f"{B * T:.0f} s.",
         "",
     ]
+    if args.write:  # the MuJoCo part is the long one: keep it even if the rest fails
+        write_text(args.write, "\n".join(head(load0) + lines))
     if not args.skip_reduced:
         rcfg = load_config("space_robot")
         red = simulate_batch_reduced(rcfg, q0=q0)
-        idx = np.random.default_rng(1).choice(B, size=min(args.single, B), replace=False)
+        # (the grid has a column on psi1 = psi1r, H(q0) = 0, which a single run refuses)
+        regular = np.flatnonzero(np.abs(q0[:, 0] - rcfg.qr()[0]) > 1e-3)
+        idx = np.random.default_rng(1).choice(regular, size=min(args.single, B), replace=False)
         w = time.perf_counter()
         for i in idx:
             simulate_reduced(
@@ -120,17 +137,7 @@ def main() -> None:
             f"(RK4 steps: {red.info['steps']}).",
             "",
         ]
-    head = [
-        "# Performance of the batch simulators",
-        "",
-        "Measured by `scripts/bench_batch.py` (a benchmark, not a test). "
-        f"Machine: {platform.processor() or platform.machine()}, nproc = {os.cpu_count()}, "
-        f"{platform.platform()}; MuJoCo {mujoco.__version__}, numpy {np.__version__}. Load "
-        f"average at the start {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}: the machine is "
-        "shared, so absolute times vary; the ratio is timed in the same process.",
-        "",
-    ]
-    text = "\n".join(head + lines)
+    text = "\n".join(head(load0) + lines)
     print(text)
     if args.write:
         write_text(args.write, text)

@@ -231,3 +231,30 @@ def test_converged_configs_in_mujoco(name):
     for c in res.coordinates[:2]:
         assert np.max(np.abs(res.extra[f"qdot_{c}"])) <= u_max
     assert m["saturation_count"] == 0
+
+
+@pytest.mark.slow
+def test_converged_schedule_on_the_region_of_attraction_in_mujoco():
+    """On a 20 x 20 grid of initial (psi1, psi2): of the points the paper's schedule turns to
+    within 1e-2 rad in MuJoCo, at least 90 % end with theta and the joints within 1e-4, drift
+    <= 1e-5 and no joint faster than u_max under the converged schedule (scripts/study_space_roa.py
+    measures the same on 60 x 60)."""
+    from vcc_mj.batch_mujoco import simulate_batch_mujoco
+
+    paper, conv = load_config("space_robot"), load_config("space_robot_converged")
+    n = 20
+    edges = np.linspace(-np.pi, np.pi, n + 1)
+    x = 0.5 * (edges[:-1] + edges[1:])
+    P1, P2 = np.meshgrid(x, x, indexing="ij")
+    q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, paper.q0()[2])], -1)
+    mj = simulate_batch_mujoco(paper, q0=q0)
+    turned = (mj.status == 0) & (mj.theta_error <= 1e-2)
+    assert turned.sum() >= 5
+    res = simulate_batch_mujoco(conv, q0=q0[turned])
+    met = (
+        (res.status == 0)
+        & np.all(np.abs(res.error) <= 1e-4, axis=1)
+        & (res.extra["relative_momentum_drift"] <= 1e-5)
+        & (res.extra["peak_joint_speed"] <= conv.mujoco["u_max"])
+    )
+    assert met.mean() >= 0.9, (met.sum(), turned.sum())
