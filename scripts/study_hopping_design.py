@@ -252,13 +252,18 @@ def plot(path, results, n, paper) -> None:
                     mfc="none",
                     mec="w",
                     ms=7,
-                    label="MuJoCo: converged",
+                    label="MuJoCo, cycles: converged",
                 )
                 ax.plot(
-                    chk["r"][~c], chk[name][~c], "x", color="m", ms=7, label="MuJoCo: not converged"
+                    chk["r"][~c],
+                    chk[name][~c],
+                    "x",
+                    color="m",
+                    ms=7,
+                    label="MuJoCo, cycles: not converged",
                 )
                 ax.legend(fontsize=7, loc="upper right")
-            sched = "paper schedule (Ts = 0.2 s)" if tag == "paper" else "event schedule"
+            sched = "paper schedule (Ts = 0.2 s)" if tag == "paper" else "event schedule (reduced)"
             ax.set_title(f"r x {name}, {sched}", fontsize=9)
             ax.set_xlabel("r [m]")
             ax.set_ylabel(f"{name} [{'kg' if name == 'm1' else 'kg m^2'}]")
