@@ -48,18 +48,34 @@ DEPART_MAX_TIME_CONSTANTS = 10.0
 
 # ----------------------------------------------------------------------------------------------
 # event functions: continuous in q, positive while the stage must go on, <= 0 once it may end
+def _scalar_or_array(v: np.ndarray) -> np.ndarray | float:
+    # one state gives a float (the reduced simulator's root finder), a batch an array
+    return float(v) if np.ndim(v) == 0 else v
+
+
 @dataclass(frozen=True, eq=False)
-class Stage1Converged:
-    """max(|H|/H_tol, |F - F0|/F_tol) - 1: stage 1 has reached its invariant manifold."""
+class _NearManifold:
+    """max(|H|/H_tol, second(q)) - 1, the second term being a subclass's scaled distance."""
 
     system: ReducedSystem
     H_tol: float
-    F_tol: float
+
+    def _second(self, q: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
 
     def __call__(self, q: np.ndarray) -> np.ndarray | float:
-        s = self.system
-        v = np.maximum(np.abs(s.H(q)) / self.H_tol, np.abs(s.F(q) - s.F0) / self.F_tol) - 1.0
-        return float(v) if np.ndim(v) == 0 else v
+        h = np.abs(self.system.H(q)) / self.H_tol
+        return _scalar_or_array(np.maximum(h, self._second(q)) - 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Stage1Converged(_NearManifold):
+    """max(|H|/H_tol, |F - F0|/F_tol) - 1: stage 1 has reached its invariant manifold."""
+
+    F_tol: float
+
+    def _second(self, q: np.ndarray) -> np.ndarray:
+        return np.abs(self.system.F(q) - self.system.F0) / self.F_tol
 
     def key(self) -> tuple[Any, ...]:
         """What tells this event from another, apart from the system it reads."""
@@ -67,17 +83,13 @@ class Stage1Converged:
 
 
 @dataclass(frozen=True, eq=False)
-class AtTarget:
+class AtTarget(_NearManifold):
     """max(|H|/H_tol, |N - N0|/N_tol) - 1: stage 2 has brought every joint to its target."""
 
-    system: ReducedSystem
-    H_tol: float
     N_tol: float
 
-    def __call__(self, q: np.ndarray) -> np.ndarray | float:
-        s = self.system
-        v = np.maximum(np.abs(s.H(q)) / self.H_tol, np.abs(s.N(q) - s.N0) / self.N_tol) - 1.0
-        return float(v) if np.ndim(v) == 0 else v
+    def _second(self, q: np.ndarray) -> np.ndarray:
+        return np.abs(self.system.N(q) - self.system.N0) / self.N_tol
 
     def key(self) -> tuple[Any, ...]:
         """What tells this event from another, apart from the system it reads."""
@@ -92,8 +104,7 @@ class Departed:
     level: float
 
     def __call__(self, q: np.ndarray) -> np.ndarray | float:
-        v = self.level - np.abs(self.system.H(q))
-        return float(v) if np.ndim(v) == 0 else v
+        return _scalar_or_array(self.level - np.abs(self.system.H(q)))
 
     def key(self) -> tuple[Any, ...]:
         """What tells this event from another, apart from the system it reads."""
@@ -105,7 +116,7 @@ def body_angle_error(system: ReducedSystem, q: np.ndarray) -> np.ndarray | float
     e = np.asarray(q, float)[..., -1] - system.qr[-1]
     if system.coordinates[-1] in system.angles:
         e = wrap_angle(e)
-    return float(e) if np.ndim(e) == 0 else e
+    return _scalar_or_array(e)
 
 
 # ----------------------------------------------------------------------------------------------
