@@ -180,7 +180,8 @@ def plot(path: Path, x: np.ndarray, maps: dict[str, np.ndarray], paper) -> None:
             "paper's schedule turns to 1e-2 rad in MuJoCo",
         ),
     ]
-    fig, axes = plt.subplots(2, 2, figsize=(10.5, 9.5), squeeze=False)
+    # room between the rows for the two-line title of the last panel
+    fig, axes = plt.subplots(2, 2, figsize=(10.5, 9.5), squeeze=False, gridspec_kw={"hspace": 0.38})
     n = len(x)
     h = (x[1] - x[0]) / 2
     extent = [x[0] - h, x[-1] + h, x[0] - h, x[-1] + h]
@@ -199,7 +200,9 @@ def plot(path: Path, x: np.ndarray, maps: dict[str, np.ndarray], paper) -> None:
         im = ax.imshow(
             err.T, origin="lower", extent=extent, cmap="viridis_r", vmin=-7, vmax=0, aspect="auto"
         )
-        sing = np.where(maps[tag + "_sing"].reshape(n, n), 1.0, np.nan)
+        # == 1: points a panel did not run are NaN, which must not read as "stopped at D = 0"
+        stopped = np.asarray(maps[tag + "_sing"], float).reshape(n, n) == 1.0
+        sing = np.where(stopped, 1.0, np.nan)
         ax.imshow(
             sing.T,
             origin="lower",
