@@ -13,6 +13,9 @@ Each timing is the best of ``--repeat`` tries (the least disturbed by the machin
 Usage::
 
     python scripts/bench.py [--repeat 3] [--write docs/performance.md]
+
+``--write`` replaces only this script's section of the file (``scripts/bench_batch.py`` owns
+another one).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import mujoco
 import numpy as np
 
 from vcc_mj.config import load_config
-from vcc_mj.io import write_text
+from vcc_mj.io import write_section
 from vcc_mj.multibody.model import RobotHandles, build_model
 from vcc_mj.multibody.sim import simulate_mujoco, substeps
 from vcc_mj.reduced_sim import build
@@ -172,15 +175,17 @@ def main() -> None:
     print(table)
     if args.write:
         path = Path(args.write)
-        head = PERFORMANCE_HEAD
-        write_text(path, head + "\n" + table + "\n" + PERFORMANCE_TAIL)
+        text = PERFORMANCE_HEAD + "\n" + table + "\n" + PERFORMANCE_TAIL
+        write_section(path, "closed-loop", text, title=TITLE)
         print(f"wrote {path}")
 
 
-PERFORMANCE_HEAD = """# Performance of the MuJoCo closed loop
+TITLE = "Performance"
 
-Measured by `scripts/bench.py --write docs/performance.md` (a benchmark, not a test: speed is a
-ratio measured in one run, never a timed unit test).
+PERFORMANCE_HEAD = """## One run: the MuJoCo closed loop
+
+Measured by `python scripts/bench.py --write docs/performance.md` (a benchmark, not a test: speed
+is a ratio measured in one run, never a timed unit test).
 
 * **simulated s / wall s**: the whole closed loop of the paper scenario (`simulate_mujoco`:
   physics, controller, schedule, momentum and centre of mass at every control instant, logging).
@@ -194,7 +199,7 @@ ratio measured in one run, never a timed unit test).
 """
 
 PERFORMANCE_TAIL = """
-## Reading the numbers
+### Reading the numbers
 
 Per control period the loop does `substeps` physics steps in C and one VCC input in Python. The
 cost of that input is almost all NumPy overhead on a single state: the reduced models evaluate

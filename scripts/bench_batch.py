@@ -4,17 +4,21 @@
   paper's scenario: Ts = 0.5 s, T = 4 s, the config's RK4 timestep and 1 kHz control) through
   :func:`vcc_mj.batch_mujoco.simulate_batch_mujoco`, against bare stepping of the same model with
   the same number of simulations and the same ``Batch.step`` calls but no controller
-  (:func:`vcc_mj.batch_mujoco.bare_batch_stepping`, over ``--bare-fraction`` of the length), both
-  in this process. Runs that the P2 guard stops early stop stepping, so the fair comparison is
-  physics steps per wall second; simulated seconds per wall second and runs per wall second are
-  given too.
+  (:func:`vcc_mj.batch_mujoco.bare_batch_stepping`, over ``--bare-fraction`` of the length, half
+  timed right before the closed loop and half right after, so a change of the machine's load
+  shows as a difference of the two), all in this process. Runs that the P2 guard stops early
+  stop stepping, so the fair comparison is physics steps per wall second; simulated seconds per
+  wall second and runs per wall second are given too.
 * **Reduced model**: the same sweep through :func:`vcc_mj.batch_reduced.simulate_batch_reduced`,
   against ``--single`` runs of :func:`vcc_mj.reduced_sim.simulate_reduced` (DOP853) one by one,
   extrapolated to 3,600.
 
 Usage::
 
-    python scripts/bench_batch.py [--n 60] [--write docs/performance_batch.md]
+    python scripts/bench_batch.py [--n 60] [--write docs/performance.md]
+
+``--write`` replaces only this script's section of the file (``scripts/bench.py`` owns another
+one); the MuJoCo part is written as soon as it is measured.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ import numpy as np
 from vcc_mj.batch_mujoco import bare_batch_stepping, simulate_batch_mujoco
 from vcc_mj.batch_reduced import simulate_batch_reduced
 from vcc_mj.config import load_config
-from vcc_mj.io import write_text
+from vcc_mj.io import write_section
 from vcc_mj.reduced_sim import simulate_reduced
 
 
@@ -44,15 +48,21 @@ def grid(cfg, n: int) -> np.ndarray:
 
 def head(load0: tuple[float, float, float]) -> list[str]:
     return [
-        "# Performance of the batch simulators",
+        "## Batch sweeps: many closed-loop runs at once",
         "",
-        "Measured by `scripts/bench_batch.py` (a benchmark, not a test). "
-        f"Machine: {platform.processor() or platform.machine()}, nproc = {os.cpu_count()}, "
-        f"{platform.platform()}; MuJoCo {mujoco.__version__}, numpy {np.__version__}. Load "
-        f"average at the start {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}: the machine is "
-        "shared, so absolute times vary; the ratio is timed in the same process.",
+        "Measured by `python scripts/bench_batch.py --write docs/performance.md` (a benchmark, not "
+        f"a test). Machine: {platform.processor() or platform.machine()}, nproc = "
+        f"{os.cpu_count()}, {platform.platform()}; MuJoCo {mujoco.__version__}, numpy "
+        f"{np.__version__}. Load average at the start {load0[0]:.1f} {load0[1]:.1f} "
+        f"{load0[2]:.1f} (1, 5, 15 min): the machine is shared, so absolute times vary; the ratio "
+        "is timed in the same process.",
         "",
     ]
+
+
+def write(path: Path | None, load0: tuple[float, float, float], lines: list[str]) -> None:
+    if path is not None:
+        write_section(path, "batch", "\n".join(head(load0) + lines), title="Performance")
 
 
 def main() -> None:
@@ -62,8 +72,8 @@ def main() -> None:
     p.add_argument(
         "--bare-fraction",
         type=float,
-        default=0.25,
-        help="bare stepping runs this fraction of T (its rate is per step)",
+        default=0.1,
+        help="bare stepping runs this fraction of T, half before and half after the closed loop",
     )
     p.add_argument("--single", type=int, default=20, help="single reduced runs to time")
     p.add_argument("--skip-reduced", action="store_true")
@@ -76,15 +86,23 @@ def main() -> None:
     load0 = os.getloadavg()
     lines = []
 
+    bare_T = 0.5 * args.bare_fraction * T
+    before = bare_batch_stepping(cfg, B, T=bare_T)
     res = simulate_batch_mujoco(cfg, q0=q0)
+    after = bare_batch_stepping(cfg, B, T=bare_T)
     dt = cfg.mujoco["timestep"]
     steps = float(np.sum(np.round(res.t_final / dt)))
     mj_rate = steps / res.info["wall_time_s"]
-    bare = bare_batch_stepping(cfg, B, T=args.bare_fraction * T)
-    ratio = mj_rate / bare["physics_steps_per_wall_second"]
-    print(res.info, bare, flush=True)
+    rates = [b["physics_steps_per_wall_second"] for b in (before, after)]
+    bare_rate = float(np.mean(rates))
+    spread = abs(rates[0] - rates[1]) / bare_rate
+    bare_wall = before["wall_time_s"] + after["wall_time_s"]
+    ctl = res.info["controller_wall_time_s"] / res.info["wall_time_s"]
+    print(res.info, before, after, flush=True)
     lines += [
-        "## MuJoCo: 3,600-run sweep of the space robot" if B == 3600 else f"## MuJoCo: {B} runs",
+        "### MuJoCo: 3,600-run sweep of the space robot"
+        if B == 3600
+        else f"### MuJoCo: {B}-run sweep of the space robot",
         "",
         f"{args.n} x {args.n} grid of initial (psi1, psi2) in [-pi, pi)^2, theta(0) and target "
         f"the paper's, paper schedule (Ts = {cfg.schedule['Ts']:g} s, T = {T:g} s), "
@@ -93,23 +111,25 @@ def main() -> None:
         "",
         "| | closed loop (simulate_batch_mujoco) | bare batch stepping |",
         "|---|---|---|",
-        f"| wall time [s] | **{res.info['wall_time_s']:.0f}** | {bare['wall_time_s']:.1f} "
-        f"(for {args.bare_fraction:g} T) |",
-        f"| physics steps / wall s | {mj_rate:.3g} | {bare['physics_steps_per_wall_second']:.3g} |",
+        f"| wall time [s] | **{res.info['wall_time_s']:.0f}** ({res.info['wall_time_s'] / 60:.1f} "
+        f"min) | {bare_wall:.1f} (for {args.bare_fraction:g} T) |",
+        f"| physics steps / wall s | {mj_rate:.3g} | {bare_rate:.3g} (before {rates[0]:.3g}, "
+        f"after {rates[1]:.3g}) |",
         f"| simulated s / wall s | {res.info['simulated_seconds_per_wall_second']:.2f} | "
-        f"{bare['simulated_seconds_per_wall_second']:.2f} |",
+        f"{bare_rate * dt:.2f} |",
         f"| runs / wall s | {res.info['runs_per_wall_second']:.2f} | - |",
-        f"| controller share of wall time | "
-        f"{res.info['controller_wall_time_s'] / res.info['wall_time_s']:.1%} | - |",
+        f"| controller share of wall time | {ctl:.1%} | - |",
         "",
-        f"**Ratio closed loop / bare stepping (physics steps per wall second): {ratio:.2f}.** "
-        f"Runs stopped early by the P2 guard (singular curve of Fig. 5): "
-        f"{100 * np.mean(res.status == 1):.1f} %; simulated in total {steps * dt:.0f} s of "
-        f"{B * T:.0f} s.",
+        f"**Ratio closed loop / bare stepping (physics steps per wall second): "
+        f"{mj_rate / bare_rate:.2f}.** Runs stopped early by the P2 guard (singular curve of "
+        f"Fig. 5): {100 * np.mean(res.status == 1):.1f} %; simulated in total {steps * dt:.0f} s "
+        f"of {B * T:.0f} s. The controller (VCC input for the whole batch, schedule events, P2 "
+        f"guard, momentum bookkeeping, in numpy) takes {ctl:.1%} of the closed loop's wall time; "
+        f"the bare rate moved by {spread:.1%} between its two measurements (the machine's load), "
+        "which is how precisely the ratio is known.",
         "",
     ]
-    if args.write:  # the MuJoCo part is the long one: keep it even if the rest fails
-        write_text(args.write, "\n".join(head(load0) + lines))
+    write(args.write, load0, lines)  # the MuJoCo part is the long one: keep it if the rest fails
     if not args.skip_reduced:
         rcfg = load_config("space_robot")
         red = simulate_batch_reduced(rcfg, q0=q0)
@@ -124,7 +144,7 @@ def main() -> None:
         per_run = (time.perf_counter() - w) / len(idx)
         print(red.info, per_run, flush=True)
         lines += [
-            "## Reduced model: the same sweep",
+            "### Reduced model: the same sweep",
             "",
             "| | batch (vectorised RK4, 1 ms) | one by one (simulate_reduced, DOP853) |",
             "|---|---|---|",
@@ -137,10 +157,8 @@ def main() -> None:
             f"(RK4 steps: {red.info['steps']}).",
             "",
         ]
-    text = "\n".join(head(load0) + lines)
-    print(text)
-    if args.write:
-        write_text(args.write, text)
+    print("\n".join(head(load0) + lines))
+    write(args.write, load0, lines)
 
 
 if __name__ == "__main__":

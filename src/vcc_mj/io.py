@@ -121,7 +121,30 @@ def write_json(path: str | Path, data: Any) -> Path:
 
 
 def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` atomically."""
     return atomic_write(path, lambda f: f.write(text))
+
+
+def write_section(path: str | Path, name: str, text: str, *, title: str | None = None) -> Path:
+    """Replace the generated section ``name`` of a markdown file, keeping everything else.
+
+    Several benchmark scripts share one report (``docs/performance.md``): each owns the text
+    between ``<!-- begin NAME -->`` and ``<!-- end NAME -->`` and rewrites only that, so running
+    one script never erases another's numbers. A missing file starts with ``title``; a missing
+    section is appended. The file is written atomically.
+    """
+    path = Path(path)
+    begin, end = f"<!-- begin {name} -->", f"<!-- end {name} -->"
+    block = f"{begin}\n{text.strip()}\n{end}"
+    old = path.read_text() if path.exists() else (f"# {title}\n" if title else "")
+    i, j = old.find(begin), old.find(end)
+    if (i < 0) != (j < 0) or j < i:
+        raise ValueError(f"{path}: section markers of {name!r} are unbalanced")
+    if i < 0:
+        new = old.rstrip("\n") + ("\n\n" if old.strip() else "") + block + "\n"
+    else:
+        new = old[:i] + block + old[j + len(end) :]
+    return write_text(path, new)
 
 
 def _jsonable(obj: Any) -> Any:
