@@ -201,13 +201,16 @@ is a ratio measured in one run, never a timed unit test).
 PERFORMANCE_TAIL = """
 ### Reading the numbers
 
-Per control period the loop does `substeps` physics steps in C and one VCC input in Python. The
-cost of that input is almost all NumPy overhead on a single state: the reduced models evaluate
-their formulas on 0-d NumPy arrays (they are written for batches), ~0.1 ms per call whatever the
-robot. With 20 physics steps per control period (RK4 at 0.05 ms, control at 1 kHz) this stays
-below the physics cost; at the 10 steps of a 0.1 ms step it would be about equal (ratio ~2). The
-controller is the shared core (never a copy of the control law), so making it faster is a change
-to the reduced models (e.g. keep scalar parameters as Python floats), not to the loop.
+Per control period the loop does `substeps` physics steps in C and, in Python, one VCC input,
+the run guards (finite state, joint jumps, the P2 margin in stage 1, the saturation count) and
+the momentum bookkeeping. The VCC input is almost all NumPy overhead on a single state: the
+reduced models evaluate their formulas on 0-d NumPy arrays (they are written for batches), some
+tens of microseconds per call (column "VCC input": stage 1 at the start, whose first integral is
+the dearest part; stage 2 costs about half). With 20 physics steps per control period (RK4 at
+0.05 ms, control at 1 kHz) the Python side stays below the physics cost; at the 10 steps of a
+0.1 ms step it would be about equal (ratio ~2). The controller is the shared core (never a copy
+of the control law), so making it faster is a change to the reduced models (e.g. keep scalar
+parameters as Python floats), not to the loop.
 """
 
 if __name__ == "__main__":

@@ -211,6 +211,21 @@ def test_saturation_is_counted_against_u_max():
     assert s["peak_command"] == {"psi1_dot": 30.0, "psi2_dot": 40.0}
 
 
+def test_saturation_counted_one_instant_at_a_time_equals_the_batch_count():
+    """The MuJoCo loop counts one (2,) input per control instant (a float fast path)."""
+    cfg = load_config("space_robot", ["mujoco.u_max=20"])
+    ctl, _ = build(cfg)
+    t = [0.0, 0.1, 0.2, 0.3, 0.4]
+    u = [[1, 25], [-21, 0], [0, 0], [30, -40], [np.nan, 50]]
+    batch, single = RunGuard.from_config(cfg, ctl), RunGuard.from_config(cfg, ctl)
+    batch.count_saturation(t, u)
+    for ti, ui in zip(t, u, strict=True):
+        single.count_saturation(ti, np.array(ui, float))
+    assert single.summary()["saturation"] == batch.summary()["saturation"]
+    assert single.saturated_instants == 4
+    assert single.saturated_per_input == {"psi1_dot": 2, "psi2_dot": 3}
+
+
 def test_the_space_robot_start_would_saturate_a_20_rad_s_servo():
     """The paper's start commands psi2_dot = 65.7 rad/s: beyond u_max = 20 for t < 0.03 s."""
     res = simulate_reduced(load_config("space_robot", ["mujoco.u_max=20"]))

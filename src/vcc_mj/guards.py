@@ -44,6 +44,7 @@ How a simulator uses it
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -413,6 +414,9 @@ class RunGuard:
         (N, 2) with ``t`` of shape (N,))."""
         if self.u_max is None:
             return
+        if np.ndim(u) == 1 and np.ndim(t) == 0:
+            self._count_one(float(t), [abs(float(v)) for v in u])
+            return
         u = np.atleast_2d(np.asarray(u, float))
         t = np.atleast_1d(np.asarray(t, float))
         a = np.abs(u)
@@ -428,6 +432,28 @@ class RunGuard:
             ts = t[any_over]
             self._first_sat = float(ts[0]) if self._first_sat is None else self._first_sat
             self._last_sat = float(ts[-1])
+
+    def _count_one(self, t: float, a: list[float]) -> None:
+        # the MuJoCo loop counts one instant per control period: plain floats, no array calls
+        self._n_checked += 1
+        over = [v > self.u_max for v in a]
+        if all(math.isfinite(v) for v in a):
+            self._peak = np.maximum(self._peak, a)
+        if any(over):
+            self._n_saturated += 1
+            self._per_input += over
+            self._first_sat = t if self._first_sat is None else self._first_sat
+            self._last_sat = t
+
+    @property
+    def saturated_instants(self) -> int:
+        """Instants counted so far with some |u_i| > u_max."""
+        return self._n_saturated
+
+    @property
+    def saturated_per_input(self) -> dict[str, int]:
+        """Per input: instants counted so far with |u_i| > u_max."""
+        return {k: int(v) for k, v in zip(self.inputs, self._per_input, strict=True)}
 
     def summary(self) -> dict[str, Any]:
         """Diagnostics for metrics.json (``guards`` key)."""
@@ -449,7 +475,7 @@ class RunGuard:
                 "fraction": self._n_saturated / n if n else 0.0,
                 "first_time": self._first_sat,
                 "last_time": self._last_sat,
-                "per_input": {k: int(v) for k, v in zip(self.inputs, self._per_input, strict=True)},
+                "per_input": self.saturated_per_input,
                 "peak_command": {k: float(v) for k, v in zip(self.inputs, self._peak, strict=True)},
             }
         return out

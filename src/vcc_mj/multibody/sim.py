@@ -107,8 +107,6 @@ def simulate_mujoco(
     rows: list[tuple] = []
     switch_times: list[float] = []
     L_max = share_max = com_drift = 0.0
-    n_sat = 0
-    sat_per_input = np.zeros(2, int)
     status, reason, message = "ok", None, None
     holding = False  # the schedule returned None: keep the last segment to the end
     ev_prev = seg.event(q) if seg.event is not None else None
@@ -178,10 +176,6 @@ def simulate_mujoco(
                     f"(det of the decoupling matrix = {float(det):.3g}: singular)"
                 )
                 break
-            over = np.abs(u) > u_max
-            if over.any():
-                n_sat += 1
-                sat_per_input += over
             # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
             # ctrl holds the set point the servo really follows
             h.write_u(data, np.clip(u, -u_max, u_max))
@@ -222,8 +216,8 @@ def simulate_mujoco(
         "control_rate": mj["control_rate"],
         "substeps": n_sub,
         "physics_steps": k * n_sub,
-        "saturation_count": n_sat,
-        "saturation_count_per_input": dict(zip(system.inputs, sat_per_input.tolist(), strict=True)),
+        "saturation_count": guard.saturated_instants,
+        "saturation_count_per_input": guard.saturated_per_input,
         "guards": guard.summary(),
     }
     res = SimulationResult.from_states(

@@ -78,6 +78,8 @@ class ReducedSystem(ABC):
     def _unit(self, q: ArrayLike, name: str) -> np.ndarray:
         e = np.zeros(3)
         e[self.coordinates.index(name)] = 1.0
+        if np.ndim(q) == 1:  # one state (the MuJoCo loop): skip the broadcast, ~10 us a call
+            return e
         return np.broadcast_to(e, np.shape(q)).copy()
 
     def H(self, q: ArrayLike) -> np.ndarray:
