@@ -8,17 +8,16 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import platform
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from vcc_mj.io import atomic_write
+from vcc_mj.io import atomic_write, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "docs" / "studies"
@@ -64,27 +63,37 @@ def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
         "load_average": list(os.getloadavg()),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-
-    def writer(f) -> None:
-        json.dump(doc, f, indent=2, default=_json_default)
-        f.write("\n")
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return atomic_write(path, writer)
+    return write_json(path, doc)
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o))
+def save_study(
+    out: Path,
+    name: str,
+    rows: Mapping[str, Sequence[Any] | np.ndarray],
+    summary: dict[str, Any],
+    draw: Callable[[Path], None],
+    t0: float,
+) -> None:
+    """Write NAME.csv, NAME.json (with the wall time since ``t0``) and NAME.png into ``out``."""
+    summary["total_wall_time_s"] = time.perf_counter() - t0
+    write_csv(out / f"{name}.csv", rows)
+    write_summary(out / f"{name}.json", summary)
+    draw(out / f"{name}.png")
+    print(f"wrote {out / name}.png, .csv, .json in {summary['total_wall_time_s']:.0f} s")
 
 
 def cell_centres(lo: float, hi: float, n: int) -> np.ndarray:
     """n cell centres of [lo, hi): no grid point on an interval end."""
     edges = np.linspace(lo, hi, n + 1)
     return 0.5 * (edges[:-1] + edges[1:])
+
+
+def arm_angle_grid(n: int, theta0: float) -> tuple[np.ndarray, np.ndarray]:
+    """The space robot's n x n starts: cell centres x of [-pi, pi) and q0 = (psi1, psi2, theta0)
+    of shape (n^2, 3), psi1 the slow index."""
+    x = cell_centres(-np.pi, np.pi, n)
+    P1, P2 = np.meshgrid(x, x, indexing="ij")
+    return x, np.stack([P1.ravel(), P2.ravel(), np.full(n * n, theta0)], -1)
 
 
 def pct(mask: np.ndarray) -> float:

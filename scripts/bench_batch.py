@@ -31,19 +31,13 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from _study_common import arm_angle_grid
 
 from vcc_mj.batch_mujoco import bare_batch_stepping, simulate_batch_mujoco
 from vcc_mj.batch_reduced import simulate_batch_reduced
 from vcc_mj.config import load_config
 from vcc_mj.io import write_section
 from vcc_mj.reduced_sim import simulate_reduced
-
-
-def grid(cfg, n: int) -> np.ndarray:
-    edges = np.linspace(-np.pi, np.pi, n + 1)
-    x = 0.5 * (edges[:-1] + edges[1:])
-    P1, P2 = np.meshgrid(x, x, indexing="ij")
-    return np.stack([P1.ravel(), P2.ravel(), np.full(n * n, cfg.q0()[2])], -1)
 
 
 def head(load0: tuple[float, float, float]) -> list[str]:
@@ -81,7 +75,7 @@ def main() -> None:
     args = p.parse_args()
     over = [] if args.timestep is None else [f"mujoco.timestep={args.timestep}"]
     cfg = load_config("space_robot", over)
-    q0 = grid(cfg, args.n)
+    _, q0 = arm_angle_grid(args.n, cfg.q0()[2])  # the region-of-attraction study's grid
     B, T = len(q0), cfg.simulation["T"]
     load0 = os.getloadavg()
     lines = []

@@ -23,7 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, write_csv, write_summary
+from _study_common import THETA_TOL, parser, pct, save_study
 
 from vcc_mj.batch_reduced import DIVERGED, simulate_batch_reduced
 from vcc_mj.config import load_config
@@ -96,12 +96,7 @@ def main() -> None:
         rows["N_excursion"] += list(res.N_excursion)
         rows["H_switch"] += list(res.H_switch)
         rows["F_switch"] += list(res.F_switch)
-    summary["total_wall_time_s"] = time.perf_counter() - t0
-    out = args.out
-    write_csv(out / "gains.csv", rows)
-    write_summary(out / "gains.json", summary)
-    plot(out / "gains.png", maps)
-    print(f"wrote {out / 'gains.png'} in {summary['total_wall_time_s']:.0f} s")
+    save_study(args.out, "gains", rows, summary, lambda path: plot(path, maps), t0)
 
 
 def plot(path, maps) -> None:

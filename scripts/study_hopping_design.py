@@ -30,7 +30,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, write_csv, write_summary
+from _study_common import THETA_TOL, parser, pct, save_study
 
 from vcc_mj.batch_mujoco import simulate_batch_mujoco
 from vcc_mj.batch_reduced import SINGULAR, simulate_batch_reduced
@@ -182,8 +182,6 @@ def main() -> None:
             summary[f"r_x_{name}"]["mujoco_check"] = chk["summary"]
         print(name, summary[f"r_x_{name}"], flush=True)
     summary["paper_point"] = {k: paper.params[k] for k in ("r", "m1", "J")}
-    summary["total_wall_time_s"] = time.perf_counter() - t0
-    out = args.out
     # one CSV, one row per grid point and pair
     rows = {
         "pair": [],
@@ -203,10 +201,8 @@ def main() -> None:
         rows["other"] += list(d[name])
         for k in list(rows)[3:]:
             rows[k] += list(d[k])
-    write_csv(out / "hopping_design.csv", rows)
-    write_summary(out / "hopping_design.json", summary)
-    plot(out / "hopping_design.png", results, n, paper)
-    print(f"wrote {out / 'hopping_design.png'} in {summary['total_wall_time_s']:.0f} s")
+    draw = lambda path: plot(path, results, n, paper)  # noqa: E731
+    save_study(args.out, "hopping_design", rows, summary, draw, t0)
 
 
 def plot(path, results, n, paper) -> None:

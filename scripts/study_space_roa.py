@@ -28,7 +28,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import cell_centres, parser, pct, write_csv, write_summary
+from _study_common import arm_angle_grid, parser, pct, save_study
 
 from vcc_mj.batch_mujoco import simulate_batch_mujoco
 from vcc_mj.batch_reduced import SINGULAR, simulate_batch_reduced
@@ -75,9 +75,7 @@ def main() -> None:
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     paper = load_config("space_robot")
     conv = load_config("space_robot_converged")
-    x = cell_centres(-np.pi, np.pi, n)
-    P1, P2 = np.meshgrid(x, x, indexing="ij")
-    q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, paper.q0()[2])], -1)
+    x, q0 = arm_angle_grid(n, paper.q0()[2])
     cols: dict[str, np.ndarray] = {"psi1_0": q0[:, 0], "psi2_0": q0[:, 1]}
     summary: dict = {"grid": n, "points": n * n, "theta0": paper.q0()[2]}
     maps: dict[str, np.ndarray] = {}
@@ -142,13 +140,7 @@ def main() -> None:
             crit = np.full(n * n, np.nan)
             crit[turned] = met
             cols["mujoco_converged_criteria_met"] = crit
-    summary["total_wall_time_s"] = time.perf_counter() - t0
-
-    out = args.out
-    write_csv(out / "space_roa.csv", cols)
-    write_summary(out / "space_roa.json", summary)
-    plot(out / "space_roa.png", x, maps, paper)
-    print(f"wrote {out / 'space_roa.png'}, .csv, .json in {summary['total_wall_time_s']:.0f} s")
+    save_study(args.out, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
 
 
 def maps_from_csv(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -23,7 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import parser, write_csv, write_summary
+from _study_common import parser, save_study
 
 from vcc_mj.batch_mujoco import simulate_batch_mujoco
 from vcc_mj.batch_reduced import simulate_batch_reduced
@@ -110,12 +110,7 @@ def main() -> None:
             rows["F_switch"] += list(res.F_switch)
             rows["status"] += list(res.status)
             rows["relative_momentum_drift"] += list(drift)
-    summary["total_wall_time_s"] = time.perf_counter() - t0
-    out = args.out
-    write_csv(out / "switch_time.csv", rows)
-    write_summary(out / "switch_time.json", summary)
-    plot(out / "switch_time.png", curves)
-    print(f"wrote {out / 'switch_time.png'} in {summary['total_wall_time_s']:.0f} s")
+    save_study(args.out, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
 
 
 def plot(path, curves) -> None:

@@ -196,3 +196,16 @@ def test_P1_hopping_inputs_bounded_as_H_to_zero():
     late = res.t > 6
     assert np.all(np.abs(res.u[late]) <= np.abs(res.u[np.searchsorted(res.t, 6)]) * 1.01 + 1e-12)
     assert np.abs(res.u[-1]).max() < 1e-3
+
+
+def test_p2_margin_from_the_inputs_determinant_equals_p2_margin(controller, rng):
+    """The control loops hand the guard the det(R1) that input() returns: the margin must be the
+    one p2_margin computes from R1 itself, to the bit (det(R1)/H, eqs. 15 and 44-45)."""
+    q = _random_states(controller.system, rng)
+    _, det = controller.input(q, STAGE_1)
+    with np.errstate(all="ignore"):
+        np.testing.assert_array_equal(
+            controller.p2_margin_from_det(q, det), controller.p2_margin(q)
+        )
+    # and it is not a constant: the check would see a wrong determinant
+    assert np.ptp(controller.p2_margin(q)) > 0 or controller.system.name == "chained_form"

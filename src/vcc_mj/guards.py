@@ -222,10 +222,15 @@ class RunGuard:
         with np.errstate(all="ignore"):
             return self.controller.p2_margin(q)
 
-    def normalised_margin(self, q: ArrayLike) -> np.ndarray:
-        """mu(q) of the current stage-1 segment (1 at its start at most, < 0 past a D = 0 curve)."""
+    def normalised_margin(self, q: ArrayLike, det_R1: ArrayLike | None = None) -> np.ndarray:
+        """mu(q) of the current stage-1 segment (1 at its start at most, < 0 past a D = 0 curve).
+
+        ``det_R1``: det(R1) at q if the caller has it (saves evaluating R1 again).
+        """
+        ctl = self.controller
         with np.errstate(all="ignore"):
-            return self._side * self.controller.p2_margin(q) / self._scale
+            m = ctl.p2_margin(q) if det_R1 is None else ctl.p2_margin_from_det(q, det_R1)
+            return self._side * m / self._scale
 
     def converged(self, q: ArrayLike) -> bool:
         """Stage 1 has converged: |H| <= H_tol and |F - F0| <= F_tol."""
@@ -286,11 +291,19 @@ class RunGuard:
         return event
 
     def check(
-        self, t: float, q: ArrayLike, u: ArrayLike | None = None, stage: int | None = None
+        self,
+        t: float,
+        q: ArrayLike,
+        u: ArrayLike | None = None,
+        stage: int | None = None,
+        det: ArrayLike | None = None,
     ) -> GuardTrip | None:
         """Non-finite state/input, and (stage 1 before convergence) the P2 margin, at one instant.
 
-        Does not count saturation: call :meth:`count_saturation` with the commanded input.
+        ``det`` is the determinant of the stage's decoupling matrix at q, as
+        :meth:`VCCController.input` returns it with u: given, the P2 margin is not computed
+        again from R1 (the control loops' hot path). Does not count saturation: call
+        :meth:`count_saturation` with the commanded input.
         """
         q = np.asarray(q, float)
         if stage is None:
@@ -300,7 +313,7 @@ class RunGuard:
             return trip
         if self.converged(q):
             return None
-        mu = float(self.normalised_margin(q))
+        mu = float(self.normalised_margin(q, det))
         self._observe(t, mu)
         if not (np.isfinite(mu) and mu >= self.threshold):
             return self.p2_trip(t, q, stage)

@@ -294,7 +294,7 @@ def _integration_trip(
     """Why DOP853 could not continue from (t, q): a non-finite input, or steps too small."""
     with np.errstate(all="ignore"):
         u, det = ctl.input(q, seg.stage, lambda2=seg.lambda2, H_ref=seg.H_ref)
-    trip = guard.check(t, q, u, seg.stage)
+    trip = guard.check(t, q, u, seg.stage, det)
     if trip is not None and trip.reason == REASON_NON_FINITE:
         return trip
     names = ", ".join(

@@ -47,9 +47,14 @@ def _rows_times_B(rows: tuple[np.ndarray, np.ndarray], B: np.ndarray) -> np.ndar
     return R
 
 
+def det2(R: np.ndarray) -> np.ndarray:
+    """Determinants of stacked 2x2 matrices, shape (...)."""
+    return R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+
+
 def solve2(R: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Solve the 2x2 systems R u = rhs (Cramer's rule, vectorised). Returns (u, det R)."""
-    det = R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+    det = det2(R)
     with np.errstate(divide="ignore", invalid="ignore"):
         u0 = (R[..., 1, 1] * rhs[..., 0] - R[..., 0, 1] * rhs[..., 1]) / det
         u1 = (R[..., 0, 0] * rhs[..., 1] - R[..., 1, 0] * rhs[..., 0]) / det
@@ -188,8 +193,9 @@ class VCCController:
         psi)/(a a_hat) (eq. 44-45); for the space robot D/((psi1 - psi1r) a a_hat). It crossing zero
         is the singularity of P2 (the D = 0 curves of Fig. 5).
         """
-        q = np.asarray(q, float)
-        R = self.R1(q)
-        det = R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+        return self.p2_margin_from_det(q, det2(self.R1(q)))
+
+    def p2_margin_from_det(self, q: ArrayLike, det_R1: ArrayLike) -> np.ndarray:
+        """:meth:`p2_margin` from a det(R1) already at hand (``input(q, 1)`` returns it)."""
         with np.errstate(divide="ignore", invalid="ignore"):
-            return det / self.system.H(q)
+            return np.asarray(det_R1, float) / self.system.H(q)

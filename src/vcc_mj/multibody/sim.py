@@ -162,7 +162,7 @@ def simulate_mujoco(
                         ev_prev = seg.event(q) if seg.event is not None else None
                         trip = trip or guard.begin_segment(t, q, seg.stage)
             u, det = ctl.input(q, seg.stage, lambda2=seg.lambda2, H_ref=seg.H_ref)
-            trip = trip or guard.check(t, q, u, seg.stage)
+            trip = trip or guard.check(t, q, u, seg.stage, det)
             if trip is not None:  # P2 singularity before convergence, or a NaN
                 record(t, q, u, seg.stage, L, share)
                 status, reason, message = trip.result_fields()
