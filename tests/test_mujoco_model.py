@@ -328,12 +328,23 @@ def test_mjcf_files_hold_the_paper_values(name: str) -> None:
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_spec_is_free_of_controller_state(name: str) -> None:
-    """build_spec returns a fresh spec each call; compiling twice gives identical models."""
+    """build_spec returns a fresh spec each call: two calls compile to the same model, and
+    editing one spec (as a parameter sweep or a controller might) changes neither the other
+    spec nor any spec built later."""
     cfg = load_config(name)
     s1, s2 = build_spec(cfg), build_spec(cfg)
-    assert s1 is not s2
-    m1, m2 = s1.compile(), s2.compile()
-    np.testing.assert_array_equal(m1.body_mass, m2.body_mass)
+    fields = ("body_mass", "body_inertia", "body_pos", "actuator_gainprm", "actuator_biasprm")
+    ref = s2.compile()
+    np.testing.assert_array_equal(s1.compile().body_mass, ref.body_mass)
+    s1.body(BASE_BODY).mass = 3.0 * s1.body(BASE_BODY).mass
+    s1.actuator(ACTUATORS[name][0]).set_to_velocity(kv=1.0)
+    edited = s1.compile()
+    assert edited.body(BASE_BODY).mass[0] == pytest.approx(3.0 * ref.body(BASE_BODY).mass[0])
+    assert edited.actuator(ACTUATORS[name][0]).gainprm[0] == 1.0
+    assert ref.actuator(ACTUATORS[name][0]).gainprm[0] == cfg.mujoco["kv"]
+    for model in (s2.compile(), build_spec(cfg).compile()):
+        for field in fields:
+            np.testing.assert_array_equal(getattr(model, field), getattr(ref, field), field)
     assert Path(scene_path(name)).is_file() and Path(robot_path(name)).is_file()
 
 
