@@ -3,7 +3,10 @@
 (a) MuJoCo's angular momentum about the centre of mass equals the reduced model's A(q) q_dot / m0
     at random states and velocities, for the paper's and for random parameters;
 (d) the models compile from the configs, every element is named, no armature/damping/friction;
-(e) every config parameter reaches the compiled model, and changing one changes it.
+(e) every config parameter reaches the compiled model, and changing one changes it;
+(f) "the MJCF is the physics": the files as shipped hold the paper's values, the parameters reach
+    single models and every run of a batch through the one path of vcc_mj.multibody.params, and
+    the physics is the same as before that path existed.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from mujoco.batch import Batch
 
 from vcc_mj.config import load_config
 from vcc_mj.errors import ConfigError
@@ -24,9 +28,15 @@ from vcc_mj.multibody.model import (
     RobotHandles,
     build_model,
     build_spec,
-    layout,
+    robot_dir,
     robot_path,
     scene_path,
+)
+from vcc_mj.multibody.params import (
+    apply_batch_params,
+    apply_fields,
+    physical_fields,
+    read_fields,
 )
 from vcc_mj.multibody.sim import substeps
 from vcc_mj.systems import make_system
@@ -319,11 +329,15 @@ def test_mjcf_files_hold_the_paper_values(name: str) -> None:
     np.testing.assert_array_equal(raw.opt.gravity, 0.0)
     # the robot file is one robot, loadable on its own
     assert mujoco.MjModel.from_xml_path(str(robot_path(name))).nu == 2
-    # the layout of the paper config is what the XML holds (sizes of the visual geoms too)
-    lay = layout(name, load_config(name).params, load_config(name).mujoco["point_inertia"])
-    for geom, values in lay["geom"].items():
-        if "size" in values and "fromto" not in values:
-            assert raw.geom(geom).size[0] == pytest.approx(values["size"][0], rel=1e-12)
+    # every field the parameters set holds exactly the paper config's value in the file itself
+    cfg = load_config(name)
+    fields = physical_fields(name, cfg.params, cfg.mujoco["point_inertia"])
+    for key, value in read_fields(raw, fields).items():
+        np.testing.assert_array_equal(value, fields[key], err_msg=str(key))
+    # ... and in the robot file alone, as MuJoCo reads it (no scene, no config)
+    alone = mujoco.MjModel.from_xml_path(str(robot_path(name)))
+    for key, value in read_fields(alone, fields).items():
+        np.testing.assert_array_equal(value, fields[key], err_msg=str(key))
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -358,3 +372,333 @@ def test_control_period_must_be_whole_physics_steps() -> None:
 def test_no_multibody_model_for_the_chained_form() -> None:
     with pytest.raises(ConfigError, match="no multibody model"):
         build_model(load_config("chained_form"))
+
+
+# ---- (f) the MJCF is the physics: one path from the parameters to the model fields ------------
+def _legacy_layout(system: str, p: dict[str, float], pi: float) -> dict[str, dict]:
+    """``vcc_mj.multibody.model.layout`` as it was before ``vcc_mj.multibody.params`` (commit
+    38f1466), frozen here to pin that the refactor left the models as they were."""
+    pi3 = [pi] * 3
+    if system == "hopping_robot":
+        M, J, r, m1, m2, d = (p[k] for k in ("M", "J", "r", "m1", "m2", "d"))
+        hy = max(r, 0.25 * d)
+        return {
+            "body": {
+                "base": {"mass": M, "inertia": [J, J, J], "ipos": [0, 0, 0]},
+                "upper_leg": {"pos": [0, -r, 0], "mass": m2, "inertia": pi3, "ipos": [d, 0, 0]},
+                "lower_leg": {"pos": [2 * d, 0, 0], "mass": m1, "inertia": pi3, "ipos": [0, 0, 0]},
+            },
+            "geom": {
+                "base_box": {"size": [0.6 * hy, hy, 0.15 * hy]},
+                "upper_leg_capsule": {"fromto": [0, 0, 0, 2 * d, 0, 0], "size": [0.06 * d]},
+                "m2_sphere": {"pos": [d, 0, 0], "size": [0.1 * d]},
+                "lower_leg_capsule": {"fromto": [-2 * d, 0, 0, 0, 0, 0], "size": [0.035 * d]},
+                "foot_sphere": {"size": [0.15 * d]},
+            },
+            "site": {},
+            "camera": {"track": {"pos": [0, 0, 8 * d]}},
+        }
+    M, J, r, m1, m2, l1, l2 = (p[k] for k in ("M", "J", "r", "m1", "m2", "l1", "l2"))
+    s = 0.5 * (l1 + l2)
+    hx = max(r, 0.2 * s)
+    return {
+        "body": {
+            "base": {"mass": M, "inertia": [J, J, J], "ipos": [0, 0, 0]},
+            "arm1": {"pos": [r, 0, 0], "mass": m1, "inertia": pi3, "ipos": [l1, 0, 0]},
+            "arm2": {"pos": [-r, 0, 0], "mass": m2, "inertia": pi3, "ipos": [l2, 0, 0]},
+        },
+        "geom": {
+            "base_box": {"size": [hx, 0.6 * hx, 0.15 * hx]},
+            "arm1_capsule": {"fromto": [0, 0, 0, l1, 0, 0], "size": [0.05 * s]},
+            "tip1_sphere": {"pos": [l1, 0, 0], "size": [0.12 * s]},
+            "arm2_capsule": {"fromto": [0, 0, 0, l2, 0, 0], "size": [0.05 * s]},
+            "tip2_sphere": {"pos": [l2, 0, 0], "size": [0.12 * s]},
+        },
+        "site": {"tip1": {"pos": [l1, 0, 0]}, "tip2": {"pos": [l2, 0, 0]}},
+        "camera": {"track": {"pos": [0, 0, 7 * s]}},
+    }
+
+
+def _legacy_build_model(cfg) -> mujoco.MjModel:
+    """The builder of commit 38f1466 (MjSpec, every layout value overwritten), on today's files."""
+    mj = cfg.mujoco
+    spec = mujoco.MjSpec.from_file(str(scene_path(cfg.system)))
+    spec.modelname = cfg.scenario
+    spec.option.timestep = float(mj["timestep"])
+    spec.option.integrator = INTEGRATORS[mj["integrator"]]
+    spec.option.gravity = np.zeros(3)
+    lay = _legacy_layout(cfg.system, cfg.params, mj["point_inertia"])
+    for kind in ("body", "geom", "site", "camera"):
+        for name, values in lay[kind].items():
+            element = getattr(spec, kind)(name)
+            for attr, v in values.items():
+                if attr == "size":
+                    v = [*v, *[0.0] * (3 - len(v))]
+                v = np.asarray(v, float) if np.ndim(v) else float(v)
+                setattr(element, attr, v)
+    for name in ACTUATORS[cfg.system]:
+        act = spec.actuator(name)
+        act.set_to_velocity(kv=float(mj["kv"]))
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = np.array([-mj["u_max"], mj["u_max"]], float)
+    return spec.compile()
+
+
+#: model fields of the visual geometry (no mass): the new builder scales the MJCF's sizes where
+#: the old one multiplied hand-kept ratios, so they may differ in the last bit. dof_length is the
+#: compiler's characteristic length of a dof, from the geom sizes; the dynamics here don't use it.
+VISUAL_FIELDS = frozenset(
+    {"geom_size", "geom_aabb", "geom_rbound", "cam_pos", "cam_pos0", "cam_poscom0", "dof_length"}
+)
+
+
+def _parameter_sets(name: str, n_random: int = 4, seed: int = 11) -> list:
+    """The paper config, r = 0, and random robots (parameters and point inertia)."""
+    rng = np.random.default_rng(seed)
+    cfg = load_config(name)
+    out = [cfg, cfg.with_overrides(["params.r=0"])]
+    while len(out) < 2 + n_random:
+        sets = [f"params.{k}={v * rng.uniform(0.5, 2.0)!r}" for k, v in cfg.params.items()]
+        sets.append(f"mujoco.point_inertia={rng.uniform(1e-9, 1e-6)!r}")
+        try:
+            out.append(cfg.with_overrides(sets))
+        except ConfigError:
+            continue
+    return out
+
+
+def _array_fields(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    out = {}
+    for name in dir(model):
+        if name.startswith("_"):
+            continue
+        value = getattr(model, name, None)
+        if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+            out[name] = value
+    return out
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_build_equals_the_builder_before_the_one_path(name: str) -> None:
+    """build_model is the old builder's model, field by field, over six parameter sets: every
+    numeric field bit-equal (masses, inertias, positions, joints, actuators, the compiler's and
+    mj_setConst's constants, options), the visual geometry to a few ulps."""
+    for cfg in _parameter_sets(name):
+        new, old = build_model(cfg), _legacy_build_model(cfg)
+        fields_new, fields_old = _array_fields(new), _array_fields(old)
+        assert fields_new.keys() == fields_old.keys()
+        for field, value in fields_new.items():
+            if field in VISUAL_FIELDS:
+                np.testing.assert_allclose(
+                    value, fields_old[field], rtol=1e-14, atol=0, err_msg=field
+                )
+            else:
+                np.testing.assert_array_equal(value, fields_old[field], err_msg=field)
+        for opt in ("timestep", "integrator", "gravity"):
+            np.testing.assert_array_equal(getattr(new.opt, opt), getattr(old.opt, opt))
+        for stat in ("meaninertia", "meanmass", "meansize", "extent"):
+            np.testing.assert_allclose(
+                getattr(new.stat, stat), getattr(old.stat, stat), rtol=1e-14, err_msg=stat
+            )
+        assert new.opt.timestep == cfg.mujoco["timestep"]
+
+
+#: the model fields that carry the physics of these robots, and the constants derived from them
+PHYSICS_FIELDS = (
+    "body_mass",
+    "body_inertia",
+    "body_ipos",
+    "body_iquat",
+    "body_pos",
+    "body_quat",
+    "body_subtreemass",
+    "body_invweight0",
+    "dof_invweight0",
+    "jnt_pos",
+    "jnt_axis",
+    "actuator_gainprm",
+    "actuator_biasprm",
+    "actuator_ctrlrange",
+    "actuator_acc0",
+)
+
+
+def _step_runs(models: list[mujoco.MjModel], rng: np.random.Generator, n: int):
+    """(qpos, qvel, ctrl) starts for each model and the states after n mj_step each."""
+    nq, nv, nu = models[0].nq, models[0].nv, models[0].nu
+    starts = [
+        (rng.uniform(-2, 2, nq), rng.uniform(-3, 3, nv), rng.uniform(-5, 5, nu)) for _ in models
+    ]
+    ends = []
+    for model, (qpos, qvel, ctrl) in zip(models, starts, strict=True):
+        data = mujoco.MjData(model)
+        data.qpos[:], data.qvel[:], data.ctrl[:] = qpos, qvel, ctrl
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+        ends.append((data.qpos.copy(), data.qvel.copy()))
+    return starts, ends
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_batch_runs_get_the_physics_of_separately_built_models(name: str) -> None:
+    """apply_batch_params on a Batch of the base model gives run i the physics of
+    build_model(cfg_i): the same fields, and the same states after 40 mj_step, bit for bit."""
+    cfgs = _parameter_sets(name, n_random=3)
+    base = cfgs[0]
+    cfgs = [
+        c.with_overrides([f"mujoco.point_inertia={base.mujoco['point_inertia']!r}"]) for c in cfgs
+    ]
+    per_run = {k: np.array([c.params[k] for c in cfgs]) for k in base.params}
+    batch = Batch(build_model(base), len(cfgs), nthread=2)
+    apply_batch_params(batch, name, per_run, base.params, base.mujoco["point_inertia"])
+    refs = [build_model(c) for c in cfgs]
+    for i, ref in enumerate(refs):
+        got = batch.get_model(i)
+        for field in PHYSICS_FIELDS:
+            np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), err_msg=field)
+    starts, ends = _step_runs(refs, np.random.default_rng(2), 40)
+    qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
+    for i, (q, v, u) in enumerate(starts):
+        qpos[i], qvel[i], ctrl[i] = q, v, u
+    batch.step(nstep=40)
+    for i, (q, v) in enumerate(ends):
+        np.testing.assert_array_equal(qpos[i], q)
+        np.testing.assert_array_equal(qvel[i], v)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_apply_fields_reparameterises_a_compiled_model(name: str) -> None:
+    """apply_fields on a compiled MjModel (then mj_setConst) is build_model of the new parameters,
+    in the physics fields and in 40 mj_step."""
+    cfgs = _parameter_sets(name, n_random=2, seed=4)
+    for cfg in cfgs[1:]:
+        model = build_model(cfgs[0])
+        apply_fields(model, physical_fields(name, cfg.params, cfg.mujoco["point_inertia"]))
+        ref = build_model(cfg)
+        for field in PHYSICS_FIELDS:
+            np.testing.assert_array_equal(getattr(model, field), getattr(ref, field), err_msg=field)
+        rng = np.random.default_rng(8)
+        (start,), (end,) = _step_runs([ref], rng, 40)
+        data = mujoco.MjData(model)
+        data.qpos[:], data.qvel[:], data.ctrl[:] = start
+        for _ in range(40):
+            mujoco.mj_step(model, data)
+        np.testing.assert_array_equal(data.qpos, end[0])
+        np.testing.assert_array_equal(data.qvel, end[1])
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_physical_fields_are_the_parameters_only(name: str) -> None:
+    """One function for one run and for many: per-run arrays give the rows of the scalar calls;
+    a missing or unknown parameter is an error; the batch entry point checks its inputs."""
+    cfgs = _parameter_sets(name, n_random=3)
+    pi = 3e-9
+    arrays = {k: np.array([c.params[k] for c in cfgs]) for k in cfgs[0].params}
+    many = physical_fields(name, arrays, pi)
+    for i, cfg in enumerate(cfgs):
+        one = physical_fields(name, cfg.params, pi)
+        assert one.keys() == many.keys()
+        for key, value in one.items():
+            np.testing.assert_array_equal(many[key][i], value, err_msg=str(key))
+    # only mass-carrying body fields, every body of the robot, the point inertia where it belongs
+    assert {kind for kind, _, _ in many} == {"body"}
+    assert {attr for _, _, attr in many} == {"mass", "inertia", "ipos", "pos"}
+    for body in POINT_BODIES[name]:
+        np.testing.assert_array_equal(many[("body", body, "inertia")], pi)
+    params = dict(cfgs[0].params)
+    with pytest.raises(ConfigError, match="missing"):
+        physical_fields(name, {k: v for k, v in params.items() if k != "M"}, pi)
+    with pytest.raises(ConfigError, match="unknown"):
+        physical_fields(name, {**params, "l3": 1.0}, pi)
+    batch = Batch(build_model(cfgs[0]), 3, nthread=1)
+    with pytest.raises(ConfigError, match="no parameter"):
+        apply_batch_params(batch, name, {"l3": np.ones(3)}, params, pi)
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        apply_batch_params(batch, name, {"M": np.ones(4)}, params, pi)
+    # a scalar override is every run's value; no override leaves the base model's physics
+    apply_batch_params(batch, name, {"M": 7.0}, params, pi)
+    np.testing.assert_array_equal(batch.body(BASE_BODY).mass[:, 0], 7.0)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_visual_geometry_follows_the_physics(name: str) -> None:
+    """The massless geoms are where the physics puts the joints and masses, for any parameters:
+    capsule ends on the joints and point masses, spheres and tip sites on the point masses; their
+    sizes scale with the robot's length, the base box reaches the joint(s)."""
+    raw = mujoco.MjModel.from_xml_path(str(scene_path(name)))
+    rng = np.random.default_rng(9)
+    for cfg in _parameter_sets(name):
+        model = build_model(cfg)
+        data = mujoco.MjData(model)
+        data.qpos[:] = rng.uniform(-2, 2, model.nq)
+        mujoco.mj_kinematics(model, data)
+
+        def ends(geom: str, m=model, d=data) -> np.ndarray:
+            g = m.geom(geom).id
+            half = m.geom_size[g, 1] * d.geom_xmat[g].reshape(3, 3)[:, 2]
+            return np.array([d.geom_xpos[g] - half, d.geom_xpos[g] + half])
+
+        def near(a, b) -> None:
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+        p = cfg.params
+        if name == "hopping_robot":
+            # the knee is the upper leg's end (the lower leg's frame moves with the slide l)
+            upper = data.body("upper_leg")
+            waist = upper.xpos
+            knee = waist + upper.xmat.reshape(3, 3) @ model.body("lower_leg").pos
+            near(sorted(map(tuple, ends("upper_leg_capsule"))), sorted([tuple(waist), tuple(knee)]))
+            near(data.geom("m2_sphere").xpos, data.body("upper_leg").xipos)
+            near(data.geom("foot_sphere").xpos, data.body("lower_leg").xipos)
+            k, reach, reach0 = p["d"], max(p["r"], 0.25 * p["d"]), 1.0
+        else:
+            for i in (1, 2):
+                arm = data.body(f"arm{i}")
+                hinge_and_tip = sorted([tuple(arm.xpos), tuple(arm.xipos)])
+                near(sorted(map(tuple, ends(f"arm{i}_capsule"))), hinge_and_tip)
+                near(data.geom(f"tip{i}_sphere").xpos, arm.xipos)
+                near(data.site(f"tip{i}").xpos, arm.xipos)
+            s = 0.5 * (p["l1"] + p["l2"])
+            k, reach, reach0 = s / 0.325, max(p["r"], 0.2 * s), 0.18
+        for g in range(model.ngeom):
+            geom = model.geom(g).name
+            if geom == "backdrop":
+                continue
+            scale = reach / reach0 if geom == "base_box" else k
+            np.testing.assert_allclose(
+                model.geom(g).size[0], raw.geom(geom).size[0] * scale, rtol=1e-14, err_msg=geom
+            )
+        assert model.camera("track").pos[2] == pytest.approx(raw.camera("track").pos[2] * k)
+
+
+def _readme_rows(system: str) -> dict[str, list[str]]:
+    """First-column name (in backticks) -> cells, from every table of the robot's README."""
+    rows = {}
+    for line in (robot_dir(system) / "README.md").read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and cells[0].startswith("`") and len(cells) >= 5:
+            rows[cells[0].strip("`")] = cells
+    return rows
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_robot_readme_tables_hold_the_shipped_values(name: str) -> None:
+    """Each robot folder (Menagerie layout) has its README, whose parameter and settings tables
+    give exactly the paper config's values, i.e. what the MJCF holds."""
+    from fractions import Fraction
+
+    assert {p.name for p in robot_dir(name).iterdir()} >= {f"{name}.xml", "scene.xml", "README.md"}
+    cfg = load_config(name)
+    rows = _readme_rows(name)
+    values = {**cfg.params, **cfg.mujoco}
+    expected = [*cfg.params, "point_inertia", "timestep", "integrator", "kv", "u_max"]
+    assert set(rows) == set(expected)
+    for key in expected:
+        cell = rows[key][2]
+        if key == "integrator":
+            assert cell == values[key]
+        else:
+            assert float(Fraction(cell)) == values[key], (key, cell)
+    # the README's viewer command names this scene
+    text = (robot_dir(name) / "README.md").read_text(encoding="utf-8")
+    assert f"python -m mujoco.viewer --mjcf assets/robots/{name}/scene.xml" in text

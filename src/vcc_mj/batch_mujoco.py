@@ -28,7 +28,8 @@ from numpy.typing import ArrayLike
 
 from .batch_reduced import NON_FINITE, BatchLoop, BatchResult, _as_batch
 from .config import Config
-from .multibody.model import RobotHandles, build_model, layout
+from .multibody.model import RobotHandles, build_model
+from .multibody.params import apply_batch_params
 from .multibody.sim import substeps
 
 #: status code of a run stopped by a MuJoCo warning (see vcc_mj.batch_reduced for the others)
@@ -36,19 +37,12 @@ MUJOCO_WARNING = 4
 
 
 def _apply_params(batch: Batch, cfg: Config, params: Mapping[str, np.ndarray], B: int) -> None:
-    """Per-run body masses, inertias and positions from each run's parameters (physics only)."""
-    p_all = {k: np.broadcast_to(np.asarray(v, float), (B,)) for k, v in cfg.params.items()}
-    p_all.update(params)
-    pi = cfg.mujoco["point_inertia"]
-    rows = [
-        layout(cfg.system, {k: float(v[i]) for k, v in p_all.items()}, pi)["body"] for i in range(B)
-    ]
-    for name in rows[0]:
-        view = batch.body(name)
-        for attr in rows[0][name]:
-            values = np.array([np.asarray(r[name][attr], float) for r in rows])
-            setattr(view, attr, values.reshape(np.shape(getattr(view, attr))))
-    batch.set_const()
+    """Per-run body masses, inertias and positions from each run's parameters (physics only).
+
+    The same :func:`vcc_mj.multibody.params.physical_fields` that ``build_model`` applies, written
+    per run through :func:`vcc_mj.multibody.params.apply_fields`, then ``set_const()``.
+    """
+    apply_batch_params(batch, cfg.system, params, cfg.params, cfg.mujoco["point_inertia"])
 
 
 def _initial_state(

@@ -1,11 +1,14 @@
 """MJCF models of the hopping and space robots, parameterised from the YAML config.
 
-The MJCF files in ``assets/mjcf/`` hold the paper's values so that they open as they are in
-MuJoCo's viewer. :func:`build_spec` loads the scene of a config's system and overwrites, through
-:class:`mujoco.MjSpec`, every value that depends on a parameter (masses, inertias, joint and mass
-positions, the geometry that shows them) and every numerical setting of the config's ``mujoco:``
-section: the config is the one source of truth. The builder holds no controller state, so the
-same model serves the closed loop (:mod:`vcc_mj.multibody.sim`), videos and batch sweeps.
+The robots live in ``assets/robots/<system>/`` (one folder per robot, as in MuJoCo Menagerie: the
+robot file, a ``scene.xml`` that includes it, and a README with the parameter table). The files
+hold the paper's values, so they open as they are in MuJoCo's viewer. :func:`build_spec` loads the
+scene of a config's system, sets the config's ``mujoco:`` settings (timestep, integrator, servo
+gain and range) and writes the config's parameters through the one path
+:mod:`vcc_mj.multibody.params` (:func:`~vcc_mj.multibody.params.physical_fields` and
+:func:`~vcc_mj.multibody.params.apply_fields`, the same functions a batch sweep uses); the visual
+geometry follows the physical fields. The builder holds no controller state, so the same model
+serves the closed loop, videos and batch sweeps.
 
 :class:`RobotHandles` gives named access to the model: q in the paper's coordinate order, the
 velocity-servo inputs, the angular momentum about the centre of mass and the centre of mass.
@@ -16,17 +19,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..config import COORDINATES, Config
-from ..errors import ConfigError
-
-#: systems with a multibody model
-SYSTEMS = ("hopping_robot", "space_robot")
+from .params import SYSTEMS, apply_fields, check_system, physical_fields, visual_fields
 
 #: the base (floating) body of both robots: the robot's body (M, J) of the paper
 BASE_BODY = "base"
@@ -54,85 +53,23 @@ INTEGRATORS = {
 
 
 def mjcf_dir() -> Path:
-    """Folder of the shipped MJCF files (``assets/mjcf`` of the repository)."""
-    return Path(str(resources.files("vcc_mj.assets_mjcf")))
+    """Folder of the shipped robots (``assets/robots`` of the repository): one folder each."""
+    return Path(str(resources.files("vcc_mj.assets_robots")))
+
+
+def robot_dir(system: str) -> Path:
+    """The robot's folder: ``<system>.xml``, ``scene.xml`` and ``README.md``."""
+    return mjcf_dir() / check_system(system)
 
 
 def robot_path(system: str) -> Path:
     """The robot's own MJCF file (bodies, joints, actuators, sensors)."""
-    return mjcf_dir() / f"{_check_system(system)}.xml"
+    return robot_dir(system) / f"{system}.xml"
 
 
 def scene_path(system: str) -> Path:
     """The scene MJCF (includes the robot; options, light, backdrop)."""
-    return mjcf_dir() / f"scene_{_check_system(system)}.xml"
-
-
-def _check_system(system: str) -> str:
-    if system not in SYSTEMS:
-        raise ConfigError(
-            f"system = {system!r} has no multibody model: choose one of {', '.join(SYSTEMS)}"
-        )
-    return system
-
-
-# ----------------------------------------------------------------------------------------------
-# Layout: every parameter-dependent value of the MJCF, as a function of the paper's parameters.
-# The MJCF files hold layout(paper params); tests/test_mujoco_model.py checks that they do.
-def layout(system: str, params: dict[str, float], point_inertia: float) -> dict[str, Any]:
-    """Parameter-dependent values of the model, by element kind and name.
-
-    Returns a mapping with keys ``body`` (name -> mass, inertia, ipos, pos), ``geom`` (name ->
-    size, fromto or pos), ``site`` and ``camera`` (name -> pos). Visual sizes scale with the
-    robot's lengths; they carry no mass.
-    """
-    p = {k: float(v) for k, v in params.items()}
-    pi3 = [point_inertia] * 3
-    if _check_system(system) == "hopping_robot":
-        M, J, r, m1, m2, d = (p[k] for k in ("M", "J", "r", "m1", "m2", "d"))
-        hy = max(r, 0.25 * d)  # body box reaches the waist; still visible when r = 0
-        return {
-            "body": {
-                "base": {"mass": M, "inertia": [J, J, J], "ipos": [0, 0, 0]},
-                # waist at distance r from the body CG, on the body's -y axis
-                "upper_leg": {"pos": [0, -r, 0], "mass": m2, "inertia": pi3, "ipos": [d, 0, 0]},
-                # the slide's zero is the upper leg's end: tip at 2d + l from the waist
-                "lower_leg": {"pos": [2 * d, 0, 0], "mass": m1, "inertia": pi3, "ipos": [0, 0, 0]},
-            },
-            "geom": {
-                "base_box": {"size": [0.6 * hy, hy, 0.15 * hy]},
-                "upper_leg_capsule": {"fromto": [0, 0, 0, 2 * d, 0, 0], "size": [0.06 * d]},
-                "m2_sphere": {"pos": [d, 0, 0], "size": [0.1 * d]},
-                "lower_leg_capsule": {"fromto": [-2 * d, 0, 0, 0, 0, 0], "size": [0.035 * d]},
-                "foot_sphere": {"size": [0.15 * d]},
-            },
-            "site": {},
-            "camera": {"track": {"pos": [0, 0, 8 * d]}},
-        }
-    M, J, r, m1, m2, l1, l2 = (p[k] for k in ("M", "J", "r", "m1", "m2", "l1", "l2"))
-    s = 0.5 * (l1 + l2)
-    hx = max(r, 0.2 * s)
-    return {
-        "body": {
-            "base": {"mass": M, "inertia": [J, J, J], "ipos": [0, 0, 0]},
-            # hinges on opposite sides of the body CG (eq. 50: the 4 r^2 term)
-            "arm1": {"pos": [r, 0, 0], "mass": m1, "inertia": pi3, "ipos": [l1, 0, 0]},
-            "arm2": {"pos": [-r, 0, 0], "mass": m2, "inertia": pi3, "ipos": [l2, 0, 0]},
-        },
-        "geom": {
-            "base_box": {"size": [hx, 0.6 * hx, 0.15 * hx]},
-            "arm1_capsule": {"fromto": [0, 0, 0, l1, 0, 0], "size": [0.05 * s]},
-            "tip1_sphere": {"pos": [l1, 0, 0], "size": [0.12 * s]},
-            "arm2_capsule": {"fromto": [0, 0, 0, l2, 0, 0], "size": [0.05 * s]},
-            "tip2_sphere": {"pos": [l2, 0, 0], "size": [0.12 * s]},
-        },
-        "site": {"tip1": {"pos": [l1, 0, 0]}, "tip2": {"pos": [l2, 0, 0]}},
-        "camera": {"track": {"pos": [0, 0, 7 * s]}},
-    }
-
-
-def _set(element: Any, attr: str, value: Any) -> None:
-    setattr(element, attr, np.asarray(value, float) if np.ndim(value) else float(value))
+    return robot_dir(system) / "scene.xml"
 
 
 def build_spec(cfg: Config) -> mujoco.MjSpec:
@@ -146,29 +83,21 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     Returns
     -------
     mujoco.MjSpec
-        uncompiled; :func:`build_model` compiles it.
+        uncompiled; :func:`build_model` compiles it. Its physical fields are
+        :func:`~vcc_mj.multibody.params.physical_fields` of ``cfg.params``, its visual geometry
+        :func:`~vcc_mj.multibody.params.visual_fields` of those; everything else is the MJCF's.
     """
-    system = _check_system(cfg.system)
+    system = check_system(cfg.system)
     mj = cfg.mujoco
     spec = mujoco.MjSpec.from_file(str(scene_path(system)))
     spec.modelname = cfg.scenario
     spec.option.timestep = float(mj["timestep"])
     spec.option.integrator = INTEGRATORS[mj["integrator"]]
     spec.option.gravity = np.zeros(3)  # in flight: the posture changes only through the joints
-    lay = layout(system, cfg.params, mj["point_inertia"])
-    for name, values in lay["body"].items():
-        body = spec.body(name)
-        for attr, v in values.items():
-            _set(body, attr, v)
-    for kind in ("geom", "site", "camera"):
-        for name, values in lay[kind].items():
-            element = getattr(spec, kind)(name)
-            for attr, v in values.items():
-                if attr == "size":
-                    size = np.zeros(3)
-                    size[: len(v)] = v
-                    v = size
-                _set(element, attr, v)
+    fields = physical_fields(system, cfg.params, mj["point_inertia"])
+    visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
+    apply_fields(spec, fields)
+    apply_fields(spec, visuals)
     kv, u_max = float(mj["kv"]), float(mj["u_max"])
     for name in ACTUATORS[system]:
         act = spec.actuator(name)
@@ -218,7 +147,7 @@ class RobotHandles:
     @classmethod
     def from_model(cls, model: mujoco.MjModel, system_name: str) -> RobotHandles:
         """Look the named elements up once."""
-        system = _check_system(system_name)
+        system = check_system(system_name)
         coords = COORDINATES[system]
         joints = [model.joint(c) for c in coords]
         base = [model.joint(n) for n in BASE_JOINTS]
@@ -339,8 +268,8 @@ __all__ = [
     "RobotHandles",
     "build_model",
     "build_spec",
-    "layout",
     "mjcf_dir",
+    "robot_dir",
     "robot_path",
     "scene_path",
 ]

@@ -1,9 +1,13 @@
 <!--
   Hopping robot in flight (paper Section 3, Fig. 2), planar in the x-y plane, rotations about +z.
 
-  Values are the paper's (M = 2, J = 2/3, r = 1, m1 = 0.5, m2 = 0.1, d = 1), so this file opens
-  as it is in the viewer. vcc_mj.multibody.model.build_spec overwrites every one of them from the
-  YAML config at load time: the config is the one source of truth.
+  Values are the paper's (M = 2, J = 2/3, r = 1, m1 = 0.5, m2 = 0.1, d = 1; README.md has the
+  table), so this file opens as it is in the viewer. At load time the package replaces exactly the
+  mass-carrying fields that these parameters set (vcc_mj.multibody.params.physical_fields: the
+  masses, inertias, mass positions and joint offsets marked "param" below) with the YAML config's
+  values, for a single model and for every run of a batch alike; everything else is this file's.
+  The visual geoms carry no mass: their ends follow the bodies they depict and their sizes scale
+  with the robot (vcc_mj.multibody.params.visual_fields).
 
   Layout (base frame): the body's CG is the base origin; the waist hinge psi sits at (0, -r, 0), so
   at theta = 0 the leg hangs along -y. The upper leg (length 2d, point mass m2 at its centre) and
@@ -47,23 +51,26 @@
       <joint name="base_x" type="slide" axis="1 0 0"/>
       <joint name="base_y" type="slide" axis="0 1 0"/>
       <joint name="theta" type="hinge" axis="0 0 1"/>
-      <!-- M [kg], J [kg m^2]; only the z entry matters in the plane -->
+      <!-- param M [kg] = mass, J [kg m^2] = diaginertia (only the z entry matters in the plane) -->
       <inertial pos="0 0 0" mass="2" diaginertia="0.6666666666666666 0.6666666666666666 0.6666666666666666"/>
       <geom name="base_box" type="box" size="0.6 1 0.15" material="body_mat"/>
       <site name="base_cg"/>
       <camera name="track" mode="trackcom" pos="0 0 8" xyaxes="1 0 0 0 1 0"/>
-      <!-- waist at distance r [m] from the body CG; the leg frame's x axis is the leg axis -->
+      <!-- param r [m]: the waist at pos = (0, -r, 0) from the body CG; the leg frame's x axis is
+           the leg axis -->
       <body name="upper_leg" pos="0 -1 0" quat="0.7071067811865476 0 0 -0.7071067811865476">
         <joint name="psi" type="hinge" axis="0 0 1"/>
-        <!-- m2 [kg] at the centre of the upper leg (length 2d) -->
+        <!-- param m2 [kg] = mass, d [m]: pos = (d, 0, 0), the centre of the upper leg (length 2d);
+             point_inertia = diaginertia (MuJoCo needs a positive one; the paper's is 0) -->
         <inertial pos="1 0 0" mass="0.1" diaginertia="1e-9 1e-9 1e-9"/>
         <geom name="upper_leg_capsule" type="capsule" fromto="0 0 0 2 0 0" size="0.06" material="leg_mat"/>
         <geom name="m2_sphere" type="sphere" pos="1 0 0" size="0.1" material="mass_mat"/>
         <site name="waist"/>
-        <!-- the lower leg slides out of the upper leg's end: its tip is 2d + l from the waist -->
+        <!-- param d: pos = (2d, 0, 0); the lower leg slides out of the upper leg's end, its tip
+             is 2d + l from the waist -->
         <body name="lower_leg" pos="2 0 0">
           <joint name="l" type="slide" axis="1 0 0"/>
-          <!-- m1 [kg] at the tip -->
+          <!-- param m1 [kg] = mass at the tip; point_inertia = diaginertia -->
           <inertial pos="0 0 0" mass="0.5" diaginertia="1e-9 1e-9 1e-9"/>
           <geom name="lower_leg_capsule" type="capsule" fromto="-2 0 0 0 0 0" size="0.035" material="lower_leg_mat"/>
           <geom name="foot_sphere" type="sphere" size="0.15" material="mass_mat"/>

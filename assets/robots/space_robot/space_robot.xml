@@ -1,9 +1,13 @@
 <!--
   Two-arm space robot (paper Section 4, Fig. 4), planar in the x-y plane, rotations about +z.
 
-  Values are the paper's (J = 1, M = 5, m1 = 3, m2 = 3.5, l1 = 0.3, l2 = 0.35, r = 0.18), so this
-  file opens as it is in the viewer; vcc_mj.multibody.model.build_spec overwrites every one of
-  them from the YAML config at load time (the config is the one source of truth).
+  Values are the paper's (J = 1, M = 5, m1 = 3, m2 = 3.5, l1 = 0.3, l2 = 0.35, r = 0.18; README.md
+  has the table), so this file opens as it is in the viewer. At load time the package replaces
+  exactly the mass-carrying fields that these parameters set (vcc_mj.multibody.params.
+  physical_fields: the masses, inertias, mass positions and joint offsets marked "param" below)
+  with the YAML config's values, for a single model and for every run of a batch alike; everything
+  else is this file's. The visual geoms carry no mass: their ends follow the bodies they depict
+  and their sizes scale with the robot (vcc_mj.multibody.params.visual_fields).
 
   Geometry fixed by eq. (50) (derivation in docs/physics.md):
   - the hinges sit on opposite sides of the body CG, at (+r, 0, 0) and (-r, 0, 0): the m1 m2 4 r^2
@@ -49,25 +53,29 @@
       <joint name="base_x" type="slide" axis="1 0 0"/>
       <joint name="base_y" type="slide" axis="0 1 0"/>
       <joint name="theta" type="hinge" axis="0 0 1"/>
-      <!-- M [kg], J [kg m^2]; only the z entry matters in the plane -->
+      <!-- param M [kg] = mass, J [kg m^2] = diaginertia (only the z entry matters in the plane) -->
       <inertial pos="0 0 0" mass="5" diaginertia="1 1 1"/>
       <geom name="base_box" type="box" size="0.18 0.108 0.027" material="body_mat"/>
       <site name="base_cg"/>
       <camera name="track" mode="trackcom" pos="0 0 2.275" xyaxes="1 0 0 0 1 0"/>
-      <!-- arm 1: hinge at +r [m] on the body's x axis, arm of length l1 along +x at psi1 = 0 -->
+      <!-- arm 1: param r [m]: hinge at pos = (+r, 0, 0) on the body's x axis; the arm of length
+           l1 points along +x at psi1 = 0 -->
       <body name="arm1" pos="0.18 0 0">
         <joint name="psi1" class="arm_hinge"/>
-        <!-- m1 [kg] at the tip -->
+        <!-- param m1 [kg] = mass, l1 [m]: pos = (l1, 0, 0), at the tip; point_inertia =
+             diaginertia (MuJoCo needs a positive one; the paper's is 0) -->
         <inertial pos="0.3 0 0" mass="3" diaginertia="1e-9 1e-9 1e-9"/>
         <geom name="arm1_capsule" type="capsule" fromto="0 0 0 0.3 0 0" size="0.01625" material="arm1_mat"/>
         <geom name="tip1_sphere" type="sphere" pos="0.3 0 0" size="0.039" material="mass_mat"/>
         <site name="shoulder1"/>
         <site name="tip1" pos="0.3 0 0"/>
       </body>
-      <!-- arm 2: hinge at -r, frame turned by pi so that its x axis (the arm) points along -x -->
+      <!-- arm 2: param r: hinge at pos = (-r, 0, 0), frame turned by pi so that its x axis (the
+           arm) points along -x -->
       <body name="arm2" pos="-0.18 0 0" quat="0 0 0 1">
         <joint name="psi2" class="arm_hinge"/>
-        <!-- m2 [kg] at the tip -->
+        <!-- param m2 [kg] = mass, l2 [m]: pos = (l2, 0, 0), at the tip; point_inertia =
+             diaginertia -->
         <inertial pos="0.35 0 0" mass="3.5" diaginertia="1e-9 1e-9 1e-9"/>
         <geom name="arm2_capsule" type="capsule" fromto="0 0 0 0.35 0 0" size="0.01625" material="arm2_mat"/>
         <geom name="tip2_sphere" type="sphere" pos="0.35 0 0" size="0.039" material="mass_mat"/>
