@@ -1,13 +1,17 @@
-"""Shared fixtures: configs of the paper scenarios and their reduced systems."""
+"""Shared fixtures: configs of the paper scenarios, their reduced systems, cached runs."""
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 import pytest
 
 from vcc_mj.config import load_config
-from vcc_mj.systems import make_system
-from vcc_mj.vcc import Gains, VCCController
+from vcc_mj.core.control import Gains, VCCController
+from vcc_mj.result import SimulationResult
+from vcc_mj.runner import simulate
+from vcc_mj.scenario import make_system
 
 PAPER_SCENARIOS = ("chained_form", "hopping_robot", "space_robot")
 
@@ -30,3 +34,10 @@ def controller(cfg) -> VCCController:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
+
+
+@functools.cache
+def bundled_run(name: str, model: str) -> SimulationResult:
+    """One simulation of a bundled scenario, shared by every test that reads it (a MuJoCo run
+    of a converged config costs 15-20 s; the tests only read its result)."""
+    return simulate(load_config(name), model)

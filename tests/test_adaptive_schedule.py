@@ -2,30 +2,32 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from vcc_mj.adaptive_schedule import (
-    AtTarget,
-    CyclesSchedule,
-    EventSchedule,
-    Stage1Converged,
-    body_angle_error,
-)
 from vcc_mj.config import load_config
-from vcc_mj.errors import ConfigError
-from vcc_mj.reduced_sim import build, simulate_reduced
-from vcc_mj.schedule import make_schedule
-from vcc_mj.systems import make_system
-from vcc_mj.vcc import (
-    STAGE_1,
-    STAGE_2,
-    STAGE_DEPARTURE,
+from vcc_mj.core.control import (
     Gains,
     VCCController,
     limit_second_row,
     scale_to_limit,
 )
+from vcc_mj.core.schedules import (
+    AtTarget,
+    CyclesSchedule,
+    DepartureFirst,
+    EventSchedule,
+    FixedSchedule,
+    Stage1Converged,
+    body_angle_error,
+    make_schedule,
+)
+from vcc_mj.core.stages import Stage
+from vcc_mj.errors import ConfigError
+from vcc_mj.scenario import build, make_system, schedule_spec
+from vcc_mj.simulation import simulate_reduced
 
 CONVERGED = ("hopping_robot_converged", "space_robot_converged")
 
@@ -62,7 +64,7 @@ def test_stage2_with_u_limit_keeps_the_decay_of_H():
     cfg = load_config("space_robot")
     ctl = VCCController(make_system(cfg), Gains.from_dict(cfg.gains), u_limit=5.0)
     q = np.array([cfg.qr()[0] + 0.01, cfg.qr()[1] + 3.0, 0.0])  # N far away, H small
-    u, _ = ctl.input(q, STAGE_2)
+    u, _ = ctl.input(q, Stage.STAGE2)
     assert abs(u[1]) == pytest.approx(5.0)
     # H = psi1 - psi1r is actuated directly (R2 = I): its rate is still -lambda1 H
     assert u[0] == pytest.approx(-cfg.gains["lambda1"] * 0.01, rel=1e-12)
@@ -146,20 +148,20 @@ def test_cycles_state_machine():
     sch, _ctl = _cycles(cfg)
     qr = np.array(cfg.qr())
     seg = sch.start(0.0, np.array(cfg.q0()))
-    assert seg.stage == STAGE_1 and seg.t_end == 5.0 and sch.cycles == 1
+    assert seg.stage == Stage.STAGE1 and seg.t_end == 5.0 and sch.cycles == 1
     seg = sch.advance(2.0, qr, seg)
-    assert seg.stage == STAGE_2 and isinstance(seg.event, AtTarget)
+    assert seg.stage == Stage.STAGE2 and isinstance(seg.event, AtTarget)
     # stage 2 reached the target but theta is 1e-3 off: depart (H -> +-0.05, N held) ...
     off = qr + np.array([0.0, 0.0, 1e-3])
     seg = sch.advance(4.0, off, seg)
-    assert seg.stage == STAGE_DEPARTURE and abs(seg.H_ref) == 0.05
+    assert seg.stage == Stage.DEPARTURE and abs(seg.H_ref) == 0.05
     # ... then stage 1 again
     seg = sch.advance(4.5, off + np.array([seg.H_ref, 0, 0]), seg)
-    assert seg.stage == STAGE_1 and sch.cycles == 2 and seg.t_end == 9.5
+    assert seg.stage == Stage.STAGE1 and sch.cycles == 2 and seg.t_end == 9.5
     # within theta_tol: hold stage 2 to T, no event, no more cycles
     seg = sch.advance(6.0, qr, seg)
     seg = sch.advance(7.0, qr + np.array([0, 0, 1e-6]), seg)
-    assert seg.stage == STAGE_2 and seg.event is None and seg.t_end == 20.0
+    assert seg.stage == Stage.STAGE2 and seg.event is None and seg.t_end == 20.0
     assert sch.advance(20.0, qr, seg) is None
     assert [c["another_cycle"] for c in sch.log] == [True, False]
 
@@ -170,12 +172,12 @@ def test_cycles_stop_at_max_cycles_and_when_time_runs_out():
     off = qr + np.array([0.0, 0.0, 1e-3])
     sch, _ = _cycles(cfg, max_cycles=1)
     seg = sch.advance(1.0, qr, sch.start(0.0, np.array(cfg.q0())))
-    assert sch.advance(2.0, off, seg).stage == STAGE_2  # hold: no second cycle allowed
+    assert sch.advance(2.0, off, seg).stage == Stage.STAGE2  # hold: no second cycle allowed
     sch, _ = _cycles(cfg)
     seg = sch.advance(6.0, qr, sch.start(0.0, np.array(cfg.q0())))
     # the first cycle took 11 s, 9 s are left: a second one would be cut off at T
     nxt = sch.advance(11.0, off, seg)
-    assert nxt.stage == STAGE_2 and nxt.event is None
+    assert nxt.stage == Stage.STAGE2 and nxt.event is None
     assert sch.log[-1]["time_left"] is False
 
 
@@ -183,20 +185,27 @@ def test_cycles_start_on_the_constraint_with_a_departure():
     cfg = load_config("hopping_robot_converged", ["initial.l=0.0"])
     _ctl, sch = build(cfg)
     seg = sch.start(0.0, np.array(cfg.q0()))
-    assert seg.stage == STAGE_DEPARTURE and seg.H_ref > 0  # the leg can only extend (l >= 0)
+    assert seg.stage == Stage.DEPARTURE and seg.H_ref > 0  # the leg can only extend (l >= 0)
     res = simulate_reduced(cfg)
     assert res.status == "ok" and res.metrics()["theta_error"] < 1e-4
-    assert res.stage[0] == STAGE_DEPARTURE
+    assert res.stage[0] == Stage.DEPARTURE
 
 
-def test_make_schedule_registers_the_kinds_and_sets_u_limit():
+def test_make_schedule_builds_each_kind_and_the_config_sets_u_limit():
     cfg = load_config("space_robot_converged")
     ctl = VCCController(make_system(cfg), Gains.from_dict(cfg.gains))
-    assert isinstance(make_schedule(cfg.schedule, 20.0, ctl), CyclesSchedule)
-    assert ctl.u_limit == cfg.schedule["u_limit"]
-    ctl2 = VCCController(make_system(cfg), Gains.from_dict(cfg.gains))
-    sch = make_schedule({**cfg.schedule, "kind": "event"}, 20.0, ctl2)
-    assert type(sch) is EventSchedule
+    spec = schedule_spec(cfg.schedule)
+    assert isinstance(make_schedule(spec, 20.0, ctl), CyclesSchedule)
+    assert type(make_schedule(replace(spec, kind="event"), 20.0, ctl)) is EventSchedule
+    assert type(make_schedule(replace(spec, kind="fixed"), 20.0, ctl)) is FixedSchedule
+    dep = make_schedule(replace(spec, kind="fixed", depart=True), 20.0, ctl)
+    assert type(dep) is DepartureFirst and type(dep.inner) is FixedSchedule
+    with pytest.raises(ValueError, match="kind"):
+        make_schedule(replace(spec, kind="nope"), 20.0, ctl)
+    # the joint-speed bound is the controller's, set once from the config
+    ctl_cfg, _ = build(cfg)
+    assert ctl_cfg.u_limit == cfg.schedule["u_limit"]
+    assert build(load_config("space_robot"))[0].u_limit is None
 
 
 # ---- the shipped converged configs -------------------------------------------------------------
@@ -218,7 +227,7 @@ def test_converged_configs_on_the_reduced_model(name):
 def test_converged_configs_in_mujoco(name):
     """The issue's requirement, on the multibody model: theta and the joints within 1e-4 of the
     target, relative momentum drift <= 1e-5, within 20 s, no joint faster than mujoco.u_max."""
-    from vcc_mj.multibody.sim import simulate_mujoco
+    from vcc_mj.simulation import simulate_mujoco
 
     cfg = load_config(name)
     res = simulate_mujoco(cfg)
@@ -239,7 +248,7 @@ def test_converged_schedule_on_the_region_of_attraction_in_mujoco():
     within 1e-2 rad in MuJoCo, at least 90 % end with theta and the joints within 1e-4, drift
     <= 1e-5 and no joint faster than u_max under the converged schedule (scripts/study_space_roa.py
     measures the same on 60 x 60)."""
-    from vcc_mj.batch_mujoco import simulate_batch_mujoco
+    from vcc_mj.simulation import simulate_batch_mujoco
 
     paper, conv = load_config("space_robot"), load_config("space_robot_converged")
     n = 20
@@ -248,11 +257,11 @@ def test_converged_schedule_on_the_region_of_attraction_in_mujoco():
     P1, P2 = np.meshgrid(x, x, indexing="ij")
     q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, paper.q0()[2])], -1)
     mj = simulate_batch_mujoco(paper, q0=q0)
-    turned = (mj.status == 0) & (mj.theta_error <= 1e-2)
+    turned = (mj.status == "ok") & (mj.theta_error <= 1e-2)
     assert turned.sum() >= 5
     res = simulate_batch_mujoco(conv, q0=q0[turned])
     met = (
-        (res.status == 0)
+        (res.status == "ok")
         & np.all(np.abs(res.error) <= 1e-4, axis=1)
         & (res.extra["relative_momentum_drift"] <= 1e-5)
         & (res.extra["peak_joint_speed"] <= conv.mujoco["u_max"])

@@ -21,7 +21,7 @@ from vcc_mj.config import (
     validate,
 )
 from vcc_mj.errors import ConfigError
-from vcc_mj.reduced_sim import simulate_reduced
+from vcc_mj.simulation import simulate_reduced
 
 BASES = {name: read_raw_config(name)[0] for name in bundled_config_names()}
 
@@ -154,7 +154,7 @@ class _StepBudget:
     def __init__(self) -> None:
         self.n = 0
 
-    def __call__(self, t: float, q: np.ndarray) -> None:
+    def __call__(self, t: float) -> None:
         self.n += 1
         if self.n > MAX_STEPS:
             raise KeyboardInterrupt
@@ -187,7 +187,7 @@ def test_valid_fuzzed_configs_run_to_a_result(raw):
     cfg = validate_or_config_error(raw)
     if cfg is None:
         return
-    res = simulate_reduced(cfg, on_step=_StepBudget())
+    res = simulate_reduced(cfg, progress=_StepBudget(), progress_every=0.0)
     assert res.status in ("ok", "failed", "interrupted")
     assert len(res.t) >= 1 and res.t[0] == 0.0
     assert np.all(np.diff(res.t) >= 0)

@@ -15,8 +15,8 @@ from vcc_mj.config import (
     read_raw_config,
     validate,
 )
+from vcc_mj.core.systems import HoppingRobot, SpaceRobot
 from vcc_mj.errors import ClosedFormError, ConfigError
-from vcc_mj.systems import HoppingRobot, SpaceRobot
 
 
 def raw(name: str) -> dict:
@@ -194,7 +194,7 @@ def test_alpha_minus_abs_beta_is_at_least_m0_J(rng):
 
 def test_a_closed_form_error_from_the_system_names_the_params(monkeypatch):
     """alpha <= |beta| cannot be reached with J > 0 (test above); the wrapper still names params."""
-    import vcc_mj.systems as systems
+    import vcc_mj.core.systems as systems
 
     class Broken(HoppingRobot):
         def __init__(self, params, qr):

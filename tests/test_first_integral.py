@@ -9,9 +9,9 @@ import pytest
 from scipy.integrate import quad
 
 from vcc_mj.config import load_config
+from vcc_mj.core.first_integral import closed_form_integral, integrand
 from vcc_mj.errors import ClosedFormError
-from vcc_mj.first_integral import closed_form_integral, integrand
-from vcc_mj.systems import make_system
+from vcc_mj.scenario import make_system
 
 TURNS = 3
 XS = np.linspace(-TURNS * 2 * np.pi, TURNS * 2 * np.pi, 97)

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import vcc_mj.reduced_sim as reduced_sim
+import vcc_mj.sim.plants.reduced as reduced_plant
 from vcc_mj.config import bundled_config_names, load_config
-from vcc_mj.guards import MujocoWarningWatch, RunGuard
-from vcc_mj.reduced_sim import build, simulate_reduced
+from vcc_mj.scenario import build, guard_limits, make_runs
+from vcc_mj.sim.supervisor import Supervisor
+from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_reduced
 
 PI = math.pi
 
@@ -159,13 +159,13 @@ def test_hopping_robot_with_h1_gt_h2_never_hits_P2(psi0):
 
 # ---- non-finite values -------------------------------------------------------------------------
 def test_a_nan_in_the_loop_fails_with_the_trajectory_up_to_it(monkeypatch):
-    orig = reduced_sim.closed_loop_rhs
+    orig = reduced_plant.closed_loop_rhs
 
-    def poisoned(ctl, seg):
-        f = orig(ctl, seg)
+    def poisoned(ctl, seg, system):
+        f = orig(ctl, seg, system)
         return lambda t, q: f(t, q) * (np.nan if t > 0.3 else 1.0)
 
-    monkeypatch.setattr(reduced_sim, "closed_loop_rhs", poisoned)
+    monkeypatch.setattr(reduced_plant, "closed_loop_rhs", poisoned)
     res = simulate_reduced(load_config("space_robot"))
     assert res.status == "failed" and res.reason == "non_finite"
     assert 0.25 < res.t[-1] <= 0.3 + 1e-9
@@ -173,57 +173,75 @@ def test_a_nan_in_the_loop_fails_with_the_trajectory_up_to_it(monkeypatch):
     assert "t = " in res.message
 
 
-def test_guard_check_reports_nan_state_and_input():
+def _started(cfg, model="reduced", **runs):
+    """A supervisor of runs of cfg, started at t = 0."""
+    sup = Supervisor(make_runs(cfg, **runs), guard_limits(cfg, model))
+    sup.start(0.0, sup.runs.q0)
+    return sup
+
+
+def _check(sup, t, q, u=None):
+    """One supervised instant at states q with the law's inputs (or the given ones)."""
+    q = np.array(q, float)
+    u_law, det = sup.inputs(q)
+    sup.check(np.full(sup.B, t), q, u_law if u is None else np.array(u, float), det)
+
+
+def test_guard_check_reports_nan_state_and_input_run_by_run():
     cfg = load_config("space_robot")
-    ctl, _ = build(cfg)
-    g = RunGuard.from_config(cfg, ctl)
-    assert g.begin_segment(0.0, cfg.q0(), 1) is None
-    trip = g.check(0.1, [np.nan, 1.0, 0.0], [0.0, 0.0], 1)
-    assert trip.reason == "non_finite" and "state" in trip.message
-    trip = g.check(0.1, cfg.q0(), [np.inf, 0.0], 2)
-    assert trip.reason == "non_finite" and "input" in trip.message
+    q0 = np.array(cfg.q0())
+    sup = _started(cfg, q0=np.tile(q0, (3, 1)))
+    assert sup.active.all()
+    _check(sup, 0.1, [[np.nan, 1.0, 0.0], q0, q0], [[0.0, 0.0], [np.inf, 0.0], [1.0, 1.0]])
+    assert sup.reason == ["non_finite", "non_finite", None]
+    assert "state" in sup.trips[0].message and "input" in sup.trips[1].message
+    assert sup.active.tolist() == [False, False, True]
+    assert sup.events[0][0]["kind"] == "failure" and sup.events[0][0]["t"] == 0.1
 
 
 def test_guard_is_silent_after_convergence_and_in_stage_2():
     cfg = load_config("space_robot")
     ctl, _ = build(cfg)
-    g = RunGuard.from_config(cfg, ctl)
-    g.begin_segment(0.0, cfg.q0(), 1)
+    # three runs; the last switches to stage 2 at 0.01 s
+    sup = _started(cfg, schedules=[{"Ts": 0.5}, {"Ts": 0.5}, {"Ts": 0.01}])
+    q = np.tile(cfg.q0(), (3, 1))
+    sup.update(np.full(3, 0.02), q)
+    assert sup.stage.tolist() == [1, 1, 2]
     near = ctl.system.qr + np.array([1e-9, 0, 0])
-    assert g.converged(near)
-    assert g.check(1.0, near, [0, 0], 1) is None
-    psi1_star = space_singular_psi1()
-    on_curve = [psi1_star, 0.5 * PI, 0.0]
-    assert g.check(1.0, on_curve, [0, 0], 2) is None  # R2 = I: stage 2 cannot be singular
-    assert g.check(1.0, on_curve, [0, 0], 1).reason == "singular_P2"
+    on_curve = [space_singular_psi1(), 0.5 * PI, 0.0]
+    _check(sup, 0.02, [near, on_curve, on_curve])
+    # converged (stage 1) and R2 = I (stage 2): silent; before convergence on D = 0: P2
+    assert sup.reason[0] is None and sup.reason[2] is None
+    assert sup.reason[1] == "singular_P2" and "D = " in sup.trips[1].message
 
 
 # ---- saturation -------------------------------------------------------------------------------
 def test_saturation_is_counted_against_u_max():
     cfg = load_config("space_robot", ["mujoco.u_max=20"])
-    ctl, _ = build(cfg)
-    g = RunGuard.from_config(cfg, ctl)
-    g.count_saturation([0.0, 0.1, 0.2, 0.3], [[1, 25], [-21, 0], [0, 0], [30, -40]])
-    s = g.summary()["saturation"]
+    sup = _started(cfg)
+    q = np.array([cfg.q0()])
+    for t, u in zip([0.0, 0.1, 0.2, 0.3], [[1, 25], [-21, 0], [0, 0], [30, -40]], strict=True):
+        _check(sup, t, q, [u])
+    s = sup.guard_summary(0)["saturation"]
     assert s["saturated_instants"] == 3 and s["instants"] == 4
     assert s["per_input"] == {"psi1_dot": 2, "psi2_dot": 2}
     assert s["first_time"] == 0.0 and s["last_time"] == 0.3
     assert s["peak_command"] == {"psi1_dot": 30.0, "psi2_dot": 40.0}
 
 
-def test_saturation_counted_one_instant_at_a_time_equals_the_batch_count():
-    """The MuJoCo loop counts one (2,) input per control instant (a float fast path)."""
+def test_saturation_of_many_runs_at_once_equals_one_run_at_a_time():
+    """Five runs at one instant count what one run counts over five instants; a non-finite
+    input is a failure, not a saturated instant."""
     cfg = load_config("space_robot", ["mujoco.u_max=20"])
-    ctl, _ = build(cfg)
-    t = [0.0, 0.1, 0.2, 0.3, 0.4]
     u = [[1, 25], [-21, 0], [0, 0], [30, -40], [np.nan, 50]]
-    batch, single = RunGuard.from_config(cfg, ctl), RunGuard.from_config(cfg, ctl)
-    batch.count_saturation(t, u)
-    for ti, ui in zip(t, u, strict=True):
-        single.count_saturation(ti, np.array(ui, float))
-    assert single.summary()["saturation"] == batch.summary()["saturation"]
-    assert single.saturated_instants == 4
-    assert single.saturated_per_input == {"psi1_dot": 2, "psi2_dot": 3}
+    many = _started(cfg, q0=np.tile(cfg.q0(), (5, 1)))
+    _check(many, 0.1, np.tile(cfg.q0(), (5, 1)), u)
+    one = _started(cfg)
+    for k, ui in enumerate(u):
+        _check(one, 0.1 * k, [cfg.q0()], [ui])
+    assert int(many.n_saturated.sum()) == int(one.n_saturated[0]) == 3
+    assert many.saturated_per_input.sum(axis=0).tolist() == one.saturated_per_input[0].tolist()
+    assert many.reason[4] == one.reason[0] == "non_finite"
 
 
 def test_the_space_robot_start_would_saturate_a_20_rad_s_servo():
@@ -236,21 +254,25 @@ def test_the_space_robot_start_would_saturate_a_20_rad_s_servo():
 
 
 # ---- MuJoCo warnings -------------------------------------------------------------------------
-def test_a_mujoco_warning_becomes_a_trip():
-    model = mujoco.MjModel.from_xml_string(
-        "<mujoco><worldbody><body><joint type='hinge'/><geom size='0.1' mass='1'/></body>"
-        "</worldbody></mujoco>"
-    )
-    data = mujoco.MjData(model)
-    watch = MujocoWarningWatch(data, ("theta",))
-    mujoco.mj_step(model, data)
-    assert watch.check(0.0, data, [0.0]) is None
-    data.qvel[0] = 1e12  # beyond mjMAXVAL: MuJoCo warns and resets
-    mujoco.mj_step(model, data)
-    trip = watch.check(0.002, data, [0.0], stage=1)
+@pytest.mark.parametrize("B", [0, 2])
+def test_a_mujoco_warning_stops_the_run_once_with_its_name(B):
+    """On MjData (B = 0: one run) and on mujoco.batch (2 runs, only the second disturbed)."""
+    cfg = load_config("space_robot")
+    runs = {} if B == 0 else {"q0": np.tile(cfg.q0(), (B, 1))}
+    sup = _started(cfg, "mujoco", **runs)
+    plant = mujoco_plant(cfg, mujoco_timing(cfg), B=B)
+    plant.reset(sup)
+    plant.step(sup)
+    assert sup.active.all()
+    bad = sup.B - 1
+    plant.backend.qvel[bad, 0] = 1e12  # beyond mjMAXVAL: MuJoCo warns and resets
+    plant.step(sup)
+    trip = sup.trips[bad]
     assert trip is not None and trip.reason == "mujoco_warning"
     assert "mjWARN_BADQVEL" in trip.message and "t = 0.002 s" in trip.message
-    assert watch.check(0.004, data, [0.0]) is None  # reported once
+    assert sup.active.tolist() == [True] * (sup.B - 1) + [False]
+    plant.step(sup)
+    assert len(sup.events[bad]) == 1  # reported once
 
 
 # ---- departure (H(q0) = 0) -------------------------------------------------------------------
@@ -279,7 +301,7 @@ def test_departure_keeps_the_hopping_leg_length_non_negative():
 
 # ---- the same guard in the MuJoCo simulator -------------------------------------------------
 def test_mujoco_run_beyond_a_D0_curve_fails_singular_P2_with_its_trajectory():
-    from vcc_mj.multibody.sim import simulate_mujoco
+    from vcc_mj.simulation import simulate_mujoco
 
     cfg = load_config(
         "space_robot", ["initial.psi1=0.3*pi", "initial.psi2=0.5*pi", "simulation.T=1"]
@@ -294,7 +316,7 @@ def test_mujoco_run_beyond_a_D0_curve_fails_singular_P2_with_its_trajectory():
 
 def test_paper_mujoco_runs_move_well_within_the_jump_limit():
     """The instability check allows 2 u_max; the paper's MuJoCo runs peak at 0.66 u_max."""
-    from vcc_mj.multibody.sim import simulate_mujoco
+    from vcc_mj.simulation import simulate_mujoco
 
     res = simulate_mujoco(load_config("space_robot", ["simulation.T=0.6"]))
     assert res.status == "ok", res.message
@@ -305,7 +327,7 @@ def test_paper_mujoco_runs_move_well_within_the_jump_limit():
 
 def test_an_unstable_mujoco_run_is_not_mistaken_for_P2():
     """Euler with a 1 ms step and kv = 1e6 diverges; the joints jump far beyond the servo range."""
-    from vcc_mj.multibody.sim import simulate_mujoco
+    from vcc_mj.simulation import simulate_mujoco
 
     cfg = load_config(
         "space_robot",

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vcc_mj.config import load_config
-from vcc_mj.systems import make_system
+from vcc_mj.scenario import make_system
 
 sp = pytest.importorskip("sympy")
 

@@ -10,19 +10,19 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 import pytest
 
-from vcc_mj import schedule as schedule_mod
+from vcc_mj import scenario
 from vcc_mj.config import load_config
-from vcc_mj.multibody.sim import simulate_mujoco
-from vcc_mj.reduced_sim import simulate_reduced
+from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.result import read_trajectory_csv
 from vcc_mj.runner import run
-from vcc_mj.schedule import Schedule, Segment
-from vcc_mj.vcc import STAGE_1, STAGE_2
+from vcc_mj.simulation import simulate_mujoco, simulate_reduced
 
 ROBOTS = ("hopping_robot", "space_robot")
 
@@ -170,7 +170,22 @@ def test_interrupt_returns_the_partial_result(monkeypatch) -> None:
     assert 0.04 < res.t[-1] < 0.06
 
 
-class _EventSchedule(Schedule):
+@dataclass(frozen=True)
+class _HHalved:
+    """Event |H| - h0/2."""
+
+    system: Any
+    h0: float
+
+    def __call__(self, q: np.ndarray) -> np.ndarray | float:
+        v = np.abs(self.system.H(q)) - self.h0 / 2
+        return float(v) if np.ndim(v) == 0 else v
+
+    def key(self) -> tuple:
+        return ("H halved", self.h0)
+
+
+class _EventSchedule:
     """Stage 1 until |H| has halved (an event), with its own lambda2; then stage 2."""
 
     def __init__(self, ctl, T: float) -> None:
@@ -178,20 +193,16 @@ class _EventSchedule(Schedule):
 
     def start(self, t0: float, q0: np.ndarray) -> Segment:
         h0 = abs(float(self.ctl.system.H(q0)))
-        return Segment(
-            STAGE_1, self.T, event=lambda q: abs(float(self.ctl.system.H(q))) - h0 / 2, lambda2=5.0
-        )
+        return Segment(Stage.STAGE1, self.T, event=_HHalved(self.ctl.system, h0), lambda2=5.0)
 
     def advance(self, t: float, q: np.ndarray, seg: Segment) -> Segment | None:
-        return Segment(STAGE_2, self.T) if seg.stage == STAGE_1 else None
+        return Segment(Stage.STAGE2, self.T) if seg.stage == Stage.STAGE1 else None
 
 
 def test_schedule_objects_drive_the_mujoco_loop(monkeypatch) -> None:
     """A new schedule (event-ended segment, stage-specific lambda2) works in MuJoCo unchanged and
     switches where the reduced model does, to within a control period and the servo lag."""
-    monkeypatch.setitem(
-        schedule_mod._FACTORIES, "fixed", lambda sch, T, ctl: _EventSchedule(ctl, T)
-    )
+    monkeypatch.setattr(scenario, "make_schedule", lambda spec, T, ctl: _EventSchedule(ctl, T))
     cfg = load_config("space_robot", ["simulation.T=1.0"])
     red, mj = simulate_reduced(cfg), simulate_mujoco(cfg)
     assert mj.status == "ok" and red.status == "ok"
@@ -201,17 +212,17 @@ def test_schedule_objects_drive_the_mujoco_loop(monkeypatch) -> None:
     # switch row (logged with the old stage) has |H| <= h0/2, one control period of H_dot above
     h0 = abs(float(red.H[0]))
     k = int(np.flatnonzero(mj.t == mj.switch_times[0])[0])
-    assert mj.stage[k] == STAGE_1 and mj.stage[k + 1] == STAGE_2
+    assert mj.stage[k] == Stage.STAGE1 and mj.stage[k + 1] == Stage.STAGE2
     step = cfg.gains["lambda1"] * h0 / 2 / cfg.mujoco["control_rate"]
     assert h0 / 2 - 1.5 * step < abs(mj.H[k]) <= h0 / 2
     # it is later than the reduced model's by the servo lag: the psi1 servo is pushed back by the
     # reaction of psi2 braking from 65.7 rad/s (docs/physics.md)
     assert 0 <= mj.switch_times[0] - red.switch_times[0] < 0.01
     # the segment's own lambda2 is the one used
-    from vcc_mj.reduced_sim import build
+    from vcc_mj.scenario import build
 
     ctl, _ = build(cfg)
-    u_seg, _ = ctl.input(mj.q[0], STAGE_1, lambda2=5.0)
-    u_cfg, _ = ctl.input(mj.q[0], STAGE_1)
+    u_seg, _ = ctl.input(mj.q[0], Stage.STAGE1, lambda2=5.0)
+    u_cfg, _ = ctl.input(mj.q[0], Stage.STAGE1)
     np.testing.assert_allclose(mj.u[0], u_seg, rtol=1e-14)
     assert not np.allclose(mj.u[0], u_cfg, rtol=1e-3)

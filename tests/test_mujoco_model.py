@@ -38,8 +38,8 @@ from vcc_mj.multibody.params import (
     physical_fields,
     read_fields,
 )
-from vcc_mj.multibody.sim import substeps
-from vcc_mj.systems import make_system
+from vcc_mj.scenario import make_system
+from vcc_mj.simulation import mujoco_timing
 
 ROBOTS = ("hopping_robot", "space_robot")
 
@@ -364,9 +364,12 @@ def test_spec_is_free_of_controller_state(name: str) -> None:
 
 def test_control_period_must_be_whole_physics_steps() -> None:
     cfg = load_config("space_robot")
-    assert substeps(cfg) == round(1 / (cfg.mujoco["control_rate"] * cfg.mujoco["timestep"]))
+    timing = mujoco_timing(cfg)
+    assert timing.substeps == round(1 / (cfg.mujoco["control_rate"] * cfg.mujoco["timestep"]))
+    assert timing.dt_ctrl == pytest.approx(1 / cfg.mujoco["control_rate"], rel=1e-12)
+    assert timing.n_ctrl * timing.dt_ctrl == pytest.approx(cfg.simulation["T"], rel=1e-12)
     with pytest.raises(ConfigError, match="whole number of physics steps"):
-        substeps(cfg.with_overrides(["mujoco.control_rate=1500"]))
+        mujoco_timing(cfg.with_overrides(["mujoco.control_rate=1500"]))
 
 
 def test_no_multibody_model_for_the_chained_form() -> None:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from vcc_mj.config import load_config
-from vcc_mj.reduced_sim import simulate_reduced
+from vcc_mj.simulation import simulate_reduced
 
 
 def chained_form_settling_error(q0, qr, lam1, lam2, lam3, Ts, T):

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 from vcc_mj.config import load_config
-from vcc_mj.reduced_sim import simulate_reduced
-from vcc_mj.systems import ChainedForm, make_system
-from vcc_mj.vcc import STAGE_1, STAGE_2, Gains, VCCController
+from vcc_mj.core.control import Gains, VCCController
+from vcc_mj.core.stages import Stage
+from vcc_mj.core.systems import ChainedForm
+from vcc_mj.scenario import make_system
+from vcc_mj.simulation import simulate_reduced
 
 
 def _random_states(s, rng, n=300):
@@ -34,10 +37,10 @@ def test_chained_form_closed_forms_27_32(rng):
     ctl = VCCController(s, g)
     q = _random_states(s, rng)
     H, F, N = s.H(q), s.F(q), s.N(q)
-    u1, _ = ctl.input(q, STAGE_1)
+    u1, _ = ctl.input(q, Stage.STAGE1)
     np.testing.assert_allclose(u1[:, 0], -g.lambda2 * (F - s.F0) / H, rtol=1e-12)  # eq. (27)
     np.testing.assert_allclose(u1[:, 1], -g.lambda1 * H, rtol=1e-12)
-    u2, _ = ctl.input(q, STAGE_2)
+    u2, _ = ctl.input(q, Stage.STAGE2)
     np.testing.assert_allclose(u2[:, 0], -g.lambda3 * (N - s.N0), rtol=1e-12)  # eq. (32)
     np.testing.assert_allclose(u2[:, 1], -g.lambda1 * H, rtol=1e-12)
     # eq. (26): R1 = [[0, 1], [H, 0]]
@@ -57,11 +60,11 @@ def test_hopping_robot_closed_forms_42_49(rng):
     ah, ch = s.a_hat(psi), s.c_hat(psi)
     D = a * ch - ah * c
     F = s.F(q)
-    u, _ = ctl.input(q, STAGE_1)
+    u, _ = ctl.input(q, Stage.STAGE1)
     np.testing.assert_allclose(u[:, 0], -g.lambda1 * l, rtol=1e-12)
     u2 = -b * ah * g.lambda1 / D * l - a * ah * g.lambda2 / D * (F - s.F0)  # eq. (42)
     np.testing.assert_allclose(u[:, 1], u2, rtol=1e-9)
-    u, _ = ctl.input(q, STAGE_2)
+    u, _ = ctl.input(q, Stage.STAGE2)
     np.testing.assert_allclose(u, np.stack([-g.lambda1 * l, -g.lambda3 * (psi - s.qr[1])], -1))
 
 
@@ -76,11 +79,11 @@ def test_space_robot_closed_forms_53_55(rng):
     ah, ch = s.a_hat(psi2), s.c_hat(psi2)
     D = ah * c - ch * a  # eq. (54)
     F = s.F(q)
-    u, _ = ctl.input(q, STAGE_1)
+    u, _ = ctl.input(q, Stage.STAGE1)
     np.testing.assert_allclose(u[:, 0], -g.lambda1 * H, rtol=1e-12)
     u2 = g.lambda1 * b * ah * H / D - g.lambda2 * a * ah * (F - s.F0) / D  # eq. (53)
     np.testing.assert_allclose(u[:, 1], u2, rtol=1e-9)
-    u, _ = ctl.input(q, STAGE_2)
+    u, _ = ctl.input(q, Stage.STAGE2)
     np.testing.assert_allclose(u, np.stack([-g.lambda1 * H, -g.lambda3 * (psi2 - s.qr[1])], -1))
 
 
@@ -90,8 +93,8 @@ def test_decay_models_hold_pointwise(controller, rng):
     s, g = controller.system, controller.gains
     q = _random_states(s, rng)
     for stage, (grad, val) in {
-        STAGE_1: (s.dF, lambda q: -g.lambda2 * (s.F(q) - s.F0)),
-        STAGE_2: (s.dN, lambda q: -g.lambda3 * (s.N(q) - s.N0)),
+        Stage.STAGE1: (s.dF, lambda q: -g.lambda2 * (s.F(q) - s.F0)),
+        Stage.STAGE2: (s.dN, lambda q: -g.lambda3 * (s.N(q) - s.N0)),
     }.items():
         u, _ = controller.input(q, stage)
         qdot = np.einsum("nij,nj->ni", s.B(q), u)
@@ -110,7 +113,7 @@ def test_decay_models_hold_along_closed_loop_trajectory(cfg):
     g = cfg.gains
     H0, dF0 = res.H[0], res.F[0] - res.F0
     np.testing.assert_allclose(res.H, H0 * np.exp(-g["lambda1"] * res.t), rtol=1e-7, atol=1e-10)
-    st1 = res.stage == STAGE_1
+    st1 = res.stage == Stage.STAGE1
     t1 = res.t[st1]
     np.testing.assert_allclose(
         res.F[st1] - res.F0, dF0 * np.exp(-g["lambda2"] * t1), rtol=1e-6, atol=1e-10
@@ -140,15 +143,27 @@ def test_first_integral_invariant_while_H_held_zero(cfg):
     t = np.linspace(0, 6.0, 400)
     q = sol.sol(t).T
     assert np.ptp(s.N(q)) > 2 * np.pi
-    assert np.max(np.abs(s.H(q))) == 0.0
     np.testing.assert_allclose(s.F(q), s.F(q0), rtol=0, atol=1e-9)
+    # H = 0 holds here by construction (the constrained joint's rate is its input, held at 0):
+    # what shows that F's invariance is the H = 0 property is that the same motion with H held
+    # at h != 0 does move F, in proportion to h (F_dot = O(H)).
+    drift = {}
+    for h in (0.02, 0.01):
+        q_h = q0.copy()
+        q_h[s.coordinates.index(s.constrained)] += h
+        sol_h = solve_ivp(
+            rhs, (0, 6.0), q_h, method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True
+        )
+        drift[h] = np.max(np.abs(s.F(sol_h.sol(t).T) - s.F(q_h)))
+    assert drift[0.01] > 1e3 * 1e-9  # far above the tolerance the H = 0 run meets
+    assert drift[0.02] / drift[0.01] == pytest.approx(2.0, rel=0.01)
 
 
 def test_chained_form_u1_matches_eq_28():
     cfg = load_config("chained_form")
     res = simulate_reduced(cfg)
     g = cfg.gains
-    st1 = res.stage == STAGE_1
+    st1 = res.stage == Stage.STAGE1
     t = res.t[st1]
     u1 = -g["lambda2"] * np.exp(-(g["lambda2"] - g["lambda1"]) * t) * (res.F[0] - res.F0) / res.H[0]
     np.testing.assert_allclose(res.u[st1, 0], u1, rtol=1e-6)
@@ -158,7 +173,7 @@ def _chained_stage1_inputs(lambda1, lambda2, t_end):
     s = ChainedForm({}, [2.0, 2.0, 2.0])
     ctl = VCCController(s, Gains(lambda1, lambda2, 5.0))
     sol = solve_ivp(
-        lambda t, q: s.B(q) @ ctl.input(q, STAGE_1)[0],
+        lambda t, q: s.B(q) @ ctl.input(q, Stage.STAGE1)[0],
         (0, t_end),
         [0.0, 0.0, 0.0],
         method="DOP853",
@@ -168,7 +183,7 @@ def _chained_stage1_inputs(lambda1, lambda2, t_end):
     )
     t = np.linspace(0, t_end, 200)
     q = sol.sol(t).T
-    return t, np.abs(ctl.input(q, STAGE_1)[0]), s.H(q)
+    return t, np.abs(ctl.input(q, Stage.STAGE1)[0]), s.H(q)
 
 
 def test_P1_inputs_bounded_when_lambda2_above_lambda1():
@@ -202,7 +217,7 @@ def test_p2_margin_from_the_inputs_determinant_equals_p2_margin(controller, rng)
     """The control loops hand the guard the det(R1) that input() returns: the margin must be the
     one p2_margin computes from R1 itself, to the bit (det(R1)/H, eqs. 15 and 44-45)."""
     q = _random_states(controller.system, rng)
-    _, det = controller.input(q, STAGE_1)
+    _, det = controller.input(q, Stage.STAGE1)
     with np.errstate(all="ignore"):
         np.testing.assert_array_equal(
             controller.p2_margin_from_det(q, det), controller.p2_margin(q)

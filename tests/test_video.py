@@ -27,8 +27,8 @@ iio = pytest.importorskip("imageio.v2")
 pytest.importorskip("imageio_ffmpeg")
 
 from vcc_mj import video  # noqa: E402
-from vcc_mj.multibody.sim import simulate_mujoco  # noqa: E402
 from vcc_mj.render import RenderUnavailable, RobotScene  # noqa: E402
+from vcc_mj.simulation import simulate_mujoco  # noqa: E402
 from vcc_mj.video import VideoSettings, frame_count, render_frames  # noqa: E402
 
 #: small clips: 0.6 s simulated at 20 fps, 160 x 120 px
@@ -283,7 +283,7 @@ def test_without_imageio_the_video_is_skipped(space_run, tmp_path, monkeypatch):
 
 
 def test_chained_form_has_nothing_to_render(tmp_path):
-    from vcc_mj.reduced_sim import simulate_reduced
+    from vcc_mj.simulation import simulate_reduced
 
     cfg = load_config("chained_form", ["simulation.T=0.5", "schedule.Ts=0.2"])
     rep = video.make_video(cfg, simulate_reduced(cfg), tmp_path / "x.mp4")

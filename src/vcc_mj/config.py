@@ -563,7 +563,10 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
 
 def _check_design(cfg: dict[str, Any]) -> None:
     """The reduced model's design must exist for these parameters and this target."""
-    from .systems import make_system  # local import: systems depend on config constants
+    from .core.systems import SYSTEM_CLASSES  # local import: systems use config constants
+
+    def make_system(c: Config):
+        return SYSTEM_CLASSES[c.system](c.params, c.qr())
 
     c = Config(cfg)
     pfields = [f"params.{k}" for k in cfg["params"]]
@@ -590,8 +593,20 @@ def _check_design(cfg: dict[str, Any]) -> None:
             "ordinary physical size",
             fields=pfields,
         )
-    system.check_config(c)
     sch = cfg["schedule"]
+    H0 = float(system.H(q0))
+    if abs(H0) <= sch["H_tol"] and sch["kind"] != "cycles" and not sch.get("depart", False):
+        name = system.constrained
+        i = system.coordinates.index(name)
+        raise ConfigError(
+            f"initial.{name} = {float(q0[i]):g}: H(q0) = {H0:.3g} is already at the control "
+            f"constraint (|H| <= schedule.H_tol = {sch['H_tol']:g}, target.{name} = "
+            f"{float(system.qr[i]):g}): stage 1 (eq. 16) is singular there, since R1 has a zero "
+            f"row when H = 0 (P1). Start with |initial.{name} - target.{name}| > "
+            f"{sch['H_tol']:g}, or set schedule.depart: true (or use schedule.kind: cycles) to "
+            "make the short departure motion the paper suggests first",
+            fields=(f"initial.{name}", f"target.{name}", "schedule.depart"),
+        )
     if sch.get("depart") and abs(float(system.H(q0))) <= sch["H_tol"]:
         t_dep = math.log(10) / cfg["gains"]["lambda1"]
         if t_dep + sch["Ts"] > cfg["simulation"]["T"]:

@@ -15,10 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .core.control import Gains, VCCController
+from .core.systems.base import ReducedSystem
 from .io import atomic_write
 from .result import SimulationResult
-from .systems.base import ReducedSystem
-from .vcc import Gains, VCCController
 
 #: axis labels with units, by coordinate / input name
 LABELS = {

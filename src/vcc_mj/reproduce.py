@@ -451,19 +451,10 @@ def claims_from_measurements(measurements: Mapping[str, Mapping[str, Any]]) -> l
 
 # ---------------------------------------------------------------------------------------------
 # measurements: from the runs (and a few more integrations)
-def _core():
-    """The reduced systems and the VCC law, wherever the core currently lives."""
-    try:  # the restructured package (vcc_mj.core)
-        from .core.control import Gains, VCCController
-        from .core.systems import SYSTEM_CLASSES
-    except ImportError:  # before the move
-        from .systems import SYSTEM_CLASSES
-        from .vcc import Gains, VCCController
-    return SYSTEM_CLASSES, Gains, VCCController
-
-
 def _system(cfg: Config):
-    return _core()[0][cfg.system](cfg.params, cfg.qr())
+    from .scenario import make_system
+
+    return make_system(cfg)
 
 
 def _stage1_end(res: SimulationResult) -> int:
@@ -502,7 +493,8 @@ def measure_chained(res: SimulationResult, cfg: Config) -> dict[str, dict[str, A
     eq28 = -g["lambda2"] * np.exp(-(g["lambda2"] - g["lambda1"]) * t1) * (res.F[0] - res.F0)
     eq28 = eq28 / res.H[0]
     # P1 with the gains swapped (lambda2 < lambda1): stage 1 alone, from the same start
-    _, Gains, VCCController = _core()
+    from .core.control import Gains, VCCController
+
     s = _system(cfg)
     swapped = Gains(g["lambda2"], g["lambda1"], g["lambda3"])
     ctl = VCCController(s, swapped)

@@ -9,13 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from .core.angles import wrap_angle
 from .io import atomic_write
-
-
-def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
-    """Wrap to (-pi, pi]."""
-    y = np.pi - np.mod(np.pi - np.asarray(x, float), 2 * np.pi)
-    return float(y) if np.ndim(y) == 0 else y
 
 
 @dataclass

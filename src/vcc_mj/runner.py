@@ -47,15 +47,14 @@ def simulate(
 ) -> SimulationResult:
     """Closed-loop run of ``cfg`` on the reduced model or on the MuJoCo multibody model.
 
-    ``progress`` is called with the simulated time [s] as the run advances (MuJoCo runs, whose
-    wall time is worth a progress bar; reduced runs finish in well under a second).
+    ``progress`` is called with the simulated time [s] as the run advances.
     """
     check_model(cfg, model)
     if model == "reduced":
-        from .reduced_sim import simulate_reduced
+        from .simulation import simulate_reduced
 
-        return simulate_reduced(cfg)
-    from .multibody.sim import simulate_mujoco
+        return simulate_reduced(cfg, progress=progress)
+    from .simulation import simulate_mujoco
 
     return simulate_mujoco(cfg, progress=progress)
 

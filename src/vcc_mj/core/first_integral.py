@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ClosedFormError
+from ..errors import ClosedFormError
 
 # Below this |beta|/alpha the split eta/beta * x + (gamma - eta*alpha/beta) * I(x) loses digits
 # to cancellation; the series in beta is used instead (error ~ (beta/alpha)^3, far below 1e-12).

@@ -13,15 +13,10 @@ run, a batch of initial states and a sweep over robot parameters.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
-
-from ..errors import ConfigError
-
-if TYPE_CHECKING:
-    from ..config import Config
 
 
 def as_params(params: dict[str, Any]) -> dict[str, float | np.ndarray]:
@@ -111,22 +106,3 @@ class ReducedSystem(ABC):
     def momentum_scale(self) -> float | np.ndarray:
         """Factor s with L = A(q) q_dot / s for the physical angular momentum (1 if none)."""
         return 1.0
-
-    def check_config(self, cfg: Config) -> None:
-        """System-specific validation beyond the schema. Raises :class:`ConfigError`."""
-        q0 = np.asarray(cfg.q0())
-        H0 = float(self.H(q0))
-        tol = cfg.schedule["H_tol"]
-        depart = cfg.schedule.get("depart", False)
-        if abs(H0) <= tol and cfg.schedule["kind"] != "cycles" and not depart:
-            name = self.constrained
-            raise ConfigError(
-                f"initial.{name} = {float(q0[self.coordinates.index(name)]):g}: H(q0) = "
-                f"{H0:.3g} is already at the control constraint (|H| <= schedule.H_tol = "
-                f"{tol:g}, target.{name} = {float(self.qr[self.coordinates.index(name)]):g}): "
-                "stage 1 (eq. 16) is singular there, since R1 has a zero row when H = 0 (P1). "
-                f"Start with |initial.{name} - target.{name}| > {tol:g}, or set "
-                "schedule.depart: true (or use schedule.kind: cycles) to make the short "
-                "departure motion the paper suggests first",
-                fields=(f"initial.{name}", f"target.{name}", "schedule.depart"),
-            )

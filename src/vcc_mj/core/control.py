@@ -15,15 +15,37 @@ tests/test_vcc_core.py checks that they do.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .stages import Segment, Stage
 from .systems.base import ReducedSystem
 
-STAGE_DEPARTURE = 0
-STAGE_1 = 1
-STAGE_2 = 2
+#: Relative displacement of H used to evaluate the P1 limit of det(R1)/H at the target: the
+#: margin is smooth in H, so the one-sided value differs from the limit by O(1e-6) relative.
+_LIMIT_STEP = 1e-6
+
+
+class Controller(Protocol):
+    """What the closed loop needs of a controller; :class:`VCCController` is one.
+
+    A controller is designed on a reduced model (``system``: coordinates, inputs, target); the
+    loop, the supervisor and the plants know nothing else of it.
+    """
+
+    system: ReducedSystem
+
+    def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
+        """Input u of shape (..., 2) at states q (..., 3) in a schedule segment, and the
+        determinant of the decoupling matrix the law inverts there, shape (...)."""
+        ...
+
+    def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:
+        """A signed margin that crosses zero on a singularity the law cannot pass (the P2
+        guard watches it in stage 1), from the ``det`` that :meth:`command` returned."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -35,8 +57,11 @@ class Gains:
     lambda3: float
 
     @classmethod
-    def from_dict(cls, d: dict) -> Gains:
-        return cls(float(d["lambda1"]), float(d["lambda2"]), float(d["lambda3"]))
+    def from_dict(cls, d: dict[str, float]) -> Gains:
+        """From a mapping with keys lambda1, lambda2, lambda3 (values may be (B,) arrays)."""
+        return cls(*(v if np.ndim(v) else float(v) for v in (d[k] for k in cls._KEYS)))
+
+    _KEYS = ("lambda1", "lambda2", "lambda3")
 
 
 def _rows_times_B(rows: tuple[np.ndarray, np.ndarray], B: np.ndarray) -> np.ndarray:
@@ -130,6 +155,14 @@ class VCCController:
         s = self.system
         return _rows_times_B((s.dH(q), s.dN(q)), s.B(q))
 
+    def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`input` in a schedule segment (the :class:`Controller` interface)."""
+        return self.input(q, segment.stage, lambda2=segment.lambda2, H_ref=segment.H_ref)
+
+    def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:
+        """The P2 margin det(R1)/H from det(R1) (:meth:`p2_margin_from_det`)."""
+        return self.p2_margin_from_det(q, det)
+
     def input(
         self,
         q: ArrayLike,
@@ -161,7 +194,7 @@ class VCCController:
         q = np.asarray(q, float)
         H = s.H(q)
         rhs = np.empty((*H.shape, 2))
-        if stage == STAGE_1:
+        if stage == Stage.STAGE1:
             lam2 = g.lambda2 if lambda2 is None else lambda2
             rhs[..., 0] = -g.lambda1 * H
             rhs[..., 1] = -lam2 * (s.F(q) - s.F0)
@@ -169,10 +202,10 @@ class VCCController:
             if self.u_limit is not None:
                 u = scale_to_limit(u, self.u_limit)
             return u, det
-        if stage == STAGE_2:
+        if stage == Stage.STAGE2:
             rhs[..., 0] = -g.lambda1 * H
             rhs[..., 1] = -g.lambda3 * (s.N(q) - s.N0)
-        elif stage == STAGE_DEPARTURE:
+        elif stage == Stage.DEPARTURE:
             rhs[..., 0] = -g.lambda1 * (H - H_ref)
             rhs[..., 1] = 0.0
         else:
@@ -199,3 +232,28 @@ class VCCController:
         """:meth:`p2_margin` from a det(R1) already at hand (``input(q, 1)`` returns it)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.asarray(det_R1, float) / self.system.H(q)
+
+
+def reference_margin(controller: VCCController) -> float:
+    """det(R1)/H at the target, in the limit H -> 0 (the paper's L of eq. 45, normalised).
+
+    Evaluated one small step off the control constraint, along the gradient of H.
+    """
+    s = controller.system
+    qr = np.asarray(s.qr, float)
+    g = np.asarray(s.dH(qr), float)
+    step = _LIMIT_STEP * max(1.0, float(np.max(np.abs(qr))))
+    with np.errstate(all="ignore"):
+        return float(controller.p2_margin(qr + step * g / float(g @ g)))
+
+
+__all__ = [
+    "Controller",
+    "Gains",
+    "VCCController",
+    "det2",
+    "limit_second_row",
+    "reference_margin",
+    "scale_to_limit",
+    "solve2",
+]

@@ -1,0 +1,65 @@
+"""VCC stages and the schedule segment: one stretch of the run with one control law."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any, Protocol
+
+import numpy as np
+
+
+class Stage(IntEnum):
+    """The stage a VCC run is in (an int, so trajectories store it as a number)."""
+
+    #: H -> H_ref with the zero dynamics held: the paper's departure when H(q0) = 0 (Sec. 2.3)
+    DEPARTURE = 0
+    #: H_dot = -lambda1 H, F_dot = -lambda2 (F - F0) (eqs. 14-16)
+    STAGE1 = 1
+    #: H_dot = -lambda1 H, N_dot = -lambda3 (N - N0) (eqs. 17-19)
+    STAGE2 = 2
+
+
+class Event(Protocol):
+    """A continuous function of the state that ends a segment where it reaches 0 from above."""
+
+    def __call__(self, q: np.ndarray) -> np.ndarray | float:
+        """Value at states q (..., 3): a float for one state, an array for a batch."""
+        ...
+
+    def key(self) -> tuple[Any, ...]:
+        """What tells this event from another apart from the system it reads: runs of a batch
+        whose events have equal keys share one evaluation."""
+        ...
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stretch of constant stage.
+
+    Attributes
+    ----------
+    stage
+        which law runs.
+    t_end
+        the latest time the segment lasts to [s].
+    event
+        optional :class:`Event`; the segment ends early where it reaches 0 from above.
+    H_ref
+        H target of a departure stage [unit of H].
+    lambda2
+        stage-1 lambda2 override [1/s] (None: the configured gain).
+    """
+
+    stage: Stage
+    t_end: float
+    event: Event | None = None
+    H_ref: float = 0.0
+    lambda2: float | None = None
+
+    def control_key(self) -> tuple[int, float | None, float]:
+        """What decides the control law: runs with equal keys share one input evaluation."""
+        return (int(self.stage), self.lambda2, self.H_ref)
+
+
+__all__ = ["Event", "Segment", "Stage"]

@@ -1,0 +1,180 @@
+"""The edge between a validated config and the pure core: typed values from a :class:`Config`.
+
+This is the one place that reads a config to build what the simulators run: the reduced system,
+the controller, one schedule per run, the guards' limits and the MuJoCo clocks. A batch is the
+same scenario with some initial states, parameters, gains or schedule keys varied per run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .config import Config
+from .core.control import Gains, VCCController
+from .core.schedules import Schedule, ScheduleSpec, make_schedule
+from .core.systems import SYSTEM_CLASSES
+from .core.systems.base import ReducedSystem
+from .errors import ConfigError
+from .sim.supervisor import GuardLimits, Runs
+
+#: A MuJoCo joint moving faster than this many times u_max between two checks is an instability.
+JUMP_FACTOR = 2.0
+
+_SPEC_FIELDS = {f.name for f in dataclasses.fields(ScheduleSpec)}
+
+
+def make_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
+    """The reduced model of a config (parameters overridden by ``params``), with its VCC
+    design for the config's target."""
+    return SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
+
+
+def schedule_spec(schedule: Mapping[str, Any]) -> ScheduleSpec:
+    """The typed schedule of a config's ``schedule:`` section (``u_limit`` belongs to the
+    controller)."""
+    values = {k: v for k, v in schedule.items() if k in _SPEC_FIELDS}
+    if "max_cycles" in values:
+        values["max_cycles"] = int(values["max_cycles"])
+    return ScheduleSpec(**values)
+
+
+def guard_limits(cfg: Config, model: str, *, u_cap: float | None = None) -> GuardLimits:
+    """Thresholds of the guards for a config on ``model`` (``reduced`` or ``mujoco``).
+
+    The reduced model has no actuator limit: its saturation count says where MuJoCo's servos
+    (``mujoco.u_max``) would saturate. On MuJoCo the actuated joints may not move faster than
+    ``JUMP_FACTOR * mujoco.u_max`` between two checks.
+    """
+    sch, sim = cfg.schedule, cfg.simulation
+    u_max = None if cfg.system == "chained_form" else float(cfg.mujoco["u_max"])
+    jump = JUMP_FACTOR * float(cfg.mujoco["u_max"]) if model == "mujoco" else None
+    return GuardLimits(
+        singular_threshold=float(sim["singular_threshold"]),
+        H_tol=float(sch["H_tol"]),
+        F_tol=float(sch["F_tol"]),
+        u_max=u_max,
+        joint_speed_limit=jump,
+        u_cap=u_cap,
+    )
+
+
+def _as_batch(values: Mapping[str, ArrayLike] | None, B: int) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    for k, v in (values or {}).items():
+        a = np.asarray(v, float)
+        if a.ndim == 0:
+            a = np.full(B, float(a))
+        if a.shape != (B,):
+            raise ValueError(f"{k}: expected a scalar or shape ({B},), got {a.shape}")
+        out[k] = a
+    return out
+
+
+def batch_size(
+    q0: ArrayLike | None,
+    params: Mapping[str, ArrayLike] | None,
+    gains: Mapping[str, ArrayLike] | None,
+    schedules: Sequence[Mapping[str, Any]] | None = None,
+) -> int:
+    """B from whichever of q0 (B, 3), params or gains ((B,) arrays), schedules is given."""
+    sizes = set()
+    if q0 is not None:
+        sizes.add(np.atleast_2d(np.asarray(q0, float)).shape[0])
+    if schedules is not None:
+        sizes.add(len(schedules))
+    for d in (params or {}), (gains or {}):
+        for v in d.values():
+            if np.ndim(v):
+                sizes.add(len(np.asarray(v)))
+    if len(sizes) > 1:
+        raise ValueError(f"inconsistent batch sizes {sorted(sizes)}")
+    return sizes.pop() if sizes else 1
+
+
+def make_runs(
+    cfg: Config,
+    q0: ArrayLike | None = None,
+    params: Mapping[str, ArrayLike] | None = None,
+    gains: Mapping[str, ArrayLike] | None = None,
+    schedules: Sequence[Mapping[str, Any]] | None = None,
+    *,
+    T: float | None = None,
+) -> Runs:
+    """B runs of ``cfg``: what varies is given per run, the rest is the config's.
+
+    Parameters
+    ----------
+    cfg
+        the scenario.
+    q0
+        initial states (B, 3); None: the config's.
+    params, gains
+        per-run values of some parameters / gains, each a scalar or shape (B,).
+    schedules
+        per-run overrides of the config's ``schedule`` section (e.g. ``[{"Ts": 0.1}, ...]``);
+        ``u_limit`` must be the same for every run.
+    T
+        length of the runs [s] (default ``simulation.T``).
+    """
+    B = batch_size(q0, params, gains, schedules)
+    T = float(cfg.simulation["T"] if T is None else T)
+    q0 = np.asarray(cfg.q0(), float) if q0 is None else np.asarray(q0, float)
+    q0 = np.array(np.broadcast_to(q0, (B, 3)), float)
+    p_var, g_var = _as_batch(params, B), _as_batch(gains, B)
+    sch_runs = (
+        [cfg.schedule] * B if schedules is None else [{**cfg.schedule, **o} for o in schedules]
+    )
+    u_limit = sch_runs[0].get("u_limit")
+    if any(o.get("u_limit") != u_limit for o in sch_runs):
+        raise ValueError("schedule overrides: u_limit must be the same for every run")
+    for o in sch_runs:
+        lam2 = o.get("lambda2_stage1")
+        lam1 = cfg.gains["lambda1"]
+        if lam2 is not None and lam2 <= lam1:
+            raise ConfigError(
+                f"schedule.lambda2_stage1 = {lam2:g} must be greater than gains.lambda1 = "
+                f"{lam1:g} (P1: otherwise the stage-1 input grows like exp((lambda1 - "
+                "lambda2) t) as H -> 0)",
+                fields=("schedule.lambda2_stage1", "gains.lambda1"),
+            )
+    u_limit = None if u_limit is None else float(u_limit)
+    system = make_system(cfg, p_var)
+    g_all = {**cfg.gains, **g_var}
+    controller = VCCController(system, Gains.from_dict(g_all), u_limit=u_limit)
+    varied = bool(p_var or g_var)
+    if varied:  # one scalar controller per run: the schedules read single states
+        controllers = []
+        for i in range(B):
+            pi = {k: float(v[i]) for k, v in p_var.items()}
+            gi = {k: float(np.broadcast_to(v, (B,))[i]) for k, v in g_all.items()}
+            controllers.append(
+                VCCController(make_system(cfg, pi), Gains.from_dict(gi), u_limit=u_limit)
+            )
+    else:
+        controllers = [controller] * B
+    runs_schedules = [
+        make_schedule(schedule_spec(o), T, c) for o, c in zip(sch_runs, controllers, strict=True)
+    ]
+    return Runs(controller, controllers, runs_schedules, q0, T, varied)
+
+
+def build(cfg: Config) -> tuple[VCCController, Schedule]:
+    """The controller and the schedule of a config's single run."""
+    runs = make_runs(cfg)
+    return runs.controller, runs.schedules[0]
+
+
+__all__ = [
+    "JUMP_FACTOR",
+    "batch_size",
+    "build",
+    "guard_limits",
+    "make_runs",
+    "make_system",
+    "schedule_spec",
+]

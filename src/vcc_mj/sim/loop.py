@@ -1,0 +1,130 @@
+"""The closed loop, for any plant, any controller and 1..N runs.
+
+At every supervised instant of the plant::
+
+    t, q = plant.state()
+    sup.update(t, q)              # schedule: segments that are due advance
+    u, det = sup.inputs(q)        # the controller of each run's segment
+    sup.check(t, q, u, det)       # guards: tripped runs stop
+    plant.apply(u, sup)           # set points of the runs still going
+    ... record, stop the runs at their end ...
+    plant.step(sup)               # to the next instant; plant faults stop runs too
+
+Ctrl-C and SIGTERM (raised as KeyboardInterrupt, :mod:`vcc_mj.errors`) stop every run that is
+still going with status ``interrupted``; what was simulated is kept.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from ..core.stages import Segment
+from ..errors import interruption_name
+from .plants import Plant
+from .supervisor import Supervisor
+
+
+class Recorder(Protocol):
+    """Keeps samples of a run's trajectory (optional; studies keep only the summaries)."""
+
+    def switched(self, sup: Supervisor, plant: Plant, changes: list[tuple[int, Segment]]) -> None:
+        """Runs whose stage changed at this instant: sample the old stage's end."""
+        ...
+
+    def sample(
+        self, sup: Supervisor, plant: Plant, idx: np.ndarray, u: np.ndarray, last: np.ndarray
+    ) -> None:
+        """Runs ``idx`` at this instant with inputs u (B, 2); ``last[j]``: run idx[j] stops
+        here (sample it whether or not this is one of its sampling instants)."""
+        ...
+
+
+def run(
+    plant: Plant,
+    sup: Supervisor,
+    *,
+    recorder: Recorder | None = None,
+    measure: Callable[[np.ndarray], None] | None = None,
+    stop_when_converged: tuple[float, float] | None = None,
+    progress: Callable[[float], None] | None = None,
+    progress_every: float = 0.1,
+) -> None:
+    """Close the loop of ``plant`` under ``sup`` until every run has stopped.
+
+    Parameters
+    ----------
+    plant
+        what moves the runs (:mod:`vcc_mj.sim.plants`).
+    sup
+        the runs' supervisor; it holds every outcome when this returns.
+    recorder
+        keeps trajectory samples, if given.
+    measure
+        called with the indices of the active runs at every instant, before the guards (the
+        MuJoCo plant's read-outs of momentum, centre of mass and joint speeds).
+    stop_when_converged
+        ``(theta_tol, joint_tol)``: a run that holds its final stage with the body angle within
+        theta_tol and the joints within joint_tol stops (``sup.converged_time``).
+    progress
+        called with the simulated time [s] every ``progress_every`` seconds of it.
+    """
+    sup.start(0.0, sup.runs.q0)
+    plant.reset(sup)
+    # numpy's floating-point warnings are the guards' business (non-finite, P2), not the user's
+    with np.errstate(all="ignore"):
+        _close(plant, sup, recorder, measure, stop_when_converged, progress, progress_every)
+
+
+def _close(
+    plant: Plant,
+    sup: Supervisor,
+    recorder: Recorder | None,
+    measure: Callable[[np.ndarray], None] | None,
+    stop_when_converged: tuple[float, float] | None,
+    progress: Callable[[float], None] | None,
+    progress_every: float,
+) -> None:
+    next_progress = 0.0
+    try:
+        while True:
+            t, q = plant.state()
+            live = sup.active.copy()
+            if measure is not None:
+                measure(np.flatnonzero(live))
+            changes = sup.update(t, q)
+            if recorder is not None and changes:
+                recorder.switched(sup, plant, changes)
+            u, det = sup.inputs(q)
+            sup.check(t, q, u, det)
+            if recorder is not None:
+                tripped = np.flatnonzero(live & ~sup.active)
+                if len(tripped):
+                    recorder.sample(sup, plant, tripped, u, np.ones(len(tripped), bool))
+            plant.apply(u, sup)
+            if stop_when_converged is not None:
+                idx = np.flatnonzero(sup.active)
+                done = idx[sup.converged_mask(q, idx, *stop_when_converged)]
+                sup.converged_time[done] = t[done]
+                sup.finish(done)
+            at_end = sup.active & plant.at_end()
+            if recorder is not None:
+                idx = np.flatnonzero(sup.active)
+                recorder.sample(sup, plant, idx, u, at_end[idx])
+            sup.finish(np.flatnonzero(at_end))
+            if not sup.active.any():
+                break
+            if progress is not None:
+                now = float(np.min(t[sup.active]))
+                if now >= next_progress:
+                    progress(now)
+                    next_progress = now + progress_every
+            plant.step(sup)
+    except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: keep what was simulated
+        t, _ = plant.state()
+        sup.interrupt(t, interruption_name(exc))
+
+
+__all__ = ["Recorder", "run"]

@@ -1,0 +1,325 @@
+"""The MuJoCo multibody model as a plant: velocity servos under MuJoCo's own momentum conservation.
+
+The controller runs at the control rate, with ``substeps`` physics steps between its instants.
+At each instant the plant gives the supervisor q read from ``qpos`` (the actuated joints and the
+base hinge theta -- never the reduced model), and writes the servo set points, clamped to the
+ctrlrange as MuJoCo would clamp them, into ``ctrl``.
+
+One run steps one ``MjData``; many runs step ``mujoco.batch.Batch`` on a thread pool. Both
+backends expose the same arrays (``qpos``, ``qvel``, ``ctrl``, ``sensordata``, ``xipos``,
+``subtree_com``, each with a leading run axis) after the same stages: after stepping, the
+position- and velocity-dependent fields and sensors are brought to the new state (``mj_step1``
+for MjData, ``stage=mjSTAGE_VEL`` for the batch). So the read-outs below -- the angular momentum
+about the centre of mass (the ``angmom`` subtree sensor of the MJCF), the base body's share of
+it, the centre of mass, the joint speeds and MuJoCo's warnings -- are one implementation for one
+run and for many.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from mujoco.batch import Batch
+
+from ...multibody.model import RobotHandles
+from ..status import Reason, Trip, format_state
+from ..supervisor import Supervisor
+
+#: What each MuJoCo warning means for a run (mjtWarning names without the ``mjWARN_`` prefix).
+MUJOCO_WARNINGS = {
+    "INERTIA": "a body has a non-physical inertia (the model is invalid)",
+    "CONTACTFULL": "the contact buffer is full",
+    "CNSTRFULL": "the constraint buffer is full",
+    "BADQPOS": "the positions became NaN/Inf or huge (MuJoCo reset the state)",
+    "BADQVEL": "the velocities became NaN/Inf or huge (MuJoCo reset the state)",
+    "BADQACC": "the accelerations became NaN/Inf or huge: the simulation is unstable "
+    "(MuJoCo reset the state); a smaller mujoco.timestep or a lower mujoco.kv may help",
+    "BADCTRL": "a control input was NaN/Inf or huge (MuJoCo zeroed it)",
+}
+_WARNING_IDS = [(int(getattr(mujoco.mjtWarning, f"mjWARN_{k}")), k) for k in MUJOCO_WARNINGS]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Control and physics clocks of a MuJoCo run.
+
+    Attributes
+    ----------
+    substeps
+        physics steps per control period.
+    dt_ctrl
+        control period [s].
+    n_ctrl
+        control instants after the start (the run ends at ``n_ctrl * dt_ctrl``).
+    """
+
+    substeps: int
+    dt_ctrl: float
+    n_ctrl: int
+
+
+class _SingleBackend:
+    """One run on MjData, with the batch's array shapes (a leading run axis of length 1)."""
+
+    nthread = 1
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        d = self.data
+        self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
+        self.sensordata = d.sensordata[None]
+        self.xipos, self.subtree_com = d.xipos[None], d.subtree_com[None]
+
+    def models(self) -> list[mujoco.MjModel]:
+        return [self.model]
+
+    def load(self, i: int, data: mujoco.MjData) -> None:
+        if data is not self.data:
+            mujoco.mj_copyData(self.data, self.model, data)
+        mujoco.mj_forward(self.model, self.data)
+
+    def forward(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, ids: np.ndarray, nstep: int) -> None:
+        if len(ids):
+            mujoco.mj_step(self.model, self.data, nstep=nstep)
+            mujoco.mj_step1(self.model, self.data)  # fields and sensors at the new state
+
+    def warnings(self) -> np.ndarray:
+        return self.data.warning.number[None].copy()
+
+    def body_mass_inertia_z(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        return (
+            np.array([self.model.body_mass[body]]),
+            np.array([self.model.body_inertia[body, 2]]),
+        )
+
+
+class _BatchBackend:
+    """Many runs on ``mujoco.batch.Batch``."""
+
+    def __init__(self, batch: Batch) -> None:
+        self.batch = batch
+        self.nthread = batch.nthread
+        b = batch
+        self.qpos, self.qvel, self.ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        self.sensordata = b.bind("sensordata")
+        self.xipos, self.subtree_com = b.bind("xipos"), b.bind("subtree_com")
+        self._ids = np.arange(batch.nsim)
+
+    def models(self) -> list[mujoco.MjModel]:
+        return [self.batch.get_model(i) for i in range(self.batch.nsim)]
+
+    def load(self, i: int, data: mujoco.MjData) -> None:
+        self.qpos[i], self.qvel[i], self.ctrl[i] = data.qpos, data.qvel, data.ctrl
+
+    def forward(self) -> None:
+        self.batch.forward()
+
+    def step(self, ids: np.ndarray, nstep: int) -> None:
+        if len(ids):
+            self.batch.step(
+                ids=ids.astype(np.int32), nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_VEL
+            )
+
+    def warnings(self) -> np.ndarray:
+        return np.asarray(self.batch.warning[:, :, 1]).copy()
+
+    def body_mass_inertia_z(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        view = self.batch.body(body)
+        return np.asarray(view.mass)[:, 0].copy(), np.asarray(view.inertia)[:, 2].copy()
+
+
+class MujocoPlant:
+    """B runs of the multibody model (see the module docstring).
+
+    Parameters
+    ----------
+    model
+        the compiled robot (:func:`vcc_mj.multibody.model.build_model`).
+    handles
+        named access to its joints, actuators and base body.
+    B
+        number of runs: 1 steps an MjData, more a ``mujoco.batch.Batch``.
+    timing
+        control and physics clocks.
+    u_max
+        servo ctrlrange [input units].
+    nthread
+        threads of the batch (0: every CPU).
+    batch
+        an already prepared batch (e.g. with per-run parameters); None: built here.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        handles: RobotHandles,
+        B: int,
+        timing: Timing,
+        *,
+        u_max: float,
+        nthread: int = 0,
+        batch: Batch | None = None,
+    ) -> None:
+        self.model, self.h, self.B, self.timing = model, handles, B, timing
+        self.u_max = float(u_max)
+        if batch is None and B == 1:
+            self.backend: _SingleBackend | _BatchBackend = _SingleBackend(model)
+        else:
+            self.backend = _BatchBackend(
+                batch if batch is not None else Batch(model, B, nthread=nthread)
+            )
+        self.k = 0
+        h = handles
+        self._angmom = int(model.sensor("angmom").adr[0]) + 2
+        self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
+        self._act_dofs = h.dof_index[:2]
+        self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
+        # per-run maxima of the read-outs
+        self.L_max = np.zeros(B)
+        self.share_max = np.zeros(B)
+        self.com_drift = np.zeros(B)
+        self.joint_speed_max = np.zeros(B)
+        self.t_final = np.zeros(B)
+        self._com0 = np.zeros((B, 2))
+        self._warn0 = np.zeros_like(self.backend.warnings())
+
+    # ---- read-outs ------------------------------------------------------------------------------
+    def angular_momentum(self) -> np.ndarray:
+        """z angular momentum of each robot about its centre of mass [kg m^2/s], (B,)."""
+        return self.backend.sensordata[:, self._angmom]
+
+    def base_share(self) -> np.ndarray:
+        """J_eff |theta_dot|: the angular momentum the base body alone carries about the robot's
+        centre of mass [kg m^2/s], (B,) -- the denominator of the relative momentum drift.
+        J_eff = J + M |p_B - c|^2 (p_B the base's own CG, c the robot's)."""
+        b = self.backend
+        rel = b.xipos[:, self._base, :2] - b.subtree_com[:, self._base, :2]
+        return (self.inertia_z + self.mass * np.sum(rel**2, axis=1)) * np.abs(
+            b.qvel[:, self._th_dof]
+        )
+
+    def com(self) -> np.ndarray:
+        """Centre of mass of each robot in the plane [m], (B, 2)."""
+        return self.backend.subtree_com[:, self._base, :2]
+
+    def qdot(self) -> np.ndarray:
+        """q_dot of each run from ``qvel``, (B, 3)."""
+        return self.backend.qvel[:, self.h.dof_index]
+
+    def servo_setpoints(self) -> np.ndarray:
+        """The set points the servos follow (``ctrl`` after the clamp), (B, 2)."""
+        return self.backend.ctrl[:, self.h.actuator_ids]
+
+    # ---- the Plant interface ------------------------------------------------------------------
+    def reset(self, sup: Supervisor) -> None:
+        """Every run at q0[i] with its servos at the steady state of the first input and zero
+        linear and angular momentum (:meth:`RobotHandles.set_state`)."""
+        q0 = sup.runs.q0
+        u0, _ = sup.inputs(q0)
+        u0 = np.clip(np.where(np.isfinite(u0), u0, 0.0), -self.u_max, self.u_max)
+        single = isinstance(self.backend, _SingleBackend)
+        data = self.backend.data if single else None
+        for i, model_i in enumerate(self.backend.models()):
+            if data is None:
+                data = mujoco.MjData(model_i)
+            self.h.set_state(model_i, data, q0[i], u0[i])
+            self.backend.load(i, data)
+        self.backend.forward()
+        self.k = 0
+        self._com0 = self.com().copy()
+        self._warn0 = self.backend.warnings()
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.full(self.B, self.k * self.timing.dt_ctrl), self.backend.qpos[
+            :, self.h.qpos_index
+        ]
+
+    def measure(self, idx: np.ndarray) -> None:
+        """Fold this instant's read-outs of runs ``idx`` into the per-run maxima."""
+        L, share = np.abs(self.angular_momentum()[idx]), self.base_share()[idx]
+        self.L_max[idx] = np.maximum(self.L_max[idx], L)
+        self.share_max[idx] = np.maximum(self.share_max[idx], share)
+        drift = np.hypot(*(self.com()[idx] - self._com0[idx]).T)
+        self.com_drift[idx] = np.maximum(self.com_drift[idx], drift)
+        speed = np.max(np.abs(self.backend.qvel[idx][:, self._act_dofs]), axis=1)
+        self.joint_speed_max[idx] = np.maximum(self.joint_speed_max[idx], speed)
+        self.t_final[idx] = self.k * self.timing.dt_ctrl
+
+    def apply(self, u: np.ndarray, sup: Supervisor) -> None:
+        # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
+        # ctrl holds the set point the servo really follows
+        idx = np.flatnonzero(sup.active)
+        ctrl = np.clip(u[idx], -self.u_max, self.u_max)
+        self.backend.ctrl[np.ix_(idx, self.h.actuator_ids)] = ctrl
+
+    def at_end(self) -> np.ndarray:
+        return np.full(self.B, self.k >= self.timing.n_ctrl)
+
+    def step(self, sup: Supervisor) -> None:
+        ids = np.flatnonzero(sup.active)
+        self.backend.step(ids, self.timing.substeps)
+        self.k += 1
+        warn = self.backend.warnings()
+        new = ids[np.any(warn[ids] > self._warn0[ids], axis=1)]
+        if len(new):
+            sup.fail(new, [self._warning_trip(sup, i, warn[i]) for i in new])
+            self._warn0[new] = warn[new]
+
+    def _warning_trip(self, sup: Supervisor, i: int, counts: np.ndarray) -> Trip:
+        t = self.k * self.timing.dt_ctrl
+        q = np.array(self.backend.qpos[i, self.h.qpos_index], float)
+        names = [k for w, k in _WARNING_IDS if counts[w] > self._warn0[i, w]]
+        name = names[0] if names else "UNKNOWN"
+        meaning = MUJOCO_WARNINGS.get(name, "")
+        msg = (
+            f"MuJoCo warning mjWARN_{name} during the step to t = {t:.6g} s in stage "
+            f"{int(sup.stage[i])}: {meaning}. State: {format_state(sup.coordinates, q)}. The "
+            "trajectory up to the last control instant is saved."
+        )
+        details = {"warning": f"mjWARN_{name}", "count": int(counts[_warning_id(name)])}
+        return Trip(Reason.MUJOCO_WARNING, msg, t, q, int(sup.stage[i]), sup.coordinates, details)
+
+    def info(self) -> dict[str, Any]:
+        return {
+            "substeps": self.timing.substeps,
+            "control_instants": self.timing.n_ctrl,
+            "nthread": self.backend.nthread,
+        }
+
+
+def _warning_id(name: str) -> int:
+    return next((w for w, k in _WARNING_IDS if k == name), 0)
+
+
+def bare_stepping(
+    model: mujoco.MjModel, nsim: int, timing: Timing, *, nthread: int = 0
+) -> dict[str, float]:
+    """Wall time of stepping a batch of ``nsim`` copies for the closed loop's simulated time
+    with no controller: ctrl stays at zero, the step calls are the closed loop's."""
+    import time
+
+    batch = Batch(model, nsim, nthread=nthread)
+    batch.forward()
+    wall = time.perf_counter()
+    for _ in range(timing.n_ctrl):
+        batch.step(nstep=timing.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+    wall = time.perf_counter() - wall
+    simulated = float(np.sum(batch.time))  # each run's MuJoCo clock, not the requested T
+    return {
+        "batch_size": nsim,
+        "nthread": batch.nthread,
+        "wall_time_s": wall,
+        "simulated_seconds": simulated,
+        "simulated_seconds_per_wall_second": simulated / wall,
+        "physics_steps_per_wall_second": nsim * timing.n_ctrl * timing.substeps / wall,
+    }
+
+
+__all__ = ["MUJOCO_WARNINGS", "MujocoPlant", "Timing", "bare_stepping"]

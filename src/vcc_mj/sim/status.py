@@ -1,0 +1,98 @@
+"""How a run ended (:class:`Status`) and why it stopped early (:class:`Reason`).
+
+Both are ``StrEnum``: they compare equal to, and serialise as, their values (``"ok"``,
+``"singular_P2"``, ...), which is what metrics.json and the CSVs carry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+
+class Status(StrEnum):
+    """Outcome of a run."""
+
+    OK = "ok"
+    FAILED = "failed"
+    INTERRUPTED = "interrupted"
+
+
+class Reason(StrEnum):
+    """Why a run stopped before its end."""
+
+    #: stage 1 reached a singularity of R1 before convergence (the paper's P2, D = 0)
+    SINGULAR_P2 = "singular_P2"
+    #: the state or the input stopped being finite
+    NON_FINITE = "non_finite"
+    #: the reference ODE integrator could not continue (steps too small)
+    INTEGRATION_FAILED = "integration_failed"
+    #: MuJoCo raised a warning (bad qacc, ...)
+    MUJOCO_WARNING = "mujoco_warning"
+    #: the joints moved faster than the clamped servos allow: numerical instability
+    UNSTABLE = "unstable"
+    #: the batch integrator's step fell below its minimum, or the step budget ran out
+    STALLED = "stalled"
+    #: the input grew beyond the batch's cap (e.g. lambda2 < lambda1, P1)
+    DIVERGED = "diverged"
+    #: Ctrl-C or SIGTERM
+    INTERRUPTED = "interrupted"
+
+
+def num(v: Any) -> float | str:
+    """A JSON-safe number: NaN/Inf become strings rather than invalid JSON."""
+    x = float(v)
+    return x if np.isfinite(x) else repr(x)
+
+
+def format_state(coords: tuple[str, ...], q: np.ndarray) -> str:
+    """``c1 = v1, c2 = v2, ...`` of a state, for messages."""
+    return ", ".join(f"{c} = {float(v):.6g}" for c, v in zip(coords, np.asarray(q), strict=True))
+
+
+@dataclass
+class Trip:
+    """Why and where a run had to stop.
+
+    Attributes
+    ----------
+    reason
+        machine-readable tag.
+    message
+        one-paragraph explanation for the user, with time and state.
+    t, q, stage
+        where it happened [s], the state, the stage.
+    coordinates
+        names of q.
+    details
+        numbers behind the message (margins, thresholds, side of the start, ...).
+    """
+
+    reason: Reason
+    message: str
+    t: float
+    q: np.ndarray
+    stage: int
+    coordinates: tuple[str, ...] = ()
+    details: dict[str, Any] = field(default_factory=dict)
+    status: Status = Status.FAILED
+
+    def event(self) -> dict[str, Any]:
+        """The entry for a result's ``events`` (and metrics.json)."""
+        if self.status == Status.INTERRUPTED:
+            return {"kind": "interrupted", "t": float(self.t), "message": self.message}
+        names = self.coordinates or tuple(f"q{i + 1}" for i in range(len(self.q)))
+        return {
+            "kind": "failure",
+            "reason": str(self.reason),
+            "t": float(self.t),
+            "stage": int(self.stage),
+            "state": {c: num(v) for c, v in zip(names, np.asarray(self.q, float), strict=True)},
+            **self.details,
+        }
+
+
+__all__ = ["Reason", "Status", "Trip", "format_state", "num"]

@@ -1,0 +1,713 @@
+"""The one supervisor of B closed-loop runs: schedule segments and events, guards, statuses.
+
+Every plant -- the reduced model's RK4 batch and its DOP853 reference integrator, MuJoCo on
+MjData or on ``mujoco.batch`` -- is driven by this class; a single run is a batch of one. Per run
+it keeps the schedule's state machine (each run has its own schedule object), the stage, whether
+the run is still going and, once it stops, why (:class:`~vcc_mj.sim.status.Trip`).
+
+The guards, each written once
+-----------------------------
+* **non-finite** state or input;
+* **joint jump** (MuJoCo): the actuated joints moved faster than ``joint_speed_limit`` between two
+  checks -- the servos are clamped to ``u_max``, so that is a numerical instability, not P2;
+* **P2 margin**: stage 1 approaches a singularity of R1 before convergence (Section 2.2, the
+  D = 0 curves of Fig. 5). ``det(R1)/H`` removes the zero that P1 expects at H = 0, so it crosses
+  zero exactly on a D = 0 curve. Its size depends on the robot and the units, so the guard
+  compares the *normalised* margin
+
+      mu(q) = side * (det(R1)/H)(q) / max(|value at the stage-1 start|, |value at the target|)
+
+  with ``singular_threshold`` (``side``: the sign where stage 1 started). mu is at most 1 at the
+  start and falls below the threshold before the margin changes sign, so a run is stopped on the
+  near side of the singular curve. The target term (the P1 limit at q_r, eq. 45) keeps a start
+  that is itself almost on a singular curve from normalising itself to 1. The guard watches stage
+  1 until :func:`~vcc_mj.core.schedules.stage1_converged` holds; after that det(R1) -> 0 is P1's
+  expected zero. Stages 0 and 2 use R2, the identity for the paper's systems;
+* **diverged**: |u| beyond ``u_cap`` (the batch integrator would crawl);
+* **saturation** (counted, not stopping): instants with a commanded |u_i| > ``u_max``;
+* plant faults reported through :meth:`Supervisor.fail` (MuJoCo warnings, a stalled or failed
+  integrator) with the plant's message.
+
+How a plant drives it
+---------------------
+::
+
+    sup.start(t0, q0)                   # first segments; a singular stage-1 start trips
+    loop:  sup.update(t, q)             # segments that are due (t_end or event) advance
+           u, det = sup.inputs(q)       # the controller of each run's segment
+           sup.check(t, q, u, det)      # the guards; tripped runs stop
+           ... the plant advances the runs that are still ``active``
+    sup.finish(...)                     # runs that reached the end
+
+A root-finding integrator asks for :meth:`Supervisor.continuous_events` instead and ends
+segments exactly with :meth:`Supervisor.end_segment`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..core.angles import wrap_angle
+from ..core.control import VCCController, reference_margin
+from ..core.schedules import Schedule, stage1_converged
+from ..core.stages import Segment, Stage
+from .status import Reason, Status, Trip, format_state, num
+
+
+@dataclass(frozen=True)
+class GuardLimits:
+    """Thresholds of the guards (see the module docstring).
+
+    Attributes
+    ----------
+    singular_threshold
+        stop stage 1 when the normalised P2 margin falls below this.
+    H_tol, F_tol
+        stage 1 has converged once |H| <= H_tol and |F - F0| <= F_tol.
+    u_max
+        actuator speed range for the saturation count [input units]; None: not counted.
+    joint_speed_limit
+        largest believable speed of the actuated coordinates between two checks; None: off.
+    u_cap
+        a run whose |u| exceeds this has diverged; None: off.
+    """
+
+    singular_threshold: float = 1e-3
+    H_tol: float = 1e-6
+    F_tol: float = 1e-6
+    u_max: float | None = None
+    joint_speed_limit: float | None = None
+    u_cap: float | None = None
+
+
+@dataclass
+class Runs:
+    """B closed-loop runs of one scenario, ready to be supervised.
+
+    Attributes
+    ----------
+    controller
+        evaluates every run at once (array-valued parameters or gains where they vary).
+    controllers
+        one scalar controller per run (schedules, messages and events read single states).
+    schedules
+        one schedule object per run.
+    q0
+        initial states, shape (B, 3).
+    T
+        length of the runs [s].
+    varied
+        whether parameters or gains differ between runs (then ``controller`` has array values).
+    """
+
+    controller: VCCController
+    controllers: list[VCCController]
+    schedules: list[Schedule]
+    q0: np.ndarray
+    T: float
+    varied: bool = False
+
+    @property
+    def B(self) -> int:
+        return len(self.schedules)
+
+
+_NAN = float("nan")
+
+
+class Supervisor:
+    """Schedules, guards and statuses of B runs (see the module docstring).
+
+    Parameters
+    ----------
+    runs
+        the runs: controllers, schedules, initial states, length.
+    limits
+        thresholds of the guards.
+    """
+
+    def __init__(self, runs: Runs, limits: GuardLimits) -> None:
+        self.runs = runs
+        self.limits = limits
+        self.B = B = runs.B
+        self.T = float(runs.T)
+        self.controller = runs.controller
+        self.controllers = runs.controllers
+        self.schedules = runs.schedules
+        self.system = runs.controller.system
+        self.coordinates: tuple[str, ...] = tuple(self.system.coordinates)
+        self.inputs_names: tuple[str, ...] = tuple(self.system.inputs)
+        self.varied = runs.varied
+        self.threshold = float(limits.singular_threshold)
+        self.H_tol, self.F_tol = float(limits.H_tol), float(limits.F_tol)
+        if runs.varied:
+            self.m_target = np.array([reference_margin(c) for c in runs.controllers])
+        else:
+            self.m_target = np.full(B, reference_margin(runs.controllers[0]))
+        # per-run state
+        self.segments: list[Segment] = [Segment(Stage.STAGE1, self.T)] * B
+        self.stage = np.ones(B, int)
+        self.t_end = np.full(B, self.T)
+        self.holding = np.zeros(B, bool)
+        self.active = np.ones(B, bool)
+        self.ev_prev = np.full(B, _NAN)
+        self.trips: list[Trip | None] = [None] * B
+        self.events: list[list[dict[str, Any]]] = [[] for _ in range(B)]
+        self.switch_times: list[list[float]] = [[] for _ in range(B)]
+        self._groups: dict[tuple, np.ndarray] | None = None
+        self._active_idx: np.ndarray | None = None
+        # P2 guard, per run
+        self._side = np.ones(B)
+        self._scale = np.full(B, _NAN)
+        self._m_start = np.full(B, _NAN)
+        self._t_start = np.full(B, _NAN)
+        self._first_start: list[dict[str, Any] | None] = [None] * B
+        self.min_margin = np.full(B, np.inf)
+        self.t_min_margin = np.full(B, _NAN)
+        # joint-jump guard
+        self._last_t = np.full(B, _NAN)
+        self._last_q = np.full((B, 3), _NAN)
+        # diagnostics
+        self.peak_u = np.zeros((B, 2))
+        self.n_checked = np.zeros(B, int)
+        self.n_saturated = np.zeros(B, int)
+        self.saturated_per_input = np.zeros((B, 2), int)
+        self.first_saturation = np.full(B, _NAN)
+        self.last_saturation = np.full(B, _NAN)
+        self.switch_time = np.full(B, _NAN)
+        self.H_switch = np.full(B, _NAN)
+        self.F_switch = np.full(B, _NAN)
+        self.N_switch = np.full(B, _NAN)
+        self.N_start = np.full(B, _NAN)
+        self.N_excursion = np.zeros(B)
+        self.converged_time = np.full(B, _NAN)
+
+    # ---- status ----------------------------------------------------------------------------
+    def active_indices(self) -> np.ndarray:
+        """Indices of the runs still going."""
+        if self._active_idx is None:
+            self._active_idx = np.flatnonzero(self.active)
+        return self._active_idx
+
+    @property
+    def status(self) -> list[Status]:
+        return [Status.OK if tr is None else tr.status for tr in self.trips]
+
+    @property
+    def reason(self) -> list[Reason | None]:
+        return [None if tr is None else tr.reason for tr in self.trips]
+
+    def fail(self, idx: np.ndarray | list[int], trips: list[Trip]) -> None:
+        """Stop runs ``idx`` (still active ones only) with their trips."""
+        for i, trip in zip(np.asarray(idx, int), trips, strict=True):
+            if self.active[i]:
+                self.active[i] = False
+                self.trips[i] = trip
+                self.events[i].append(trip.event())
+                self._groups = self._active_idx = None
+
+    def finish(self, idx: np.ndarray | list[int]) -> None:
+        """Runs ``idx`` have reached their end (status stays as it is)."""
+        idx = np.asarray(idx, int)
+        if len(idx):
+            self.active[idx] = False
+            self._groups = self._active_idx = None
+
+    def interrupt(self, t: np.ndarray | float, message_of: Any) -> None:
+        """Ctrl-C or SIGTERM: every active run stops, interrupted, at its time ``t``."""
+        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        idx = np.flatnonzero(self.active)
+        trips = []
+        for i in idx:
+            msg = (
+                f"interrupted by {message_of} at t = {t[i]:.6g} s; the partial trajectory up "
+                "to that time is saved"
+            )
+            trips.append(
+                Trip(
+                    Reason.INTERRUPTED,
+                    msg,
+                    float(t[i]),
+                    np.full(3, _NAN),
+                    int(self.stage[i]),
+                    self.coordinates,
+                    status=Status.INTERRUPTED,
+                )
+            )
+        self.fail(idx, trips)
+
+    # ---- segments ----------------------------------------------------------------------------
+    def start(self, t0: float, q0: np.ndarray) -> None:
+        """First segment of every run at (t0, q0[i]); a stage-1 start on a singular curve trips."""
+        q0 = np.asarray(q0, float)
+        self.N_start[:] = np.asarray(self.system.N(q0), float) * np.ones(self.B)
+        for i, schedule in enumerate(self.schedules):
+            self._enter(i, t0, q0[i], schedule.start(t0, q0[i]))
+        self._begin_stage1(np.flatnonzero(self.stage == Stage.STAGE1), t0, q0)
+
+    def _enter(self, i: int, t: float, qi: np.ndarray, seg: Segment) -> None:
+        self.segments[i] = seg
+        self.stage[i] = int(seg.stage)
+        self.t_end[i] = min(seg.t_end, self.T)
+        self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
+        self._groups = None
+
+    def _advance(self, i: int, t: float, qi: np.ndarray) -> Segment | None:
+        """End run i's segment at (t, qi); returns the old segment if the stage changed."""
+        seg = self.segments[i]
+        nxt = self.schedules[i].advance(float(t), qi.copy(), seg)
+        if nxt is None:
+            self.holding[i] = True
+            self.t_end[i] = self.T
+            return None
+        if (
+            seg.stage == Stage.STAGE1
+            and nxt.stage != Stage.STAGE1
+            and np.isnan(self.switch_time[i])
+        ):
+            s = self.controllers[i].system
+            self.switch_time[i] = t
+            self.H_switch[i] = float(s.H(qi))
+            self.F_switch[i] = float(s.F(qi) - s.F0)
+            self.N_switch[i] = float(s.N(qi) - s.N0)
+        if nxt.stage != seg.stage:
+            self.switch_times[i].append(float(t))
+        self._enter(i, t, qi, nxt)
+        return seg if nxt.stage != seg.stage else None
+
+    def update(self, t: np.ndarray | float, q: np.ndarray) -> list[tuple[int, Segment]]:
+        """End the segments that are due at (t, q) -- their ``t_end`` or their event crossing
+        zero since the last call -- and start the next ones.
+
+        Returns
+        -------
+        list of (run, old segment)
+            the runs whose stage changed (a recorder samples the old stage's end there).
+        """
+        idx = self.active_indices()
+        idx = idx[~self.holding[idx]]
+        if not len(idx):
+            return []
+        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        due = t[idx] >= self.t_end[idx] - 1e-9 * max(1.0, self.T)
+        ev = self._event_values(q, idx)
+        crossed = (self.ev_prev[idx] > 0) & (ev <= 0)
+        self.ev_prev[idx] = np.where(np.isnan(ev), self.ev_prev[idx], ev)
+        ended = idx[(due | crossed) & (t[idx] < self.T - 1e-12)]
+        changed = []
+        for i in ended:
+            old = self._advance(i, float(t[i]), q[i])
+            if old is not None:
+                changed.append((int(i), old))
+        new1 = [i for i, _ in changed if self.stage[i] == Stage.STAGE1]
+        if new1:
+            self._begin_stage1(np.array(new1), t, q)
+        return changed
+
+    def end_segment(self, i: int, t: float, q: np.ndarray) -> Segment | None:
+        """End run i's segment at (t, q), where a root-finding plant located its event."""
+        q = np.asarray(q, float)
+        old = self._advance(i, t, q)
+        if self.stage[i] == Stage.STAGE1 and old is not None:
+            tt = np.full(self.B, float(t))
+            qq = np.broadcast_to(q, (self.B, 3))
+            self._begin_stage1(np.array([i]), tt, qq)
+        return old
+
+    def _event_values(self, q: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Event function of each run's segment at q[idx] (NaN where there is none)."""
+        out = np.full(len(idx), _NAN)
+        by_key: dict[Any, list[int]] = {}
+        for j, i in enumerate(idx):
+            ev = self.segments[i].event
+            if ev is not None:
+                by_key.setdefault(ev.key(), []).append(j)
+        for js in by_key.values():
+            js = np.array(js)
+            ev = self.segments[idx[js[0]]].event
+            with np.errstate(all="ignore"):
+                if self.varied:  # the event of the batch's array-valued system, for every run
+                    full = dataclasses.replace(ev, system=self.system)(q)
+                    out[js] = np.asarray(full)[idx[js]]
+                else:
+                    out[js] = np.asarray(ev(q[idx[js]]), float)
+        return out
+
+    def continuous_events(self, i: int) -> list[tuple[str, Any]]:
+        """Run i's events as continuous functions f(t, q) for a root-finding integrator.
+
+        ``schedule``: the segment's event; ``P2``: the normalised P2 margin minus the threshold
+        (stage 1 before convergence; +1 once converged). Both decrease through zero.
+        """
+        seg = self.segments[i]
+        events: list[tuple[str, Any]] = []
+        if seg.event is not None:
+            ev = seg.event
+            events.append(("schedule", lambda _t, y, ev=ev: ev(y)))
+        if seg.stage == Stage.STAGE1:
+            ctl = self.controllers[i]
+            s = ctl.system
+
+            def p2(t: float, y: np.ndarray) -> float:
+                if stage1_converged(s, y, self.H_tol, self.F_tol) <= 0:
+                    return 1.0
+                with np.errstate(all="ignore"):
+                    mu = float(self._side[i] * ctl.p2_margin(y) / self._scale[i])
+                self._observe(i, t, mu)
+                return mu - self.threshold if np.isfinite(mu) else -1.0
+
+            events.append(("P2", p2))
+        return events
+
+    # ---- control -------------------------------------------------------------------------------
+    def groups(self) -> dict[tuple, np.ndarray]:
+        """Active runs by control key (stage, lambda2, H_ref): one input evaluation per group."""
+        if self._groups is None:
+            keys: dict[tuple, list[int]] = {}
+            for i in np.flatnonzero(self.active):
+                keys.setdefault(self.segments[i].control_key(), []).append(i)
+            self._groups = {k: np.array(v) for k, v in keys.items()}
+        return self._groups
+
+    def inputs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Input u (B, 2) and decoupling determinant (B,) of every active run at q (B, 3);
+        zero input and NaN determinant for runs that have stopped."""
+        u = np.zeros((self.B, 2))
+        det = np.full(self.B, _NAN)
+        for idx in self.groups().values():
+            seg = self.segments[idx[0]]
+            with np.errstate(all="ignore"):
+                if self.varied:
+                    uu, dd = self.controller.command(q, seg)
+                    u[idx], det[idx] = uu[idx], dd[idx]
+                elif len(idx) == 1:  # one state: the law without batch axes is cheaper
+                    u[idx[0]], det[idx[0]] = self.controller.command(q[idx[0]], seg)
+                else:
+                    u[idx], det[idx] = self.controller.command(q[idx], seg)
+        return u, det
+
+    def segment_input(self, i: int, qi: np.ndarray, seg: Segment | None = None) -> np.ndarray:
+        """Run i's input at one state in its current segment (or in ``seg``)."""
+        with np.errstate(all="ignore"):
+            return self.controllers[i].command(qi, self.segments[i] if seg is None else seg)[0]
+
+    # ---- guards --------------------------------------------------------------------------------
+    def _begin_stage1(self, idx: np.ndarray, t: np.ndarray | float, q: np.ndarray) -> None:
+        """Record the P2 margin's reference value and side at stage-1 starts; trip a start on
+        (or next to) a singular curve."""
+        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        trips, failed = [], []
+        for i in idx:
+            qi = np.asarray(q[i], float)
+            trip = self.finite_trip(i, float(t[i]), qi, None)
+            if trip is not None:
+                trips.append(trip)
+                failed.append(i)
+                continue
+            ctl = self.controllers[i]
+            with np.errstate(all="ignore"):
+                m0 = float(ctl.p2_margin(qi))
+            mt = self.m_target[i]
+            self._m_start[i], self._t_start[i] = m0, float(t[i])
+            self._side[i] = np.sign(m0) if m0 != 0 and np.isfinite(m0) else (np.sign(mt) or 1.0)
+            scale = max(abs(m0), abs(mt)) if np.isfinite(m0) else _NAN
+            self._scale[i] = scale if np.isfinite(scale) and scale > 0 else _NAN
+            if self._first_start[i] is None:
+                self._first_start[i] = {
+                    "t": float(t[i]),
+                    "p2_margin": num(m0),
+                    "side": _side_text(self._side[i]),
+                }
+            if stage1_converged(ctl.system, qi, self.H_tol, self.F_tol) <= 0:
+                continue
+            mu = float(self._side[i] * m0 / self._scale[i]) if np.isfinite(self._scale[i]) else _NAN
+            self._observe(i, float(t[i]), mu)
+            if not (np.isfinite(mu) and mu >= self.threshold):
+                trips.append(self.p2_trip(i, float(t[i]), qi, at_start=True))
+                failed.append(i)
+        self.fail(failed, trips)
+
+    def _observe(self, i: int, t: float, mu: float) -> None:
+        if np.isfinite(mu) and mu < self.min_margin[i]:
+            self.min_margin[i], self.t_min_margin[i] = mu, t
+
+    def check(
+        self,
+        t: np.ndarray | float,
+        q: np.ndarray,
+        u: np.ndarray,
+        det: np.ndarray,
+        idx: np.ndarray | None = None,
+    ) -> None:
+        """Every guard at one supervised instant of runs ``idx`` (default: the active ones).
+
+        Parameters
+        ----------
+        t
+            time of each run [s], shape (B,) or scalar.
+        q, u, det
+            states (B, 3), the inputs (B, 2) and decoupling determinants (B,) that
+            :meth:`inputs` returned for them.
+        """
+        idx = self.active_indices() if idx is None else idx[self.active[idx]]
+        if not len(idx):
+            return
+        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        # the common case -- every run active -- reads whole arrays instead of fancy indexing
+        every = len(idx) == self.B
+        qi, ui, ti = (q, u, t) if every else (q[idx], u[idx], t[idx])
+        a = np.abs(ui)
+        finite = np.isfinite(qi).all(axis=1) & np.isfinite(a).all(axis=1)
+        all_finite = bool(finite.all())
+        peak = np.maximum(self.peak_u[idx], a)
+        self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, self.peak_u[idx])
+        failed: list[int] = []
+        trips: list[Trip] = []
+        if not all_finite:
+            for j in np.flatnonzero(~finite):
+                failed.append(idx[j])
+                trips.append(self.finite_trip(idx[j], float(ti[j]), qi[j], ui[j]))
+        lim = self.limits
+        if lim.joint_speed_limit is not None:
+            dt = ti - self._last_t[idx]
+            speed = np.max(np.abs(qi[:, :2] - self._last_q[idx, :2]), axis=1) / dt
+            jump = finite & (dt > 0) & (speed > lim.joint_speed_limit)
+            if jump.any():
+                for j in np.flatnonzero(jump):
+                    failed.append(idx[j])
+                    trips.append(self._jump_trip(idx[j], float(ti[j]), qi[j], float(speed[j])))
+            self._last_t[idx] = ti
+            self._last_q[idx] = qi
+        s = self.system
+        in1 = finite & (self.stage[idx] == Stage.STAGE1)
+        if in1.any():
+            if self.varied:
+                conv = np.asarray(stage1_converged(s, q, self.H_tol, self.F_tol))[idx]
+                margin = np.asarray(self.controller.singularity_margin(q, det))[idx]
+            else:
+                conv = np.asarray(stage1_converged(s, qi, self.H_tol, self.F_tol))
+                margin = np.asarray(self.controller.singularity_margin(qi, det[idx]))
+            mu = self._side[idx] * margin / self._scale[idx]
+            watch = in1 & ~(conv <= 0)
+            if watch.any():
+                w = idx[watch]
+                better = mu[watch] < self.min_margin[w]
+                self.min_margin[w[better]] = mu[watch][better]
+                self.t_min_margin[w[better]] = ti[watch][better]
+                low = watch & ~(mu >= self.threshold)  # NaN counts as low
+                for j in np.flatnonzero(low):
+                    failed.append(idx[j])
+                    trips.append(self.p2_trip(idx[j], float(ti[j]), qi[j]))
+        N = np.asarray(s.N(q) - s.N0)[idx] if self.varied else np.asarray(s.N(qi) - s.N0)
+        self.N_excursion[idx] = np.fmax(self.N_excursion[idx], np.abs(N))
+        if lim.u_cap is not None:
+            cap = finite & (np.max(a, axis=1) > lim.u_cap)
+            for j in np.flatnonzero(cap):
+                failed.append(idx[j])
+                trips.append(self._diverged_trip(idx[j], float(ti[j]), qi[j], ui[j]))
+        if failed:
+            first: dict[int, Trip] = {}
+            for i, trip in zip(failed, trips, strict=True):
+                first.setdefault(int(i), trip)  # the first guard in the order above wins
+            self.fail(list(first), list(first.values()))
+        if lim.u_max is not None:
+            ok = idx if not failed else idx[self.active[idx]]
+            over = (a if not failed else np.abs(u[ok])) > lim.u_max
+            any_over = over.any(axis=1)
+            self.n_checked[ok] += 1
+            if any_over.any():
+                self.n_saturated[ok] += any_over
+                self.saturated_per_input[ok] += over
+                sat = ok[any_over]
+                first_t = self.first_saturation[sat]
+                self.first_saturation[sat] = np.where(np.isnan(first_t), t[sat], first_t)
+                self.last_saturation[sat] = t[sat]
+
+    def converged_mask(self, q: np.ndarray, idx: np.ndarray, theta_tol: float, joint_tol: float):
+        """Runs of idx that hold the final stage with every coordinate within tolerance."""
+        err = self.errors(q[idx])
+        final = self.holding[idx] | (self.t_end[idx] >= self.T - 1e-12)
+        final &= np.array([self.segments[i].event is None for i in idx], bool)
+        return (
+            final
+            & (np.abs(err[:, -1]) <= theta_tol)
+            & np.all(np.abs(err[:, :-1]) <= joint_tol, axis=1)
+        )
+
+    def errors(self, q: np.ndarray) -> np.ndarray:
+        """q - q_r with angles wrapped to (-pi, pi], shape (..., 3)."""
+        s = self.system
+        e = np.asarray(q, float) - s.qr
+        for j, c in enumerate(s.coordinates):
+            if c in s.angles:
+                e[..., j] = wrap_angle(e[..., j])
+        return e
+
+    # ---- trips ---------------------------------------------------------------------------------
+    def finite_trip(self, i: int, t: float, q: np.ndarray, u: np.ndarray | None) -> Trip | None:
+        bad_q = not np.all(np.isfinite(q))
+        bad_u = u is not None and not np.all(np.isfinite(u))
+        if not (bad_q or bad_u):
+            return None
+        what = "state" if bad_q else "input"
+        stage = int(self.stage[i])
+        msg = (
+            f"the {what} stopped being finite at t = {t:.6g} s in stage {stage}: "
+            f"{format_state(self.coordinates, q)}"
+        )
+        if u is not None:
+            msg += f"; u = ({', '.join(f'{float(v):.6g}' for v in np.ravel(u))})"
+        msg += ". The trajectory up to the last finite sample is saved."
+        return Trip(
+            Reason.NON_FINITE, msg, t, np.array(q, float), stage, self.coordinates, {"what": what}
+        )
+
+    def _jump_trip(self, i: int, t: float, q: np.ndarray, speed: float) -> Trip:
+        stage = int(self.stage[i])
+        lim = self.limits.joint_speed_limit
+        msg = (
+            f"the simulation is numerically unstable at t = {t:.6g} s in stage {stage}: the "
+            f"joints moved at {speed:.3g} per second between t = {self._last_t[i]:.6g} s and t, "
+            f"beyond {lim:g} (2 x mujoco.u_max) that the clamped servos allow; state "
+            f"{format_state(self.coordinates, q)}. Try a smaller mujoco.timestep, a lower "
+            "mujoco.kv or the RK4/implicitfast integrator. The trajectory up to t is saved."
+        )
+        return Trip(
+            Reason.UNSTABLE,
+            msg,
+            t,
+            np.array(q, float),
+            stage,
+            self.coordinates,
+            {"joint_speed": speed},
+        )
+
+    def _diverged_trip(self, i: int, t: float, q: np.ndarray, u: np.ndarray) -> Trip:
+        stage = int(self.stage[i])
+        peak = float(np.max(np.abs(u)))
+        msg = (
+            f"the input diverged at t = {t:.6g} s in stage {stage}: max |u| = {peak:.3g} beyond "
+            f"the batch's cap {self.limits.u_cap:g}; state {format_state(self.coordinates, q)}"
+        )
+        return Trip(
+            Reason.DIVERGED, msg, t, np.array(q, float), stage, self.coordinates, {"peak_u": peak}
+        )
+
+    def p2_trip(self, i: int, t: float, q: np.ndarray, *, at_start: bool = False) -> Trip:
+        """The P2 failure of run i at (t, q), with the numbers and the side of the curve."""
+        q = np.asarray(q, float)
+        ctl = self.controllers[i]
+        s = ctl.system
+        with np.errstate(all="ignore"):
+            m = float(ctl.p2_margin(q))
+        scale = self._scale[i]
+        mu = float(self._side[i] * m / scale) if np.isfinite(scale) else _NAN
+        H = float(s.H(q))
+        m_target, m_start, t_start = self.m_target[i], self._m_start[i], self._t_start[i]
+        start_side = _side_text(self._side[i])
+        target_side = _side_text(np.sign(m_target) or 1.0)
+        same = np.sign(m_target) == self._side[i]
+        details: dict[str, Any] = {
+            "p2_margin": num(m),
+            "normalised_margin": num(mu),
+            "singular_threshold": self.threshold,
+            "p2_margin_at_stage1_start": num(m_start),
+            "p2_margin_at_target": num(m_target),
+            "stage1_start_time": num(t_start),
+            "start_side": start_side,
+            "target_side": target_side,
+            "H": num(H),
+        }
+        D_text = ""
+        D_of = getattr(s, "D", None)  # the paper's D of eqs. (44), (54); the chained form has none
+        if D_of is not None:
+            with np.errstate(all="ignore"):
+                D = float(D_of(q))
+            details["D"] = num(D)
+            D_text = f", D = {D:.3g}"
+        if at_start:
+            where = (
+                f"stage 1 starts on a P2 singular curve at t = {t:.6g} s: det(R1)/H = {m:.3g} "
+                f"is {abs(mu):.3g} of the margin at the target ({m_target:.3g}), below "
+                f"simulation.singular_threshold = {self.threshold:g}"
+            )
+        else:
+            where = (
+                f"P2 singularity before convergence at t = {t:.6g} s in stage 1: the normalised "
+                f"margin det(R1)/H / max(|start value| = {abs(m_start):.3g}, |target "
+                f"value| = {abs(m_target):.3g}) fell to {mu:.3g} < "
+                f"simulation.singular_threshold = {self.threshold:g}"
+            )
+            if mu < 0:  # a sampled check (MuJoCo's control instants) can miss the threshold
+                where += " (it had already crossed zero, the D = 0 curve, since the last check)"
+        if same:
+            side = (
+                f"The run started (t = {t_start:.4g} s) on the target's side of the singular "
+                f"curve ({start_side}); the uncontrolled zero dynamics N carried it onto a D = 0 "
+                "curve."
+            )
+        else:
+            side = (
+                f"The run started (t = {t_start:.4g} s) on the side {start_side}, while the "
+                f"target is on the side {target_side}: a D = 0 curve (Fig. 5) lies between them, "
+                "and stage 1 cannot cross it."
+            )
+        msg = (
+            f"{where}; state {format_state(self.coordinates, q)} (|H| = {abs(H):.3g} > "
+            f"schedule.H_tol = {self.H_tol:g}: not converged{D_text}). {side} The stage-1 "
+            "input grows like 1/det(R1) here. Choose an initial state between the singular "
+            "curves that contain the target, or another target. The partial trajectory is saved."
+        )
+        return Trip(Reason.SINGULAR_P2, msg, t, q, Stage.STAGE1, self.coordinates, details)
+
+    # ---- summaries -----------------------------------------------------------------------------
+    def guard_summary(self, i: int) -> dict[str, Any]:
+        """Diagnostics of run i for metrics.json (``guards`` key)."""
+        out: dict[str, Any] = {
+            "singular_threshold": self.threshold,
+            "H_tol": self.H_tol,
+            "F_tol": self.F_tol,
+            "p2_margin_at_target": num(self.m_target[i]),
+            "stage1_start": self._first_start[i],
+            "min_normalised_margin": (
+                num(self.min_margin[i]) if np.isfinite(self.min_margin[i]) else None
+            ),
+            "t_min_normalised_margin": (
+                float(self.t_min_margin[i]) if np.isfinite(self.t_min_margin[i]) else None
+            ),
+        }
+        u_max = self.limits.u_max
+        if u_max is not None:
+            n = int(self.n_checked[i])
+            first, last = self.first_saturation[i], self.last_saturation[i]
+            out["saturation"] = {
+                "u_max": u_max,
+                "instants": n,
+                "saturated_instants": int(self.n_saturated[i]),
+                "fraction": int(self.n_saturated[i]) / n if n else 0.0,
+                "first_time": None if math.isnan(first) else float(first),
+                "last_time": None if math.isnan(last) else float(last),
+                "per_input": self.saturated_per_input_of(i),
+                "peak_command": {
+                    k: float(v) for k, v in zip(self.inputs_names, self.peak_u[i], strict=True)
+                },
+            }
+        return out
+
+    def saturated_per_input_of(self, i: int) -> dict[str, int]:
+        """Per input: instants of run i with |u_i| > u_max."""
+        return {
+            k: int(v) for k, v in zip(self.inputs_names, self.saturated_per_input[i], strict=True)
+        }
+
+
+def _side_text(sign: float) -> str:
+    return "det(R1)/H > 0" if sign > 0 else "det(R1)/H < 0"
+
+
+__all__ = ["GuardLimits", "Runs", "Supervisor"]

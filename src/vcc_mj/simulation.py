@@ -1,0 +1,429 @@
+"""Run a config: one closed loop (:func:`vcc_mj.sim.loop.run`) for every model and batch size.
+
+Each entry point reads the config once (:mod:`vcc_mj.scenario`), builds the runs, a supervisor
+and a plant, closes the loop and returns one data object:
+
+=========================  ==============================================  ===================
+entry point                plant                                           result
+=========================  ==============================================  ===================
+simulate_reduced           reduced model, DOP853 + root finding (1 run)    SimulationResult
+simulate_batch_reduced     reduced model, vectorised RK4 (B runs)          BatchResult
+simulate_mujoco            MuJoCo on MjData (1 run)                        SimulationResult
+simulate_batch_mujoco      MuJoCo on mujoco.batch (B runs)                 BatchResult
+=========================  ==============================================  ===================
+
+A single MuJoCo run and a MuJoCo batch of one differ only in the stepping backend; every line of
+supervision, control and measurement is shared.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .config import Config
+from .core.schedules import DepartureFirst
+from .core.stages import Segment
+from .errors import ConfigError
+from .result import SimulationResult
+from .scenario import _as_batch, guard_limits, make_runs
+from .sim.loop import run
+from .sim.plants.reduced import ReferencePlant, RK4Plant
+from .sim.results import BatchResult
+from .sim.status import Status
+from .sim.supervisor import Supervisor
+
+
+def _outcome(sup: Supervisor, i: int = 0) -> dict[str, Any]:
+    trip = sup.trips[i]
+    return {
+        "status": Status.OK if trip is None else trip.status,
+        "reason": None if trip is None else trip.reason,
+        "message": None if trip is None else trip.message,
+        "events": sup.events[i],
+        "switch_times": sup.switch_times[i],
+    }
+
+
+# ---- reduced model -------------------------------------------------------------------------------
+def simulate_reduced(
+    cfg: Config,
+    *,
+    rtol: float | None = None,
+    atol: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    progress_every: float = 0.1,
+) -> SimulationResult:
+    """One run of the config's scenario on its reduced model (DOP853, the reference).
+
+    Parameters
+    ----------
+    cfg
+        validated scenario.
+    rtol, atol
+        override the config's ODE tolerances (``simulation.rtol``/``atol``).
+    progress
+        called with the simulated time [s] every ``progress_every`` seconds of it (0: after
+        every accepted step).
+
+    Returns
+    -------
+    SimulationResult
+        ``status`` ``ok``; or ``failed`` with the partial trajectory and a ``reason``
+        (``singular_P2``, ``non_finite``, ``integration_failed``); or ``interrupted`` (Ctrl-C,
+        SIGTERM) with the trajectory up to the last accepted step. ``info["guards"]`` holds the
+        guards' diagnostics (P2 margins, the side of the start, would-be saturation of MuJoCo's
+        servos ``mujoco.u_max``, counted at the accepted steps).
+    """
+    wall = time.perf_counter()
+    sim = cfg.simulation
+    rtol = sim["rtol"] if rtol is None else rtol
+    atol = sim["atol"] if atol is None else atol
+    runs = make_runs(cfg)
+    sup = Supervisor(runs, guard_limits(cfg, "reduced"))
+    plant = ReferencePlant(runs.controller.system, runs.T, rtol=rtol, atol=atol)
+    run(plant, sup, progress=progress, progress_every=progress_every)
+    ts, qs, us, stages = plant.trajectory(sup, sim["output_dt"])
+    info: dict[str, Any] = {
+        "rtol": rtol,
+        "atol": atol,
+        "ode_method": "DOP853",
+        "guards": sup.guard_summary(0),
+    }
+    out = _outcome(sup)
+    schedule = runs.schedules[0]
+    if isinstance(schedule, DepartureFirst) and schedule.H_ref is not None:
+        info["departure_H_ref"] = schedule.H_ref
+        out["events"] = [{"kind": "departure", "t": 0.0, "H_ref": schedule.H_ref}, *out["events"]]
+    res = SimulationResult.from_states(
+        runs.controller,
+        scenario=cfg.scenario,
+        model="reduced",
+        t=ts,
+        q=qs,
+        u=us,
+        stage=stages,
+        info=info,
+        **out,
+    )
+    res.wall_time_s = time.perf_counter() - wall
+    return res
+
+
+def simulate_batch_reduced(
+    cfg: Config,
+    q0: ArrayLike | None = None,
+    params: Mapping[str, ArrayLike] | None = None,
+    gains: Mapping[str, ArrayLike] | None = None,
+    schedules: Sequence[Mapping[str, Any]] | None = None,
+    *,
+    dt: float = 1e-3,
+    max_dq: float = 0.02,
+    min_dt: float = 1e-9,
+    u_cap: float = 1e6,
+    max_steps: int | None = None,
+    stop_when_converged: tuple[float, float] | None = None,
+) -> BatchResult:
+    """B closed-loop runs of ``cfg`` on its reduced model, vectorised RK4.
+
+    Parameters
+    ----------
+    cfg
+        the scenario (schedule, gains, parameters, target, ``simulation.T``).
+    q0, params, gains, schedules
+        what varies over the batch (:func:`vcc_mj.scenario.make_runs`).
+    dt, max_dq, min_dt, max_steps
+        the RK4 plant's step control (:class:`vcc_mj.sim.plants.reduced.RK4Plant`).
+    u_cap
+        a run whose input exceeds this is stopped as diverged (e.g. lambda2 < lambda1, P1): the
+        steps it would need (``max_dq / |u|``) would hold up the whole batch.
+    stop_when_converged
+        ``(theta_tol, joint_tol)``: stop a run once it holds the final stage with the body angle
+        within theta_tol and the joints within joint_tol (its time is ``converged_time``).
+    """
+    wall = time.perf_counter()
+    runs = make_runs(cfg, q0, params, gains, schedules)
+    sup = Supervisor(runs, guard_limits(cfg, "reduced", u_cap=u_cap))
+    plant = RK4Plant(
+        runs.controller.system,
+        runs.B,
+        runs.T,
+        dt=dt,
+        max_dq=max_dq,
+        min_dt=min_dt,
+        max_steps=max_steps,
+    )
+    run(plant, sup, stop_when_converged=stop_when_converged)
+    wall = time.perf_counter() - wall
+    t, q = plant.state()
+    sim_seconds = float(np.sum(t))
+    info = {
+        "model": "reduced",
+        **plant.info(),
+        "batch_size": runs.B,
+        "wall_time_s": wall,
+        "simulated_seconds": sim_seconds,
+        "runs_per_wall_second": runs.B / wall if wall > 0 else math.nan,
+        "simulated_seconds_per_wall_second": sim_seconds / wall if wall > 0 else math.nan,
+    }
+    return BatchResult.from_supervisor(sup, q, t, info)
+
+
+# ---- MuJoCo --------------------------------------------------------------------------------------
+def mujoco_timing(cfg: Config, T: float | None = None):
+    """Control and physics clocks of a config; the control period must be a whole number of
+    physics steps."""
+    from .sim.plants.mujoco import Timing
+
+    mj = cfg.mujoco
+    ratio = 1.0 / (mj["control_rate"] * mj["timestep"])
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+        raise ConfigError(
+            f"mujoco.control_rate = {mj['control_rate']:g} Hz and mujoco.timestep = "
+            f"{mj['timestep']:g} s: the control period 1/control_rate must be a whole number of "
+            f"physics steps (now {ratio:.6g}); allowed e.g. control_rate = "
+            f"{1 / (max(n, 1) * mj['timestep']):g} Hz"
+        )
+    dt_ctrl = n * mj["timestep"]
+    T = float(cfg.simulation["T"] if T is None else T)
+    return Timing(substeps=n, dt_ctrl=dt_ctrl, n_ctrl=max(1, round(T / dt_ctrl)))
+
+
+class _MujocoRecorder:
+    """Samples of one MuJoCo run every ``every`` control instants (and where it stops)."""
+
+    def __init__(self, every: int) -> None:
+        self.every = every
+        self.rows: list[tuple[float, ...]] = []
+
+    def _row(self, sup: Supervisor, plant: Any, i: int, u: np.ndarray, stage: int) -> None:
+        t, q = plant.state()
+        self.rows.append(
+            (
+                float(t[i]),
+                *q[i],
+                *u,
+                stage,
+                float(plant.angular_momentum()[i]),
+                *plant.com()[i],
+                float(plant.base_share()[i]),
+                *plant.qdot()[i],
+                *plant.servo_setpoints()[i],
+            )
+        )
+
+    def switched(self, sup: Supervisor, plant: Any, changes: list[tuple[int, Segment]]) -> None:
+        _, q = plant.state()
+        for i, old in changes:
+            self._row(sup, plant, i, sup.segment_input(i, q[i], old), int(old.stage))
+
+    def sample(
+        self, sup: Supervisor, plant: Any, idx: np.ndarray, u: np.ndarray, last: np.ndarray
+    ) -> None:
+        regular = plant.k % self.every == 0
+        for i, final in zip(idx, last, strict=True):
+            if regular or final:
+                self._row(sup, plant, i, u[i], int(sup.stage[i]))
+
+
+def mujoco_plant(
+    cfg: Config,
+    timing: Any,
+    *,
+    B: int = 1,
+    params: Mapping[str, np.ndarray] | None = None,
+    nthread: int = 1,
+) -> Any:
+    """The MuJoCo plant of ``cfg``: ``B = 0`` one run on MjData; ``B >= 1`` runs on
+    ``mujoco.batch`` (per-run ``params`` through
+    :func:`vcc_mj.multibody.params.apply_batch_params`)."""
+    from .multibody.model import RobotHandles, build_model
+    from .sim.plants.mujoco import MujocoPlant
+
+    model = build_model(cfg)
+    h = RobotHandles.from_model(model, cfg.system)
+    batch = None
+    if B > 0:
+        from mujoco.batch import Batch
+
+        from .multibody.params import apply_batch_params
+
+        batch = Batch(model, B, nthread=nthread)
+        if params:
+            apply_batch_params(batch, cfg.system, params, cfg.params, cfg.mujoco["point_inertia"])
+    return MujocoPlant(model, h, max(B, 1), timing, u_max=float(cfg.mujoco["u_max"]), batch=batch)
+
+
+def _mujoco_info(cfg: Config, plant: Any) -> dict[str, Any]:
+    mj = cfg.mujoco
+    return {
+        "integrator": mj["integrator"],
+        "timestep": mj["timestep"],
+        "kv": mj["kv"],
+        "u_max": mj["u_max"],
+        "point_inertia": mj["point_inertia"],
+        "control_rate": mj["control_rate"],
+        "substeps": plant.timing.substeps,
+    }
+
+
+def simulate_mujoco(
+    cfg: Config, *, progress: Callable[[float], None] | None = None
+) -> SimulationResult:
+    """One run of the config's scenario on the multibody model.
+
+    Parameters
+    ----------
+    cfg
+        validated scenario of the hopping or the space robot.
+    progress
+        called with the simulated time [s] about every 0.1 s of it (progress bars).
+
+    Returns
+    -------
+    SimulationResult
+        ``model = "mujoco"``, sampled every ``simulation.output_dt`` (rounded to control
+        instants); extra columns ``L_z`` (angular momentum about the CG [kg m^2/s]), ``com_x``,
+        ``com_y`` [m], ``base_share`` (J_eff |theta_dot|), ``qdot_<coordinate>`` (MuJoCo's joint
+        speeds) and ``ctrl_<input>`` (the servo set points after the ctrlrange clamp). ``info``
+        holds max_abs_angular_momentum, relative_momentum_drift, com_drift, integrator, timestep,
+        kv, control_rate, saturation_count and the rest. On failure the partial result has
+        ``status = "failed"`` and a ``reason``.
+    """
+    wall = time.perf_counter()
+    timing = mujoco_timing(cfg)
+    runs = make_runs(cfg)
+    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    plant = mujoco_plant(cfg, timing, B=0)
+    rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
+    run(plant, sup, recorder=rec, measure=plant.measure, progress=progress)
+    arr = np.array(rec.rows, float).reshape(-1, 16)
+    system = runs.controller.system
+    extra = {"L_z": arr[:, 7], "com_x": arr[:, 8], "com_y": arr[:, 9], "base_share": arr[:, 10]}
+    for i, c in enumerate(system.coordinates):
+        extra[f"qdot_{c}"] = arr[:, 11 + i]
+    for j, name in enumerate(system.inputs):
+        extra[f"ctrl_{name}"] = arr[:, 14 + j]
+    L_max, share_max = float(plant.L_max[0]), float(plant.share_max[0])
+    info = {
+        "max_abs_angular_momentum": L_max,
+        "peak_base_angular_momentum": share_max,
+        "relative_momentum_drift": L_max / share_max if share_max > 0 else math.nan,
+        "com_drift": float(plant.com_drift[0]),
+        **_mujoco_info(cfg, plant),
+        "physics_steps": plant.k * timing.substeps,
+        "saturation_count": int(sup.n_saturated[0]),
+        "saturation_count_per_input": sup.saturated_per_input_of(0),
+        "guards": sup.guard_summary(0),
+    }
+    res = SimulationResult.from_states(
+        runs.controller,
+        scenario=cfg.scenario,
+        model="mujoco",
+        t=arr[:, 0],
+        q=arr[:, 1:4],
+        u=arr[:, 4:6],
+        stage=arr[:, 6].astype(int),
+        extra=extra,
+        info=info,
+        **_outcome(sup),
+    )
+    res.wall_time_s = time.perf_counter() - wall
+    return res
+
+
+def simulate_batch_mujoco(
+    cfg: Config,
+    q0: ArrayLike | None = None,
+    params: Mapping[str, ArrayLike] | None = None,
+    gains: Mapping[str, ArrayLike] | None = None,
+    schedules: Sequence[Mapping[str, Any]] | None = None,
+    *,
+    nthread: int = 0,
+    stop_when_converged: tuple[float, float] | None = None,
+    T: float | None = None,
+) -> BatchResult:
+    """B closed-loop runs of ``cfg`` on its MuJoCo model (``mujoco.batch``).
+
+    Parameters
+    ----------
+    cfg
+        the scenario (hopping or space robot).
+    q0, params, gains, schedules
+        what varies over the batch (:func:`vcc_mj.scenario.make_runs`); parameters reach each
+        run's model fields through :func:`vcc_mj.multibody.params.apply_batch_params`.
+    nthread
+        threads of the batch (0: all CPUs).
+    stop_when_converged
+        ``(theta_tol, joint_tol)``: stop stepping a run once it holds the final stage with the
+        body angle and the joints within these tolerances (``converged_time``).
+    T
+        length of the runs [s] (default ``simulation.T``).
+
+    Returns
+    -------
+    BatchResult
+        with ``extra``: ``relative_momentum_drift`` (max |L_z| / max J_eff |theta_dot|),
+        ``max_abs_angular_momentum``, ``peak_joint_speed`` (max |q1_dot| of the actuated
+        joints, from ``qvel``) and ``com_drift`` -- the read-outs of a single run, for each run.
+    """
+    wall = time.perf_counter()
+    runs = make_runs(cfg, q0, params, gains, schedules, T=T)
+    timing = mujoco_timing(cfg, runs.T)
+    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    # a batch of one is stepped on mujoco.batch too: the batch API has one backend
+    plant = mujoco_plant(cfg, timing, B=runs.B, params=_as_batch(params, runs.B), nthread=nthread)
+    run(plant, sup, measure=plant.measure, stop_when_converged=stop_when_converged)
+    wall = time.perf_counter() - wall
+    _, q = plant.state()
+    sim_seconds = float(np.sum(plant.t_final))
+    info: dict[str, Any] = {
+        "model": "mujoco",
+        "batch_size": runs.B,
+        **_mujoco_info(cfg, plant),
+        **plant.info(),
+        "physics_steps_per_run": timing.n_ctrl * timing.substeps,
+        "wall_time_s": wall,
+        "simulated_seconds": sim_seconds,
+        "runs_per_wall_second": runs.B / wall,
+        "simulated_seconds_per_wall_second": sim_seconds / wall,
+    }
+    res = BatchResult.from_supervisor(sup, q, plant.t_final, info)
+    with np.errstate(all="ignore"):
+        res.extra = {
+            "relative_momentum_drift": np.where(
+                plant.share_max > 0, plant.L_max / plant.share_max, np.nan
+            ),
+            "max_abs_angular_momentum": plant.L_max.copy(),
+            "peak_joint_speed": plant.joint_speed_max.copy(),
+            "com_drift": plant.com_drift.copy(),
+        }
+    return res
+
+
+def bare_batch_stepping(
+    cfg: Config, nsim: int, *, nthread: int = 0, T: float | None = None
+) -> dict[str, float]:
+    """Wall time of stepping the same batch for the same simulated time with no controller
+    (:func:`vcc_mj.sim.plants.mujoco.bare_stepping`)."""
+    from .multibody.model import build_model
+    from .sim.plants.mujoco import bare_stepping
+
+    return bare_stepping(build_model(cfg), nsim, mujoco_timing(cfg, T), nthread=nthread)
+
+
+__all__ = [
+    "bare_batch_stepping",
+    "mujoco_plant",
+    "mujoco_timing",
+    "simulate_batch_mujoco",
+    "simulate_batch_reduced",
+    "simulate_mujoco",
+    "simulate_reduced",
+]
