@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import bundled_run
 
 from vcc_mj.config import load_config
 from vcc_mj.core.control import (
@@ -227,10 +228,8 @@ def test_converged_configs_on_the_reduced_model(name):
 def test_converged_configs_in_mujoco(name):
     """The issue's requirement, on the multibody model: theta and the joints within 1e-4 of the
     target, relative momentum drift <= 1e-5, within 20 s, no joint faster than mujoco.u_max."""
-    from vcc_mj.simulation import simulate_mujoco
-
     cfg = load_config(name)
-    res = simulate_mujoco(cfg)
+    res = bundled_run(name, "mujoco")  # shared with tests/test_baseline.py
     m = res.metrics()
     assert m["status"] == "ok", m["message"]
     assert m["final_time"] <= 20.0 + 1e-9

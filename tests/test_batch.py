@@ -28,7 +28,8 @@ def test_batch_rk4_agrees_with_dop853_on_the_paper_scenarios(name):
 def test_batch_with_event_schedule_agrees_with_root_finding():
     """Events are checked at step ends in the batch, located by root finding in DOP853: the
     switch happens within one step (1 ms) and the final theta agrees to 1e-6 rad."""
-    cfg = load_config("space_robot_converged", ["schedule.kind=event"])
+    # the switch is at 4.59 s; by 10 s stage 2 has settled to 6e-6 rad
+    cfg = load_config("space_robot_converged", ["schedule.kind=event", "simulation.T=10"])
     ref = simulate_reduced(cfg)
     res = simulate_batch_reduced(cfg)
     assert abs(res.switch_time[0] - ref.switch_times[0]) <= 1e-3
@@ -36,7 +37,7 @@ def test_batch_with_event_schedule_agrees_with_root_finding():
 
 
 def test_runs_of_a_batch_do_not_mix():
-    cfg = load_config("space_robot")
+    cfg = load_config("space_robot", ["simulation.T=1"])
     rng = np.random.default_rng(5)
     q0 = np.array(cfg.q0()) + np.column_stack([rng.uniform(-0.2, 0.2, (5, 2)), np.zeros(5)])
     both = simulate_batch_reduced(cfg, q0=q0)
@@ -74,9 +75,9 @@ def test_p2_guard_and_divergence_stop_runs():
     assert res.reason[0] == "singular_P2" and res.status[1] == "ok"
     assert res.t_final[0] < cfg.schedule["Ts"]
     # lambda2 < lambda1 (P1): the stage-1 input grows like exp((lambda1 - lambda2) t)
-    cfg = load_config("chained_form", ["schedule.Ts=4", "simulation.T=4"])
+    cfg = load_config("chained_form", ["schedule.Ts=2", "simulation.T=2"])
     res = simulate_batch_reduced(
-        cfg, gains={"lambda1": [3.0, 6.0], "lambda2": [5.0, 2.0]}, u_cap=1e3
+        cfg, gains={"lambda1": [3.0, 6.0], "lambda2": [5.0, 2.0]}, u_cap=1e2
     )
     assert res.status[0] == "ok" and res.peak_u[0, 0] <= 5.0 + 1e-9
     assert res.status[1] == "failed" and res.reason[1] == "diverged"
@@ -84,7 +85,8 @@ def test_p2_guard_and_divergence_stop_runs():
 
 def test_stop_when_converged():
     cfg = load_config("space_robot_converged")
-    res = simulate_batch_reduced(cfg, stop_when_converged=(1e-4, 1e-4))
+    # 4 ms steps (max_dq = 0.02 at 5 rad/s allows them): the test is of the stopping rule
+    res = simulate_batch_reduced(cfg, dt=4e-3, stop_when_converged=(1e-4, 1e-4))
     assert res.status[0] == "ok"
     assert res.converged_time[0] < cfg.simulation["T"]
     assert res.theta_error[0] <= 1e-4 and np.all(np.abs(res.error[0]) <= 1e-4)

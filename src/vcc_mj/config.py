@@ -323,7 +323,7 @@ SIMULATION_SPEC = {
     "rtol": Num("", gt=0, lt=1e-2, required=False, default=1e-10),
     "atol": Num("", gt=0, lt=1e-2, required=False, default=1e-12),
     "output_dt": Num("s", gt=0, required=False, default=0.005),
-    # stop when the normalised P2 margin falls below this (vcc_mj.guards); mu <= 1 at the start
+    # stop when the normalised P2 margin falls below this (vcc_mj.sim.supervisor); mu <= 1 at the start
     "singular_threshold": Num("", gt=0, lt=1, required=False, default=1e-3),
 }
 

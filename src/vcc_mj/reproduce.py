@@ -774,7 +774,7 @@ def render_report(claims: list[Claim], runs: dict[str, dict[str, dict]], wall: f
         "",
         "Reduced models are integrated with scipy's DOP853 at rtol = 1e-10, atol = 1e-12; halving "
         "or dividing the tolerances by ten changes no final coordinate by more than 1e-8 "
-        "(tests/test_paper_scenarios.py). The multibody runs use the MJCF models in assets/mjcf "
+        "(tests/test_paper_scenarios.py). The multibody runs use the MJCF models in assets/robots "
         "with the configs' parameters applied through MjSpec; see docs/physics.md for the choice "
         "of integrator, timestep and servo gain.",
         "",

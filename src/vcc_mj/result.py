@@ -75,7 +75,7 @@ class SimulationResult:
         """A result from sampled states and inputs; H, F, N and the P2 margin are evaluated
         here, from the controller's system, so every model derives them the same way.
 
-        ``controller`` is the run's :class:`vcc_mj.vcc.VCCController`; ``fields`` are the
+        ``controller`` is the run's :class:`vcc_mj.core.control.VCCController`; ``fields`` are the
         remaining attributes (switch_times, extra, info, events, status, reason, message).
         """
         system = controller.system

@@ -18,7 +18,7 @@ from .config import Config
 from .core.control import Gains, VCCController
 from .core.schedules import Schedule, ScheduleSpec, make_schedule
 from .core.systems import SYSTEM_CLASSES
-from .core.systems.base import ReducedSystem
+from .core.systems.base import ReducedSystem, per_run
 from .errors import ConfigError
 from .sim.supervisor import GuardLimits, Runs
 
@@ -61,18 +61,6 @@ def guard_limits(cfg: Config, model: str, *, u_cap: float | None = None) -> Guar
         joint_speed_limit=jump,
         u_cap=u_cap,
     )
-
-
-def _as_batch(values: Mapping[str, ArrayLike] | None, B: int) -> dict[str, np.ndarray]:
-    out: dict[str, np.ndarray] = {}
-    for k, v in (values or {}).items():
-        a = np.asarray(v, float)
-        if a.ndim == 0:
-            a = np.full(B, float(a))
-        if a.shape != (B,):
-            raise ValueError(f"{k}: expected a scalar or shape ({B},), got {a.shape}")
-        out[k] = a
-    return out
 
 
 def batch_size(
@@ -125,7 +113,7 @@ def make_runs(
     T = float(cfg.simulation["T"] if T is None else T)
     q0 = np.asarray(cfg.q0(), float) if q0 is None else np.asarray(q0, float)
     q0 = np.array(np.broadcast_to(q0, (B, 3)), float)
-    p_var, g_var = _as_batch(params, B), _as_batch(gains, B)
+    p_var, g_var = per_run(params, B), per_run(gains, B)
     sch_runs = (
         [cfg.schedule] * B if schedules is None else [{**cfg.schedule, **o} for o in schedules]
     )

@@ -29,9 +29,10 @@ from numpy.typing import ArrayLike
 from .config import Config
 from .core.schedules import DepartureFirst
 from .core.stages import Segment
+from .core.systems.base import per_run
 from .errors import ConfigError
 from .result import SimulationResult
-from .scenario import _as_batch, guard_limits, make_runs
+from .scenario import guard_limits, make_runs
 from .sim.loop import run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
 from .sim.results import BatchResult
@@ -378,7 +379,7 @@ def simulate_batch_mujoco(
     timing = mujoco_timing(cfg, runs.T)
     sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
     # a batch of one is stepped on mujoco.batch too: the batch API has one backend
-    plant = mujoco_plant(cfg, timing, B=runs.B, params=_as_batch(params, runs.B), nthread=nthread)
+    plant = mujoco_plant(cfg, timing, B=runs.B, params=per_run(params, runs.B), nthread=nthread)
     run(plant, sup, measure=plant.measure, stop_when_converged=stop_when_converged)
     wall = time.perf_counter() - wall
     _, q = plant.state()

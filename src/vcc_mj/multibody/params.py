@@ -30,6 +30,7 @@ from mujoco.batch import Batch
 from numpy.typing import ArrayLike
 
 from ..config import PARAMS
+from ..core.systems.base import per_run
 from ..errors import ConfigError
 
 #: a model field: (element kind, element name, attribute), e.g. ("body", "arm1", "mass")
@@ -279,14 +280,7 @@ def apply_batch_params(
         raise ConfigError(
             f"{system} has no parameter {', '.join(unknown)} (choose from {list(PARAMS[system])})"
         )
-    p: dict[str, np.ndarray] = {k: np.full(n, float(v)) for k, v in base_params.items()}
-    for k, v in params_per_run.items():
-        a = np.asarray(v, float)
-        if a.ndim == 0:
-            a = np.full(n, float(a))
-        if a.shape != (n,):
-            raise ValueError(f"{k}: expected a scalar or shape ({n},), got {a.shape}")
-        p[k] = a
+    p = per_run({**base_params, **params_per_run}, n)
     apply_fields(batch, physical_fields(system, p, point_inertia))
 
 

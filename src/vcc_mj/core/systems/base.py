@@ -13,6 +13,7 @@ run, a batch of initial states and a sweep over robot parameters.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -23,6 +24,19 @@ def as_params(params: dict[str, Any]) -> dict[str, float | np.ndarray]:
     """Scalars as plain floats (numpy's 0-d arrays cost ~1 us per operation on the control
     loop's hot path), arrays (parameter sweeps) as float arrays."""
     return {k: float(v) if np.ndim(v) == 0 else np.asarray(v, float) for k, v in params.items()}
+
+
+def per_run(values: Mapping[str, ArrayLike] | None, B: int) -> dict[str, np.ndarray]:
+    """Values that vary over B runs as float arrays of shape (B,): a scalar is repeated."""
+    out: dict[str, np.ndarray] = {}
+    for k, v in (values or {}).items():
+        a = np.asarray(v, float)
+        if a.ndim == 0:
+            a = np.full(B, float(a))
+        if a.shape != (B,):
+            raise ValueError(f"{k}: expected a scalar or shape ({B},), got {a.shape}")
+        out[k] = a
+    return out
 
 
 class ReducedSystem(ABC):
