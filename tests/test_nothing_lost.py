@@ -21,82 +21,122 @@ from vcc_mj.runner import run
 
 PNG_END = b"IEND\xaeB`\x82"
 
-# A vcc-mj process whose reduced simulation sleeps at every integrator step (and that tells the
-# test, through a marker file, when it has taken MARK_AFTER steps), and whose file writers can be
-# slowed down, so that a signal can be sent at a known stage of the run.
-SLOW_CLI = r"""
-import os, sys, time
+# A `vcc-mj run` process that stops at a chosen point of its run and waits there to be signalled,
+# so that a test's signal provably arrives while the run is at that point, however slow the
+# machine. BLOCK_AT=step: in the first call of its progress callback (passed to the public
+# `vcc_mj.runner.run(..., progress=...)`) at or after BLOCK_AFTER seconds of simulated time;
+# BLOCK_AT=csv: after BLOCK_AFTER rows of trajectory.csv, flushed to its temporary file;
+# BLOCK_AT=json: halfway through metrics.json. There it creates the file MARK (atomically; it
+# holds the simulated time, the row count or the JSON length) and sleeps until a signal ends it;
+# if none comes within a minute it exits with status 3 rather than hang. It runs
+# `vcc_mj.cli.main`, so the signal handling and exit codes under test are the CLI's own.
+BLOCKING_CLI = r"""
+import os, signal, sys, time
 from pathlib import Path
-import vcc_mj.reduced_sim as rs
 
-step_sleep = float(os.environ.get("STEP_SLEEP", "0"))
-mark, mark_after = os.environ.get("MARK"), int(os.environ.get("MARK_AFTER", "0"))
-count = [0]
+# Ctrl-C in a terminal reaches Python's default SIGINT handler; a test runner started in the
+# background (a CI script, `cmd &`) passes SIGINT on as ignored, and Python keeps it ignored.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
-def on_step(t, q):
-    count[0] += 1
-    if mark and count[0] == mark_after:
-        Path(mark).write_text(str(t))
-    time.sleep(step_sleep)
+mark = Path(os.environ["MARK"])
+block_at, block_after = os.environ["BLOCK_AT"], float(os.environ.get("BLOCK_AFTER", "0"))
 
-orig = rs.simulate_reduced
-rs.simulate_reduced = lambda cfg, **kw: orig(cfg, on_step=on_step, **kw)
 
-row_sleep = float(os.environ.get("ROW_SLEEP", "0"))
-if row_sleep:
+def ready_then_wait(text):
+    tmp = mark.with_name(mark.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, mark)  # the test never reads a half-written marker
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        time.sleep(0.005)  # short sleeps: a signal caught by another thread is handled at once too
+    os.write(2, b"test child: no signal within 60 s of the marker\n")
+    os._exit(3)
+
+
+if block_at == "step":
+    import vcc_mj.runner as runner
+
+    def progress(t):
+        if t >= block_after:
+            ready_then_wait(repr(t))
+
+    real_run = runner.run
+
+    def run_with_progress(*args, **kwargs):
+        return real_run(*args, **{**kwargs, "progress": progress})
+
+    runner.run = run_with_progress
+
+elif block_at == "csv":
     import csv
+
     real_writer = csv.writer
 
-    class SlowWriter:
-        def __init__(self, f):
-            self.w = real_writer(f)
+    class BlockingWriter:
+        def __init__(self, f, *args, **kwargs):
+            self.f, self.w, self.rows = f, real_writer(f, *args, **kwargs), 0
+
         def writerow(self, row):
             self.w.writerow(row)
-            time.sleep(row_sleep)
+            self.rows += 1
+            if self.rows == block_after:
+                self.f.flush()  # these rows are in the temporary file
+                ready_then_wait(str(self.rows))
 
-    csv.writer = SlowWriter
+        def writerows(self, rows):
+            for row in rows:
+                self.writerow(row)
 
-json_sleep = float(os.environ.get("JSON_SLEEP", "0"))
-if json_sleep:
+    csv.writer = BlockingWriter
+
+elif block_at == "json":
     import json
+
     real_dumps = json.dumps
 
-    def slow_dump(obj, f, **kw):
-        text = real_dumps(obj, **kw)
-        for i in range(0, len(text), 500):
-            f.write(text[i : i + 500])
-            f.flush()
-            time.sleep(json_sleep)
+    def blocking_dump(obj, f, **kwargs):
+        text = real_dumps(obj, **kwargs)
+        f.write(text[: len(text) // 2])
+        f.flush()
+        ready_then_wait(str(len(text)))
 
-    json.dump = slow_dump
+    json.dump = blocking_dump
+
+else:
+    sys.exit(f"test child: BLOCK_AT={block_at!r}")
 
 from vcc_mj.cli import main
+
 sys.exit(main(sys.argv[1:]))
 """
 
 
-def start_slow(args: list[str], tmp_path: Path, **env: str) -> subprocess.Popen:
-    full_env = {**os.environ, **{k: str(v) for k, v in env.items()}}
+def start_blocking(
+    args: list[str], tmp_path: Path, mark: Path, block_at: str, block_after: float = 0
+) -> subprocess.Popen:
+    """Start `vcc-mj ARGS` in ``tmp_path``, to stop at ``block_at`` (see BLOCKING_CLI)."""
+    env = {**os.environ, "MARK": str(mark), "BLOCK_AT": block_at, "BLOCK_AFTER": str(block_after)}
     return subprocess.Popen(
-        [sys.executable, "-c", SLOW_CLI, *args],
+        [sys.executable, "-c", BLOCKING_CLI, *args],
         cwd=tmp_path,
-        env=full_env,
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
 
 
-def wait_for(pred, timeout: float = 60.0) -> None:
+def wait_until_blocked(proc: subprocess.Popen, mark: Path, timeout: float = 60.0) -> str:
+    """The marker's text, once the child has stopped at its point; fails if it ended before."""
     t_end = time.monotonic() + timeout
-    while not pred():
+    while not mark.exists():
+        if proc.poll() is not None:
+            _, err = proc.communicate()
+            pytest.fail(f"the run ended (exit {proc.returncode}) before its marker:\n{err}")
         if time.monotonic() > t_end:
-            raise TimeoutError("condition not reached")
-        time.sleep(0.01)
-
-
-def has_tmp(folder: Path, prefix: str) -> bool:
-    return folder.is_dir() and any(p.name.startswith(prefix) for p in folder.iterdir())
+            pytest.fail(f"no marker within {timeout:g} s")
+        time.sleep(0.005)
+    return mark.read_text()
 
 
 def assert_every_file_complete(folder: Path) -> list[str]:
@@ -183,29 +223,24 @@ def test_metrics_are_strict_json_even_with_nan(tmp_path):
     assert doc == {"x": "nan", "y": ["inf"]}
 
 
-@pytest.mark.parametrize("stage", ["simulation", "trajectory.csv", "metrics.json"])
+# where each stage's run stops to be killed: at t >= 0.2 s of its 4 s, after the header and 49
+# rows of trajectory.csv, halfway through metrics.json
+KILL_POINTS = {
+    "simulation": ("step", 0.2),
+    "trajectory.csv": ("csv", 50),
+    "metrics.json": ("json", 1),
+}
+
+
+@pytest.mark.parametrize("stage", list(KILL_POINTS))
 def test_a_run_killed_mid_way_leaves_no_truncated_file(tmp_path, stage):
     """SIGKILL (no handler can run) while simulating, while writing the csv, or the metrics."""
     out = tmp_path / "out"
     mark = tmp_path / "mark"
-    proc = start_slow(
-        ["run", "space_robot", "--out", str(out), "--no-figures"],
-        tmp_path,
-        STEP_SLEEP=0.002 if stage == "simulation" else 0,
-        MARK=mark,
-        MARK_AFTER=20,
-        ROW_SLEEP=0.002,
-        JSON_SLEEP=0.05,
-    )
+    argv = ["run", "space_robot", "--out", str(out), "--no-figures"]
+    proc = start_blocking(argv, tmp_path, mark, *KILL_POINTS[stage])
     try:
-        if stage == "simulation":
-            wait_for(mark.exists)
-        elif stage == "trajectory.csv":  # its temporary file holds some rows already
-            wait_for(lambda: has_tmp(out, ".trajectory.csv."))
-            time.sleep(0.2)
-        else:
-            wait_for(lambda: has_tmp(out, ".metrics.json."))
-            time.sleep(0.2)
+        marked = wait_until_blocked(proc, mark)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
@@ -218,11 +253,12 @@ def test_a_run_killed_mid_way_leaves_no_truncated_file(tmp_path, stage):
     if stage == "trajectory.csv":
         assert names == []
         tmp = [p for p in out.iterdir() if p.name.startswith(".trajectory.csv.")]
-        assert tmp and tmp[0].stat().st_size > 0  # the partial data were never renamed
+        # the partial data were never renamed
+        assert len(tmp) == 1 and len(tmp[0].read_text().splitlines()) == int(marked) == 50
     if stage == "metrics.json":
         assert names == ["trajectory.csv"]
         tmp = [p for p in out.iterdir() if p.name.startswith(".metrics.json.")]
-        assert tmp and tmp[0].stat().st_size > 0
+        assert len(tmp) == 1 and tmp[0].stat().st_size == int(marked) // 2 > 0
 
 
 # ---- Ctrl-C and SIGTERM -------------------------------------------------------------------------
@@ -230,16 +266,10 @@ def test_a_run_killed_mid_way_leaves_no_truncated_file(tmp_path, stage):
 def test_an_interrupted_run_saves_its_partial_results(tmp_path, sig, name):
     out = tmp_path / "out"
     mark = tmp_path / "mark"
-    proc = start_slow(
-        ["run", "space_robot", "--out", str(out), "--no-figures"],
-        tmp_path,
-        STEP_SLEEP=0.01,
-        MARK=mark,
-        MARK_AFTER=30,
-    )
+    argv = ["run", "space_robot", "--out", str(out), "--no-figures"]
+    proc = start_blocking(argv, tmp_path, mark, "step", 0.4)  # stops at t >= 0.4 s of 4 s
     try:
-        wait_for(mark.exists)
-        t_mark = float(mark.read_text())
+        t_mark = float(wait_until_blocked(proc, mark))
         proc.send_signal(sig)
         _, stderr = proc.communicate(timeout=60)
     finally:
@@ -252,7 +282,8 @@ def test_an_interrupted_run_saves_its_partial_results(tmp_path, sig, name):
     assert doc["status"] == "interrupted" and doc["reason"] == "interrupted"
     assert name in doc["message"]
     traj = read_trajectory_csv(out / "trajectory.csv")
-    assert t_mark <= traj["time"][-1] == doc["final_time"] < 4.0
+    # the step the run stopped at is kept, and nothing after it
+    assert traj["time"][-1] == doc["final_time"] == t_mark < 4.0
     assert len(traj["time"]) > 2
 
 
@@ -277,7 +308,7 @@ def test_a_singular_run_exits_1_and_saves_partial_results(tmp_path, capsys):
 def test_a_singular_start_exits_1_and_saves_its_one_sample(tmp_path, capsys):
     from scipy.optimize import brentq
 
-    from vcc_mj.reduced_sim import build
+    from vcc_mj.scenario import build
 
     ctl, _ = build(load_config("space_robot"))
     psi1_star = brentq(lambda p: float(ctl.p2_margin([p, 0.5 * 3.141592653589793, 0])), -0.9, 0.6)
