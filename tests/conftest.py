@@ -14,6 +14,8 @@ from vcc_mj.runner import simulate
 from vcc_mj.scenario import make_system
 
 PAPER_SCENARIOS = ("chained_form", "hopping_robot", "space_robot")
+#: statuses of a run that reached its end (whether or not within tolerance)
+COMPLETED = ("converged", "not_converged")
 
 
 @pytest.fixture(params=PAPER_SCENARIOS)

@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import bundled_run
+from conftest import COMPLETED, bundled_run
 
 from vcc_mj.config import load_config
 from vcc_mj.core.control import (
@@ -95,7 +95,7 @@ def test_event_schedule_switches_on_the_state_and_beats_fixed_Ts(name):
     fixed = simulate_reduced(load_config(name, ["simulation.T=20"]))
     cfg = load_config(f"{name}_converged", ["schedule.kind=event"])
     res = simulate_reduced(cfg)
-    assert res.status == "ok"
+    assert res.status in COMPLETED
     k = int(np.searchsorted(res.t, res.switch_times[0]))
     H_tol, F_tol = cfg.schedule["H_tol"], cfg.schedule["F_tol"]
     assert abs(res.H[k]) <= H_tol * (1 + 1e-6) and abs(res.F[k] - res.F0) <= F_tol * (1 + 1e-6)
@@ -188,7 +188,7 @@ def test_cycles_start_on_the_constraint_with_a_departure():
     seg = sch.start(0.0, np.array(cfg.q0()))
     assert seg.stage == Stage.DEPARTURE and seg.H_ref > 0  # the leg can only extend (l >= 0)
     res = simulate_reduced(cfg)
-    assert res.status == "ok" and res.metrics()["theta_error"] < 1e-4
+    assert res.status == "converged" and res.metrics()["theta_error"] < 1e-4
     assert res.stage[0] == Stage.DEPARTURE
 
 
@@ -215,7 +215,7 @@ def test_converged_configs_on_the_reduced_model(name):
     cfg = load_config(name)
     res = simulate_reduced(cfg)
     m = res.metrics()
-    assert m["status"] == "ok"
+    assert m["status"] == "converged"
     assert m["final_time"] <= 20.0
     err = m["final_error"]
     assert abs(err["theta"]) <= 1e-4
@@ -231,7 +231,7 @@ def test_converged_configs_in_mujoco(name):
     cfg = load_config(name)
     res = bundled_run(name, "mujoco")  # shared with tests/test_baseline.py
     m = res.metrics()
-    assert m["status"] == "ok", m["message"]
+    assert m["status"] == "converged", m["message"]
     assert m["final_time"] <= 20.0 + 1e-9
     assert all(abs(v) <= 1e-4 for v in m["final_error"].values()), m["final_error"]
     assert m["relative_momentum_drift"] <= 1e-5
@@ -256,11 +256,11 @@ def test_converged_schedule_on_the_region_of_attraction_in_mujoco():
     P1, P2 = np.meshgrid(x, x, indexing="ij")
     q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, paper.q0()[2])], -1)
     mj = simulate_batch_mujoco(paper, q0=q0)
-    turned = (mj.status == "ok") & (mj.theta_error <= 1e-2)
+    turned = mj.ok & (mj.theta_error <= 1e-2)
     assert turned.sum() >= 5
     res = simulate_batch_mujoco(conv, q0=q0[turned])
     met = (
-        (res.status == "ok")
+        res.ok
         & np.all(np.abs(res.error) <= 1e-4, axis=1)
         & (res.extra["relative_momentum_drift"] <= 1e-5)
         & (res.extra["peak_joint_speed"] <= conv.mujoco["u_max"])

@@ -24,6 +24,21 @@ RTOL = 1e-9
 RUNS = sorted(BASELINE["runs"])
 
 
+def _expected_status(recorded: str, name: str, q_final: list[float], overrides=()) -> str:
+    """What a run recorded as "ok" (not stopped) must now say: converged exactly when its
+    recorded final state is within the config's tolerance of the target."""
+    if recorded != "ok":
+        return recorded
+    cfg = load_config(name, list(overrides))
+    err = np.asarray(q_final, float) - np.asarray(cfg.qr(), float)
+    for j, c in enumerate(cfg.coordinates):
+        if c in ("psi", "psi1", "psi2", "theta"):
+            err[j] = (err[j] + np.pi) % (2 * np.pi) - np.pi
+    tol = cfg.tolerance
+    ok = abs(err[-1]) <= tol["theta"] and np.all(np.abs(err[:-1]) <= tol["joints"])
+    return "converged" if ok else "not_converged"
+
+
 def _close(actual: float, expected: float, what: str) -> None:
     assert math.isclose(actual, expected, rel_tol=RTOL, abs_tol=1e-300), (what, actual, expected)
 
@@ -34,7 +49,10 @@ def test_bundled_scenarios_give_their_recorded_metrics(key: str) -> None:
     ref = BASELINE["runs"][key]
     res = bundled_run(name, model)
     m = res.metrics()
-    assert m["status"] == ref["status"] and m["reason"] == ref["reason"]
+    q_final = [ref["final_state"][c] for c in res.coordinates]
+    assert m["status"] == _expected_status(ref["status"], name, q_final)
+    if ref["status"] != "ok":
+        assert m["reason"] == ref["reason"]
     assert len(res.t) == ref["n_samples"]
     for k in ("final_state", "peak_input"):
         for c, v in ref[k].items():
@@ -64,7 +82,14 @@ SLOW_BATCHES = [k for k in BASELINE["batches"] if k not in FAST_BATCHES]
 
 def _check_batch(key: str) -> None:
     res, ref = _batch(key)
-    assert list(res.status_names()) == ref["status"]
+    name, _, overrides = key.split("/")
+    over = overrides.split() if overrides else []
+    # recorded: "ok" or the reason a run was stopped
+    for i, recorded in enumerate(ref["status"]):
+        if recorded == "ok":
+            assert res.status[i] == _expected_status("ok", name, ref["q_final"][i], over)
+        else:
+            assert res.status[i] == "failed" and res.reason[i] == recorded
     np.testing.assert_allclose(res.q_final, ref["q_final"], rtol=RTOL, atol=1e-12)
     np.testing.assert_allclose(res.t_final, ref["t_final"], rtol=RTOL, atol=1e-12)
     np.testing.assert_allclose(res.switch_time, ref["switch_time"], rtol=RTOL, atol=1e-12)

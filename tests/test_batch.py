@@ -19,7 +19,7 @@ def test_batch_rk4_agrees_with_dop853_on_the_paper_scenarios(name):
     cfg = load_config(name)
     ref = simulate_reduced(cfg)
     res = simulate_batch_reduced(cfg)
-    assert res.status[0] == "ok"
+    assert res.status[0] == ref.status == "not_converged"  # the paper's fixed Ts (P3)
     np.testing.assert_allclose(res.q_final[0], ref.q[-1], rtol=0, atol=1e-8)
     assert res.switch_time[0] == cfg.schedule["Ts"]
     np.testing.assert_allclose(res.peak_u[0], np.max(np.abs(ref.u), axis=0), rtol=1e-6)
@@ -72,14 +72,14 @@ def test_p2_guard_and_divergence_stop_runs():
     # start right of the singular curve (Fig. 5): psi2 winds into D = 0 during stage 1
     q0 = np.array([[1.0, 0.0, cfg.q0()[2]], cfg.q0()])
     res = simulate_batch_reduced(cfg, q0=q0)
-    assert res.reason[0] == "singular_P2" and res.status[1] == "ok"
+    assert res.reason[0] == "singular_P2" and res.ok[1]
     assert res.t_final[0] < cfg.schedule["Ts"]
     # lambda2 < lambda1 (P1): the stage-1 input grows like exp((lambda1 - lambda2) t)
     cfg = load_config("chained_form", ["schedule.Ts=2", "simulation.T=2"])
     res = simulate_batch_reduced(
         cfg, gains={"lambda1": [3.0, 6.0], "lambda2": [5.0, 2.0]}, u_cap=1e2
     )
-    assert res.status[0] == "ok" and res.peak_u[0, 0] <= 5.0 + 1e-9
+    assert res.ok[0] and res.peak_u[0, 0] <= 5.0 + 1e-9
     assert res.status[1] == "failed" and res.reason[1] == "diverged"
 
 
@@ -87,7 +87,7 @@ def test_stop_when_converged():
     cfg = load_config("space_robot_converged")
     # 4 ms steps (max_dq = 0.02 at 5 rad/s allows them): the test is of the stopping rule
     res = simulate_batch_reduced(cfg, dt=4e-3, stop_when_converged=(1e-4, 1e-4))
-    assert res.status[0] == "ok"
+    assert res.status[0] == "converged"
     assert res.converged_time[0] < cfg.simulation["T"]
     assert res.theta_error[0] <= 1e-4 and np.all(np.abs(res.error[0]) <= 1e-4)
 
@@ -116,7 +116,8 @@ def test_mujoco_batch_equals_simulate_mujoco(name):
     res = simulate_batch_mujoco(cfg, q0=np.tile(cfg.q0(), (3, 1)), nthread=2)
     np.testing.assert_array_equal(res.q_final, np.tile(ref.q[-1], (3, 1)))
     m = ref.metrics()
-    assert list(res.status) == [m["status"]] * 3 == ["ok"] * 3
+    assert list(res.status) == [m["status"]] * 3 == ["not_converged"] * 3
+    assert list(res.reason) == [m["reason"]] * 3 == ["run_ended"] * 3
     for key in ("relative_momentum_drift", "max_abs_angular_momentum", "com_drift"):
         np.testing.assert_allclose(res.extra[key], m[key], rtol=1e-12, atol=0)
     speed = max(np.max(np.abs(ref.extra[f"qdot_{c}"])) for c in ref.coordinates[:2])
@@ -135,7 +136,7 @@ def test_a_failing_run_fails_alike_single_and_in_a_batch():
     ref = simulate_mujoco(cfg.with_overrides(["initial.psi1=pi", "initial.psi2=0.0"]))
     res = simulate_batch_mujoco(cfg, q0=np.stack([cfg.q0(), bad]), nthread=2)
     assert ref.status == "failed" and ref.reason == "singular_P2"
-    assert list(res.status) == ["ok", "failed"] and res.reason[1] == ref.reason
+    assert list(res.status) == ["not_converged", "failed"] and res.reason[1] == ref.reason
     assert res.t_final[1] == ref.t[-1]
     np.testing.assert_array_equal(res.q_final[1], ref.q[-1])
 

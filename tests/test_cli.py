@@ -9,7 +9,7 @@ import sys
 import pytest
 import yaml
 
-from vcc_mj.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
+from vcc_mj.cli import EXIT_FAILED, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_USAGE, main
 from vcc_mj.config import read_raw_config
 
 # (scenario, overrides, fragments the message must contain: field, value, allowed range)
@@ -119,11 +119,30 @@ def test_unknown_option_is_exit_2_without_traceback(capsys):
     assert "unrecognized arguments: --frobnicate" in err and "Traceback" not in err
 
 
-def test_a_good_run_exits_0_and_reports(tmp_path, capsys):
+def test_a_converged_run_exits_0_and_reports(tmp_path, capsys):
     out = tmp_path / "ok"
-    assert main(["run", "chained_form", "--out", str(out), "--no-figures"]) == EXIT_OK
-    assert "status ok" in capsys.readouterr().out
-    assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
+    assert main(["run", "space_robot_converged", "--out", str(out), "--no-figures"]) == EXIT_OK
+    text = capsys.readouterr().out
+    assert "converged, |theta - theta_r| = " in text and "not_converged" not in text
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "converged" and m["reason"] is None
+    assert m["theta_error"] <= m["tolerance"]["theta"] == 1e-3
+
+
+def test_a_run_that_misses_its_target_exits_3_and_says_why(tmp_path, capsys):
+    """The chained form of Fig. 1 ends 1.5e-3 from q3_r: beyond tolerance.theta = 1e-3."""
+    out = tmp_path / "nc"
+    argv = ["run", "chained_form", "--out", str(out), "--no-figures"]
+    assert main(argv) == EXIT_NOT_CONVERGED
+    io = capsys.readouterr()
+    assert "not_converged, |q3 - q3_r| = 1.498e-03 at" in io.out  # no "rad": q3 is no angle
+    assert "reason: run_ended" in io.err and "schedule.Ts" in io.err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "not_converged" and m["reason"] == "run_ended"
+    # the same run with a looser tolerance converges, and exits 0
+    capsys.readouterr()
+    argv = ["run", "chained_form", "--out", str(tmp_path / "c"), "--no-figures"]
+    assert main([*argv, "--set", "tolerance.theta=2e-3"]) == EXIT_OK
 
 
 def test_a_failed_run_exits_1(tmp_path, capsys):
@@ -144,7 +163,7 @@ def test_check_accepts_a_metrics_json(tmp_path, capsys):
 
 def test_saturation_note_on_stderr(tmp_path, capsys):
     argv = ["run", "space_robot", "--out", str(tmp_path / "s"), "--no-figures"]
-    assert main([*argv, "--set", "mujoco.u_max=20"]) == EXIT_OK
+    assert main([*argv, "--set", "mujoco.u_max=20"]) == EXIT_NOT_CONVERGED
     err = capsys.readouterr().err
     assert "exceeds mujoco.u_max = 20" in err and "would saturate" in err
 

@@ -188,7 +188,7 @@ def test_valid_fuzzed_configs_run_to_a_result(raw):
     if cfg is None:
         return
     res = simulate_reduced(cfg, progress=_StepBudget(), progress_every=0.0)
-    assert res.status in ("ok", "failed", "interrupted")
+    assert res.status in ("converged", "not_converged", "failed", "interrupted")
     assert len(res.t) >= 1 and res.t[0] == 0.0
     assert np.all(np.diff(res.t) >= 0)
     if res.status == "failed":

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import COMPLETED
 from scipy.optimize import brentq
 
 import vcc_mj.sim.plants.reduced as reduced_plant
@@ -49,7 +50,7 @@ def test_paper_scenarios_are_not_flagged(name):
     from its start; the space robot's |det R1 / H| goes 0.0197 -> 0.08), literal hopping 0.646.
     """
     res = simulate_reduced(load_config(name))
-    assert res.status == "ok", res.message
+    assert res.status in COMPLETED, res.message
     g = res.info["guards"]
     assert g["min_normalised_margin"] >= 0.6
     assert g["singular_threshold"] == 1e-3
@@ -60,7 +61,7 @@ def test_other_bundled_scenarios_stay_far_from_the_threshold(name):
     """Every other shipped scenario keeps its margin 100x above the threshold (measured: the
     converged space robot's cycles dip to 0.54, the lowest)."""
     res = simulate_reduced(load_config(name))
-    assert res.status == "ok", res.message
+    assert res.status in COMPLETED, res.message
     g = res.info["guards"]
     assert g["min_normalised_margin"] >= 100 * g["singular_threshold"]
 
@@ -154,7 +155,7 @@ def test_hopping_robot_with_h1_gt_h2_never_hits_P2(psi0):
     h1, h2 = build(cfg)[0].system.h1_h2(0.0)
     assert h1 > h2
     res = simulate_reduced(cfg)
-    assert res.status == "ok", res.message
+    assert res.status in COMPLETED, res.message
 
 
 # ---- non-finite values -------------------------------------------------------------------------
@@ -279,7 +280,7 @@ def test_a_mujoco_warning_stops_the_run_once_with_its_name(B):
 def test_departure_moves_H_off_the_constraint_with_N_held():
     cfg = load_config("chained_form", ["initial.q2=2.0", "schedule.depart=true"])
     res = simulate_reduced(cfg)
-    assert res.status == "ok"
+    assert res.status in COMPLETED
     lam1 = cfg.gains["lambda1"]
     dep = res.stage == 0
     assert dep.any() and res.stage[0] == 0
@@ -295,7 +296,7 @@ def test_departure_moves_H_off_the_constraint_with_N_held():
 def test_departure_keeps_the_hopping_leg_length_non_negative():
     cfg = load_config("hopping_robot", ["initial.l=0", "schedule.depart=true", "simulation.T=10"])
     res = simulate_reduced(cfg)
-    assert res.status == "ok" and res.info["departure_H_ref"] == 0.2
+    assert res.status in COMPLETED and res.info["departure_H_ref"] == 0.2
     assert res.coord("l").min() >= -1e-9
 
 
@@ -319,7 +320,7 @@ def test_paper_mujoco_runs_move_well_within_the_jump_limit():
     from vcc_mj.simulation import simulate_mujoco
 
     res = simulate_mujoco(load_config("space_robot", ["simulation.T=0.6"]))
-    assert res.status == "ok", res.message
+    assert res.status in COMPLETED, res.message
     u_max = res.info["guards"]["saturation"]["u_max"]
     peak = max(np.max(np.abs(res.extra[f"qdot_{c}"])) for c in ("psi1", "psi2"))
     assert peak < 0.7 * u_max

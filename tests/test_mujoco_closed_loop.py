@@ -16,6 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
+from conftest import COMPLETED
 
 from vcc_mj import scenario
 from vcc_mj.config import load_config
@@ -49,7 +50,8 @@ def runs(tmp_path_factory) -> dict:
 def test_run_is_clean(runs, name: str) -> None:
     """(d) no MuJoCo warning, no NaN, no saturation of the servos in the paper scenarios."""
     m = runs[name]["metrics"]
-    assert m["status"] == "ok", m["message"]
+    # the paper's fixed Ts leaves 3.3e-3 (space) and 0.35 rad (hopping): an honest miss
+    assert m["status"] == "not_converged" and m["reason"] == "run_ended", m["message"]
     assert m["saturation_count"] == 0
     cfg = runs[name]["cfg"]
     assert m["final_time"] == pytest.approx(cfg.simulation["T"], abs=1e-9)
@@ -147,7 +149,7 @@ def test_commanded_speeds_beyond_the_ctrlrange_are_counted() -> None:
     """The paper's space-robot start needs psi2_dot = 65.7 rad/s: with u_max = 20 it saturates."""
     cfg = load_config("space_robot", ["mujoco.u_max=20", "simulation.T=0.05", "schedule.Ts=0.05"])
     res = simulate_mujoco(cfg)
-    assert res.status == "ok"
+    assert res.status in COMPLETED
     assert res.info["saturation_count"] > 0
     assert res.info["saturation_count_per_input"]["psi2_dot"] > 0
     assert np.max(np.abs(res.extra["ctrl_psi2_dot"])) <= 20.0
@@ -205,7 +207,7 @@ def test_schedule_objects_drive_the_mujoco_loop(monkeypatch) -> None:
     monkeypatch.setattr(scenario, "make_schedule", lambda spec, T, ctl: _EventSchedule(ctl, T))
     cfg = load_config("space_robot", ["simulation.T=1.0"])
     red, mj = simulate_reduced(cfg), simulate_mujoco(cfg)
-    assert mj.status == "ok" and red.status == "ok"
+    assert mj.status in COMPLETED and red.status in COMPLETED
     # |H| halves at t = ln 2 / lambda1 with H_dot = -lambda1 H
     assert red.switch_times[0] == pytest.approx(np.log(2) / cfg.gains["lambda1"], abs=1e-6)
     # MuJoCo ends the segment at the first control instant where its own |H| is below half: the

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from vcc_mj.cli import main
+from vcc_mj.cli import EXIT_NOT_CONVERGED, main
 from vcc_mj.config import load_config
 from vcc_mj.io import atomic_write, write_json
 from vcc_mj.result import read_trajectory_csv
@@ -162,7 +162,7 @@ def assert_every_file_complete(folder: Path) -> list[str]:
 # ---- no silent overwrite ------------------------------------------------------------------------
 def test_an_existing_output_folder_is_not_overwritten(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["run", "chained_form", "--out", str(out), "--no-figures"]) == 0
+    assert main(["run", "chained_form", "--out", str(out), "--no-figures"]) == EXIT_NOT_CONVERGED
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     capsys.readouterr()
     assert main(["run", "chained_form", "--out", str(out), "--no-figures"]) == 2
@@ -340,16 +340,18 @@ def test_metrics_record_what_is_needed_to_rerun(tmp_path):
     assert prov["mujoco_version"] == mujoco.__version__
     assert "git_commit" in prov and (prov["git_commit"] is None or len(prov["git_commit"]) >= 40)
     assert doc["files"] == ["trajectory.csv", "metrics.json"]
-    assert out.metrics["status"] == "ok"
+    assert out.metrics["status"] == "not_converged" and out.metrics["reason"] == "run_ended"
 
 
 @pytest.mark.parametrize("how", ["positional", "--from"])
 def test_rerunning_a_saved_metrics_json_reproduces_its_numbers(tmp_path, how, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     over = ["--set", "gains.lambda2=7", "--set", "initial.theta=0.1", "--set", "schedule.Ts=0.4"]
-    assert main(["run", "space_robot", "--out", str(a), "--no-figures", *over]) == 0
+    assert (
+        main(["run", "space_robot", "--out", str(a), "--no-figures", *over]) == EXIT_NOT_CONVERGED
+    )
     src = ["--from", str(a / "metrics.json")] if how == "--from" else [str(a / "metrics.json")]
-    assert main(["run", *src, "--out", str(b), "--no-figures"]) == 0
+    assert main(["run", *src, "--out", str(b), "--no-figures"]) == EXIT_NOT_CONVERGED
     assert "rerunning the config saved in" in capsys.readouterr().err
     ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
     for key in ("final_state", "final_error", "theta_error", "peak_input", "switch_times",

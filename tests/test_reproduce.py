@@ -278,7 +278,8 @@ def test_reproduce_writes_report_figures_and_summary(reduced_reproduction):
         for model, m in by_model.items():
             on_disk = json.loads((out / name / model / "metrics.json").read_text())
             assert on_disk["theta_error"] == m["theta_error"]
-            assert f"| {name} | {model} | ok | {m['theta_error']:.3e} |" in text
+            assert on_disk["status"] == m["status"] == "not_converged"  # the paper's fixed Ts
+            assert f"| {name} | {model} | {m['status']} | {m['theta_error']:.3e} |" in text
 
 
 def test_report_is_the_claims_of_its_own_measurements(reduced_reproduction):

@@ -218,7 +218,7 @@ def test_cli_run_with_video(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["run", "space_robot", "--model", "mujoco", "--video", "--out", str(out)]
     args += [x for kv in CLIP for x in ("--set", kv)] + ["--speed", "2"]
-    assert main(args) == 0
+    assert main(args) == 3  # a 0.6 s clip does not converge
     text = capsys.readouterr().out
     assert "video: " in text and "x2 real time" in text
     frames = _decode(out / "video.mp4")
@@ -261,11 +261,11 @@ def _run_cli_subprocess(tmp_path: Path, env_changes: dict[str, str | None]):
 )
 def test_without_gl_the_run_completes_and_says_the_video_was_skipped(tmp_path, case, env, why):
     proc, out = _run_cli_subprocess(tmp_path, env)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 3, proc.stderr  # 0.3 s is too short to converge: exit 3
     assert "video skipped:" in proc.stdout and why in proc.stdout, proc.stdout
     assert "Traceback" not in proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["status"] == "ok" and metrics["final_time"] == pytest.approx(0.3)
+    assert metrics["status"] == "not_converged" and metrics["final_time"] == pytest.approx(0.3)
     assert (out / "trajectory.csv").exists()
     assert not (out / "video.mp4").exists()
     assert not list(out.glob(".video*"))  # no half-written temporary file either

@@ -2,7 +2,9 @@
 
 Exit codes:
 
-* 0 success;
+* 0 the run converged (every coordinate within ``tolerance``), or the command succeeded;
+* 3 the run reached its end but did not converge (``status: not_converged``, with the reason;
+  all results are saved) -- a finished run that missed its target is not a success;
 * 1 the run failed (P2 singularity, NaN, MuJoCo warning; partial results are saved), or an
   internal error (a bug: traceback shown);
 * 2 a user mistake (bad config or override, bad option, existing output folder, unwritable
@@ -22,7 +24,7 @@ from collections.abc import Iterator, Sequence
 from . import __version__
 from .errors import ConfigError, Terminated
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -171,23 +173,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         note = render_result_video(cfg, out, speed=args.speed)
         print(note)
+    body = list(m["final_state"])[-1]
+    unit = " rad" if body == "theta" else ""
     print(
-        f"{m['scenario']} [{m['model']}]: status {m['status']}, |theta - theta_r| = "
-        f"{m['theta_error']:.3e} rad at t = {m['final_time']:g} s "
+        f"{m['scenario']} [{m['model']}]: {m['status']}, |{body} - {body}_r| = "
+        f"{m['theta_error']:.3e}{unit} at t = {m['final_time']:g} s "
         f"(wall {m['wall_time_s']:.2f} s) -> {out.out_dir}"
     )
     for line in _notes(m):
         print(line, file=sys.stderr)
-    if m["status"] != "ok":
-        print(
-            f"vcc-mj: run {m['status']} ({m['reason']}): {m['message']} "
-            f"[partial results in {out.out_dir}]",
-            file=sys.stderr,
-        )
-        if m["status"] == "interrupted" or m["reason"] == "interrupted":
-            return EXIT_INTERRUPTED
-        return EXIT_FAILED
-    return EXIT_OK
+    if m["status"] == "converged":
+        return EXIT_OK
+    if m["status"] == "not_converged":
+        print(f"vcc-mj: {m['message']} (reason: {m['reason']})", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    print(
+        f"vcc-mj: run {m['status']} ({m['reason']}): {m['message']} "
+        f"[partial results in {out.out_dir}]",
+        file=sys.stderr,
+    )
+    if m["status"] == "interrupted" or m["reason"] == "interrupted":
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED
 
 
 def _cmd_check(args: argparse.Namespace) -> int:

@@ -323,7 +323,8 @@ SIMULATION_SPEC = {
     "rtol": Num("", gt=0, lt=1e-2, required=False, default=1e-10),
     "atol": Num("", gt=0, lt=1e-2, required=False, default=1e-12),
     "output_dt": Num("s", gt=0, required=False, default=0.005),
-    # stop when the normalised P2 margin falls below this (vcc_mj.sim.supervisor); mu <= 1 at the start
+    # stop when the normalised P2 margin falls below this (vcc_mj.sim.supervisor); mu <= 1 at
+    # the start
     "singular_threshold": Num("", gt=0, lt=1, required=False, default=1e-3),
 }
 
@@ -334,6 +335,12 @@ MUJOCO_SPEC = {
     "kv": Num("N m s/rad or N s/m", gt=0, required=False, default=200.0),
     "u_max": Num("rad/s or m/s", gt=0, required=False, default=50.0),
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
+}
+
+#: what counts as reaching the target (issue: "says when it has not converged")
+TOLERANCE_SPEC = {
+    "theta": Num("rad", gt=0, le=math.pi, required=False, default=1e-3),
+    "joints": Num("rad or m", gt=0, le=1e3, required=False, default=1e-3),
 }
 
 VIDEO_SPEC = {
@@ -354,6 +361,7 @@ TOP_SPEC = (
     "schedule",
     "simulation",
     "mujoco",
+    "tolerance",
     "video",
 )
 
@@ -399,6 +407,10 @@ class Config:
     @property
     def video(self) -> dict[str, Any]:
         return dict(self.raw["video"])
+
+    @property
+    def tolerance(self) -> dict[str, float]:
+        return dict(self.raw["tolerance"])
 
     def q0(self) -> list[float]:
         return [self.raw["initial"][c] for c in self.coordinates]
@@ -498,6 +510,7 @@ def validate(raw: Any) -> Config:
     out["schedule"] = _check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
     out["simulation"] = _check_section(raw.get("simulation"), SIMULATION_SPEC, "simulation")
     out["mujoco"] = _check_section(raw.get("mujoco"), MUJOCO_SPEC, "mujoco")
+    out["tolerance"] = _check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
 
     _check_consistency(out)

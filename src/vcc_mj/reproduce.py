@@ -893,16 +893,21 @@ def reproduce(
                     shutil.copyfile(files[key], img / Path(files[key]).name)
 
     _print_summary(metrics, claims, notes, wall, report_path)
-    failed = [(n, m) for n, ms in metrics.items() for m, d in ms.items() if d["status"] != "ok"]
+    # the paper's scenarios are expected not to converge (that is a finding); a failed or
+    # interrupted run means the report is incomplete
+    done = ("converged", "not_converged")
+    failed = [(n, m) for n, ms in metrics.items() for m, d in ms.items() if d["status"] not in done]
     return 1 if failed else 0
 
 
 def _print_summary(metrics, claims, notes, wall, report_path) -> None:
-    print(f"\n{'scenario':24s} {'model':8s} {'status':7s} {'|θ − θr| [rad]':>15s} {'wall [s]':>9s}")
+    print(
+        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'|θ − θr| [rad]':>15s} {'wall [s]':>9s}"
+    )
     for name, by_model in metrics.items():
         for model, m in by_model.items():
             print(
-                f"{name:24s} {model:8s} {m['status']:7s} {m['theta_error']:15.3e} "
+                f"{name:24s} {model:8s} {m['status']:13s} {m['theta_error']:15.3e} "
                 f"{m['wall_time_s']:9.2f}"
             )
     print(f"\n{'claim':70s} reproduces")

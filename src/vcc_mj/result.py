@@ -53,7 +53,7 @@ class SimulationResult:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)
-    status: str = "ok"
+    status: str = "converged"
     reason: str | None = None
     message: str | None = None
     wall_time_s: float = float("nan")

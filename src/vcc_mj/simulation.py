@@ -36,19 +36,26 @@ from .scenario import guard_limits, make_runs
 from .sim.loop import run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
 from .sim.results import BatchResult
-from .sim.status import Status
-from .sim.supervisor import Supervisor
+from .sim.supervisor import Runs, Supervisor, Tolerance
 
 
 def _outcome(sup: Supervisor, i: int = 0) -> dict[str, Any]:
-    trip = sup.trips[i]
+    status, reason, message = sup.outcome(i)
     return {
-        "status": Status.OK if trip is None else trip.status,
-        "reason": None if trip is None else trip.reason,
-        "message": None if trip is None else trip.message,
+        "status": status,
+        "reason": reason,
+        "message": message,
         "events": sup.events[i],
         "switch_times": sup.switch_times[i],
     }
+
+
+def supervisor(cfg: Config, runs: Runs, model: str, *, u_cap: float | None = None) -> Supervisor:
+    """The supervisor of ``runs`` with the config's guard limits and tolerances."""
+    tol = cfg.tolerance
+    return Supervisor(
+        runs, guard_limits(cfg, model, u_cap=u_cap), Tolerance(tol["theta"], tol["joints"])
+    )
 
 
 # ---- reduced model -------------------------------------------------------------------------------
@@ -86,7 +93,7 @@ def simulate_reduced(
     rtol = sim["rtol"] if rtol is None else rtol
     atol = sim["atol"] if atol is None else atol
     runs = make_runs(cfg)
-    sup = Supervisor(runs, guard_limits(cfg, "reduced"))
+    sup = supervisor(cfg, runs, "reduced")
     plant = ReferencePlant(runs.controller.system, runs.T, rtol=rtol, atol=atol)
     run(plant, sup, progress=progress, progress_every=progress_every)
     ts, qs, us, stages = plant.trajectory(sup, sim["output_dt"])
@@ -94,6 +101,7 @@ def simulate_reduced(
         "rtol": rtol,
         "atol": atol,
         "ode_method": "DOP853",
+        "tolerance": cfg.tolerance,
         "guards": sup.guard_summary(0),
     }
     out = _outcome(sup)
@@ -149,7 +157,7 @@ def simulate_batch_reduced(
     """
     wall = time.perf_counter()
     runs = make_runs(cfg, q0, params, gains, schedules)
-    sup = Supervisor(runs, guard_limits(cfg, "reduced", u_cap=u_cap))
+    sup = supervisor(cfg, runs, "reduced", u_cap=u_cap)
     plant = RK4Plant(
         runs.controller.system,
         runs.B,
@@ -300,7 +308,7 @@ def simulate_mujoco(
     wall = time.perf_counter()
     timing = mujoco_timing(cfg)
     runs = make_runs(cfg)
-    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    sup = supervisor(cfg, runs, "mujoco")
     plant = mujoco_plant(cfg, timing, B=0)
     rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
     run(plant, sup, recorder=rec, measure=plant.measure, progress=progress)
@@ -321,6 +329,7 @@ def simulate_mujoco(
         "physics_steps": plant.k * timing.substeps,
         "saturation_count": int(sup.n_saturated[0]),
         "saturation_count_per_input": sup.saturated_per_input_of(0),
+        "tolerance": cfg.tolerance,
         "guards": sup.guard_summary(0),
     }
     res = SimulationResult.from_states(
@@ -377,7 +386,7 @@ def simulate_batch_mujoco(
     wall = time.perf_counter()
     runs = make_runs(cfg, q0, params, gains, schedules, T=T)
     timing = mujoco_timing(cfg, runs.T)
-    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    sup = supervisor(cfg, runs, "mujoco")
     # a batch of one is stepped on mujoco.batch too: the batch API has one backend
     plant = mujoco_plant(cfg, timing, B=runs.B, params=per_run(params, runs.B), nthread=nthread)
     run(plant, sup, measure=plant.measure, stop_when_converged=stop_when_converged)

@@ -29,6 +29,7 @@ import numpy as np
 from .config import VIDEO_SPEC, Config
 from .render import RenderUnavailable, RobotScene
 from .result import SimulationResult
+from .sim.status import Status
 
 #: H.264 constant rate factor (x264's default): clean for these flat-shaded scenes, which then
 #: take ~15 kB per second of video at 640 x 480.
@@ -478,7 +479,7 @@ def make_video(
         return VideoReport(None, 0, f"video skipped: {exc}", time.perf_counter() - t_wall)
     wall = time.perf_counter() - t_wall
     dur = n / settings.fps
-    partial = "" if result.status == "ok" else f" (partial run: {result.reason})"
+    partial = "" if Status(result.status).completed else f" (partial run: {result.reason})"
     note = (
         f"video: {out} ({n} frames, {settings.width}x{settings.height} at {settings.fps} fps, "
         f"{dur:.1f} s, x{settings.speed:g} real time, {out.stat().st_size / 1e6:.2f} MB, "

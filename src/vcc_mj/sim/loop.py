@@ -125,6 +125,7 @@ def _close(
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: keep what was simulated
         t, _ = plant.state()
         sup.interrupt(t, interruption_name(exc))
+    sup.conclude(plant.state()[1])
 
 
 __all__ = ["Recorder", "run"]

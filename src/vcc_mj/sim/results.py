@@ -104,17 +104,25 @@ class BatchResult:
 
     @property
     def ok(self) -> np.ndarray:
-        """Runs that were not stopped early, (B,) bool."""
-        return self.status == Status.OK
+        """Runs that reached their end (converged or not), (B,) bool."""
+        return np.array([s is not None and Status(s).completed for s in self.status], bool)
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Runs that ended with every coordinate within tolerance, (B,) bool."""
+        return self.status == Status.CONVERGED
+
+    def counts(self) -> dict[str, int]:
+        """How many runs ended with each status."""
+        return {str(s): int(np.sum(self.status == s)) for s in Status}
 
     def status_names(self) -> np.ndarray:
-        """``ok`` or the reason a run was stopped, per run (the CSV's status column)."""
-        return np.array(
-            [
-                str(r) if r is not None else str(s)
-                for s, r in zip(self.status, self.reason, strict=True)
-            ]
-        )
+        """Each run's status (``converged``, ``not_converged``, ``failed``, ``interrupted``)."""
+        return np.array([str(s) for s in self.status])
+
+    def reason_names(self) -> np.ndarray:
+        """Each run's reason, ``""`` where there is none (a converged run)."""
+        return np.array(["" if r is None else str(r) for r in self.reason])
 
     def columns(self) -> dict[str, np.ndarray]:
         """Flat per-run columns for a CSV."""
@@ -125,6 +133,7 @@ class BatchResult:
         cols.update(
             theta_error=self.theta_error,
             status=self.status_names(),
+            reason=self.reason_names(),
             t_final=self.t_final,
             peak_u1=self.peak_u[:, 0],
             peak_u2=self.peak_u[:, 1],

@@ -16,14 +16,36 @@ import numpy as np
 class Status(StrEnum):
     """Outcome of a run."""
 
-    OK = "ok"
+    #: ran to its end with the body angle and every joint within tolerance of the target
+    CONVERGED = "converged"
+    #: ran to its end, but some coordinate is not within tolerance (the reason says why)
+    NOT_CONVERGED = "not_converged"
+    #: stopped early by a guard or a plant fault
     FAILED = "failed"
+    #: stopped by Ctrl-C or SIGTERM
     INTERRUPTED = "interrupted"
+
+    @property
+    def completed(self) -> bool:
+        """The run reached its end (converged or not)."""
+        return self in (Status.CONVERGED, Status.NOT_CONVERGED)
 
 
 class Reason(StrEnum):
-    """Why a run stopped before its end."""
+    """Why a run stopped before its end, or why it ended away from the target."""
 
+    # ---- not converged
+    #: the run's time ran out before the target was reached (e.g. the paper's fixed Ts)
+    RUN_ENDED = "run_ended"
+    #: the last stage 1 ended at its time limit (schedule.Ts_max), not at convergence
+    STAGE_TIMED_OUT = "stage_timed_out"
+    #: the cycles schedule used its schedule.max_cycles
+    CYCLES_EXHAUSTED = "cycles_exhausted"
+    #: another cycle would not have fitted in the time left
+    NO_TIME_LEFT = "no_time_left"
+    #: the robot carries angular momentum: no posture can be held (the body keeps turning)
+    ANGULAR_MOMENTUM = "angular_momentum"
+    # ---- failed
     #: stage 1 reached a singularity of R1 before convergence (the paper's P2, D = 0)
     SINGULAR_P2 = "singular_P2"
     #: the state or the input stopped being finite

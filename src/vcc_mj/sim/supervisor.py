@@ -54,7 +54,7 @@ import numpy as np
 
 from ..core.angles import wrap_angle
 from ..core.control import VCCController, reference_margin
-from ..core.schedules import Schedule, stage1_converged
+from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
 from ..core.stages import Segment, Stage
 from .status import Reason, Status, Trip, format_state, num
 
@@ -85,6 +85,22 @@ class GuardLimits:
     u_cap: float | None = None
 
 
+@dataclass(frozen=True)
+class Tolerance:
+    """When a run that reached its end counts as converged.
+
+    Attributes
+    ----------
+    theta
+        largest |theta - theta_r| [rad] (the last coordinate; wrapped if it is an angle).
+    joints
+        largest error of each actuated coordinate [rad or m].
+    """
+
+    theta: float = 1e-3
+    joints: float = 1e-3
+
+
 @dataclass
 class Runs:
     """B closed-loop runs of one scenario, ready to be supervised.
@@ -111,6 +127,8 @@ class Runs:
     q0: np.ndarray
     T: float
     varied: bool = False
+    #: angular momentum each run starts with about its centre of mass [kg m^2/s], (B,) or None
+    L0: np.ndarray | None = None
 
     @property
     def B(self) -> int:
@@ -129,11 +147,14 @@ class Supervisor:
         the runs: controllers, schedules, initial states, length.
     limits
         thresholds of the guards.
+    tolerance
+        when a run that reached its end has converged.
     """
 
-    def __init__(self, runs: Runs, limits: GuardLimits) -> None:
+    def __init__(self, runs: Runs, limits: GuardLimits, tolerance: Tolerance | None = None) -> None:
         self.runs = runs
         self.limits = limits
+        self.tolerance = Tolerance() if tolerance is None else tolerance
         self.B = B = runs.B
         self.T = float(runs.T)
         self.controller = runs.controller
@@ -157,6 +178,9 @@ class Supervisor:
         self.active = np.ones(B, bool)
         self.ev_prev = np.full(B, _NAN)
         self.trips: list[Trip | None] = [None] * B
+        #: outcome of the runs that reached their end (set by :meth:`conclude`)
+        self.outcomes: list[tuple[Status, Reason | None, str | None] | None] = [None] * B
+        self.stage1_timed_out = np.zeros(B, bool)
         self.events: list[list[dict[str, Any]]] = [[] for _ in range(B)]
         self.switch_times: list[list[float]] = [[] for _ in range(B)]
         self._groups: dict[tuple, np.ndarray] | None = None
@@ -194,13 +218,78 @@ class Supervisor:
             self._active_idx = np.flatnonzero(self.active)
         return self._active_idx
 
+    def outcome(self, i: int) -> tuple[Status | None, Reason | None, str | None]:
+        """(status, reason, message) of run i; status None while it is still going."""
+        trip = self.trips[i]
+        if trip is not None:
+            return trip.status, trip.reason, trip.message
+        return self.outcomes[i] or (None, None, None)
+
     @property
-    def status(self) -> list[Status]:
-        return [Status.OK if tr is None else tr.status for tr in self.trips]
+    def status(self) -> list[Status | None]:
+        return [self.outcome(i)[0] for i in range(self.B)]
 
     @property
     def reason(self) -> list[Reason | None]:
-        return [None if tr is None else tr.reason for tr in self.trips]
+        return [self.outcome(i)[1] for i in range(self.B)]
+
+    def conclude(self, q: np.ndarray) -> None:
+        """Judge the runs that reached their end (no trip) at their final states q (B, 3):
+        converged if every coordinate is within :attr:`tolerance`, otherwise not converged with
+        the reason the schedule or the plant gives."""
+        err = self.errors(np.asarray(q, float))
+        tol = self.tolerance
+        theta_name = self.coordinates[-1]
+        for i in range(self.B):
+            if self.trips[i] is not None:
+                continue
+            e_th = abs(float(err[i, -1]))
+            e_j = np.abs(err[i, :-1])
+            if e_th <= tol.theta and np.all(e_j <= tol.joints):
+                self.outcomes[i] = (Status.CONVERGED, None, None)
+                continue
+            worst = int(np.argmax(e_j))
+            off = (
+                f"|{theta_name} - {theta_name}_r| = {e_th:.3g} (tolerance.theta = {tol.theta:g})"
+                if e_th > tol.theta
+                else f"|{self.coordinates[worst]} - target| = {e_j[worst]:.3g} "
+                f"(tolerance.joints = {tol.joints:g})"
+            )
+            reason, why = self._why_not(i)
+            self.outcomes[i] = (Status.NOT_CONVERGED, reason, f"not converged: {off}; {why}")
+
+    def _why_not(self, i: int) -> tuple[Reason, str]:
+        L0 = self.runs.L0
+        if L0 is not None and L0[i] != 0:
+            return Reason.ANGULAR_MOMENTUM, (
+                f"the robot carries angular momentum {L0[i]:.3g} kg m^2/s about its centre of "
+                "mass: no joint motion holds a posture, the body keeps turning"
+            )
+        if self.stage1_timed_out[i]:
+            return Reason.STAGE_TIMED_OUT, (
+                "the last stage 1 ended at its time limit (schedule.Ts_max), not at "
+                "convergence (|H| <= H_tol and |F - F0| <= F_tol)"
+            )
+        sched = self.schedules[i]
+        if isinstance(sched, CyclesSchedule) and sched.log and not sched.log[-1]["another_cycle"]:
+            if sched.cycles >= sched.max_cycles:
+                return Reason.CYCLES_EXHAUSTED, (
+                    f"the schedule ran its schedule.max_cycles = {sched.max_cycles} cycles"
+                )
+            if not sched.log[-1]["time_left"]:
+                return Reason.NO_TIME_LEFT, (
+                    "another VCC cycle would not have fitted in the time left (simulation.T)"
+                )
+        if isinstance(sched, FixedSchedule) and np.isfinite(self.switch_time[i]):
+            return Reason.RUN_ENDED, (
+                f"the fixed switch at t = {self.switch_time[i]:.4g} s (schedule.Ts) left "
+                f"|H| = {abs(self.H_switch[i]):.3g} and |F - F0| = {abs(self.F_switch[i]):.3g}, "
+                "which stage 2 carries into the final posture (the paper's problem P3); "
+                "schedule.kind: event or cycles switches on the state instead"
+            )
+        return Reason.RUN_ENDED, (
+            f"the run ended at simulation.T = {self.T:g} s before the target was reached"
+        )
 
     def fail(self, idx: np.ndarray | list[int], trips: list[Trip]) -> None:
         """Stop runs ``idx`` (still active ones only) with their trips."""
@@ -298,12 +387,17 @@ class Supervisor:
         ev = self._event_values(q, idx)
         crossed = (self.ev_prev[idx] > 0) & (ev <= 0)
         self.ev_prev[idx] = np.where(np.isnan(ev), self.ev_prev[idx], ev)
-        ended = idx[(due | crossed) & (t[idx] < self.T - 1e-12)]
+        ending = np.flatnonzero((due | crossed) & (t[idx] < self.T - 1e-12))
         changed = []
-        for i in ended:
+        for j in ending:
+            i = int(idx[j])
+            seg = self.segments[i]
+            if seg.stage == Stage.STAGE1 and seg.event is not None:
+                # ended by its time limit, not by its event: stage 1 did not converge
+                self.stage1_timed_out[i] = not crossed[j]
             old = self._advance(i, float(t[i]), q[i])
             if old is not None:
-                changed.append((int(i), old))
+                changed.append((i, old))
         new1 = [i for i, _ in changed if self.stage[i] == Stage.STAGE1]
         if new1:
             self._begin_stage1(np.array(new1), t, q)
@@ -312,6 +406,8 @@ class Supervisor:
     def end_segment(self, i: int, t: float, q: np.ndarray) -> Segment | None:
         """End run i's segment at (t, q), where a root-finding plant located its event."""
         q = np.asarray(q, float)
+        if self.segments[i].stage == Stage.STAGE1:
+            self.stage1_timed_out[i] = False
         old = self._advance(i, t, q)
         if self.stage[i] == Stage.STAGE1 and old is not None:
             tt = np.full(self.B, float(t))
