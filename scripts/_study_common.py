@@ -1,7 +1,10 @@
 """Shared pieces of the study scripts (scripts/study_*.py): output folder, CSV, grids, notes.
 
 Not a module of the package: the studies are scripts that use the package's batch simulators
-(:mod:`vcc_mj.batch_reduced`, :mod:`vcc_mj.batch_mujoco`).
+(:func:`vcc_mj.simulation.simulate_batch_reduced`,
+:func:`vcc_mj.simulation.simulate_batch_mujoco`), whose :class:`vcc_mj.sim.results.BatchResult`
+says per run how it ended (``status_names()``, one string per run, e.g. ``singular_P2`` for a
+run the P2 guard stopped: the CSVs' status columns hold these strings; ``ok``: reached its end).
 """
 
 from __future__ import annotations

@@ -6,14 +6,21 @@ Per robot (paper scenario, the config's integrator, timestep, kv and control rat
 * the closed loop's cost per physics step divided by the cost of a bare ``mj_step`` on the same
   model, timed in the same process right before and after (target: ratio <= 2, i.e. controller
   and logging cost no more than the physics);
-* where the rest goes: one VCC input (``VCCController.input``) and one momentum/COM evaluation.
+* where a control instant's time goes, each part timed on its own on the run's start state (one
+  run, B = 1, on MjData, as :func:`simulate_mujoco` steps it): the physics (``substeps`` bare
+  ``mj_step``), the supervisor (:class:`vcc_mj.sim.supervisor.Supervisor` ``update``, ``inputs``
+  -- with one VCC input, ``VCCController.input`` -- and ``check``), the plant's read-outs
+  (:class:`vcc_mj.sim.plants.mujoco.MujocoPlant` ``state``, ``measure``, ``apply``) and its step
+  besides the physics (``mj_step1`` to the new state, the warning check); the rest of the loop
+  (:func:`vcc_mj.sim.loop.run`: recording, bookkeeping) is the closed loop minus these.
 
 Each timing is the best of ``--repeat`` tries (the least disturbed by the machine).
 
 Usage::
 
-    python scripts/bench.py [--repeat 3] [--write docs/performance.md]
+    python scripts/bench.py [--repeat 3] [--T 1.0] [--write docs/performance.md]
 
+``--T`` shortens the runs (a smoke test; the report is measured at the configs' T).
 ``--write`` replaces only this script's section of the file (``scripts/bench_batch.py`` owns
 another one).
 """
@@ -25,21 +32,28 @@ import os
 import platform
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from vcc_mj.config import load_config
+from vcc_mj.config import Config, load_config
 from vcc_mj.io import write_section
 from vcc_mj.multibody.model import RobotHandles, build_model
-from vcc_mj.multibody.sim import simulate_mujoco, substeps
-from vcc_mj.reduced_sim import build
+from vcc_mj.scenario import build, guard_limits, make_runs
+from vcc_mj.sim.plants.mujoco import Timing
+from vcc_mj.sim.status import Status
+from vcc_mj.sim.supervisor import Supervisor
+from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_mujoco
 
 ROBOTS = ("hopping_robot", "space_robot")
 
+#: calls per timing of one part of a control instant
+CALLS = 2000
 
-def _best(fn, repeat: int) -> float:
+
+def _best(fn: Callable[[], object], repeat: int) -> float:
     out = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -48,22 +62,71 @@ def _best(fn, repeat: int) -> float:
     return min(out)
 
 
-def bare_step_time(cfg, n_steps: int, repeat: int) -> float:
-    """Seconds per bare physics step: mj_step in C, nstep at a time, from the run's start state."""
+def _per_call(fn: Callable[[], object], repeat: int, k: int = CALLS) -> float:
+    """Seconds per call of fn, best of ``repeat`` tries of k calls."""
+
+    def calls() -> None:
+        for _ in range(k):
+            fn()
+
+    return _best(calls, repeat) / k
+
+
+def bare_step_time(cfg: Config, timing: Timing, repeat: int) -> float:
+    """Seconds per bare physics step: mj_step in C, ``substeps`` at a time as the closed loop
+    calls it, from the run's start state (servos at the first input)."""
     model = build_model(cfg)
     data = mujoco.MjData(model)
     h = RobotHandles.from_model(model, cfg.system)
     ctl, schedule = build(cfg)
     q0 = np.asarray(cfg.q0(), float)
-    u0, _ = ctl.input(q0, schedule.start(0.0, q0).stage)
-    n_sub = substeps(cfg)
+    u0, _ = ctl.command(q0, schedule.start(0.0, q0))
+    u_max = cfg.mujoco["u_max"]
 
     def go() -> None:
-        h.set_state(model, data, q0, np.clip(u0, -cfg.mujoco["u_max"], cfg.mujoco["u_max"]))
-        for _ in range(n_steps // n_sub):
-            mujoco.mj_step(model, data, nstep=n_sub)
+        h.set_state(model, data, q0, np.clip(u0, -u_max, u_max))
+        for _ in range(timing.n_ctrl):
+            mujoco.mj_step(model, data, nstep=timing.substeps)
 
-    return _best(go, repeat) / n_steps
+    return _best(go, repeat) / (timing.n_ctrl * timing.substeps)
+
+
+def instant_parts(cfg: Config, timing: Timing, repeat: int) -> dict[str, float]:
+    """Seconds per call of each part of one control instant of one run (B = 1, MjData), at the
+    start state in the first stage: the closed loop's objects, each called on its own."""
+    runs = make_runs(cfg)
+    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    plant = mujoco_plant(cfg, timing, B=0)  # one run on MjData, as simulate_mujoco steps it
+    sup.start(0.0, runs.q0)
+    plant.reset(sup)
+    t, q = plant.state()
+    q, idx = q.copy(), np.flatnonzero(sup.active)
+    u, det = sup.inputs(q)
+    seg, ctl = sup.segments[0], runs.controller
+    q1 = q[0].copy()
+    data = plant.backend.data
+
+    def plant_io() -> None:
+        plant.state()
+        plant.apply(u, sup)
+
+    def step_extra() -> None:
+        mujoco.mj_step1(plant.model, data)
+        plant.backend.warnings()
+
+    with np.errstate(all="ignore"):  # as in the loop
+        return {
+            "stage": int(seg.stage),
+            "vcc_input": _per_call(
+                lambda: ctl.input(q1, seg.stage, lambda2=seg.lambda2, H_ref=seg.H_ref), repeat
+            ),
+            "update": _per_call(lambda: sup.update(t, q), repeat),
+            "inputs": _per_call(lambda: sup.inputs(q), repeat),
+            "check": _per_call(lambda: sup.check(t, q, u, det), repeat),
+            "measure": _per_call(lambda: plant.measure(idx), repeat),
+            "plant_io": _per_call(plant_io, repeat),
+            "step_extra": _per_call(step_extra, repeat),
+        }
 
 
 def machine() -> dict[str, str]:
@@ -90,68 +153,82 @@ def machine() -> dict[str, str]:
     }
 
 
-def bench(name: str, repeat: int) -> dict:
-    cfg = load_config(name)
+def bench(name: str, repeat: int, T: float | None = None) -> dict:
+    cfg = load_config(name, [] if T is None else [f"simulation.T={T}"])
     mj, T = cfg.mujoco, cfg.simulation["T"]
-    n_steps = round(T / mj["timestep"])
-    bare_before = bare_step_time(cfg, n_steps, repeat)
+    timing = mujoco_timing(cfg)
+    n_steps = timing.n_ctrl * timing.substeps
+    bare_before = bare_step_time(cfg, timing, repeat)
     runs = []
     for _ in range(repeat):
         res = simulate_mujoco(cfg)
-        assert res.status == "ok", res.message
+        assert res.status not in (Status.FAILED, Status.INTERRUPTED), res.message
         runs.append(res.wall_time_s)
     wall = min(runs)
-    bare_after = bare_step_time(cfg, n_steps, repeat)
+    bare_after = bare_step_time(cfg, timing, repeat)
     bare = min(bare_before, bare_after)
-    # the parts of a control instant
-    ctl, _ = build(cfg)
-    q = np.asarray(cfg.q0(), float)
-    k = 2000
-    t_ctl = _best(lambda: [ctl.input(q, 1) for _ in range(k)], repeat) / k
-    model = build_model(cfg)
-    data = mujoco.MjData(model)
-    h = RobotHandles.from_model(model, cfg.system)
-    h.set_state(model, data, q, [0.1, 0.1])
-
-    def measure() -> None:
-        for _ in range(k):
-            h.angular_momentum(model, data)
-            h.base_share(model, data)
-
-    t_mom = _best(measure, repeat) / k
-    n_sub = substeps(cfg)
+    parts = instant_parts(cfg, timing, repeat)
+    per_instant = wall / timing.n_ctrl
+    physics = timing.substeps * bare
+    timed = sum(
+        parts[k] for k in ("update", "inputs", "check", "measure", "plant_io", "step_extra")
+    )
+    us = 1e6
     return {
         "robot": name,
         "integrator": mj["integrator"],
         "timestep": mj["timestep"],
         "control_rate": mj["control_rate"],
-        "substeps": n_sub,
+        "substeps": timing.substeps,
         "T": T,
         "physics_steps": n_steps,
         "wall": wall,
         "realtime": T / wall,
-        "bare_step_us": bare * 1e6,
-        "closed_loop_step_us": wall / n_steps * 1e6,
+        "bare_step_us": bare * us,
+        "closed_loop_step_us": wall / n_steps * us,
         "ratio": wall / n_steps / bare,
-        "ctl_us": t_ctl * 1e6,
-        "momentum_us": t_mom * 1e6,
         "bare_realtime": 1.0 / (bare * (1 / mj["timestep"])),
+        "stage": parts["stage"],
+        "instant_us": per_instant * us,
+        "physics_us": physics * us,
+        "ctl_us": parts["vcc_input"] * us,
+        "update_us": parts["update"] * us,
+        "inputs_us": parts["inputs"] * us,
+        "check_us": parts["check"] * us,
+        "measure_us": parts["measure"] * us,
+        "plant_io_us": parts["plant_io"] * us,
+        "step_extra_us": parts["step_extra"] * us,
+        "rest_us": (per_instant - physics - timed) * us,
     }
 
 
 def report(rows: list[dict], info: dict[str, str], repeat: int) -> str:
     lines = [
         "| robot | integrator | timestep [s] | control rate [Hz] | substeps | simulated s / wall s "
-        "| bare mj_step [us] | closed loop per step [us] | ratio | VCC input [us] | "
-        "momentum + COM [us] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| bare mj_step [us] | closed loop per step [us] | ratio |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['robot']} | {r['integrator']} | {r['timestep']:g} | {r['control_rate']:g} | "
             f"{r['substeps']} | {r['realtime']:.2f} | {r['bare_step_us']:.2f} | "
-            f"{r['closed_loop_step_us']:.2f} | **{r['ratio']:.2f}** | {r['ctl_us']:.1f} | "
-            f"{r['momentum_us']:.1f} |"
+            f"{r['closed_loop_step_us']:.2f} | **{r['ratio']:.2f}** |"
+        )
+    lines += [
+        "",
+        "Where a control instant goes [us per instant]:",
+        "",
+        "| robot | closed loop | physics (substeps x mj_step) | Supervisor.update | "
+        "Supervisor.inputs | of which VCC input | Supervisor.check | MujocoPlant.measure | "
+        "state + apply | mj_step1 + warning check | rest of the loop |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['robot']} | {r['instant_us']:.1f} | {r['physics_us']:.1f} | "
+            f"{r['update_us']:.1f} | {r['inputs_us']:.1f} | {r['ctl_us']:.1f} | "
+            f"{r['check_us']:.1f} | {r['measure_us']:.1f} | {r['plant_io_us']:.1f} | "
+            f"{r['step_extra_us']:.1f} | {r['rest_us']:.1f} |"
         )
     lines.append("")
     lines.append(
@@ -167,10 +244,16 @@ def report(rows: list[dict], info: dict[str, str], repeat: int) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--T",
+        type=float,
+        default=None,
+        help="shorter runs [s], at least the schedules' Ts (smoke test; default: the configs' T)",
+    )
     ap.add_argument("--write", default=None, help="also write this markdown file")
     args = ap.parse_args()
     info = machine()
-    rows = [bench(n, args.repeat) for n in ROBOTS]
+    rows = [bench(n, args.repeat, args.T) for n in ROBOTS]
     table = report(rows, info, args.repeat)
     print(table)
     if args.write:
@@ -193,24 +276,32 @@ is a ratio measured in one run, never a timed unit test).
   in the same process (the `nstep` loop in C from the same start state), timed before and after
   the closed loop. The target is ratio <= 2: the controller and the logging cost no more than the
   physics.
-* **VCC input**: one call of the generic core `VCCController.input` on a single state;
-  **momentum + COM**: `RobotHandles.angular_momentum` + `base_share` (kinematics, com
-  position/velocity, `mj_subtreeVel`).
+* **where a control instant goes**: each part of one instant of the same run (B = 1, on
+  MjData), timed on its own at the start state (stage 1) over many calls: the physics
+  (`substeps` bare `mj_step`); the supervisor (`vcc_mj.sim.supervisor.Supervisor`): `update`
+  (the schedule's segment end), `inputs` (the controller of the run's segment, with one call of
+  the generic core `VCCController.input` on a single state, given on its own as "VCC input") and
+  `check` (the guards: finite state, joint jumps, the P2 margin in stage 1, the saturation
+  count); the MuJoCo plant (`vcc_mj.sim.plants.mujoco.MujocoPlant`): `measure` (angular
+  momentum from the `angmom` sensor, the base body's share, centre of mass, joint speeds),
+  `state` + `apply` (q from `qpos`, the clamped set points into `ctrl`) and, besides the physics
+  in its step, `mj_step1` (fields and sensors at the new state) and the warning check. "Rest of
+  the loop" is the closed loop per instant minus all these (`vcc_mj.sim.loop.run`'s own
+  bookkeeping, recording every `output_dt`, the run's setup spread over its instants).
 """
 
 PERFORMANCE_TAIL = """
 ### Reading the numbers
 
-Per control period the loop does `substeps` physics steps in C and, in Python, one VCC input,
-the run guards (finite state, joint jumps, the P2 margin in stage 1, the saturation count) and
-the momentum bookkeeping. The VCC input is almost all NumPy overhead on a single state: the
-reduced models evaluate their formulas on 0-d NumPy arrays (they are written for batches), some
-tens of microseconds per call (column "VCC input": stage 1 at the start, whose first integral is
-the dearest part; stage 2 costs about half). With 20 physics steps per control period (RK4 at
-0.05 ms, control at 1 kHz) the Python side stays below the physics cost; at the 10 steps of a
-0.1 ms step it would be about equal (ratio ~2). The controller is the shared core (never a copy
-of the control law), so making it faster is a change to the reduced models (e.g. keep scalar
-parameters as Python floats), not to the loop.
+Per control period the loop does `substeps` physics steps in C and, in Python, the parts of the
+second table. The VCC input is almost all NumPy overhead on a single state: the reduced models
+evaluate their formulas on 0-d NumPy arrays (they are written for batches); it is measured at
+the start, in stage 1, whose first integral is the dearest part. With 20 physics steps per
+control period (RK4 at 0.05 ms, control at 1 kHz) the Python side stays below the physics cost
+when the ratio is below 2. The controller is the shared core (never a copy of the control law)
+and the supervisor and the plant are the ones every simulator uses, so making the Python side
+faster is a change to the reduced models (e.g. keep scalar parameters as Python floats) or to
+those shared classes, not to a simulator of its own.
 """
 
 if __name__ == "__main__":

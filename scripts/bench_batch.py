@@ -2,15 +2,17 @@
 
 * **MuJoCo**: the 3,600-run sweep of the space robot (60 x 60 grid of initial (psi1, psi2), the
   paper's scenario: Ts = 0.5 s, T = 4 s, the config's RK4 timestep and 1 kHz control) through
-  :func:`vcc_mj.batch_mujoco.simulate_batch_mujoco`, against bare stepping of the same model with
+  :func:`vcc_mj.simulation.simulate_batch_mujoco`, against bare stepping of the same model with
   the same number of simulations and the same ``Batch.step`` calls but no controller
-  (:func:`vcc_mj.batch_mujoco.bare_batch_stepping`, over ``--bare-fraction`` of the length, half
+  (:func:`vcc_mj.simulation.bare_batch_stepping`, over ``--bare-fraction`` of the length, half
   timed right before the closed loop and half right after, so a change of the machine's load
   shows as a difference of the two), all in this process. Runs that the P2 guard stops early
   stop stepping, so the fair comparison is physics steps per wall second; simulated seconds per
-  wall second and runs per wall second are given too.
-* **Reduced model**: the same sweep through :func:`vcc_mj.batch_reduced.simulate_batch_reduced`,
-  against ``--single`` runs of :func:`vcc_mj.reduced_sim.simulate_reduced` (DOP853) one by one,
+  wall second and runs per wall second are given too. The closed loop's wall time is split by
+  timing, inside that run, the loop (:func:`vcc_mj.sim.loop.run`) and the physics in it (the
+  MuJoCo plant's ``Batch.step`` calls); the rest of the loop is the controller's share.
+* **Reduced model**: the same sweep through :func:`vcc_mj.simulation.simulate_batch_reduced`,
+  against ``--single`` runs of :func:`vcc_mj.simulation.simulate_reduced` (DOP853) one by one,
   extrapolated to 3,600.
 
 Usage::
@@ -27,17 +29,26 @@ import argparse
 import os
 import platform
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from unittest import mock
 
 import mujoco
 import numpy as np
 from _study_common import arm_angle_grid
 
-from vcc_mj.batch_mujoco import bare_batch_stepping, simulate_batch_mujoco
-from vcc_mj.batch_reduced import simulate_batch_reduced
+import vcc_mj.simulation
 from vcc_mj.config import load_config
 from vcc_mj.io import write_section
-from vcc_mj.reduced_sim import simulate_reduced
+from vcc_mj.sim.plants import mujoco as mujoco_plant
+from vcc_mj.sim.status import Reason
+from vcc_mj.simulation import (
+    bare_batch_stepping,
+    simulate_batch_mujoco,
+    simulate_batch_reduced,
+    simulate_reduced,
+)
 
 
 def head(load0: tuple[float, float, float]) -> list[str]:
@@ -52,6 +63,32 @@ def head(load0: tuple[float, float, float]) -> list[str]:
         "is timed in the same process.",
         "",
     ]
+
+
+@contextmanager
+def loop_clock() -> Iterator[dict[str, float]]:
+    """Wall time [s] of the closed loop (``loop``: :func:`vcc_mj.sim.loop.run` as the simulators
+    call it) and of the physics in it (``physics``: the MuJoCo batch backend's ``Batch.step``)
+    while the block runs; what the loop spends besides the physics is the controller's share
+    (supervisor, VCC inputs, read-outs, MuJoCo's warning check)."""
+    clock = {"loop": 0.0, "physics": 0.0}
+    run, step = vcc_mj.simulation.run, mujoco_plant._BatchBackend.step
+
+    def timed(fn, key):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                clock[key] += time.perf_counter() - t0
+
+        return wrapper
+
+    with (
+        mock.patch.object(vcc_mj.simulation, "run", timed(run, "loop")),
+        mock.patch.object(mujoco_plant._BatchBackend, "step", timed(step, "physics")),
+    ):
+        yield clock
 
 
 def write(path: Path | None, load0: tuple[float, float, float], lines: list[str]) -> None:
@@ -82,7 +119,8 @@ def main() -> None:
 
     bare_T = 0.5 * args.bare_fraction * T
     before = bare_batch_stepping(cfg, B, T=bare_T)
-    res = simulate_batch_mujoco(cfg, q0=q0)
+    with loop_clock() as clock:
+        res = simulate_batch_mujoco(cfg, q0=q0)
     after = bare_batch_stepping(cfg, B, T=bare_T)
     dt = cfg.mujoco["timestep"]
     steps = float(np.sum(np.round(res.t_final / dt)))
@@ -91,8 +129,8 @@ def main() -> None:
     bare_rate = float(np.mean(rates))
     spread = abs(rates[0] - rates[1]) / bare_rate
     bare_wall = before["wall_time_s"] + after["wall_time_s"]
-    ctl = res.info["controller_wall_time_s"] / res.info["wall_time_s"]
-    print(res.info, before, after, flush=True)
+    ctl = (clock["loop"] - clock["physics"]) / res.info["wall_time_s"]
+    print(res.info, clock, before, after, flush=True)
     lines += [
         "### MuJoCo: 3,600-run sweep of the space robot"
         if B == 3600
@@ -116,9 +154,10 @@ def main() -> None:
         "",
         f"**Ratio closed loop / bare stepping (physics steps per wall second): "
         f"{mj_rate / bare_rate:.2f}.** Runs stopped early by the P2 guard (singular curve of "
-        f"Fig. 5): {100 * np.mean(res.status == 1):.1f} %; simulated in total {steps * dt:.0f} s "
-        f"of {B * T:.0f} s. The controller (VCC input for the whole batch, schedule events, P2 "
-        f"guard, momentum bookkeeping, in numpy) takes {ctl:.1%} of the closed loop's wall time; "
+        f"Fig. 5): {100 * np.mean(res.reason == Reason.SINGULAR_P2):.1f} %; simulated in total "
+        f"{steps * dt:.0f} s of {B * T:.0f} s. The controller (the closed loop besides the "
+        "physics steps: VCC input for the whole batch, schedule events, guards, momentum "
+        f"bookkeeping, in numpy) takes {ctl:.1%} of the closed loop's wall time; "
         f"the bare rate moved by {spread:.1%} between its two measurements (the machine's load), "
         "which is how precisely the ratio is known.",
         "",

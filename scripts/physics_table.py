@@ -27,10 +27,9 @@ import numpy as np
 
 from vcc_mj.config import load_config
 from vcc_mj.io import write_text
-from vcc_mj.multibody.sim import simulate_mujoco
 from vcc_mj.plotting import overlay_figure
-from vcc_mj.reduced_sim import simulate_reduced
 from vcc_mj.result import wrap_angle
+from vcc_mj.simulation import simulate_mujoco, simulate_reduced
 
 ROBOTS = ("hopping_robot", "space_robot")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
@@ -132,7 +131,7 @@ def main() -> None:
         for r in rows:
             if r["robot"] != n or "mujoco.point_inertia" in r["overrides"][0]:
                 continue
-            ok = r["status"] == "ok"
+            ok = r["status"] not in ("failed", "interrupted")  # the run reached its end
             dth = abs(float(wrap_angle(r["theta_final"] - th_red))) if ok else float("nan")
             lines.append(
                 f"| {r['integrator']} | {r['timestep']:g} | {r['kv']:g} | "
@@ -189,11 +188,12 @@ tables are written by `scripts/physics_table.py` (rerun it after changing a mode
 
 ## The models
 
-`assets/mjcf/hopping_robot.xml` and `assets/mjcf/space_robot.xml` hold one robot each (bodies,
-joints, velocity servos, sensors, default classes); `scene_hopping_robot.xml` and
-`scene_space_robot.xml` include them and set the options: zero gravity (in flight the posture
-can change only through the joints), RK4, an explicit timestep. The files carry the paper's
-values and open as they are (`python -m mujoco.viewer --mjcf assets/mjcf/scene_space_robot.xml`).
+`assets/robots/hopping_robot/hopping_robot.xml` and `assets/robots/space_robot/space_robot.xml`
+hold one robot each (bodies, joints, velocity servos, sensors, default classes); the `scene.xml`
+beside each includes it and sets the options: zero gravity (in flight the posture can change
+only through the joints), RK4, an explicit timestep. The files carry the paper's values and open
+as they are (`python -m mujoco.viewer --mjcf assets/robots/space_robot/scene.xml`); each robot's
+`README.md` lists its parameters and where they sit in the MJCF.
 At load time `vcc_mj.multibody.model.build_spec(cfg)` overwrites, through `mujoco.MjSpec`, every
 value that depends on a parameter (masses, inertias, joint and mass positions, the visual
 geometry) and every setting of the config's `mujoco:` section; `tests/test_mujoco_model.py`
@@ -294,16 +294,22 @@ The velocity servos are `<velocity kv=...>` on the actuated joints: force = kv (
 instant with |u| > u_max is counted in `saturation_count`). The controller runs at
 `mujoco.control_rate` (1 kHz) with 1/(control_rate timestep) physics steps between its instants;
 it reads q from `qpos` through the named joints, lets the schedule end the segment (`t_end` or
-`event`), computes u with the one VCC core and writes it to `ctrl`. The run starts at the
-servos' steady state: joint speeds = the first input, and the base velocities solved from
-MuJoCo's own mass matrix so that the linear and angular momentum are zero (machine precision).
+`event`), computes u with the one VCC core and writes it to `ctrl`. This is the one closed loop of
+every simulator (`vcc_mj.sim.loop.run`): the supervisor `vcc_mj.sim.supervisor.Supervisor`
+(schedule, guards, statuses) drives the MuJoCo plant `vcc_mj.sim.plants.mujoco.MujocoPlant`, on
+one `MjData` for a single run and on `mujoco.batch` for a batch, with the same read-outs. The
+run starts at the servos' steady state: joint speeds = the first input, and the base velocities
+solved from MuJoCo's own mass matrix so that the linear and angular momentum are zero (machine
+precision).
 
 ## Angular momentum, its drift and the centre of mass
 
-* `L_z` (column of trajectory.csv): MuJoCo's `subtree_angmom` of the base body (z), after
-  `mj_kinematics`, `mj_comPos`, `mj_comVel`, `mj_subtreeVel` on the current state: the angular
-  momentum of the whole robot about its own centre of mass. It is zero at t = 0 and stays zero
-  exactly in the continuous dynamics; what is left is integration error.
+* `L_z` (column of trajectory.csv): the z component of the MJCF's `subtreeangmom` sensor
+  `angmom` on the base body (MuJoCo's `subtree_angmom`), read after each control period's steps
+  with the position- and velocity-dependent fields and sensors brought to the new state
+  (`mj_step1` on MjData, `mjSTAGE_VEL` on `mujoco.batch`): the angular momentum of the whole
+  robot about its own centre of mass. It is zero at t = 0 and stays zero exactly in the
+  continuous dynamics; what is left is integration error.
 * `max_abs_angular_momentum` = max over all control instants t_k (1 kHz, including t = 0) of
   |L_z(t_k)| [kg m^2/s].
 * `relative_momentum_drift` = max_k |L_z(t_k)| / max_k J_eff(t_k) |theta_dot(t_k)|, where
@@ -328,8 +334,10 @@ Two requirements pull against each other:
   servo answers with a transient of time constant tau; an explicit integrator needs h << tau to
   follow it, and a fixed-step integrator conserves the angular and linear momentum (nonlinear
   functions M(q) q_dot of the state) only up to its truncation error. RK4 is unstable beyond
-  h kv / I_eff ~ 2.8 (the `mujoco_warning` rows: MuJoCo's bad-qacc warning, the run fails; e.g.
-  the space robot at 0.2 ms and kv = 2000: 2e-4 x 2000 / 0.14 = 2.8).
+  h kv / I_eff ~ 2.8 (the `unstable` and `mujoco_warning` rows: the run fails when the joints
+  move faster than 2 u_max between two control instants, the supervisor's joint-jump guard, or
+  on MuJoCo's bad-qacc warning, whichever comes first; e.g. the space robot at 0.2 ms and
+  kv = 2000: 2e-4 x 2000 / 0.14 = 2.8).
 
 Euler, implicit and implicitfast are first order in the momentum: even at 0.05 ms, the smallest
 step tried, they leave 3e-4 (hopping) and 1.4e-3 (space) of the base body's momentum and move

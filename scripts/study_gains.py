@@ -25,8 +25,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _study_common import THETA_TOL, parser, pct, save_study
 
-from vcc_mj.batch_reduced import DIVERGED, simulate_batch_reduced
 from vcc_mj.config import load_config
+from vcc_mj.sim.status import Reason
+from vcc_mj.simulation import simulate_batch_reduced
 
 #: a run whose input exceeds this is stopped as diverged [rad/s or m/s]
 U_CAP = 1e3
@@ -67,15 +68,16 @@ def main() -> None:
         )
         peak = np.max(res.peak_u, axis=1)
         above = L2.ravel() > L1.ravel()
-        conv = (res.status == 0) & (res.theta_error <= THETA_TOL)
+        conv = res.ok & (res.theta_error <= THETA_TOL)
+        diverged = res.reason == Reason.DIVERGED
         summary[robot] = {
             "Ts": Ts,
             "T": Ts + 4.0,
             "lambda_range": rng,
             "wall_time_s": res.info["wall_time_s"],
             "u_cap": U_CAP,
-            "pct_diverged_above_diagonal": pct(res.status[above] == DIVERGED),
-            "pct_diverged_below_diagonal": pct(res.status[~above] == DIVERGED),
+            "pct_diverged_above_diagonal": pct(diverged[above]),
+            "pct_diverged_below_diagonal": pct(diverged[~above]),
             "pct_converged": pct(conv),
             "pct_converged_above_diagonal": pct(conv[above]),
             "pct_converged_below_diagonal": pct(conv[~above]),
@@ -84,7 +86,7 @@ def main() -> None:
             "paper_gains": load_config(robot).gains,
         }
         print(robot, summary[robot], flush=True)
-        maps[robot] = (L1, L2, res.theta_error.reshape(n, n), peak.reshape(n, n), res.status)
+        maps[robot] = (L1, L2, res.theta_error.reshape(n, n), peak.reshape(n, n))
         m = n * n
         rows["robot"] += [robot] * m
         rows["lambda1"] += list(L1.ravel())
@@ -92,7 +94,7 @@ def main() -> None:
         rows["theta_error"] += list(res.theta_error)
         rows["peak_u1"] += list(res.peak_u[:, 0])
         rows["peak_u2"] += list(res.peak_u[:, 1])
-        rows["status"] += list(res.status)
+        rows["status"] += list(res.status_names())
         rows["N_excursion"] += list(res.N_excursion)
         rows["H_switch"] += list(res.H_switch)
         rows["F_switch"] += list(res.F_switch)
@@ -101,7 +103,7 @@ def main() -> None:
 
 def plot(path, maps) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(10, 8.5), squeeze=False)
-    for j, (robot, (L1, L2, err, peak, _)) in enumerate(maps.items()):
+    for j, (robot, (L1, L2, err, peak)) in enumerate(maps.items()):
         ax = axes[0, j]
         im0 = ax.pcolormesh(
             L1,

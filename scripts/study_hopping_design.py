@@ -10,9 +10,10 @@ the paper's, read as (theta, psi, l) like configs/hopping_robot.yaml):
 * ``converges``: the closed loop ends with |theta - theta_r| <= 1e-3 rad, (a) with the paper's
   schedule (Ts = 0.2 s, T = 8 s) and (b) with the event schedule of
   configs/hopping_robot_converged.yaml (kind: event: stage 1 until |H| and |F - F0| <= 1e-6,
-  T = 20 s), on the reduced model (vcc_mj.batch_reduced, vectorised over the parameters), and
-  on MuJoCo over a coarse grid (``--mujoco-n``) with the converged schedule itself (kind cycles;
-  vcc_mj.batch_mujoco, per-run body masses and positions in one mujoco.batch).
+  T = 20 s), on the reduced model (vcc_mj.simulation.simulate_batch_reduced, vectorised over
+  the parameters), and on MuJoCo over a coarse grid (``--mujoco-n``) with the converged
+  schedule itself (kind cycles; vcc_mj.simulation.simulate_batch_mujoco, per-run body masses
+  and positions in one mujoco.batch).
 
 Writes hopping_design.png, hopping_design.csv, hopping_design.json.
 
@@ -32,10 +33,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _study_common import THETA_TOL, parser, pct, save_study
 
-from vcc_mj.batch_mujoco import simulate_batch_mujoco
-from vcc_mj.batch_reduced import SINGULAR, simulate_batch_reduced
 from vcc_mj.config import load_config
-from vcc_mj.systems import HoppingRobot
+from vcc_mj.core.systems import HoppingRobot
+from vcc_mj.sim.status import Reason
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
 
 #: (name of the second parameter, its range); r always spans RANGE_R
 PAIRS = (("m1", (0.05, 4.0)), ("J", (0.05, 4.0)))
@@ -79,11 +80,11 @@ def run_pair(name: str, rng: tuple[float, float], n: int, paper, event) -> dict:
     for tag, cfg in (("paper", paper), ("event", event)):
         res = simulate_batch_reduced(cfg, params=sub, stop_when_converged=None)
         conv = np.zeros(n * n, bool)
-        conv[ok] = (res.status == 0) & (res.theta_error <= THETA_TOL)
+        conv[ok] = res.ok & (res.theta_error <= THETA_TOL)
         err = np.full(n * n, np.nan)
         err[ok] = res.theta_error
         sing = np.zeros(n * n, bool)
-        sing[ok] = res.status == SINGULAR
+        sing[ok] = res.reason == Reason.SINGULAR_P2
         out[f"{tag}_theta_error"] = err
         out[f"{tag}_converged"] = conv
         out[f"{tag}_singular"] = sing
@@ -107,8 +108,8 @@ def mujoco_check(name: str, rng: tuple[float, float], n: int, paper, cycles) -> 
     sub = {k: v[ok] for k, v in params.items()}
     mj = simulate_batch_mujoco(cycles, params=sub)
     red = simulate_batch_reduced(cycles, params=sub)
-    conv_mj = (mj.status == 0) & (mj.theta_error <= THETA_TOL)
-    conv_red = (red.status == 0) & (red.theta_error <= THETA_TOL)
+    conv_mj = mj.ok & (mj.theta_error <= THETA_TOL)
+    conv_red = red.ok & (red.theta_error <= THETA_TOL)
     print(
         f"{name} mujoco check: {mj.info['wall_time_s']:.0f} s for {len(mj.status)} runs", flush=True
     )

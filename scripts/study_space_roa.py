@@ -2,7 +2,7 @@
 
 For every point of an n x n grid of initial (psi1, psi2) in [-pi, pi)^2 (cell centres; theta(0)
 and the target are the paper's), the final |theta - theta_r| and whether stage 1 ran into a
-singular curve of Fig. 5 (the P2 guard of vcc_mj.guards stopped it), for
+singular curve of Fig. 5 (the P2 guard of vcc_mj.sim.supervisor stopped it), for
 
 * the paper's schedule (configs/space_robot.yaml: Ts = 0.5 s, T = 4 s), reduced model and MuJoCo;
 * the converged schedule (configs/space_robot_converged.yaml), reduced model on the whole grid
@@ -10,7 +10,10 @@ singular curve of Fig. 5 (the P2 guard of vcc_mj.guards stopped it), for
   against the issue's criteria (theta and joints within 1e-4, relative momentum drift <= 1e-5,
   no joint faster than mujoco.u_max).
 
-Writes space_roa.png, space_roa.csv and space_roa.json (the numbers of docs/studies.md).
+Writes space_roa.png, space_roa.csv and space_roa.json (the numbers of docs/studies.md). Per
+panel the CSV has ``<panel>_status`` (how the run ended, ``BatchResult.status_names``: e.g.
+``singular_P2``; empty where the panel did not run the point) and ``<panel>_ok`` (1: the run
+reached its end, 0: it was stopped early; NaN: not run).
 
 Usage::
 
@@ -30,11 +33,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _study_common import arm_angle_grid, parser, pct, save_study
 
-from vcc_mj.batch_mujoco import simulate_batch_mujoco
-from vcc_mj.batch_reduced import SINGULAR, simulate_batch_reduced
 from vcc_mj.config import load_config
-from vcc_mj.systems import make_system
-from vcc_mj.vcc import Gains, VCCController
+from vcc_mj.core.control import Gains, VCCController
+from vcc_mj.scenario import make_system
+from vcc_mj.sim.status import Reason
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
 
 PAPER_TOL = 1e-2  # the paper's schedule "turns" a point when it ends within this [rad]
 GOAL_TOL = 1e-4  # the converged schedule's target precision [rad]
@@ -54,7 +57,7 @@ def singular_curves(cfg, n: int = 721):
 
 def criteria_met(res, u_max: float) -> np.ndarray:
     e = res.error
-    ok = (res.status == 0) & (np.abs(e[:, 2]) <= GOAL_TOL) & np.all(np.abs(e[:, :2]) <= GOAL_TOL, 1)
+    ok = res.ok & (np.abs(e[:, 2]) <= GOAL_TOL) & np.all(np.abs(e[:, :2]) <= GOAL_TOL, 1)
     if "relative_momentum_drift" in res.extra:
         ok &= res.extra["relative_momentum_drift"] <= DRIFT_TOL
         ok &= res.extra["peak_joint_speed"] <= u_max
@@ -89,24 +92,29 @@ def main() -> None:
             out[sel] = v
             return out
 
+        singular = res.reason == Reason.SINGULAR_P2
+        status = np.full(n * n, "", dtype=object)  # empty: this panel did not run the point
+        status[sel] = res.status_names()
         cols[f"{tag}_theta_error"] = put(res.theta_error)
-        cols[f"{tag}_status"] = put(res.status)
-        cols[f"{tag}_D_crossed"] = put((res.status == SINGULAR) | (res.min_margin < 0))
+        cols[f"{tag}_status"] = status
+        cols[f"{tag}_ok"] = put(res.ok)
+        cols[f"{tag}_D_crossed"] = put(singular | (res.min_margin < 0))
         cols[f"{tag}_peak_u2"] = put(res.peak_u[:, 1])
+        cols[f"{tag}_saturation_count"] = put(res.saturation_count)
         for k, v in res.extra.items():
             cols[f"{tag}_{k}"] = put(v)
-        maps[tag] = put(np.where(res.status == 0, res.theta_error, np.nan))
-        maps[tag + "_sing"] = put(res.status == SINGULAR)
+        maps[tag] = put(np.where(res.ok, res.theta_error, np.nan))
+        maps[tag + "_sing"] = put(singular)
         summary[tag] = {
             "runs": len(sel),
             "wall_time_s": res.info["wall_time_s"],
             "runs_per_wall_second": res.info["runs_per_wall_second"],
             "simulated_seconds_per_wall_second": res.info["simulated_seconds_per_wall_second"],
-            "pct_singular": pct(res.status == SINGULAR),
-            "pct_ok": pct(res.status == 0),
-            "pct_within_1e-2": pct((res.status == 0) & (res.theta_error <= 1e-2)),
-            "pct_within_1e-3": pct((res.status == 0) & (res.theta_error <= 1e-3)),
-            "pct_within_1e-4": pct((res.status == 0) & (res.theta_error <= 1e-4)),
+            "pct_singular": pct(singular),
+            "pct_ok": pct(res.ok),
+            "pct_within_1e-2": pct(res.ok & (res.theta_error <= 1e-2)),
+            "pct_within_1e-3": pct(res.ok & (res.theta_error <= 1e-3)),
+            "pct_within_1e-4": pct(res.ok & (res.theta_error <= 1e-4)),
         }
         print(tag, summary[tag], flush=True)
 
@@ -119,7 +127,7 @@ def main() -> None:
     if "mujoco" in models:
         mj = simulate_batch_mujoco(paper, q0=q0)
         record("mujoco_paper", mj)
-        turned = (mj.status == 0) & (mj.theta_error <= PAPER_TOL)
+        turned = mj.ok & (mj.theta_error <= PAPER_TOL)
         summary["mujoco_paper_turned"] = int(turned.sum())
         if turned.any():
             res = simulate_batch_mujoco(conv, q0=q0[turned])
@@ -143,20 +151,32 @@ def main() -> None:
     save_study(args.out, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
 
 
+#: numeric status codes of CSVs written before the status columns held names
+_LEGACY_OK, _LEGACY_SINGULAR = ("0", "0.0"), ("1", "1.0")
+
+
 def maps_from_csv(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """The grid and the panels' arrays back from space_roa.csv (for --replot)."""
+    """The grid and the panels' arrays back from space_roa.csv (for --replot): the status
+    columns are names (``singular_P2``, ...; empty: not run), the others numbers. A CSV of the
+    old layout (numeric status codes, 0 ok, 1 singular, no ``<panel>_ok``) is read too."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    names, body = rows[0], np.array(rows[1:], float)
-    col = {k: body[:, i] for i, k in enumerate(names)}
+    names, body = rows[0], np.array(rows[1:], dtype=object)
+    col: dict[str, np.ndarray] = {}
+    for i, k in enumerate(names):
+        if k.endswith("_status"):
+            col[k] = np.array([str(v) for v in body[:, i]], dtype=object)
+        else:
+            col[k] = np.array([float(v) if v != "" else np.nan for v in body[:, i]])
     x = np.unique(col["psi1_0"])
     maps = {}
     for tag in ("reduced_paper", "mujoco_paper", "reduced_converged", "mujoco_converged"):
         if f"{tag}_status" not in col:
             continue
         st, err = col[f"{tag}_status"], col[f"{tag}_theta_error"]
-        maps[tag] = np.where(st == 0, err, np.nan)
-        maps[tag + "_sing"] = st == SINGULAR
+        ok = col[f"{tag}_ok"] == 1.0 if f"{tag}_ok" in col else np.isin(st, _LEGACY_OK)
+        maps[tag] = np.where(ok, err, np.nan)
+        maps[tag + "_sing"] = (st == str(Reason.SINGULAR_P2)) | np.isin(st, _LEGACY_SINGULAR)
     return x, maps
 
 

@@ -25,9 +25,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _study_common import parser, save_study
 
-from vcc_mj.batch_mujoco import simulate_batch_mujoco
-from vcc_mj.batch_reduced import simulate_batch_reduced
 from vcc_mj.config import load_config
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
 
 #: robot -> (shortest Ts, longest Ts, settling time after the longest) [s]
 ROBOTS = {"hopping_robot": (0.05, 12.0, 6.0), "space_robot": (0.05, 5.0, 4.0)}
@@ -75,9 +74,10 @@ def main() -> None:
                 res = simulate_batch_mujoco(cfg, schedules=scheds)
                 speed = res.extra["peak_joint_speed"]
                 drift = res.extra["relative_momentum_drift"]
-            ok = res.status == 0  # a failed run's last numbers are not a result: not drawn
+            ok = res.ok  # a failed run's last numbers are not a result: not drawn
+            names = res.status_names()
             curves[(robot, model)] = (Ts[ok], res.theta_error[ok], speed[ok], res.N_excursion[ok])
-            k = int(np.argmin(np.where(res.status == 0, res.theta_error, np.inf)))
+            k = int(np.argmin(np.where(ok, res.theta_error, np.inf)))
             paper_i = int(np.flatnonzero(np.isclose(Ts, cfg.schedule["Ts"]))[0])
             summary[f"{robot}:{model}"] = {
                 "T": T,
@@ -93,9 +93,9 @@ def main() -> None:
                 "longest_Ts_theta_error": float(res.theta_error[-1]),
                 "longest_Ts_peak_speed": float(speed[-1]),
                 "longest_Ts_excursion": float(res.N_excursion[-1]),
-                "failed": int(np.sum(res.status != 0)),
-                "failed_Ts": [float(x) for x in Ts[res.status != 0]],
-                "failed_status": [int(x) for x in res.status[res.status != 0]],
+                "failed": int(np.sum(~ok)),
+                "failed_Ts": [float(x) for x in Ts[~ok]],
+                "failed_status": [str(x) for x in names[~ok]],
             }
             print(robot, model, summary[f"{robot}:{model}"], flush=True)
             m = len(Ts)
@@ -108,7 +108,7 @@ def main() -> None:
             rows["stage1_drift"] += list(res.stage1_drift)
             rows["H_switch"] += list(res.H_switch)
             rows["F_switch"] += list(res.F_switch)
-            rows["status"] += list(res.status)
+            rows["status"] += list(names)
             rows["relative_momentum_drift"] += list(drift)
     save_study(args.out, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
 
