@@ -162,8 +162,8 @@ def test_hopping_robot_with_h1_gt_h2_never_hits_P2(psi0):
 def test_a_nan_in_the_loop_fails_with_the_trajectory_up_to_it(monkeypatch):
     orig = reduced_plant.closed_loop_rhs
 
-    def poisoned(ctl, seg, system):
-        f = orig(ctl, seg, system)
+    def poisoned(ctl, seg, system, L=0.0):
+        f = orig(ctl, seg, system, L)
         return lambda t, q: f(t, q) * (np.nan if t > 0.3 else 1.0)
 
     monkeypatch.setattr(reduced_plant, "closed_loop_rhs", poisoned)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import dataclasses
 import difflib
 import hashlib
 import json
@@ -337,6 +338,22 @@ MUJOCO_SPEC = {
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
 }
 
+#: the simulated robot where it is not the controller's model (plant.params is checked apart)
+PLANT_SPEC: dict[str, Num | None] = {
+    "params": None,  # a mapping like params:, checked by _check_plant
+    # on the actuated joints: viscous damping, rotor inertia, dry friction (MuJoCo's joint
+    # damping, armature, frictionloss)
+    "joint_damping": Num("N m s/rad or N s/m", ge=0, le=1e6, required=False, default=0.0),
+    "armature": Num("kg m^2 or kg", ge=0, le=1e6, required=False, default=0.0),
+    "friction": Num("N m or N", ge=0, le=1e6, required=False, default=0.0),
+}
+
+#: what the controller reads: every coordinate plus Gaussian noise
+SENSOR_SPEC = {
+    "noise_std": Num("rad or m", ge=0, le=1.0, required=False, default=0.0),
+    "seed": Num("", ge=0, le=2**32 - 1, required=False, default=0, integer=True),
+}
+
 #: what counts as reaching the target (issue: "says when it has not converged")
 TOLERANCE_SPEC = {
     "theta": Num("rad", gt=0, le=math.pi, required=False, default=1e-3),
@@ -361,6 +378,8 @@ TOP_SPEC = (
     "schedule",
     "simulation",
     "mujoco",
+    "plant",
+    "sensors",
     "tolerance",
     "video",
 )
@@ -411,6 +430,26 @@ class Config:
     @property
     def tolerance(self) -> dict[str, float]:
         return dict(self.raw["tolerance"])
+
+    @property
+    def plant(self) -> dict[str, Any]:
+        """The simulated robot's deviations: ``params`` (only those that differ), joint
+        damping, armature, friction."""
+        return copy.deepcopy(self.raw["plant"])
+
+    @property
+    def plant_params(self) -> dict[str, float]:
+        """The simulated robot's parameters: ``params`` with ``plant.params`` on top."""
+        return {**self.raw["params"], **self.raw["plant"]["params"]}
+
+    @property
+    def sensors(self) -> dict[str, Any]:
+        return dict(self.raw["sensors"])
+
+    @property
+    def angular_momentum(self) -> float:
+        """``initial.angular_momentum`` [kg m^2/s] about the centre of mass (0 if not given)."""
+        return float(self.raw["initial"].get("angular_momentum", 0.0))
 
     def q0(self) -> list[float]:
         return [self.raw["initial"][c] for c in self.coordinates]
@@ -504,17 +543,43 @@ def validate(raw: Any) -> Config:
 
     out["params"] = _check_section(raw.get("params"), _param_spec(system), "params")
     coord_spec = COORDINATE_SPEC[system]
-    out["initial"] = _check_section(raw.get("initial"), coord_spec, "initial")
+    initial_spec = dict(coord_spec)
+    if system != "chained_form":  # a kinematic test system has no momentum
+        initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
+    out["initial"] = _check_section(raw.get("initial"), initial_spec, "initial")
     out["target"] = _check_section(raw.get("target"), coord_spec, "target")
     out["gains"] = _check_section(raw.get("gains"), GAIN_SPEC, "gains")
     out["schedule"] = _check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
     out["simulation"] = _check_section(raw.get("simulation"), SIMULATION_SPEC, "simulation")
     out["mujoco"] = _check_section(raw.get("mujoco"), MUJOCO_SPEC, "mujoco")
+    out["plant"] = _check_plant(raw.get("plant"), system)
+    out["sensors"] = _check_section(raw.get("sensors"), SENSOR_SPEC, "sensors")
     out["tolerance"] = _check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
 
     _check_consistency(out)
     return Config(out)
+
+
+def _check_plant(raw: Any, system: str) -> dict[str, Any]:
+    """``plant:``: the simulated robot's parameters where they differ from ``params`` (which the
+    controller keeps), and the actuated joints' damping, armature and friction."""
+    raw = {} if raw is None else raw
+    if isinstance(raw, Mapping):
+        for key in raw:
+            if key not in PLANT_SPEC:
+                raise ConfigError(
+                    f"plant.{_show_key(key)}: unknown key{_did_you_mean(str(key), PLANT_SPEC)}; "
+                    f"allowed keys: {', '.join(PLANT_SPEC)}",
+                    fields=[f"plant.{key}"],
+                )
+        given, raw = raw.get("params"), {k: v for k, v in raw.items() if k != "params"}
+    else:
+        given = None
+    out = _check_section(raw, {k: v for k, v in PLANT_SPEC.items() if v is not None}, "plant")
+    pspec = {k: dataclasses.replace(v, required=False) for k, v in _param_spec(system).items()}
+    out["params"] = _check_section(given, pspec, "plant.params")
+    return out
 
 
 def _check_consistency(cfg: dict[str, Any]) -> None:

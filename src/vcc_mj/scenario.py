@@ -34,6 +34,15 @@ def make_system(cfg: Config, params: Mapping[str, Any] | None = None) -> Reduced
     return SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
 
 
+def plant_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
+    """The reduced model of the simulated robot: ``plant.params`` on top of ``params`` (and of
+    the per-run ``params``), which the controller does not know."""
+    try:
+        return SYSTEM_CLASSES[cfg.system]({**cfg.plant_params, **(params or {})}, cfg.qr())
+    except ConfigError as exc:
+        raise ConfigError(f"plant.params {cfg.plant['params']}: {exc}", fields=exc.fields) from None
+
+
 def schedule_spec(schedule: Mapping[str, Any]) -> ScheduleSpec:
     """The typed schedule of a config's ``schedule:`` section (``u_limit`` belongs to the
     controller)."""
@@ -148,7 +157,9 @@ def make_runs(
     runs_schedules = [
         make_schedule(schedule_spec(o), T, c) for o, c in zip(sch_runs, controllers, strict=True)
     ]
-    return Runs(controller, controllers, runs_schedules, q0, T, varied)
+    L = cfg.angular_momentum
+    L0 = np.full(B, L) if L != 0 else None
+    return Runs(controller, controllers, runs_schedules, q0, T, varied, L0)
 
 
 def build(cfg: Config) -> tuple[VCCController, Schedule]:

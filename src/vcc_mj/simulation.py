@@ -32,8 +32,8 @@ from .core.stages import Segment
 from .core.systems.base import per_run
 from .errors import ConfigError
 from .result import SimulationResult
-from .scenario import guard_limits, make_runs
-from .sim.loop import run
+from .scenario import batch_size, guard_limits, make_runs, plant_system
+from .sim.loop import GaussianSensor, run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
 from .sim.results import BatchResult
 from .sim.supervisor import Runs, Supervisor, Tolerance
@@ -48,6 +48,37 @@ def _outcome(sup: Supervisor, i: int = 0) -> dict[str, Any]:
         "events": sup.events[i],
         "switch_times": sup.switch_times[i],
     }
+
+
+def _starts(
+    cfg: Config,
+    q0: ArrayLike | None,
+    params: Mapping[str, ArrayLike] | None,
+    gains: Mapping[str, ArrayLike] | None,
+    schedules: Sequence[Mapping[str, Any]] | None,
+    plant_params: Mapping[str, ArrayLike] | None,
+) -> ArrayLike | None:
+    """q0 of a batch whose size only the plant's parameters may give (mismatch draws)."""
+    if q0 is not None or not plant_params:
+        return q0
+    B = batch_size(None, {**(params or {}), **plant_params}, gains, schedules)
+    return np.tile(np.asarray(cfg.q0(), float), (B, 1))
+
+
+def _refuse_noise(cfg: Config, model: str) -> None:
+    if cfg.sensors["noise_std"] > 0:
+        raise ConfigError(
+            f"sensors.noise_std = {cfg.sensors['noise_std']:g} on the {model} model: the reduced "
+            "model's controller acts in continuous time, where noisy readings have no meaning; "
+            "use --model mujoco (a controller sampled at mujoco.control_rate) or noise_std = 0",
+            fields=("sensors.noise_std",),
+        )
+
+
+def sensor(cfg: Config, B: int) -> GaussianSensor | None:
+    """The readings the controller gets: the state plus ``sensors.noise_std`` Gaussian noise."""
+    sens = cfg.sensors
+    return GaussianSensor(sens["noise_std"], sens["seed"]) if sens["noise_std"] > 0 else None
 
 
 def supervisor(cfg: Config, runs: Runs, model: str, *, u_cap: float | None = None) -> Supervisor:
@@ -92,9 +123,10 @@ def simulate_reduced(
     sim = cfg.simulation
     rtol = sim["rtol"] if rtol is None else rtol
     atol = sim["atol"] if atol is None else atol
+    _refuse_noise(cfg, "reduced")
     runs = make_runs(cfg)
     sup = supervisor(cfg, runs, "reduced")
-    plant = ReferencePlant(runs.controller.system, runs.T, rtol=rtol, atol=atol)
+    plant = ReferencePlant(plant_system(cfg), runs.T, rtol=rtol, atol=atol, L0=cfg.angular_momentum)
     run(plant, sup, progress=progress, progress_every=progress_every)
     ts, qs, us, stages = plant.trajectory(sup, sim["output_dt"])
     info: dict[str, Any] = {
@@ -137,6 +169,7 @@ def simulate_batch_reduced(
     u_cap: float = 1e6,
     max_steps: int | None = None,
     stop_when_converged: tuple[float, float] | None = None,
+    plant_params: Mapping[str, ArrayLike] | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its reduced model, vectorised RK4.
 
@@ -154,18 +187,27 @@ def simulate_batch_reduced(
     stop_when_converged
         ``(theta_tol, joint_tol)``: stop a run once it holds the final stage with the body angle
         within theta_tol and the joints within joint_tol (its time is ``converged_time``).
+    plant_params
+        per-run parameters of the simulated robot only (model mismatch: the controller keeps
+        ``params``), each a scalar or shape (B,).
     """
     wall = time.perf_counter()
+    _refuse_noise(cfg, "reduced")
+    q0 = _starts(cfg, q0, params, gains, schedules, plant_params)
     runs = make_runs(cfg, q0, params, gains, schedules)
+    mismatch = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
     sup = supervisor(cfg, runs, "reduced", u_cap=u_cap)
     plant = RK4Plant(
-        runs.controller.system,
+        plant_system(cfg, mismatch)
+        if cfg.plant["params"] or plant_params
+        else runs.controller.system,
         runs.B,
         runs.T,
         dt=dt,
         max_dq=max_dq,
         min_dt=min_dt,
         max_steps=max_steps,
+        L0=runs.L0,
     )
     run(plant, sup, stop_when_converged=stop_when_converged)
     wall = time.perf_counter() - wall
@@ -265,7 +307,8 @@ def mujoco_plant(
 
         batch = Batch(model, B, nthread=nthread)
         if params:
-            apply_batch_params(batch, cfg.system, params, cfg.params, cfg.mujoco["point_inertia"])
+            pi = cfg.mujoco["point_inertia"]
+            apply_batch_params(batch, cfg.system, params, cfg.plant_params, pi)
     return MujocoPlant(model, h, max(B, 1), timing, u_max=float(cfg.mujoco["u_max"]), batch=batch)
 
 
@@ -311,7 +354,14 @@ def simulate_mujoco(
     sup = supervisor(cfg, runs, "mujoco")
     plant = mujoco_plant(cfg, timing, B=0)
     rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
-    run(plant, sup, recorder=rec, measure=plant.measure, progress=progress)
+    run(
+        plant,
+        sup,
+        recorder=rec,
+        measure=plant.measure,
+        sensor=sensor(cfg, 1),
+        progress=progress,
+    )
     arr = np.array(rec.rows, float).reshape(-1, 16)
     system = runs.controller.system
     extra = {"L_z": arr[:, 7], "com_x": arr[:, 8], "com_y": arr[:, 9], "base_share": arr[:, 10]}
@@ -358,6 +408,7 @@ def simulate_batch_mujoco(
     nthread: int = 0,
     stop_when_converged: tuple[float, float] | None = None,
     T: float | None = None,
+    plant_params: Mapping[str, ArrayLike] | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its MuJoCo model (``mujoco.batch``).
 
@@ -375,6 +426,9 @@ def simulate_batch_mujoco(
         body angle and the joints within these tolerances (``converged_time``).
     T
         length of the runs [s] (default ``simulation.T``).
+    plant_params
+        per-run parameters of the simulated robot only (model mismatch: the controller keeps
+        ``params``), each a scalar or shape (B,).
 
     Returns
     -------
@@ -384,12 +438,20 @@ def simulate_batch_mujoco(
         joints, from ``qvel``) and ``com_drift`` -- the read-outs of a single run, for each run.
     """
     wall = time.perf_counter()
+    q0 = _starts(cfg, q0, params, gains, schedules, plant_params)
     runs = make_runs(cfg, q0, params, gains, schedules, T=T)
     timing = mujoco_timing(cfg, runs.T)
     sup = supervisor(cfg, runs, "mujoco")
     # a batch of one is stepped on mujoco.batch too: the batch API has one backend
-    plant = mujoco_plant(cfg, timing, B=runs.B, params=per_run(params, runs.B), nthread=nthread)
-    run(plant, sup, measure=plant.measure, stop_when_converged=stop_when_converged)
+    model_params = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
+    plant = mujoco_plant(cfg, timing, B=runs.B, params=model_params, nthread=nthread)
+    run(
+        plant,
+        sup,
+        measure=plant.measure,
+        sensor=sensor(cfg, runs.B),
+        stop_when_converged=stop_when_converged,
+    )
     wall = time.perf_counter() - wall
     _, q = plant.state()
     sim_seconds = float(np.sum(plant.t_final))

@@ -94,7 +94,8 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     spec.option.timestep = float(mj["timestep"])
     spec.option.integrator = INTEGRATORS[mj["integrator"]]
     spec.option.gravity = np.zeros(3)  # in flight: the posture changes only through the joints
-    fields = physical_fields(system, cfg.params, mj["point_inertia"])
+    # the simulated robot: the controller's params unless plant.params says otherwise
+    fields = physical_fields(system, cfg.plant_params, mj["point_inertia"])
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
     apply_fields(spec, fields)
     apply_fields(spec, visuals)
@@ -104,6 +105,13 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
         act.set_to_velocity(kv=kv)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.ctrlrange = np.array([-u_max, u_max])
+    plant = cfg.plant
+    for name in COORDINATES[system][:2]:  # the actuated joints
+        joint = spec.joint(name)
+        # MjsJoint.damping is [linear, quadratic, cubic] in MuJoCo 4: viscous is the first
+        joint.damping = np.array([float(plant["joint_damping"]), 0.0, 0.0])
+        joint.armature = float(plant["armature"])
+        joint.frictionloss = float(plant["friction"])
     return spec
 
 
@@ -176,14 +184,21 @@ class RobotHandles:
         data.ctrl[self.actuator_ids] = u
 
     def set_state(
-        self, model: mujoco.MjModel, data: mujoco.MjData, q: ArrayLike, q1_dot: ArrayLike
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        q: ArrayLike,
+        q1_dot: ArrayLike,
+        angular_momentum: float = 0.0,
     ) -> None:
-        """Put the robot at q with joint speeds q1_dot and zero linear and angular momentum.
+        """Put the robot at q with joint speeds q1_dot, zero linear momentum and the given
+        angular momentum about its centre of mass [kg m^2/s].
 
         The base velocities (x_dot, y_dot, theta_dot) are solved from MuJoCo's own mass matrix:
         the generalised momenta of the base dofs are the robot's linear momentum and its angular
-        momentum, and they are set to zero. The base position is placed so that the centre of
-        mass is at the origin. ``data.time`` and ``ctrl`` are reset.
+        momentum about the base hinge, which equals the one about the centre of mass when the
+        linear momentum is zero. The base position is placed so that the centre of mass is at
+        the origin. ``data.time`` and ``ctrl`` are reset.
         """
         mujoco.mj_resetData(model, data)
         data.qpos[self.qpos_index] = q
@@ -198,7 +213,9 @@ class RobotHandles:
         Mfull = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, Mfull)
         b = self.base_dofs
-        data.qvel[b] = -np.linalg.solve(Mfull[np.ix_(b, b)], Mfull[np.ix_(b, act)] @ data.qvel[act])
+        momenta = np.array([0.0, 0.0, float(angular_momentum)])  # (p_x, p_y, L) of the base dofs
+        rhs = momenta - Mfull[np.ix_(b, act)] @ data.qvel[act]
+        data.qvel[b] = np.linalg.solve(Mfull[np.ix_(b, b)], rhs)
         data.ctrl[self.actuator_ids] = q1_dot
         mujoco.mj_forward(model, data)
 

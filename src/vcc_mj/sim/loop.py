@@ -27,6 +27,24 @@ from .plants import Plant
 from .supervisor import Supervisor
 
 
+class Sensor(Protocol):
+    """What the controller reads of the true state q (B, 3)."""
+
+    def __call__(self, q: np.ndarray) -> np.ndarray: ...
+
+
+class GaussianSensor:
+    """Every coordinate plus independent Gaussian noise of standard deviation ``std``
+    [rad or m], from a seeded generator (the same seed gives the same readings)."""
+
+    def __init__(self, std: float, seed: int = 0) -> None:
+        self.std = float(std)
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        return q + self.rng.normal(0.0, self.std, q.shape)
+
+
 class Recorder(Protocol):
     """Keeps samples of a run's trajectory (optional; studies keep only the summaries)."""
 
@@ -48,6 +66,7 @@ def run(
     *,
     recorder: Recorder | None = None,
     measure: Callable[[np.ndarray], None] | None = None,
+    sensor: Sensor | None = None,
     stop_when_converged: tuple[float, float] | None = None,
     progress: Callable[[float], None] | None = None,
     progress_every: float = 0.1,
@@ -65,6 +84,9 @@ def run(
     measure
         called with the indices of the active runs at every instant, before the guards (the
         MuJoCo plant's read-outs of momentum, centre of mass and joint speeds).
+    sensor
+        what the controller and the supervisor read of the true state (noise); None: the true
+        state. The outcome is judged, and trajectories recorded, on the true state.
     stop_when_converged
         ``(theta_tol, joint_tol)``: a run that holds its final stage with the body angle within
         theta_tol and the joints within joint_tol stops (``sup.converged_time``).
@@ -75,7 +97,7 @@ def run(
     plant.reset(sup)
     # numpy's floating-point warnings are the guards' business (non-finite, P2), not the user's
     with np.errstate(all="ignore"):
-        _close(plant, sup, recorder, measure, stop_when_converged, progress, progress_every)
+        _close(plant, sup, recorder, measure, sensor, stop_when_converged, progress, progress_every)
 
 
 def _close(
@@ -83,6 +105,7 @@ def _close(
     sup: Supervisor,
     recorder: Recorder | None,
     measure: Callable[[np.ndarray], None] | None,
+    sensor: Sensor | None,
     stop_when_converged: tuple[float, float] | None,
     progress: Callable[[float], None] | None,
     progress_every: float,
@@ -91,6 +114,8 @@ def _close(
     try:
         while True:
             t, q = plant.state()
+            if sensor is not None:
+                q = sensor(q)
             live = sup.active.copy()
             if measure is not None:
                 measure(np.flatnonzero(live))
@@ -106,7 +131,7 @@ def _close(
             plant.apply(u, sup)
             if stop_when_converged is not None:
                 idx = np.flatnonzero(sup.active)
-                done = idx[sup.converged_mask(q, idx, *stop_when_converged)]
+                done = idx[sup.converged_mask(plant.state()[1], idx, *stop_when_converged)]
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
             at_end = sup.active & plant.at_end()
@@ -128,4 +153,4 @@ def _close(
     sup.conclude(plant.state()[1])
 
 
-__all__ = ["Recorder", "run"]
+__all__ = ["GaussianSensor", "Recorder", "Sensor", "run"]

@@ -81,6 +81,15 @@ class ReducedSystem(ABC):
         """Pure right-hand side q_dot = B(q) u (python-control convention f(t, x, u))."""
         return np.einsum("...ij,...j->...i", self.B(q), np.asarray(u, float))
 
+    def momentum_drift(self, q: ArrayLike, L: ArrayLike) -> np.ndarray:
+        """What an angular momentum L [kg m^2/s] adds to q_dot: with A(q) q_dot = s L
+        (s = :meth:`momentum_scale`), the body angle turns at s L / A_3(q) on top of B(q) u.
+        Shape (..., 3)."""
+        A = self.A(q)
+        out = np.zeros(A.shape)
+        out[..., 2] = self.momentum_scale() * np.asarray(L, float) / A[..., 2]
+        return out
+
     # ---- the VCC design (eqs. 4-11) ------------------------------------------------------------
     # In all three systems of the paper H fixes one actuated coordinate at its target
     # (eqs. 22, 36, 51) and N is the other actuated coordinate (eqs. 30, 48, 55); only F differs.

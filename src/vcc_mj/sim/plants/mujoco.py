@@ -219,17 +219,18 @@ class MujocoPlant:
 
     # ---- the Plant interface ------------------------------------------------------------------
     def reset(self, sup: Supervisor) -> None:
-        """Every run at q0[i] with its servos at the steady state of the first input and zero
-        linear and angular momentum (:meth:`RobotHandles.set_state`)."""
+        """Every run at q0[i] with its servos at the steady state of the first input, zero
+        linear momentum and the angular momentum ``runs.L0`` (:meth:`RobotHandles.set_state`)."""
         q0 = sup.runs.q0
         u0, _ = sup.inputs(q0)
         u0 = np.clip(np.where(np.isfinite(u0), u0, 0.0), -self.u_max, self.u_max)
         single = isinstance(self.backend, _SingleBackend)
         data = self.backend.data if single else None
+        L0 = np.zeros(self.B) if sup.runs.L0 is None else sup.runs.L0
         for i, model_i in enumerate(self.backend.models()):
             if data is None:
                 data = mujoco.MjData(model_i)
-            self.h.set_state(model_i, data, q0[i], u0[i])
+            self.h.set_state(model_i, data, q0[i], u0[i], float(L0[i]))
             self.backend.load(i, data)
         self.backend.forward()
         self.k = 0

@@ -39,7 +39,8 @@ class RK4Plant:
     Parameters
     ----------
     system
-        the reduced model (array-valued parameters where they vary over the batch).
+        the reduced model of the simulated robot (array-valued parameters where they vary over
+        the batch); it may differ from the controller's.
     B, T
         number of runs and their length [s].
     dt
@@ -51,6 +52,8 @@ class RK4Plant:
     max_steps
         the runs still going after this many steps are stopped as stalled (default
         ``20 T / dt``): a run that creeps along at tiny steps must not hold up the batch.
+    L0
+        angular momentum of each run about its centre of mass [kg m^2/s], (B,); None: zero.
     """
 
     def __init__(
@@ -63,8 +66,10 @@ class RK4Plant:
         max_dq: float = 0.02,
         min_dt: float = 1e-9,
         max_steps: int | None = None,
+        L0: np.ndarray | None = None,
     ) -> None:
         self.system = system
+        self.L0 = L0
         self.B, self.T = B, float(T)
         self.dt, self.max_dq, self.min_dt = float(dt), float(max_dq), float(min_dt)
         self.max_steps = int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
@@ -90,7 +95,10 @@ class RK4Plant:
         if u is None:
             u, _ = sup.inputs(x)
         with np.errstate(all="ignore"):
-            return np.einsum("...ij,...j->...i", self.system.B(x), u)
+            f = np.einsum("...ij,...j->...i", self.system.B(x), u)
+            if self.L0 is not None:
+                f = f + self.system.momentum_drift(x, self.L0)
+            return f
 
     def step(self, sup: Supervisor) -> None:
         act = sup.active.copy()
@@ -179,15 +187,22 @@ class _Piece:
 
 
 def closed_loop_rhs(
-    controller: Controller, seg: Segment, system: ReducedSystem
+    controller: Controller, seg: Segment, system: ReducedSystem, L: float = 0.0
 ) -> Callable[[float, np.ndarray], np.ndarray]:
-    """f(t, q) = B(q) u(q) of the closed loop in one segment (python-control's f(t, x))."""
+    """f(t, q) = B(q) u(q) (+ the drift of an angular momentum L) of the closed loop in one
+    segment, ``system`` being the simulated robot (python-control's f(t, x))."""
 
     def rhs(t: float, q: np.ndarray) -> np.ndarray:
         u, _ = controller.command(q, seg)
         return system.B(q) @ u
 
-    return rhs
+    if L == 0.0:
+        return rhs
+
+    def with_momentum(t: float, q: np.ndarray) -> np.ndarray:
+        return rhs(t, q) + system.momentum_drift(q, L)
+
+    return with_momentum
 
 
 class ReferencePlant:
@@ -196,17 +211,22 @@ class ReferencePlant:
     Parameters
     ----------
     system
-        the reduced model.
+        the reduced model of the simulated robot (it may differ from the controller's).
     T
         length of the run [s].
     rtol, atol
         DOP853 tolerances.
+    L0
+        angular momentum about the centre of mass [kg m^2/s].
     """
 
     B = 1
 
-    def __init__(self, system: ReducedSystem, T: float, *, rtol: float, atol: float) -> None:
+    def __init__(
+        self, system: ReducedSystem, T: float, *, rtol: float, atol: float, L0: float = 0.0
+    ) -> None:
         self.system = system
+        self.L0 = float(L0)
         self.T = float(T)
         self.rtol, self.atol = float(rtol), float(atol)
         self.t, self.q = 0.0, np.zeros(3)
@@ -233,7 +253,7 @@ class ReferencePlant:
 
     def _begin_piece(self, sup: Supervisor) -> None:
         seg = sup.segments[0]
-        field = closed_loop_rhs(sup.controllers[0], seg, self.system)
+        field = closed_loop_rhs(sup.controllers[0], seg, self.system, self.L0)
         bad = self._bad
 
         def rhs(t: float, q: np.ndarray) -> np.ndarray:
