@@ -136,6 +136,14 @@ class Runs:
 
 
 _NAN = float("nan")
+_STAGE1 = int(Stage.STAGE1)  # a plain int: comparing an int array with an IntEnum is slow
+
+
+def _per_run(t: np.ndarray | float, B: int) -> np.ndarray:
+    """t as a (B,) array (plants hand over one already; broadcast_to costs ~10 us)."""
+    if isinstance(t, np.ndarray) and t.shape == (B,):
+        return t
+    return np.broadcast_to(np.asarray(t, float), (B,))
 
 
 class Supervisor:
@@ -382,7 +390,7 @@ class Supervisor:
         idx = idx[~self.holding[idx]]
         if not len(idx):
             return []
-        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        t = _per_run(t, self.B)
         due = t[idx] >= self.t_end[idx] - 1e-9 * max(1.0, self.T)
         ev = self._event_values(q, idx)
         crossed = (self.ev_prev[idx] > 0) & (ev <= 0)
@@ -553,7 +561,7 @@ class Supervisor:
         idx = self.active_indices() if idx is None else idx[self.active[idx]]
         if not len(idx):
             return
-        t = np.broadcast_to(np.asarray(t, float), (self.B,))
+        t = _per_run(t, self.B)
         # the common case -- every run active -- reads whole arrays instead of fancy indexing
         every = len(idx) == self.B
         qi, ui, ti = (q, u, t) if every else (q[idx], u[idx], t[idx])
@@ -580,16 +588,23 @@ class Supervisor:
             self._last_t[idx] = ti
             self._last_q[idx] = qi
         s = self.system
-        in1 = finite & (self.stage[idx] == Stage.STAGE1)
+        in1 = finite & (self.stage[idx] == _STAGE1)
         if in1.any():
             if self.varied:
-                conv = np.asarray(stage1_converged(s, q, self.H_tol, self.F_tol))[idx]
                 margin = np.asarray(self.controller.singularity_margin(q, det))[idx]
             else:
-                conv = np.asarray(stage1_converged(s, qi, self.H_tol, self.F_tol))
                 margin = np.asarray(self.controller.singularity_margin(qi, det[idx]))
             mu = self._side[idx] * margin / self._scale[idx]
-            watch = in1 & ~(conv <= 0)
+            # stage 1 has converged only where |H| <= H_tol: test F (costly) only there
+            near = in1 & (np.abs(np.asarray(s.H(qi))) <= self.H_tol)
+            conv = np.zeros(len(idx), bool)
+            if near.any():
+                if self.varied:
+                    c = np.asarray(stage1_converged(s, q, self.H_tol, self.F_tol))[idx]
+                else:
+                    c = np.asarray(stage1_converged(s, qi, self.H_tol, self.F_tol))
+                conv = near & (c <= 0)
+            watch = in1 & ~conv
             if watch.any():
                 w = idx[watch]
                 better = mu[watch] < self.min_margin[w]
