@@ -16,13 +16,13 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
-from conftest import COMPLETED
+from conftest import COMPLETED, bundled_run
 
 from vcc_mj import scenario
 from vcc_mj.config import load_config
 from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.result import read_trajectory_csv
-from vcc_mj.runner import run
+from vcc_mj.runner import write_outputs
 from vcc_mj.simulation import simulate_mujoco, simulate_reduced
 
 ROBOTS = ("hopping_robot", "space_robot")
@@ -30,18 +30,19 @@ ROBOTS = ("hopping_robot", "space_robot")
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> dict:
-    """Paper scenarios on both models; the MuJoCo runs go through the runner (files on disk)."""
+    """Paper scenarios on both models; the MuJoCo runs are written through the runner's output
+    step (files on disk). The simulations are the ones tests/test_baseline.py pins (shared)."""
     out = {}
     for name in ROBOTS:
         cfg = load_config(name)
         folder = tmp_path_factory.mktemp(name)
-        mj = run(cfg, "mujoco", folder, figures=False)
+        mj = write_outputs(cfg, bundled_run(name, "mujoco"), folder, figures=False)
         out[name] = {
             "cfg": cfg,
             "mujoco": mj.result,
             "metrics": mj.metrics,
             "dir": folder,
-            "reduced": simulate_reduced(cfg),
+            "reduced": bundled_run(name, "reduced"),
         }
     return out
 
