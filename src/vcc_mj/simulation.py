@@ -258,14 +258,14 @@ class _MujocoRecorder:
         self.rows.append(
             (
                 float(t[i]),
-                *q[i],
-                *u,
+                *q[i].tolist(),
+                *np.asarray(u, float).tolist(),
                 stage,
                 float(plant.angular_momentum()[i]),
-                *plant.com()[i],
+                *plant.com()[i].tolist(),
                 float(plant.base_share()[i]),
-                *plant.qdot()[i],
-                *plant.servo_setpoints()[i],
+                *plant.qdot()[i].tolist(),
+                *plant.servo_setpoints()[i].tolist(),
             )
         )
 
@@ -277,10 +277,14 @@ class _MujocoRecorder:
     def sample(
         self, sup: Supervisor, plant: Any, idx: np.ndarray, u: np.ndarray, last: np.ndarray
     ) -> None:
-        regular = plant.k % self.every == 0
-        for i, final in zip(idx, last, strict=True):
-            if regular or final:
-                self._row(sup, plant, i, u[i], int(sup.stage[i]))
+        if plant.k % self.every == 0:
+            rows = idx
+        elif True in last.tolist():  # runs that stop here, between two sampling instants
+            rows = idx[last]
+        else:
+            return
+        for i in rows:
+            self._row(sup, plant, i, u[i], int(sup.stage[i]))
 
 
 def mujoco_plant(

@@ -15,17 +15,21 @@ tests/test_vcc_core.py checks that they do.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .first_integral import _INF, _div_quiet
 from .stages import Segment, Stage
-from .systems.base import ReducedSystem
+from .systems.base import ReducedSystem, coords, vector
 
 #: Relative displacement of H used to evaluate the P1 limit of det(R1)/H at the target: the
 #: margin is smooth in H, so the one-sided value differs from the limit by O(1e-6) relative.
 _LIMIT_STEP = 1e-6
+
+# plain ints: comparing with an IntEnum member costs a lookup and a call per input
+_DEPARTURE, _STAGE1, _STAGE2 = int(Stage.DEPARTURE), int(Stage.STAGE1), int(Stage.STAGE2)
 
 
 class Controller(Protocol):
@@ -64,26 +68,90 @@ class Gains:
     _KEYS = ("lambda1", "lambda2", "lambda3")
 
 
-def _rows_times_B(rows: tuple[np.ndarray, np.ndarray], B: np.ndarray) -> np.ndarray:
-    """[row0; row1] @ B for stacked rows of shape (..., 3) and B of shape (..., 3, 2)."""
-    R = np.empty((*B.shape[:-2], 2, 2))
-    R[..., 0, :] = np.einsum("...i,...ij->...j", rows[0], B)
-    R[..., 1, :] = np.einsum("...i,...ij->...j", rows[1], B)
-    return R
+def _rows_times_B(rows: tuple[tuple, tuple], B: tuple) -> tuple[tuple, tuple]:
+    """[row0; row1] @ B, component by component: rows of three components, B as three rows of
+    two (floats for one state, arrays for a batch). Each entry is the sum over i in order."""
+    (r00, r01, r02), (r10, r11, r12) = rows
+    (b00, b01), (b10, b11), (b20, b21) = B
+    return (
+        (r00 * b00 + r01 * b10 + r02 * b20, r00 * b01 + r01 * b11 + r02 * b21),
+        (r10 * b00 + r11 * b10 + r12 * b20, r10 * b01 + r11 * b11 + r12 * b21),
+    )
+
+
+def _det(R: tuple[tuple, tuple]):
+    (a, b), (c, d) = R
+    return a * d - b * c
+
+
+def _cramer(R: tuple[tuple, tuple], r0, r1):
+    """u0, u1 of R u = (r0, r1) and det R (Cramer's rule); NaN and inf where det R = 0."""
+    (a, b), (c, d) = R
+    det = _det(R)
+    return _div_quiet(d * r0 - b * r1, det), _div_quiet(a * r1 - c * r0, det), det
+
+
+def _entries(R: np.ndarray) -> tuple[tuple, tuple]:
+    return (R[..., 0, 0], R[..., 0, 1]), (R[..., 1, 0], R[..., 1, 1])
+
+
+def _matrix(R: tuple[tuple, tuple]) -> np.ndarray:
+    return np.stack([vector(R[0]), vector(R[1])], axis=-2)
 
 
 def det2(R: np.ndarray) -> np.ndarray:
     """Determinants of stacked 2x2 matrices, shape (...)."""
-    return R[..., 0, 0] * R[..., 1, 1] - R[..., 0, 1] * R[..., 1, 0]
+    return _det(_entries(R))
 
 
 def solve2(R: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Solve the 2x2 systems R u = rhs (Cramer's rule, vectorised). Returns (u, det R)."""
-    det = det2(R)
     with np.errstate(divide="ignore", invalid="ignore"):
-        u0 = (R[..., 1, 1] * rhs[..., 0] - R[..., 0, 1] * rhs[..., 1]) / det
-        u1 = (R[..., 0, 0] * rhs[..., 1] - R[..., 1, 0] * rhs[..., 0]) / det
+        u0, u1, det = _cramer(_entries(R), rhs[..., 0], rhs[..., 1])
     return np.stack([u0, u1], axis=-1), det
+
+
+def _nan_max(a, b):
+    """max(a, b), NaN if either is (np.maximum; for floats as well)."""
+    if type(a) is float and type(b) is float:
+        return a if (a >= b or a != a) else b
+    return np.maximum(a, b)
+
+
+def _nan_min(a, b):
+    """min(a, b), NaN if either is (np.minimum; for floats as well)."""
+    if type(a) is float and type(b) is float:
+        return a if (a <= b or a != a) else b
+    return np.minimum(a, b)
+
+
+def _limit_factor(peak, u_limit: float):
+    """min(1, u_limit / peak): 1 where peak <= u_limit or is NaN."""
+    if type(peak) is float:
+        return _div_quiet(u_limit, peak) if peak > u_limit else 1.0
+    return np.where(peak > u_limit, u_limit / peak, 1.0)
+
+
+def _sigma_bound(u_H, u_N, u_limit: float):
+    """Per input: the sigma at which |u_H + sigma u_N| reaches u_limit (inf where u_N = 0)."""
+    if type(u_H) is float and type(u_N) is float:
+        if u_N > 0:
+            return (u_limit - u_H) / u_N
+        if u_N == 0:
+            return _INF
+        return (-u_limit - u_H) / u_N
+    bound = np.where(u_N > 0, (u_limit - u_H) / u_N, (-u_limit - u_H) / u_N)
+    return np.where(u_N == 0, np.inf, bound)
+
+
+def _sigma(bound):
+    """The smallest bound clipped to [0, 1]; 1 where it is NaN (non-finite inputs stay so)."""
+    if type(bound) is float:
+        if bound != bound:
+            return 1.0
+        return 0.0 if bound <= 0.0 else (1.0 if bound >= 1.0 else bound)
+    sigma = np.clip(bound, 0.0, 1.0)
+    return np.where(np.isnan(sigma), 1.0, sigma)
 
 
 def scale_to_limit(u: np.ndarray, u_limit: float) -> np.ndarray:
@@ -99,8 +167,14 @@ def scale_to_limit(u: np.ndarray, u_limit: float) -> np.ndarray:
     u = np.asarray(u, float)
     peak = np.max(np.abs(u), axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
-        factor = np.where(peak > u_limit, u_limit / peak, 1.0)
-        return u * factor
+        return u * _limit_factor(peak, u_limit)
+
+
+def _scale_to_limit(u0, u1, u_limit: float):
+    """:func:`scale_to_limit` of two inputs given as components."""
+    with _quiet(type(u0) is float and type(u1) is float):
+        f = _limit_factor(_nan_max(abs(u0), abs(u1)), u_limit)
+        return u0 * f, u1 * f
 
 
 def limit_second_row(u_H: np.ndarray, u_N: np.ndarray, u_limit: float) -> np.ndarray:
@@ -113,12 +187,35 @@ def limit_second_row(u_H: np.ndarray, u_N: np.ndarray, u_limit: float) -> np.nda
     """
     u_H, u_N = np.asarray(u_H, float), np.asarray(u_N, float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        # per input: the sigma at which |u_H + sigma u_N| reaches u_limit (inf where u_N = 0)
-        bound = np.where(u_N > 0, (u_limit - u_H) / u_N, (-u_limit - u_H) / u_N)
-        bound = np.where(u_N == 0, np.inf, bound)
-    sigma = np.clip(np.min(bound, axis=-1, keepdims=True), 0.0, 1.0)
-    sigma = np.where(np.isnan(sigma), 1.0, sigma)  # non-finite inputs stay non-finite below
+        bound = _sigma_bound(u_H, u_N, u_limit)
+    sigma = _sigma(np.min(bound, axis=-1, keepdims=True))
     return scale_to_limit(u_H + sigma * u_N, u_limit)
+
+
+def _limit_second_row(uH0, uH1, uN0, uN1, u_limit: float):
+    """:func:`limit_second_row` of two inputs given as components."""
+    with _quiet(type(uH0) is float and type(uH1) is float and type(uN0) is float):
+        bound = _nan_min(_sigma_bound(uH0, uN0, u_limit), _sigma_bound(uH1, uN1, u_limit))
+    sigma = _sigma(bound)
+    return _scale_to_limit(uH0 + sigma * uN0, uH1 + sigma * uN1, u_limit)
+
+
+class _NoWarnings:
+    """Nothing to switch off: float arithmetic warns of nothing (np.errstate costs ~2 us)."""
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+_NO_WARNINGS = _NoWarnings()
+
+
+def _quiet(floats: bool) -> Any:
+    """np.errstate(divide, invalid ignored) for arrays; nothing for floats."""
+    return _NO_WARNINGS if floats else np.errstate(divide="ignore", invalid="ignore")
 
 
 class VCCController:
@@ -145,15 +242,24 @@ class VCCController:
         self.gains = gains
         self.u_limit = u_limit
 
+    def _R(self, x: tuple, second: tuple) -> tuple[tuple, tuple]:
+        """[dH/dq; second] B at coordinates x, as components."""
+        s = self.system
+        B = s._B(x)
+        if type(B[2][0]) is float:
+            return _rows_times_B((s._dH(x), second), B)
+        with np.errstate(invalid="ignore", over="ignore"):  # as einsum: 0 * inf is NaN, quietly
+            return _rows_times_B((s._dH(x), second), B)
+
     def R1(self, q: ArrayLike) -> np.ndarray:
         """Stage-1 decoupling matrix of eq. (15)."""
-        s = self.system
-        return _rows_times_B((s.dH(q), s.dF(q)), s.B(q))
+        x = coords(q)
+        return _matrix(self._R(x, self.system._dF(x)))
 
     def R2(self, q: ArrayLike) -> np.ndarray:
         """Stage-2 decoupling matrix of eq. (19)."""
-        s = self.system
-        return _rows_times_B((s.dH(q), s.dN(q)), s.B(q))
+        x = coords(q)
+        return _matrix(self._R(x, self.system._dN(x)))
 
     def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`input` in a schedule segment (the :class:`Controller` interface)."""
@@ -190,34 +296,43 @@ class VCCController:
             input of shape (..., 2), limited to ``u_limit`` if one is set; det(R1) or det(R2)
             of shape (...).
         """
+        u0, u1, det = self._law(coords(q), stage, lambda2, H_ref)
+        if type(u0) is float and type(u1) is float:  # one state, evaluated on floats
+            return np.array([u0, u1]), np.float64(det)
+        return np.stack([u0, u1], axis=-1), det
+
+    def _law(
+        self, x: tuple, stage: int, lambda2: float | None, H_ref: float
+    ) -> tuple[Any, Any, Any]:
+        """:meth:`input` at coordinates x (floats or arrays): u0, u1, det."""
         s, g = self.system, self.gains
-        q = np.asarray(q, float)
-        H = s.H(q)
-        rhs = np.empty((*H.shape, 2))
-        if stage == Stage.STAGE1:
+        H = s._H(x)
+        if stage == _STAGE1:
             lam2 = g.lambda2 if lambda2 is None else lambda2
-            rhs[..., 0] = -g.lambda1 * H
-            rhs[..., 1] = -lam2 * (s.F(q) - s.F0)
-            u, det = solve2(self.R1(q), rhs)
+            r0 = -g.lambda1 * H
+            r1 = -lam2 * (s._F(x) - s.F0)
+            R = self._R(x, s._dF(x))
+            with _quiet(type(r0) is float and type(r1) is float and type(R[0][0]) is float):
+                u0, u1, det = _cramer(R, r0, r1)
             if self.u_limit is not None:
-                u = scale_to_limit(u, self.u_limit)
-            return u, det
-        if stage == Stage.STAGE2:
-            rhs[..., 0] = -g.lambda1 * H
-            rhs[..., 1] = -g.lambda3 * (s.N(q) - s.N0)
-        elif stage == Stage.DEPARTURE:
-            rhs[..., 0] = -g.lambda1 * (H - H_ref)
-            rhs[..., 1] = 0.0
+                u0, u1 = _scale_to_limit(u0, u1, self.u_limit)
+            return u0, u1, det
+        if stage == _STAGE2:
+            r0 = -g.lambda1 * H
+            r1 = -g.lambda3 * (s._N(x) - s.N0)
+        elif stage == _DEPARTURE:
+            r0 = -g.lambda1 * (H - H_ref)
+            r1 = 0.0
         else:
             raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
-        R2 = self.R2(q)
-        u, det = solve2(R2, rhs)
-        if self.u_limit is not None:
-            only_H = rhs.copy()
-            only_H[..., 1] = 0.0
-            u_H, _ = solve2(R2, only_H)
-            u = limit_second_row(u_H, u - u_H, self.u_limit)
-        return u, det
+        R = self._R(x, s._dN(x))
+        with _quiet(type(r0) is float and type(r1) is float and type(R[0][0]) is float):
+            u0, u1, det = _cramer(R, r0, r1)
+            if self.u_limit is None:
+                return u0, u1, det
+            uH0, uH1, _ = _cramer(R, r0, 0.0)
+        u0, u1 = _limit_second_row(uH0, uH1, u0 - uH0, u1 - uH1, self.u_limit)
+        return u0, u1, det
 
     def p2_margin(self, q: ArrayLike) -> np.ndarray:
         """det(R1) / H: the part of det(R1) that is *not* the expected P1 zero at H = 0.
@@ -226,12 +341,19 @@ class VCCController:
         psi)/(a a_hat) (eq. 44-45); for the space robot D/((psi1 - psi1r) a a_hat). It crossing zero
         is the singularity of P2 (the D = 0 curves of Fig. 5).
         """
-        return self.p2_margin_from_det(q, det2(self.R1(q)))
+        x = coords(q)
+        return self._margin(x, _det(self._R(x, self.system._dF(x))))
 
     def p2_margin_from_det(self, q: ArrayLike, det_R1: ArrayLike) -> np.ndarray:
         """:meth:`p2_margin` from a det(R1) already at hand (``input(q, 1)`` returns it)."""
+        return self._margin(coords(q), det_R1)
+
+    def _margin(self, x: tuple, det_R1: Any) -> Any:
+        H = self.system._H(x)
+        if type(H) is float and isinstance(det_R1, float):
+            return np.float64(_div_quiet(float(det_R1), H))
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.asarray(det_R1, float) / self.system.H(q)
+            return np.asarray(det_R1, float) / H
 
 
 def reference_margin(controller: VCCController) -> float:

@@ -19,6 +19,8 @@ says: on :math:`(2m-1)\pi \le x \le (2m+1)\pi` the arctan is shifted by :math:`m
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -27,6 +29,70 @@ from ..errors import ClosedFormError
 # Below this |beta|/alpha the split eta/beta * x + (gamma - eta*alpha/beta) * I(x) loses digits
 # to cancellation; the series in beta is used instead (error ~ (beta/alpha)^3, far below 1e-12).
 _SMALL_BETA = 1e-6
+
+_PI = math.pi
+_TWO_PI = 2 * math.pi
+_INF, _NAN = math.inf, math.nan
+
+
+# ---- elementary functions of a float or an array ---------------------------------------------
+# The formulas of the core are written once and evaluated either on arrays (a batch) or on plain
+# Python floats (one state of a single run's closed loop, where numpy's per-call overhead on 0-d
+# arrays costs ~50x the arithmetic). On floats they give the same IEEE results as numpy's loops:
+# +, -, *, / and sqrt are correctly rounded in both, numpy's float64 cos and sin are libm's (as
+# math's are), floor is exact. arctan2 is not: numpy's SIMD loop rounds differently from libm's
+# atan2, so floats go through the numpy ufunc too. Squares of states are x * x (numpy computes
+# x**2 of an array as x * x, while pow(x, 2) of a float may round differently).
+def _cos(x):
+    return math.cos(x) if type(x) is float else np.cos(x)
+
+
+def _sin(x):
+    return math.sin(x) if type(x) is float else np.sin(x)
+
+
+def _atan2(y, x):
+    if type(y) is float and type(x) is float:
+        return float(np.arctan2(y, x))
+    return np.arctan2(y, x)
+
+
+def _floor(x):
+    return float(math.floor(x)) if type(x) is float else np.floor(x)
+
+
+def _sq(x):
+    """x * x of a float state, x**2 otherwise (the square numpy takes of an array)."""
+    return x * x if type(x) is float else x**2
+
+
+def _ieee_quotient(a: float, b: float) -> float:
+    """a / b for b == 0 as IEEE 754 (and numpy) has it: +-inf, or NaN for 0/0 and NaN/0."""
+    if a != a or a == 0.0:
+        return _NAN
+    return math.copysign(_INF, a) * math.copysign(1.0, b)
+
+
+def _div(a, b):
+    """a / b; a float divided by zero gives numpy's +-inf or NaN (and its warning), not an
+    exception."""
+    try:
+        return a / b
+    except ZeroDivisionError:
+        return float(np.float64(a) / b)
+
+
+def _div_quiet(a, b):
+    """:func:`_div` where numpy's warnings are off (the law's divisions by det)."""
+    try:
+        return a / b
+    except ZeroDivisionError:
+        return _ieee_quotient(a, b)
+
+
+def _plain(v):
+    """A 0-d value as a Python float, an array as it is."""
+    return float(v) if np.ndim(v) == 0 else v
 
 
 def check_closed_form(alpha: ArrayLike, beta: ArrayLike, where: str = "") -> None:
@@ -47,8 +113,8 @@ def check_closed_form(alpha: ArrayLike, beta: ArrayLike, where: str = "") -> Non
 
 def integrand(x: ArrayLike, alpha: ArrayLike, beta: ArrayLike, gamma: ArrayLike, eta: ArrayLike):
     """:math:`(\\gamma + \\eta\\cos x)/(\\alpha + \\beta\\cos x)`, the slope of the integral."""
-    cx = np.cos(x)
-    return (gamma + eta * cx) / (alpha + beta * cx)
+    cx = _cos(x)
+    return _div(gamma + eta * cx, alpha + beta * cx)
 
 
 def unwrapped_half_angle_atan(x: ArrayLike, k: ArrayLike) -> np.ndarray:
@@ -58,10 +124,69 @@ def unwrapped_half_angle_atan(x: ArrayLike, k: ArrayLike) -> np.ndarray:
     the value is :math:`m\\pi + \\operatorname{atan2}(k\\sin(y/2), \\cos(y/2))`; ``atan2`` avoids
     evaluating tan at its poles, and the pieces join continuously at :math:`y = \\pm\\pi`.
     """
-    x = np.asarray(x, float)
-    m = np.floor((x + np.pi) / (2 * np.pi))
-    y = x - 2 * np.pi * m
-    return m * np.pi + np.arctan2(k * np.sin(y / 2), np.cos(y / 2))
+    return _half_angle_atan(np.asarray(x, float), k)
+
+
+def _half_angle_atan(x, k):
+    m = _floor((x + _PI) / _TWO_PI)
+    y = x - _TWO_PI * m
+    return m * _PI + _atan2(k * _sin(y / 2), _cos(y / 2))
+
+
+class ClosedForm:
+    """:math:`g(x)` of eq. (40) for fixed alpha, beta, gamma, eta (see
+    :func:`closed_form_integral`): the constants that depend only on them are computed once, so
+    the reduced models evaluate their first integral at every state for the cost of the terms in
+    x. Call it with an array or, for one state, a float.
+
+    Raises
+    ------
+    ClosedFormError
+        if ``alpha <= |beta|`` anywhere.
+    """
+
+    def __init__(
+        self, alpha: ArrayLike, beta: ArrayLike, gamma: ArrayLike, eta: ArrayLike, where: str = ""
+    ) -> None:
+        alpha, beta = np.asarray(alpha, float), np.asarray(beta, float)
+        gamma, eta = np.asarray(gamma, float), np.asarray(eta, float)
+        check_closed_form(alpha, beta, where)
+        small = np.abs(beta) < _SMALL_BETA * alpha
+        safe_beta = np.where(small, 1.0, beta)
+        s = np.sqrt(alpha**2 - beta**2)
+        e = beta / alpha
+        #: where the series in beta = e alpha replaces the split (a bool or an array of them)
+        self.small = bool(small) if small.ndim == 0 else small
+        self._any_small = bool(np.any(small))
+        self._all_small = bool(np.all(small))
+        self.alpha, self.gamma, self.eta = _plain(alpha), _plain(gamma), _plain(eta)
+        self.k = _plain(np.sqrt((alpha - beta) / (alpha + beta)))
+        self.e, self.e2 = _plain(e), _plain(e**2)
+        # exact = eta / beta * x + 2 (gamma - eta alpha / beta) / s * atan(...)
+        self.c_lin = _plain(eta / safe_beta)
+        self.c_atan = _plain(2 * (gamma - eta * alpha / safe_beta) / s)
+
+    def __call__(self, x):
+        if type(x) is not float:
+            x = np.asarray(x, float)
+        if not self._any_small:
+            return self._exact(x)
+        if self._all_small:
+            return self._series(x)
+        return np.where(self.small, self._series(x), self._exact(x))
+
+    def _exact(self, x):
+        return self.c_lin * x + self.c_atan * _half_angle_atan(x, self.k)
+
+    def _series(self, x):
+        # second-order series in e = beta/alpha of 1/(alpha + beta cos x), integrated term by term
+        e, alpha = self.e, self.alpha
+        i0 = x
+        i1 = -_sin(x)
+        i2 = x / 2 + _sin(2 * x) / 4
+        inv = (i0 + e * i1 + self.e2 * i2) / alpha  # integral of 1/(alpha + beta cos)
+        cos_inv = (_sin(x) - e * i2) / alpha  # integral of cos/(alpha + beta cos), O(e^2) error
+        return self.gamma * inv + self.eta * cos_inv
 
 
 def closed_form_integral(
@@ -70,30 +195,12 @@ def closed_form_integral(
     """:math:`g(x) = \\int_0^x (\\gamma+\\eta\\cos s)/(\\alpha+\\beta\\cos s)\\,ds`, eq. (40).
 
     Continuous over any number of turns, ``g(0) = 0``. Broadcasts over all arguments, so a
-    batch of states or of parameters is evaluated in one call.
+    batch of states or of parameters is evaluated in one call (:class:`ClosedForm` keeps the
+    parameters' constants for many calls).
 
     Raises
     ------
     ClosedFormError
         if ``alpha <= |beta|`` anywhere.
     """
-    x = np.asarray(x, float)
-    alpha, beta = np.asarray(alpha, float), np.asarray(beta, float)
-    gamma, eta = np.asarray(gamma, float), np.asarray(eta, float)
-    check_closed_form(alpha, beta)
-    small = np.abs(beta) < _SMALL_BETA * alpha
-    safe_beta = np.where(small, 1.0, beta)
-    s = np.sqrt(alpha**2 - beta**2)
-    k = np.sqrt((alpha - beta) / (alpha + beta))
-    exact = eta / safe_beta * x + 2 * (gamma - eta * alpha / safe_beta) / s * (
-        unwrapped_half_angle_atan(x, k)
-    )
-    # second-order series in e = beta/alpha of 1/(alpha + beta cos x), integrated term by term
-    e = beta / alpha
-    i0 = x
-    i1 = -np.sin(x)
-    i2 = x / 2 + np.sin(2 * x) / 4
-    inv = (i0 + e * i1 + e**2 * i2) / alpha  # integral of 1/(alpha + beta cos)
-    cos_inv = (np.sin(x) - e * i2) / alpha  # integral of cos/(alpha + beta cos), O(e^2) error
-    series = gamma * inv + eta * cos_inv
-    return np.where(small, series, exact)
+    return ClosedForm(alpha, beta, gamma, eta)(np.asarray(x, float))

@@ -24,7 +24,7 @@ import numpy as np
 from ..core.stages import Segment
 from ..errors import interruption_name
 from .plants import Plant
-from .supervisor import Supervisor
+from .supervisor import Supervisor, any_true
 
 
 class Sensor(Protocol):
@@ -116,30 +116,31 @@ def _close(
             t, q = plant.state()
             if sensor is not None:
                 q = sensor(q)
-            live = sup.active.copy()
+            live = sup.active_indices()  # a cached array the supervisor replaces, never changes
             if measure is not None:
-                measure(np.flatnonzero(live))
+                measure(live)
             changes = sup.update(t, q)
             if recorder is not None and changes:
                 recorder.switched(sup, plant, changes)
             u, det = sup.inputs(q)
             sup.check(t, q, u, det)
-            if recorder is not None:
-                tripped = np.flatnonzero(live & ~sup.active)
+            if recorder is not None and sup.active_indices() is not live:
+                tripped = live[~sup.active[live]]
                 if len(tripped):
                     recorder.sample(sup, plant, tripped, u, np.ones(len(tripped), bool))
             plant.apply(u, sup)
             if stop_when_converged is not None:
-                idx = np.flatnonzero(sup.active)
+                idx = sup.active_indices()
                 done = idx[sup.converged_mask(plant.state()[1], idx, *stop_when_converged)]
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
             at_end = sup.active & plant.at_end()
             if recorder is not None:
-                idx = np.flatnonzero(sup.active)
+                idx = sup.active_indices()
                 recorder.sample(sup, plant, idx, u, at_end[idx])
-            sup.finish(np.flatnonzero(at_end))
-            if not sup.active.any():
+            if any_true(at_end):
+                sup.finish(np.flatnonzero(at_end))
+            if not len(sup.active_indices()):
                 break
             if progress is not None:
                 now = float(np.min(t[sup.active]))

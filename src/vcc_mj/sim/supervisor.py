@@ -28,6 +28,12 @@ The guards, each written once
 * plant faults reported through :meth:`Supervisor.fail` (MuJoCo warnings, a stalled or failed
   integrator) with the plant's message.
 
+The guards are written for arrays over the runs. Numpy costs ~1 us per operation on arrays of
+one run, more than the arithmetic of a guard, so a single run (B = 1) is checked on plain floats
+at the instants where no guard trips (``Supervisor._check_one``: the same tests and bookkeeping,
+held equal to three copies of the run by tests/test_fast_path.py); an instant where one trips is
+left to the array code, trips and messages included.
+
 How a plant drives it
 ---------------------
 ::
@@ -138,12 +144,35 @@ class Runs:
 _NAN = float("nan")
 _STAGE1 = int(Stage.STAGE1)  # a plain int: comparing an int array with an IntEnum is slow
 
+#: Up to this many runs, a bool array is reduced in Python (``b.any()`` costs ~1 us, most of a
+#: single run's guard)
+_FEW = 8
+
 
 def _per_run(t: np.ndarray | float, B: int) -> np.ndarray:
     """t as a (B,) array (plants hand over one already; broadcast_to costs ~10 us)."""
     if isinstance(t, np.ndarray) and t.shape == (B,):
         return t
     return np.broadcast_to(np.asarray(t, float), (B,))
+
+
+def any_true(b: np.ndarray) -> bool:
+    """b.any() of a bool array over runs, cheaper for a few runs."""
+    return True in b.tolist() if len(b) <= _FEW else bool(b.any())
+
+
+def all_true(b: np.ndarray) -> bool:
+    """b.all() of a bool array over runs, cheaper for a few runs."""
+    return False not in b.tolist() if len(b) <= _FEW else bool(b.all())
+
+
+def _nonzero(b: np.ndarray) -> np.ndarray:
+    """np.flatnonzero(b) of a bool array (an empty int array without a call when none is set)."""
+    return np.flatnonzero(b) if any_true(b) else _NO_RUNS
+
+
+_NO_RUNS = np.zeros(0, int)
+_NO_RUNS.flags.writeable = False
 
 
 class Supervisor:
@@ -193,6 +222,11 @@ class Supervisor:
         self.switch_times: list[list[float]] = [[] for _ in range(B)]
         self._groups: dict[tuple, np.ndarray] | None = None
         self._active_idx: np.ndarray | None = None
+        #: active runs that are not holding (update's runs) and those of them with an event
+        self._moving_idx: np.ndarray | None = None
+        self._with_event: np.ndarray | None = None
+        self._due_margin = 1e-9 * max(1.0, self.T)
+        self._no_det = np.full(B, _NAN)
         # P2 guard, per run
         self._side = np.ones(B)
         self._scale = np.full(B, _NAN)
@@ -306,14 +340,18 @@ class Supervisor:
                 self.active[i] = False
                 self.trips[i] = trip
                 self.events[i].append(trip.event())
-                self._groups = self._active_idx = None
+                self._invalidate()
+
+    def _invalidate(self) -> None:
+        """Forget the cached index sets: a run has stopped."""
+        self._groups = self._active_idx = self._moving_idx = self._with_event = None
 
     def finish(self, idx: np.ndarray | list[int]) -> None:
         """Runs ``idx`` have reached their end (status stays as it is)."""
         idx = np.asarray(idx, int)
         if len(idx):
             self.active[idx] = False
-            self._groups = self._active_idx = None
+            self._invalidate()
 
     def interrupt(self, t: np.ndarray | float, message_of: Any) -> None:
         """Ctrl-C or SIGTERM: every active run stops, interrupted, at its time ``t``."""
@@ -352,7 +390,7 @@ class Supervisor:
         self.stage[i] = int(seg.stage)
         self.t_end[i] = min(seg.t_end, self.T)
         self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
-        self._groups = None
+        self._groups = self._moving_idx = self._with_event = None
 
     def _advance(self, i: int, t: float, qi: np.ndarray) -> Segment | None:
         """End run i's segment at (t, qi); returns the old segment if the stage changed."""
@@ -361,6 +399,7 @@ class Supervisor:
         if nxt is None:
             self.holding[i] = True
             self.t_end[i] = self.T
+            self._moving_idx = self._with_event = None
             return None
         if (
             seg.stage == Stage.STAGE1
@@ -386,23 +425,31 @@ class Supervisor:
         list of (run, old segment)
             the runs whose stage changed (a recorder samples the old stage's end there).
         """
-        idx = self.active_indices()
-        idx = idx[~self.holding[idx]]
+        idx, with_event = self._moving()
         if not len(idx):
             return []
         t = _per_run(t, self.B)
-        due = t[idx] >= self.t_end[idx] - 1e-9 * max(1.0, self.T)
-        ev = self._event_values(q, idx)
-        crossed = (self.ev_prev[idx] > 0) & (ev <= 0)
-        self.ev_prev[idx] = np.where(np.isnan(ev), self.ev_prev[idx], ev)
-        ending = np.flatnonzero((due | crossed) & (t[idx] < self.T - 1e-12))
+        every = len(idx) == self.B
+        ti = t if every else t[idx]
+        due = ti >= (self.t_end if every else self.t_end[idx]) - self._due_margin
+        if len(with_event):  # runs without an event have NaN values: nothing crosses
+            ev = self._event_values(q, idx)
+            prev = self.ev_prev if every else self.ev_prev[idx]
+            crossed = (prev > 0) & (ev <= 0)
+            self.ev_prev[idx] = np.where(np.isnan(ev), prev, ev)
+            due |= crossed
+        else:
+            crossed = None
+        ending = _nonzero(due & (ti < self.T - 1e-12))
+        if not len(ending):
+            return []
         changed = []
         for j in ending:
             i = int(idx[j])
             seg = self.segments[i]
             if seg.stage == Stage.STAGE1 and seg.event is not None:
                 # ended by its time limit, not by its event: stage 1 did not converge
-                self.stage1_timed_out[i] = not crossed[j]
+                self.stage1_timed_out[i] = not (crossed is not None and crossed[j])
             old = self._advance(i, float(t[i]), q[i])
             if old is not None:
                 changed.append((i, old))
@@ -410,6 +457,18 @@ class Supervisor:
         if new1:
             self._begin_stage1(np.array(new1), t, q)
         return changed
+
+    def _moving(self) -> tuple[np.ndarray, np.ndarray]:
+        """The active runs that do not hold their last segment, and those of them whose segment
+        has an event."""
+        if self._moving_idx is None:
+            idx = self.active_indices()
+            self._moving_idx = idx[~self.holding[idx]]
+            self._with_event = np.array(
+                [i for i in self._moving_idx if self.segments[i].event is not None], int
+            )
+        assert self._with_event is not None
+        return self._moving_idx, self._with_event
 
     def end_segment(self, i: int, t: float, q: np.ndarray) -> Segment | None:
         """End run i's segment at (t, q), where a root-finding plant located its event."""
@@ -425,6 +484,12 @@ class Supervisor:
 
     def _event_values(self, q: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Event function of each run's segment at q[idx] (NaN where there is none)."""
+        if len(idx) == 1 and not self.varied:  # one run: its event of its one state
+            ev = self.segments[idx[0]].event
+            if ev is None:
+                return np.array([_NAN])
+            with np.errstate(all="ignore"):
+                return np.array([float(ev(q[idx[0]]))])
         out = np.full(len(idx), _NAN)
         by_key: dict[Any, list[int]] = {}
         for j, i in enumerate(idx):
@@ -438,6 +503,8 @@ class Supervisor:
                 if self.varied:  # the event of the batch's array-valued system, for every run
                     full = dataclasses.replace(ev, system=self.system)(q)
                     out[js] = np.asarray(full)[idx[js]]
+                elif len(js) == 1:  # one state: the event without batch axes is cheaper
+                    out[js[0]] = float(ev(q[idx[js[0]]]))
                 else:
                     out[js] = np.asarray(ev(q[idx[js]]), float)
         return out
@@ -482,15 +549,16 @@ class Supervisor:
         """Input u (B, 2) and decoupling determinant (B,) of every active run at q (B, 3);
         zero input and NaN determinant for runs that have stopped."""
         u = np.zeros((self.B, 2))
-        det = np.full(self.B, _NAN)
-        for idx in self.groups().values():
-            seg = self.segments[idx[0]]
-            with np.errstate(all="ignore"):
+        det = self._no_det.copy()
+        with np.errstate(all="ignore"):
+            for idx in self.groups().values():
+                seg = self.segments[idx[0]]
                 if self.varied:
                     uu, dd = self.controller.command(q, seg)
                     u[idx], det[idx] = uu[idx], dd[idx]
                 elif len(idx) == 1:  # one state: the law without batch axes is cheaper
-                    u[idx[0]], det[idx[0]] = self.controller.command(q[idx[0]], seg)
+                    i = idx[0]
+                    u[i], det[i] = self.controller.command(q[i], seg)
                 else:
                     u[idx], det[idx] = self.controller.command(q[idx], seg)
         return u, det
@@ -558,18 +626,25 @@ class Supervisor:
             states (B, 3), the inputs (B, 2) and decoupling determinants (B,) that
             :meth:`inputs` returned for them.
         """
+        if idx is None and self.B == 1 and not self.varied and self._check_one(t, q, u, det):
+            return
         idx = self.active_indices() if idx is None else idx[self.active[idx]]
-        if not len(idx):
+        n = len(idx)
+        if not n:
             return
         t = _per_run(t, self.B)
         # the common case -- every run active -- reads whole arrays instead of fancy indexing
-        every = len(idx) == self.B
+        every = n == self.B
         qi, ui, ti = (q, u, t) if every else (q[idx], u[idx], t[idx])
         a = np.abs(ui)
         finite = np.isfinite(qi).all(axis=1) & np.isfinite(a).all(axis=1)
-        all_finite = bool(finite.all())
-        peak = np.maximum(self.peak_u[idx], a)
-        self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, self.peak_u[idx])
+        all_finite = all_true(finite)
+        if every and all_finite:
+            np.maximum(self.peak_u, a, out=self.peak_u)
+        else:
+            old = self.peak_u[idx]
+            peak = np.maximum(old, a)
+            self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, old)
         failed: list[int] = []
         trips: list[Trip] = []
         if not all_finite:
@@ -578,47 +653,67 @@ class Supervisor:
                 trips.append(self.finite_trip(idx[j], float(ti[j]), qi[j], ui[j]))
         lim = self.limits
         if lim.joint_speed_limit is not None:
-            dt = ti - self._last_t[idx]
-            speed = np.max(np.abs(qi[:, :2] - self._last_q[idx, :2]), axis=1) / dt
-            jump = finite & (dt > 0) & (speed > lim.joint_speed_limit)
-            if jump.any():
+            last_t, last_q = (
+                (self._last_t, self._last_q) if every else (self._last_t[idx], self._last_q[idx])
+            )
+            dt = ti - last_t
+            moved = np.abs(qi[:, :2] - last_q[:, :2])
+            speed = np.maximum(moved[:, 0], moved[:, 1]) / dt  # max over the actuated joints
+            jump = (dt > 0) & (speed > lim.joint_speed_limit)
+            if not all_finite:
+                jump &= finite
+            if any_true(jump):
                 for j in np.flatnonzero(jump):
                     failed.append(idx[j])
                     trips.append(self._jump_trip(idx[j], float(ti[j]), qi[j], float(speed[j])))
-            self._last_t[idx] = ti
-            self._last_q[idx] = qi
-        s = self.system
-        in1 = finite & (self.stage[idx] == _STAGE1)
-        if in1.any():
-            if self.varied:
-                margin = np.asarray(self.controller.singularity_margin(q, det))[idx]
+            if every:
+                self._last_t[:] = ti
+                self._last_q[:] = qi
             else:
-                margin = np.asarray(self.controller.singularity_margin(qi, det[idx]))
-            mu = self._side[idx] * margin / self._scale[idx]
-            # stage 1 has converged only where |H| <= H_tol: test F (costly) only there
-            near = in1 & (np.abs(np.asarray(s.H(qi))) <= self.H_tol)
-            conv = np.zeros(len(idx), bool)
-            if near.any():
-                if self.varied:
-                    c = np.asarray(stage1_converged(s, q, self.H_tol, self.F_tol))[idx]
-                else:
-                    c = np.asarray(stage1_converged(s, qi, self.H_tol, self.F_tol))
+                self._last_t[idx] = ti
+                self._last_q[idx] = qi
+        s = self.system
+        in1 = (self.stage if every else self.stage[idx]) == _STAGE1
+        if not all_finite:
+            in1 &= finite
+        if any_true(in1):
+            ctl = self.controller
+            if self.varied:
+                margin = np.asarray(ctl.singularity_margin(q, det))[idx]
+            elif n == 1:  # one state: cheaper without batch axes
+                margin = ctl.singularity_margin(qi[0], det[idx[0]])
+            else:
+                margin = np.asarray(ctl.singularity_margin(qi, det[idx]))
+            mu = (self._side if every else self._side[idx]) * margin
+            mu = mu / (self._scale if every else self._scale[idx])
+            # stage 1 has converged only where |H|/H_tol <= 1 (the first half of
+            # stage1_converged's test): evaluate F (costly) only there
+            near = in1 & (np.abs(self._of_states(s.H, q, qi, idx)) / self.H_tol <= 1.0)
+            conv = near
+            if any_true(near):
+                H_tol, F_tol = self.H_tol, self.F_tol
+                c = self._of_states(lambda x: stage1_converged(s, x, H_tol, F_tol), q, qi, idx)
                 conv = near & (c <= 0)
             watch = in1 & ~conv
-            if watch.any():
+            if any_true(watch):
                 w = idx[watch]
                 better = mu[watch] < self.min_margin[w]
                 self.min_margin[w[better]] = mu[watch][better]
                 self.t_min_margin[w[better]] = ti[watch][better]
                 low = watch & ~(mu >= self.threshold)  # NaN counts as low
-                for j in np.flatnonzero(low):
+                for j in _nonzero(low):
                     failed.append(idx[j])
                     trips.append(self.p2_trip(idx[j], float(ti[j]), qi[j]))
-        N = np.asarray(s.N(q) - s.N0)[idx] if self.varied else np.asarray(s.N(qi) - s.N0)
-        self.N_excursion[idx] = np.fmax(self.N_excursion[idx], np.abs(N))
+        N = np.abs(self._of_states(lambda x: s.N(x) - s.N0, q, qi, idx))
+        if every:
+            np.fmax(self.N_excursion, N, out=self.N_excursion)
+        else:
+            self.N_excursion[idx] = np.fmax(self.N_excursion[idx], N)
         if lim.u_cap is not None:
-            cap = finite & (np.max(a, axis=1) > lim.u_cap)
-            for j in np.flatnonzero(cap):
+            cap = np.max(a, axis=1) > lim.u_cap
+            if not all_finite:
+                cap &= finite
+            for j in _nonzero(cap):
                 failed.append(idx[j])
                 trips.append(self._diverged_trip(idx[j], float(ti[j]), qi[j], ui[j]))
         if failed:
@@ -629,15 +724,92 @@ class Supervisor:
         if lim.u_max is not None:
             ok = idx if not failed else idx[self.active[idx]]
             over = (a if not failed else np.abs(u[ok])) > lim.u_max
-            any_over = over.any(axis=1)
-            self.n_checked[ok] += 1
-            if any_over.any():
+            any_over = over[:, 0] | over[:, 1]
+            if every and not failed:
+                self.n_checked += 1
+            else:
+                self.n_checked[ok] += 1
+            if any_true(any_over):
                 self.n_saturated[ok] += any_over
                 self.saturated_per_input[ok] += over
                 sat = ok[any_over]
                 first_t = self.first_saturation[sat]
                 self.first_saturation[sat] = np.where(np.isnan(first_t), t[sat], first_t)
                 self.last_saturation[sat] = t[sat]
+
+    def _check_one(
+        self, t: np.ndarray | float, q: np.ndarray, u: np.ndarray, det: np.ndarray
+    ) -> bool:
+        """:meth:`check` of a single run (B = 1) on plain floats, for the instants at which no
+        guard trips: the same tests and the same bookkeeping as the batch code below, without
+        numpy's ~1 us per operation on arrays of one run. Returns False, having changed
+        nothing, where a guard would trip (or a value is not finite): :meth:`check` then does
+        the instant, trips and messages included, the batch way. tests/test_fast_path.py holds
+        the two equal."""
+        if not self.active[0]:
+            return True
+        ti = float(_per_run(t, 1)[0])
+        qi, ui = q[0], u[0]
+        x0, x1, x2 = qi.tolist()
+        u0, u1 = ui.tolist()
+        a0, a1 = abs(u0), abs(u1)
+        if not (
+            math.isfinite(x0)
+            and math.isfinite(x1)
+            and math.isfinite(x2)
+            and math.isfinite(a0)
+            and math.isfinite(a1)
+        ):
+            return False
+        lim = self.limits
+        if lim.joint_speed_limit is not None:
+            dt = ti - float(self._last_t[0])
+            if dt > 0.0:  # NaN before the first check
+                l0, l1, _ = self._last_q[0].tolist()
+                if max(abs(x0 - l0), abs(x1 - l1)) / dt > lim.joint_speed_limit:
+                    return False
+        s = self.system
+        watch, mu = False, _NAN
+        if int(self.stage[0]) == _STAGE1:
+            margin = float(self.controller.singularity_margin(qi, det[0]))
+            mu = float(self._side[0]) * margin / float(self._scale[0])
+            near = abs(s.H(qi)) / self.H_tol <= 1.0  # np.float64: numpy's division by 0
+            watch = not (near and stage1_converged(s, qi, self.H_tol, self.F_tol) <= 0)
+            if watch and not (mu >= self.threshold):
+                return False
+        if lim.u_cap is not None and max(a0, a1) > lim.u_cap:
+            return False
+        # nothing trips: the bookkeeping
+        p0, p1 = self.peak_u[0].tolist()
+        self.peak_u[0] = (p0 if p0 >= a0 else a0, p1 if p1 >= a1 else a1)
+        if lim.joint_speed_limit is not None:
+            self._last_t[0] = ti
+            self._last_q[0] = qi
+        if watch and mu < float(self.min_margin[0]):
+            self.min_margin[0], self.t_min_margin[0] = mu, ti
+        N = abs(float(s.N(qi) - s.N0))
+        if N > float(self.N_excursion[0]):
+            self.N_excursion[0] = N
+        if lim.u_max is not None:
+            self.n_checked[0] += 1
+            over0, over1 = a0 > lim.u_max, a1 > lim.u_max
+            if over0 or over1:
+                self.n_saturated[0] += 1
+                self.saturated_per_input[0] += (over0, over1)
+                if math.isnan(float(self.first_saturation[0])):
+                    self.first_saturation[0] = ti
+                self.last_saturation[0] = ti
+        return True
+
+    def _of_states(self, fn: Any, q: np.ndarray, qi: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """fn of the checked runs' states, shape (len(idx),): of every state if the runs have
+        different systems (the batch's array-valued one), of the one state without batch axes
+        if there is one (cheaper: the same numbers), else of the batch qi."""
+        if self.varied:
+            return np.asarray(fn(q))[idx]
+        if len(idx) == 1:
+            return np.array([fn(qi[0])], float)
+        return np.asarray(fn(qi))
 
     def converged_mask(self, q: np.ndarray, idx: np.ndarray, theta_tol: float, joint_tol: float):
         """Runs of idx that hold the final stage with every coordinate within tolerance."""

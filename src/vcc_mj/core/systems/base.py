@@ -19,6 +19,12 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..first_integral import _div, _plain
+
+#: A state is evaluated on plain floats only while every coordinate is below this in size: then
+#: no intermediate of the formulas can raise (math.cos(inf) does, numpy returns NaN).
+_FLOAT_BOUND = 1e300
+
 
 def as_params(params: dict[str, Any]) -> dict[str, float | np.ndarray]:
     """Scalars as plain floats (numpy's 0-d arrays cost ~1 us per operation on the control
@@ -39,8 +45,47 @@ def per_run(values: Mapping[str, ArrayLike] | None, B: int) -> dict[str, np.ndar
     return out
 
 
+def coords(q: ArrayLike) -> tuple[Any, Any, Any]:
+    """The three coordinates of q (..., 3), what the formulas of the systems are written on.
+
+    One finite state of shape (3,) gives three Python floats: the formulas then run on plain
+    floats, with the IEEE results numpy gives on arrays (:mod:`vcc_mj.core.first_integral`),
+    at a fraction of the cost of 0-d arrays. Anything else -- a batch, a non-finite state --
+    gives the arrays ``q[..., i]`` (numpy's semantics, NaN and inf included).
+    """
+    q = np.asarray(q, float)
+    if q.shape == (3,):
+        x0, x1, x2 = q.tolist()
+        b = _FLOAT_BOUND
+        if -b < x0 < b and -b < x1 < b and -b < x2 < b:
+            return x0, x1, x2
+    return q[..., 0], q[..., 1], q[..., 2]
+
+
+def scalar(v: Any) -> Any:
+    """A formula's value at one state as numpy returns it (np.float64), arrays as they are."""
+    return np.float64(v) if type(v) is float else v
+
+
+def vector(parts: tuple[Any, ...]) -> np.ndarray:
+    """Components of a vector, shape (..., len(parts))."""
+    if all(type(p) is float for p in parts):
+        return np.array(parts)
+    return np.stack(parts, axis=-1)
+
+
+def full_like(value: float, x: Any) -> Any:
+    """``value`` where x is a float, else an array of x's shape (np.full_like)."""
+    return value if type(x) is float else np.full_like(x, value)
+
+
 class ReducedSystem(ABC):
-    """Base class of the three reduced models (n = 3, m = 2, l = 1: eqs. 12-13)."""
+    """Base class of the three reduced models (n = 3, m = 2, l = 1: eqs. 12-13).
+
+    Each formula is written once, on the coordinates ``x = coords(q)`` (methods with a leading
+    underscore: ``_A``, ``_F``, ``_dF``, ...), and serves both a batch (arrays) and one state
+    (floats, the single run's closed loop); the public methods take q and return arrays.
+    """
 
     #: config name of the system
     name: ClassVar[str]
@@ -58,23 +103,40 @@ class ReducedSystem(ABC):
     def __init__(self, params: dict[str, Any], qr: ArrayLike) -> None:
         self.params = as_params(params)
         self.qr = np.asarray(qr, float)
+        self._iH = self.coordinates.index(self.constrained)
+        self._iN = self.coordinates.index(self.zero_dynamics)
+        self._qr = tuple(float(v) for v in self.qr)
+        #: unit gradients dH/dq and dN/dq
+        self._eH = tuple(1.0 if j == self._iH else 0.0 for j in range(3))
+        self._eN = tuple(1.0 if j == self._iN else 0.0 for j in range(3))
         #: integral constants of eq. (11)
-        self.F0 = self.F(self.qr)
-        self.N0 = self.N(self.qr)
+        self.F0 = _plain(self.F(self.qr))
+        self.N0 = _plain(self.N(self.qr))
 
     # ---- the Pfaffian model (eqs. 1-3) ------------------------------------------------------
     @abstractmethod
+    def _A(self, x: tuple) -> tuple:
+        """Components of the Pfaffian row at coordinates x."""
+
     def A(self, q: ArrayLike) -> np.ndarray:
         """Row of the Pfaffian constraint A(q) q_dot = 0, shape (..., 3)."""
+        return vector(self._A(coords(q)))
+
+    def _B(self, x: tuple) -> tuple:
+        """Rows of B at coordinates x: ((1, 0), (0, 1), -A_2^{-1} A_1)."""
+        a0, a1, a2 = self._A(x)
+        return (1.0, 0.0), (0.0, 1.0), (_div(-a0, a2), _div(-a1, a2))
 
     def B(self, q: ArrayLike) -> np.ndarray:
         """Input matrix of eq. (3): [I_2; -A_2^{-1} A_1], shape (..., 3, 2)."""
-        A = self.A(q)
-        out = np.zeros((*A.shape[:-1], 3, 2))
+        _, _, (b0, b1) = self._B(coords(q))
+        if type(b0) is float and type(b1) is float:
+            return np.array([[1.0, 0.0], [0.0, 1.0], [b0, b1]])
+        out = np.zeros((*np.shape(b0), 3, 2))
         out[..., 0, 0] = 1.0
         out[..., 1, 1] = 1.0
-        out[..., 2, 0] = -A[..., 0] / A[..., 2]
-        out[..., 2, 1] = -A[..., 1] / A[..., 2]
+        out[..., 2, 0] = b0
+        out[..., 2, 1] = b1
         return out
 
     def dynamics(self, t: float, q: ArrayLike, u: ArrayLike) -> np.ndarray:
@@ -93,37 +155,55 @@ class ReducedSystem(ABC):
     # ---- the VCC design (eqs. 4-11) ------------------------------------------------------------
     # In all three systems of the paper H fixes one actuated coordinate at its target
     # (eqs. 22, 36, 51) and N is the other actuated coordinate (eqs. 30, 48, 55); only F differs.
-    def _unit(self, q: ArrayLike, name: str) -> np.ndarray:
-        e = np.zeros(3)
-        e[self.coordinates.index(name)] = 1.0
+    def _unit(self, q: ArrayLike, e: tuple[float, ...]) -> np.ndarray:
+        e = np.array(e)
         if np.ndim(q) == 1:  # one state (the MuJoCo loop): skip the broadcast, ~10 us a call
             return e
         return np.broadcast_to(e, np.shape(q)).copy()
 
+    def _H(self, x: tuple) -> Any:
+        return x[self._iH] - self._qr[self._iH]
+
     def H(self, q: ArrayLike) -> np.ndarray:
         """Control constraint H(q) = q_c - q_c,r of the constrained coordinate (eq. 4)."""
-        i = self.coordinates.index(self.constrained)
-        return np.asarray(q, float)[..., i] - self.qr[i]
+        return scalar(self._H(coords(q)))
+
+    def _dH(self, x: tuple) -> tuple[float, float, float]:
+        return self._eH
 
     def dH(self, q: ArrayLike) -> np.ndarray:
         """Gradient dH/dq, shape (..., 3)."""
-        return self._unit(q, self.constrained)
+        return self._unit(q, self._eH)
 
     @abstractmethod
+    def _F(self, x: tuple) -> Any:
+        """First integral at coordinates x."""
+
     def F(self, q: ArrayLike) -> np.ndarray:
         """First integral of the constrained system (eq. 7)."""
+        return scalar(self._F(coords(q)))
 
     @abstractmethod
+    def _dF(self, x: tuple) -> tuple:
+        """Components of dF/dq at coordinates x."""
+
     def dF(self, q: ArrayLike) -> np.ndarray:
         """Gradient dF/dq, equal to the constrained Pfaffian row A_hat (eq. 6), shape (..., 3)."""
+        return vector(self._dF(coords(q)))
+
+    def _N(self, x: tuple) -> Any:
+        return x[self._iN]
 
     def N(self, q: ArrayLike) -> np.ndarray:
         """Zero dynamics of stage 1: the free actuated coordinate, which stage 2 steers."""
-        return np.asarray(q, float)[..., self.coordinates.index(self.zero_dynamics)]
+        return scalar(self._N(coords(q)))
+
+    def _dN(self, x: tuple) -> tuple[float, float, float]:
+        return self._eN
 
     def dN(self, q: ArrayLike) -> np.ndarray:
         """Gradient dN/dq, shape (..., 3)."""
-        return self._unit(q, self.zero_dynamics)
+        return self._unit(q, self._eN)
 
     # ---- checks ------------------------------------------------------------------------------
     def momentum_scale(self) -> float | np.ndarray:

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .base import ReducedSystem
+from .base import ReducedSystem, full_like
 
 
 class ChainedForm(ReducedSystem):
@@ -21,13 +23,15 @@ class ChainedForm(ReducedSystem):
     constrained = "q2"
     inputs = ("u1", "u2")
 
-    def A(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        return np.stack([-q[..., 1], np.zeros_like(q[..., 1]), np.ones_like(q[..., 1])], axis=-1)
+    def _A(self, x: tuple) -> tuple:
+        q2 = x[1]
+        return -q2, full_like(0.0, q2), full_like(1.0, q2)
 
-    def F(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        return q[..., 2] - self.qr[1] * q[..., 0]
+    def _F(self, x: tuple) -> Any:
+        return x[2] - self._qr[1] * x[0]
+
+    def _dF(self, x: tuple) -> tuple[float, float, float]:
+        return (-self._qr[1], 0.0, 1.0)
 
     def dF(self, q: ArrayLike) -> np.ndarray:
-        return np.broadcast_to(np.array([-self.qr[1], 0.0, 1.0]), np.shape(q)).copy()
+        return np.broadcast_to(np.array(self._dF(())), np.shape(q)).copy()

@@ -8,11 +8,13 @@ inertias (m0 = m1 + m2 + M): the physical angular momentum about the system CG i
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..first_integral import check_closed_form, closed_form_integral, integrand
-from .base import ReducedSystem, as_params
+from ..first_integral import ClosedForm, _cos, _plain, _sin, _sq, integrand
+from .base import ReducedSystem, as_params, coords, full_like, scalar
 
 
 class HoppingRobot(ReducedSystem):
@@ -33,66 +35,75 @@ class HoppingRobot(ReducedSystem):
     def __init__(self, params: dict, qr: ArrayLike) -> None:
         p = as_params(params)
         self.params = p
-        M, J, r, m1, m2, _d = (p[k] for k in ("M", "J", "r", "m1", "m2", "d"))
+        M, J, r, m1, m2, d = (p[k] for k in ("M", "J", "r", "m1", "m2", "d"))
         self.m0 = m1 + m2 + M
         self.c3 = M * (m1 + m2) * r**2
-        lr = float(np.asarray(qr, float)[0])
+        # constants of eq. (34), each the leading factors of its term (the same products)
+        self._m0J = self.m0 * J
+        self._m1Mr = m1 * M * r
+        self._c1_ll = m1 * (m2 + M)
+        self._c1_0 = (m1 * m2 + 4 * m1 * M + m2 * M) * d**2
+        self._c1_l = 2 * m1 * (m2 + 2 * M)
+        self._rM, self._2d, self._m2d = r * M, 2 * d, m2 * d
+        self._d = d
+        # np.float64: its square is pow(l_r, 2), as the float l_r of the formula always had
+        lr = np.float64(np.asarray(qr, float)[0])
         # eq. (38): a_hat = alpha + beta cos psi, c_hat = gamma + eta cos psi, at l = l_r
-        c1r, c2r = self.c1(lr), self.c2(lr)
-        self.alpha = self.m0 * J + c1r + self.c3
+        c1r, c2r = _plain(self.c1(lr)), _plain(self.c2(lr))
+        self.alpha = self._m0J + c1r + self.c3
         self.beta = 2 * c2r
         self.gamma = c1r
         self.eta = c2r
-        check_closed_form(self.alpha, self.beta, "hopping robot at l = l_r")
+        self._g = ClosedForm(
+            self.alpha, self.beta, self.gamma, self.eta, "hopping robot at l = l_r"
+        )
         super().__init__(params, qr)
 
     # eq. (34)
     def c1(self, l: ArrayLike) -> np.ndarray:
-        p = self.params
-        m1, m2, M, d = p["m1"], p["m2"], p["M"], p["d"]
-        return (
-            m1 * (m2 + M) * l**2
-            + (m1 * m2 + 4 * m1 * M + m2 * M) * d**2
-            + 2 * m1 * (m2 + 2 * M) * l * d
-        )
+        return self._c1_ll * _sq(l) + self._c1_0 + self._c1_l * l * self._d
 
     def c2(self, l: ArrayLike) -> np.ndarray:
-        p = self.params
-        return p["r"] * p["M"] * (p["m1"] * (l + 2 * p["d"]) + p["m2"] * p["d"])
+        return self._rM * (self.params["m1"] * (l + self._2d) + self._m2d)
 
-    def abc(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """a(psi, l), b(psi), c(psi, l) of eq. (34)."""
-        q = np.asarray(q, float)
-        l, psi = q[..., 0], q[..., 1]
+    def _abc(self, x: tuple) -> tuple:
+        l, psi = x[0], x[1]
         c1, c2 = self.c1(l), self.c2(l)
-        cp = np.cos(psi)
-        a = self.m0 * self.params["J"] + c1 + 2 * c2 * cp + self.c3
-        b = self.params["m1"] * self.params["M"] * self.params["r"] * np.sin(psi)
+        cp = _cos(psi)
+        a = self._m0J + c1 + 2 * c2 * cp + self.c3
+        b = self._m1Mr * _sin(psi)
         c = c1 + c2 * cp
         return a, b, c
 
-    def A(self, q: ArrayLike) -> np.ndarray:
-        a, b, c = self.abc(q)
-        return np.stack([b, c, a], axis=-1)
+    def abc(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """a(psi, l), b(psi), c(psi, l) of eq. (34)."""
+        return tuple(scalar(v) for v in self._abc(coords(q)))
+
+    def _A(self, x: tuple) -> tuple:
+        a, b, c = self._abc(x)
+        return b, c, a
 
     def momentum_scale(self) -> np.ndarray:
         return self.m0
 
     def a_hat(self, psi: ArrayLike) -> np.ndarray:
-        return self.alpha + self.beta * np.cos(psi)
+        return self.alpha + self.beta * _cos(psi)
 
     def c_hat(self, psi: ArrayLike) -> np.ndarray:
-        return self.gamma + self.eta * np.cos(psi)
+        return self.gamma + self.eta * _cos(psi)
 
     def g(self, psi: ArrayLike) -> np.ndarray:
         """Eq. (40), continuous over turns: g'(psi) = c_hat / a_hat."""
-        return closed_form_integral(psi, self.alpha, self.beta, self.gamma, self.eta)
+        return self._g(psi)
+
+    def _D(self, x: tuple) -> Any:
+        a, _, c = self._abc(x)
+        psi = x[1]
+        return a * self.c_hat(psi) - self.a_hat(psi) * c
 
     def D(self, q: ArrayLike) -> np.ndarray:
         """D = a c_hat - a_hat c (eq. 43), computed from eq. (34), not from the printed h1, h2."""
-        a, _, c = self.abc(q)
-        psi = np.asarray(q, float)[..., 1]
-        return a * self.c_hat(psi) - self.a_hat(psi) * c
+        return scalar(self._D(coords(q)))
 
     def h1_h2(self, l: ArrayLike = 0.0, *, printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """h1, h2 with D = -m1 (l - l_r) (h1 + h2 cos psi) for l_r = 0 (eq. 43).
@@ -114,12 +125,10 @@ class HoppingRobot(ReducedSystem):
         )
         return h1, h2
 
-    def F(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        return q[..., 2] + self.g(q[..., 1])
+    def _F(self, x: tuple) -> Any:
+        return x[2] + self._g(x[1])
 
-    def dF(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        psi = q[..., 1]
+    def _dF(self, x: tuple) -> tuple:
+        psi = x[1]
         slope = integrand(psi, self.alpha, self.beta, self.gamma, self.eta)
-        return np.stack([np.zeros_like(psi), slope, np.ones_like(psi)], axis=-1)
+        return full_like(0.0, psi), slope, full_like(1.0, psi)

@@ -7,11 +7,13 @@ opposite to theta. a, b, c are m0 times the inertias (m0 = m1 + m2 + M).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..first_integral import check_closed_form, closed_form_integral, integrand
-from .base import ReducedSystem, as_params
+from ..first_integral import ClosedForm, _cos, _plain, _sin, integrand
+from .base import ReducedSystem, as_params, coords, full_like, scalar
 
 
 class SpaceRobot(ReducedSystem):
@@ -50,60 +52,74 @@ class SpaceRobot(ReducedSystem):
         # W2 cos + W3 sin = R cos(psi2 - phi): reduces eq. (52) to the integral of eq. (40)
         self.R = np.hypot(self.W2, self.W3)
         self.phi = np.arctan2(self.W3, self.W2)
-        check_closed_form(self.W1, self.R, "space robot at psi1 = psi1r")
-        super().__init__(params, qr)
-
-    def abc(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """a, b, c of eq. (50)."""
-        p = self.params
-        M, J, r, m1, m2, l1, l2 = (p[k] for k in ("M", "J", "r", "m1", "m2", "l1", "l2"))
-        q = np.asarray(q, float)
-        p1, p2 = q[..., 0], q[..., 1]
-        c1, c2, c12 = np.cos(p1), np.cos(p2), np.cos(p1 - p2)
-        a = (
+        # plain floats (np.float64 arithmetic costs several times a float's on one state)
+        self.W1, self.W2, self.W3, self.W5, self.W6, self.R, self.phi = (
+            _plain(v) for v in (self.W1, self.W2, self.W3, self.W5, self.W6, self.R, self.phi)
+        )
+        self._half_R = 0.5 * self.R
+        self._G = ClosedForm(self.W1, self.R, self.W4, 0.5 * self.R, "space robot at psi1 = psi1r")
+        # constants of eq. (50): a = a0 + a1 cos psi1 + a2 cos psi2 + a12 cos(psi1 - psi2), ...
+        # (each the leading terms or factors of the formula, so the same roundings)
+        self._a0 = (
             self.m0 * J
             + m1 * M * (l1**2 + r**2)
             + m1 * m2 * (l1**2 + l2**2 + 4 * r**2)
             + m2 * M * (l2**2 + r**2)
-            + 2 * m1 * l1 * r * (M + 2 * m2) * c1
-            + 2 * m2 * l2 * r * (M + 2 * m1) * c2
-            + 2 * m1 * m2 * l1 * l2 * c12
         )
-        b = m1 * (M + m2) * l1**2 + m1 * l1 * r * (M + 2 * m2) * c1 + m1 * m2 * l1 * l2 * c12
-        c = m2 * (M + m1) * l2**2 + m2 * l2 * r * (M + 2 * m1) * c2 + m1 * m2 * l1 * l2 * c12
+        self._a1 = 2 * m1 * l1 * r * (M + 2 * m2)
+        self._a2 = 2 * m2 * l2 * r * (M + 2 * m1)
+        self._a12 = 2 * m1 * m2 * l1 * l2
+        self._b0 = m1 * (M + m2) * l1**2
+        self._b1 = m1 * l1 * r * (M + 2 * m2)
+        self._bc12 = m1 * m2 * l1 * l2
+        self._c0 = m2 * (M + m1) * l2**2
+        self._c2 = m2 * l2 * r * (M + 2 * m1)
+        super().__init__(params, qr)
+
+    def _abc(self, x: tuple) -> tuple:
+        p1, p2 = x[0], x[1]
+        c1, c2, c12 = _cos(p1), _cos(p2), _cos(p1 - p2)
+        a = self._a0 + self._a1 * c1 + self._a2 * c2 + self._a12 * c12
+        b = self._b0 + self._b1 * c1 + self._bc12 * c12
+        c = self._c0 + self._c2 * c2 + self._bc12 * c12
         return a, b, c
 
-    def A(self, q: ArrayLike) -> np.ndarray:
-        a, b, c = self.abc(q)
-        return np.stack([-b, -c, a], axis=-1)
+    def abc(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """a, b, c of eq. (50)."""
+        return tuple(scalar(v) for v in self._abc(coords(q)))
+
+    def _A(self, x: tuple) -> tuple:
+        a, b, c = self._abc(x)
+        return -b, -c, a
 
     def momentum_scale(self) -> np.ndarray:
         return self.m0
 
     def a_hat(self, psi2: ArrayLike) -> np.ndarray:
-        return self.W1 + self.W2 * np.cos(psi2) + self.W3 * np.sin(psi2)
+        return self.W1 + self.W2 * _cos(psi2) + self.W3 * _sin(psi2)
 
     def c_hat(self, psi2: ArrayLike) -> np.ndarray:
-        return self.W4 + self.W5 * np.cos(psi2) + self.W6 * np.sin(psi2)
+        return self.W4 + self.W5 * _cos(psi2) + self.W6 * _sin(psi2)
 
     def G(self, psi2: ArrayLike) -> np.ndarray:
         """Antiderivative of c_hat/a_hat (eq. 52), continuous over turns."""
-        return closed_form_integral(
-            np.asarray(psi2, float) - self.phi, self.W1, self.R, self.W4, 0.5 * self.R
-        )
+        if type(psi2) is not float:
+            psi2 = np.asarray(psi2, float)
+        return self._G(psi2 - self.phi)
+
+    def _D(self, x: tuple) -> Any:
+        a, _, c = self._abc(x)
+        psi2 = x[1]
+        return self.a_hat(psi2) * c - self.c_hat(psi2) * a
 
     def D(self, q: ArrayLike) -> np.ndarray:
         """D = a_hat c - c_hat a (eq. 54)."""
-        a, _, c = self.abc(q)
-        psi2 = np.asarray(q, float)[..., 1]
-        return self.a_hat(psi2) * c - self.c_hat(psi2) * a
+        return scalar(self._D(coords(q)))
 
-    def F(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        return q[..., 2] - self.G(q[..., 1])
+    def _F(self, x: tuple) -> Any:
+        return x[2] - self.G(x[1])
 
-    def dF(self, q: ArrayLike) -> np.ndarray:
-        q = np.asarray(q, float)
-        psi2 = q[..., 1]
-        slope = integrand(psi2 - self.phi, self.W1, self.R, self.W4, 0.5 * self.R)
-        return np.stack([np.zeros_like(psi2), -slope, np.ones_like(psi2)], axis=-1)
+    def _dF(self, x: tuple) -> tuple:
+        psi2 = x[1]
+        slope = integrand(psi2 - self.phi, self.W1, self.R, self.W4, self._half_R)
+        return full_like(0.0, psi2), -slope, full_like(1.0, psi2)

@@ -12,7 +12,8 @@ position- and velocity-dependent fields and sensors are brought to the new state
 for MjData, ``stage=mjSTAGE_VEL`` for the batch). So the read-outs below -- the angular momentum
 about the centre of mass (the ``angmom`` subtree sensor of the MJCF), the base body's share of
 it, the centre of mass, the joint speeds and MuJoCo's warnings -- are one implementation for one
-run and for many.
+run and for many (one run folds them into its maxima on plain floats, with the same formulas:
+numpy costs ~1 us per operation on arrays of one run).
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ class _SingleBackend:
         self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
         self.sensordata = d.sensordata[None]
         self.xipos, self.subtree_com = d.xipos[None], d.subtree_com[None]
+        self._warning_number = d.warning.number[None]  # a view: no accessor call per step
 
     def models(self) -> list[mujoco.MjModel]:
         return [self.model]
@@ -91,7 +93,7 @@ class _SingleBackend:
             mujoco.mj_step1(self.model, self.data)  # fields and sensors at the new state
 
     def warnings(self) -> np.ndarray:
-        return self.data.warning.number[None].copy()
+        return self._warning_number.copy()
 
     def body_mass_inertia_z(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         return (
@@ -177,10 +179,16 @@ class MujocoPlant:
             )
         self.k = 0
         h = handles
+        self._ones = np.ones(B)
+        self._every, self._none = np.ones(B, bool), np.zeros(B, bool)
+        self._qpos_index = np.asarray(h.qpos_index, np.intp)
+        self._actuator_ids = np.asarray(h.actuator_ids, np.intp)
+        self._ctrl_range = (-self.u_max, self.u_max)
         self._angmom = int(model.sensor("angmom").adr[0]) + 2
         self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
         self._act_dofs = h.dof_index[:2]
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
+        self._mass0, self._inertia_z0 = float(self.mass[0]), float(self.inertia_z[0])
         # per-run maxima of the read-outs
         self.L_max = np.zeros(B)
         self.share_max = np.zeros(B)
@@ -201,9 +209,7 @@ class MujocoPlant:
         J_eff = J + M |p_B - c|^2 (p_B the base's own CG, c the robot's)."""
         b = self.backend
         rel = b.xipos[:, self._base, :2] - b.subtree_com[:, self._base, :2]
-        return (self.inertia_z + self.mass * np.sum(rel**2, axis=1)) * np.abs(
-            b.qvel[:, self._th_dof]
-        )
+        return _share(self.inertia_z, self.mass, rel[:, 0], rel[:, 1], b.qvel[:, self._th_dof])
 
     def com(self) -> np.ndarray:
         """Centre of mass of each robot in the plane [m], (B, 2)."""
@@ -238,12 +244,23 @@ class MujocoPlant:
         self._warn0 = self.backend.warnings()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.full(self.B, self.k * self.timing.dt_ctrl), self.backend.qpos[
-            :, self.h.qpos_index
-        ]
+        return self._ones * (self.k * self.timing.dt_ctrl), self.backend.qpos[:, self._qpos_index]
 
     def measure(self, idx: np.ndarray) -> None:
         """Fold this instant's read-outs of runs ``idx`` into the per-run maxima."""
+        if self.B == 1 and len(idx) == 1:
+            self._measure_one()
+            return
+        if len(idx) == self.B:  # every run: whole arrays, in place (no fancy indexing)
+            d = self.com() - self._com0
+            v = np.abs(self.backend.qvel[:, self._act_dofs])
+            np.maximum(self.L_max, np.abs(self.angular_momentum()), out=self.L_max)
+            np.maximum(self.share_max, self.base_share(), out=self.share_max)
+            np.maximum(self.com_drift, np.hypot(d[:, 0], d[:, 1]), out=self.com_drift)
+            speed = np.maximum(v[:, 0], v[:, 1])  # the two actuated joints
+            np.maximum(self.joint_speed_max, speed, out=self.joint_speed_max)
+            self.t_final[:] = self.k * self.timing.dt_ctrl
+            return
         L, share = np.abs(self.angular_momentum()[idx]), self.base_share()[idx]
         self.L_max[idx] = np.maximum(self.L_max[idx], L)
         self.share_max[idx] = np.maximum(self.share_max[idx], share)
@@ -253,21 +270,51 @@ class MujocoPlant:
         self.joint_speed_max[idx] = np.maximum(self.joint_speed_max[idx], speed)
         self.t_final[idx] = self.k * self.timing.dt_ctrl
 
+    def _measure_one(self) -> None:
+        """:meth:`measure` of a single run on plain floats: the same read-outs (:func:`_share`
+        for the base's share), folded as np.maximum folds them (NaN sticks), without numpy's
+        ~1 us per operation on arrays of one run."""
+        b = self.backend
+        base = self._base
+        L = abs(b.sensordata[0, self._angmom].item())
+        xb, yb, _ = b.xipos[0, base].tolist()
+        xc, yc, _ = b.subtree_com[0, base].tolist()
+        qvel = b.qvel[0].tolist()
+        share = _share(self._inertia_z0, self._mass0, xb - xc, yb - yc, qvel[self._th_dof])
+        x0, y0 = self._com0[0].tolist()
+        drift = float(np.hypot(xc - x0, yc - y0))  # numpy's hypot: math.hypot rounds otherwise
+        d0, d1 = self._act_dofs.tolist()
+        speed = _nan_max(abs(qvel[d0]), abs(qvel[d1]))
+        self.L_max[0] = _nan_max(self.L_max.item(), L)
+        self.share_max[0] = _nan_max(self.share_max.item(), share)
+        self.com_drift[0] = _nan_max(self.com_drift.item(), drift)
+        self.joint_speed_max[0] = _nan_max(self.joint_speed_max.item(), speed)
+        self.t_final[0] = self.k * self.timing.dt_ctrl
+
     def apply(self, u: np.ndarray, sup: Supervisor) -> None:
         # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
-        # ctrl holds the set point the servo really follows
-        idx = np.flatnonzero(sup.active)
-        ctrl = np.clip(u[idx], -self.u_max, self.u_max)
-        self.backend.ctrl[np.ix_(idx, self.h.actuator_ids)] = ctrl
+        # ctrl holds the set point the servo really follows; np.clip's Python wrapper costs
+        # ~2 us, np.minimum(np.maximum()) is the same clamp (NaN stays NaN)
+        idx = sup.active_indices()
+        lo, hi = self._ctrl_range
+        if len(idx) == self.B:
+            self.backend.ctrl[:, self._actuator_ids] = np.minimum(np.maximum(u, lo), hi)
+            return
+        ctrl = np.minimum(np.maximum(u[idx], lo), hi)
+        self.backend.ctrl[np.ix_(idx, self._actuator_ids)] = ctrl
 
     def at_end(self) -> np.ndarray:
-        return np.full(self.B, self.k >= self.timing.n_ctrl)
+        return (self._every if self.k >= self.timing.n_ctrl else self._none).copy()
 
     def step(self, sup: Supervisor) -> None:
-        ids = np.flatnonzero(sup.active)
+        ids = sup.active_indices()
         self.backend.step(ids, self.timing.substeps)
         self.k += 1
         warn = self.backend.warnings()
+        if self.B <= 8 and warn.tolist() == self._warn0.tolist():
+            return  # no new warning: the common case, cheaper compared as lists for a few runs
+        if not (warn > self._warn0).any():
+            return
         new = ids[np.any(warn[ids] > self._warn0[ids], axis=1)]
         if len(new):
             sup.fail(new, [self._warning_trip(sup, i, warn[i]) for i in new])
@@ -293,6 +340,17 @@ class MujocoPlant:
             "control_instants": self.timing.n_ctrl,
             "nthread": self.backend.nthread,
         }
+
+
+def _share(inertia_z: Any, mass: Any, rx: Any, ry: Any, theta_dot: Any) -> Any:
+    """(J + M |r|^2) |theta_dot|, r = (rx, ry) (floats for one run or arrays for many; the
+    squares as x * x, which numpy computes for x**2 of an array and pow(x, 2) may not)."""
+    return (inertia_z + mass * (rx * rx + ry * ry)) * abs(theta_dot)
+
+
+def _nan_max(a: float, b: float) -> float:
+    """np.maximum of two floats: NaN if either is."""
+    return a if (a >= b or a != a) else b
 
 
 def _warning_id(name: str) -> int:

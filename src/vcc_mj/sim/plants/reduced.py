@@ -95,7 +95,9 @@ class RK4Plant:
         if u is None:
             u, _ = sup.inputs(x)
         with np.errstate(all="ignore"):
-            f = np.einsum("...ij,...j->...i", self.system.B(x), u)
+            # one run: B of its one state (the same numbers, without numpy's cost on batch axes)
+            Bx = self.system.B(x[0] if self.B == 1 else x)
+            f = np.einsum("...ij,...j->...i", Bx, u)
             if self.L0 is not None:
                 f = f + self.system.momentum_drift(x, self.L0)
             return f
@@ -116,11 +118,12 @@ class RK4Plant:
         lands = h >= target - t - self.min_dt  # this step ends the segment: land on t_end
         h = np.where(act, h, 0.0)
         stalled = act & (h < self.min_dt) & (t < T - 1e-12)
-        idx = np.flatnonzero(stalled)
-        sup.fail(
-            idx, [self._stalled(sup, i, f"its step fell below {self.min_dt:g} s") for i in idx]
-        )
-        act &= ~stalled
+        if stalled.any():
+            idx = np.flatnonzero(stalled)
+            sup.fail(
+                idx, [self._stalled(sup, i, f"its step fell below {self.min_dt:g} s") for i in idx]
+            )
+            act &= ~stalled
         h = np.where(act, h, 0.0)[:, None]
         k2 = self._f(sup, q + 0.5 * h * k1)
         k3 = self._f(sup, q + 0.5 * h * k2)
@@ -128,9 +131,10 @@ class RK4Plant:
         with np.errstate(all="ignore"):
             q_new = q + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         bad = act & ~np.all(np.isfinite(q_new), axis=1)
-        idx = np.flatnonzero(bad)
-        sup.fail(idx, [sup.finite_trip(i, float(t[i]), q_new[i], None) for i in idx])
-        act &= ~bad
+        if bad.any():
+            idx = np.flatnonzero(bad)
+            sup.fail(idx, [sup.finite_trip(i, float(t[i]), q_new[i], None) for i in idx])
+            act &= ~bad
         self.q = np.where(act[:, None], q_new, q)
         self.t = np.where(act, np.where(lands, target, t + h[:, 0]), t)
         self.steps += 1
