@@ -294,9 +294,10 @@ PERFORMANCE_TAIL = """
 ### Reading the numbers
 
 Per control period the loop does `substeps` physics steps in C and, in Python, the parts of the
-second table. The VCC input is almost all NumPy overhead on a single state: the reduced models
-evaluate their formulas on 0-d NumPy arrays (they are written for batches); it is measured at
-the start, in stage 1, whose first integral is the dearest part. With 20 physics steps per
+second table. The VCC input, the supervisor's check and the plant's read-outs evaluate one
+run on plain Python floats (the same formulas as the batch code, held equal by
+tests/test_fast_path.py); the VCC input is measured at the start, in stage 1, whose first
+integral is the dearest part. With 20 physics steps per
 control period (RK4 at 0.05 ms, control at 1 kHz) the Python side stays below the physics cost
 when the ratio is below 2. The controller is the shared core (never a copy of the control law)
 and the supervisor and the plant are the ones every simulator uses, so making the Python side
