@@ -317,6 +317,18 @@ SCHEDULE_SPEC = {
     "N_tol": Num("same unit as N", gt=0, required=False, default=1e-6),
     # any kind: bound on max |u_i| by scaling both inputs by one factor (vcc.scale_to_limit)
     "u_limit": Num("rad/s or m/s", gt=0, required=False),
+    # a plant that is not the model (docs/robustness.md), absent: off. Event / cycles: stage 1
+    # also ends once |N - N at its start| reaches N_excursion_max, or once |F - F0| (above F_tol)
+    # / |H|^(lambda2/lambda1), constant on the model's stage-1 path, has grown F_growth_max times
+    # (anti-windup). Cycles: each cycle after the first is a loop in the joints (H out to
+    # +-loop_size, N by a planned travel of at most loop_max_travel, H back, N back) whose
+    # travel the model's holonomy gives, instead of a departure and stages 1 and 2.
+    "N_excursion_max": Num("same unit as N", gt=0, le=1e3, required=False),
+    "F_growth_max": Num("", gt=1, le=1e6, required=False),
+    "loop_size": Num("same unit as H", gt=0, le=10, required=False),
+    "loop_max_travel": Num("same unit as N", gt=0, le=1e3, required=False),
+    # ... and |h| = min(loop_size, loop_shrink sqrt(|theta - theta_r|)) for small corrections
+    "loop_shrink": Num("unit of H / sqrt(rad)", gt=0, le=1e3, required=False),
 }
 
 SIMULATION_SPEC = {
@@ -607,6 +619,7 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
             f"0 < Ts <= T",
             fields=["schedule.Ts", "simulation.T"],
         )
+    _check_robust_schedule(sch)
     if sim["output_dt"] > sim["T"]:
         raise ConfigError(
             f"simulation.output_dt = {sim['output_dt']:g} s must be <= simulation.T = "
@@ -637,6 +650,38 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
             fields=["mujoco.control_rate", "mujoco.timestep"],
         )
     _check_design(cfg)
+
+
+def _check_robust_schedule(sch: dict[str, Any]) -> None:
+    """The anti-windup tests need a state-switched stage 1, the loops the cycles schedule and the
+    joint-speed bound (their N leg is stage 1 with a very fast lambda2, re-timed to u_limit)."""
+    for key in ("N_excursion_max", "F_growth_max"):
+        if key in sch and sch["kind"] == "fixed":
+            raise ConfigError(
+                f"schedule.{key} needs schedule.kind: event or cycles (the fixed schedule "
+                "switches at Ts whatever the state)",
+                fields=[f"schedule.{key}", "schedule.kind"],
+            )
+    loop_keys = [k for k in ("loop_size", "loop_max_travel", "loop_shrink") if k in sch]
+    if loop_keys:
+        key = loop_keys[0]
+        if sch["kind"] != "cycles":
+            raise ConfigError(
+                f"schedule.{key} needs schedule.kind: cycles (loops are the cycles after the "
+                "first)",
+                fields=[f"schedule.{key}", "schedule.kind"],
+            )
+        if "loop_size" not in sch:
+            raise ConfigError(
+                f"schedule.{key} without schedule.loop_size: give the loops' size too",
+                fields=[f"schedule.{key}", "schedule.loop_size"],
+            )
+        if "u_limit" not in sch:
+            raise ConfigError(
+                "schedule.loop_size needs schedule.u_limit: a loop moves N with stage 1 at a "
+                "very fast lambda2, which only the joint-speed bound keeps at a finite speed",
+                fields=["schedule.loop_size", "schedule.u_limit"],
+            )
 
 
 def _check_design(cfg: dict[str, Any]) -> None:
