@@ -255,7 +255,7 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
     mj = cfg.mujoco
     # every parameter and every model-side mujoco setting has a check here
     model_keys = set(cfg.params) | (set(mj) - {"control_rate"})
-    assert model_keys == set(expected) | {"timestep", "integrator", "kv", "u_max"}
+    assert model_keys == set(expected) | {"timestep", "integrator", "kv", "u_max", "ki"}
     for items in expected.values():
         for field, element, value in items:
             np.testing.assert_allclose(_field(model, field, element), value, rtol=1e-15, atol=0)
@@ -280,6 +280,9 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
         ("integrator", "implicitfast", lambda m: m.opt.integrator == 3),
         ("kv", 321.0, lambda m: np.all(m.actuator_gainprm[:, 0] == 321.0)),
         ("u_max", 7.5, lambda m: np.all(m.actuator_ctrlrange[:, 1] == 7.5)),
+        # the servos' integral parts: gain ki on their activation, -ki on the joint position
+        ("ki", 4e5, lambda m: m.nu == 4 and np.all(m.actuator_gainprm[2:, 0] == 4e5)),
+        ("ki", 4e5, lambda m: np.all(m.actuator_biasprm[2:, 1] == -4e5)),
     ):
         assert check(build_model(cfg.with_overrides([f"mujoco.{key}={value}"]))), key
 

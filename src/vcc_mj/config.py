@@ -346,6 +346,10 @@ MUJOCO_SPEC = {
     "integrator": Choice(INTEGRATORS, required=False, default="RK4"),
     "control_rate": Num("Hz", gt=0, le=1e6, required=False, default=1000.0),
     "kv": Num("N m s/rad or N s/m", gt=0, required=False, default=200.0),
+    # integral action of the servos: force kv (u - q_dot) + ki (integral of u - q), 0: none.
+    # A load on the joint (centrifugal, reaction) leaves a velocity servo a steady speed error
+    # load / kv; the integral term removes it (docs/physics.md, "Servo fidelity")
+    "ki": Num("N m/rad or N/m", ge=0, le=1e9, required=False, default=0.0),
     "u_max": Num("rad/s or m/s", gt=0, required=False, default=50.0),
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
 }

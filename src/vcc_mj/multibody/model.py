@@ -16,9 +16,10 @@ velocity-servo inputs, the angular momentum about the centre of mass and the cen
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -99,12 +100,14 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
     apply_fields(spec, fields)
     apply_fields(spec, visuals)
-    kv, u_max = float(mj["kv"]), float(mj["u_max"])
+    kv, u_max, ki = float(mj["kv"]), float(mj["u_max"]), float(mj["ki"])
     for name in ACTUATORS[system]:
         act = spec.actuator(name)
         act.set_to_velocity(kv=kv)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.ctrlrange = np.array([-u_max, u_max])
+        if ki > 0:
+            _add_integral_servo(spec, act, ki, u_max)
     plant = cfg.plant
     for name in COORDINATES[system][:2]:  # the actuated joints
         joint = spec.joint(name)
@@ -115,9 +118,42 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     return spec
 
 
+#: suffix of the integral part of a servo (``mujoco.ki``): ``<input name>_integral``
+INTEGRAL_SUFFIX = "_integral"
+
+
+def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: float) -> None:
+    """The integral part of the servo on ``velocity``'s joint: an actuator whose activation
+    integrates the same set point u (act_dot = u) and whose force is ki (act - q). With act
+    started at the joint's position it is ki times the integral of (u - q_dot): the servo is a
+    PI velocity controller, kv (u - q_dot) + ki (integral of u - q)."""
+    act = spec.add_actuator()
+    act.name = velocity.name + INTEGRAL_SUFFIX
+    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    act.target = velocity.target
+    act.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    gain = np.zeros(len(act.gainprm))
+    gain[0] = ki
+    bias = np.zeros(len(act.biasprm))
+    bias[1] = -ki
+    act.gainprm, act.biasprm = gain, bias
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    act.ctrlrange = np.array([-u_max, u_max])
+
+
 def build_model(cfg: Config) -> mujoco.MjModel:
     """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`)."""
     return build_spec(cfg).compile()
+
+
+def _integral_ids(model: mujoco.MjModel, inputs: tuple[str, ...]) -> np.ndarray:
+    """Ids of the servos' integral parts (``mujoco.ki`` > 0) in input order; empty if none."""
+    ids = [
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n + INTEGRAL_SUFFIX) for n in inputs
+    ]
+    return np.array([i for i in ids if i >= 0], np.intp)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -151,6 +187,7 @@ class RobotHandles:
     actuator_ids: np.ndarray
     base_body: int
     point_bodies: np.ndarray
+    integral_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel, system_name: str) -> RobotHandles:
@@ -168,6 +205,7 @@ class RobotHandles:
             actuator_ids=np.array([model.actuator(n).id for n in ACTUATORS[system]]),
             base_body=model.body(BASE_BODY).id,
             point_bodies=np.array([model.body(n).id for n in POINT_BODIES[system]]),
+            integral_ids=_integral_ids(model, ACTUATORS[system]),
         )
 
     # ---- state --------------------------------------------------------------------------------
@@ -180,8 +218,11 @@ class RobotHandles:
         return data.qvel[self.dof_index]
 
     def write_u(self, data: mujoco.MjData, u: ArrayLike) -> None:
-        """Velocity-servo set points u = (q1_dot, q2_dot) into ``ctrl``."""
+        """Velocity-servo set points u = (q1_dot, q2_dot) into ``ctrl`` (and into the servos'
+        integral parts, if any)."""
         data.ctrl[self.actuator_ids] = u
+        if len(self.integral_ids):
+            data.ctrl[self.integral_ids] = u
 
     def set_state(
         self,
@@ -216,7 +257,10 @@ class RobotHandles:
         momenta = np.array([0.0, 0.0, float(angular_momentum)])  # (p_x, p_y, L) of the base dofs
         rhs = momenta - Mfull[np.ix_(b, act)] @ data.qvel[act]
         data.qvel[b] = np.linalg.solve(Mfull[np.ix_(b, b)], rhs)
-        data.ctrl[self.actuator_ids] = q1_dot
+        self.write_u(data, q1_dot)
+        if len(self.integral_ids):  # the integral parts start at the joints' positions
+            adr = model.actuator_actadr[self.integral_ids]
+            data.act[adr] = data.qpos[self.qpos_index[:2]]
         mujoco.mj_forward(model, data)
 
     # ---- momentum and centre of mass ------------------------------------------------------------

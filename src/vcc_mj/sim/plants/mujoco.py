@@ -110,6 +110,7 @@ class _BatchBackend:
         self.nthread = batch.nthread
         b = batch
         self.qpos, self.qvel, self.ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        self.act = b.bind("act") if batch.get_model(0).na else None  # the servos' integrals
         self.sensordata = b.bind("sensordata")
         self.xipos, self.subtree_com = b.bind("xipos"), b.bind("subtree_com")
         self._ids = np.arange(batch.nsim)
@@ -119,6 +120,8 @@ class _BatchBackend:
 
     def load(self, i: int, data: mujoco.MjData) -> None:
         self.qpos[i], self.qvel[i], self.ctrl[i] = data.qpos, data.qvel, data.ctrl
+        if self.act is not None:
+            self.act[i] = data.act
 
     def forward(self) -> None:
         self.batch.forward()
@@ -183,6 +186,8 @@ class MujocoPlant:
         self._every, self._none = np.ones(B, bool), np.zeros(B, bool)
         self._qpos_index = np.asarray(h.qpos_index, np.intp)
         self._actuator_ids = np.asarray(h.actuator_ids, np.intp)
+        # the servos' integral parts (mujoco.ki) get the same set points
+        self._integral_ids = np.asarray(h.integral_ids, np.intp)
         self._ctrl_range = (-self.u_max, self.u_max)
         self._angmom = int(model.sensor("angmom").adr[0]) + 2
         self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
@@ -297,11 +302,17 @@ class MujocoPlant:
         # ~2 us, np.minimum(np.maximum()) is the same clamp (NaN stays NaN)
         idx = sup.active_indices()
         lo, hi = self._ctrl_range
+        integral = len(self._integral_ids) > 0
         if len(idx) == self.B:
-            self.backend.ctrl[:, self._actuator_ids] = np.minimum(np.maximum(u, lo), hi)
+            ctrl = np.minimum(np.maximum(u, lo), hi)
+            self.backend.ctrl[:, self._actuator_ids] = ctrl
+            if integral:
+                self.backend.ctrl[:, self._integral_ids] = ctrl
             return
         ctrl = np.minimum(np.maximum(u[idx], lo), hi)
         self.backend.ctrl[np.ix_(idx, self._actuator_ids)] = ctrl
+        if integral:
+            self.backend.ctrl[np.ix_(idx, self._integral_ids)] = ctrl
 
     def at_end(self) -> np.ndarray:
         return (self._every if self.k >= self.timing.n_ctrl else self._none).copy()
