@@ -1,0 +1,440 @@
+"""Robustness studies (issue #11): VCC on plants that are not the controller's model.
+
+Batch runs of the paper, converged and robust configs of both robots, measuring the final state
+against ``tolerance`` (1e-3 rad, joints 1e-3) and the status each run reports:
+
+* ``mismatch``: every physical parameter of the plant drawn uniformly within +-p of the model's
+  (seed 11, one draw per run, the same draws for every config), p in 0, 2, 5, 10, 20 %; the
+  reduced model (vectorised RK4) with ``--draws`` draws and MuJoCo with ``--mj-draws`` (the
+  robust space config at 10 % always with ``--draws``: the issue's acceptance test);
+* ``noise``, ``control_rate``, ``servo_gain``, ``joint_damping``, ``angular_momentum``: one
+  key at a time on the robust space config in MuJoCo, paper start (noise: ``--mj-draws`` seeds);
+* ``agreement``: reduced model against MuJoCo over an n x n grid of the space robot's starts
+  (converged config, u_limit 5 rad/s): |theta_mujoco - theta_reduced| at the end.
+
+Each study is written to ``OUT/<study>.json`` and ``.csv`` as soon as it is done, and a later
+call skips the studies already there (``--force`` recomputes): an interrupted call loses nothing
+it wrote. Then the figures and ``docs/robustness_study.md`` are made from those files, so every
+number in that page comes from the runs that wrote them. MuJoCo runs stop stepping once they
+hold their final stage within tolerance (``stop_when_converged``), whose state is then the final
+one (stage 2 holds the joints and, without momentum, the body).
+
+Usage::
+
+    python scripts/study_robustness.py [--draws 200] [--mj-draws 50] [--grid 12] [--only NAME]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from _study_common import ROOT, cell_centres, write_csv, write_summary
+
+from vcc_mj.config import load_config
+from vcc_mj.io import atomic_write
+from vcc_mj.sim.results import BatchResult
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+
+OUT = ROOT / "docs" / "studies" / "robustness"
+DOC = ROOT / "docs" / "robustness_study.md"
+
+#: physical parameters of each robot, in the order the draws are made
+PARAMS = {
+    "space_robot": ("M", "J", "r", "m1", "m2", "l1", "l2"),
+    "hopping_robot": ("M", "J", "r", "m1", "m2", "d"),
+}
+CONFIGS = {
+    robot: (robot, f"{robot}_converged", f"{robot}_robust")
+    for robot in ("space_robot", "hopping_robot")
+}
+LEVELS = (0.0, 0.02, 0.05, 0.10, 0.20)
+SEED = 11
+
+
+def factors(robot: str, level: float, n: int) -> dict[str, np.ndarray]:
+    """Plant-over-model ratios of each parameter: n uniform draws within +-level (seed 11; the
+    first n of 200 whatever n, so that a smaller study is a prefix of a larger one)."""
+    rng = np.random.default_rng(SEED)
+    return {k: 1.0 + level * rng.uniform(-1.0, 1.0, max(n, 200))[:n] for k in PARAMS[robot]}
+
+
+def tolerances(cfg) -> tuple[float, float]:
+    return float(cfg.tolerance["theta"]), float(cfg.tolerance["joints"])
+
+
+def rows_of(res: BatchResult, **fixed: Any) -> dict[str, list]:
+    """Per-run rows: the fixed columns, then what the study reads of each run."""
+    B = len(res.theta_error)
+    joint_err = np.max(np.abs(res.error[:, :2]), axis=1)
+    peak = res.extra.get("peak_joint_speed", np.max(res.peak_u, axis=1))
+    cols: dict[str, list] = {k: [v] * B if np.ndim(v) == 0 else list(v) for k, v in fixed.items()}
+    cols.update(
+        theta_error=list(res.theta_error),
+        joint_error=list(joint_err),
+        status=list(res.status_names()),
+        reason=list(res.reason_names()),
+        converged_time=list(res.converged_time),
+        peak_joint_speed=list(peak),
+        cycles=list(res.cycles),
+        wall_time_s=[res.info.get("wall_time_s", np.nan) / B] * B,
+    )
+    if "relative_momentum_drift" in res.extra:
+        cols["relative_momentum_drift"] = list(res.extra["relative_momentum_drift"])
+    return cols
+
+
+def extend(acc: dict[str, list], more: dict[str, list]) -> None:
+    for k, v in more.items():
+        acc.setdefault(k, []).extend(v)
+
+
+def run_batch(name: str, model: str, overrides: list[str], **kw: Any) -> BatchResult:
+    cfg = load_config(name, overrides)
+    if model == "reduced":
+        return simulate_batch_reduced(cfg, **kw)
+    return simulate_batch_mujoco(cfg, nthread=2, stop_when_converged=tolerances(cfg), **kw)
+
+
+# ---- the studies ---------------------------------------------------------------------------------
+def study_mismatch(args: argparse.Namespace, model: str) -> dict[str, list]:
+    rows: dict[str, list] = {}
+    for robot, names in CONFIGS.items():
+        for level in LEVELS:
+            for name in names:
+                n = args.draws if model == "reduced" else args.mj_draws
+                n = 1 if level == 0.0 else n  # every draw is the model itself
+                f = factors(robot, level, n)
+                p = load_config(name).params
+                pp = {k: p[k] * f[k] for k in f}
+                t = time.perf_counter()
+                res = run_batch(name, model, [], plant_params=pp)
+                print(
+                    f"  mismatch {model} {name} {level:.0%}: {res.counts()} "
+                    f"({time.perf_counter() - t:.0f} s)",
+                    flush=True,
+                )
+                extend(
+                    rows,
+                    rows_of(
+                        res, robot=robot, model=model, config=name, level=level, draw=np.arange(n)
+                    ),
+                )
+    return rows
+
+
+#: one key at a time on the robust space config in MuJoCo (paper start)
+SINGLE_KEY = {
+    "noise": ("sensors.noise_std", (0.0, 1e-5, 1e-4, 3e-4, 1e-3)),
+    "control_rate": ("mujoco.control_rate", (1000, 500, 200, 100)),
+    "servo_gain": ("mujoco.kv", (250, 500, 1000, 2000)),
+    "joint_damping": ("plant.joint_damping", (0.0, 0.01, 0.1, 1.0)),
+    "angular_momentum": ("initial.angular_momentum", (0.0, 1e-4, 1e-3, 3e-3, 1e-2)),
+}
+
+
+def study_single_key(study: str, args: argparse.Namespace) -> dict[str, list]:
+    key, values = SINGLE_KEY[study]
+    rows: dict[str, list] = {}
+    for v in values:
+        if study == "noise" and v > 0:
+            for seed in range(args.mj_draws):
+                res = run_batch(
+                    "space_robot_robust", "mujoco", [f"{key}={v}", f"sensors.seed={seed}"]
+                )
+                extend(rows, rows_of(res, key=key, value=v, seed=seed))
+            print(f"  {study} {v}: {args.mj_draws} seeds", flush=True)
+            continue
+        res = run_batch("space_robot_robust", "mujoco", [f"{key}={v}"])
+        print(f"  {study} {v}: {res.counts()} {res.theta_error}", flush=True)
+        extend(rows, rows_of(res, key=key, value=v, seed=0))
+    return rows
+
+
+def study_agreement(args: argparse.Namespace) -> dict[str, list]:
+    n = args.grid
+    x = cell_centres(-np.pi, np.pi, n)
+    P1, P2 = np.meshgrid(x, x, indexing="ij")
+    cfg = load_config("space_robot_converged")
+    q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, cfg.q0()[2])], -1)
+    red = simulate_batch_reduced(cfg, q0=q0)
+    mj = simulate_batch_mujoco(cfg, q0=q0, nthread=2)
+    rows = rows_of(mj, psi1_0=q0[:, 0], psi2_0=q0[:, 1])
+    rows["reduced_theta_error"] = list(red.theta_error)
+    rows["reduced_status"] = list(red.status_names())
+    dth = np.abs(np.angle(np.exp(1j * (mj.q_final[:, 2] - red.q_final[:, 2]))))
+    rows["theta_mujoco_minus_reduced"] = list(dth)
+    return rows
+
+
+def study_acceptance(args: argparse.Namespace) -> dict[str, list]:
+    """The issue's test: the robust space config in MuJoCo, 10 % mismatch, ``--draws`` draws."""
+    name, robot = "space_robot_robust", "space_robot"
+    f = factors(robot, 0.10, args.draws)
+    p = load_config(name).params
+    res = run_batch(name, "mujoco", [], plant_params={k: p[k] * f[k] for k in f})
+    print(f"  acceptance: {res.counts()}", flush=True)
+    return rows_of(
+        res,
+        robot=robot,
+        model="mujoco",
+        config=name,
+        level=0.10,
+        draw=np.arange(args.draws),
+        **{f"factor_{k}": f[k] for k in f},
+    )
+
+
+STUDIES = ("acceptance", *SINGLE_KEY, "mismatch", "mismatch_mujoco", "agreement")
+
+
+def compute(study: str, args: argparse.Namespace) -> dict[str, list]:
+    if study == "acceptance":
+        return study_acceptance(args)
+    if study == "mismatch":
+        return study_mismatch(args, "reduced")
+    if study == "mismatch_mujoco":
+        return study_mismatch(args, "mujoco")
+    if study == "agreement":
+        return study_agreement(args)
+    return study_single_key(study, args)
+
+
+# ---- report --------------------------------------------------------------------------------------
+def load(study: str) -> dict[str, np.ndarray]:
+    doc = json.loads((OUT / f"{study}.json").read_text())
+    return {k: np.asarray(v) for k, v in doc["rows"].items()}
+
+
+def honest(rows: dict[str, np.ndarray], theta_tol: float = 1e-3, joint_tol: float = 1e-3) -> int:
+    """Runs that say converged with an error above tolerance (must be 0)."""
+    conv = rows["status"] == "converged"
+    over = (rows["theta_error"] > theta_tol) | (rows["joint_error"] > joint_tol)
+    return int(np.sum(conv & over))
+
+
+def fmt(v: float) -> str:
+    return "-" if not np.isfinite(v) else f"{v:.2g}"
+
+
+def mismatch_section(lines: list[str], study: str) -> None:
+    r = load(study)
+    model = "reduced" if study == "mismatch" else "mujoco"
+    lines += [
+        f"## Model mismatch, {model}",
+        "",
+        "Every plant parameter uniformly within +-p of the model's (the controller keeps the "
+        "model); converged = final |theta - theta_r| <= 1e-3 rad and both joints within 1e-3. "
+        "Cells: converged / runs; median, 95th percentile of |theta - theta_r| [rad] (p = 0: the "
+        "model itself, one run).",
+        "",
+    ]
+    for robot, names in CONFIGS.items():
+        lines += [
+            f"### {robot}",
+            "",
+            "| config | " + " | ".join(f"{lv:.0%}" for lv in LEVELS) + " |",
+            "|---|" + "---:|" * len(LEVELS),
+        ]
+        for name in names:
+            cells = []
+            for lv in LEVELS:
+                m = (r["robot"] == robot) & (r["config"] == name)
+                m &= np.isclose(r["level"].astype(float), lv)
+                e = r["theta_error"][m].astype(float)
+                c = int(np.sum(r["status"][m] == "converged"))
+                if not len(e):
+                    cells.append("-")
+                    continue
+                cells.append(f"{c}/{len(e)}; {fmt(np.median(e))}, {fmt(np.percentile(e, 95))}")
+            lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += [
+        f"![final error against mismatch, {model}](studies/robustness/{study}.png)",
+        "",
+        f"Runs reporting `converged` above tolerance: {honest(r)} of {len(r['status'])}.",
+        "",
+    ]
+
+
+def acceptance_section(lines: list[str]) -> None:
+    r = load("acceptance")
+    e = r["theta_error"].astype(float)
+    conv = r["status"] == "converged"
+    reasons = {k: int(np.sum(r["reason"] == k)) for k in sorted(set(r["reason"]) - {""})}
+    t = r["converged_time"].astype(float)
+    lines += [
+        "## Acceptance: robust space config, MuJoCo, +-10 % on every parameter",
+        "",
+        f"* converged within 1e-3 (theta and joints): **{int(conv.sum())} of {len(e)}** "
+        f"({100 * conv.mean():.1f} %; the issue asks >= 95 %); others: {reasons or 'none'}",
+        f"* |theta - theta_r| [rad]: median {fmt(np.median(e))}, 95 % {fmt(np.percentile(e, 95))}"
+        f", max {fmt(np.max(e))}",
+        f"* converged at [s]: median {fmt(np.nanmedian(t))}, 90 % {fmt(np.nanpercentile(t, 90))}, "
+        f"max {fmt(np.nanmax(t))}; peak joint speed "
+        f"{np.max(r['peak_joint_speed'].astype(float)):.3f} rad/s (u_limit 5)",
+        f"* relative momentum drift: max {fmt(np.max(r['relative_momentum_drift'].astype(float)))}",
+        f"* runs reporting `converged` above tolerance: {honest(r)}",
+        "",
+    ]
+
+
+def single_key_section(lines: list[str], study: str) -> None:
+    key, _ = SINGLE_KEY[study]
+    r = load(study)
+    lines += [
+        f"## `{key}` (robust space config, MuJoCo, paper start)",
+        "",
+        "| value | runs | converged | reasons | max \\|theta - theta_r\\| [rad] | max joint error "
+        "| peak joint speed [rad/s] |",
+        "|---:|---:|---:|---|---:|---:|---:|",
+    ]
+    for v in sorted(set(r["value"].astype(float))):
+        m = np.isclose(r["value"].astype(float), v)
+        reasons = sorted(set(r["reason"][m]) - {""})
+        lines.append(
+            f"| {v:g} | {int(m.sum())} | {int(np.sum(r['status'][m] == 'converged'))} | "
+            f"{', '.join(reasons) or '-'} | {fmt(np.max(r['theta_error'][m].astype(float)))} | "
+            f"{fmt(np.max(r['joint_error'][m].astype(float)))} | "
+            f"{np.max(r['peak_joint_speed'][m].astype(float)):.3f} |"
+        )
+    lines += ["", f"Runs reporting `converged` above tolerance: {honest(r)}.", ""]
+
+
+def agreement_section(lines: list[str]) -> None:
+    r = load("agreement")
+    d = r["theta_mujoco_minus_reduced"].astype(float)
+    both = (r["status"] == "converged") & (r["reduced_status"] == "converged")
+    same = r["status"] == r["reduced_status"]
+    n = math.isqrt(len(d))
+    lines += [
+        f"## Reduced model against MuJoCo over {n} x {n} starts",
+        "",
+        "`space_robot_converged` (u_limit 5 rad/s) from each (psi1, psi2) start, paper theta0 and "
+        "target: final theta of MuJoCo against the reduced model (vectorised RK4 at dt 1e-3 s).",
+        "",
+        f"* same status: {int(same.sum())} of {len(d)}; both converged: {int(both.sum())}",
+        f"* |theta_mujoco - theta_reduced| <= 5e-3 rad: {int(np.sum(d <= 5e-3))} of {len(d)} "
+        f"({100 * np.mean(d <= 5e-3):.1f} %); median {fmt(np.median(d))}, max {fmt(np.max(d))}",
+        f"* on the starts where both converged: max {fmt(np.max(d[both])) if both.any() else '-'}",
+        "",
+        "![agreement map](studies/robustness/agreement.png)",
+        "",
+    ]
+
+
+def figures() -> None:
+    for study in ("mismatch", "mismatch_mujoco"):
+        if not (OUT / f"{study}.json").exists():
+            continue
+        r = load(study)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+        for ax, robot in zip(axes, CONFIGS, strict=True):
+            for name in CONFIGS[robot]:
+                med, p95 = [], []
+                for lv in LEVELS:
+                    m = (r["robot"] == robot) & (r["config"] == name)
+                    e = r["theta_error"][m & np.isclose(r["level"].astype(float), lv)]
+                    e = e.astype(float)
+                    med.append(np.median(e) if len(e) else np.nan)
+                    p95.append(np.percentile(e, 95) if len(e) else np.nan)
+                lv = 100 * np.asarray(LEVELS)
+                (line,) = ax.semilogy(lv, np.maximum(med, 1e-9), "o-", label=name)
+                ax.semilogy(lv, np.maximum(p95, 1e-9), "--", color=line.get_color())
+            ax.axhline(1e-3, color="k", lw=0.8)
+            ax.set_title(f"{robot}, {'reduced' if study == 'mismatch' else 'MuJoCo'}")
+            ax.set_xlabel("mismatch [%]")
+            ax.legend(fontsize=7)
+        axes[0].set_ylabel("|theta - theta_r| [rad] (median, 95 % dashed)")
+        fig.tight_layout()
+        fig.savefig(OUT / f"{study}.png", dpi=110)
+        plt.close(fig)
+    if (OUT / "agreement.json").exists():
+        r = load("agreement")
+        d = r["theta_mujoco_minus_reduced"].astype(float)
+        n = math.isqrt(len(d))
+        fig, ax = plt.subplots(figsize=(5.5, 4.5))
+        im = ax.imshow(
+            np.log10(np.maximum(d, 1e-12)).reshape(n, n).T,
+            origin="lower",
+            extent=(-np.pi, np.pi, -np.pi, np.pi),
+            cmap="viridis",
+        )
+        fig.colorbar(im, ax=ax, label="log10 |theta_mj - theta_red| [rad]")
+        ax.set_xlabel("psi1(0) [rad]")
+        ax.set_ylabel("psi2(0) [rad]")
+        fig.tight_layout()
+        fig.savefig(OUT / "agreement.png", dpi=110)
+        plt.close(fig)
+
+
+def report() -> None:
+    figures()
+    lines = [
+        "# Robustness studies",
+        "",
+        "Generated by `python scripts/study_robustness.py` from the runs in "
+        "`docs/studies/robustness/*.json` (the design these numbers test: docs/robustness.md). "
+        "MuJoCo at each config's own physics (RK4, 5e-5 s).",
+        "",
+    ]
+    meta = []
+    for study in STUDIES:
+        if not (OUT / f"{study}.json").exists():
+            lines += [f"## {study}", "", "Not computed yet.", ""]
+            continue
+        doc = json.loads((OUT / f"{study}.json").read_text())
+        meta.append(f"`{study}` {doc['wall_time_s']:.0f} s ({doc['machine']['date']})")
+        if study in ("mismatch", "mismatch_mujoco"):
+            mismatch_section(lines, study)
+        elif study == "acceptance":
+            acceptance_section(lines)
+        elif study == "agreement":
+            agreement_section(lines)
+        else:
+            single_key_section(lines, study)
+    lines += ["Wall times on a shared 2-core machine: " + ", ".join(meta) + ".", ""]
+    text = "\n".join(lines)
+    atomic_write(DOC, lambda f: f.write(text))
+    print(f"wrote {DOC}")
+
+
+def main() -> None:
+    global OUT, DOC
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--draws", type=int, default=200, help="mismatch draws (reduced)")
+    p.add_argument("--mj-draws", type=int, default=50, help="mismatch draws / noise seeds (MuJoCo)")
+    p.add_argument("--grid", type=int, default=12, help="agreement grid n x n")
+    p.add_argument("--only", choices=STUDIES, action="append", help="these studies only")
+    p.add_argument("--force", action="store_true", help="recompute studies already written")
+    p.add_argument("--report-only", action="store_true", help="only the figures and the page")
+    p.add_argument("--out", type=Path, default=OUT, help="folder of the study files")
+    p.add_argument("--doc", type=Path, default=DOC, help="the page written")
+    args = p.parse_args()
+    OUT, DOC = args.out, args.doc
+    OUT.mkdir(parents=True, exist_ok=True)
+    if not args.report_only:
+        for study in args.only or STUDIES:
+            path = OUT / f"{study}.json"
+            if path.exists() and not args.force:
+                print(f"{study}: kept {path}")
+                continue
+            t = time.perf_counter()
+            print(f"{study} ...", flush=True)
+            rows = compute(study, args)
+            write_csv(OUT / f"{study}.csv", rows)
+            write_summary(path, {"wall_time_s": time.perf_counter() - t, "rows": rows})
+    report()
+
+
+if __name__ == "__main__":
+    main()
