@@ -8,13 +8,17 @@ its own runs measured.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
+import io
 import json
 import math
+import signal
 
 import pytest
 
+from vcc_mj.cli import EXIT_INTERRUPTED, EXIT_USAGE, main
 from vcc_mj.reproduce import (
     CLAIM_BUILDERS,
     Check,
@@ -247,14 +251,27 @@ def test_the_measured_column_shows_the_measured_numbers():
 
 
 # ---------------------------------------------------------------------------------------------
+TRACKED_REPORT = "tracked report: must not change unless --update-docs is given\n"
+
+
 @pytest.fixture(scope="module")
 def reduced_reproduction(tmp_path_factory):
+    """A reduced reproduction run from inside a (fake) checkout, without --update-docs."""
+    checkout = tmp_path_factory.mktemp("checkout")
+    (checkout / "pyproject.toml").write_text('[project]\nname = "vcc-mj"\n')
+    (checkout / "docs").mkdir()
+    (checkout / "docs" / "reproduction.md").write_text(TRACKED_REPORT)
     out = tmp_path_factory.mktemp("repro")
-    code = reproduce(
-        out, models=("reduced",), video=False, report=out / "report.md", run_figures=False
-    )
+    printed = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(printed):
+        mp.chdir(checkout)
+        code = reproduce(out, models=("reduced",), video=False, run_figures=False)
+    assert (checkout / "docs" / "reproduction.md").read_text() == TRACKED_REPORT
+    assert not (checkout / "docs" / "img").exists()
+    # the "report:" line names the file it wrote, and only that
+    assert f"report: {out / 'reproduction.md'} (" in printed.getvalue()
     summary = json.loads((out / "summary.json").read_text())
-    return code, out, summary, (out / "report.md").read_text()
+    return code, out, summary, (out / "reproduction.md").read_text()
 
 
 def _metrics(out, name: str) -> dict:
@@ -316,3 +333,74 @@ def test_measurements_are_the_numbers_of_the_runs(reduced_reproduction):
     # and the report prints them
     theta = abs(_metrics(out, "hopping_robot")["final_error"]["theta"])
     assert f"\\|θ − θr\\| = {theta:.3f} rad" in text
+
+
+def test_report_states_its_own_wall_time_and_machine(reduced_reproduction):
+    _, _, summary, text = reduced_reproduction
+    assert summary["complete"] is True and summary["wall_time_s"] > 0
+    assert f"in {summary['wall_time_s']:.0f} s of wall time on " in text
+    assert "CPUs" in text and "MuJoCo" in text
+
+
+# ---- options checked before anything runs ---------------------------------------------------
+def _user_error(capsys, argv) -> str:
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.startswith("vcc-mj: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    return err
+
+
+@pytest.mark.parametrize("models", ["foo", "reduced,foo", "mujoco", ","])
+def test_unknown_or_insufficient_models_are_refused_before_anything_runs(models, tmp_path, capsys):
+    out = tmp_path / "r"
+    err = _user_error(capsys, ["reproduce", "--out", str(out), "--models", models, "--no-video"])
+    assert "--models" in err and "reduced" in err and "mujoco" in err
+    assert not out.exists()  # no empty folder left behind
+
+
+def test_a_non_empty_out_is_refused_without_force(tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    err = _user_error(capsys, ["reproduce", "--out", str(out), "--models", "reduced"])
+    assert "not empty" in err and "--force" in err and "mine.txt" in err
+    assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
+
+
+def test_update_docs_outside_a_checkout_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    err = _user_error(capsys, ["reproduce", "--out", "r", "--models", "reduced", "--update-docs"])
+    assert "--update-docs" in err and "checkout" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_sigterm_stops_the_whole_reproduction_and_judges_nothing(tmp_path, capsys, monkeypatch):
+    """SIGTERM in the second scenario's run: no later run starts, no claim of an unfinished
+    measurement is "no", the partial report says it is incomplete, exit 130."""
+    import vcc_mj.runner as runner
+
+    real_run, started = runner.run, []
+
+    def run(cfg, model, out, **kwargs):
+        started.append(cfg.scenario)
+
+        def progress(t: float) -> None:  # the signal arrives at a known simulated time
+            if cfg.scenario == "hopping_robot" and t >= 1.0:
+                signal.raise_signal(signal.SIGTERM)
+
+        return real_run(cfg, model, out, **{**kwargs, "figures": False, "progress": progress})
+
+    monkeypatch.setattr(runner, "run", run)
+    out = tmp_path / "r"
+    assert main(["reproduce", "--out", str(out), "--models", "reduced"]) == EXIT_INTERRUPTED
+    assert started == ["chained_form", "hopping_robot"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and "SIGTERM" in summary["interrupted"]
+    assert summary["runs"]["hopping_robot"]["reduced"]["status"] == "interrupted"
+    verdicts = {c["key"]: c["verdict"] for c in summary["claims"]}
+    assert list(verdicts) == list(CLAIM_BUILDERS)
+    assert set(verdicts.values()) == {"interrupted"}
+    text = (out / "reproduction.md").read_text()
+    assert "Incomplete" in text and "| **no** |" not in text
+    assert "incomplete" in capsys.readouterr().out

@@ -98,10 +98,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", help="run every paper scenario and regenerate the report")
     rp.add_argument("--out", default="reproduction", help="output folder (default: reproduction)")
-    rp.add_argument("--models", default="reduced,mujoco", help="comma-separated models to run")
+    rp.add_argument(
+        "--models",
+        default="reduced,mujoco",
+        help="comma-separated models to run: reduced (required) and mujoco",
+    )
     rp.add_argument("--no-video", action="store_true", help="skip the videos")
     rp.add_argument(
-        "--report", default=None, help="where to write the report (default: docs/reproduction.md)"
+        "--report",
+        default=None,
+        help="also write the report here (it is always written to OUT/reproduction.md)",
+    )
+    rp.add_argument(
+        "--force", action="store_true", help="write into a non-empty --out folder (replaces files)"
+    )
+    rp.add_argument(
+        "--update-docs",
+        action="store_true",
+        help="rewrite docs/reproduction.md and docs/img/ of the checkout in the current folder",
     )
     rp.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
@@ -221,7 +235,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
 
     models = tuple(m.strip() for m in args.models.split(",") if m.strip())
-    return reproduce(args.out, models=models, video=not args.no_video, report=args.report)
+    return reproduce(
+        args.out,
+        models=models,
+        video=not args.no_video,
+        report=args.report,
+        force=args.force,
+        update_docs=args.update_docs,
+    )
 
 
 COMMANDS = {"run": _cmd_run, "check": _cmd_check, "list": _cmd_list, "reproduce": _cmd_reproduce}

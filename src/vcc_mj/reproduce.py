@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 import operator
+import os
+import platform
 import shutil
 import sys
 import time
@@ -41,6 +43,8 @@ SCENARIOS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("space_robot", ("reduced", "mujoco")),
 )
 README_IMAGES = Path("docs") / "img"
+#: the models ``--models`` may name; the claims are measured on the reduced runs, so it is required
+MODELS = ("reduced", "mujoco")
 
 #: The only settling precision the paper states ("a settling error of less than 1e-4", Fig. 1):
 #: the tolerance of every "converges to q_r" criterion at the end of a finite run.
@@ -66,6 +70,8 @@ class Verdict(StrEnum):
     YES = "yes"
     PARTLY = "partly"
     NO = "no"
+    #: the reproduction was interrupted before this claim was measured: no finding either way
+    INTERRUPTED = "interrupted"
 
 
 _OPS: dict[str, Callable[[float, float], bool]] = {
@@ -146,9 +152,13 @@ class Claim:
     measured: str
     checks: tuple[Check, ...]
     why: str = ""
+    #: why the claim was not measured (an interruption); then the verdict is INTERRUPTED
+    interrupted: str = ""
 
     @property
     def verdict(self) -> Verdict:
+        if self.interrupted:
+            return Verdict.INTERRUPTED
         return verdict_of(self.checks)
 
     def criterion_text(self) -> str:
@@ -432,6 +442,33 @@ CLAIM_BUILDERS: dict[str, Callable[[Mapping[str, Any]], Claim]] = {
 }
 
 
+#: what each claim is about, for a claim the reproduction was interrupted before measuring
+CLAIM_TITLES: dict[str, str] = {
+    "chained_settling": "Chained form, Fig. 1: settling error at Ts",
+    "chained_p1": "Chained form, eq. (28)-(29): λ2 > λ1 keeps u1 bounded (P1)",
+    "hopping_eq43": "Hopping robot, eq. (43): D = −m1 l (h1 + h2 cos ψ)",
+    "hopping_eq47": "Hopping robot, eq. (47): the paper's robot satisfies h1 > h2",
+    "hopping_fig3": "Hopping robot, Fig. 3: convergence",
+    "hopping_reading": "Hopping robot: the printed q(0), q_r against the text's l_r = 0",
+    "space_fig6": "Space robot, Figs. 6-7: convergence",
+    "space_fig5": "Space robot, Fig. 5: start between the singular curves",
+}
+
+
+def expected_claim_keys(models: Sequence[str]) -> list[str]:
+    """The claims a complete reproduction on ``models`` judges, in report order."""
+    keys = list(CLAIM_BUILDERS)
+    if "mujoco" in models:
+        keys += sorted(f"mujoco:{n}" for n, ms in SCENARIOS if "mujoco" in ms)
+    return keys
+
+
+def interrupted_claim(key: str, why: str) -> Claim:
+    """The placeholder of a claim that was not measured because the reproduction stopped."""
+    title = CLAIM_TITLES.get(key) or f"MuJoCo multibody model: {key.partition(':')[2]}"
+    return Claim(key, title, "", f"not measured: {why}", (), interrupted=why)
+
+
 def claims_from_measurements(measurements: Mapping[str, Mapping[str, Any]]) -> list[Claim]:
     """The claims, and so the verdicts, that the measured numbers support.
 
@@ -476,11 +513,28 @@ def _floats(d: Mapping[str, Any]) -> dict[str, float]:
     return {k: float(v) for k, v in d.items()}
 
 
+class ReproductionInterrupted(KeyboardInterrupt):
+    """A run of the reproduction was interrupted (Ctrl-C, SIGTERM): the reproduction stops."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+def _stop_if_interrupted(res: SimulationResult, what: str) -> None:
+    # the closed loop turns Ctrl-C / SIGTERM into a run with status "interrupted" and returns;
+    # the reproduction must stop there instead of judging the partial run as a finding
+    if res.status == "interrupted":
+        raise ReproductionInterrupted(f"{what}: {res.message or 'interrupted'}")
+
+
 def _run_reduced(name: str, overrides: Sequence[str] = ()) -> SimulationResult:
     from .config import load_config
     from .runner import simulate
 
-    return simulate(load_config(name, list(overrides)), "reduced")
+    res = simulate(load_config(name, list(overrides)), "reduced")
+    _stop_if_interrupted(res, f"{name} [reduced] {' '.join(overrides)}".strip())
+    return res
 
 
 def measure_chained(res: SimulationResult, cfg: Config) -> dict[str, dict[str, Any]]:
@@ -646,12 +700,20 @@ def measure_mujoco(pairs: Mapping[str, Mapping[str, SimulationResult]]) -> dict[
     return out
 
 
-def measure(results: Mapping[str, Mapping[str, SimulationResult]]) -> dict[str, dict[str, Any]]:
+def measure(
+    results: Mapping[str, Mapping[str, SimulationResult]],
+    into: dict[str, dict[str, Any]] | None = None,
+) -> dict[str, dict[str, Any]]:
     """Every number the claims need, from the scenario runs (reduced runs of chained_form,
-    hopping_robot, hopping_robot_literal and space_robot; MuJoCo runs where present)."""
+    hopping_robot, hopping_robot_literal and space_robot; MuJoCo runs where present).
+
+    ``into`` receives each system's numbers as soon as they are measured, so that an
+    interruption (:class:`ReproductionInterrupted`) keeps the claims measured before it.
+    """
     from .config import load_config
 
-    m = measure_chained(results["chained_form"]["reduced"], load_config("chained_form"))
+    m = {} if into is None else into
+    m |= measure_chained(results["chained_form"]["reduced"], load_config("chained_form"))
     m |= measure_hopping(
         results["hopping_robot"]["reduced"],
         load_config("hopping_robot"),
@@ -718,17 +780,45 @@ def claims_table(claims: Sequence[Claim]) -> list[str]:
     return lines
 
 
-def render_report(claims: list[Claim], runs: dict[str, dict[str, dict]], wall: float) -> str:
+def machine_text() -> str:
+    """Where the reproduction ran, beside its wall time (a fresh CI machine may be 3x slower)."""
+    import mujoco
+
+    return (
+        f"{os.cpu_count()} CPUs, {platform.machine()}, Python {platform.python_version()}, "
+        f"MuJoCo {mujoco.__version__}"
+    )
+
+
+def render_report(
+    claims: list[Claim],
+    runs: dict[str, dict[str, dict]],
+    wall: float,
+    *,
+    interrupted: str = "",
+    machine: str = "",
+) -> str:
     from . import __version__
 
+    where = f" on {machine}" if machine else ""
     lines = [
         "# Reproduction report",
         "",
         "Generated by `vcc-mj reproduce` (vcc-mj "
-        f"{__version__}) in {wall:.0f} s; every number below comes from that run. Paper: "
+        f"{__version__}) in {wall:.0f} s of wall time{where}; every number below, that time "
+        "included, comes from that run. Paper: "
         "*Variable Constraint Control of Underactuated Free Flying Robots — Mechanical Design and "
         "Convergence*. Figures are in the run's output folder; the README shows the headline ones.",
         "",
+    ]
+    if interrupted:
+        lines += [
+            f"**Incomplete: the reproduction was {interrupted}.** Claims it had not measured "
+            "have the verdict **interrupted**: not a finding either way. Rerun `vcc-mj "
+            "reproduce` for the full report.",
+            "",
+        ]
+    lines += [
         "## Claims",
         "",
         "Each claim is judged by the criteria in its row, applied to the measured values shown "
@@ -782,6 +872,66 @@ def render_report(claims: list[Claim], runs: dict[str, dict[str, dict]], wall: f
     return "\n".join(lines)
 
 
+def check_reproduce_options(
+    out: str | Path,
+    models: Sequence[str],
+    *,
+    force: bool = False,
+    update_docs: bool = False,
+) -> None:
+    """Refuse bad options before anything runs (:class:`~vcc_mj.errors.ConfigError`)."""
+    from .errors import ConfigError
+
+    unknown = [m for m in models if m not in MODELS]
+    if unknown or not models:
+        raise ConfigError(
+            f"--models {','.join(models)!r}: unknown model {(unknown or [''])[0]!r}; allowed: "
+            f"{', '.join(MODELS)} (comma-separated)"
+        )
+    if "reduced" not in models:
+        raise ConfigError(
+            f"--models {','.join(models)!r}: the claims are measured on the reduced runs, so "
+            "the list must contain reduced (allowed: reduced, or reduced,mujoco)"
+        )
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: exists and is not a folder")
+    existing = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+    if existing and not force:
+        shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
+        raise ConfigError(
+            f"--out {str(out)!r}: the folder exists and is not empty ({shown}); nothing was "
+            "overwritten. Pass --force to replace its files, or give another --out"
+        )
+    if update_docs and not _is_checkout(Path.cwd()):
+        raise ConfigError(
+            f"--update-docs rewrites docs/reproduction.md and docs/img/ of a vcc-mj checkout: "
+            f"run it from the repository's top folder (this folder, {str(Path.cwd())!r}, has no "
+            "pyproject.toml of vcc-mj with a docs/ folder)"
+        )
+
+
+def _is_checkout(root: Path) -> bool:
+    pyproject = root / "pyproject.toml"
+    try:
+        text = pyproject.read_text()
+    except OSError:
+        return False
+    return (root / "docs").is_dir() and 'name = "vcc-mj"' in text
+
+
+#: figures of a reproduction the README shows (copied to docs/img/ by --update-docs)
+_README_FIGURES = (
+    "fig3",
+    "fig6",
+    "fig7",
+    "strip_hopping_robot",
+    "strip_space_robot",
+    "gif_hopping_robot",
+    "gif_space_robot",
+)
+
+
 def reproduce(
     out: str | Path = "reproduction",
     *,
@@ -789,118 +939,160 @@ def reproduce(
     video: bool = True,
     report: str | Path | None = None,
     run_figures: bool = True,
+    force: bool = False,
+    update_docs: bool = False,
 ) -> int:
     """Run every paper scenario, write figures, videos and the report; print a summary.
 
-    ``run_figures=False`` skips the per-run figures of each run's folder (the report's figures
-    are always drawn). Returns the process exit code (0 when every run completed, 1 otherwise).
+    Parameters
+    ----------
+    out
+        output folder: every run, the figures, ``reproduction.md`` and ``summary.json``. A
+        non-empty folder is refused unless ``force``.
+    models
+        ``("reduced",)`` or ``("reduced", "mujoco")``.
+    video
+        render the MuJoCo runs' videos and the README stills.
+    report
+        also write the report to this path.
+    run_figures
+        draw each run's response figure in its folder (the report's figures are always drawn).
+    update_docs
+        rewrite the checkout's tracked docs/reproduction.md and docs/img/ (only when asked:
+        the current folder must be the repository).
+
+    Returns
+    -------
+    int
+        the process exit code: 0 when every run completed, 1 if one failed, 130 if the
+        reproduction was interrupted (Ctrl-C, SIGTERM): it stops at once, and the claims it had
+        not measured have the verdict ``interrupted``, never ``no``.
     """
     from .config import load_config
+    from .errors import interruption_name
     from .io import write_json, write_text
     from .plotting import overlay_figure, response_figure, singular_curve_figure
     from .runner import run
 
+    models = tuple(models)
+    check_reproduce_options(out, models, force=force, update_docs=update_docs)
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, dict[str, SimulationResult]] = {}
     metrics: dict[str, dict[str, dict]] = {}
     outputs: dict[tuple[str, str], Any] = {}
+    files: dict[str, Path] = {}
+    notes: list[str] = []
+    measurements: dict[str, dict[str, Any]] = {}
+    interrupted = ""
     jobs = [(n, m) for n, ms in SCENARIOS for m in ms if m in models]
-    for name, model in _progress(jobs, "scenarios"):
-        cfg = load_config(name)
-        with _time_bar(f"{name} [{model}]", cfg.simulation["T"], enabled=model == "mujoco") as tick:
-            ro = run(cfg, model, out / name / model, force=True, figures=run_figures, progress=tick)
-        results.setdefault(name, {})[model] = ro.result
-        metrics.setdefault(name, {})[model] = ro.metrics
-        outputs[(name, model)] = ro
+    try:
+        for name, model in _progress(jobs, "scenarios"):
+            cfg = load_config(name)
+            T = cfg.simulation["T"]
+            with _time_bar(f"{name} [{model}]", T, enabled=model == "mujoco") as tick:
+                ro = run(
+                    cfg, model, out / name / model, force=force, figures=run_figures, progress=tick
+                )
+            results.setdefault(name, {})[model] = ro.result
+            metrics.setdefault(name, {})[model] = ro.metrics
+            outputs[(name, model)] = ro
+            _stop_if_interrupted(ro.result, f"{name} [{model}]")
 
-    figs = out / "figures"
-    files = {
-        "fig1": response_figure(
+        figs = out / "figures"
+        files["fig1"] = response_figure(
             results["chained_form"]["reduced"],
             figs / "fig1_chained_form.png",
             title="Fig. 1: chained form",
-        ),
-        "fig3": overlay_figure(
+        )
+        files["fig3"] = overlay_figure(
             list(results["hopping_robot"].values()), figs / "fig3_hopping_robot.png"
-        ),
-        "fig6": overlay_figure(
+        )
+        files["fig6"] = overlay_figure(
             list(results["space_robot"].values()), figs / "fig6_space_robot.png"
-        ),
-    }
-    space_cfg = load_config("space_robot")
-    files["fig5"] = singular_curve_figure(
-        _system(space_cfg), figs / "fig5_singular_curves.png", q0=space_cfg.q0()
-    )
-    files["fig7"] = singular_curve_figure(
-        _system(space_cfg),
-        figs / "fig7_space_trajectory.png",
-        q0=space_cfg.q0(),
-        trajectories=list(results["space_robot"].values()),
-    )
+        )
+        space_cfg = load_config("space_robot")
+        files["fig5"] = singular_curve_figure(
+            _system(space_cfg), figs / "fig5_singular_curves.png", q0=space_cfg.q0()
+        )
+        files["fig7"] = singular_curve_figure(
+            _system(space_cfg),
+            figs / "fig7_space_trajectory.png",
+            q0=space_cfg.q0(),
+            trajectories=list(results["space_robot"].values()),
+        )
 
-    notes = []
-    if video and "mujoco" in models:
-        from .video import render_result_video, save_frame_strip, write_gif
+        if video and "mujoco" in models:
+            from .video import render_result_video, save_frame_strip, write_gif
 
-        for name in _progress(["hopping_robot", "space_robot"], "videos"):
-            ro = outputs.get((name, "mujoco"))
-            if ro is None:
-                continue
-            cfg = load_config(name)
-            notes.append(f"{name}: {render_result_video(cfg, ro)}")
-            try:  # stills for the README; a missing GL backend must not lose the report
-                files[f"strip_{name}"] = save_frame_strip(
-                    cfg, ro.result, figs / f"{name}_strip.png"
-                )
-                # the hopping robot's motion is over in ~2 s: play its GIF twice as fast
-                files[f"gif_{name}"] = write_gif(
-                    cfg, ro.result, figs / f"{name}.gif", speed=2.0 if "hopping" in name else 1.0
-                )[0]
-            except Exception as exc:
-                notes.append(f"{name}: README stills skipped ({exc})")
+            for name in _progress(["hopping_robot", "space_robot"], "videos"):
+                ro = outputs.get((name, "mujoco"))
+                if ro is None:
+                    continue
+                cfg = load_config(name)
+                notes.append(f"{name}: {render_result_video(cfg, ro)}")
+                try:  # stills for the README; a missing GL backend must not lose the report
+                    files[f"strip_{name}"] = save_frame_strip(
+                        cfg, ro.result, figs / f"{name}_strip.png"
+                    )
+                    # the hopping robot's motion is over in ~2 s: play its GIF twice as fast
+                    files[f"gif_{name}"] = write_gif(
+                        cfg,
+                        ro.result,
+                        figs / f"{name}.gif",
+                        speed=2.0 if "hopping" in name else 1.0,
+                    )[0]
+                except Exception as exc:
+                    notes.append(f"{name}: README stills skipped ({exc})")
 
-    measurements = measure(results)
+        measure(results, into=measurements)
+    except ReproductionInterrupted as exc:
+        interrupted = f"interrupted ({exc.message})"
+    except KeyboardInterrupt as exc:
+        interrupted = f"interrupted by {interruption_name(exc)}"
+
     claims = claims_from_measurements(measurements)
+    if interrupted:
+        done = {c.key for c in claims}
+        claims += [
+            interrupted_claim(k, interrupted) for k in expected_claim_keys(models) if k not in done
+        ]
     wall = time.perf_counter() - t0
-    text = render_report(claims, metrics, wall)
-    report_path = Path(report) if report else Path("docs") / "reproduction.md"
-    write_text(out / "reproduction.md", text)
+    text = render_report(claims, metrics, wall, interrupted=interrupted, machine=machine_text())
+    written = [write_text(out / "reproduction.md", text)]
     write_json(
         out / "summary.json",
         {
+            "complete": not interrupted,
+            "interrupted": interrupted or None,
+            "wall_time_s": wall,
             "measurements": measurements,
             "claims": [c.to_dict() for c in claims],
             "runs": metrics,
         },
     )
-    if report_path.parent.is_dir() or report is not None:
-        write_text(report_path, text)
-        if report is None:  # the README's images live beside the default report
-            img = README_IMAGES
-            img.mkdir(parents=True, exist_ok=True)
-            for key in (
-                "fig3",
-                "fig6",
-                "fig7",
-                "strip_hopping_robot",
-                "strip_space_robot",
-                "gif_hopping_robot",
-                "gif_space_robot",
-            ):
+    if not interrupted:  # a partial report never replaces a complete one outside --out
+        if report is not None:
+            written.append(write_text(Path(report), text))
+        if update_docs:
+            written.append(write_text(Path("docs") / "reproduction.md", text))
+            README_IMAGES.mkdir(parents=True, exist_ok=True)
+            for key in _README_FIGURES:
                 if key in files and Path(files[key]).exists():
-                    shutil.copyfile(files[key], img / Path(files[key]).name)
+                    shutil.copyfile(files[key], README_IMAGES / Path(files[key]).name)
 
-    _print_summary(metrics, claims, notes, wall, report_path)
-    # the paper's scenarios are expected not to converge (that is a finding); a failed or
-    # interrupted run means the report is incomplete
+    _print_summary(metrics, claims, notes, wall, written, interrupted)
+    if interrupted:
+        return 130
+    # the paper's scenarios are expected not to converge (that is a finding); a failed run
+    # means the report is incomplete
     done = ("converged", "not_converged")
     failed = [(n, m) for n, ms in metrics.items() for m, d in ms.items() if d["status"] not in done]
     return 1 if failed else 0
 
 
-def _print_summary(metrics, claims, notes, wall, report_path) -> None:
+def _print_summary(metrics, claims, notes, wall, written, interrupted="") -> None:
     print(
         f"\n{'scenario':24s} {'model':8s} {'status':13s} {'|θ − θr| [rad]':>15s} {'wall [s]':>9s}"
     )
@@ -915,4 +1107,5 @@ def _print_summary(metrics, claims, notes, wall, report_path) -> None:
         print(f"{c.topic[:70]:70s} {c.verdict.value}")
     for n in notes:
         print(n)
-    print(f"\nreport: {report_path} ({wall:.0f} s)")
+    state = f"incomplete, {interrupted}; " if interrupted else ""
+    print(f"\nreport: {', '.join(str(p) for p in written)} ({state}{wall:.0f} s)")
