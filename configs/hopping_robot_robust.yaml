@@ -27,7 +27,6 @@ gains:
   lambda3: 6.0   # [1/s]
 schedule:
   kind: cycles
-  Ts: 0.2          # [s] the paper's switch time; not used by kind cycles
   H_tol: 1.0e-6    # [m] stage 1 ends once |l - l_r| <= H_tol ...
   F_tol: 1.0e-6    # [rad] ... and |F - F0| <= F_tol
   Ts_max: 12.0     # [s] longest stage 1

@@ -270,6 +270,8 @@ def reduced_reproduction(tmp_path_factory):
     assert not (checkout / "docs" / "img").exists()
     # the "report:" line names the file it wrote, and only that
     assert f"report: {out / 'reproduction.md'} (" in printed.getvalue()
+    chained = [r for r in printed.getvalue().splitlines() if r.startswith("chained_form ")]
+    assert chained and "θ" not in chained[0] and "|q3 − q3r| = " in chained[0]
     summary = json.loads((out / "summary.json").read_text())
     return code, out, summary, (out / "reproduction.md").read_text()
 
@@ -296,7 +298,10 @@ def test_reproduce_writes_report_figures_and_summary(reduced_reproduction):
             on_disk = json.loads((out / name / model / "metrics.json").read_text())
             assert on_disk["theta_error"] == m["theta_error"]
             assert on_disk["status"] == m["status"] == "not_converged"  # the paper's fixed Ts
-            assert f"| {name} | {model} | {m['status']} | {m['theta_error']:.3e} |" in text
+            row = next(r for r in text.splitlines() if r.startswith(f"| {name} | {model} |"))
+            assert f"| {m['status']} |" in row and f"= {m['theta_error']:.2e}" in row
+            if name == "chained_form":  # the chained form has no theta: its body coordinate is q3
+                assert "θ" not in row and "q3 − q3r" in row
 
 
 def test_report_is_the_claims_of_its_own_measurements(reduced_reproduction):

@@ -325,3 +325,22 @@ def test_select_gl_backend_rules(monkeypatch):
     assert "egl" in gl_backend.valid_values("Linux") and "cgl" not in gl_backend.valid_values(
         "Linux"
     )
+
+
+@needs_gl
+def test_rendering_shows_a_progress_bar_on_a_terminal_only(space_run, tmp_path, monkeypatch):
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    cfg, res = space_run
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    assert video.make_video(cfg, res, tmp_path / "a.mp4").path is not None
+    assert "video:" in term.getvalue() and "/13 [" in term.getvalue()  # frames
+    pipe = io.StringIO()  # not a terminal: nothing
+    monkeypatch.setattr(sys, "stderr", pipe)
+    assert video.make_video(cfg, res, tmp_path / "b.mp4").path is not None
+    assert pipe.getvalue() == ""

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import sys
+import time
 import traceback
 from collections.abc import Iterator, Sequence
 
@@ -87,9 +89,28 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
 
-    c = sub.add_parser("check", help="validate a config and print the resolved values")
+    c = sub.add_parser(
+        "check",
+        help="validate a config and print its diagnosis before running",
+        description="Validate a config and print the VCC diagnosis at its start: H(q0), D(q0), "
+        "the side of the singular curves and the P2 margin, the design condition h1 > h2 "
+        "(hopping robot), the first and the predicted peak joint speeds against mujoco.u_max. "
+        "Warnings name the condition and exit 0.",
+    )
     c.add_argument("config")
     c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    c.add_argument(
+        "--plot",
+        default=None,
+        metavar="PNG",
+        help="draw the singular curves for this target, with the start (Fig. 5 style)",
+    )
+    c.add_argument(
+        "--no-predict",
+        action="store_true",
+        help="skip the reduced-model run that predicts the peak joint speed",
+    )
+    c.add_argument("--show-config", action="store_true", help="also print the resolved config")
     c.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
@@ -147,8 +168,45 @@ def _notes(metrics: dict) -> list[str]:
     return out
 
 
+def _print_config_notes(cfg) -> None:
+    """Warnings about the input that do not stop a run (they name their field)."""
+    for note in cfg.notes:
+        print(f"vcc-mj: warning: {note}", file=sys.stderr)
+
+
+def _winding_notes(metrics: dict) -> list[str]:
+    """A joint that ends whole turns from its target: final_error (wrapped) does not show it."""
+    out = []
+    turns = metrics.get("turns_from_target") or {}
+    winding = metrics.get("net_winding_turns") or {}
+    for c, n in turns.items():
+        if n:
+            out.append(
+                f"note: {c} ends {n:+d} full turn(s) from its target (final_error wraps it to "
+                f"{metrics['final_error'][c]:.3g} rad); net winding since t = 0: "
+                f"{winding.get(c, float('nan')):+.3f} turns"
+            )
+    return out
+
+
+def _summary_line(m: dict, out_dir: object, total_wall: float) -> str:
+    """One line: status, the body coordinate's error (theta; q3 for the chained form), where."""
+    body = list(m["final_state"])[-1]
+    unit = " rad" if body == "theta" else ""
+    parts = [f"simulation {m['wall_time_s']:.2f} s"]
+    if m.get("outputs_wall_time_s") is not None:
+        parts.append(f"outputs {m['outputs_wall_time_s']:.2f} s")
+    return (
+        f"{m['scenario']} [{m['model']}]: {m['status']}, |{body} - {body}_r| = "
+        f"{m['theta_error']:.3e}{unit} at t = {m['final_time']:g} s "
+        f"(wall {total_wall:.2f} s: {', '.join(parts)}) -> {out_dir}"
+    )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    t_start = time.perf_counter()
     from .config import load_config, read_raw_config
+    from .progress import time_bar
     from .runner import run
 
     if args.config is not None and args.from_metrics is not None:
@@ -177,24 +235,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(msg, file=sys.stderr)
     if args.speed is not None and not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
+    if args.speed is not None and not args.video:
+        raise ConfigError(
+            f"--speed {args.speed:g} sets the video's playback speed: add --video (with "
+            "--model mujoco), or drop --speed"
+        )
     if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
+    _print_config_notes(cfg)
+    from .diagnosis import diagnose
+
+    for w in diagnose(cfg).warnings:  # the paper's conditions, before anything runs
+        print(f"vcc-mj: warning: {w}", file=sys.stderr)
     command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
-    out = run(cfg, model, args.out, force=args.force, figures=not args.no_figures, command=command)
+    with time_bar(f"{cfg.scenario} [{model}]", cfg.simulation["T"]) as tick:
+        out = run(
+            cfg,
+            model,
+            args.out,
+            force=args.force,
+            figures=not args.no_figures,
+            command=command,
+            progress=tick,
+        )
     m = out.metrics
     if args.video and m["status"] != "interrupted":  # a failed run's video shows why
         from .video import render_result_video
 
         note = render_result_video(cfg, out, speed=args.speed)
         print(note)
-    body = list(m["final_state"])[-1]
-    unit = " rad" if body == "theta" else ""
-    print(
-        f"{m['scenario']} [{m['model']}]: {m['status']}, |{body} - {body}_r| = "
-        f"{m['theta_error']:.3e}{unit} at t = {m['final_time']:g} s "
-        f"(wall {m['wall_time_s']:.2f} s) -> {out.out_dir}"
-    )
-    for line in _notes(m):
+    print(_summary_line(m, out.out_dir, time.perf_counter() - t_start))
+    for line in [*_notes(m), *_winding_notes(m)]:
         print(line, file=sys.stderr)
     if m["status"] == "converged":
         return EXIT_OK
@@ -215,9 +286,25 @@ def _cmd_check(args: argparse.Namespace) -> int:
     import yaml
 
     from .config import load_config
+    from .diagnosis import diagnose
 
     cfg = load_config(args.config, args.overrides)
-    print(yaml.safe_dump(cfg.to_dict(), sort_keys=False), end="")
+    _print_config_notes(cfg)
+    if args.show_config:
+        print(yaml.safe_dump(cfg.to_dict(), sort_keys=False), end="")
+    d = diagnose(cfg, predict=not args.no_predict)
+    for line in d.lines():
+        if not line.startswith("warning: "):
+            print(line)
+    for w in d.warnings:
+        print(f"vcc-mj: warning: {w}", file=sys.stderr)
+    if args.plot:
+        if cfg.system == "chained_form":
+            raise ConfigError("--plot: the chained form has no singular curves (no D) to draw")
+        from .plotting import singular_map_figure
+        from .scenario import make_system
+
+        print(f"singular curves: {singular_map_figure(make_system(cfg), args.plot, q0=cfg.q0())}")
     print(f"# valid; config hash {cfg.hash()[:16]}")
     return EXIT_OK
 
@@ -228,6 +315,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for name in bundled_config_names():
         cfg = load_config(name)
         print(f"{name:28s} {cfg.raw.get('description', '')}")
+    sys.stdout.flush()  # a closed pipe (vcc-mj list | head -1) shows here, inside main
     return EXIT_OK
 
 
@@ -266,6 +354,14 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, old)
 
 
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout is no file (tests capture it)
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -284,6 +380,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         print(f"vcc-mj: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader of stdout went away (vcc-mj list | head -1): not an error of ours. Point
+        # stdout at /dev/null so that the interpreter's final flush does not fail again.
+        _silence_stdout()
+        return EXIT_OK
     except OSError as exc:  # a path the user gave cannot be read or written
         if debug:
             traceback.print_exc()

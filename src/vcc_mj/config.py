@@ -301,7 +301,8 @@ GAIN_SPEC = {
 
 SCHEDULE_SPEC = {
     "kind": Choice(SCHEDULES, required=False, default="fixed"),
-    "Ts": Num("s", gt=0),
+    # required by kind fixed (checked in _check_consistency), ignored by event and cycles
+    "Ts": Num("s", gt=0, required=False),
     # event / cycles schedules (ignored by "fixed")
     "H_tol": Num("same unit as H", gt=0, required=False, default=1e-6),
     "F_tol": Num("rad", gt=0, required=False, default=1e-6),
@@ -330,6 +331,36 @@ SCHEDULE_SPEC = {
     # ... and |h| = min(loop_size, loop_shrink sqrt(|theta - theta_r|)) for small corrections
     "loop_shrink": Num("unit of H / sqrt(rad)", gt=0, le=1e3, required=False),
 }
+
+#: the schedule keys each kind reads (H_tol, F_tol: also the guards'; u_limit: the controller's)
+SCHEDULE_KEYS_USED: dict[str, frozenset[str]] = {
+    "fixed": frozenset({"kind", "Ts", "H_tol", "F_tol", "depart", "departure", "u_limit"}),
+    "event": frozenset(
+        {"kind", "H_tol", "F_tol", "Ts_max", "lambda2_stage1", "depart", "departure", "u_limit"}
+        | {"N_excursion_max", "F_growth_max"}
+    ),
+    "cycles": frozenset(SCHEDULE_SPEC) - {"Ts", "depart"},
+}
+
+
+def ignored_schedule_keys(raw_schedule: Any, kind: str) -> list[str]:
+    """Keys given in a raw ``schedule:`` section that schedule ``kind`` does not read.
+
+    A key at its default value (as every resolved config holds them) is not reported.
+    """
+    if not isinstance(raw_schedule, Mapping):
+        return []
+    used = SCHEDULE_KEYS_USED.get(kind, frozenset(SCHEDULE_SPEC))
+    out = []
+    for key, value in raw_schedule.items():
+        spec = SCHEDULE_SPEC.get(key)
+        if spec is None or key in used:
+            continue
+        if spec.default is not None and value == spec.default:
+            continue
+        out.append(str(key))
+    return out
+
 
 SIMULATION_SPEC = {
     "T": Num("s", gt=0, le=1e4),
@@ -399,9 +430,14 @@ TOP_SPEC = (
 
 @dataclass(frozen=True)
 class Config:
-    """A validated scenario. ``raw`` is the resolved mapping (numbers, no expressions)."""
+    """A validated scenario. ``raw`` is the resolved mapping (numbers, no expressions).
+
+    ``notes`` are warnings about the input that do not stop a run (e.g. a schedule key the
+    chosen ``schedule.kind`` ignores), each naming its field.
+    """
 
     raw: dict[str, Any]
+    notes: tuple[str, ...] = dataclasses.field(default=(), compare=False)
 
     @property
     def scenario(self) -> str:
@@ -562,6 +598,13 @@ def validate(raw: Any) -> Config:
     out["target"] = _check_section(raw.get("target"), coord_spec, "target")
     out["gains"] = _check_section(raw.get("gains"), GAIN_SPEC, "gains")
     out["schedule"] = _check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
+    kind = out["schedule"]["kind"]
+    reads = ", ".join(sorted(SCHEDULE_KEYS_USED[kind] - {"kind"}))
+    notes = [
+        f"schedule.{key} = {raw['schedule'][key]!r} is ignored by schedule.kind: {kind} (it "
+        f"reads {reads}); remove it, or choose the kind that uses it"
+        for key in ignored_schedule_keys(raw.get("schedule"), kind)
+    ]
     out["simulation"] = _check_section(raw.get("simulation"), SIMULATION_SPEC, "simulation")
     out["mujoco"] = _check_section(raw.get("mujoco"), MUJOCO_SPEC, "mujoco")
     out["plant"] = _check_plant(raw.get("plant"), system)
@@ -570,7 +613,7 @@ def validate(raw: Any) -> Config:
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
 
     _check_consistency(out)
-    return Config(out)
+    return Config(out, notes=tuple(notes))
 
 
 def _check_plant(raw: Any, system: str) -> dict[str, Any]:
@@ -613,7 +656,13 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
             f"{g['lambda1']:g} (P1, eq. 29/46)",
             fields=["schedule.lambda2_stage1", "gains.lambda1"],
         )
-    if sch["Ts"] > sim["T"]:
+    if sch["kind"] == "fixed" and "Ts" not in sch:
+        raise ConfigError(
+            "schedule.Ts: required field is missing (allowed > 0 [s]): schedule.kind: fixed "
+            "switches from stage 1 to stage 2 at Ts",
+            fields=["schedule.Ts"],
+        )
+    if "Ts" in sch and sch["Ts"] > sim["T"]:
         raise ConfigError(
             f"schedule.Ts = {sch['Ts']:g} s is beyond simulation.T = {sim['T']:g} s: allowed "
             f"0 < Ts <= T",
@@ -684,6 +733,20 @@ def _check_robust_schedule(sch: dict[str, Any]) -> None:
             )
 
 
+def starts_at_target(system: Any, q0: Any, tolerance: Mapping[str, float]) -> bool:
+    """Whether q0 is within ``tolerance`` (theta, joints) of the system's target (angles
+    wrapped): such a run has nothing to do and is converged at t = 0."""
+    from .core.angles import wrap_angle
+
+    err = np.asarray(q0, float) - np.asarray(system.qr, float)
+    for j, c in enumerate(system.coordinates):
+        if c in system.angles:
+            err[j] = wrap_angle(err[j])
+    return bool(
+        abs(err[-1]) <= tolerance["theta"] and np.all(np.abs(err[:-1]) <= tolerance["joints"])
+    )
+
+
 def _check_design(cfg: dict[str, Any]) -> None:
     """The reduced model's design must exist for these parameters and this target."""
     from .core.systems import SYSTEM_CLASSES  # local import: systems use config constants
@@ -717,6 +780,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
             fields=pfields,
         )
     sch = cfg["schedule"]
+    if starts_at_target(system, q0, cfg["tolerance"]):
+        return  # nothing to do: a converged run at t = 0, whatever H(q0) is
     H0 = float(system.H(q0))
     if abs(H0) <= sch["H_tol"] and sch["kind"] != "cycles" and not sch.get("depart", False):
         name = system.constrained
@@ -732,12 +797,13 @@ def _check_design(cfg: dict[str, Any]) -> None:
         )
     if sch.get("depart") and abs(float(system.H(q0))) <= sch["H_tol"]:
         t_dep = math.log(10) / cfg["gains"]["lambda1"]
-        if t_dep + sch["Ts"] > cfg["simulation"]["T"]:
+        Ts = sch.get("Ts", 0.0) if sch["kind"] == "fixed" else 0.0
+        if t_dep + Ts > cfg["simulation"]["T"]:
             raise ConfigError(
                 f"simulation.T = {cfg['simulation']['T']:g} s is too short: the departure "
                 f"motion (schedule.depart, about ln(10)/lambda1 = {t_dep:.3g} s) plus "
-                f"schedule.Ts = {sch['Ts']:g} s does not fit; allowed T >= "
-                f"{t_dep + sch['Ts']:.3g} s",
+                f"schedule.Ts = {Ts:g} s does not fit; allowed T >= "
+                f"{t_dep + Ts:.3g} s",
                 fields=["simulation.T", "schedule.Ts", "schedule.depart", "gains.lambda1"],
             )
 
@@ -768,7 +834,19 @@ def apply_overrides(raw: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
                     f"--set {item!r}: {'.'.join(path[: i + 1])} is a value, not a section"
                 )
             node = child
-        node[path[-1]] = value
+        old = node.get(path[-1]) if isinstance(node, dict) else None
+        if isinstance(old, dict) and isinstance(value, dict):
+            # --set 'initial={psi1: 0}' changes psi1 and keeps the section's other keys
+            node[path[-1]] = _merged(old, value)
+        else:
+            node[path[-1]] = value
+    return out
+
+
+def _merged(base: dict[str, Any], new: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in new.items():
+        out[k] = _merged(out[k], v) if isinstance(out.get(k), dict) and isinstance(v, dict) else v
     return out
 
 
@@ -809,12 +887,41 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line: where (line, column) and what, without PyYAML's "<unicode string>"."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    context = getattr(exc, "context", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    text = f"{where}{context + ', ' if context else ''}{problem}"
+    return " ".join(text.replace('"<unicode string>"', "the file").split())
+
+
+def _json_no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"the key {k!r} is given twice")
+        out[k] = v
+    return out
+
+
 def read_yaml(text: str, source: str = "config") -> Any:
-    """Parse YAML (or JSON) text; any parse problem becomes a :class:`ConfigError`."""
+    """Parse YAML text (JSON if ``source`` ends in .json); a parse problem becomes a
+    one-line :class:`ConfigError` naming ``source``, the line and the column."""
+    if str(source).lower().endswith(".json"):
+        try:
+            return json.loads(text, object_pairs_hook=_json_no_duplicates)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(
+                f"{source}: not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})"
+            ) from None
+        except (ValueError, RecursionError) as exc:
+            raise ConfigError(f"{source}: not valid JSON: {exc}") from None
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {exc}") from None
+        raise ConfigError(f"{source}: not valid YAML: {_yaml_problem(exc)}") from None
     except RecursionError:
         raise ConfigError(f"{source}: not valid YAML: nested too deeply") from None
 

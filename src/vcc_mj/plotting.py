@@ -64,6 +64,28 @@ def _mark_switches(ax: plt.Axes, res: SimulationResult) -> None:
         ax.axvline(ts, color="0.5", lw=0.8, ls=":", label="switch $T_s$" if k == 0 else None)
 
 
+#: the smallest value the log axis of |H|, |F - F0| shows, relative to the largest
+LOG_SPAN = 1e-12
+
+
+def _positive(values: np.ndarray) -> np.ndarray:
+    """|values| with exact zeros (and non-finite values) as NaN: a log axis cannot show 0, and a
+    0 must not stretch the axis to 1e-300 (a run whose H reaches 0 exactly)."""
+    mag = np.abs(np.asarray(values, float))
+    return np.where(np.isfinite(mag) & (mag > 0), mag, np.nan)
+
+
+def _log_limits(mag: np.ndarray) -> tuple[float, float]:
+    """Limits of a log axis from the positive values: a factor 2 around them, no lower than
+    LOG_SPAN times the largest."""
+    pos = mag[np.isfinite(mag)]
+    if not pos.size:
+        return 1e-12, 1.0
+    hi = float(pos.max())
+    lo = max(float(pos.min()), hi * LOG_SPAN)
+    return lo / 2, hi * 2
+
+
 def response_figure(
     results: SimulationResult | Sequence[SimulationResult],
     path: str | Path,
@@ -96,20 +118,17 @@ def response_figure(
         ax.set_xlabel("time $t$ [s]")
         ax.grid(alpha=0.3)
     ax = axes[1, 2]
+    shown: list[np.ndarray] = []
     for res in runs:
         st = _STYLES[res.model]
-        ax.semilogy(res.t, np.abs(res.H) + 1e-300, color="C7", label=f"|H| ({res.model})", **st)
-        ax.semilogy(
-            res.t,
-            np.abs(res.F - res.F0) + 1e-300,
-            color="C8",
-            label=f"|F - F0| ({res.model})",
-            **st,
-        )
+        for values, color, name in ((res.H, "C7", "|H|"), (res.F - res.F0, "C8", "|F - F0|")):
+            mag = _positive(values)
+            shown.append(mag)
+            ax.semilogy(res.t, mag, color=color, label=f"{name} ({res.model})", **st)
     _mark_switches(ax, ref)
     ax.set_ylabel("constraint and first-integral error")
     ax.set_xlabel("time $t$ [s]")
-    ax.set_ylim(bottom=max(1e-12, ax.get_ylim()[0]))
+    ax.set_ylim(*_log_limits(np.concatenate(shown)))
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3, which="both")
     fig.suptitle(title or f"{ref.scenario}: VCC response")
@@ -138,6 +157,43 @@ def singular_curves(
     p1, p2 = np.meshgrid(np.linspace(*span1, n), np.linspace(*span2, n), indexing="ij")
     q = np.stack([p1, p2, np.zeros_like(p1)], axis=-1)
     return p1, p2, system.D(q), ctl.p2_margin(q)
+
+
+def singular_map_figure(
+    system: ReducedSystem, path: str | Path, *, q0: Sequence[float] | None = None
+) -> Path:
+    """Fig. 5 style map for any robot: the sign of D and the P2 singular curves (det(R1)/H = 0)
+    in the plane of the two actuated coordinates, with the target and the start
+    (``vcc-mj check --plot``)."""
+    c1, c2 = system.coordinates[:2]
+    qr = np.asarray(system.qr, float)
+    pts = [qr] if q0 is None else [qr, np.asarray(q0, float)]
+
+    def span(j: int, name: str) -> tuple[float, float]:
+        if name in system.angles:
+            lo = min(-np.pi, *(p[j] - 0.3 for p in pts))
+            return lo, max(np.pi, *(p[j] + 0.3 for p in pts))
+        top = max(1.0, *(1.5 * abs(p[j]) for p in pts))
+        return (0.0, top) if name == "l" else (-top, top)
+
+    p1, p2, D, margin = singular_curves(system, span1=span(0, c1), span2=span(1, c2))
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
+    ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
+    with np.errstate(all="ignore"):
+        ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
+    ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
+    ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label="$H = 0$ (P1)")
+    ax.fill_between([], [], color="#eef3fb", label="$D > 0$")
+    ax.fill_between([], [], color="#fbeeee", label="$D < 0$")
+    ax.plot(qr[0], qr[1], marker="*", ms=14, color="k", ls="none", label="target $q_r$")
+    if q0 is not None:
+        ax.plot(q0[0], q0[1], marker="o", ms=8, color="C0", ls="none", label="initial $q(0)$")
+    ax.set_xlabel(LABELS.get(c1, c1))
+    ax.set_ylabel(LABELS.get(c2, c2))
+    ax.set_title(f"{system.name}: singular curves for this target", fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
 
 
 def singular_curve_figure(

@@ -20,10 +20,8 @@ import operator
 import os
 import platform
 import shutil
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -727,40 +725,16 @@ def measure(
 # ---------------------------------------------------------------------------------------------
 # the report
 def _progress(iterable: Sequence[Any], desc: str) -> Any:
-    try:
-        from tqdm import tqdm
-    except ImportError:  # progress bars are a convenience, never a requirement
-        return iterable
-    return tqdm(iterable, desc=desc, unit="run", file=sys.stderr, disable=None)
+    from .progress import iter_bar
+
+    return iter_bar(iterable, desc, total=len(iterable), unit="run")
 
 
-@contextmanager
 def _time_bar(desc: str, T: float, *, enabled: bool):
     """A progress bar over simulated time; yields the callback ``tick(t)`` (or None)."""
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        enabled = False
-    if not enabled:
-        yield None
-        return
-    bar = tqdm(
-        total=T,
-        desc=desc,
-        unit="sim s",
-        file=sys.stderr,
-        leave=False,
-        disable=None,
-        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}<{remaining}]",
-    )
+    from .progress import time_bar
 
-    def tick(t: float) -> None:
-        bar.update(t - bar.n)
-
-    try:
-        yield tick
-    finally:
-        bar.close()
+    return time_bar(desc, T, enabled=enabled)
 
 
 def _cell(text: str) -> str:
@@ -838,7 +812,7 @@ def render_report(
         "",
         "## Runs",
         "",
-        "| scenario | model | status | θ error [rad] | final errors | peak inputs | wall [s] |",
+        "| scenario | model | status | body-angle error | final errors | peak inputs | wall [s] |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, by_model in runs.items():
@@ -846,8 +820,8 @@ def render_report(
             fe = ", ".join(f"{k} {v:+.1e}" for k, v in m["final_error"].items())
             pk = ", ".join(f"{k} {v:.3g}" for k, v in m["peak_input"].items())
             lines.append(
-                f"| {name} | {model} | {m['status']} | {m['theta_error']:.3e} | {fe} | {pk} | "
-                f"{m['wall_time_s']:.2f} |"
+                f"| {name} | {model} | {m['status']} | {_cell(_body_error_text(m))} | {fe} | "
+                f"{pk} | {m['wall_time_s']:.2f} |"
             )
     lines += [
         "",
@@ -1092,14 +1066,22 @@ def reproduce(
     return 1 if failed else 0
 
 
+def _body_error_text(m: Mapping[str, Any]) -> str:
+    """|θ − θr| = 3.79e-03 rad, or |q3 − q3r| = 1.50e-03 for the chained form (no θ there)."""
+    body = list(m["final_state"])[-1]
+    sym = _SYMBOL.get(body, body)
+    unit = " rad" if body == "theta" else ""
+    return f"|{sym} − {sym}r| = {m['theta_error']:.2e}{unit}"
+
+
 def _print_summary(metrics, claims, notes, wall, written, interrupted="") -> None:
     print(
-        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'|θ − θr| [rad]':>15s} {'wall [s]':>9s}"
+        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'body-angle error':>22s} {'wall [s]':>9s}"
     )
     for name, by_model in metrics.items():
         for model, m in by_model.items():
             print(
-                f"{name:24s} {model:8s} {m['status']:13s} {m['theta_error']:15.3e} "
+                f"{name:24s} {model:8s} {m['status']:13s} {_body_error_text(m):>22s} "
                 f"{m['wall_time_s']:9.2f}"
             )
     print(f"\n{'claim':70s} reproduces")

@@ -118,6 +118,25 @@ class SimulationResult:
             err[c] = float(wrap_angle(e)) if c in self.angles else e
         return err
 
+    def windings(self) -> dict[str, dict[str, Any]]:
+        """What the wrapped ``final_error`` hides, per angle coordinate.
+
+        ``turns_from_target``: whole turns between the final angle and its target (final
+        error = wrapped error + 2 pi turns); ``net_winding_turns``: (q(T) - q(0)) / 2 pi, the
+        net rotation of the joint over the run [turns].
+        """
+        turns: dict[str, int] = {}
+        winding: dict[str, float] = {}
+        if not len(self.t):
+            return {"turns_from_target": turns, "net_winding_turns": winding}
+        for i, c in enumerate(self.coordinates):
+            if c not in self.angles:
+                continue
+            e = float(self.q[-1, i] - self.q_target[i])
+            turns[c] = round((e - float(wrap_angle(e))) / (2 * np.pi))
+            winding[c] = float(self.q[-1, i] - self.q[0, i]) / (2 * np.pi)
+        return {"turns_from_target": turns, "net_winding_turns": winding}
+
     def metrics(self) -> dict[str, Any]:
         """The run's summary (written to metrics.json)."""
         fe = self.final_error()
@@ -132,6 +151,7 @@ class SimulationResult:
             "final_state": {c: float(self.q[-1, i]) for i, c in enumerate(self.coordinates)},
             "target_state": {c: float(self.q_target[i]) for i, c in enumerate(self.coordinates)},
             "final_error": fe,
+            **self.windings(),
             "theta_error": abs(fe[self.body_angle]),
             "final_F_error": float(self.F[-1] - self.F0) if len(self.F) else None,
             "switch_time": self.switch_times[0] if self.switch_times else None,
@@ -158,23 +178,61 @@ class SimulationResult:
         cols.update(self.extra)
         return cols
 
+    def units(self) -> dict[str, str]:
+        """Unit of each column of :meth:`columns` ("" for a dimensionless one)."""
+        sig = _SIGNAL_UNITS.get(self.system, {})
+
+        def of(c: str) -> str:
+            return "rad" if c in self.angles else sig.get(c, "")
+
+        def rate(unit: str) -> str:
+            return f"{unit}/s" if unit else "1/s"
+
+        units = {"time": "s", **{c: of(c) for c in self.coordinates}}
+        for j, name in enumerate(self.inputs):  # input j drives coordinate j (actuated first)
+            units[name] = rate(of(self.coordinates[j]))
+        units |= {"H": sig.get("H", ""), "F": sig.get("F", ""), "N": sig.get("N", "")}
+        units |= {"stage": "", "p2_margin": ""}
+        for name in self.extra:
+            if name.startswith("qdot_"):
+                units[name] = rate(of(name[5:]))
+            elif name.startswith("ctrl_"):
+                units[name] = units.get(name[5:], "")
+            else:
+                units[name] = _EXTRA_UNITS.get(name, "")
+        return units
+
     def write_csv(self, path: str | Path) -> Path:
+        """trajectory.csv: a header of ``name [unit]`` (bare name if dimensionless) and one
+        row per sample, floats in their shortest exact form (0.005, not 0.0050000000000000001).
+        """
         cols = self.columns()
         names = list(cols)
+        units = self.units()
+        header = [f"{n} [{units[n]}]" if units.get(n) else n for n in names]
         data = np.column_stack([np.asarray(cols[n], float) for n in names]) if len(self.t) else []
 
         def writer(f) -> None:
             w = csv.writer(f)
-            w.writerow(names)
+            w.writerow(header)
             for row in data:
                 w.writerow(
                     [
-                        int(v) if n == "stage" else f"{v:.17g}"
+                        int(v) if n == "stage" else repr(float(v))
                         for n, v in zip(names, row, strict=True)
                     ]
                 )
 
         return atomic_write(path, writer)
+
+
+#: units of H, F, N (and of non-angle coordinates) per system
+_SIGNAL_UNITS: dict[str, dict[str, str]] = {
+    "hopping_robot": {"l": "m", "H": "m", "F": "rad", "N": "rad"},
+    "space_robot": {"H": "rad", "F": "rad", "N": "rad"},
+}
+#: units of the MuJoCo read-outs
+_EXTRA_UNITS = {"L_z": "kg m^2/s", "com_x": "m", "com_y": "m", "base_share": "kg m^2/s"}
 
 
 def _nanmin_abs(x: np.ndarray) -> float | None:
@@ -184,10 +242,10 @@ def _nanmin_abs(x: np.ndarray) -> float | None:
 
 
 def read_trajectory_csv(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a trajectory.csv by name."""
+    """Columns of a trajectory.csv by name (without the unit: ``"time"`` for ``"time [s]"``)."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    names, body = rows[0], rows[1:]
+    names, body = [n.split(" [")[0] for n in rows[0]], rows[1:]
     arr = np.array([[float(v) for v in r] for r in body]) if body else np.zeros((0, len(names)))
     return {n: arr[:, i] for i, n in enumerate(names)}
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -143,7 +144,12 @@ def write_outputs(
     command: Sequence[str] | None = None,
     replaced: Sequence[str] = (),
 ) -> RunOutput:
-    """Write trajectory.csv, the response figure (optional) and, last, metrics.json."""
+    """Write trajectory.csv, the response figure (optional) and, last, metrics.json.
+
+    ``outputs_wall_time_s`` in metrics.json is the wall time [s] these outputs took (the
+    figure's included), beside the simulation's ``wall_time_s``.
+    """
+    t_wall = time.perf_counter()
     files = [result.write_csv(out_dir / "trajectory.csv")]
     notes: dict[str, Any] = {}
     if figures and len(result.t) > 1:
@@ -156,6 +162,7 @@ def write_outputs(
     doc = metrics_document(cfg, result, command=command)
     doc.update(notes)
     doc["files"] = [p.name for p in files] + ["metrics.json"]
+    doc["outputs_wall_time_s"] = time.perf_counter() - t_wall
     if replaced:
         doc["replaced_files"] = list(replaced)
     files.append(write_json(out_dir / "metrics.json", doc))

@@ -474,7 +474,11 @@ def make_video(
         _imageio()
         frames = render_frames(cfg, result, settings)
         first = next(frames)  # creates the GL context: fails here, before ffmpeg starts
-        out, n = write_mp4(itertools.chain([first], frames), path, settings.fps)
+        from .progress import iter_bar
+
+        total = len(settings.frame_times(float(result.t[0]), float(result.t[-1])))
+        frames = iter_bar(itertools.chain([first], frames), "video", total=total, unit="frame")
+        out, n = write_mp4(frames, path, settings.fps)
     except (RenderUnavailable, VideoSkipped) as exc:
         return VideoReport(None, 0, f"video skipped: {exc}", time.perf_counter() - t_wall)
     wall = time.perf_counter() - t_wall

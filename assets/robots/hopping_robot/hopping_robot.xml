@@ -1,8 +1,16 @@
 <!--
+  Open scene.xml, not this file: the physics settings (zero gravity, RK4, the timestep) are
+  scene.xml's. This file alone has no <option>, so MuJoCo's defaults apply: Euler at 2 ms, at
+  which the velocity servos make the simulation unstable within about 0.01 s of a non-zero
+  command (MuJoCo warns "Nan, Inf or huge value in QACC" and resets), and gravity -9.81 m/s^2
+  along z, normal to the plane of motion. View it with
+  python -m mujoco.viewer --mjcf assets/robots/hopping_robot/scene.xml
+
   Hopping robot in flight (paper Section 3, Fig. 2), planar in the x-y plane, rotations about +z.
 
   Values are the paper's (M = 2, J = 2/3, r = 1, m1 = 0.5, m2 = 0.1, d = 1; README.md has the
-  table), so this file opens as it is in the viewer. At load time the package replaces exactly the
+  table), so scene.xml (which includes this
+  file) opens as it is in the viewer. At load time the package replaces exactly the
   mass-carrying fields that these parameters set (vcc_mj.multibody.params.physical_fields: the
   masses, inertias, mass positions and joint offsets marked "param" below) with the YAML config's
   values, for a single model and for every run of a batch alike; everything else is this file's.

@@ -1,8 +1,16 @@
 <!--
+  Open scene.xml, not this file: the physics settings (zero gravity, RK4, the timestep) are
+  scene.xml's. This file alone has no <option>, so MuJoCo's defaults apply: Euler at 2 ms, at
+  which the velocity servos make the simulation unstable within about 0.01 s of a non-zero
+  command (MuJoCo warns "Nan, Inf or huge value in QACC" and resets), and gravity -9.81 m/s^2
+  along z, normal to the plane of motion. View it with
+  python -m mujoco.viewer --mjcf assets/robots/space_robot/scene.xml
+
   Two-arm space robot (paper Section 4, Fig. 4), planar in the x-y plane, rotations about +z.
 
   Values are the paper's (J = 1, M = 5, m1 = 3, m2 = 3.5, l1 = 0.3, l2 = 0.35, r = 0.18; README.md
-  has the table), so this file opens as it is in the viewer. At load time the package replaces
+  has the table), so scene.xml (which includes this
+  file) opens as it is in the viewer. At load time the package replaces
   exactly the mass-carrying fields that these parameters set (vcc_mj.multibody.params.
   physical_fields: the masses, inertias, mass positions and joint offsets marked "param" below)
   with the YAML config's values, for a single model and for every run of a batch alike; everything

@@ -111,6 +111,8 @@ def _close(
     progress_every: float,
 ) -> None:
     next_progress = 0.0
+    # runs that start at their target end at once (Supervisor.start), after one sample
+    done_at_start = sup.at_target_start.copy()
     try:
         while True:
             t, q = plant.state()
@@ -135,6 +137,9 @@ def _close(
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
             at_end = sup.active & plant.at_end()
+            if any_true(done_at_start):
+                at_end |= sup.active & done_at_start
+                done_at_start[:] = False
             if recorder is not None:
                 idx = sup.active_indices()
                 recorder.sample(sup, plant, idx, u, at_end[idx])

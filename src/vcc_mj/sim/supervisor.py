@@ -156,6 +156,18 @@ def _per_run(t: np.ndarray | float, B: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(t, float), (B,))
 
 
+def _below(x: float, bound: float) -> str:
+    """x with the digits it takes to read as different from ``bound`` (printed with :g): a
+    margin of 0.00099 below a threshold of 0.001 must not print as "0.001 < 0.001"."""
+    if not np.isfinite(x):
+        return f"{x:g}"
+    for digits in range(3, 18):
+        text = f"{x:.{digits}g}"
+        if float(text) != float(f"{bound:g}"):
+            return text
+    return repr(float(x))
+
+
 def any_true(b: np.ndarray) -> bool:
     """b.any() of a bool array over runs, cheaper for a few runs."""
     return True in b.tolist() if len(b) <= _FEW else bool(b.any())
@@ -252,6 +264,8 @@ class Supervisor:
         self.N_start = np.full(B, _NAN)
         self.N_excursion = np.zeros(B)
         self.converged_time = np.full(B, _NAN)
+        #: runs that started within tolerance of their target: nothing to do, converged at t0
+        self.at_target_start = np.zeros(B, bool)
 
     # ---- status ----------------------------------------------------------------------------
     def active_indices(self) -> np.ndarray:
@@ -381,7 +395,19 @@ class Supervisor:
         """First segment of every run at (t0, q0[i]); a stage-1 start on a singular curve trips."""
         q0 = np.asarray(q0, float)
         self.N_start[:] = np.asarray(self.system.N(q0), float) * np.ones(self.B)
+        err = self.errors(q0)
+        tol = self.tolerance
+        self.at_target_start = (np.abs(err[:, -1]) <= tol.theta) & np.all(
+            np.abs(err[:, :-1]) <= tol.joints, axis=1
+        )
         for i, schedule in enumerate(self.schedules):
+            if self.at_target_start[i]:
+                # nothing to do: stage 2 holds the target (its input is 0 there); the loop ends
+                # the run at t0, converged, instead of a departure that comes back off target
+                self._enter(i, t0, q0[i], Segment(Stage.STAGE2, self.T))
+                self.holding[i] = True
+                self.events[i].append({"kind": "at_target", "t": float(t0)})
+                continue
             self._enter(i, t0, q0[i], schedule.start(t0, q0[i]))
         self._begin_stage1(np.flatnonzero(self.stage == Stage.STAGE1), t0, q0)
 
@@ -916,14 +942,14 @@ class Supervisor:
         if at_start:
             where = (
                 f"stage 1 starts on a P2 singular curve at t = {t:.6g} s: det(R1)/H = {m:.3g} "
-                f"is {abs(mu):.3g} of the margin at the target ({m_target:.3g}), below "
-                f"simulation.singular_threshold = {self.threshold:g}"
+                f"is {_below(abs(mu), self.threshold)} of the margin at the target "
+                f"({m_target:.3g}), below simulation.singular_threshold = {self.threshold:g}"
             )
         else:
             where = (
                 f"P2 singularity before convergence at t = {t:.6g} s in stage 1: the normalised "
                 f"margin det(R1)/H / max(|start value| = {abs(m_start):.3g}, |target "
-                f"value| = {abs(m_target):.3g}) fell to {mu:.3g} < "
+                f"value| = {abs(m_target):.3g}) fell to {_below(mu, self.threshold)} < "
                 f"simulation.singular_threshold = {self.threshold:g}"
             )
             if mu < 0:  # a sampled check (MuJoCo's control instants) can miss the threshold
