@@ -1,4 +1,5 @@
-"""Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``.
+"""Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``,
+``vcc-mj export-mjcf``.
 
 Exit codes:
 
@@ -116,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     sub.add_parser("list", help="list the bundled scenarios")
+    _add_export_mjcf_parser(sub)
 
     rp = sub.add_parser("reproduce", help="run every paper scenario and regenerate the report")
     rp.add_argument("--out", default="reproduction", help="output folder (default: reproduction)")
@@ -142,6 +144,45 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
     return p
+
+
+def _add_export_mjcf_parser(sub: argparse._SubParsersAction) -> None:
+    e = sub.add_parser(
+        "export-mjcf",
+        help="write the MJCF of the MuJoCo model a run of CONFIG uses",
+        description="Write the MuJoCo model a run of CONFIG uses -- the robot's scene with the "
+        "config's parameters, mujoco: settings and plant options applied -- as one MJCF file "
+        "(MuJoCo's writer keeps 6 significant digits of each number).",
+    )
+    e.add_argument("config", help="YAML config, bundled scenario name, or a run's metrics.json")
+    e.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    e.add_argument("--out", default=None, help="the XML file (default: <scenario>.xml)")
+    e.add_argument("--force", action="store_true", help="replace an existing file")
+    e.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
+
+
+def _cmd_export_mjcf(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .api import export_mjcf
+    from .config import load_config
+
+    cfg = load_config(args.config, args.overrides)
+    _print_config_notes(cfg)
+    if cfg.system == "chained_form":
+        raise ConfigError(
+            "export-mjcf: the chained form is a kinematic test system with no multibody model; "
+            "give a hopping_robot or space_robot config"
+        )
+    path = Path(args.out if args.out is not None else f"{cfg.scenario}.xml")
+    if path.exists() and not args.force:
+        raise ConfigError(f"--out {str(path)!r}: the file exists; pass --force to replace it")
+    if path.is_dir():
+        raise ConfigError(f"--out {str(path)!r} is a folder; give the XML file's name")
+    print(f"{export_mjcf(cfg, path)}: the {cfg.system} model of {cfg.scenario}")
+    return EXIT_OK
 
 
 def _notes(metrics: dict) -> list[str]:
@@ -333,7 +374,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
 
 
-COMMANDS = {"run": _cmd_run, "check": _cmd_check, "list": _cmd_list, "reproduce": _cmd_reproduce}
+COMMANDS = {
+    "run": _cmd_run,
+    "check": _cmd_check,
+    "list": _cmd_list,
+    "reproduce": _cmd_reproduce,
+    "export-mjcf": _cmd_export_mjcf,
+}
 
 
 def _raise_terminated(signum: int, frame: object) -> None:

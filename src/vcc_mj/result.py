@@ -19,18 +19,39 @@ class SimulationResult:
 
     Attributes
     ----------
+    scenario, model, system
+        the config's scenario name, ``"reduced"`` or ``"mujoco"``, the system.
+    coordinates, inputs, angles
+        names of q's columns (e.g. ``("psi1", "psi2", "theta")``), of u's, and which of q's are
+        angles.
+    q_target
+        q_r, shape (3,) [rad, or m for the hopping robot's l].
     t
         sample times [s], shape (N,). A switch time appears twice: end of one stage, start of next.
     q, u
-        states (N, 3) and inputs (N, 2), in the system's coordinate and input order.
+        states (N, 3) [rad or m] and inputs (N, 2) [rad/s or m/s], in the system's coordinate and
+        input order; :meth:`units` gives every column's unit.
     stage
         VCC stage at each sample (0 departure, 1, 2).
     H, F, N
-        control constraint, first integral and zero dynamics along the run.
+        control constraint, first integral and zero dynamics along the run (units of their
+        coordinates).
+    F0
+        F at the target.
     p2_margin
         det(R1)/H: crosses zero at the P2 singularity (see :meth:`VCCController.p2_margin`).
+    switch_times
+        times [s] where the stage changed.
     extra
-        model-specific columns (MuJoCo: angular momentum, centre of mass, ...).
+        model-specific columns (MuJoCo: ``L_z`` [kg m^2/s], ``com_x``, ``com_y`` [m],
+        ``base_share``, ``qdot_<coordinate>``, ``ctrl_<input>``).
+    info, events
+        diagnostics (integrator, guards, momentum drift, ...) and what happened when.
+    status, reason, message
+        ``converged``, ``not_converged``, ``failed`` or ``interrupted``; why, in a word and in
+        a sentence (None for a converged run).
+    wall_time_s
+        wall time of the simulation [s].
     """
 
     scenario: str

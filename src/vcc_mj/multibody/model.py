@@ -120,6 +120,14 @@ def build_model(cfg: Config) -> mujoco.MjModel:
     return build_spec(cfg).compile()
 
 
+def mjcf_text(cfg: Config) -> str:
+    """The MJCF of the model :func:`build_model` compiles, in one file (the scene with its robot
+    included); MuJoCo's writer keeps 6 significant digits of each number."""
+    spec = build_spec(cfg)
+    spec.compile()  # MjSpec.to_xml writes a compiled spec
+    return spec.to_xml()
+
+
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class RobotHandles:
