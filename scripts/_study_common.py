@@ -85,6 +85,16 @@ def save_study(
     print(f"wrote {out / name}.png, .csv, .json in {summary['total_wall_time_s']:.0f} s")
 
 
+def with_progress(simulate: Callable[..., Any], cfg: Any, desc: str, **kwargs: Any) -> Any:
+    """``simulate(cfg, **kwargs)`` (a ``simulate_batch_*``) with a progress bar over simulated
+    time, shown only on a terminal (vcc_mj.progress)."""
+    from vcc_mj.progress import time_bar
+
+    T = kwargs.get("T") or cfg.simulation["T"]
+    with time_bar(desc, T) as tick:
+        return simulate(cfg, progress=tick, **kwargs)
+
+
 def cell_centres(lo: float, hi: float, n: int) -> np.ndarray:
     """n cell centres of [lo, hi): no grid point on an interval end."""
     edges = np.linspace(lo, hi, n + 1)

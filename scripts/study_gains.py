@@ -23,7 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, save_study
+from _study_common import THETA_TOL, parser, pct, save_study, with_progress
 
 from vcc_mj.config import load_config
 from vcc_mj.sim.status import Reason
@@ -63,8 +63,12 @@ def main() -> None:
         lam = np.linspace(*rng, n)
         L1, L2 = np.meshgrid(lam, lam, indexing="ij")
         # below the diagonal |u| grows without bound: a run is stopped once |u| > U_CAP
-        res = simulate_batch_reduced(
-            cfg, gains={"lambda1": L1.ravel(), "lambda2": L2.ravel()}, u_cap=U_CAP
+        res = with_progress(
+            simulate_batch_reduced,
+            cfg,
+            f"{robot} gains",
+            gains={"lambda1": L1.ravel(), "lambda2": L2.ravel()},
+            u_cap=U_CAP,
         )
         peak = np.max(res.peak_u, axis=1)
         above = L2.ravel() > L1.ravel()

@@ -31,7 +31,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, save_study
+from _study_common import THETA_TOL, parser, pct, save_study, with_progress
 
 from vcc_mj.config import load_config
 from vcc_mj.core.systems import HoppingRobot
@@ -78,7 +78,9 @@ def run_pair(name: str, rng: tuple[float, float], n: int, paper, event) -> dict:
     sub = {k: v[ok] for k, v in params.items()}
     out = {"r": R.ravel(), name: Y.ravel(), **cond}
     for tag, cfg in (("paper", paper), ("event", event)):
-        res = simulate_batch_reduced(cfg, params=sub, stop_when_converged=None)
+        res = with_progress(
+            simulate_batch_reduced, cfg, f"{tag} design", params=sub, stop_when_converged=None
+        )
         conv = np.zeros(n * n, bool)
         conv[ok] = res.ok & (res.theta_error <= THETA_TOL)
         err = np.full(n * n, np.nan)
@@ -106,8 +108,8 @@ def mujoco_check(name: str, rng: tuple[float, float], n: int, paper, cycles) -> 
     full = {**{k: np.full(n * n, v) for k, v in paper.params.items()}, **params}
     ok = design_conditions(full, paper.q0()[0])["closed_form"]
     sub = {k: v[ok] for k, v in params.items()}
-    mj = simulate_batch_mujoco(cycles, params=sub)
-    red = simulate_batch_reduced(cycles, params=sub)
+    mj = with_progress(simulate_batch_mujoco, cycles, "cycles [mujoco]", params=sub)
+    red = with_progress(simulate_batch_reduced, cycles, "cycles [reduced]", params=sub)
     conv_mj = mj.ok & (mj.theta_error <= THETA_TOL)
     conv_red = red.ok & (red.theta_error <= THETA_TOL)
     print(

@@ -31,7 +31,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import arm_angle_grid, parser, pct, save_study
+from _study_common import arm_angle_grid, parser, pct, save_study, with_progress
 
 from vcc_mj.config import load_config
 from vcc_mj.core.control import Gains, VCCController
@@ -120,17 +120,17 @@ def main() -> None:
 
     t0 = time.perf_counter()
     if "reduced" in models:
-        record("reduced_paper", simulate_batch_reduced(paper, q0=q0))
-        res = simulate_batch_reduced(conv, q0=q0)
+        record("reduced_paper", with_progress(simulate_batch_reduced, paper, "paper", q0=q0))
+        res = with_progress(simulate_batch_reduced, conv, "converged", q0=q0)
         record("reduced_converged", res)
         summary["reduced_converged"]["pct_criteria"] = pct(criteria_met(res, np.inf))
     if "mujoco" in models:
-        mj = simulate_batch_mujoco(paper, q0=q0)
+        mj = with_progress(simulate_batch_mujoco, paper, "paper [mujoco]", q0=q0)
         record("mujoco_paper", mj)
         turned = mj.ok & (mj.theta_error <= PAPER_TOL)
         summary["mujoco_paper_turned"] = int(turned.sum())
         if turned.any():
-            res = simulate_batch_mujoco(conv, q0=q0[turned])
+            res = with_progress(simulate_batch_mujoco, conv, "converged [mujoco]", q0=q0[turned])
             record("mujoco_converged", res, turned)
             met = criteria_met(res, conv.mujoco["u_max"])
             summary["mujoco_converged"]["pct_criteria_of_turned"] = pct(met)

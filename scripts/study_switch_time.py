@@ -23,7 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import parser, save_study
+from _study_common import parser, save_study, with_progress
 
 from vcc_mj.config import load_config
 from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
@@ -67,11 +67,13 @@ def main() -> None:
         scheds = [{"Ts": float(x)} for x in Ts]
         for model in models:
             if model == "reduced":
-                res = simulate_batch_reduced(cfg, schedules=scheds)
+                res = with_progress(simulate_batch_reduced, cfg, "Ts sweep", schedules=scheds)
                 speed = np.max(res.peak_u, axis=1)
                 drift = np.full(len(Ts), np.nan)
             else:
-                res = simulate_batch_mujoco(cfg, schedules=scheds)
+                res = with_progress(
+                    simulate_batch_mujoco, cfg, "Ts sweep [mujoco]", schedules=scheds
+                )
                 speed = res.extra["peak_joint_speed"]
                 drift = res.extra["relative_momentum_drift"]
             ok = res.ok  # a failed run's last numbers are not a result: not drawn

@@ -335,3 +335,20 @@ def test_check_and_run_warn_before_anything_runs(scenario, overrides, condition,
     main(["run", scenario, *_sets(overrides), "--out", str(tmp_path / "r"), "--no-figures"])
     err = capsys.readouterr().err
     assert condition in err.splitlines()[0]
+
+
+def test_studies_show_a_progress_bar_over_simulated_time(monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).parents[1] / "scripts"))
+    from _study_common import with_progress
+
+    from vcc_mj.simulation import simulate_batch_reduced
+
+    cfg = load_config("space_robot", ["simulation.T=0.5", "schedule.Ts=0.2"])
+    seen: list[float] = []
+    res = simulate_batch_reduced(cfg, q0=np.tile(cfg.q0(), (2, 1)), progress=seen.append)
+    assert len(res.status) == 2 and len(seen) >= 3
+    assert seen == sorted(seen) and seen[-1] >= 0.4
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    with_progress(simulate_batch_reduced, cfg, "roa", q0=np.tile(cfg.q0(), (2, 1)))
+    assert "roa" in term.getvalue() and "s simulated" in term.getvalue()

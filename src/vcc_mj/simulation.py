@@ -170,6 +170,7 @@ def simulate_batch_reduced(
     max_steps: int | None = None,
     stop_when_converged: tuple[float, float] | None = None,
     plant_params: Mapping[str, ArrayLike] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its reduced model, vectorised RK4.
 
@@ -190,6 +191,8 @@ def simulate_batch_reduced(
     plant_params
         per-run parameters of the simulated robot only (model mismatch: the controller keeps
         ``params``), each a scalar or shape (B,).
+    progress
+        called with the simulated time [s] of the slowest run still going (progress bars).
     """
     wall = time.perf_counter()
     _refuse_noise(cfg, "reduced")
@@ -209,7 +212,7 @@ def simulate_batch_reduced(
         max_steps=max_steps,
         L0=runs.L0,
     )
-    run(plant, sup, stop_when_converged=stop_when_converged)
+    run(plant, sup, stop_when_converged=stop_when_converged, progress=progress)
     wall = time.perf_counter() - wall
     t, q = plant.state()
     sim_seconds = float(np.sum(t))
@@ -413,6 +416,7 @@ def simulate_batch_mujoco(
     stop_when_converged: tuple[float, float] | None = None,
     T: float | None = None,
     plant_params: Mapping[str, ArrayLike] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its MuJoCo model (``mujoco.batch``).
 
@@ -433,6 +437,8 @@ def simulate_batch_mujoco(
     plant_params
         per-run parameters of the simulated robot only (model mismatch: the controller keeps
         ``params``), each a scalar or shape (B,).
+    progress
+        called with the simulated time [s] of the slowest run still going (progress bars).
 
     Returns
     -------
@@ -455,6 +461,7 @@ def simulate_batch_mujoco(
         measure=plant.measure,
         sensor=sensor(cfg, runs.B),
         stop_when_converged=stop_when_converged,
+        progress=progress,
     )
     wall = time.perf_counter() - wall
     _, q = plant.state()
