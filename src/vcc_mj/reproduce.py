@@ -758,9 +758,13 @@ def machine_text() -> str:
     """Where the reproduction ran, beside its wall time (a fresh CI machine may be 3x slower)."""
     import mujoco
 
+    try:
+        load = f", load average {os.getloadavg()[0]:.1f}"
+    except OSError:  # not on every platform
+        load = ""
     return (
-        f"{os.cpu_count()} CPUs, {platform.machine()}, Python {platform.python_version()}, "
-        f"MuJoCo {mujoco.__version__}"
+        f"{os.cpu_count()} CPUs{load}, {platform.machine()}, Python "
+        f"{platform.python_version()}, MuJoCo {mujoco.__version__}"
     )
 
 
@@ -1076,12 +1080,12 @@ def _body_error_text(m: Mapping[str, Any]) -> str:
 
 def _print_summary(metrics, claims, notes, wall, written, interrupted="") -> None:
     print(
-        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'body-angle error':>22s} {'wall [s]':>9s}"
+        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'body-angle error':>24s} {'wall [s]':>9s}"
     )
     for name, by_model in metrics.items():
         for model, m in by_model.items():
             print(
-                f"{name:24s} {model:8s} {m['status']:13s} {_body_error_text(m):>22s} "
+                f"{name:24s} {model:8s} {m['status']:13s} {_body_error_text(m):>24s} "
                 f"{m['wall_time_s']:9.2f}"
             )
     print(f"\n{'claim':70s} reproduces")
