@@ -67,3 +67,11 @@ def test_export_mjcf_writes_the_model_a_run_uses(tmp_path, capsys):
     assert "--force" in capsys.readouterr().err
     assert main(["export-mjcf", "chained_form", "--out", str(tmp_path / "c.xml")]) == EXIT_USAGE
     assert not (tmp_path / "c.xml").exists()
+
+
+def test_the_readme_gives_a_headless_alternative_to_the_viewer():
+    text = (ROOT / "README.md").read_text()
+    i = text.index("The viewer needs a display")
+    para = text[i : text.index("\n\n", i)]
+    assert "GLFW error" in para and "exits 0" in para
+    assert "--video" in para and "export-mjcf" in para  # what works without a display

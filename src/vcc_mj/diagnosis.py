@@ -124,7 +124,8 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
     q0 = np.asarray(cfg.q0(), float)
     with np.errstate(all="ignore"):
         H0 = float(s.H(q0))
-        D0 = float(s.D(q0)) if cfg.system != "chained_form" else math.nan
+        D_of = getattr(s, "D", None)  # eqs. (43), (54); the chained form has none
+        D0 = float(D_of(q0)) if D_of is not None else math.nan
         m0 = float(ctl.p2_margin(q0))
         mt = float(reference_margin(ctl))
     same = bool(np.sign(m0) == np.sign(mt)) if math.isfinite(m0) else True
