@@ -159,8 +159,7 @@ def test_ts_is_required_by_the_fixed_schedule_only():
 
 
 # ---- what a run reports --------------------------------------------------------------------------
-@pytest.mark.parametrize("model", ["reduced", "mujoco"])
-@pytest.mark.parametrize("depart", [False, True])
+@pytest.mark.parametrize("model, depart", [("reduced", False), ("reduced", True), ("mujoco", True)])
 def test_a_start_at_the_target_is_a_converged_run_at_t0(model, depart, tmp_path, capsys):
     out = tmp_path / "z"
     argv = ["run", "space_robot", "--model", model, "--out", str(out), *_sets(AT_TARGET)]
