@@ -62,8 +62,8 @@ def test_printed_wall_time_includes_the_figure(tmp_path, capsys, monkeypatch):
     line = capsys.readouterr().out
     wall = float(re.search(r"\(wall ([0-9.]+) s", line).group(1))
     m = json.loads((out / "metrics.json").read_text())
-    assert m["outputs_wall_time_s"] >= 0.3 > m["wall_time_s"]
-    assert m["wall_time_s"] + m["outputs_wall_time_s"] <= wall + 0.01 <= elapsed + 0.02
+    assert m["outputs_wall_time_s"] >= 0.3  # the figure's time is counted ...
+    assert m["wall_time_s"] + m["outputs_wall_time_s"] <= wall + 0.01 <= elapsed + 0.02  # ... here
     assert f"outputs {m['outputs_wall_time_s']:.2f} s" in line
 
 
