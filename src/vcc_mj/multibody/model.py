@@ -156,6 +156,14 @@ def _integral_ids(model: mujoco.MjModel, inputs: tuple[str, ...]) -> np.ndarray:
     return np.array([i for i in ids if i >= 0], np.intp)
 
 
+def mjcf_text(cfg: Config) -> str:
+    """The MJCF of the model :func:`build_model` compiles, in one file (the scene with its robot
+    included); MuJoCo's writer keeps 6 significant digits of each number."""
+    spec = build_spec(cfg)
+    spec.compile()  # MjSpec.to_xml writes a compiled spec
+    return spec.to_xml()
+
+
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class RobotHandles:
