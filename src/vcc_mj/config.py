@@ -28,7 +28,8 @@ import yaml
 
 from .errors import ConfigError
 
-SYSTEMS = ("chained_form", "hopping_robot", "space_robot")
+#: ``mjcf``: any planar free-floating robot, its reduced model derived from its MJCF file
+SYSTEMS = ("chained_form", "hopping_robot", "space_robot", "mjcf")
 
 #: Coordinates of q per system, in the order of the paper (actuated first, body angle last).
 COORDINATES: dict[str, tuple[str, ...]] = {
@@ -64,6 +65,7 @@ PARAMS: dict[str, dict[str, str]] = {
         "l1": "length of arm 1 [m]",
         "l2": "length of arm 2 [m]",
     },
+    "mjcf": {},  # the physics is the MJCF file's
 }
 
 SCHEDULES = ("fixed", "event", "cycles")
@@ -394,6 +396,7 @@ TOP_SPEC = (
     "sensors",
     "tolerance",
     "video",
+    "mjcf",
 )
 
 
@@ -413,6 +416,8 @@ class Config:
 
     @property
     def coordinates(self) -> tuple[str, ...]:
+        if self.system == "mjcf":  # the actuated joints' names and theta
+            return (*self.raw["mjcf"]["actuated"], "theta")
         return COORDINATES[self.system]
 
     @property
@@ -553,8 +558,15 @@ def validate(raw: Any) -> Config:
     if "description" in raw:
         out["description"] = Text().check(raw["description"], "description")
 
+    if system == "mjcf":
+        out["mjcf"], coord_spec = _check_mjcf(raw)
+    elif "mjcf" in raw:
+        raise ConfigError(
+            f"mjcf: this section belongs to system: mjcf (here system: {system})", fields=["mjcf"]
+        )
+    else:
+        coord_spec = COORDINATE_SPEC[system]
     out["params"] = _check_section(raw.get("params"), _param_spec(system), "params")
-    coord_spec = COORDINATE_SPEC[system]
     initial_spec = dict(coord_spec)
     if system != "chained_form":  # a kinematic test system has no momentum
         initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
@@ -571,6 +583,50 @@ def validate(raw: Any) -> Config:
 
     _check_consistency(out)
     return Config(out)
+
+
+def _check_mjcf(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Num]]:
+    """``mjcf: {path, base, actuated}`` and the coordinate spec of the file's joints (checked
+    by :func:`vcc_mj.multibody.mjcf.inspect_mjcf`: MuJoCo is imported only for such configs)."""
+    from .multibody.mjcf import inspect_mjcf
+
+    sec = raw.get("mjcf")
+    keys = ("path", "base", "actuated")
+    if not isinstance(sec, Mapping):
+        raise ConfigError(
+            "mjcf: required for system: mjcf, a mapping {path: <robot or scene file>, base: "
+            "[<x slide>, <y slide>, <hinge>], actuated: [<joint 1>, <joint 2>]}",
+            fields=["mjcf"],
+        )
+    for key in sec:
+        if key not in keys:
+            raise ConfigError(
+                f"mjcf.{_show_key(key)}: unknown key{_did_you_mean(str(key), keys)}; allowed "
+                f"keys: {', '.join(keys)}",
+                fields=[f"mjcf.{key}"],
+            )
+    for key in keys:
+        if key not in sec:
+            raise ConfigError(f"mjcf.{key}: required field is missing", fields=[f"mjcf.{key}"])
+    out = {
+        "path": Text().check(sec["path"], "mjcf.path"),
+        "base": list(sec["base"]) if isinstance(sec["base"], list) else sec["base"],
+        "actuated": list(sec["actuated"]) if isinstance(sec["actuated"], list) else sec["actuated"],
+    }
+    if raw.get("params"):
+        raise ConfigError(
+            "params: a system: mjcf robot takes its masses, inertias and geometry from its MJCF "
+            f"file ({out['path']}); remove the params section",
+            fields=["params"],
+        )
+    robot = inspect_mjcf(out["path"], out["base"], out["actuated"])
+    spec: dict[str, Num] = {}
+    for name, kind, rng in zip(robot.actuated, robot.kinds, robot.ranges, strict=True):
+        unit = "rad" if kind == "hinge" else "m"
+        lo, hi = rng if rng is not None else (None, None)
+        spec[name] = Num(unit, ge=lo, le=hi, why="the joint's range in the MJCF" if rng else "")
+    spec["theta"] = Num("rad")
+    return out, spec
 
 
 def _check_plant(raw: Any, system: str) -> dict[str, Any]:
@@ -689,6 +745,10 @@ def _check_design(cfg: dict[str, Any]) -> None:
     from .core.systems import SYSTEM_CLASSES  # local import: systems use config constants
 
     def make_system(c: Config):
+        if c.system == "mjcf":  # the reduced model derived from the MJCF file
+            from .multibody.reduce import mjcf_system
+
+            return mjcf_system(c)
         return SYSTEM_CLASSES[c.system](c.params, c.qr())
 
     c = Config(cfg)
@@ -698,6 +758,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
         with np.errstate(all="ignore"):
             system = make_system(c)
     except ConfigError as exc:  # ClosedFormError: alpha <= |beta|
+        if c.system == "mjcf":  # names the file's element already
+            raise
         values = ", ".join(f"{k} = {v:g}" for k, v in cfg["params"].items())
         raise ConfigError(
             f"params ({values}) with target {c.qr()}: {exc}",

@@ -113,7 +113,7 @@ class RobotScene:
             vis.headlight.ambient[:] *= k
             vis.headlight.diffuse[:] *= k
             model.light_diffuse[:] *= k
-        self.handles = RobotHandles.from_model(model, cfg.system)
+        self.handles = RobotHandles.for_config(model, cfg)
         self.data = mujoco.MjData(model)
         self.ghost_data = mujoco.MjData(model)
         try:

@@ -31,12 +31,29 @@ _SPEC_FIELDS = {f.name for f in dataclasses.fields(ScheduleSpec)}
 def make_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
     """The reduced model of a config (parameters overridden by ``params``), with its VCC
     design for the config's target."""
+    if cfg.system == "mjcf":
+        return _mjcf_system(cfg, params)
     return SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
+
+
+def _mjcf_system(cfg: Config, params: Mapping[str, Any] | None) -> ReducedSystem:
+    """The reduced model derived from the config's MJCF file (its physics has no parameters)."""
+    if params:
+        raise ConfigError(
+            f"system: mjcf has no parameters to vary ({', '.join(params)}): the physics is the "
+            "MJCF file's; vary initial states, gains or schedules instead",
+            fields=[f"params.{k}" for k in params],
+        )
+    from .multibody.reduce import mjcf_system  # MuJoCo, only for such configs
+
+    return mjcf_system(cfg)
 
 
 def plant_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
     """The reduced model of the simulated robot: ``plant.params`` on top of ``params`` (and of
     the per-run ``params``), which the controller does not know."""
+    if cfg.system == "mjcf":  # plant faults of an MJCF robot are MuJoCo's (plant: joint_damping)
+        return _mjcf_system(cfg, params)
     try:
         return SYSTEM_CLASSES[cfg.system]({**cfg.plant_params, **(params or {})}, cfg.qr())
     except ConfigError as exc:

@@ -302,7 +302,7 @@ def mujoco_plant(
     from .sim.plants.mujoco import MujocoPlant
 
     model = build_model(cfg)
-    h = RobotHandles.from_model(model, cfg.system)
+    h = RobotHandles.for_config(model, cfg)
     batch = None
     if B > 0:
         from mujoco.batch import Batch

@@ -302,7 +302,7 @@ def _title(result: SimulationResult, settings: VideoSettings | None) -> str:
 
 
 def _check_result(result: SimulationResult) -> None:
-    if result.system not in ("hopping_robot", "space_robot"):
+    if result.system not in ("hopping_robot", "space_robot", "mjcf"):
         raise VideoSkipped(f"the {result.system} has no multibody model to render")
     if len(result.t) < 2:
         raise VideoSkipped("the run has fewer than two samples: nothing to animate")

@@ -87,6 +87,10 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
         :func:`~vcc_mj.multibody.params.physical_fields` of ``cfg.params``, its visual geometry
         :func:`~vcc_mj.multibody.params.visual_fields` of those; everything else is the MJCF's.
     """
+    if cfg.system == "mjcf":  # the user's file as it is, with the config's numerical settings
+        from .mjcf import build_spec as build_mjcf_spec
+
+        return build_mjcf_spec(cfg)
     system = check_system(cfg.system)
     mj = cfg.mujoco
     spec = mujoco.MjSpec.from_file(str(scene_path(system)))
@@ -153,6 +157,45 @@ class RobotHandles:
     point_bodies: np.ndarray
 
     @classmethod
+    def for_config(cls, model: mujoco.MjModel, cfg: Config) -> RobotHandles:
+        """The handles of a config's model: by the paper robots' names, or for ``system:
+        mjcf`` by the joints the config names (:meth:`from_names`)."""
+        if cfg.system != "mjcf":
+            return cls.from_model(model, cfg.system)
+        from .mjcf import robot_of
+
+        robot = robot_of(cfg)
+        return cls.from_names(
+            model,
+            robot.actuated,
+            robot.base,
+            tuple(robot.actuator_name(i) for i in range(2)),
+            robot.base_body,
+        )
+
+    @classmethod
+    def from_names(
+        cls,
+        model: mujoco.MjModel,
+        actuated: tuple[str, str],
+        base: tuple[str, str, str],
+        actuators: tuple[str, str],
+        base_body: str,
+    ) -> RobotHandles:
+        """Handles of any planar robot: q = (actuated joints, base hinge), no point masses."""
+        joints = [model.joint(n) for n in (*actuated, base[2])]
+        return cls(
+            system="mjcf",
+            coordinates=(*actuated, "theta"),
+            qpos_index=np.array([int(j.qposadr[0]) for j in joints]),
+            dof_index=np.array([int(j.dofadr[0]) for j in joints]),
+            base_dofs=np.array([int(model.joint(n).dofadr[0]) for n in base]),
+            actuator_ids=np.array([model.actuator(n).id for n in actuators]),
+            base_body=model.body(base_body).id,
+            point_bodies=np.zeros(0, int),
+        )
+
+    @classmethod
     def from_model(cls, model: mujoco.MjModel, system_name: str) -> RobotHandles:
         """Look the named elements up once."""
         system = check_system(system_name)
@@ -205,8 +248,10 @@ class RobotHandles:
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         c = data.subtree_com[self.base_body]
-        data.qpos[model.joint("base_x").qposadr[0]] -= c[0]
-        data.qpos[model.joint("base_y").qposadr[0]] -= c[1]
+        # the base slides by address (their names are the MJCF's)
+        slide_x, slide_y = (int(model.dof_jntid[d]) for d in self.base_dofs[:2])
+        data.qpos[model.jnt_qposadr[slide_x]] -= c[0]
+        data.qpos[model.jnt_qposadr[slide_y]] -= c[1]
         act = self.dof_index[:2]
         data.qvel[act] = q1_dot
         mujoco.mj_forward(model, data)
