@@ -10,7 +10,7 @@ mjcf:
   path: assets/robots/capsule_space_robot/scene.xml
   base: [base_x, base_y, yaw]          # x slide, y slide, hinge (theta)
   actuated: [shoulder1, shoulder2]     # H fixes shoulder1 (eq. 51); shoulder2 is N
-initial: {shoulder1: 0.35*pi, shoulder2: -0.25*pi, theta: -0.1*pi}   # [rad]
+initial: {shoulder1: 0.6*pi, shoulder2: 0.0, theta: -0.1*pi}   # [rad]
 target: {shoulder1: 0.5*pi, shoulder2: -0.5*pi, theta: 0.0}
 gains:
   lambda1: 10.0  # [1/s]
@@ -19,7 +19,7 @@ gains:
 schedule:
   kind: cycles
   Ts: 0.5          # [s] not used by kind cycles
-  H_tol: 2.0e-4    # [rad] stage 1 ends once |shoulder1 - shoulder1_r| <= H_tol ...
+  H_tol: 5.0e-5    # [rad] stage 1 ends once |shoulder1 - shoulder1_r| <= H_tol ...
   F_tol: 1.0e-5    # [rad] ... and |F - F0| <= F_tol
   Ts_max: 12.0     # [s] longest stage 1
   N_tol: 1.0e-6    # [rad] stage 2 of a cycle ends once |shoulder2 - shoulder2_r| <= N_tol
@@ -28,12 +28,14 @@ schedule:
   departure: 0.05  # [rad] departure motion that starts a new cycle
   u_limit: 5.0     # [rad/s] joint-speed bound (uniform input scaling), below mujoco.u_max
 simulation:
-  T: 20.0        # [s]
+  T: 25.0        # [s]
   rtol: 1.0e-10
   atol: 1.0e-12
   output_dt: 0.005
 mujoco:
-  timestep: 5.0e-5   # [s] RK4
+  timestep: 2.0e-5   # [s] RK4; at 5e-5 the servos' response to the stage switch (u2 from
+                     # +5 to -5 rad/s in one instant, time constant I/kv ~ 1e-4 s) costs
+                     # more momentum drift than 1e-5 (docs/any_robot.md measures both)
   integrator: RK4
   control_rate: 1000 # [Hz]
   kv: 2000           # [N m s/rad] stiff servos, as configs/space_robot_converged.yaml

@@ -186,3 +186,56 @@ def singular_curve_figure(
     ax.legend(fontsize=7, loc="lower left")
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def singular_map_figure(
+    system: ReducedSystem,
+    path: str | Path,
+    *,
+    q0: Sequence[float] | None = None,
+    trajectories: Sequence[SimulationResult] = (),
+    spans: Sequence[tuple[float, float]] | None = None,
+    title: str | None = None,
+) -> Path:
+    """The singular-curve map of any system in its own joint names (Fig. 5 for one robot).
+
+    The plane of the two actuated coordinates (phi1 the one H fixes, phi2 the zero dynamics),
+    shaded by the sign of D; red: the P2 curves det(R1)/H = 0 that stage 1 must not cross;
+    dotted: phi1 = phi1r, where D = 0 is the expected P1 zero. ``spans``: the window per
+    coordinate (default [-pi, pi] each), widened to hold the trajectories.
+    """
+    c1, c2 = system.coordinates[:2]
+    (lo1, hi1), (lo2, hi2) = spans if spans is not None else ((-np.pi, np.pi), (-np.pi, np.pi))
+    for res in trajectories:
+        lo1, hi1 = min(lo1, res.coord(c1).min()), max(hi1, res.coord(c1).max())
+        lo2, hi2 = min(lo2, res.coord(c2).min()), max(hi2, res.coord(c2).max())
+    p1, p2, D, margin = singular_curves(system, span1=(lo1, hi1), span2=(lo2, hi2))
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
+    ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
+    ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
+    ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
+    qr = system.qr
+    ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label=f"$D = 0$ on {c1} = {c1}$_r$ (P1)")
+    ax.fill_between([], [], color="#eef3fb", label="$D > 0$")
+    ax.fill_between([], [], color="#fbeeee", label="$D < 0$")
+    ax.plot(qr[0], qr[1], marker="*", ms=14, color="k", ls="none", label="target $q_r$")
+    if q0 is not None:
+        ax.plot(q0[0], q0[1], marker="o", ms=8, color="C0", ls="none", label="initial $q(0)$")
+    for k, res in enumerate(trajectories):
+        ax.plot(
+            res.coord(c1),
+            res.coord(c2),
+            label=f"trajectory ({res.model})",
+            **_style(res.model, _COLORS[k % len(_COLORS)]),
+        )
+    unit = {c: "rad" if c in system.angles else "m" for c in (c1, c2)}
+    ax.set_xlabel(f"{c1} [{unit[c1]}]  (H = {c1} - {c1}$_r$)")
+    ax.set_ylabel(f"{c2} [{unit[c2]}]  (zero dynamics N)")
+    ax.set_xlim(p1.min(), p1.max())
+    ax.set_ylim(p2.min(), p2.max())
+    ax.set_title(
+        title or f"singular curves for {c1}$_r$ = {qr[0]:.4g}, {c2}$_r$ = {qr[1]:.4g}", fontsize=10
+    )
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -95,14 +95,22 @@ def resolve_path(path: str | Path) -> Path:
     (``assets/robots/<robot>/...`` also when the package is installed)."""
     from .model import mjcf_dir
 
-    p = Path(path).expanduser()
+    try:
+        p = Path(path).expanduser()
+    except (TypeError, RuntimeError):
+        raise MjcfError(
+            f"mjcf.path = {path!r}: expected the path of an MJCF file", fields=("mjcf.path",)
+        ) from None
     candidates = [p] if p.is_absolute() else [Path.cwd() / p]
     parts = p.parts
     if not p.is_absolute() and len(parts) > 2 and parts[:2] == ("assets", "robots"):
         candidates.append(mjcf_dir().joinpath(*parts[2:]))
     for c in candidates:
-        if c.is_file():
-            return c.resolve()
+        try:
+            if c.is_file():
+                return c.resolve()
+        except (OSError, ValueError):  # a name the file system cannot hold (NUL, too long)
+            break
     looked = ", ".join(str(c) for c in candidates)
     raise MjcfError(
         f"mjcf.path = {str(path)!r}: no such file (looked for {looked}); give the robot or scene "
