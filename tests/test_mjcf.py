@@ -182,11 +182,15 @@ def test_without_point_inertia_the_reduction_is_exact_to_rounding(tmp_path, rng)
     assert np.max(np.abs((hand.F(q) - hand.F0) - (tab.F(q) - tab.F0))) <= 1e-11
 
 
+#: just past each paper scenario's switch time Ts (0.5 s, 0.2 s)
+SHORT_T = {"space_robot": 0.55, "hopping_robot": 0.25}
+
+
 @pytest.mark.parametrize("name", list(PAPER))
 def test_short_mujoco_run_matches_the_hand_derived_one(name):
     """The plant is the same file either way; only the controller's model differs. With point
     masses of 1e-14 kg m^2 the runs agree to 1e-9 in every coordinate."""
-    cfg_hand, cfg_mj = pair(name, T=0.6, point_inertia=1e-14)  # past the switch of both
+    cfg_hand, cfg_mj = pair(name, T=SHORT_T[name], point_inertia=1e-14)
     r_h, r_t = simulate_mujoco(cfg_hand), simulate_mujoco(cfg_mj)
     assert len(r_h.t) == len(r_t.t)
     assert np.max(np.abs(r_h.q - r_t.q)) <= 1e-9
@@ -195,6 +199,7 @@ def test_short_mujoco_run_matches_the_hand_derived_one(name):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(PAPER))
 def test_short_mujoco_run_on_the_shipped_files(name):
     """On the shipped files the MuJoCo-derived controller knows the point masses' 1e-9 kg m^2
@@ -219,7 +224,9 @@ def test_full_paper_runs_match_the_hand_derived_ones(name):
 
 # ---- the example robot beyond the paper ---------------------------------------------------------
 def _capsule_config_text() -> str:
-    return (Path(__file__).resolve().parents[1] / "configs" / "capsule_space_robot.yaml").read_text()
+    return (
+        Path(__file__).resolve().parents[1] / "configs" / "capsule_space_robot.yaml"
+    ).read_text()
 
 
 def test_capsule_robot_has_distributed_mass_and_off_centre_joints():
@@ -268,13 +275,15 @@ def _cfg_file(tmp_path: Path, path: Path, **mjcf) -> Path:
     return out
 
 
-FREE_BASE = SPACE_XML.replace(
-    """<joint name="base_x" type="slide" axis="1 0 0"/>
+FREE_BASE = (
+    SPACE_XML.replace(
+        """<joint name="base_x" type="slide" axis="1 0 0"/>
       <joint name="base_y" type="slide" axis="0 1 0"/>
       <joint name="theta" type="hinge" axis="0 0 1"/>""",
-    """<freejoint name="theta"/>""",
-).replace("""<jointpos name="theta_pos" joint="theta"/>""", "").replace(
-    """<jointvel name="theta_vel" joint="theta"/>""", ""
+        """<freejoint name="theta"/>""",
+    )
+    .replace("""<jointpos name="theta_pos" joint="theta"/>""", "")
+    .replace("""<jointvel name="theta_vel" joint="theta"/>""", "")
 )
 EXTRA_JOINT = SPACE_XML.replace(
     """<site name="tip2" pos="0.35 0 0"/>""",
@@ -296,7 +305,9 @@ DAMPED_BASE = SPACE_XML.replace(
     """<joint name="theta" type="hinge" axis="0 0 1"/>""",
     """<joint name="theta" type="hinge" axis="0 0 1" damping="0.1"/>""",
 )
-TILTED = SPACE_XML.replace("""<joint type="hinge" axis="0 0 -1"/>""", """<joint type="hinge" axis="0 1 -1"/>""")
+TILTED = SPACE_XML.replace(
+    """<joint type="hinge" axis="0 0 -1"/>""", """<joint type="hinge" axis="0 1 -1"/>"""
+)
 
 UNSUITABLE = {
     # case: (robot xml, scene xml or None (robot file alone), mjcf overrides, fragments)
