@@ -166,7 +166,8 @@ def main() -> None:
         drift = r.info.get("relative_momentum_drift")
         drift_s = "—" if drift is None else f"{drift:.2g}"
         sw = ", ".join(f"{t:.3g}" for t in r.switch_times) or "—"
-        lines.append(f"| {r.model} | {r.status} | {r.theta_error:.2g} | {sw} | {drift_s} |")
+        err = r.metrics()["theta_error"]
+        lines.append(f"| {r.model} | {r.status} | {err:.2g} | {sw} | {drift_s} |")
     if mj is None:
         lines.append("| mujoco | not run (`--quick`) | | | |")
     lines += [

@@ -251,7 +251,7 @@ def test_capsule_robot_converges_in_mujoco():
     cfg = validate(yaml.safe_load(_capsule_config_text()))
     res = simulate_mujoco(cfg)
     assert res.status == "converged", res.message
-    assert res.theta_error <= 1e-4
+    assert res.metrics()["theta_error"] <= 1e-4
     assert res.info["relative_momentum_drift"] <= 1e-5
 
 
@@ -394,3 +394,21 @@ def test_mjcf_config_rules(tmp_path):
     assert validate(cfg.to_dict()) == cfg  # a resolved config validates to itself
     assert cfg.coordinates == ("psi1", "psi2", "theta")
     assert math.isfinite(make_system(cfg).F0)
+
+
+def test_batches_run_on_an_mjcf_robot():
+    """The batch plants (vectorised RK4, mujoco.batch) take a system: mjcf config unchanged;
+    parameter sweeps are refused (the physics is the file's)."""
+    from vcc_mj.errors import ConfigError
+    from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+
+    cfg = validate(yaml.safe_load(_capsule_config_text())).with_overrides(
+        ["simulation.T=0.1", "schedule.Ts=0.05", "schedule.kind=fixed"]
+    )
+    q0 = np.array([cfg.q0(), [0.55 * np.pi, 0.1, 0.0]])
+    red = simulate_batch_reduced(cfg, q0=q0)
+    mj = simulate_batch_mujoco(cfg, q0=q0, nthread=1)
+    assert np.max(np.abs(red.q_final - mj.q_final)) < 1e-3  # servo lag, not the model
+    assert np.all(mj.extra["relative_momentum_drift"] < 1e-5)  # the switch at Ts costs ~3e-6
+    with pytest.raises(ConfigError, match="no parameters to vary"):
+        simulate_batch_reduced(cfg, params={"M": [1.0, 2.0]})
