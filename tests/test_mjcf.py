@@ -412,3 +412,34 @@ def test_batches_run_on_an_mjcf_robot():
     assert np.all(mj.extra["relative_momentum_drift"] < 1e-5)  # the switch at Ts costs ~3e-6
     with pytest.raises(ConfigError, match="no parameters to vary"):
         simulate_batch_reduced(cfg, params={"M": [1.0, 2.0]})
+
+
+def test_a_slide_as_the_zero_dynamics_is_tabulated_over_its_range(tmp_path):
+    """The hopping robot with H on the waist and the leg l as N: F is tabulated over l's range
+    (the MJCF's), refused without one, and NaN outside it."""
+    from vcc_mj.errors import ConfigError
+
+    folder = robot_dir("hopping_robot")
+    robot = (folder / "hopping_robot.xml").read_text()
+    (tmp_path / "scene.xml").write_text((folder / "scene.xml").read_text())
+    raw = as_mjcf("hopping_robot")
+    raw["mjcf"].update(path=str(tmp_path / "scene.xml"), actuated=["psi", "l"])
+    raw["initial"], raw["target"] = (
+        {"psi": 2.0, "l": 0.5, "theta": 0.5},
+        {"psi": 0.0, "l": 0.2, "theta": 1.5},
+    )
+    (tmp_path / "hopping_robot.xml").write_text(robot)
+    with pytest.raises(ConfigError, match="give the joint a range"):
+        validate(raw)
+    limited = robot.replace(
+        '<joint name="l" type="slide" axis="1 0 0"/>',
+        '<joint name="l" type="slide" axis="1 0 0" limited="true" range="0 1.5"/>',
+    )
+    assert limited != robot
+    (tmp_path / "hopping_robot.xml").write_text(limited)
+    system = make_system(validate(raw))
+    assert system.G.kappa == 0.0 and not system.G.periodic
+    for x in (0.1, 0.7, 1.4):
+        ref, _ = quad(system.slope, 0.0, x, epsabs=1e-13, epsrel=1e-13)
+        assert abs(system.G(x) - ref) <= 1e-9
+    assert math.isnan(system.G(1.6)) and np.isnan(system.F(np.array([[0.0, -0.1, 0.0]]))[0])

@@ -79,6 +79,8 @@ class MjcfRobot:
     base_body: str
     actuators: tuple[str | None, str | None]
     has_angmom: bool
+    #: the files' versions the checks were made on (a cache of the reduction is keyed on it)
+    stamp: tuple = ()
 
     @property
     def coordinates(self) -> tuple[str, str, str]:
@@ -444,7 +446,7 @@ def _check_angmom(model: mujoco.MjModel, path: Path, root: int) -> bool:
 
 
 @functools.lru_cache(maxsize=16)
-def _inspect(path: Path, stamp: tuple[int, int], base: tuple, actuated: tuple) -> MjcfRobot:
+def _inspect(path: Path, stamp: tuple, base: tuple, actuated: tuple) -> MjcfRobot:
     spec = _load_spec(path)
     model = _compile(spec, path)
     b = _joint_ids(model, path, list(base), "base", 3)
@@ -472,6 +474,7 @@ def _inspect(path: Path, stamp: tuple[int, int], base: tuple, actuated: tuple) -
         base_body=_name(model, mujoco.mjtObj.mjOBJ_BODY, root),
         actuators=tuple(actuators),  # type: ignore[arg-type]
         has_angmom=has_angmom,
+        stamp=stamp,
     )
 
 
@@ -484,7 +487,6 @@ def inspect_mjcf(path: str | Path, base: Sequence[str], actuated: Sequence[str])
         naming the element (joint, actuator, geom, option) and what is wrong with it.
     """
     p = resolve_path(path)
-    st = p.stat()
     for key, names, n in (("base", base, 3), ("actuated", actuated, 2)):
         if (
             not isinstance(names, Sequence)
@@ -496,7 +498,21 @@ def inspect_mjcf(path: str | Path, base: Sequence[str], actuated: Sequence[str])
                 f"mjcf.{key} = {names!r}: expected a list of {n} joint names",
                 fields=(f"mjcf.{key}",),
             )
-    return _inspect(p, (st.st_mtime_ns, st.st_size), tuple(base), tuple(actuated))
+    return _inspect(p, _stamp(p), tuple(base), tuple(actuated))
+
+
+def _stamp(path: Path) -> tuple:
+    """What the cached checks depend on: every MJCF file beside the file or below its folder
+    (a scene includes the robot file), by name, modification time and size."""
+    files = sorted({path, *path.parent.rglob("*.xml")})
+    out = []
+    for f in files:
+        try:
+            st = f.stat()
+        except OSError:
+            continue
+        out.append((str(f), st.st_mtime_ns, st.st_size))
+    return tuple(out)
 
 
 def robot_of(cfg: Any) -> MjcfRobot:
