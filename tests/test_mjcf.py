@@ -443,3 +443,32 @@ def test_a_slide_as_the_zero_dynamics_is_tabulated_over_its_range(tmp_path):
         ref, _ = quad(system.slope, 0.0, x, epsabs=1e-13, epsrel=1e-13)
         assert abs(system.G(x) - ref) <= 1e-9
     assert math.isnan(system.G(1.6)) and np.isnan(system.F(np.array([[0.0, -0.1, 0.0]]))[0])
+
+
+def test_abc_gradient_is_the_derivative_of_abc(rng):
+    _, cfg_mj = pair("hopping_robot")  # a slide and a hinge
+    tab = make_system(cfg_mj)
+    q = states("hopping_robot", rng, 20)
+    grad = tab.abc_gradient(q)  # (..., 3, 2)
+    h = 1e-6
+    for j in range(2):
+        dq = np.zeros(3)
+        dq[j] = h
+        fd = (np.stack(tab.abc(q + dq), -1) - np.stack(tab.abc(q - dq), -1)) / (2 * h)
+        assert np.max(np.abs(grad[..., j] - fd)) <= 1e-7 * np.max(np.abs(fd)) + 1e-9
+
+
+@pytest.mark.slow
+def test_robust_schedule_runs_on_an_mjcf_robot():
+    """The holonomy loops of the robust schedule, planned on the tabulated model."""
+    cfg = validate(yaml.safe_load(_capsule_config_text())).with_overrides(
+        [
+            "schedule.F_growth_max=2.0",
+            "schedule.N_excursion_max=2*pi",
+            "schedule.loop_size=0.6",
+            "schedule.loop_max_travel=30",
+            "schedule.max_cycles=10",
+        ]
+    )
+    res = simulate_reduced(cfg)
+    assert res.status == "converged" and res.metrics()["theta_error"] <= 1e-5
