@@ -164,6 +164,10 @@ def test_short_reduced_run_matches_the_hand_derived_one(name):
     cfg_hand, cfg_mj = pair(name, T=1.0)
     r_h, r_t = simulate_reduced(cfg_hand), simulate_reduced(cfg_mj)
     assert r_h.status == r_t.status and len(r_h.t) == len(r_t.t)
+    files = r_t.info["mjcf_files"]  # which files ran, by content
+    assert any(k.endswith(f"{name}.xml") for k in files) and all(
+        len(v) == 64 for v in files.values()
+    )
     assert np.max(np.abs(r_h.coord("theta") - r_t.coord("theta"))) <= 1e-8
     assert np.max(np.abs(r_h.q - r_t.q)) <= 1e-7
 

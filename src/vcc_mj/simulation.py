@@ -75,6 +75,16 @@ def _refuse_noise(cfg: Config, model: str) -> None:
         )
 
 
+def _mjcf_info(cfg: Config) -> dict[str, Any]:
+    """For ``system: mjcf``: the SHA-256 of each MJCF file of the robot (the physics is the
+    file's, so the config's hash alone does not say which robot ran)."""
+    if cfg.system != "mjcf":
+        return {}
+    from .multibody.mjcf import file_digests
+
+    return {"mjcf_files": file_digests(cfg)}
+
+
 def sensor(cfg: Config, B: int) -> GaussianSensor | None:
     """The readings the controller gets: the state plus ``sensors.noise_std`` Gaussian noise."""
     sens = cfg.sensors
@@ -134,6 +144,7 @@ def simulate_reduced(
         "atol": atol,
         "ode_method": "DOP853",
         "tolerance": cfg.tolerance,
+        **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
     }
     out = _outcome(sup)
@@ -384,6 +395,7 @@ def simulate_mujoco(
         "saturation_count": int(sup.n_saturated[0]),
         "saturation_count_per_input": sup.saturated_per_input_of(0),
         "tolerance": cfg.tolerance,
+        **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
     }
     res = SimulationResult.from_states(

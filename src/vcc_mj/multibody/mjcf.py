@@ -521,6 +521,14 @@ def robot_of(cfg: Any) -> MjcfRobot:
     return inspect_mjcf(m["path"], m["base"], m["actuated"])
 
 
+def file_digests(cfg: Any) -> dict[str, str]:
+    """SHA-256 of every MJCF file of a ``system: mjcf`` config's robot folder, by path."""
+    import hashlib
+
+    robot = robot_of(cfg)
+    return {name: hashlib.sha256(Path(name).read_bytes()).hexdigest() for name, _, _ in robot.stamp}
+
+
 # ---- the plant ----------------------------------------------------------------------------
 def build_spec(cfg: Any) -> mujoco.MjSpec:
     """The plant of a ``system: mjcf`` config: the file with the config's numerical settings.
@@ -577,6 +585,7 @@ __all__ = [
     "MjcfRobot",
     "build_model",
     "build_spec",
+    "file_digests",
     "inspect_mjcf",
     "resolve_path",
     "robot_of",
