@@ -476,3 +476,22 @@ def test_robust_schedule_runs_on_an_mjcf_robot():
     )
     res = simulate_reduced(cfg)
     assert res.status == "converged" and res.metrics()["theta_error"] <= 1e-5
+
+
+@pytest.mark.slow
+def test_any_robot_script_writes_its_section(tmp_path):
+    """scripts/any_robot_map.py --quick fills the numbers section of a copy of the doc."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    doc = tmp_path / "any_robot.md"
+    doc.write_text((root / "docs" / "any_robot.md").read_text())
+    out = subprocess.run(
+        [sys.executable, str(root / "scripts" / "any_robot_map.py"), "--quick", "--out", str(doc)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    text = doc.read_text()
+    assert "wrote" in out.stdout and "largest residual" in text and "| reduced | converged" in text
