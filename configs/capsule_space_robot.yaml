@@ -18,7 +18,6 @@ gains:
   lambda3: 6.0   # [1/s]
 schedule:
   kind: cycles
-  Ts: 0.5          # [s] not used by kind cycles
   H_tol: 5.0e-5    # [rad] stage 1 ends once |shoulder1 - shoulder1_r| <= H_tol ...
   F_tol: 1.0e-5    # [rad] ... and |F - F0| <= F_tol
   Ts_max: 12.0     # [s] longest stage 1

@@ -159,43 +159,6 @@ def singular_curves(
     return p1, p2, system.D(q), ctl.p2_margin(q)
 
 
-def singular_map_figure(
-    system: ReducedSystem, path: str | Path, *, q0: Sequence[float] | None = None
-) -> Path:
-    """Fig. 5 style map for any robot: the sign of D and the P2 singular curves (det(R1)/H = 0)
-    in the plane of the two actuated coordinates, with the target and the start
-    (``vcc-mj check --plot``)."""
-    c1, c2 = system.coordinates[:2]
-    qr = np.asarray(system.qr, float)
-    pts = [qr] if q0 is None else [qr, np.asarray(q0, float)]
-
-    def span(j: int, name: str) -> tuple[float, float]:
-        if name in system.angles:
-            lo = min(-np.pi, *(p[j] - 0.3 for p in pts))
-            return lo, max(np.pi, *(p[j] + 0.3 for p in pts))
-        top = max(1.0, *(1.5 * abs(p[j]) for p in pts))
-        return (0.0, top) if name == "l" else (-top, top)
-
-    p1, p2, D, margin = singular_curves(system, span1=span(0, c1), span2=span(1, c2))
-    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
-    ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
-    with np.errstate(all="ignore"):
-        ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
-    ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
-    ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label="$H = 0$ (P1)")
-    ax.fill_between([], [], color="#eef3fb", label="$D > 0$")
-    ax.fill_between([], [], color="#fbeeee", label="$D < 0$")
-    ax.plot(qr[0], qr[1], marker="*", ms=14, color="k", ls="none", label="target $q_r$")
-    if q0 is not None:
-        ax.plot(q0[0], q0[1], marker="o", ms=8, color="C0", ls="none", label="initial $q(0)$")
-    ax.set_xlabel(LABELS.get(c1, c1))
-    ax.set_ylabel(LABELS.get(c2, c2))
-    ax.set_title(f"{system.name}: singular curves for this target", fontsize=10)
-    ax.legend(fontsize=7, loc="lower left")
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
-
-
 def singular_curve_figure(
     system: ReducedSystem,
     path: str | Path,
@@ -207,41 +170,16 @@ def singular_curve_figure(
 
     The window is [-pi, pi]^2, widened to hold the trajectories (psi2 may leave it in stage 1).
     """
-    lo1, hi1, lo2, hi2 = -np.pi, np.pi, -np.pi, np.pi
-    for res in trajectories:
-        lo1, hi1 = min(lo1, res.coord("psi1").min()), max(hi1, res.coord("psi1").max())
-        lo2, hi2 = min(lo2, res.coord("psi2").min()), max(hi2, res.coord("psi2").max())
-    p1, p2, D, margin = singular_curves(system, span1=(lo1, hi1), span2=(lo2, hi2))
-    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
-    ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
-    ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
-    ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
     qr = system.qr
-    ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label=r"$D = 0$ on $\psi_1 = \psi_{1r}$ (P1)")
-    ax.fill_between([], [], color="#eef3fb", label="$D > 0$")
-    ax.fill_between([], [], color="#fbeeee", label="$D < 0$")
-    ax.plot(qr[0], qr[1], marker="*", ms=14, color="k", ls="none", label="target $q_r$")
-    if q0 is not None:
-        ax.plot(q0[0], q0[1], marker="o", ms=8, color="C0", ls="none", label="initial $q(0)$")
-    for k, res in enumerate(trajectories):
-        ax.plot(
-            res.coord("psi1"),
-            res.coord("psi2"),
-            label=f"trajectory ({res.model})",
-            **_style(res.model, _COLORS[k % len(_COLORS)]),
-        )
-    ax.set_xlabel(r"$\psi_1$ [rad]")
-    ax.set_ylabel(r"$\psi_2$ [rad]")
-    ax.set_xlim(p1.min(), p1.max())
-    ax.set_ylim(p2.min(), p2.max())
-    ax.set_title(
-        rf"space robot: singular curves for $\psi_{{1r}}$ = {qr[0] / np.pi:.2f}$\pi$, "
+    return singular_map_figure(
+        system,
+        path,
+        q0=q0,
+        trajectories=trajectories,
+        spans=((-np.pi, np.pi), (-np.pi, np.pi)),
+        title=rf"space robot: singular curves for $\psi_{{1r}}$ = {qr[0] / np.pi:.2f}$\pi$, "
         rf"$\psi_{{2r}}$ = {qr[1] / np.pi:.2f}$\pi$",
-        fontsize=10,
     )
-    ax.legend(fontsize=7, loc="lower left")
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
 
 
 def singular_map_figure(
@@ -258,17 +196,33 @@ def singular_map_figure(
     The plane of the two actuated coordinates (phi1 the one H fixes, phi2 the zero dynamics),
     shaded by the sign of D; red: the P2 curves det(R1)/H = 0 that stage 1 must not cross;
     dotted: phi1 = phi1r, where D = 0 is the expected P1 zero. ``spans``: the window per
-    coordinate (default [-pi, pi] each), widened to hold the trajectories.
+    coordinate (default: [-pi, pi] for an angle, [0, ...] for the hopping robot's l, each
+    widened to hold the target and the start), widened to hold the trajectories
+    (``vcc-mj check --plot``, Fig. 5 and 7, docs/any_robot.md).
     """
     c1, c2 = system.coordinates[:2]
-    (lo1, hi1), (lo2, hi2) = spans if spans is not None else ((-np.pi, np.pi), (-np.pi, np.pi))
+    if spans is None:
+        pts = [np.asarray(system.qr, float)]
+        if q0 is not None:
+            pts.append(np.asarray(q0, float))
+
+        def span(j: int, name: str) -> tuple[float, float]:
+            if name in system.angles:
+                lo = min(-np.pi, *(p[j] - 0.3 for p in pts))
+                return lo, max(np.pi, *(p[j] + 0.3 for p in pts))
+            top = max(1.0, *(1.5 * abs(p[j]) for p in pts))
+            return (0.0, top) if name == "l" else (-top, top)
+
+        spans = (span(0, c1), span(1, c2))
+    (lo1, hi1), (lo2, hi2) = spans
     for res in trajectories:
         lo1, hi1 = min(lo1, res.coord(c1).min()), max(hi1, res.coord(c1).max())
         lo2, hi2 = min(lo2, res.coord(c2).min()), max(hi2, res.coord(c2).max())
     p1, p2, D, margin = singular_curves(system, span1=(lo1, hi1), span2=(lo2, hi2))
     fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
     ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
-    ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
+    with np.errstate(all="ignore"):
+        ax.contour(p1, p2, margin, levels=[0.0], colors="C3", linewidths=1.8)
     ax.plot([], [], color="C3", lw=1.8, label="singular curve $D = 0$, $H \\neq 0$ (P2)")
     qr = system.qr
     ax.axvline(qr[0], color="0.4", ls=":", lw=1.2, label=f"$D = 0$ on {c1} = {c1}$_r$ (P1)")

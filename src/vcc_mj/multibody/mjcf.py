@@ -534,11 +534,12 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
     """The plant of a ``system: mjcf`` config: the file with the config's numerical settings.
 
     Timestep and integrator from ``mujoco:``; every actuated joint's velocity servo (the file's,
-    or one added as ``<joint>_dot``) with gain ``mujoco.kv`` and ctrlrange +-``mujoco.u_max``;
+    or one added as ``<joint>_dot``) with gain ``mujoco.kv``, ctrlrange +-``mujoco.u_max`` and
+    integral part ``mujoco.ki``;
     ``plant.joint_damping``, ``armature``, ``friction`` added to the actuated joints' own; an
     ``angmom`` sensor if the file has none. Masses, inertias and geometry are the file's.
     """
-    from .model import INTEGRATORS
+    from .model import INTEGRATORS, set_servo
 
     robot = robot_of(cfg)
     mj = cfg.mujoco
@@ -546,16 +547,13 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
     spec.modelname = cfg.scenario
     spec.option.timestep = float(mj["timestep"])
     spec.option.integrator = INTEGRATORS[mj["integrator"]]
-    kv, u_max = float(mj["kv"]), float(mj["u_max"])
     for i, joint in enumerate(robot.actuated):
         if robot.actuators[i] is None:
             act = spec.add_actuator(name=robot.actuator_name(i), target=joint)
             act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         else:
             act = spec.actuator(robot.actuators[i])
-        act.set_to_velocity(kv=kv)
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        act.ctrlrange = np.array([-u_max, u_max])
+        set_servo(spec, act, mj)
         # the plant faults add to the file's own joint properties
         j = spec.joint(joint)
         damping = np.array(j.damping, float).reshape(-1)

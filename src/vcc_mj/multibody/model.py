@@ -104,14 +104,8 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
     apply_fields(spec, fields)
     apply_fields(spec, visuals)
-    kv, u_max, ki = float(mj["kv"]), float(mj["u_max"]), float(mj["ki"])
     for name in ACTUATORS[system]:
-        act = spec.actuator(name)
-        act.set_to_velocity(kv=kv)
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        act.ctrlrange = np.array([-u_max, u_max])
-        if ki > 0:
-            _add_integral_servo(spec, act, ki, u_max)
+        set_servo(spec, spec.actuator(name), mj)
     plant = cfg.plant
     for name in COORDINATES[system][:2]:  # the actuated joints
         joint = spec.joint(name)
@@ -124,6 +118,18 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
 
 #: suffix of the integral part of a servo (``mujoco.ki``): ``<input name>_integral``
 INTEGRAL_SUFFIX = "_integral"
+
+
+def set_servo(spec: mujoco.MjSpec, act: Any, mj: dict[str, Any]) -> None:
+    """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
+    ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
+    for the paper's robots and for ``system: mjcf``)."""
+    u_max = float(mj["u_max"])
+    act.set_to_velocity(kv=float(mj["kv"]))
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    act.ctrlrange = np.array([-u_max, u_max])
+    if float(mj["ki"]) > 0:
+        _add_integral_servo(spec, act, float(mj["ki"]), u_max)
 
 
 def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: float) -> None:
@@ -238,6 +244,7 @@ class RobotHandles:
             actuator_ids=np.array([model.actuator(n).id for n in actuators]),
             base_body=model.body(base_body).id,
             point_bodies=np.zeros(0, int),
+            integral_ids=_integral_ids(model, actuators),
         )
 
     @classmethod
