@@ -403,6 +403,24 @@ SENSOR_SPEC = {
     "seed": Num("", ge=0, le=2**32 - 1, required=False, default=0, integer=True),
 }
 
+#: which controller closes the loop: VCC (gains, schedule) or a baseline of the literature
+#: (vcc_mj.core.baselines: steer the joints to the target, then joint loops re-planned from the
+#: measured body angle), all under schedule.u_limit
+CONTROLLERS = ("vcc", "sinusoids", "holonomy_loops")
+CONTROLLER_SPEC = {
+    "kind": Choice(CONTROLLERS, required=False, default="vcc"),
+    # baselines only: rate at which the joints return to their path
+    "gain": Num("1/s", gt=0, le=1e3, required=False, default=20.0),
+    # largest excursion of the first / second actuated joint from its target in one loop
+    # (absent: per system, vcc_mj.core.baselines.DEFAULT_SIZES)
+    "size1": Num("unit of the first joint", gt=0, le=100, required=False),
+    "size2": Num("unit of the second joint", gt=0, le=100, required=False),
+    # a straight-line joint motion has arrived within this; another loop while |theta error| >
+    # theta_tol
+    "waypoint_tol": Num("rad or m", gt=0, le=0.1, required=False, default=1e-4),
+    "theta_tol": Num("rad", gt=0, le=1.0, required=False, default=1e-4),
+}
+
 #: what counts as reaching the target (issue: "says when it has not converged")
 TOLERANCE_SPEC = {
     "theta": Num("rad", gt=0, le=math.pi, required=False, default=1e-3),
@@ -430,6 +448,7 @@ TOP_SPEC = (
     "plant",
     "sensors",
     "tolerance",
+    "controller",
     "video",
     "mjcf",
 )
@@ -487,6 +506,12 @@ class Config:
     @property
     def tolerance(self) -> dict[str, float]:
         return dict(self.raw["tolerance"])
+
+    @property
+    def controller(self) -> dict[str, Any]:
+        """``controller:``: its ``kind`` (``vcc`` unless a baseline is asked for) and the
+        baselines' keys."""
+        return dict(self.raw["controller"])
 
     @property
     def plant(self) -> dict[str, Any]:
@@ -626,6 +651,7 @@ def validate(raw: Any) -> Config:
     out["plant"] = _check_plant(raw.get("plant"), system)
     out["sensors"] = _check_section(raw.get("sensors"), SENSOR_SPEC, "sensors")
     out["tolerance"] = _check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
+    out["controller"] = _check_section(raw.get("controller"), CONTROLLER_SPEC, "controller")
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
 
     _check_consistency(out)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .config import Config
+from .core.baselines import DEFAULT_SIZES, BaselineSpec, make_baseline
 from .core.control import Gains, VCCController
 from .core.schedules import Schedule, ScheduleSpec, make_schedule
 from .core.systems import SYSTEM_CLASSES
@@ -157,6 +158,10 @@ def make_runs(
                 fields=("schedule.lambda2_stage1", "gains.lambda1"),
             )
     u_limit = None if u_limit is None else float(u_limit)
+    L = cfg.angular_momentum
+    L0 = np.full(B, L) if L != 0 else None
+    if cfg.controller["kind"] != "vcc":
+        return _baseline_runs(cfg, q0, p_var, u_limit, T, L0)
     system = make_system(cfg, p_var)
     g_all = {**cfg.gains, **g_var}
     controller = VCCController(system, Gains.from_dict(g_all), u_limit=u_limit)
@@ -174,9 +179,51 @@ def make_runs(
     runs_schedules = [
         make_schedule(schedule_spec(o), T, c) for o, c in zip(sch_runs, controllers, strict=True)
     ]
-    L = cfg.angular_momentum
-    L0 = np.full(B, L) if L != 0 else None
     return Runs(controller, controllers, runs_schedules, q0, T, varied, L0)
+
+
+def baseline_spec(cfg: Config) -> BaselineSpec:
+    """The typed baseline of a config's ``controller:`` section (sizes per system if absent)."""
+    c = cfg.controller
+    size1, size2 = DEFAULT_SIZES[cfg.system]
+    return BaselineSpec(
+        kind=c["kind"],
+        gain=float(c["gain"]),
+        size1=float(c.get("size1", size1)),
+        size2=float(c.get("size2", size2)),
+        waypoint_tol=float(c["waypoint_tol"]),
+        theta_tol=float(c["theta_tol"]),
+    )
+
+
+def _baseline_runs(
+    cfg: Config,
+    q0: np.ndarray,
+    p_var: dict[str, np.ndarray],
+    u_limit: float | None,
+    T: float,
+    L0: np.ndarray | None,
+) -> Runs:
+    """B runs of a baseline controller (``controller.kind`` sinusoids or holonomy_loops): the
+    same speed bound as VCC, one controller and schedule per run, planned on the controller's
+    model (``params``, per run where they vary)."""
+    kind = cfg.controller["kind"]
+    if u_limit is None:
+        raise ConfigError(
+            f"controller.kind = {kind} needs schedule.u_limit (the joint-speed bound every "
+            "controller gets) [rad/s or m/s]: the baselines move at that speed",
+            fields=("controller.kind", "schedule.u_limit"),
+        )
+    spec = baseline_spec(cfg)
+    B = len(q0)
+    controller, _ = make_baseline(spec, make_system(cfg, p_var), u_limit, T)
+    controllers, schedules = [], []
+    for i in range(B):
+        pi = {k: float(v[i]) for k, v in p_var.items()}
+        c, sch = make_baseline(spec, make_system(cfg, pi) if pi else controller.system, u_limit, T)
+        controllers.append(c)
+        schedules.append(sch)
+    return Runs(controller, controllers, schedules, q0, T, bool(p_var), L0)
 
 
 def build(cfg: Config) -> tuple[VCCController, Schedule]:
@@ -187,6 +234,7 @@ def build(cfg: Config) -> tuple[VCCController, Schedule]:
 
 __all__ = [
     "JUMP_FACTOR",
+    "baseline_spec",
     "batch_size",
     "build",
     "guard_limits",

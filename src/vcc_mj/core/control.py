@@ -51,6 +51,12 @@ class Controller(Protocol):
         guard watches it in stage 1), from the ``det`` that :meth:`command` returned."""
         ...
 
+    def p2_margin(self, q: np.ndarray) -> np.ndarray:
+        """The same margin at states q alone (trajectories, the guard's reference values at a
+        stage-1 start and at the target); NaN for a controller without one (the baselines of
+        :mod:`vcc_mj.core.baselines`, which invert no decoupling matrix)."""
+        ...
+
 
 @dataclass(frozen=True)
 class Gains:
@@ -356,10 +362,11 @@ class VCCController:
             return np.asarray(det_R1, float) / H
 
 
-def reference_margin(controller: VCCController) -> float:
+def reference_margin(controller: Controller) -> float:
     """det(R1)/H at the target, in the limit H -> 0 (the paper's L of eq. 45, normalised).
 
-    Evaluated one small step off the control constraint, along the gradient of H.
+    Evaluated one small step off the control constraint, along the gradient of H; NaN for a
+    controller without a P2 margin (:meth:`Controller.p2_margin`).
     """
     s = controller.system
     qr = np.asarray(s.qr, float)

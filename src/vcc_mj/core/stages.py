@@ -10,7 +10,8 @@ import numpy as np
 
 
 class Stage(IntEnum):
-    """The stage a VCC run is in (an int, so trajectories store it as a number)."""
+    """The stage a run is in (an int, so trajectories store it as a number): VCC's 0, 1, 2 and
+    the baselines' joint motions 3, 4 (:mod:`vcc_mj.core.baselines`)."""
 
     #: H -> H_ref with the zero dynamics held: the paper's departure when H(q0) = 0 (Sec. 2.3)
     DEPARTURE = 0
@@ -18,6 +19,10 @@ class Stage(IntEnum):
     STAGE1 = 1
     #: H_dot = -lambda1 H, N_dot = -lambda3 (N - N0) (eqs. 17-19)
     STAGE2 = 2
+    #: baselines: the joints on a straight line to a point (steering, a rectangle's leg, holding)
+    STEER = 3
+    #: baselines: a period of sinusoidal joint inputs (a closed ellipse in the joint plane)
+    SINUSOID = 4
 
 
 class Event(Protocol):

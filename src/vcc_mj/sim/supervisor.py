@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..core.angles import wrap_angle
-from ..core.control import VCCController, reference_margin
+from ..core.control import Controller, reference_margin
 from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
 from ..core.stages import Segment, Stage
 from .status import Reason, Status, Trip, format_state, num
@@ -127,8 +127,8 @@ class Runs:
         whether parameters or gains differ between runs (then ``controller`` has array values).
     """
 
-    controller: VCCController
-    controllers: list[VCCController]
+    controller: Controller
+    controllers: list[Controller]
     schedules: list[Schedule]
     q0: np.ndarray
     T: float

@@ -1,0 +1,62 @@
+"""The controllers a researcher would pick instead of VCC, on the same reduced models.
+
+Both baselines first steer the actuated joints to their target on a straight line, then turn
+the body with closed joint loops -- the body's rotation at zero momentum is the holonomy of the
+loop (:mod:`.curvature`) -- re-planned from the measured body angle after every loop:
+
+``sinusoids``
+    Murray & Sastry (IEEE TAC 38(5), 1993): one period of u1 = a sin(omega t),
+    u2 = b cos(omega t), sized by the first-order estimate delta theta ~ -kappa pi a b / omega^2
+    (exact on the chained form).
+``holonomy_loops``
+    Reyhanoglu & McClamroch (J. Guidance, Control & Dynamics 15(6), 1992): rectangular joint
+    loops sized from the area integral of the curvature kappa = dJ2/dphi1 - dJ1/dphi2.
+
+Each is a :class:`~vcc_mj.core.control.Controller` (:class:`.paths.JointPathController`) with its
+schedule (:class:`.schedule.BaselineSchedule`), run by the same closed loop, supervisor and plants
+as VCC, under the same joint-speed bound.
+"""
+
+from __future__ import annotations
+
+from ..systems.base import ReducedSystem
+from .curvature import connection, curvature, ellipse_area, rectangle_holonomy
+from .paths import Ellipse, JointPathController, Line, PathSegment
+from .planners import chained_form_period, plan_rectangle, plan_sinusoid
+from .schedule import KINDS, BaselineSchedule, BaselineSpec
+
+#: Loop sizes (size1, size2) per system [joint units] where the config gives none: about the
+#: joint ranges the paper's starts span (the hopping leg's 1 m is its start's pi/3 m, rounded).
+DEFAULT_SIZES: dict[str, tuple[float, float]] = {
+    "chained_form": (2.0, 2.0),
+    "hopping_robot": (1.0, 2.0),
+    "space_robot": (0.6, 2.0),
+}
+
+
+def make_baseline(
+    spec: BaselineSpec, system: ReducedSystem, u_limit: float, T: float
+) -> tuple[JointPathController, BaselineSchedule]:
+    """The controller and a fresh schedule of one baseline run."""
+    controller = JointPathController(system, spec.gain, u_limit)
+    return controller, BaselineSchedule(spec, controller, T)
+
+
+__all__ = [
+    "DEFAULT_SIZES",
+    "KINDS",
+    "BaselineSchedule",
+    "BaselineSpec",
+    "Ellipse",
+    "JointPathController",
+    "Line",
+    "PathSegment",
+    "chained_form_period",
+    "connection",
+    "curvature",
+    "ellipse_area",
+    "make_baseline",
+    "plan_rectangle",
+    "plan_sinusoid",
+    "rectangle_holonomy",
+]
