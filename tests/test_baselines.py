@@ -190,3 +190,56 @@ def test_baselines_reach_the_target_from_the_papers_start_in_mujoco(name, kind):
     assert str(res.status[0]) == "converged", res.reason[0]
     assert res.theta_error[0] <= 1e-3
     assert res.extra["peak_joint_speed"][0] <= 1.01 * cfg.schedule["u_limit"]
+
+
+def test_effort_recorder_on_a_straight_steer():
+    """The chained form's paper start needs no loop (the straight line from (0, 0) to (2, 2)
+    gives q3 = int q2 dq1 = 2, the target; the line ends 1e-4 short, 4e-4 off in q3, inside
+    controller.theta_tol = 1e-3): the joint path is 2 sqrt 2 long, and the input
+    energy is the cruise at 5 in both inputs until the error is 5 / gain = 0.25 (50 x 0.35 s)
+    plus the exponential tail (2 gain^2 0.25^2 / (2 gain) = 1.25)."""
+    from vcc_mj.sim.effort import EffortRecorder
+
+    cfg = load_config(
+        "chained_form",
+        [
+            "controller.kind=holonomy_loops",
+            "controller.theta_tol=1e-3",
+            "schedule.u_limit=5",
+            "simulation.T=3",
+        ],
+    )
+    rec = EffortRecorder(1, 1e-3, 1e-3)
+    res = simulate_batch_reduced(cfg, dt=1e-3, recorder=rec)
+    assert str(res.status[0]) == "converged"
+    assert rec.path_length[0] == pytest.approx(2 * math.sqrt(2), rel=1e-6)
+    assert rec.energy[0] == pytest.approx(50 * 0.35 + 1.25, rel=1e-2)
+    gain = cfg.controller["gain"]
+    # on the line q3 = s^2 / 2, so q3 is off by 2 e where the joints are off by e: the body
+    # coordinate enters its 1e-3 last, at e = 5e-4 -- cruise 0.35 s, then 0.25 exp(-gain t)
+    assert rec.time_to_converge[0] == pytest.approx(0.35 + math.log(500) / gain, abs=3e-3)
+
+
+@pytest.mark.slow
+def test_compare_script_writes_the_document_from_its_own_run(tmp_path):
+    """scripts/compare.py --quick: the document, its JSON and the figures, and every
+    paper-start status in the document is the one in the JSON of the same run."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    doc, out = tmp_path / "comparison.md", tmp_path / "comparison"
+    script = str(root / "scripts" / "compare.py")
+    subprocess.run(
+        [sys.executable, script, "--quick", "--doc", str(doc), "--out", str(out)], check=True
+    )
+    text = doc.read_text()
+    data = json.loads((out / "comparison.json").read_text())
+    for robot in ("chained_form", "hopping_robot", "space_robot"):
+        assert (out / f"theta_{robot}.png").stat().st_size > 0
+        assert (out / f"joints_{robot}.png").stat().st_size > 0
+        for label, s in data[robot]["paper_start"].items():
+            status = next(iter(s["statuses"]))
+            assert f"| {label} | {status} |" in text

@@ -33,7 +33,7 @@ from .core.systems.base import per_run
 from .errors import ConfigError
 from .result import SimulationResult
 from .scenario import batch_size, guard_limits, make_runs, plant_system
-from .sim.loop import GaussianSensor, run
+from .sim.loop import GaussianSensor, Recorder, run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
 from .sim.results import BatchResult
 from .sim.supervisor import Runs, Supervisor, Tolerance
@@ -182,6 +182,7 @@ def simulate_batch_reduced(
     stop_when_converged: tuple[float, float] | None = None,
     plant_params: Mapping[str, ArrayLike] | None = None,
     progress: Callable[[float], None] | None = None,
+    recorder: Recorder | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its reduced model, vectorised RK4.
 
@@ -204,6 +205,9 @@ def simulate_batch_reduced(
         ``params``), each a scalar or shape (B,).
     progress
         called with the simulated time [s] of the slowest run still going (progress bars).
+    recorder
+        sees every run at every step (:class:`vcc_mj.sim.loop.Recorder`), e.g. to integrate
+        path length and input energy.
     """
     wall = time.perf_counter()
     _refuse_noise(cfg, "reduced")
@@ -223,7 +227,13 @@ def simulate_batch_reduced(
         max_steps=max_steps,
         L0=runs.L0,
     )
-    run(plant, sup, stop_when_converged=stop_when_converged, progress=progress)
+    run(
+        plant,
+        sup,
+        recorder=recorder,
+        stop_when_converged=stop_when_converged,
+        progress=progress,
+    )
     wall = time.perf_counter() - wall
     t, q = plant.state()
     sim_seconds = float(np.sum(t))
@@ -429,6 +439,7 @@ def simulate_batch_mujoco(
     T: float | None = None,
     plant_params: Mapping[str, ArrayLike] | None = None,
     progress: Callable[[float], None] | None = None,
+    recorder: Recorder | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its MuJoCo model (``mujoco.batch``).
 
@@ -451,6 +462,8 @@ def simulate_batch_mujoco(
         ``params``), each a scalar or shape (B,).
     progress
         called with the simulated time [s] of the slowest run still going (progress bars).
+    recorder
+        sees every run at every control instant (:class:`vcc_mj.sim.loop.Recorder`).
 
     Returns
     -------
@@ -470,6 +483,7 @@ def simulate_batch_mujoco(
     run(
         plant,
         sup,
+        recorder=recorder,
         measure=plant.measure,
         sensor=sensor(cfg, runs.B),
         stop_when_converged=stop_when_converged,

@@ -1,0 +1,423 @@
+"""VCC against the controllers a researcher would pick instead, on the same plants: writes
+docs/comparison.md, docs/comparison/comparison.json and the figures in docs/comparison/.
+
+Every controller -- VCC as configured (``*_converged``, the paper's chained form), the robust VCC
+variant (``*_robust``), Murray-Sastry sinusoids and Reyhanoglu-McClamroch holonomy loops
+(``controller.kind``) -- runs through the same closed loop (vcc_mj.sim.loop), from the same
+start to the same target under the same joint-speed bound ``schedule.u_limit`` and is judged by
+the same tolerance. Three sets of runs:
+
+* the paper's start: MuJoCo for the two robots, the reduced model for the chained form, one run
+  each for ``--T`` seconds (every sample kept: the figures);
+* a sample of the global start grid: n x n joint starts (cell centres), the paper's body angle,
+  reduced model (vectorised RK4), each run stopped once it holds its target within tolerance;
+* plant-parameter mismatch: every parameter of the simulated robot uniformly +-10 % (seed 11,
+  the draws of tests/test_robust.py), the controller on the nominal model, reduced model.
+
+Usage::
+
+    nice python scripts/compare.py [--n 4] [--draws 8] [--T 30] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from vcc_mj.config import load_config
+from vcc_mj.io import atomic_path, write_json, write_text
+from vcc_mj.sim.effort import EffortRecorder
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+
+ROOT = Path(__file__).resolve().parents[1]
+#: RK4 step of the reduced batches [s] (at u_limit = 5 the plant's max_dq = 0.02 allows 4 ms)
+DT = 4e-3
+#: the mismatch draws of tests/test_robust.py and docs/robustness.md
+SEED = 11
+#: (label, config, overrides) per robot; the baselines take the converged config's start,
+#: target, parameters, bound and tolerance
+CONTROLLERS: dict[str, list[tuple[str, str, list[str]]]] = {
+    "chained_form": [
+        ("vcc (paper, fixed Ts)", "chained_form", []),
+        ("vcc event", "chained_form", ["schedule.kind=event", "schedule.Ts_max=20"]),
+        ("sinusoids", "chained_form", ["controller.kind=sinusoids"]),
+        ("holonomy loops", "chained_form", ["controller.kind=holonomy_loops"]),
+    ],
+    "hopping_robot": [
+        ("vcc converged", "hopping_robot_converged", []),
+        ("vcc robust", "hopping_robot_robust", []),
+        ("sinusoids", "hopping_robot_converged", ["controller.kind=sinusoids"]),
+        ("holonomy loops", "hopping_robot_converged", ["controller.kind=holonomy_loops"]),
+    ],
+    "space_robot": [
+        ("vcc converged", "space_robot_converged", []),
+        ("vcc robust", "space_robot_robust", []),
+        ("sinusoids", "space_robot_converged", ["controller.kind=sinusoids"]),
+        ("holonomy loops", "space_robot_converged", ["controller.kind=holonomy_loops"]),
+    ],
+}
+#: the chained form's config has no speed bound: every controller gets this one [units/s]
+CHAINED_U_LIMIT = 5.0
+PARAMS = {
+    "hopping_robot": ("M", "J", "r", "m1", "m2", "d"),
+    "space_robot": ("M", "J", "r", "m1", "m2", "l1", "l2"),
+}
+METRICS = (
+    ("theta_error", "final abs(θ − θr) [rad]", "lower"),
+    ("time", "time to converge [s]", "lower"),
+    ("peak_speed", "peak joint speed", "lower"),
+    ("path", "joint path ∫‖φ̇‖dt", "lower"),
+    ("energy", "input energy ∫‖u‖²dt", "lower"),
+)
+
+
+def config(label: str, name: str, overrides: list[str], T: float):
+    extra = [f"schedule.u_limit={CHAINED_U_LIMIT}"] if name == "chained_form" else []
+    return load_config(name, [*overrides, *extra, f"simulation.T={T}"])
+
+
+def run_batch(cfg, model: str, q0=None, plant_params=None, *, keep=False, stop=True):
+    """One batch through the closed loop with an EffortRecorder: (BatchResult, recorder)."""
+    tol = cfg.tolerance
+    B = 1 if q0 is None and not plant_params else None
+    if q0 is None and plant_params:
+        B = len(next(iter(plant_params.values())))
+    if q0 is not None:
+        B = len(q0)
+    rec = EffortRecorder(B, tol["theta"], tol["joints"], keep=keep)
+    stop_at = (tol["theta"], tol["joints"]) if stop else None
+    if model == "mujoco":
+        q0 = np.array([cfg.q0()]) if q0 is None else q0
+        res = simulate_batch_mujoco(
+            cfg, q0=q0, plant_params=plant_params, recorder=rec, stop_when_converged=stop_at
+        )
+        peak = res.extra["peak_joint_speed"]
+    else:
+        res = simulate_batch_reduced(
+            cfg,
+            q0=q0,
+            plant_params=plant_params,
+            dt=DT,
+            recorder=rec,
+            stop_when_converged=stop_at,
+        )
+        peak = np.max(res.peak_u, axis=1)
+    rows = {
+        "status": [str(s) for s in res.status],
+        "reason": [str(r) if r is not None else "" for r in res.reason],
+        "converged": np.asarray(res.converged, bool),
+        "theta_error": res.theta_error,
+        "time": rec.time_to_converge,
+        "peak_speed": np.asarray(peak, float),
+        "path": rec.path_length,
+        "energy": rec.energy,
+        "wall_s": float(res.info["wall_time_s"]),
+    }
+    return rows, rec
+
+
+def summarise(rows: dict[str, Any]) -> dict[str, Any]:
+    """Fraction converged, and medians (max for the error) over the runs that converged."""
+    ok = rows["converged"]
+    out: dict[str, Any] = {"runs": len(ok), "converged": int(np.sum(ok))}
+    out["fraction"] = out["converged"] / out["runs"]
+    out["theta_error_median"] = float(np.median(rows["theta_error"]))
+    out["theta_error_max"] = float(np.max(rows["theta_error"]))
+    for k in ("time", "peak_speed", "path", "energy"):
+        v = np.asarray(rows[k], float)[ok]
+        out[k] = float(np.median(v)) if len(v) else float("nan")
+    statuses: dict[str, int] = {}
+    for s, r in zip(rows["status"], rows["reason"], strict=True):
+        key = s if not r else f"{s} ({r})"
+        statuses[key] = statuses.get(key, 0) + 1
+    out["statuses"] = statuses
+    out["wall_s"] = rows["wall_s"]
+    return out
+
+
+def grid_starts(robot: str, n: int, theta0: float) -> np.ndarray:
+    """n x n joint starts at cell centres: chained (q1, q2) in [-3, 3)^2, hopping l in (0, 2),
+    psi in [-pi, pi), space (psi1, psi2) in [-pi, pi)^2; the paper's body angle."""
+
+    def centres(lo: float, hi: float) -> np.ndarray:
+        e = np.linspace(lo, hi, n + 1)
+        return 0.5 * (e[:-1] + e[1:])
+
+    ranges = {
+        "chained_form": ((-3.0, 3.0), (-3.0, 3.0)),
+        "hopping_robot": ((0.0, 2.0), (-np.pi, np.pi)),
+        "space_robot": ((-np.pi, np.pi), (-np.pi, np.pi)),
+    }[robot]
+    a, b = np.meshgrid(centres(*ranges[0]), centres(*ranges[1]), indexing="ij")
+    return np.stack([a.ravel(), b.ravel(), np.full(n * n, theta0)], -1)
+
+
+def mismatch_draws(robot: str, cfg, draws: int) -> dict[str, np.ndarray]:
+    """Plant parameters, each the model's times U(0.9, 1.1), the first ``draws`` of 200."""
+    rng = np.random.default_rng(SEED)
+    factors = {k: rng.uniform(0.9, 1.1, 200)[:draws] for k in PARAMS[robot]}
+    return {k: cfg.params[k] * f for k, f in factors.items()}
+
+
+# ---- figures --------------------------------------------------------------------------------
+def plot_theta(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], qr) -> None:
+    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    for label, tr in runs.items():
+        e = tr["q"][:, 2] - qr[2]
+        if robot != "chained_form":
+            e = (e + np.pi) % (2 * np.pi) - np.pi
+        ax0.plot(tr["t"], tr["q"][:, 2], label=label)
+        ax1.semilogy(tr["t"], np.maximum(np.abs(e), 1e-9), label=label)
+    ax0.axhline(qr[2], color="k", lw=0.8, ls=":")
+    ax1.axhline(1e-3, color="k", lw=0.8, ls=":", label="tolerance")
+    name = "q3" if robot == "chained_form" else "θ [rad]"
+    ax0.set_ylabel(name)
+    ax1.set_ylabel(f"|{name.split()[0]} − target|")
+    ax1.set_xlabel("t [s]")
+    ax0.legend(fontsize=8)
+    ax1.legend(fontsize=8)
+    ax0.set_title(f"{robot}: the paper's start, every controller at the same speed bound")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+
+
+def plot_joints(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], cfg) -> None:
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    for label, tr in runs.items():
+        ax.plot(tr["q"][:, 0], tr["q"][:, 1], lw=1.0, label=label)
+    q0, qr = cfg.q0(), cfg.qr()
+    ax.plot(*q0[:2], "ko", label="start")
+    ax.plot(*qr[:2], "k*", ms=12, label="target")
+    c = cfg.coordinates
+    ax.set_xlabel(c[0])
+    ax.set_ylabel(c[1])
+    ax.set_title(f"{robot}: joint paths from the paper's start")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+
+
+# ---- the document ---------------------------------------------------------------------------
+def fmt(v: Any) -> str:
+    if isinstance(v, float):
+        if v != v:
+            return "–"
+        return f"{v:.3g}"
+    return str(v)
+
+
+def table(summaries: dict[str, dict[str, Any]], single: bool) -> list[str]:
+    head = (
+        "| controller | status | final abs(θ − θr) [rad] | time to converge [s] | "
+        "peak joint speed | joint path ∫‖φ̇‖dt | input energy ∫‖u‖²dt |"
+        if single
+        else "| controller | converged | median / max final abs(θ − θr) [rad] | time to converge "
+        "[s] | peak joint speed | joint path ∫‖φ̇‖dt | input energy ∫‖u‖²dt | how the rest ended |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for label, s in summaries.items():
+        if single:
+            st = next(iter(s["statuses"]))
+            lines.append(
+                f"| {label} | {st} | {fmt(s['theta_error_max'])} | {fmt(s['time'])} | "
+                f"{fmt(s['peak_speed'])} | {fmt(s['path'])} | {fmt(s['energy'])} |"
+            )
+        else:
+            rest = ", ".join(f"{k}: {v}" for k, v in s["statuses"].items() if k != "converged")
+            lines.append(
+                f"| {label} | {s['converged']}/{s['runs']} | {fmt(s['theta_error_median'])} / "
+                f"{fmt(s['theta_error_max'])} | {fmt(s['time'])} | {fmt(s['peak_speed'])} | "
+                f"{fmt(s['path'])} | {fmt(s['energy'])} | {rest or '–'} |"
+            )
+    return lines
+
+
+def verdicts(summaries: dict[str, dict[str, Any]]) -> list[str]:
+    """Where the best VCC variant loses to the best baseline, and where it wins (computed)."""
+    vcc = {k: v for k, v in summaries.items() if k.startswith("vcc")}
+    base = {k: v for k, v in summaries.items() if not k.startswith("vcc")}
+    out = []
+
+    def best(group: dict[str, dict[str, Any]], key: str, higher: bool):
+        vals = [(v[key], k) for k, v in group.items() if v[key] == v[key]]
+        if not vals:
+            return None
+        return max(vals) if higher else min(vals)
+
+    checks = [("fraction", "fraction converged", True)] + [
+        ("theta_error_max" if k == "theta_error" else k, name, False) for k, name, _ in METRICS
+    ]
+    for key, name, higher in checks:
+        bv, bb = best(vcc, key, higher), best(base, key, higher)
+        if bv is None or bb is None:
+            continue
+        if (bb[0] > bv[0]) if higher else (bb[0] < bv[0]):
+            out.append(
+                f"- **VCC loses** on {name}: {bb[1]} {fmt(float(bb[0]))} against the best VCC "
+                f"({bv[1]}) {fmt(float(bv[0]))}."
+            )
+        elif bb[0] != bv[0]:
+            out.append(
+                f"- VCC wins on {name}: {bv[1]} {fmt(float(bv[0]))} against the best baseline "
+                f"({bb[1]}) {fmt(float(bb[0]))}."
+            )
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=3, help="grid starts per joint axis")
+    p.add_argument("--draws", type=int, default=6, help="mismatched plants per robot")
+    p.add_argument("--T", type=float, default=30.0, help="simulation.T of the batches [s]")
+    p.add_argument("--T-paper", type=float, default=20.0, help="simulation.T, paper's start [s]")
+    p.add_argument("--doc", type=Path, default=ROOT / "docs" / "comparison.md")
+    p.add_argument("--out", type=Path, default=ROOT / "docs" / "comparison")
+    p.add_argument("--quick", action="store_true", help="tiny sets (smoke test)")
+    args = p.parse_args()
+    if args.quick:
+        args.n, args.draws, args.T, args.T_paper = 2, 2, 12.0, 8.0
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    doc: dict[str, Any] = {
+        "T": args.T,
+        "T_paper": args.T_paper,
+        "n": args.n,
+        "draws": args.draws,
+        "dt_reduced": DT,
+    }
+    md = [
+        "# VCC against the controllers of the literature, side by side",
+        "",
+        "Generated by `python scripts/compare.py` "
+        f"(`--n {args.n} --draws {args.draws} --T {args.T:g} --T-paper {args.T_paper:g}`); every "
+        "number below is from "
+        "that run (also in [comparison/comparison.json](comparison/comparison.json)).",
+        "",
+        "Every controller runs through the same closed loop (`vcc_mj.sim.loop`, the one "
+        "`Supervisor`, the same plants), from the same start to the same target, under the same "
+        "joint-speed bound `schedule.u_limit` (5 rad/s and 5 m/s; the chained form's config has "
+        f"none, every controller there gets {CHAINED_U_LIMIT:g}), and is judged by the same "
+        "tolerance: converged only if abs(θ − θr) and every joint are within 1e-3 at the end.",
+        "",
+        "* **vcc converged / vcc robust**: `configs/*_converged.yaml` and `configs/*_robust.yaml`"
+        " (event-switched VCC cycles; the robust one adds stage-1 anti-windup and holonomy loops "
+        "planned on the model after the first cycle, docs/robustness.md). The chained form: the "
+        "paper's fixed Ts = 2 s and the event schedule.",
+        "* **sinusoids** (`controller.kind: sinusoids`, Murray & Sastry 1993): the joints on a "
+        "straight line to their target, then periods of u1 = a sin ωt, u2 = b cos ωt sized by the "
+        "first-order estimate Δθ ≈ −κ(centre) π a b / ω² (exact on the chained form, where one "
+        "period gives Δq3 = π a b / ω², as tests/test_baselines.py integrates), re-planned from "
+        "the measured θ after every period.",
+        "* **holonomy loops** (`controller.kind: holonomy_loops`, Reyhanoglu & McClamroch 1992):"
+        " the joints to their target, then rectangular joint loops whose area integral of the "
+        "curvature κ = ∂J2/∂φ1 − ∂J1/∂φ2 is the measured error, re-planned after every loop.",
+        "",
+        "Metrics: the body angle's final error; the time from which the run stays within "
+        "tolerance; the peak joint speed (MuJoCo: measured `qvel`; reduced: |u|, which is q̇ "
+        "there); the joint path length ∫‖φ̇‖dt (Euclidean in the joint plane: the hopping robot "
+        "adds metres and radians) and the input energy ∫‖u‖²dt of the commanded speeds.",
+        "",
+    ]
+    for robot, ctrls in CONTROLLERS.items():
+        model = "reduced" if robot == "chained_form" else "mujoco"
+        doc[robot] = {}
+        md += [f"## {robot.replace('_', ' ')}", ""]
+        # 1. the paper's start, whole run kept
+        paper, traj = {}, {}
+        for label, name, ov in ctrls:
+            cfg = config(label, name, ov, args.T_paper)
+            rows, rec = run_batch(cfg, model, keep=True, stop=False)
+            paper[label] = summarise(rows)
+            traj[label] = rec.trajectory(0)
+            print(f"{robot} paper start {label}: {paper[label]['statuses']}", flush=True)
+        base_cfg = config(*ctrls[0], args.T_paper)
+        plot_theta(args.out / f"theta_{robot}.png", robot, traj, base_cfg.qr())
+        plot_joints(args.out / f"joints_{robot}.png", robot, traj, base_cfg)
+        doc[robot]["paper_start"] = paper
+        md += [
+            f"### The paper's start ({'reduced model' if model == 'reduced' else 'MuJoCo'}, "
+            f"simulation.T = {args.T_paper:g} s, the whole run)",
+            "",
+            *table(paper, single=True),
+            "",
+            *verdicts(paper),
+            "",
+            f"![θ(t)](comparison/theta_{robot}.png)",
+            f"![joint paths](comparison/joints_{robot}.png)",
+            "",
+        ]
+        # 2. the start grid
+        grid = {}
+        for label, name, ov in ctrls:
+            cfg = config(label, name, ov, args.T)
+            q0 = grid_starts(robot, args.n, cfg.q0()[2])
+            rows, _ = run_batch(cfg, "reduced", q0=q0)
+            grid[label] = summarise(rows)
+            print(f"{robot} grid {label}: {grid[label]['statuses']}", flush=True)
+        doc[robot]["grid"] = grid
+        md += [
+            f"### A {args.n} x {args.n} start grid (reduced model, RK4 {DT:g} s, "
+            f"simulation.T = {args.T:g} s)",
+            "",
+            "Medians over the runs that converged; a run stops once it holds its target "
+            "within tolerance (so a converged run's final error is the error at that instant).",
+            "",
+            *table(grid, single=False),
+            "",
+            *verdicts(grid),
+            "",
+        ]
+        # 3. plant mismatch
+        if robot in PARAMS:
+            mis = {}
+            for label, name, ov in ctrls:
+                cfg = config(label, name, ov, args.T)
+                rows, _ = run_batch(
+                    cfg, "reduced", plant_params=mismatch_draws(robot, cfg, args.draws)
+                )
+                mis[label] = summarise(rows)
+                print(f"{robot} mismatch {label}: {mis[label]['statuses']}", flush=True)
+            doc[robot]["mismatch"] = mis
+            md += [
+                f"### {args.draws} plants 10 % off the model (reduced model, the paper's start, "
+                f"simulation.T = {args.T:g} s)",
+                "",
+                *table(mis, single=False),
+                "",
+                *verdicts(mis),
+                "",
+            ]
+    wall = time.perf_counter() - t0
+    doc["wall_time_s"] = wall
+    doc["machine"] = {
+        "nproc": os.cpu_count(),
+        "platform": platform.platform(),
+        "load_average": list(os.getloadavg()),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    md += [
+        f"Wall time of the whole comparison: {wall:.0f} s on {os.cpu_count()} cores "
+        f"(load average {os.getloadavg()[0]:.1f}).",
+        "",
+    ]
+    write_json(args.out / "comparison.json", doc)
+    write_text(args.doc, "\n".join(md))
+    print(f"wrote {args.doc} and {args.out} in {wall:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
