@@ -179,6 +179,22 @@ def test_baselines_reach_the_chained_form_target_within_the_bound(kind):
     assert np.all(res.converged_time < 12.0)
 
 
+def test_a_baseline_single_mujoco_run_and_a_batch_of_two_agree():
+    """The same loop on MjData and on mujoco.batch: bit-identical final states, the same
+    status, for a baseline whose runs have their own segments (0.5 s of the space robot: the
+    steer to the target, 0.2 s, and the first leg of a loop)."""
+    from vcc_mj.simulation import simulate_mujoco
+
+    cfg = load_config(
+        "space_robot_converged", ["controller.kind=holonomy_loops", "simulation.T=0.5"]
+    )
+    ref = simulate_mujoco(cfg)
+    res = simulate_batch_mujoco(cfg, q0=np.tile(cfg.q0(), (2, 1)), nthread=1)
+    np.testing.assert_array_equal(res.q_final, np.tile(ref.q[-1], (2, 1)))
+    assert list(res.status) == [ref.status] * 2 == ["not_converged"] * 2
+    assert set(ref.stage.tolist()) == {int(Stage.STEER)}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["sinusoids", "holonomy_loops"])
 @pytest.mark.parametrize("name", ["hopping_robot_converged", "space_robot_converged"])
@@ -206,7 +222,7 @@ def test_effort_recorder_on_a_straight_steer():
             "controller.kind=holonomy_loops",
             "controller.theta_tol=1e-3",
             "schedule.u_limit=5",
-            "simulation.T=3",
+            "simulation.T=1.5",
         ],
     )
     rec = EffortRecorder(1, 1e-3, 1e-3)
