@@ -223,6 +223,7 @@ def test_effort_recorder_on_a_straight_steer():
             "controller.theta_tol=1e-3",
             "schedule.u_limit=5",
             "simulation.T=1.5",
+            "schedule.Ts=1",  # unused by a baseline, but the config checks Ts <= T
         ],
     )
     rec = EffortRecorder(1, 1e-3, 1e-3)
