@@ -36,6 +36,7 @@ import numpy as np
 
 from vcc_mj.config import load_config
 from vcc_mj.io import atomic_path, write_json, write_text
+from vcc_mj.scenario import make_system
 from vcc_mj.sim.effort import EffortRecorder
 from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
 
@@ -72,6 +73,8 @@ PARAMS = {
     "hopping_robot": ("M", "J", "r", "m1", "m2", "d"),
     "space_robot": ("M", "J", "r", "m1", "m2", "l1", "l2"),
 }
+#: values within this fraction of each other are a tie in the verdicts
+TIE = 0.02
 METRICS = (
     ("theta_error", "final abs(θ − θr) [rad]", "lower"),
     ("time", "time to converge [s]", "lower"),
@@ -112,12 +115,15 @@ def run_batch(cfg, model: str, q0=None, plant_params=None, *, keep=False, stop=T
             stop_when_converged=stop_at,
         )
         peak = np.max(res.peak_u, axis=1)
+    # a run stopped once converged is not sampled at that instant: it entered there
+    time_in = rec.time_to_converge
+    time_in = np.where(np.isnan(time_in), res.converged_time, time_in)
     rows = {
         "status": [str(s) for s in res.status],
         "reason": [str(r) if r is not None else "" for r in res.reason],
         "converged": np.asarray(res.converged, bool),
         "theta_error": res.theta_error,
-        "time": rec.time_to_converge,
+        "time": time_in,
         "peak_speed": np.asarray(peak, float),
         "path": rec.path_length,
         "energy": rec.energy,
@@ -127,14 +133,17 @@ def run_batch(cfg, model: str, q0=None, plant_params=None, *, keep=False, stop=T
 
 
 def summarise(rows: dict[str, Any]) -> dict[str, Any]:
-    """Fraction converged, and medians (max for the error) over the runs that converged."""
+    """Fraction converged, and medians (max for the error) over the runs that converged (of a
+    single run, its numbers whatever its outcome)."""
     ok = rows["converged"]
     out: dict[str, Any] = {"runs": len(ok), "converged": int(np.sum(ok))}
     out["fraction"] = out["converged"] / out["runs"]
     out["theta_error_median"] = float(np.median(rows["theta_error"]))
     out["theta_error_max"] = float(np.max(rows["theta_error"]))
+    # one run (the paper's start): its effort whatever its outcome
+    pick = ok if len(ok) > 1 else np.ones(1, bool)
     for k in ("time", "peak_speed", "path", "energy"):
-        v = np.asarray(rows[k], float)[ok]
+        v = np.asarray(rows[k], float)[pick]
         out[k] = float(np.median(v)) if len(v) else float("nan")
     statuses: dict[str, int] = {}
     for s, r in zip(rows["status"], rows["reason"], strict=True):
@@ -170,14 +179,18 @@ def mismatch_draws(robot: str, cfg, draws: int) -> dict[str, np.ndarray]:
 
 
 # ---- figures --------------------------------------------------------------------------------
+#: one line style per controller (VCC's two variants share their first cycle's path)
+STYLES = ("-", "--", "-.", ":")
+
+
 def plot_theta(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], qr) -> None:
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
-    for label, tr in runs.items():
+    for (label, tr), ls in zip(runs.items(), STYLES, strict=False):
         e = tr["q"][:, 2] - qr[2]
         if robot != "chained_form":
             e = (e + np.pi) % (2 * np.pi) - np.pi
-        ax0.plot(tr["t"], tr["q"][:, 2], label=label)
-        ax1.semilogy(tr["t"], np.maximum(np.abs(e), 1e-9), label=label)
+        ax0.plot(tr["t"], tr["q"][:, 2], ls=ls, label=label)
+        ax1.semilogy(tr["t"], np.maximum(np.abs(e), 1e-9), ls=ls, label=label)
     ax0.axhline(qr[2], color="k", lw=0.8, ls=":")
     ax1.axhline(1e-3, color="k", lw=0.8, ls=":", label="tolerance")
     name = "q3" if robot == "chained_form" else "θ [rad]"
@@ -195,8 +208,8 @@ def plot_theta(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], q
 
 def plot_joints(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], cfg) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 6))
-    for label, tr in runs.items():
-        ax.plot(tr["q"][:, 0], tr["q"][:, 1], lw=1.0, label=label)
+    for (label, tr), ls in zip(runs.items(), STYLES, strict=False):
+        ax.plot(tr["q"][:, 0], tr["q"][:, 1], lw=1.0, ls=ls, label=label)
     q0, qr = cfg.q0(), cfg.qr()
     ax.plot(*q0[:2], "ko", label="start")
     ax.plot(*qr[:2], "k*", ms=12, label="target")
@@ -265,12 +278,17 @@ def verdicts(summaries: dict[str, dict[str, Any]]) -> list[str]:
         bv, bb = best(vcc, key, higher), best(base, key, higher)
         if bv is None or bb is None:
             continue
-        if (bb[0] > bv[0]) if higher else (bb[0] < bv[0]):
+        if abs(bb[0] - bv[0]) <= TIE * max(abs(bb[0]), abs(bv[0])):
+            out.append(
+                f"- a tie on {name} (within {TIE:.0%}): {bv[1]} {fmt(float(bv[0]))}, "
+                f"{bb[1]} {fmt(float(bb[0]))}."
+            )
+        elif (bb[0] > bv[0]) if higher else (bb[0] < bv[0]):
             out.append(
                 f"- **VCC loses** on {name}: {bb[1]} {fmt(float(bb[0]))} against the best VCC "
                 f"({bv[1]}) {fmt(float(bv[0]))}."
             )
-        elif bb[0] != bv[0]:
+        else:
             out.append(
                 f"- VCC wins on {name}: {bv[1]} {fmt(float(bv[0]))} against the best baseline "
                 f"({bb[1]}) {fmt(float(bb[0]))}."
@@ -332,6 +350,7 @@ def main() -> None:
         "adds metres and radians) and the input energy ∫‖u‖²dt of the commanded speeds.",
         "",
     ]
+    must: list[str] = []
     for robot, ctrls in CONTROLLERS.items():
         model = "reduced" if robot == "chained_form" else "mujoco"
         doc[robot] = {}
@@ -348,6 +367,16 @@ def main() -> None:
         plot_theta(args.out / f"theta_{robot}.png", robot, traj, base_cfg.qr())
         plot_joints(args.out / f"joints_{robot}.png", robot, traj, base_cfg)
         doc[robot]["paper_start"] = paper
+        if model == "mujoco":
+            for label, sm in paper.items():
+                if label.startswith("vcc"):
+                    continue
+                ok = sm["converged"] == 1 and sm["theta_error_max"] <= 1e-3
+                must.append(
+                    f"- {robot.replace('_', ' ')}, {label}: {next(iter(sm['statuses']))}, final "
+                    f"abs(θ − θr) = {fmt(sm['theta_error_max'])} rad after {args.T_paper:g} s "
+                    f"(MuJoCo) -- {'within' if ok else 'NOT within'} 1e-3."
+                )
         md += [
             f"### The paper's start ({'reduced model' if model == 'reduced' else 'MuJoCo'}, "
             f"simulation.T = {args.T_paper:g} s, the whole run)",
@@ -369,6 +398,18 @@ def main() -> None:
             grid[label] = summarise(rows)
             print(f"{robot} grid {label}: {grid[label]['statuses']}", flush=True)
         doc[robot]["grid"] = grid
+        q0 = grid_starts(robot, args.n, base_cfg.q0()[2])
+        on_H0 = int(np.sum(np.asarray(make_system(base_cfg).H(q0)) == 0.0))
+        note = (
+            [
+                f"{on_H0} of the {len(q0)} starts lie on the control constraint H = 0, where "
+                "VCC's stage 1 is singular (R1 has a zero row): the supervisor stops them at "
+                "t = 0 (`failed (singular_P2)`); `schedule.depart: true` would leave H = 0 first.",
+                "",
+            ]
+            if on_H0
+            else []
+        )
         md += [
             f"### A {args.n} x {args.n} start grid (reduced model, RK4 {DT:g} s, "
             f"simulation.T = {args.T:g} s)",
@@ -378,6 +419,7 @@ def main() -> None:
             "",
             *table(grid, single=False),
             "",
+            *note,
             *verdicts(grid),
             "",
         ]
@@ -409,6 +451,34 @@ def main() -> None:
         "load_average": list(os.getloadavg()),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
+    md += [
+        "## What the methods say about these numbers",
+        "",
+        "* The baselines invert no decoupling matrix, so they have no singular curves: a start "
+        "from which VCC's stage 1 meets det(R1) = 0 (the D = 0 curves of Fig. 5, `failed "
+        "(singular_P2)` above) is just another start to them.",
+        "* Their cost is the loops: every loop returns the joints to the target, so a large "
+        "body-angle error costs joint travel and time in proportion to its size (loops are "
+        "bounded by `controller.size1`, `size2`), and a run that needs more loops than "
+        "`simulation.T` allows ends `not_converged (run_ended)`. VCC turns the body along one "
+        "path through the joint space with no return trips where its decay models hold.",
+        "* Sinusoids size each period with the first-order estimate κ(centre) × area; its error "
+        "grows with the loop (tests/test_baselines.py), and the outer loop re-plans it away in "
+        "further periods. Holonomy loops use the model's exact area integral, so on the model one "
+        "loop suffices and on a plant 10 % off it each loop leaves the model's error in the "
+        "enclosed curvature.",
+        "* VCC's converged configs re-run VCC cycles when the body angle is off; on a plant that "
+        "is not the model their stage 1 may not converge (`stage_timed_out`), which the robust "
+        "variant's anti-windup and model-planned loops address (docs/robustness.md).",
+        "",
+    ]
+    intro_end = md.index("## chained form")
+    md[intro_end:intro_end] = [
+        "## Must show: each baseline from the paper's start in MuJoCo",
+        "",
+        *must,
+        "",
+    ]
     md += [
         f"Wall time of the whole comparison: {wall:.0f} s on {os.cpu_count()} cores "
         f"(load average {os.getloadavg()[0]:.1f}).",

@@ -69,7 +69,8 @@ def test_sinusoid_plan_is_exact_on_the_chained_form():
         a, b = p.amplitudes
         assert p.predicted == pytest.approx(chained_form_period(a, b, p.omega), rel=1e-12)
         assert p.predicted == pytest.approx(err, rel=1e-8)
-        assert max(abs(a), abs(b)) == pytest.approx(5.0)
+        assert p.omega == pytest.approx(5.0 / 2.0)  # the full loop's, at the bound
+        assert max(abs(a), abs(b)) < 5.0
         q = _sinusoid_period(s, np.array([2.0, 2.0, 0.0]), a, b, p.omega)
         assert q[2] == pytest.approx(err, rel=1e-7)
 

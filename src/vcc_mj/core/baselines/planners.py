@@ -90,8 +90,11 @@ def plan_sinusoid(
     bounds: dict[str, dict[str, float]],
 ) -> SinusoidPlan | None:
     """The period that turns the body by ``error`` [rad] by the first-order estimate, at most
-    (size1, size2) in excursion (phi1 travels 2 |a1|, phi2 |a2| each way), at the speed bound
-    (omega max(|a1|, |a2|) = u_limit). None if the curvature vanishes at every allowed centre.
+    (size1, size2) in excursion (phi1 travels 2 |a1|, phi2 |a2| each way). The frequency is the
+    one of the full-size loop at the speed bound, omega = u_limit / max(size1 / 2, size2); a
+    smaller correction lowers the amplitudes a, b, not the period (as in Murray and Sastry,
+    where omega is chosen and a b solves the displacement). None if the curvature vanishes at
+    every allowed centre.
 
     The side of phi1 (sign of a1) is the one with the larger |kappa| at the centre; the sign of
     a2 makes the estimate's sign that of ``error``; the size is the smaller of the full loop and
@@ -113,7 +116,7 @@ def plan_sinusoid(
             k = float(curvature(system, c1, corner[1]))
             # kappa * (-pi a1 a2) has the sign of error where a2 = -sign(error kappa a1) |a2|
             a2 = math.copysign(rho * size2, -error * k * a1)
-            omega = u_limit / max(abs(a1), abs(a2))
+            omega = u_limit / max(0.5 * size1, size2)
             plan = SinusoidPlan(c1, corner[1], a1, a2, omega, k * float(ellipse_area(a1, a2)))
             if best is None or abs(plan.predicted - error) < abs(best.predicted - error):
                 best = plan

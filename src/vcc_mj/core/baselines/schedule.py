@@ -17,6 +17,7 @@ import numpy as np
 from ..angles import wrap_angle
 from ..schedules import COORDINATE_LOWER_BOUNDS, body_angle_error
 from ..stages import Stage
+from .curvature import connection
 from .paths import Ellipse, JointPathController, Line, PathSegment, QuarterDone, Reached
 from .planners import plan_rectangle, plan_sinusoid
 
@@ -115,7 +116,12 @@ class BaselineSchedule:
         if off > 2 * self.spec.waypoint_tol:
             seg, duration = self._line(w, q)
             return self._timed(seg, t, duration)
-        err = -float(body_angle_error(self.system, q))  # theta_r - theta
+        # theta_r - theta, less what the last step to the target joints still turns the body
+        # (J at the midpoint: the joints may be waypoint_tol away, and J is 2 on the chained
+        # form at its target, so that step alone moves q3 by 2 waypoint_tol)
+        mid = connection(self.system, 0.5 * (q[0] + w[0]), 0.5 * (q[1] + w[1]))
+        step = float(mid[0] * (w[0] - q[0]) + mid[1] * (w[1] - q[1]))
+        err = -float(body_angle_error(self.system, q)) - step
         if abs(err) <= self.spec.theta_tol:
             return self._hold(w)
         legs = self._plan(w, err)
