@@ -308,7 +308,7 @@ def main() -> None:
     args = p.parse_args()
     if args.quick:
         args.n, args.draws, args.T, args.T_paper = 2, 2, 12.0, 8.0
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     args.out.mkdir(parents=True, exist_ok=True)
     doc: dict[str, Any] = {
         "T": args.T,
@@ -444,7 +444,9 @@ def main() -> None:
                 "",
             ]
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     doc["wall_time_s"] = wall
+    doc["cpu_time_s"] = cpu
     doc["machine"] = {
         "nproc": os.cpu_count(),
         "platform": platform.platform(),
@@ -464,9 +466,9 @@ def main() -> None:
         "path through the joint space with no return trips where its decay models hold.",
         "* Sinusoids size each period with the first-order estimate κ(centre) × area; its error "
         "grows with the loop (tests/test_baselines.py), and the outer loop re-plans it away in "
-        "further periods. Holonomy loops use the model's exact area integral, so on the model one "
-        "loop suffices and on a plant 10 % off it each loop leaves the model's error in the "
-        "enclosed curvature.",
+        "further periods. Holonomy loops use the model's exact area integral, so on the model a "
+        "loop that fits within the size bounds removes the whole error, and on a plant 10 % off "
+        "it each loop leaves the model's error in the enclosed curvature.",
         "* VCC's converged configs re-run VCC cycles when the body angle is off; on a plant that "
         "is not the model their stage 1 may not converge (`stage_timed_out`), which the robust "
         "variant's anti-windup and model-planned loops address (docs/robustness.md).",
@@ -481,7 +483,8 @@ def main() -> None:
     ]
     md += [
         f"Wall time of the whole comparison: {wall:.0f} s on {os.cpu_count()} cores "
-        f"(load average {os.getloadavg()[0]:.1f}).",
+        f"(load average {os.getloadavg()[0]:.1f}), of which this process computed {cpu:.0f} s "
+        "(CPU time).",
         "",
     ]
     write_json(args.out / "comparison.json", doc)
