@@ -261,3 +261,16 @@ def test_compare_script_writes_the_document_from_its_own_run(tmp_path):
         for label, s in data[robot]["paper_start"].items():
             status = next(iter(s["statuses"]))
             assert f"| {label} | {status} |" in text
+
+
+def test_vcc_mj_check_of_a_baseline_reports_vccs_design_without_its_warnings():
+    """diagnose() (vcc-mj check, run) of a baseline config: VCC's margins at the same start, no
+    VCC warning -- a start across the P2 curves is refused by VCC, not by the baselines."""
+    from vcc_mj.diagnosis import diagnose
+
+    across = ["initial.psi1=0.3*pi", "initial.psi2=0.5*pi"]  # beyond a D = 0 curve
+    vcc = diagnose(load_config("space_robot_converged", across))
+    base = diagnose(load_config("space_robot_converged", [*across, "controller.kind=sinusoids"]))
+    assert any("singular curve" in w for w in vcc.warnings)
+    assert base.warnings == []
+    assert base.margin_start == vcc.margin_start

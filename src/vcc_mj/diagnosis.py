@@ -117,8 +117,13 @@ class Diagnosis:
 
 
 def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
-    """The design quantities of ``cfg`` at its start and target, with warnings."""
-    runs = make_runs(cfg)
+    """The design quantities of ``cfg`` at its start and target, with warnings.
+
+    They are VCC's (its P2 margins, its first input): for a baseline (``controller.kind``) they
+    describe what VCC would meet on the same start, and warn of nothing (the baselines invert
+    no decoupling matrix)."""
+    vcc = cfg.controller["kind"] == "vcc"
+    runs = make_runs(cfg if vcc else cfg.with_overrides(["controller.kind=vcc"]))
     ctl = runs.controller
     s = make_system(cfg)
     q0 = np.asarray(cfg.q0(), float)
@@ -157,7 +162,7 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
         with np.errstate(all="ignore"):
             u, _ = ctl.input(q0, 1)
         d.u_start = {n: float(v) for n, v in zip(s.inputs, np.asarray(u, float), strict=True)}
-    d.warnings = design_warnings(d)
+    d.warnings = design_warnings(d) if vcc else []
     if predict and not at_target:
         from .runner import simulate
 

@@ -185,7 +185,9 @@ def make_runs(
 def baseline_spec(cfg: Config) -> BaselineSpec:
     """The typed baseline of a config's ``controller:`` section (sizes per system if absent)."""
     c = cfg.controller
-    size1, size2 = DEFAULT_SIZES[cfg.system]
+    # a robot of its own MJCF (system: mjcf) gets the BaselineSpec defaults unless it says
+    default = BaselineSpec("")
+    size1, size2 = DEFAULT_SIZES.get(cfg.system, (default.size1, default.size2))
     return BaselineSpec(
         kind=c["kind"],
         gain=float(c["gain"]),
