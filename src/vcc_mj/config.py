@@ -68,7 +68,7 @@ PARAMS: dict[str, dict[str, str]] = {
     "mjcf": {},  # the physics is the MJCF file's
 }
 
-SCHEDULES = ("fixed", "event", "cycles")
+SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 
 
@@ -332,6 +332,10 @@ SCHEDULE_SPEC = {
     "loop_max_travel": Num("same unit as N", gt=0, le=1e3, required=False),
     # ... and |h| = min(loop_size, loop_shrink sqrt(|theta - theta_r|)) for small corrections
     "loop_shrink": Num("unit of H / sqrt(rad)", gt=0, le=1e3, required=False),
+    # global (docs/global.md): joint legs planned on the model; a leg ends once both joints are
+    # within move_tol of their references; at most max_turns whole turns of a joint in a plan
+    "move_tol": Num("rad or m", gt=0, le=0.1, required=False),
+    "max_turns": Num("", ge=0, le=10, required=False, integer=True),
 }
 
 #: the schedule keys each kind reads (H_tol, F_tol: also the guards'; u_limit: the controller's)
@@ -427,6 +431,13 @@ TOLERANCE_SPEC = {
     "joints": Num("rad or m", gt=0, le=1e3, required=False, default=1e-3),
 }
 
+#: a flight under gravity (optional section; absent: zero gravity, as in orbit): the robot leaves
+#: the ground with the vertical centre-of-mass speed g duration / 2 and lands duration s later
+FLIGHT_SPEC = {
+    "duration": Num("s", gt=0, le=100),
+    "gravity": Num("m/s^2", ge=0, le=100, required=False, default=9.81),
+}
+
 VIDEO_SPEC = {
     "fps": Num("frames/s", gt=0, le=240, required=False, default=30.0, integer=True),
     "width": Num("px", ge=16, le=4096, required=False, default=640, integer=True),
@@ -451,6 +462,7 @@ TOP_SPEC = (
     "controller",
     "video",
     "mjcf",
+    "flight",
 )
 
 
@@ -527,6 +539,12 @@ class Config:
     @property
     def sensors(self) -> dict[str, Any]:
         return dict(self.raw["sensors"])
+
+    @property
+    def flight(self) -> dict[str, float] | None:
+        """``flight:`` (duration [s], gravity [m/s^2]) or None: no gravity."""
+        f = self.raw.get("flight")
+        return None if f is None else dict(f)
 
     @property
     def angular_momentum(self) -> float:
@@ -653,6 +671,21 @@ def validate(raw: Any) -> Config:
     out["tolerance"] = _check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
     out["controller"] = _check_section(raw.get("controller"), CONTROLLER_SPEC, "controller")
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
+    if raw.get("flight") is not None:  # only when given: other configs resolve as before
+        if system == "chained_form":
+            raise ConfigError(
+                "flight: the chained form is kinematic (no mass, no gravity); allowed for "
+                "hopping_robot and space_robot",
+                fields=["flight"],
+            )
+        out["flight"] = _check_section(raw.get("flight"), FLIGHT_SPEC, "flight")
+        T, dur = out["simulation"]["T"], out["flight"]["duration"]
+        if T > dur * (1 + 1e-12):
+            raise ConfigError(
+                f"simulation.T = {T:g} s is longer than flight.duration = {dur:g} s: the run is "
+                "the flight and ends at touchdown; allowed T <= flight.duration",
+                fields=["simulation.T", "flight.duration"],
+            )
 
     _check_consistency(out)
     return Config(out, notes=tuple(notes))
@@ -790,6 +823,12 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
 def _check_robust_schedule(sch: dict[str, Any]) -> None:
     """The anti-windup tests need a state-switched stage 1, the loops the cycles schedule and the
     joint-speed bound (their N leg is stage 1 with a very fast lambda2, re-timed to u_limit)."""
+    if sch["kind"] == "global" and "u_limit" not in sch:
+        raise ConfigError(
+            "schedule.kind: global needs schedule.u_limit: the planner times its joint legs "
+            "by the joint-speed bound [rad/s or m/s]",
+            fields=["schedule.kind", "schedule.u_limit"],
+        )
     for key in ("N_excursion_max", "F_growth_max"):
         if key in sch and sch["kind"] == "fixed":
             raise ConfigError(
@@ -800,13 +839,13 @@ def _check_robust_schedule(sch: dict[str, Any]) -> None:
     loop_keys = [k for k in ("loop_size", "loop_max_travel", "loop_shrink") if k in sch]
     if loop_keys:
         key = loop_keys[0]
-        if sch["kind"] != "cycles":
+        if sch["kind"] not in ("cycles", "global"):
             raise ConfigError(
-                f"schedule.{key} needs schedule.kind: cycles (loops are the cycles after the "
-                "first)",
+                f"schedule.{key} needs schedule.kind: cycles or global (loops are the cycles "
+                "after the first)",
                 fields=[f"schedule.{key}", "schedule.kind"],
             )
-        if "loop_size" not in sch:
+        if "loop_size" not in sch and sch["kind"] == "cycles":
             raise ConfigError(
                 f"schedule.{key} without schedule.loop_size: give the loops' size too",
                 fields=[f"schedule.{key}", "schedule.loop_size"],
@@ -875,7 +914,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
     if starts_at_target(system, q0, cfg["tolerance"]):
         return  # nothing to do: a converged run at t = 0, whatever H(q0) is
     H0 = float(system.H(q0))
-    if abs(H0) <= sch["H_tol"] and sch["kind"] != "cycles" and not sch.get("depart", False):
+    starts_anywhere = sch["kind"] in ("cycles", "global")
+    if abs(H0) <= sch["H_tol"] and not starts_anywhere and not sch.get("depart", False):
         name = system.constrained
         i = system.coordinates.index(name)
         raise ConfigError(

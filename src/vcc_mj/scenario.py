@@ -65,8 +65,9 @@ def schedule_spec(schedule: Mapping[str, Any]) -> ScheduleSpec:
     """The typed schedule of a config's ``schedule:`` section (``u_limit`` belongs to the
     controller)."""
     values = {k: v for k, v in schedule.items() if k in _SPEC_FIELDS}
-    if "max_cycles" in values:
-        values["max_cycles"] = int(values["max_cycles"])
+    for key in ("max_cycles", "max_turns"):
+        if key in values:
+            values[key] = int(values[key])
     return ScheduleSpec(**values)
 
 

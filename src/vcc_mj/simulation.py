@@ -337,7 +337,10 @@ def mujoco_plant(
         if params:
             pi = cfg.mujoco["point_inertia"]
             apply_batch_params(batch, cfg.system, params, cfg.plant_params, pi)
-    return MujocoPlant(model, h, max(B, 1), timing, u_max=float(cfg.mujoco["u_max"]), batch=batch)
+    flight = cfg.flight  # a hop: the take-off speed that lands flight.duration s later
+    v0 = 0.0 if flight is None else 0.5 * float(flight["gravity"]) * float(flight["duration"])
+    u_max = float(cfg.mujoco["u_max"])
+    return MujocoPlant(model, h, max(B, 1), timing, u_max=u_max, batch=batch, takeoff_speed=v0)
 
 
 def _mujoco_info(cfg: Config, plant: Any) -> dict[str, Any]:
@@ -411,6 +414,14 @@ def simulate_mujoco(
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
     }
+    if cfg.flight is not None:  # a hop: where the centre of mass is at the end (touchdown)
+        info["flight"] = {
+            **cfg.flight,
+            "takeoff_speed": plant.takeoff_speed,
+            "com_height_final": float(arr[-1, 9] - arr[0, 9]),
+            "com_height_max": float(np.max(arr[:, 9] - arr[0, 9])),
+            "t_final": float(arr[-1, 0]),
+        }
     res = SimulationResult.from_states(
         runs.controller,
         scenario=cfg.scenario,

@@ -269,7 +269,9 @@ class VCCController:
 
     def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`input` in a schedule segment (the :class:`Controller` interface)."""
-        return self.input(q, segment.stage, lambda2=segment.lambda2, H_ref=segment.H_ref)
+        return self.input(
+            q, segment.stage, lambda2=segment.lambda2, H_ref=segment.H_ref, N_ref=segment.N_ref
+        )
 
     def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:
         """The P2 margin det(R1)/H from det(R1) (:meth:`p2_margin_from_det`)."""
@@ -282,6 +284,7 @@ class VCCController:
         *,
         lambda2: float | None = None,
         H_ref: float = 0.0,
+        N_ref: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The VCC input of a stage and the determinant of its decoupling matrix.
 
@@ -295,6 +298,9 @@ class VCCController:
             overrides the stage-1 gain lambda2 (schedules with stage-specific gains).
         H_ref
             target value of H in the departure stage.
+        N_ref
+            target value of N in the departure stage (None: N held, r = 0 in its row); the
+            departure then moves both joints as stage 2 does, N_dot = -lambda3 (N - N_ref).
 
         Returns
         -------
@@ -302,13 +308,13 @@ class VCCController:
             input of shape (..., 2), limited to ``u_limit`` if one is set; det(R1) or det(R2)
             of shape (...).
         """
-        u0, u1, det = self._law(coords(q), stage, lambda2, H_ref)
+        u0, u1, det = self._law(coords(q), stage, lambda2, H_ref, N_ref)
         if type(u0) is float and type(u1) is float:  # one state, evaluated on floats
             return np.array([u0, u1]), np.float64(det)
         return np.stack([u0, u1], axis=-1), det
 
     def _law(
-        self, x: tuple, stage: int, lambda2: float | None, H_ref: float
+        self, x: tuple, stage: int, lambda2: float | None, H_ref: float, N_ref: float | None = None
     ) -> tuple[Any, Any, Any]:
         """:meth:`input` at coordinates x (floats or arrays): u0, u1, det."""
         s, g = self.system, self.gains
@@ -328,7 +334,7 @@ class VCCController:
             r1 = -g.lambda3 * (s._N(x) - s.N0)
         elif stage == _DEPARTURE:
             r0 = -g.lambda1 * (H - H_ref)
-            r1 = 0.0
+            r1 = 0.0 if N_ref is None else -g.lambda3 * (s._N(x) - N_ref)
         else:
             raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
         R = self._R(x, s._dN(x))

@@ -107,7 +107,12 @@ class ScheduleSpec:
     loop_size, loop_max_travel, loop_shrink
         cycles: |h| of the loops after the first cycle (None: departure cycles), their longest N
         travel, and (None: off) h = min(loop_size, loop_shrink sqrt(|theta error|)) for small
-        corrections, see :class:`CyclesSchedule`.
+        corrections, see :class:`CyclesSchedule`. Global: |h| of its ``loops`` plans are
+        loop_size / 2, loop_size, 2 loop_size and 4 loop_size.
+    move_tol, max_turns
+        global (:class:`vcc_mj.core.reorient.GlobalSchedule`): a leg ends once both joints are
+        within move_tol of their references (the last leg of a plan: N_tol); most whole turns
+        of a revolute joint in a plan.
     """
 
     kind: str = "fixed"
@@ -126,6 +131,8 @@ class ScheduleSpec:
     loop_size: float | None = None
     loop_max_travel: float = 30.0
     loop_shrink: float | None = None
+    move_tol: float = 1e-4
+    max_turns: int = 2
 
 
 # ----------------------------------------------------------------------------------------------
@@ -931,8 +938,22 @@ def make_schedule(spec: ScheduleSpec, T: float, controller: VCCController) -> Sc
             loop_shrink=spec.loop_shrink,
             **common,
         )
+    elif spec.kind == "global":
+        from .reorient import GlobalSchedule  # builds on this module's cycles schedule
+
+        size = 0.6 if spec.loop_size is None else spec.loop_size
+        return GlobalSchedule(
+            controller,
+            T,
+            theta_tol=spec.theta_tol,
+            max_cycles=spec.max_cycles,
+            move_tol=spec.move_tol,
+            final_tol=spec.N_tol,
+            sizes=(0.5 * size, size, 2.0 * size, 4.0 * size),
+            max_turns=spec.max_turns,
+        )
     else:
-        raise ValueError(f"schedule kind {spec.kind!r}: choose fixed, event or cycles")
+        raise ValueError(f"schedule kind {spec.kind!r}: choose fixed, event, cycles or global")
     if spec.depart:
         schedule = DepartureFirst(schedule, controller, size=spec.departure, H_tol=spec.H_tol, T=T)
     return schedule

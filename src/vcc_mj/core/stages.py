@@ -13,7 +13,8 @@ class Stage(IntEnum):
     """The stage a run is in (an int, so trajectories store it as a number): VCC's 0, 1, 2 and
     the baselines' joint motions 3, 4 (:mod:`vcc_mj.core.baselines`)."""
 
-    #: H -> H_ref with the zero dynamics held: the paper's departure when H(q0) = 0 (Sec. 2.3)
+    #: H -> H_ref with the zero dynamics held: the paper's departure when H(q0) = 0 (Sec. 2.3);
+    #: with a segment's N_ref, N -> N_ref as well (a joint-space move, :mod:`vcc_mj.core.reorient`)
     DEPARTURE = 0
     #: H_dot = -lambda1 H, F_dot = -lambda2 (F - F0) (eqs. 14-16)
     STAGE1 = 1
@@ -54,6 +55,8 @@ class Segment:
         H target of a departure stage [unit of H].
     lambda2
         stage-1 lambda2 override [1/s] (None: the configured gain).
+    N_ref
+        N target of a departure stage [unit of N] (None: N held, the paper's departure).
     """
 
     stage: Stage
@@ -61,9 +64,15 @@ class Segment:
     event: Event | None = None
     H_ref: float = 0.0
     lambda2: float | None = None
+    N_ref: float | None = None
 
-    def control_key(self) -> tuple[int, float | None, float]:
-        """What decides the control law: runs with equal keys share one input evaluation."""
+    def control_key(self) -> tuple[int, float | None, float | str]:
+        """What decides the control law: runs with equal keys share one input evaluation.
+
+        Joint-space moves (a departure with ``N_ref``) share one key whatever their references:
+        the supervisor evaluates them together with per-run H_ref and N_ref arrays."""
+        if self.N_ref is not None:
+            return (int(self.stage), self.lambda2, "joint_refs")
         return (int(self.stage), self.lambda2, self.H_ref)
 
 

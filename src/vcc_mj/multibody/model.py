@@ -98,7 +98,12 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     spec.modelname = cfg.scenario
     spec.option.timestep = float(mj["timestep"])
     spec.option.integrator = INTEGRATORS[mj["integrator"]]
-    spec.option.gravity = np.zeros(3)  # in flight: the posture changes only through the joints
+    # in orbit no gravity; in a hop (flight:) gravity along -y, the plane's vertical. Uniform
+    # gravity exerts no torque about the centre of mass: the posture still changes only through
+    # the joints, and the centre of mass flies a parabola
+    flight = cfg.flight
+    g = 0.0 if flight is None else float(flight["gravity"])
+    spec.option.gravity = np.array([0.0, -g, 0.0])
     # the simulated robot: the controller's params unless plant.params says otherwise
     fields = physical_fields(system, cfg.plant_params, mj["point_inertia"])
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
@@ -289,9 +294,11 @@ class RobotHandles:
         q: ArrayLike,
         q1_dot: ArrayLike,
         angular_momentum: float = 0.0,
+        com_velocity: tuple[float, float] = (0.0, 0.0),
     ) -> None:
-        """Put the robot at q with joint speeds q1_dot, zero linear momentum and the given
-        angular momentum about its centre of mass [kg m^2/s].
+        """Put the robot at q with joint speeds q1_dot, the centre of mass moving at
+        ``com_velocity`` [m/s] (zero: no linear momentum) and the given angular momentum about
+        its centre of mass [kg m^2/s].
 
         The base velocities (x_dot, y_dot, theta_dot) are solved from MuJoCo's own mass matrix:
         the generalised momenta of the base dofs are the robot's linear momentum and its angular
@@ -317,6 +324,10 @@ class RobotHandles:
         momenta = np.array([0.0, 0.0, float(angular_momentum)])  # (p_x, p_y, L) of the base dofs
         rhs = momenta - Mfull[np.ix_(b, act)] @ data.qvel[act]
         data.qvel[b] = np.linalg.solve(Mfull[np.ix_(b, b)], rhs)
+        # the base slides carry every body: adding a velocity to them translates the whole robot,
+        # which leaves the angular momentum about the centre of mass as it is
+        data.qvel[b[0]] += float(com_velocity[0])
+        data.qvel[b[1]] += float(com_velocity[1])
         self.write_u(data, q1_dot)
         if len(self.integral_ids):  # the integral parts start at the joints' positions
             adr = model.actuator_actadr[self.integral_ids]

@@ -45,6 +45,8 @@ class BatchResult:
         first time the run met the test of ``stop_when_converged`` (NaN: never).
     saturation_count
         supervised instants with some |u_i| > u_max.
+    joint_path
+        travel of each actuated joint over the run, (B, 2) [rad or m].
     extra
         plant-specific arrays (MuJoCo: momentum drift, peak joint speed, ...).
     info
@@ -68,6 +70,7 @@ class BatchResult:
     cycles: np.ndarray
     converged_time: np.ndarray
     saturation_count: np.ndarray
+    joint_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -99,6 +102,7 @@ class BatchResult:
             cycles=cycles,
             converged_time=sup.converged_time.copy(),
             saturation_count=sup.n_saturated.copy(),
+            joint_path=sup.joint_path.copy(),
             info=info,
         )
 
@@ -147,6 +151,8 @@ class BatchResult:
             cycles=self.cycles,
             converged_time=self.converged_time,
             saturation_count=self.saturation_count,
+            joint_path1=self.joint_path[:, 0],
+            joint_path2=self.joint_path[:, 1],
         )
         cols.update(self.extra)
         return cols

@@ -233,6 +233,8 @@ class Supervisor:
         self.events: list[list[dict[str, Any]]] = [[] for _ in range(B)]
         self.switch_times: list[list[float]] = [[] for _ in range(B)]
         self._groups: dict[tuple, np.ndarray] | None = None
+        #: joint-move segments with their per-run references, by group (reset with _groups)
+        self._refs: dict[tuple, Segment] = {}
         self._active_idx: np.ndarray | None = None
         #: active runs that are not holding (update's runs) and those of them with an event
         self._moving_idx: np.ndarray | None = None
@@ -266,6 +268,9 @@ class Supervisor:
         self.converged_time = np.full(B, _NAN)
         #: runs that started within tolerance of their target: nothing to do, converged at t0
         self.at_target_start = np.zeros(B, bool)
+        #: travel of each actuated joint over the run (sum of |dq| between supervised instants)
+        self.joint_path = np.zeros((B, 2))
+        self._path_q = np.full((B, 2), _NAN)
 
     # ---- status ----------------------------------------------------------------------------
     def active_indices(self) -> np.ndarray:
@@ -359,6 +364,7 @@ class Supervisor:
     def _invalidate(self) -> None:
         """Forget the cached index sets: a run has stopped."""
         self._groups = self._active_idx = self._moving_idx = self._with_event = None
+        self._refs = {}
 
     def finish(self, idx: np.ndarray | list[int]) -> None:
         """Runs ``idx`` have reached their end (status stays as it is)."""
@@ -400,6 +406,7 @@ class Supervisor:
         self.at_target_start = (np.abs(err[:, -1]) <= tol.theta) & np.all(
             np.abs(err[:, :-1]) <= tol.joints, axis=1
         )
+        self._path_q[:] = np.broadcast_to(q0, (self.B, 3))[:, :2]
         for i, schedule in enumerate(self.schedules):
             if self.at_target_start[i]:
                 # nothing to do: stage 2 holds the target (its input is 0 there); the loop ends
@@ -417,6 +424,7 @@ class Supervisor:
         self.t_end[i] = min(seg.t_end, self.T)
         self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
         self._groups = self._moving_idx = self._with_event = None
+        self._refs = {}
 
     def _advance(self, i: int, t: float, qi: np.ndarray) -> Segment | None:
         """End run i's segment at (t, qi); returns the old segment if the stage changed."""
@@ -577,8 +585,12 @@ class Supervisor:
         u = np.zeros((self.B, 2))
         det = self._no_det.copy()
         with np.errstate(all="ignore"):
-            for idx in self.groups().values():
+            for key, idx in self.groups().items():
                 seg = self.segments[idx[0]]
+                if seg.N_ref is not None and (len(idx) > 1 or self.varied):
+                    if key not in self._refs:
+                        self._refs[key] = self._joint_refs(seg, idx)
+                    seg = self._refs[key]
                 if self.varied:
                     uu, dd = self.controller.command(q, seg)
                     u[idx], det[idx] = uu[idx], dd[idx]
@@ -588,6 +600,16 @@ class Supervisor:
                 else:
                     u[idx], det[idx] = self.controller.command(q[idx], seg)
         return u, det
+
+    def _joint_refs(self, seg: Segment, idx: np.ndarray) -> Segment:
+        """``seg`` with the H_ref and N_ref of runs idx as arrays (of all B runs if the batch's
+        controller is array-valued): one law evaluation for joint moves of different targets."""
+        n = self.B if self.varied else len(idx)
+        H_ref, N_ref = np.zeros(n), np.zeros(n)
+        at = idx if self.varied else np.arange(len(idx))
+        H_ref[at] = [self.segments[i].H_ref for i in idx]
+        N_ref[at] = [self.segments[i].N_ref for i in idx]
+        return dataclasses.replace(seg, H_ref=H_ref, N_ref=N_ref)
 
     def segment_input(self, i: int, qi: np.ndarray, seg: Segment | None = None) -> np.ndarray:
         """Run i's input at one state in its current segment (or in ``seg``)."""
@@ -671,6 +693,14 @@ class Supervisor:
             old = self.peak_u[idx]
             peak = np.maximum(old, a)
             self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, old)
+        moved = np.abs(qi[:, :2] - (self._path_q if every else self._path_q[idx]))
+        if every and all_finite:
+            self.joint_path += moved
+            self._path_q[:] = qi[:, :2]
+        else:
+            ok_idx = idx[finite]
+            self.joint_path[ok_idx] += moved[finite]
+            self._path_q[ok_idx] = qi[finite, :2]
         failed: list[int] = []
         trips: list[Trip] = []
         if not all_finite:
@@ -806,6 +836,9 @@ class Supervisor:
         if lim.u_cap is not None and max(a0, a1) > lim.u_cap:
             return False
         # nothing trips: the bookkeeping
+        j0, j1 = self._path_q[0].tolist()
+        self.joint_path[0] += (abs(x0 - j0), abs(x1 - j1))
+        self._path_q[0] = (x0, x1)
         p0, p1 = self.peak_u[0].tolist()
         self.peak_u[0] = (p0 if p0 >= a0 else a0, p1 if p1 >= a1 else a1)
         if lim.joint_speed_limit is not None:

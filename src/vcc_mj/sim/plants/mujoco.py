@@ -159,6 +159,9 @@ class MujocoPlant:
         threads of the batch (0: every CPU).
     batch
         an already prepared batch (e.g. with per-run parameters); None: built here.
+    takeoff_speed
+        vertical (+y) speed of the centre of mass at t = 0 [m/s]: a hop under the model's
+        gravity (0: no linear momentum).
     """
 
     def __init__(
@@ -171,8 +174,10 @@ class MujocoPlant:
         u_max: float,
         nthread: int = 0,
         batch: Batch | None = None,
+        takeoff_speed: float = 0.0,
     ) -> None:
         self.model, self.h, self.B, self.timing = model, handles, B, timing
+        self.takeoff_speed = float(takeoff_speed)
         self.u_max = float(u_max)
         if batch is None and B == 1:
             self.backend: _SingleBackend | _BatchBackend = _SingleBackend(model)
@@ -241,7 +246,8 @@ class MujocoPlant:
         for i, model_i in enumerate(self.backend.models()):
             if data is None:
                 data = mujoco.MjData(model_i)
-            self.h.set_state(model_i, data, q0[i], u0[i], float(L0[i]))
+            v = (0.0, self.takeoff_speed)
+            self.h.set_state(model_i, data, q0[i], u0[i], float(L0[i]), com_velocity=v)
             self.backend.load(i, data)
         self.backend.forward()
         self.k = 0

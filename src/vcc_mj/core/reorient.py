@@ -1,0 +1,505 @@
+"""Turn from any posture to any posture: a planner of joint paths on the reduced model.
+
+Off the singular set the momentum constraint is not integrable, so every posture is reachable
+from every start; the VCC law's stage 1 finds one way, but only from starts on the right side of
+the P2 singular curves (D = 0). The planner here never runs stage 1. It moves one joint at a time
+with the VCC law's stage 0 (the departure law, H_dot = -lambda1 (H - H_ref), N_dot = -lambda3
+(N - N_ref): R2 = [dH; dN] B is the identity, regular everywhere, so there is no singular curve
+on the way), along paths whose body rotation it computes on the model:
+
+    rotation of a path = sum over its legs of the integral of B[2, j] dq_j   (q_j the moving joint)
+
+Each leg moves one joint along a straight line, so the rotation does not depend on how fast the
+leg runs (u_limit re-times it, the servos lag it): only the path counts. A plan is four legs,
+
+    X -> x1,   Y -> y1,   X -> X_T,   Y -> Y_T
+
+with (X, Y) = (H's joint, N's joint) or swapped (which joint moves first), X_T, Y_T the target's
+joint angles at their equivalent nearest the current angle (a revolute joint's target is the same
+posture at every q_r + 2 pi k), and one of x1, y1 solved for so that the model's body angle ends
+at theta_r + 2 pi k:
+
+``turns``
+    y1 = Y_T + 2 pi k (|k| <= ``max_turns``, Y revolute), x1 solved for: X to x1, Y by k whole
+    turns plus the way to its target at X = x1, X back. The last leg is empty. A whole turn of the
+    space robot's psi2 at fixed psi1 turns the body by 0.8-1.3 rad (of either sign by its
+    direction), so some k and x1 reach every body angle.
+``loops``
+    x1 = X + h (|h| in ``sizes``), y1 solved for: a loop (a rectangle in the joints) whose
+    holonomy is the body-angle error. The small corrections after a plan ran on a real plant.
+
+The cheapest root (joint travel plus a cost per leg) over both orders and both families wins. The
+roots are bracketed on a grid (Gauss-Legendre legs of few nodes) and refined on the one chosen
+(Illinois regula falsi, legs of :data:`REFINE_NODES` nodes).
+
+:class:`GlobalSchedule` runs plans as segments: each leg a stage-0 segment with H_ref and N_ref,
+ended once both joints are at their references; after a plan it measures the body angle and
+plans again (a correction) while |theta - theta_r| (wrapped) > ``theta_tol``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .angles import wrap_angle
+from .control import VCCController
+from .schedules import COORDINATE_LOWER_BOUNDS, DEPART_MAX_TIME_CONSTANTS, CyclesSchedule
+from .stages import Segment, Stage
+from .systems.base import ReducedSystem
+
+#: Gauss-Legendre nodes per leg on the scan grid (brackets roots; error ~1e-4 rad on long legs).
+SCAN_NODES = 12
+#: ... and on the refinement of the chosen root (legs of several turns to ~1e-12 rad).
+REFINE_NODES = 96
+#: grid points of a scan of x1 or y1
+SCAN_POINTS = 241
+#: half width of the scan of x1 in a ``turns`` plan for a revolute X [rad] (the start is within
+#: pi of its target's equivalent)
+TURNS_HALF_WIDTH = 1.5 * math.pi
+#: half width of the scan of y1 in a ``loops`` plan for a revolute Y [rad]
+LOOPS_HALF_WIDTH = 4.0 * math.pi
+#: ... and for a prismatic coordinate [m]
+PRISMATIC_HALF_WIDTH = 1.5
+#: cost of a leg in the choice of a plan, as joint travel [rad or m]: its exponential tail
+LEG_COST = 0.5
+#: candidates (cheapest first) refined before the planner gives up (a coarse bracket can miss)
+MAX_REFINED = 6
+#: a refined root must leave the model's body angle within this of its target [rad]
+ROOT_TOL = 1e-9
+#: iterations of the root refinement (Illinois converges superlinearly; 1e-13 rad in < 15)
+REFINE_ITERATIONS = 40
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Legs of a joint path and what the model says it does.
+
+    Attributes
+    ----------
+    moves
+        (coordinate index, value) per leg, in order; the other joint is held.
+    family
+        ``turns``, ``loops`` or ``direct`` (no root found: straight to the target).
+    rotation
+        the model's body rotation along the path [rad].
+    residual
+        wrapped body-angle error the model predicts at the end [rad].
+    travel
+        joint travel (sum of |leg|) [rad or m].
+    """
+
+    moves: tuple[tuple[int, float], ...]
+    family: str
+    rotation: float
+    residual: float
+    travel: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values (logs, metrics)."""
+        return {
+            "family": self.family,
+            "moves": [[int(i), float(v)] for i, v in self.moves],
+            "rotation": self.rotation,
+            "residual": self.residual,
+            "travel": self.travel,
+        }
+
+
+def nearest_equivalent(system: ReducedSystem, q: np.ndarray) -> np.ndarray:
+    """The target's joint values at their equivalent nearest q's (revolute joints: q_r + 2 pi k
+    within pi of q; prismatic ones as they are), shape (2,) in coordinate order."""
+    q = np.asarray(q, float)
+    out = np.array(system.qr[:2], float)
+    for j in range(2):
+        if system.coordinates[j] in system.angles:
+            out[j] = q[j] + wrap_angle(out[j] - q[j])
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (computing them costs more than a leg)."""
+    return np.polynomial.legendre.leggauss(nodes)
+
+
+def _leg_rotation(
+    system: ReducedSystem, axis: int, start: Any, end: Any, other: Any, nodes: int
+) -> np.ndarray:
+    """Integral of B[2, axis] from ``start`` to ``end`` along ``axis`` with the other joint at
+    ``other`` (arrays broadcast), by Gauss-Legendre with ``nodes`` nodes."""
+    x, w = _gauss(nodes)
+    start, end, other = np.broadcast_arrays(*(np.asarray(v, float) for v in (start, end, other)))
+    half = 0.5 * (end - start)
+    pts = np.zeros((*start.shape, nodes, 3))
+    pts[..., axis] = start[..., None] + half[..., None] * (x + 1.0)
+    pts[..., 1 - axis] = other[..., None]
+    b = system.B(pts)[..., 2, axis]
+    return half * np.sum(b * w, axis=-1)
+
+
+def path_rotation(
+    system: ReducedSystem, q: np.ndarray, moves: list[tuple[int, Any]], nodes: int = REFINE_NODES
+) -> np.ndarray:
+    """The model's body rotation along legs ``moves`` from joints q[:2] (values may be arrays,
+    broadcast together) [rad]."""
+    cur = [np.asarray(q[0], float), np.asarray(q[1], float)]
+    total: Any = 0.0
+    for axis, value in moves:
+        value = np.asarray(value, float)
+        total = total + _leg_rotation(system, axis, cur[axis], value, cur[1 - axis], nodes)
+        cur[axis] = value
+    return np.asarray(total, float)
+
+
+def _scans(
+    system: ReducedSystem, q: np.ndarray, sizes: tuple[float, ...], max_turns: int
+) -> list[tuple[str, list[tuple[int, Any]], int, np.ndarray, np.ndarray]]:
+    """(family, moves with None at the scanned leg, that leg, scan grid, the model's rotation on
+    the grid) of every plan family from q (module docstring)."""
+    target = nearest_equivalent(system, q)
+    bounds = COORDINATE_LOWER_BOUNDS.get(system.name, {})
+    lower = [bounds.get(system.coordinates[j], -math.inf) for j in range(2)]
+    revolute = [system.coordinates[j] in system.angles for j in range(2)]
+    n = SCAN_NODES
+    out = []
+    with np.errstate(all="ignore"):
+        for X in (0, 1):
+            Y = 1 - X
+            # turns: X -> x1 (scanned), Y -> Y_T + 2 pi k, X -> X_T. B is 2 pi periodic in a
+            # revolute Y, so the legs are shared: Y by k turns adds k times one turn's rotation
+            half = TURNS_HALF_WIDTH if revolute[X] else PRISMATIC_HALF_WIDTH
+            lo = max(lower[X], min(q[X], target[X]) - half)
+            grid = np.linspace(lo, max(q[X], target[X]) + half, SCAN_POINTS)
+            base = _leg_rotation(system, X, q[X], grid, q[Y], n)
+            base = base + _leg_rotation(system, Y, q[Y], target[Y], grid, n)
+            base = base + _leg_rotation(system, X, grid, target[X], target[Y], n)
+            ks = range(-max_turns, max_turns + 1) if revolute[Y] else range(1)
+            turn = _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, grid, 2 * n)
+            for k in ks:
+                y1 = float(target[Y] + 2 * math.pi * k)
+                moves = [(X, None), (Y, y1), (X, float(target[X]))]
+                out.append(("turns", moves, 0, grid, base + k * turn))
+            # loops: X -> X + h, Y -> y1 (scanned), X -> X_T, Y -> Y_T
+            half = LOOPS_HALF_WIDTH if revolute[Y] else PRISMATIC_HALF_WIDTH
+            lo = max(lower[Y], q[Y] - half)
+            grid = np.linspace(lo, q[Y] + half, SCAN_POINTS)
+            tail = _leg_rotation(system, Y, grid, target[Y], target[X], n)
+            for size in sizes:
+                for sign in (-1.0, 1.0):
+                    x1 = float(q[X] + sign * size)
+                    if x1 < lower[X]:
+                        continue
+                    rot = _leg_rotation(system, X, q[X], x1, q[Y], n)
+                    rot = rot + _leg_rotation(system, Y, q[Y], grid, x1, n)
+                    rot = rot + _leg_rotation(system, X, x1, target[X], grid, n) + tail
+                    moves = [(X, x1), (Y, None), (X, float(target[X])), (Y, float(target[Y]))]
+                    out.append(("loops", moves, 1, grid, rot))
+    return out
+
+
+def _fill(moves: list[tuple[int, Any]], leg: int, value: Any) -> list[tuple[int, Any]]:
+    return [(a, value if i == leg else v) for i, (a, v) in enumerate(moves)]
+
+
+def _travel(q: np.ndarray, moves: list[tuple[int, Any]]) -> tuple[Any, Any]:
+    """Joint travel and number of non-empty legs of ``moves`` from q (values may be arrays)."""
+    cur = [np.asarray(q[0], float), np.asarray(q[1], float)]
+    travel: Any = 0.0
+    legs: Any = 0
+    for axis, value in moves:
+        d = np.abs(np.asarray(value, float) - cur[axis])
+        travel = travel + d
+        legs = legs + (d > 1e-9)
+        cur[axis] = np.asarray(value, float)
+    return travel, legs
+
+
+def plan_path(
+    system: ReducedSystem,
+    q: np.ndarray,
+    *,
+    sizes: tuple[float, ...] = (0.6,),
+    max_turns: int = 2,
+) -> Plan:
+    """The cheapest plan (module docstring) from state q to the target posture.
+
+    Parameters
+    ----------
+    system
+        the reduced model (its target q_r).
+    q
+        current state (joints and body angle).
+    sizes
+        |h| of the ``loops`` family [unit of the first joint].
+    max_turns
+        most whole turns of a revolute joint in a ``turns`` plan.
+    """
+    q = np.asarray(q, float)
+    theta_r = float(system.qr[-1])
+    need = theta_r - q[-1]  # rotation wanted, modulo 2 pi
+    candidates = []
+    for family, moves, leg, grid, rot in _scans(system, q, sizes, max_turns):
+        r = np.asarray(wrap_angle(rot - need), float)
+        ok = np.isfinite(r[1:]) & np.isfinite(r[:-1])
+        cross = ok & (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
+        idx = np.flatnonzero(cross)
+        if not len(idx):
+            continue
+        roots = grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / (r[idx + 1] - r[idx])
+        travel, legs = _travel(q, _fill(moves, leg, roots))
+        cost = np.asarray(travel + LEG_COST * legs, float)
+        for j in np.argsort(cost)[:3]:
+            candidates.append((float(cost[j]), family, moves, leg, grid[idx[j]], grid[idx[j] + 1]))
+    candidates.sort(key=lambda c: c[0])
+    for _, family, moves, leg, a, b in candidates[:MAX_REFINED]:
+        value = _refine(system, q, moves, leg, need, a, b)
+        plan = _plan(system, q, _fill(moves, leg, value), family, need)
+        if abs(plan.residual) <= ROOT_TOL:
+            return plan
+    target = nearest_equivalent(system, q)
+    moves = [(0, float(target[0])), (1, float(target[1]))]
+    return _plan(system, q, moves, "direct", need)
+
+
+def _plan(
+    system: ReducedSystem, q: np.ndarray, moves: list[tuple[int, Any]], family: str, need: float
+) -> Plan:
+    rot = float(path_rotation(system, q, moves))
+    travel, _ = _travel(q, moves)
+    cur = [float(q[0]), float(q[1])]
+    kept = []
+    for axis, value in moves:  # empty legs dropped
+        if abs(float(value) - cur[axis]) > 1e-12:
+            kept.append((int(axis), float(value)))
+            cur[axis] = float(value)
+    return Plan(tuple(kept), family, rot, float(wrap_angle(rot - need)), float(travel))
+
+
+def _refine(
+    system: ReducedSystem,
+    q: np.ndarray,
+    moves: list[tuple[int, Any]],
+    leg: int,
+    need: float,
+    a: float,
+    b: float,
+) -> float:
+    """The root in [a, b] of the wrapped residual (Illinois regula falsi)."""
+
+    def f(x: float) -> float:
+        rot = float(path_rotation(system, q, _fill(moves, leg, x)))
+        return float(wrap_angle(rot - need))
+
+    fa, fb = f(a), f(b)
+    if fa == 0.0:
+        return a
+    if np.sign(fa) == np.sign(fb):  # the coarse bracket missed on the fine legs: the nearer end
+        return a if abs(fa) < abs(fb) else b
+    side = 0
+    x = a
+    for _ in range(REFINE_ITERATIONS):
+        x = (a * fb - b * fa) / (fb - fa)
+        fx = f(x)
+        if fx == 0.0 or abs(b - a) < 1e-14:
+            break
+        if np.sign(fx) == np.sign(fb):
+            b, fb = x, fx
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = x, fx
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if abs(fx) < 1e-13:
+            break
+    return float(x)
+
+
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class JointsReached:
+    """Event max(|H - H_ref|, |N - N_ref|) / tol - 1: a leg has brought both joints to their
+    references."""
+
+    system: ReducedSystem
+    H_ref: float
+    N_ref: float
+    tol: float
+
+    def __post_init__(self) -> None:
+        s = self.system
+        iH = s.coordinates.index(s.constrained)
+        # the supervisor asks once per run and instant: plain floats and indices at hand
+        object.__setattr__(self, "_iH", iH)
+        object.__setattr__(self, "_iN", s.coordinates.index(s.zero_dynamics))
+        object.__setattr__(self, "_H_at", float(s.qr[iH]) + float(self.H_ref))
+
+    def __call__(self, q: np.ndarray) -> np.ndarray | float:
+        if np.ndim(q) == 1:
+            h = abs(float(q[self._iH]) - self._H_at)
+            return max(h, abs(float(q[self._iN]) - self.N_ref)) / self.tol - 1.0
+        q = np.asarray(q, float)
+        h = np.abs(q[..., self._iH] - self._H_at)
+        return np.maximum(h, np.abs(q[..., self._iN] - self.N_ref)) / self.tol - 1.0
+
+    def key(self) -> tuple[Any, ...]:
+        """What tells this event from another, apart from the system it reads."""
+        return ("joints_reached", self.H_ref, self.N_ref, self.tol)
+
+
+class GlobalSchedule(CyclesSchedule):
+    """Plans of joint legs (:func:`plan_path`) until |theta - theta_r| <= theta_tol.
+
+    Parameters
+    ----------
+    controller
+        the run's controller (its system is the model the plans are made on; its u_limit and
+        lambda1, lambda3 time the legs).
+    T
+        length of the run [s].
+    theta_tol
+        wrapped body-angle error [rad] that ends the planning.
+    max_cycles
+        most plans (the first and the corrections).
+    move_tol
+        a leg ends once both joints are within this of their references.
+    final_tol
+        ... the last leg of a plan within this (then the joints are held at the target).
+    sizes, max_turns
+        as :func:`plan_path`.
+
+    Attributes
+    ----------
+    cycles
+        plans started.
+    log
+        one dict per finished plan: time, body-angle error, the plan, whether another follows.
+    """
+
+    def __init__(
+        self,
+        controller: VCCController,
+        T: float,
+        *,
+        theta_tol: float,
+        max_cycles: int,
+        move_tol: float,
+        final_tol: float,
+        sizes: tuple[float, ...] = (0.6,),
+        max_turns: int = 2,
+    ) -> None:
+        super().__init__(
+            controller,
+            T,
+            H_tol=final_tol,
+            F_tol=final_tol,
+            N_tol=final_tol,
+            theta_tol=theta_tol,
+            max_cycles=max_cycles,
+            departure=1.0,
+        )
+        if controller.u_limit is None:
+            raise ValueError("schedule.kind global needs schedule.u_limit (it times the legs)")
+        self.move_tol, self.final_tol = float(move_tol), float(final_tol)
+        self.sizes = tuple(float(s) for s in sizes)
+        self.max_turns = int(max_turns)
+        self._legs: list[tuple[tuple[float, float], tuple[float, float], float]] = []
+        self._plan: Plan | None = None
+        self._hold: tuple[float, float] = (0.0, 0.0)
+
+    def _segment(self, t: float, cur: tuple[float, float], ref: tuple[float, float], tol: float):
+        """A leg from joints ``cur`` to ``ref`` starting at t: stage 0 with both references."""
+        s, ctl = self.controller.system, self.controller
+        H_ref = ref[0] - float(s.qr[0])
+        lam = min(float(ctl.gains.lambda1), float(ctl.gains.lambda3))
+        span = max(abs(ref[0] - cur[0]), abs(ref[1] - cur[1]))
+        t_end = t + span / float(ctl.u_limit) + DEPART_MAX_TIME_CONSTANTS / lam
+        return Segment(
+            Stage.DEPARTURE,
+            min(t_end, self.T),
+            JointsReached(s, H_ref, ref[1], tol),
+            H_ref=H_ref,
+            N_ref=ref[1],
+        )
+
+    def duration(self, plan: Plan) -> float:
+        """Estimated time of a plan [s]: its travel at u_limit plus each leg's tail."""
+        ctl = self.controller
+        lam = min(float(ctl.gains.lambda1), float(ctl.gains.lambda3))
+        tail = math.log(max(float(ctl.u_limit) / (lam * self.move_tol), 1.0)) / lam
+        return plan.travel / float(ctl.u_limit) + len(plan.moves) * tail
+
+    def _start_plan(self, t: float, q: np.ndarray) -> Segment:
+        s = self.controller.system
+        plan = plan_path(s, q, sizes=self.sizes, max_turns=self.max_turns)
+        self._plan = plan
+        self.cycles += 1
+        self._cycle_start = float(t)
+        cur = (float(q[0]), float(q[1]))
+        legs = []
+        for i, (axis, value) in enumerate(plan.moves):
+            ref = (value, cur[1]) if axis == 0 else (cur[0], value)
+            tol = self.final_tol if i == len(plan.moves) - 1 else self.move_tol
+            legs.append((cur, ref, tol))
+            cur = ref
+        if not legs:  # the joints are at the target already
+            target = nearest_equivalent(s, q)
+            legs.append((cur, (float(target[0]), float(target[1])), self.final_tol))
+        self._hold = legs[-1][1]
+        self._legs = legs
+        return self._next_leg(t)
+
+    def _next_leg(self, t: float) -> Segment:
+        cur, ref, tol = self._legs.pop(0)
+        return self._segment(t, cur, ref, tol)
+
+    def start(self, t0: float, q0: np.ndarray) -> Segment:
+        return self._start_plan(t0, np.asarray(q0, float))
+
+    def advance(self, t: float, q: np.ndarray, seg: Segment) -> Segment | None:
+        if seg.event is None:  # the final hold ran to T
+            return None
+        if self._legs:
+            return self._next_leg(t)
+        return self._plan_done(t, np.asarray(q, float))
+
+    def _plan_done(self, t: float, q: np.ndarray) -> Segment:
+        s = self.controller.system
+        err = float(wrap_angle(q[-1] - float(s.qr[-1])))
+        left = self.T - t
+        nxt = None
+        if abs(err) > self.theta_tol and self.cycles < self.max_cycles:
+            nxt = plan_path(s, q, sizes=self.sizes, max_turns=self.max_turns)
+        fits = nxt is not None and self.duration(nxt) <= left
+        again = nxt is not None and fits
+        assert self._plan is not None
+        self.log.append(
+            {
+                "t": float(t),
+                "theta_error": err,
+                "another_cycle": again,
+                "time_left": fits or nxt is None,
+                "plan": self._plan.as_dict(),
+            }
+        )
+        if again:
+            return self._start_plan(t, q)
+        H_ref = self._hold[0] - float(s.qr[0])
+        return Segment(Stage.DEPARTURE, self.T, None, H_ref=H_ref, N_ref=self._hold[1])
+
+
+__all__ = [
+    "GlobalSchedule",
+    "JointsReached",
+    "Plan",
+    "nearest_equivalent",
+    "path_rotation",
+    "plan_path",
+]
