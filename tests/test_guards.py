@@ -59,10 +59,14 @@ def test_paper_scenarios_are_not_flagged(name):
 @pytest.mark.parametrize("name", [n for n in bundled_config_names() if n not in PAPER])
 def test_other_bundled_scenarios_stay_far_from_the_threshold(name):
     """Every other shipped scenario keeps its margin 100x above the threshold (measured: the
-    converged space robot's cycles dip to 0.54, the lowest)."""
+    converged space robot's cycles dip to 0.54, the lowest). Schedules that never run stage 1
+    (kind global: joint legs only) have no margin to watch."""
     res = simulate_reduced(load_config(name))
     assert res.status in COMPLETED, res.message
     g = res.info["guards"]
+    if g["min_normalised_margin"] is None:
+        assert not np.any(res.stage == 1)
+        return
     assert g["min_normalised_margin"] >= 100 * g["singular_threshold"]
 
 
