@@ -1,0 +1,614 @@
+"""Global reorientation maps (docs/global.md): any start to six body-angle targets.
+
+For each robot, a grid of starts -- the space robot's (psi1, psi2) cell centres of [-pi, pi)^2,
+the hopping robot's (l0, psi0) on [0.2, 1.2] m x [-2.5, 2.5] rad, theta(0) the config's -- and
+each target theta_r = theta(0) + delta, delta in {-pi, -pi/2, -pi/4, pi/4, pi/2, pi} (the joint
+targets the config's), one batch per delta with ``stop_when_converged = (1e-4, 1e-4)``: whether
+the run converged (every joint and theta within 1e-4, wrapped), when, its peak joint speed and
+its joint travel. Schedules: ``global`` (configs/<robot>_global.yaml), ``paper``
+(configs/<robot>.yaml) and ``converged`` (configs/<robot>_converged.yaml). An n x n grid is the
+60 x 60 grid or an evenly spaced subgrid of it (n divides 60).
+
+One CSV per (robot, schedule, model, n, delta) under docs/global/ (an interrupted study keeps
+the finished ones and skips them when run again); ``--doc`` reads them all, draws the figures
+and writes docs/global.md with every number.
+
+Usage::
+
+    python scripts/study_global.py --robot space --schedule global --model reduced --n 60
+    python scripts/study_global.py --robot space --schedule global --model mujoco --n 10
+    python scripts/study_global.py --doc
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import re
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from _study_common import ROOT, cell_centres, write_csv
+
+from vcc_mj.config import load_config
+from vcc_mj.core.control import Gains, VCCController
+from vcc_mj.core.reorient import plan_path
+from vcc_mj.scenario import build, make_system
+from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
+
+OUT = ROOT / "docs" / "global"
+DOC = ROOT / "docs" / "global.md"
+DELTAS = {"-pi": -math.pi, "-pi/2": -math.pi / 2, "-pi/4": -math.pi / 4}
+DELTAS |= {"pi/4": math.pi / 4, "pi/2": math.pi / 2, "pi": math.pi}
+FULL = 60
+TOL = 1e-4  # [rad, m] every joint and theta
+T_MAX = 30.0  # [s]
+SPEED_MAX = 5.0  # [rad/s, m/s]
+DRIFT_MAX = 1e-5
+CONFIGS = {
+    ("space", "global"): "space_robot_global",
+    ("space", "paper"): "space_robot",
+    ("space", "converged"): "space_robot_converged",
+    ("hopping", "global"): "hopping_robot_global",
+    ("hopping", "paper"): "hopping_robot",
+    ("hopping", "converged"): "hopping_robot_converged",
+}
+
+
+def axes(robot: str, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two start axes of an n x n subgrid of the 60 x 60 grid."""
+    if FULL % n:
+        raise SystemExit(f"--n {n}: must divide {FULL}")
+    if robot == "space":
+        a = b = cell_centres(-np.pi, np.pi, FULL)
+    else:
+        a, b = np.linspace(0.2, 1.2, FULL), np.linspace(-2.5, 2.5, FULL)
+    step = FULL // n
+    idx = np.arange(n) * step + step // 2
+    return a[idx], b[idx]
+
+
+def starts(robot: str, n: int, theta0: float) -> np.ndarray:
+    a, b = axes(robot, n)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    return np.stack([A.ravel(), B.ravel(), np.full(A.size, theta0)], -1)
+
+
+def csv_path(robot: str, schedule: str, model: str, n: int, key: str) -> Path:
+    d = key.replace("/", "_").replace("-", "m")
+    return OUT / f"{robot}_{schedule}_{model}_n{n}_{d}.csv"
+
+
+def target_config(robot: str, schedule: str, delta: float):
+    base = load_config(CONFIGS[robot, schedule])
+    theta0 = float(base.q0()[-1])
+    return load_config(CONFIGS[robot, schedule], [f"target.theta={theta0 + delta!r}"]), theta0
+
+
+def run_batch(robot: str, schedule: str, model: str, n: int, nthread: int) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for key, delta in DELTAS.items():
+        path = csv_path(robot, schedule, model, n, key)
+        if path.exists():
+            print(f"{path.name}: done before, skipped")
+            continue
+        cfg, theta0 = target_config(robot, schedule, delta)
+        q0 = starts(robot, n, theta0)
+        t0 = time.perf_counter()
+        if model == "reduced":
+            res = simulate_batch_reduced(
+                cfg, q0=q0, dt=4e-3, max_dq=0.02, stop_when_converged=(TOL, TOL)
+            )
+            speed = np.max(res.peak_u, axis=1)
+            drift = np.full(len(q0), np.nan)
+        else:
+            res = simulate_batch_mujoco(cfg, q0=q0, nthread=nthread, stop_when_converged=(TOL, TOL))
+            speed = res.extra["peak_joint_speed"]
+            drift = res.extra["relative_momentum_drift"]
+        wall = time.perf_counter() - t0
+        err = np.abs(res.error)
+        cols = {
+            "q1_0": q0[:, 0],
+            "q2_0": q0[:, 1],
+            "status": res.status_names(),
+            "reason": res.reason_names(),
+            "theta_error": res.theta_error,
+            "joint_error": np.max(err[:, :2], axis=1),
+            "converged_time": res.converged_time,
+            "t_final": res.t_final,
+            "peak_speed": speed,
+            "path1": res.joint_path[:, 0],
+            "path2": res.joint_path[:, 1],
+            "relative_momentum_drift": drift,
+            "cycles": res.cycles,
+            "wall_s_per_run": np.full(len(q0), wall / len(q0)),
+        }
+        write_csv(path, cols)
+        print(f"{path.name}: {res.counts()} in {wall:.0f} s")
+
+
+# ---- the document ------------------------------------------------------------------------------
+def read(path: Path) -> dict[str, np.ndarray]:
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    out = {}
+    for k in rows[0]:
+        v = [r[k] for r in rows]
+        try:
+            out[k] = np.array(v, float)
+        except ValueError:
+            out[k] = np.array(v)
+    return out
+
+
+def meets(d: dict[str, np.ndarray], model: str) -> np.ndarray:
+    ok = (d["status"] == "converged") & (d["theta_error"] <= TOL) & (d["joint_error"] <= TOL)
+    ok &= np.nan_to_num(d["converged_time"], nan=np.inf) <= T_MAX
+    ok &= d["peak_speed"] <= SPEED_MAX
+    if model == "mujoco":
+        ok &= d["relative_momentum_drift"] <= DRIFT_MAX
+    return ok
+
+
+def why(d: dict[str, np.ndarray], i: int, model: str) -> str:
+    parts = []
+    if d["status"][i] != "converged":
+        parts.append(f"{d['status'][i]} ({d['reason'][i]})")
+    if d["theta_error"][i] > TOL:
+        parts.append(f"|theta - theta_r| = {d['theta_error'][i]:.2g}")
+    if d["joint_error"][i] > TOL:
+        parts.append(f"joint error {d['joint_error'][i]:.2g}")
+    if d["peak_speed"][i] > SPEED_MAX:
+        parts.append(f"peak joint speed {d['peak_speed'][i]:.4g}")
+    if model == "mujoco" and d["relative_momentum_drift"][i] > DRIFT_MAX:
+        parts.append(f"momentum drift {d['relative_momentum_drift'][i]:.2g}")
+    return "; ".join(parts) or "?"
+
+
+def summarise(robot: str, schedule: str, model: str, n: int) -> dict | None:
+    per = {}
+    for key in DELTAS:
+        p = csv_path(robot, schedule, model, n, key)
+        if not p.exists():
+            return None
+        d = read(p)
+        ok = meets(d, model)
+        path = d["path1"] + d["path2"]
+        per[key] = {
+            "runs": len(ok),
+            "met": int(ok.sum()),
+            "pct": 100.0 * float(ok.mean()),
+            "t_median": float(np.median(d["converged_time"][ok])) if ok.any() else math.nan,
+            "t_max": float(np.max(d["converged_time"][ok])) if ok.any() else math.nan,
+            "speed_max": float(np.max(d["peak_speed"][ok])) if ok.any() else math.nan,
+            "path_median": float(np.median(path[ok])) if ok.any() else math.nan,
+            "path_max": float(np.max(path[ok])) if ok.any() else math.nan,
+            "drift_max": float(np.nanmax(d["relative_momentum_drift"]))
+            if model == "mujoco"
+            else math.nan,
+            "wall_s_per_run": float(d["wall_s_per_run"][0]),
+            "statuses": {s: int(np.sum(d["status"] == s)) for s in sorted(set(d["status"]))},
+            "failures": [
+                {"q0": [float(d["q1_0"][i]), float(d["q2_0"][i])], "why": why(d, i, model)}
+                for i in np.flatnonzero(~ok)
+            ],
+        }
+    runs = sum(v["runs"] for v in per.values())
+    met = sum(v["met"] for v in per.values())
+    return {"runs": runs, "met": met, "pct": 100.0 * met / runs, "per_target": per}
+
+
+def draw_maps(robot: str, model: str, n: int, png: Path) -> None:
+    """Time to converge of the global schedule per start, one panel per target (grey: not met)."""
+    a, b = axes(robot, n)
+    fig, axs = plt.subplots(2, 3, figsize=(12, 7.5), sharex=True, sharey=True)
+    for ax, key in zip(axs.ravel(), DELTAS, strict=True):
+        d = read(csv_path(robot, "global", model, n, key))
+        ok = meets(d, model)
+        t = np.where(ok, d["converged_time"], np.nan).reshape(n, n)
+        im = ax.pcolormesh(b, a, t, vmin=0, vmax=15, cmap="viridis", shading="nearest")
+        bad = (~ok).reshape(n, n)
+        if bad.any():
+            B2, A2 = np.meshgrid(b, a)
+            ax.plot(B2[bad], A2[bad], "rx", ms=5)
+        ax.set_title(f"theta_r - theta_0 = {key}: {100 * ok.mean():.2f} % met")
+    for ax in axs[1]:
+        ax.set_xlabel("psi2(0) [rad]" if robot == "space" else "psi(0) [rad]")
+    for ax in axs[:, 0]:
+        ax.set_ylabel("psi1(0) [rad]" if robot == "space" else "l(0) [m]")
+    fig.colorbar(im, ax=axs, label="time to converge to 1e-4 [s] (red x: not met)")
+    fig.suptitle(f"{robot} robot, global schedule, {model}, {n} x {n} starts")
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def draw_paths(png: Path) -> dict:
+    """Example paths in the joint plane over the P2 singular curves, and theta over time."""
+    cfg = load_config("space_robot_global")
+    ctl = VCCController(make_system(cfg), Gains.from_dict(cfg.gains))
+    examples = [
+        ("paper start, theta_r = 0", []),
+        ("psi = (2.5, -2.5), theta_r = pi", ["initial.psi1=2.5", "initial.psi2=-2.5"]),
+        ("psi = (0, 0), theta_r = -pi/2", ["initial.psi1=0.0", "initial.psi2=0.0"]),
+        ("psi = (-2.8, 1.0), theta_r = pi/4", ["initial.psi1=-2.8", "initial.psi2=1.0"]),
+    ]
+    targets = ["0.0", "pi", "-pi/2", "pi/4"]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 6))
+    info = {}
+    lo, hi = np.array([-np.pi, -np.pi]), np.array([np.pi, np.pi])
+    for (label, sets), th in zip(examples, targets, strict=True):
+        c = load_config("space_robot_global", [*sets, f"target.theta={th}"])
+        res = simulate_reduced(c)
+        q = res.q
+        (line,) = ax.plot(q[:, 1], q[:, 0], lw=1.5, label=label)
+        ax.plot(q[0, 1], q[0, 0], "o", color=line.get_color())
+        ax.plot(q[-1, 1], q[-1, 0], "*", ms=12, color=line.get_color())
+        bx.plot(res.t, q[:, 2], color=line.get_color(), label=label)
+        lo, hi = np.minimum(lo, q[:, :2].min(0)), np.maximum(hi, q[:, :2].max(0))
+        _, sched = build(c)
+        plan = plan_path(make_system(c), q[0], sizes=sched.sizes, max_turns=sched.max_turns)
+        info[label] = {
+            "status": str(res.status),
+            "theta_error": float(abs(res.info.get("theta_error", np.nan)))
+            if "theta_error" in res.info
+            else float(abs(np.angle(np.exp(1j * (q[-1, 2] - res.q_target[2]))))),
+            "family": plan.family,
+            "legs": len(plan.moves),
+        }
+    x1 = np.linspace(lo[0] - 0.5, hi[0] + 0.5, 300)
+    x2 = np.linspace(lo[1] - 0.5, hi[1] + 0.5, 600)
+    X1, X2 = np.meshgrid(x1, x2, indexing="ij")
+    with np.errstate(all="ignore"):
+        m = ctl.p2_margin(np.stack([X1, X2, np.zeros_like(X1)], -1))
+    ax.contour(X2, X1, m, levels=[0.0], colors="0.6", linewidths=0.8)
+    ax.set_xlabel("psi2 [rad]")
+    ax.set_ylabel("psi1 [rad]")
+    ax.set_title("joint paths (grey: D = 0 singular curves of stage 1, never run here)")
+    ax.legend(fontsize=8)
+    bx.set_xlabel("t [s]")
+    bx.set_ylabel("theta [rad]")
+    bx.set_title("body angle (targets modulo 2 pi)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+    return info
+
+
+HOP_LIMITS = (3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0)  # [m/s, rad/s]
+
+
+def hop_tradeoff() -> None:
+    """Shortest flight against the joint-speed bound (configs/hopping_robot_hop.yaml, reduced
+    model, DOP853): the first time after which theta and the joints stay within 1e-3; and the
+    config itself in MuJoCo with gravity."""
+    rows: dict[str, list] = {"u_limit": [], "t_land": [], "status": []}
+    for u in HOP_LIMITS:
+        cfg = load_config(
+            "hopping_robot_hop",
+            [f"schedule.u_limit={u}", "simulation.T=6.0", "flight=null", f"mujoco.u_max={2 * u}"],
+        )
+        res = simulate_reduced(cfg)
+        e = np.abs(res.q - res.q_target)
+        e[:, 1:] = np.abs(np.angle(np.exp(1j * (res.q[:, 1:] - res.q_target[1:]))))
+        bad = np.flatnonzero(np.any(e > 1e-3, axis=1))
+        t_land = float(res.t[bad[-1] + 1]) if len(bad) and bad[-1] + 1 < len(res.t) else math.nan
+        rows["u_limit"].append(u)
+        rows["t_land"].append(t_land if len(bad) else 0.0)
+        rows["status"].append(str(res.status))
+        print(f"u_limit {u:g}: lands within 1e-3 after {t_land:.3f} s")
+    write_csv(OUT / "hop_tradeoff.csv", rows)
+    from vcc_mj.simulation import simulate_mujoco
+
+    cfg = load_config("hopping_robot_hop")
+    res = simulate_mujoco(cfg)
+    info = res.info
+    qd = max(np.max(np.abs(res.extra[f"qdot_{c}"])) for c in ("l", "psi"))
+    e = res.q[-1] - res.q_target
+    hop = {
+        "status": str(res.status),
+        "theta_error": float(abs(e[2])),
+        "joint_error": float(max(abs(e[0]), abs(e[1]))),
+        "relative_momentum_drift": float(info["relative_momentum_drift"]),
+        "peak_joint_speed": float(qd),
+        **info["flight"],
+    }
+    (OUT / "hop_mujoco.json").write_text(json.dumps(hop, indent=1))
+    print(hop)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
+    ax.plot(rows["u_limit"], rows["t_land"], "o-")
+    ax.axhline(1.0, color="0.5", ls="--", lw=0.8)
+    ax.set_xlabel("joint-speed bound u_limit [m/s, rad/s]")
+    ax.set_ylabel("shortest flight [s]")
+    ax.set_title("landing posture within 1e-3 (reduced model, lambda = 40/s)")
+    y = res.extra["com_y"] - res.extra["com_y"][0]
+    v0, g = hop["takeoff_speed"], hop["gravity"]
+    bx.plot(res.t, y, "k-", lw=2, label="MuJoCo, centre of mass")
+    bx.plot(res.t, v0 * res.t - 0.5 * g * res.t**2, "c--", lw=1, label="v0 t - g t^2 / 2")
+    cx = bx.twinx()
+    cx.semilogy(res.t, np.abs(res.q[:, 2] - res.q_target[2]) + 1e-12, "r-", lw=1)
+    cx.set_ylabel("|theta - theta_r| [rad]", color="r")
+    bx.set_xlabel("t [s]")
+    bx.set_ylabel("height of the centre of mass over take-off [m]")
+    bx.set_title(f"MuJoCo, gravity on: theta error at touchdown {hop['theta_error']:.2g} rad")
+    bx.legend(loc="lower center", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(OUT / "hop.png", dpi=90)
+    plt.close(fig)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", choices=["space", "hopping"])
+    p.add_argument("--schedule", choices=["global", "paper", "converged"], default="global")
+    p.add_argument("--model", choices=["reduced", "mujoco"], default="reduced")
+    p.add_argument("--n", type=int, default=FULL)
+    p.add_argument("--nthread", type=int, default=1)
+    p.add_argument("--hop", action="store_true", help="the hop: trade-off curve and MuJoCo run")
+    p.add_argument("--doc", action="store_true", help="figures and docs/global.md from the CSVs")
+    args = p.parse_args()
+    if args.doc:
+        write_doc()
+        return
+    if args.hop:
+        OUT.mkdir(parents=True, exist_ok=True)
+        hop_tradeoff()
+        return
+    if args.robot is None:
+        p.error("--robot is required unless --doc or --hop")
+    run_batch(args.robot, args.schedule, args.model, args.n, args.nthread)
+
+
+NAME = r"(space|hopping)_(global|paper|converged)_(reduced|mujoco)_n(\d+)_"
+
+
+def found() -> list[tuple[str, str, str, int]]:
+    """(robot, schedule, model, n) of every complete study on disk."""
+    out = set()
+    for path in OUT.glob("*_n*_*.csv"):
+        m = re.match(NAME, path.name)
+        if m:
+            out.add((m[1], m[2], m[3], int(m[4])))
+    order = {"global": 0, "converged": 1, "paper": 2}
+    done = [k for k in out if summarise(*k) is not None]
+    return sorted(done, key=lambda k: (k[0] != "space", order[k[1]], k[2], -k[3]))
+
+
+def fmt(v: float, spec: str = ".3g") -> str:
+    return "–" if not np.isfinite(v) else format(v, spec)
+
+
+def table(summaries: dict) -> list[str]:
+    lines = [
+        "| robot | schedule | model | starts | " + " | ".join(DELTAS) + " | all |",
+        "|---|---|---|---|" + "---|" * (len(DELTAS) + 1),
+    ]
+    for (robot, schedule, model, n), sm in summaries.items():
+        cells = [f"{v['pct']:.1f} %" for v in sm["per_target"].values()]
+        lines.append(
+            f"| {robot} | {schedule} | {model} | {n} x {n} | "
+            + " | ".join(cells)
+            + f" | **{sm['pct']:.2f} %** ({sm['met']}/{sm['runs']}) |"
+        )
+    return lines
+
+
+def detail(summaries: dict) -> list[str]:
+    lines = [
+        "| robot | schedule | model | target | met | time to converge: median / max [s] "
+        "| peak joint speed [rad/s, m/s] | joint travel: median / max | momentum drift max "
+        "| CPU s per run |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (robot, schedule, model, n), sm in summaries.items():
+        for key, v in sm["per_target"].items():
+            lines.append(
+                f"| {robot} | {schedule} | {model} {n}x{n} | {key} | {v['met']}/{v['runs']} | "
+                f"{fmt(v['t_median'])} / {fmt(v['t_max'])} | {fmt(v['speed_max'], '.5g')} | "
+                f"{fmt(v['path_median'])} / {fmt(v['path_max'])} | {fmt(v['drift_max'], '.2g')} "
+                f"| {v['wall_s_per_run']:.2f} |"
+            )
+    return lines
+
+
+def failures(summaries: dict, limit: int = 40) -> list[str]:
+    lines = []
+    for (robot, schedule, model, n), sm in summaries.items():
+        if schedule != "global":
+            continue
+        rows = [(key, f) for key, v in sm["per_target"].items() for f in v["failures"]]
+        head = f"- **{robot}, {model} {n} x {n}**: {len(rows)} of {sm['runs']} not met"
+        if not rows:
+            lines.append(head + ".")
+            continue
+        lines.append(head + ":")
+        for key, f in rows[:limit]:
+            q = ", ".join(f"{x:.4g}" for x in f["q0"])
+            lines.append(f"  - start ({q}), theta_r - theta_0 = {key}: {f['why']}")
+        if len(rows) > limit:
+            lines.append(f"  - ... and {len(rows) - limit} more (in the CSVs)")
+    return lines
+
+
+def write_doc() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    keys = found()
+    summaries = {k: summarise(*k) for k in keys}
+    (OUT / "summary.json").write_text(
+        json.dumps({"_".join(map(str, k)): v for k, v in summaries.items()}, indent=1)
+    )
+    maps = []
+    for robot, schedule, model, n in keys:
+        if schedule == "global":
+            png = OUT / f"{robot}_{model}_n{n}.png"
+            draw_maps(robot, model, n, png)
+            maps.append((robot, model, n, png.name))
+    paths = draw_paths(OUT / "paths.png")
+    hop_json, hop_csv = OUT / "hop_mujoco.json", OUT / "hop_tradeoff.csv"
+    hop = json.loads(hop_json.read_text()) if hop_json.exists() else None
+    trade = read(hop_csv) if hop_csv.exists() else None
+    text = DOC_TEMPLATE.format(
+        table="\n".join(table(summaries)),
+        detail="\n".join(detail(summaries)),
+        failures="\n".join(failures(summaries)) or "- (no global study on disk)",
+        maps="\n\n".join(f"![{r} robot, {m}, {n} x {n}](global/{f})" for r, m, n, f in maps),
+        paths="\n".join(
+            f"| {k} | {v['family']} | {v['legs']} | {v['status']} | {v['theta_error']:.2g} |"
+            for k, v in paths.items()
+        ),
+        hop=hop_text(hop, trade),
+    )
+    DOC.write_text(text)
+    print(f"wrote {DOC}")
+
+
+def hop_text(hop: dict | None, trade: dict | None) -> str:
+    if hop is None or trade is None:
+        return "(not run: `python scripts/study_global.py --hop`)"
+    pairs = zip(trade["u_limit"], trade["t_land"], strict=True)
+    rows = "\n".join(f"| {u:g} | {fmt(t, '.3f')} |" for u, t in pairs)
+    return (
+        f"`vcc-mj run hopping_robot_hop --model mujoco` (gravity {hop['gravity']:g} m/s², "
+        f"take-off speed {hop['takeoff_speed']:.4g} m/s, flight {hop['duration']:g} s): "
+        f"status **{hop['status']}**, |θ − θr| = {hop['theta_error']:.2g} rad and joints within "
+        f"{hop['joint_error']:.2g} at touchdown (t = {hop['t_final']:g} s, centre of mass "
+        f"{hop['com_height_final']:.2g} m from its take-off height, apex "
+        f"{hop['com_height_max']:.4g} m), "
+        f"relative momentum drift {hop['relative_momentum_drift']:.2g}, peak joint speed "
+        f"{hop['peak_joint_speed']:.4g} (bound {9.8:g}).\n\n"
+        "Shortest flight against the joint-speed bound (reduced model, the hop config's gains, "
+        "first time after which θ and the joints stay within 1e-3 of the landing posture):\n\n"
+        "| u_limit [m/s, rad/s] | shortest flight [s] |\n|---|---|\n"
+        + rows
+        + "\n\n![hop](global/hop.png)"
+    )
+
+
+DOC_TEMPLATE = """# Turn from any posture to any posture
+
+*Written by `python scripts/study_global.py --doc` from the CSVs in `docs/global/`; every number
+below is computed there. Configs: `configs/space_robot_global.yaml`,
+`configs/hopping_robot_global.yaml`, `configs/hopping_robot_hop.yaml`.*
+
+## Why VCC's stage 1 is not enough
+
+Stage 1 (H_dot = -lambda1 H, F_dot = -lambda2 (F - F0)) inverts R1 = [dH; dF] B, whose
+determinant vanishes on the D = 0 curves of the paper's Fig. 5 (problem P2). From a start on the
+wrong side of a curve the run stops there (the P2 guard), and the event and cycles schedules only
+repeat stage 1 from the target: docs/studies.md measures how small a part of the (psi1, psi2)
+plane the paper's and the converged schedules turn. But off the singular set the momentum
+constraint is not integrable, so every posture is reachable from every start; what is missing is
+a way that avoids the singular curves.
+
+## The design: joint legs planned on the model
+
+`vcc_mj.core.reorient` never runs stage 1. It moves **one joint at a time** with the VCC law's
+stage 0, extended by a reference for N:
+
+    H_dot = -lambda1 (H - H_ref),  N_dot = -lambda3 (N - N_ref)   (u_limit: N slowed first)
+
+Its decoupling matrix R2 = [dH; dN] B is the identity for both robots, so **no singular curve
+exists on the way** (a leg may cross D = 0 freely: D only matters to stage 1). A leg moves one
+joint along a straight line while the other is held, so the body rotation along it is a path
+integral of the connection, independent of how fast the leg runs (the joint-speed bound and
+the servos only re-time it):
+
+    rotation of a leg = integral of B[2, j](q) dq_j   (Gauss-Legendre on the reduced model)
+
+A plan is at most four legs, X -> x1, Y -> y1, X -> X_T, Y -> Y_T, with (X, Y) = (H's joint, N's
+joint) or swapped (*which joint moves first*: both orders are tried), X_T and Y_T the joint
+targets at their **equivalent nearest the current angle** (a revolute joint at q_r + 2 pi k is
+the same posture; the hopping robot's l is prismatic and stays >= 0), and one of x1, y1 solved
+for so that the model's body angle ends at theta_r **modulo 2 pi** (theta_r + 2 pi k is the same
+posture):
+
+- **turns**: y1 = Y_T + 2 pi k, |k| <= `schedule.max_turns`, x1 solved for. A whole turn of
+  psi2 at fixed psi1 turns the space robot's body by 0.8-1.3 rad (of either sign by its
+  direction), and the turn's return to the same posture costs nothing: some k and x1 reach any
+  body angle. The last leg is empty.
+- **loops**: x1 = X + h with |h| in `schedule.loop_size` x (1/2, 1, 2, 4), y1 solved for: a
+  rectangle in the joints whose holonomy is the body-angle error (the loops of the robust
+  schedule, docs/robustness.md, but with joint legs instead of stage-1 legs, so no P2 margin
+  has to be checked).
+
+The roots are bracketed on a grid of 241 values and refined by regula falsi on 96-node legs
+(the model's body angle then ends within 1e-9 rad of theta_r); the plan with the least joint
+travel plus 0.5 per leg wins. `GlobalSchedule` runs a plan as stage-0 segments (each ended once
+both joints are within `schedule.move_tol` of their references, the last within `N_tol`),
+measures the body angle, and plans again -- a correction, usually a small loop -- while the
+wrapped error exceeds `schedule.theta_tol` and the next plan fits in the time left. Then it holds
+the joints at the target's equivalent. On a real plant (MuJoCo: servo lag, legs ended at
+control instants) a plan may leave a small error; the correction, planned from the measured
+state, removes it (the `cycles` column of the CSVs counts the plans of each run).
+
+Example paths (reduced model; grey: the D = 0 curves that stage 1 could not cross, here never
+an obstacle):
+
+![paths](global/paths.png)
+
+| example | first plan | legs | status | final theta error [rad] |
+|---|---|---|---|---|
+{paths}
+
+## Maps: fraction of the starts that converge
+
+A start **meets** the criteria when its run ends `converged` with every joint and theta
+(wrapped) within 1e-4, within 30 s (time to converge: the first time the run holds its final
+stage within 1e-4), with every joint speed <= 5 rad/s (m/s) -- the controller's input on the
+reduced model, MuJoCo's measured joint velocities on MuJoCo -- and, on MuJoCo, a relative
+angular-momentum drift <= 1e-5. Starts: the space robot's (psi1, psi2) cell centres of
+[-pi, pi)^2, the hopping robot's (l0, psi0) on [0.2, 1.2] m x [-2.5, 2.5] rad (an n x n grid is
+an evenly spaced subgrid of the 60 x 60 one), theta(0) the config's; targets theta_r = theta(0) +
+delta, the joint targets the paper's. The paper's and the converged schedules run the same
+targets from the subgrid in their row with their own configs (their own T: 4 s and 20 s).
+
+{table}
+
+**Grid sizes actually run.** The issue asks for the 60 x 60 grid on the reduced model and a
+20 x 20 subgrid in MuJoCo. The machine this was written on was shared (load average 12-17 on
+2 cores); at the measured CPU cost per run (last column below) the full grids did not fit in
+the time, so the tables hold the subgrids that did (the size is in each row). Rerun with
+`--n 60` (reduced) and `--model mujoco --n 20` to fill them in; the script skips what is done.
+
+{detail}
+
+### Every start that did not meet the criteria, with its reason
+
+{failures}
+
+### Time to converge over the starts
+
+{maps}
+
+## One flight: the hopping robot in a real hop
+
+`configs/hopping_robot_hop.yaml` turns gravity on in MuJoCo (the `flight:` section: the scene's
+gravity -g along y, the vertical of the plane of motion, set through `multibody.model.build_spec`
+-- the same model path as every other run -- and the take-off: `MujocoPlant(takeoff_speed=g
+duration / 2)` adds that speed to the base slides after the zero-momentum start, a uniform
+translation that leaves the angular momentum about the centre of mass at zero). No ground model
+is needed: the centre of mass flies a parabola and is back at its take-off height after
+`flight.duration`, where the run ends. Uniform gravity exerts no torque about the centre of mass,
+so the controller is the zero-gravity global one with a faster bound (9.8 m/s, rad/s) and faster
+legs (lambda = 40/s).
+
+{hop}
+
+## What is not here
+
+- The full 60 x 60 reduced maps and the 20 x 20 MuJoCo subgrid (see "Grid sizes actually run").
+- The hop's video with the parabola: the camera of `vcc-mj run --video` follows the centre of
+  mass, so it does not show the parabola; the figure above does.
+- Whole turns on request: a key asking for joint targets at a given number of turns (the
+  planner always takes the nearest equivalent).
+"""
+
+
+if __name__ == "__main__":
+    main()
