@@ -25,9 +25,6 @@ gains:
   lambda3: 20.0  # [1/s] psi legs
 schedule:
   kind: global
-  Ts: 0.2          # [s] the paper's switch time; not used by kind global
-  H_tol: 1.0e-6    # [m] not used by kind global (no stage 1)
-  F_tol: 1.0e-6    # [rad] not used by kind global
   N_tol: 1.0e-6    # [m, rad] the last leg of a plan ends with both joints within this
   move_tol: 1.0e-5 # [m, rad] the other legs end with both joints within this of their references
   theta_tol: 2.0e-5  # [rad] another (correction) plan while |theta - theta_r| > theta_tol

@@ -26,9 +26,6 @@ gains:
   lambda3: 40.0  # [1/s] psi legs
 schedule:
   kind: global
-  Ts: 0.2          # [s] not used by kind global
-  H_tol: 1.0e-6    # [m] not used by kind global
-  F_tol: 1.0e-6    # [rad] not used by kind global
   N_tol: 1.0e-5    # [m, rad] the last leg ends with both joints within this
   move_tol: 1.0e-4 # [m, rad] the other legs end with both joints within this of their references
   theta_tol: 1.0e-4  # [rad] a correction plan while |theta - theta_r| > theta_tol (if it fits)

@@ -26,15 +26,12 @@ gains:
   lambda3: 20.0  # [1/s] psi2 legs
 schedule:
   kind: global
-  Ts: 0.5          # [s] the paper's switch time; not used by kind global
-  H_tol: 1.0e-6    # [rad] not used by kind global (no stage 1)
-  F_tol: 1.0e-6    # [rad] not used by kind global
   N_tol: 1.0e-6    # [rad] the last leg of a plan ends with both joints within this
   move_tol: 1.0e-5 # [rad] the other legs end with both joints within this of their references
   theta_tol: 2.0e-5  # [rad] another (correction) plan while |theta - theta_r| > theta_tol
   max_cycles: 6    # the first plan and up to 5 corrections
   max_turns: 3     # most whole turns of a joint in a plan (each turns the body 0.8-1.3 rad)
-  loop_size: 0.6   # [rad] |psi1 - psi1 at the target| of a correction loop (and half of it)
+  loop_size: 0.6   # [rad] first-joint excursion of a loop plan (and x 1/2, 2, 4)
   u_limit: 4.9     # [rad/s] joint-speed bound: MuJoCo's servos overshoot it by ~5e-4 rad/s, so 4.9 keeps
                    # the measured joint speeds below 5 rad/s (mujoco.u_max = 10)
 simulation:

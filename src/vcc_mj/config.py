@@ -345,7 +345,12 @@ SCHEDULE_KEYS_USED: dict[str, frozenset[str]] = {
         {"kind", "H_tol", "F_tol", "Ts_max", "lambda2_stage1", "depart", "departure", "u_limit"}
         | {"N_excursion_max", "F_growth_max"}
     ),
-    "cycles": frozenset(SCHEDULE_SPEC) - {"Ts", "depart"},
+    "cycles": frozenset(SCHEDULE_SPEC) - {"Ts", "depart", "move_tol", "max_turns"},
+    # joint legs only (vcc_mj.core.reorient): no stage 1, no departure
+    "global": frozenset(
+        {"kind", "N_tol", "move_tol", "theta_tol", "max_cycles", "max_turns", "loop_size"}
+        | {"u_limit"}
+    ),
 }
 
 
