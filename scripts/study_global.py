@@ -213,18 +213,19 @@ def draw_maps(robot: str, model: str, n: int, png: Path) -> None:
         d = read(csv_path(robot, "global", model, n, key))
         ok = meets(d, model)
         t = np.where(ok, d["converged_time"], np.nan).reshape(n, n)
-        im = ax.pcolormesh(b, a, t, vmin=0, vmax=15, cmap="viridis", shading="nearest")
+        im = ax.pcolormesh(b, a, t, vmin=0, vmax=10, cmap="viridis", shading="nearest")
         bad = (~ok).reshape(n, n)
         if bad.any():
             B2, A2 = np.meshgrid(b, a)
             ax.plot(B2[bad], A2[bad], "rx", ms=5)
-        ax.set_title(f"theta_r - theta_0 = {key}: {100 * ok.mean():.2f} % met")
+        ax.set_title(f"delta = {key}: {100 * ok.mean():.2f} % met", fontsize=10)
     for ax in axs[1]:
         ax.set_xlabel("psi2(0) [rad]" if robot == "space" else "psi(0) [rad]")
     for ax in axs[:, 0]:
         ax.set_ylabel("psi1(0) [rad]" if robot == "space" else "l(0) [m]")
     fig.colorbar(im, ax=axs, label="time to converge to 1e-4 [s] (red x: not met)")
-    fig.suptitle(f"{robot} robot, global schedule, {model}, {n} x {n} starts")
+    title = f"{robot} robot, global schedule, {model}, {n} x {n} starts"
+    fig.suptitle(f"{title}, theta_r = theta_0 + delta")
     fig.savefig(png, dpi=90)
     plt.close(fig)
 
@@ -399,12 +400,16 @@ def table(summaries: dict) -> list[str]:
     return lines
 
 
+def ended(statuses: dict[str, int]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in statuses.items())
+
+
 def detail(summaries: dict) -> list[str]:
     lines = [
         "| robot | schedule | model | target | met | time to converge: median / max [s] "
         "| peak joint speed [rad/s, m/s] | joint travel: median / max | momentum drift max "
-        "| CPU s per run |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| how the runs ended | wall s per run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (robot, schedule, model, n), sm in summaries.items():
         for key, v in sm["per_target"].items():
@@ -412,7 +417,7 @@ def detail(summaries: dict) -> list[str]:
                 f"| {robot} | {schedule} | {model} {n}x{n} | {key} | {v['met']}/{v['runs']} | "
                 f"{fmt(v['t_median'])} / {fmt(v['t_max'])} | {fmt(v['speed_max'], '.5g')} | "
                 f"{fmt(v['path_median'])} / {fmt(v['path_max'])} | {fmt(v['drift_max'], '.2g')} "
-                f"| {v['wall_s_per_run']:.2f} |"
+                f"| {ended(v['statuses'])} | {v['wall_s_per_run']:.2f} |"
             )
     return lines
 
@@ -573,8 +578,14 @@ targets from the subgrid in their row with their own configs (their own T: 4 s a
 **Grid sizes actually run.** The issue asks for the 60 x 60 grid on the reduced model and a
 20 x 20 subgrid in MuJoCo. The machine this was written on was shared (load average 12-17 on
 2 cores); at the measured CPU cost per run (last column below) the full grids did not fit in
-the time, so the tables hold the subgrids that did (the size is in each row). Rerun with
-`--n 60` (reduced) and `--model mujoco --n 20` to fill them in; the script skips what is done.
+the time, so the tables hold the subgrids that did (the size is in each row; the MuJoCo
+subgrids of different n hold different starts). Rerun with `--n 60` (reduced) and `--model
+mujoco --n 20` to fill them in; the script skips what is done. The last column is wall time on
+that shared machine, not CPU time. theta_r - theta_0 = -pi and pi are the same posture (targets
+are orientations), so their rows agree. Peak joint speeds are the measured maxima: MuJoCo's
+servos overshoot the bound u_limit = 4.9 by about 0.1 %; the paper's schedule has no bound, and
+its failed runs are the P2 guard stopping stage 1 at a D = 0 curve (status failed) or its fixed
+switch leaving an error (not_converged).
 
 {detail}
 
@@ -607,6 +618,10 @@ legs (lambda = 40/s).
   mass, so it does not show the parabola; the figure above does.
 - Whole turns on request: a key asking for joint targets at a given number of turns (the
   planner always takes the nearest equivalent).
+- Robots whose H and N are not their first two coordinates (the MJCF robots of
+  docs/any_robot.md may be): `GlobalSchedule` refuses them with a message.
+- A plant that is not the model (docs/robustness.md): the corrections re-measure theta, but the
+  global configs were not studied on mismatched plants here.
 """
 
 

@@ -407,6 +407,13 @@ class GlobalSchedule(CyclesSchedule):
         )
         if controller.u_limit is None:
             raise ValueError("schedule.kind global needs schedule.u_limit (it times the legs)")
+        s = controller.system
+        if (s.constrained, s.zero_dynamics) != tuple(s.coordinates[:2]):
+            # the legs address the joints as (H's, N's) = coordinates 0 and 1
+            raise ValueError(
+                f"schedule.kind global: {s.name} has H on {s.constrained} and N on "
+                f"{s.zero_dynamics}; the planner needs them as its first two coordinates"
+            )
         self.move_tol, self.final_tol = float(move_tol), float(final_tol)
         self.sizes = tuple(float(s) for s in sizes)
         self.max_turns = int(max_turns)
