@@ -244,3 +244,21 @@ def test_global_mujoco_small_grid(name):
         assert np.all(res.converged_time <= 30.0)
         assert np.all(res.extra["peak_joint_speed"] <= 5.0)
         assert np.all(res.extra["relative_momentum_drift"] <= 1e-5)
+
+
+def test_joint_moves_of_a_batch_are_one_evaluation_with_each_runs_references():
+    """The supervisor evaluates the legs of B runs (different H_ref, N_ref) in one call; each
+    run's input is the one its own segment gives (to the last bit)."""
+    from vcc_mj.scenario import make_runs
+    from vcc_mj.simulation import supervisor
+
+    cfg = load_config(SPACE, ["target.theta=1.0"])
+    q0 = np.array([[1.0, -2.0, 0.0], [-2.0, 0.5, 0.3], [0.3, 2.9, -1.0]])
+    sup = supervisor(cfg, make_runs(cfg, q0=q0), "reduced")
+    sup.start(0.0, q0)
+    assert len(sup.groups()) == 1  # three different joint moves, one control key
+    u, _ = sup.inputs(q0)
+    for i in range(3):
+        ui, _ = sup.controllers[i].command(q0[i], sup.segments[i])
+        assert np.array_equal(u[i], ui)
+    assert len({(s.H_ref, s.N_ref) for s in sup.segments}) == 3
