@@ -477,6 +477,8 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
     if hop is None or trade is None:
         return "(not run: `python scripts/study_global.py --hop`)"
     pairs = zip(trade["u_limit"], trade["t_land"], strict=True)
+    u_one = float(np.interp(1.0, trade["t_land"][::-1], trade["u_limit"][::-1]))
+    t_five = float(np.interp(5.0, trade["u_limit"], trade["t_land"]))
     rows = "\n".join(f"| {u:g} | {fmt(t, '.3f')} |" for u, t in pairs)
     return (
         f"`vcc-mj run hopping_robot_hop --model mujoco` (gravity {hop['gravity']:g} m/s², "
@@ -486,7 +488,10 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
         f"{hop['com_height_final']:.2g} m from its take-off height, apex "
         f"{hop['com_height_max']:.4g} m), "
         f"relative momentum drift {hop['relative_momentum_drift']:.2g}, peak joint speed "
-        f"{hop['peak_joint_speed']:.4g} (bound {9.8:g}).\n\n"
+        f"{hop['peak_joint_speed']:.4g} (u_limit 9.8; MuJoCo's servos overshoot it by about "
+        "0.2 %, the actuators' range is 15). A 1 s flight needs a bound of "
+        f"{u_one:.3g} (linear between the points below); at the global configs' 5 the shortest "
+        f"flight is {t_five:.3g} s.\n\n"
         "Shortest flight against the joint-speed bound (reduced model, the hop config's gains, "
         "first time after which θ and the joints stay within 1e-3 of the landing posture):\n\n"
         "| u_limit [m/s, rad/s] | shortest flight [s] |\n|---|---|\n"
