@@ -143,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
+    _add_sweep_parser(sub)
     return p
 
 
@@ -374,12 +375,69 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
 
 
+def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "sweep",
+        help="run many points of one scenario from a YAML sweep spec (Dask distributed)",
+        description="Run every point of a sweep spec (base, model, grid, random, overrides) in "
+        "chunks, each one batch simulation, as tasks on Dask distributed; writes results.csv "
+        "(one row per run), summary.json and, for two swept keys, map.png.",
+    )
+    s.add_argument("spec", help="sweep spec (YAML)")
+    s.add_argument("--out", default=None, help="output folder (default: sweeps/<spec>-<time>)")
+    s.add_argument(
+        "--scheduler",
+        default="local",
+        help="local (a LocalCluster, default), inprocess (no Dask), or a Dask scheduler "
+        "address such as tcp://host:8786",
+    )
+    s.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: CPUs)")
+    s.add_argument("--resume", action="store_true", help="keep the finished chunks in --out")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import datetime as _dt
+    from pathlib import Path
+
+    from .sweep import load_spec, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: allowed >= 1")
+    spec = load_spec(args.spec)
+    out = args.out
+    if out is None:
+        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+        out = Path("sweeps") / f"{Path(args.spec).stem}-{stamp}"
+    command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
+    res = run_sweep(
+        spec,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        resume=args.resume,
+        progress=not args.no_progress,
+        command=command,
+    )
+    s = res.summary
+    counts = ", ".join(f"{v} {k}" for k, v in s["counts"].items() if v)
+    print(
+        f"sweep of {s['runs']} runs ({spec.model}): {counts}; {len(res.computed)} chunks "
+        f"computed, {len(res.resumed)} kept; wall {s['wall_time_s']:.1f} s -> {res.out_dir}"
+    )
+    return EXIT_OK
+
+
 COMMANDS = {
     "run": _cmd_run,
     "check": _cmd_check,
     "list": _cmd_list,
     "reproduce": _cmd_reproduce,
     "export-mjcf": _cmd_export_mjcf,
+    "sweep": _cmd_sweep,
 }
 
 

@@ -1,0 +1,282 @@
+"""Run a sweep: every chunk is one batch simulation, a task on Dask distributed or in process.
+
+The batch is :func:`vcc_mj.simulation.simulate_batch_mujoco` or
+:func:`~vcc_mj.simulation.simulate_batch_reduced` -- the code path of a single run (a single
+MuJoCo run and each run of a batch share every line of supervision, control and measurement).
+Results come back to this process, which writes each finished chunk atomically
+(:mod:`vcc_mj.sweep.io`) as soon as it arrives: an interruption (Ctrl-C, SIGTERM) or a lost
+worker never costs a finished chunk, and ``resume=True`` computes only the chunks not on disk.
+A worker that dies takes its running task with it; Dask's scheduler gives the task to another
+worker (the nanny restarts the dead one), so the sweep still completes with every row.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import Config, validate
+from ..errors import ConfigError
+from .io import (
+    check_out_dir,
+    finished_chunks,
+    write_chunk,
+    write_manifest,
+    write_map,
+    write_results,
+    write_summary,
+)
+from .plan import Chunk, plan_chunks
+from .spec import SweepSpec
+
+#: ``scheduler`` values besides a scheduler address: a LocalCluster, or no Dask at all
+LOCAL, IN_PROCESS = "local", "inprocess"
+
+
+def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]]:
+    """One batch simulation of ``chunk``: per-run columns (a task; runs on a Dask worker)."""
+    from ..scenario import make_system
+    from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+
+    cfg = validate(chunk.cfg)
+    kwargs = dict(
+        q0=chunk.q0,
+        params=chunk.params or None,
+        gains=chunk.gains or None,
+        schedules=chunk.schedules,
+    )
+    t0 = time.perf_counter()
+    if model == "mujoco":
+        res = simulate_batch_mujoco(cfg, nthread=nthread, **kwargs)
+    else:
+        res = simulate_batch_reduced(cfg, **kwargs)
+    wall = time.perf_counter() - t0
+    B = chunk.B
+    coords = cfg.coordinates
+    inputs = make_system(cfg).inputs
+    nan = np.full(B, np.nan)
+    cols: dict[str, Any] = {
+        "status": res.status_names(),
+        "reason": res.reason_names(),
+        "theta_error": res.theta_error,
+    }
+    for i, c in enumerate(coords):
+        cols[f"error_{c}"] = res.error[:, i]
+    for i, c in enumerate(coords):
+        cols[f"final_{c}"] = res.q_final[:, i]
+    for j, name in enumerate(inputs):
+        cols[f"peak_{name}"] = res.peak_u[:, j]
+    cols.update(
+        switch_time=res.switch_time,
+        t_final=res.t_final,
+        relative_momentum_drift=res.extra.get("relative_momentum_drift", nan),
+        max_abs_angular_momentum=res.extra.get("max_abs_angular_momentum", nan),
+        com_drift=res.extra.get("com_drift", nan),
+        peak_joint_speed=res.extra.get("peak_joint_speed", nan),
+        saturation_count=res.saturation_count,
+        cycles=res.cycles,
+        min_margin=res.min_margin,
+        N_excursion=res.N_excursion,
+        converged_time=res.converged_time,
+        wall_time_s=np.full(B, wall / B),
+        chunk_wall_time_s=np.full(B, wall),
+    )
+    return {k: np.asarray(v).tolist() for k, v in cols.items()}
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep wrote and did: the folder, the rows (by column), the summary, and which
+    chunks this call computed and which it found finished on disk."""
+
+    out_dir: Path
+    columns: dict[str, list[Any]]
+    summary: dict[str, Any]
+    computed: list[int] = field(default_factory=list)
+    resumed: list[int] = field(default_factory=list)
+
+
+@dataclass
+class _Executor:
+    """Chunks to results: in process, or as tasks on a Dask client."""
+
+    scheduler: str
+    workers: int | None
+    client: Any = None
+    _own: list[Any] = field(default_factory=list)
+
+    def __enter__(self) -> _Executor:
+        if self.scheduler == IN_PROCESS or self.client is not None:
+            return self
+        from dask.distributed import Client, LocalCluster
+
+        if self.scheduler == LOCAL:
+            cluster = LocalCluster(
+                n_workers=self.workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            self._own.append(cluster)
+            self.client = Client(cluster)
+        else:
+            try:
+                self.client = Client(self.scheduler, timeout=30)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError(
+                    f"--scheduler {self.scheduler!r}: cannot reach a Dask scheduler there "
+                    f"({exc}); give local, or an address such as tcp://host:8786"
+                ) from None
+        self._own.insert(0, self.client)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for obj in self._own:  # the client first, then its cluster
+            try:
+                obj.close()
+            except Exception:  # a cluster half torn down by an interrupt
+                pass
+
+    def results(self, chunks: list[Chunk], model: str) -> Iterator[tuple[Chunk, dict]]:
+        if self.client is None:
+            for ch in chunks:
+                yield ch, run_chunk(ch, model)
+            return
+        from dask.distributed import as_completed
+
+        futures = {
+            self.client.submit(
+                run_chunk, ch, model, key=f"vcc-sweep-chunk-{ch.index}-{id(self)}", pure=False
+            ): ch
+            for ch in chunks
+        }
+        try:
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    *,
+    scheduler: str = LOCAL,
+    workers: int | None = None,
+    resume: bool = False,
+    client: Any = None,
+    progress: bool = True,
+    on_chunk: Callable[[int, int], None] | None = None,
+    command: list[str] | None = None,
+) -> SweepOutcome:
+    """Run every point of ``spec`` and write ``out``/results.csv, summary.json (and map.png
+    for two swept keys).
+
+    Parameters
+    ----------
+    spec
+        the validated spec.
+    out
+        output folder: new or empty, or one this spec wrote before with ``resume=True``.
+    scheduler
+        ``"local"`` (a LocalCluster of ``workers`` processes), ``"inprocess"`` (no Dask) or a
+        scheduler address (``tcp://host:8786``); ignored when ``client`` is given.
+    workers
+        LocalCluster size (default: the number of CPUs).
+    resume
+        keep the chunks already in ``out`` and compute only the others.
+    client
+        an existing ``dask.distributed.Client`` to submit to (tests share one).
+    on_chunk
+        called as ``on_chunk(chunk_index, chunks_done)`` after each chunk is on disk.
+    """
+    t0 = time.perf_counter()
+    configs = spec.configs()  # every point validated before anything runs
+    chunks = plan_chunks(configs, spec.model, spec.chunk_size)
+    out = Path(out)
+    check_out_dir(out, spec, resume=resume)
+    write_manifest(out, spec, chunks, command=command)
+    done = finished_chunks(out, spec, len(chunks)) if resume else {}
+    todo = [ch for ch in chunks if ch.index not in done]
+    computed: list[int] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=len(spec),
+            initial=sum(chunks[i].B for i in done),
+            unit="run",
+            desc="sweep",
+            dynamic_ncols=True,
+        )
+    where = (
+        "inprocess"
+        if scheduler == IN_PROCESS and client is None
+        else ("client" if client is not None else scheduler)
+    )
+    status = "failed"
+    try:
+        with _Executor(scheduler, workers, client) as ex:
+            for ch, cols in ex.results(todo, spec.model):
+                write_chunk(out, spec, ch, cols)
+                done[ch.index] = cols
+                computed.append(ch.index)
+                if bar is not None:
+                    bar.update(ch.B)
+                if on_chunk is not None:
+                    on_chunk(ch.index, len(done))
+        status = "complete"
+    except KeyboardInterrupt:
+        status = "interrupted"
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        columns = _rows(spec, configs, chunks, done)
+        summary = write_summary(
+            out,
+            spec,
+            columns,
+            status=status,
+            chunks=len(chunks),
+            chunks_done=len(done),
+            computed=len(computed),
+            wall_time_s=time.perf_counter() - t0,
+            scheduler=where,
+            workers=workers,
+        )
+        write_results(out, columns)
+    if len(spec.keys) == 2:
+        write_map(out / "map.png", spec, columns)
+    return SweepOutcome(out, columns, summary, computed, sorted(set(done) - set(computed)))
+
+
+def _rows(
+    spec: SweepSpec, configs: list[Config], chunks: list[Chunk], done: dict[int, dict]
+) -> dict[str, list[Any]]:
+    """The finished runs as columns, in the order of the points: run, swept keys, results."""
+    per_run: dict[int, dict[str, Any]] = {}
+    for i, cols in done.items():
+        for j, run in enumerate(chunks[i].runs):
+            per_run[run] = {k: v[j] for k, v in cols.items()} | {"chunk": i}
+    runs = sorted(per_run)
+    out: dict[str, list[Any]] = {"run": runs}
+    for key in spec.keys:
+        out[key] = [spec.points[r][key] for r in runs]
+    names = list(next(iter(per_run.values()))) if per_run else []
+    for name in names:
+        out[name] = [per_run[r][name] for r in runs]
+    return out
+
+
+__all__ = ["IN_PROCESS", "LOCAL", "SweepOutcome", "run_chunk", "run_sweep"]

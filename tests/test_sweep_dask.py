@@ -1,0 +1,86 @@
+"""`vcc-mj sweep` on Dask distributed: one LocalCluster of 2 worker processes for the module.
+
+The same sweep in process and on the cluster gives the same rows; a worker killed (SIGKILL)
+while it holds a chunk does not cost a row: the scheduler gives its task to another worker.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from vcc_mj.sweep import parse_spec, run_sweep
+
+distributed = pytest.importorskip("distributed")
+
+SPEC = {
+    "base": "space_robot",
+    "model": "mujoco",
+    "overrides": ["simulation.T=0.15", "schedule.Ts=0.1"],
+    "grid": {"initial.psi1": {"linspace": [-0.6, 0.6, 4]}, "gains.lambda2": [4.0, 6.0]},
+    "chunk_size": 1,
+}
+COMPARED = ("status", "reason", "theta_error", "final_psi1", "final_psi2", "final_theta",
+            "peak_psi1_dot", "peak_psi2_dot", "switch_time", "relative_momentum_drift")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def client():
+    # processes: the kill test needs a worker process to kill (threads would die with pytest)
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+    )
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def in_process(tmp_path_factory):
+    spec = parse_spec(SPEC)
+    return run_sweep(spec, tmp_path_factory.mktemp("inproc"), scheduler="inprocess", progress=False)
+
+
+def _same_rows(a: dict, b: dict) -> None:
+    assert a["run"] == b["run"] == list(range(8))
+    for key in COMPARED:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_a_local_cluster_gives_the_rows_of_the_in_process_sweep(client, in_process, tmp_path):
+    res = run_sweep(parse_spec(SPEC), tmp_path / "o", client=client, progress=False)
+    assert res.summary["status"] == "complete" and sorted(res.computed) == list(range(8))
+    _same_rows(res.columns, in_process.columns)
+
+
+def test_a_killed_worker_costs_no_row(client, in_process, tmp_path):
+    """After the first chunk is on disk, SIGKILL a worker that holds a chunk (deterministic:
+    chosen from the scheduler's own record of what each worker is processing)."""
+    killed: list[int] = []
+
+    def kill_a_busy_worker(index: int, done: int) -> None:
+        if killed:
+            return
+        busy = [w for w, keys in client.processing().items() if keys]
+        assert busy, "no worker holds a chunk: nothing left to kill mid-sweep"
+        pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+        os.kill(pid, signal.SIGKILL)
+        killed.append(pid)
+
+    res = run_sweep(
+        parse_spec(SPEC), tmp_path / "o", client=client, progress=False, on_chunk=kill_a_busy_worker
+    )
+    assert killed
+    assert res.summary["status"] == "complete" and res.summary["runs_done"] == 8
+    _same_rows(res.columns, in_process.columns)
+    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
+    assert killed[0] not in client.run(os.getpid).values()
