@@ -232,3 +232,11 @@ def test_plan_groups_what_a_batch_cannot_vary():
         pts = [spec.points[r] for r in c.runs]
         assert len({(p["schedule.kind"], p["mujoco.timestep"]) for p in pts}) == 1
         np.testing.assert_array_equal(c.q0[:, 0], [p["initial.psi1"] for p in pts])
+
+
+def test_a_bad_scheduler_is_refused_before_anything_is_written(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text("base: chained_form\ngrid:\n  gains.lambda2: [5, 6]\n")
+    argv = ["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "lcoal"]
+    assert main(argv) == EXIT_USAGE
+    assert "inprocess" in capsys.readouterr().err and not (tmp_path / "o").exists()

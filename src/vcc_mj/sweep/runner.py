@@ -129,7 +129,7 @@ class _Executor:
             self.client = Client(cluster)
         else:
             try:
-                self.client = Client(self.scheduler, timeout=30)
+                self.client = Client(self.scheduler, timeout=10)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ConfigError(
                     f"--scheduler {self.scheduler!r}: cannot reach a Dask scheduler there "
@@ -200,33 +200,36 @@ def run_sweep(
         called as ``on_chunk(chunk_index, chunks_done)`` after each chunk is on disk.
     """
     t0 = time.perf_counter()
+    if client is None and scheduler not in (LOCAL, IN_PROCESS) and ":" not in scheduler:
+        raise ConfigError(
+            f"--scheduler {scheduler!r}: choose local (a LocalCluster), inprocess (no Dask) or "
+            "a Dask scheduler's address such as tcp://host:8786"
+        )
     configs = spec.configs()  # every point validated before anything runs
     chunks = plan_chunks(configs, spec.model, spec.chunk_size)
     out = Path(out)
     check_out_dir(out, spec, resume=resume)
-    write_manifest(out, spec, chunks, command=command)
-    done = finished_chunks(out, spec, len(chunks)) if resume else {}
-    todo = [ch for ch in chunks if ch.index not in done]
-    computed: list[int] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=len(spec),
-            initial=sum(chunks[i].B for i in done),
-            unit="run",
-            desc="sweep",
-            dynamic_ncols=True,
-        )
     where = (
-        "inprocess"
-        if scheduler == IN_PROCESS and client is None
-        else ("client" if client is not None else scheduler)
+        "client" if client is not None else "inprocess" if scheduler == IN_PROCESS else scheduler
     )
-    status = "failed"
-    try:
-        with _Executor(scheduler, workers, client) as ex:
+    with _Executor(scheduler, workers, client) as ex:  # connected before anything is written
+        write_manifest(out, spec, chunks, command=command)
+        done = finished_chunks(out, spec, len(chunks)) if resume else {}
+        todo = [ch for ch in chunks if ch.index not in done]
+        computed: list[int] = []
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(
+                total=len(spec),
+                initial=sum(chunks[i].B for i in done),
+                unit="run",
+                desc="sweep",
+                dynamic_ncols=True,
+            )
+        status = "failed"
+        try:
             for ch, cols in ex.results(todo, spec.model):
                 write_chunk(out, spec, ch, cols)
                 done[ch.index] = cols
@@ -235,27 +238,27 @@ def run_sweep(
                     bar.update(ch.B)
                 if on_chunk is not None:
                     on_chunk(ch.index, len(done))
-        status = "complete"
-    except KeyboardInterrupt:
-        status = "interrupted"
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        columns = _rows(spec, configs, chunks, done)
-        summary = write_summary(
-            out,
-            spec,
-            columns,
-            status=status,
-            chunks=len(chunks),
-            chunks_done=len(done),
-            computed=len(computed),
-            wall_time_s=time.perf_counter() - t0,
-            scheduler=where,
-            workers=workers,
-        )
-        write_results(out, columns)
+            status = "complete"
+        except KeyboardInterrupt:
+            status = "interrupted"
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+            columns = _rows(spec, configs, chunks, done)
+            summary = write_summary(
+                out,
+                spec,
+                columns,
+                status=status,
+                chunks=len(chunks),
+                chunks_done=len(done),
+                computed=len(computed),
+                wall_time_s=time.perf_counter() - t0,
+                scheduler=where,
+                workers=workers,
+            )
+            write_results(out, columns)
     if len(spec.keys) == 2:
         write_map(out / "map.png", spec, columns)
     return SweepOutcome(out, columns, summary, computed, sorted(set(done) - set(computed)))
