@@ -251,16 +251,106 @@ def main() -> None:
         help="shorter runs [s], at least the schedules' Ts (smoke test; default: the configs' T)",
     )
     ap.add_argument("--write", default=None, help="also write this markdown file")
+    ap.add_argument(
+        "--sweep",
+        default=None,
+        metavar="SPEC",
+        help="also time `vcc-mj sweep SPEC` (MuJoCo) against bare batch stepping",
+    )
+    ap.add_argument("--workers", type=int, default=2, help="LocalCluster workers of --sweep")
+    ap.add_argument(
+        "--bare-fraction",
+        type=float,
+        default=0.05,
+        help="bare stepping of the sweep's batch for this fraction of T (twice: before, after)",
+    )
+    ap.add_argument("--no-closed-loop", action="store_true", help="only the --sweep case")
     args = ap.parse_args()
     info = machine()
-    rows = [bench(n, args.repeat, args.T) for n in ROBOTS]
-    table = report(rows, info, args.repeat)
-    print(table)
-    if args.write:
-        path = Path(args.write)
-        text = PERFORMANCE_HEAD + "\n" + table + "\n" + PERFORMANCE_TAIL
-        write_section(path, "closed-loop", text, title=TITLE)
-        print(f"wrote {path}")
+    if not args.no_closed_loop:
+        rows = [bench(n, args.repeat, args.T) for n in ROBOTS]
+        table = report(rows, info, args.repeat)
+        print(table)
+        if args.write:
+            path = Path(args.write)
+            text = PERFORMANCE_HEAD + "\n" + table + "\n" + PERFORMANCE_TAIL
+            write_section(path, "closed-loop", text, title=TITLE)
+            print(f"wrote {path}")
+    if args.sweep:
+        text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info)
+        print(text)
+        if args.write:
+            write_section(Path(args.write), "sweep", text, title=TITLE)
+            print(f"wrote {args.write}")
+
+
+def bench_sweep(spec_path: str, workers: int, fraction: float, info: dict[str, str]) -> str:
+    """Wall time of a whole `vcc-mj sweep` (LocalCluster, the CLI's code path) and its ratio
+    to bare batch stepping of the same physics on the same cores, in one run."""
+    import tempfile
+
+    from vcc_mj.simulation import bare_batch_stepping
+    from vcc_mj.sweep import load_spec, run_sweep
+
+    spec = load_spec(spec_path)
+    cfg = spec.configs()[0]
+    n = len(spec)
+    T = float(cfg.simulation["T"])
+    load0 = os.getloadavg()
+    before = bare_batch_stepping(cfg, n, nthread=workers, T=fraction * T)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_sweep(spec, Path(tmp) / "out", scheduler="local", workers=workers)
+        wall = time.perf_counter() - t0
+    after = bare_batch_stepping(cfg, n, nthread=workers, T=fraction * T)
+    sim_s = float(sum(res.columns["t_final"]))
+    bare_rate = 0.5 * (
+        before["simulated_seconds_per_wall_second"] + after["simulated_seconds_per_wall_second"]
+    )
+    rate = sim_s / wall
+    counts = ", ".join(f"{v} {k}" for k, v in res.summary["counts"].items() if v)
+    mj = cfg.mujoco
+    spread = (
+        abs(
+            before["simulated_seconds_per_wall_second"] - after["simulated_seconds_per_wall_second"]
+        )
+        / bare_rate
+    )
+    return "\n".join(
+        [
+            f"## A whole sweep: `vcc-mj sweep {spec_path}`",
+            "",
+            f"Measured by `python scripts/bench.py --no-closed-loop --sweep {spec_path} "
+            "--write docs/performance.md`: the sweep exactly as the command runs it (spec "
+            "validated, chunks planned, a Dask LocalCluster of "
+            f"{workers} worker processes started and stopped, every chunk written, results.csv, "
+            "summary.json and map.png), timed from the call to its return; bare stepping of "
+            f"the same batch ({n} runs, `mujoco.batch` with nthread = {workers}, ctrl at zero) "
+            f"for {fraction:g} T right before and after it.",
+            "",
+            f"{n} runs of `{spec.base}` ({spec.model}), {mj['integrator']} at "
+            f"{mj['timestep']:g} s, control {mj['control_rate']:g} Hz, kv {mj['kv']:g}, "
+            f"chunks of {spec.chunk_size}: {counts}; simulated {sim_s:.0f} s of {n * T:.0f} s "
+            "(runs the P2 guard stops end early).",
+            "",
+            "| | vcc-mj sweep | bare batch stepping |",
+            "|---|---|---|",
+            f"| wall time [s] | **{wall:.0f}** ({wall / 60:.1f} min) | "
+            f"{before['wall_time_s']:.1f} / {after['wall_time_s']:.1f} (for {fraction:g} T, "
+            "before / after) |",
+            f"| simulated s / wall s | {rate:.2f} | {bare_rate:.2f} (before "
+            f"{before['simulated_seconds_per_wall_second']:.2f}, after "
+            f"{after['simulated_seconds_per_wall_second']:.2f}) |",
+            f"| runs / wall s | {n / wall:.1f} | - |",
+            "",
+            f"**Ratio sweep / bare stepping (simulated seconds per wall second): "
+            f"{rate / bare_rate:.2f}.** The bare rate moved by {100 * spread:.0f} % between "
+            "its two measurements (the machine's load), which is how precisely the ratio is "
+            f"known. Machine: {info.get('cpu', '?')}, nproc = {os.cpu_count()}; load average "
+            f"{load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f} at the start; MuJoCo "
+            f"{mujoco.__version__}.",
+        ]
+    )
 
 
 TITLE = "Performance"

@@ -37,6 +37,8 @@ TIMESTEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
 KVS = (200.0, 500.0, 1000.0, 2000.0)
 POINT_INERTIAS = (1e-9, 1e-7, 1e-5)
 ROOT = Path(__file__).resolve().parents[1]
+#: the section of docs/physics.md that scripts/physics_defaults.py writes
+KEEP_BEGIN, KEEP_END = "<!-- begin physics-defaults -->", "<!-- end physics-defaults -->"
 
 
 def run_one(args: tuple[str, list[str]]) -> dict:
@@ -176,7 +178,12 @@ def main() -> None:
         f"{platform.python_version()}.\n"
     )
     lines.append(TEXT_TAIL)
-    write_text(args.out, "\n".join(lines))
+    text = "\n".join(lines)
+    old = Path(args.out).read_text() if Path(args.out).exists() else ""
+    i, j = old.find(KEEP_BEGIN), old.find(KEEP_END)
+    if 0 <= i < j:  # scripts/physics_defaults.py owns this section: keep it
+        text = text.rstrip("\n") + "\n\n" + old[i : j + len(KEEP_END)] + "\n"
+    write_text(args.out, text)
     print("\n".join(lines))
 
 

@@ -240,3 +240,14 @@ def test_a_bad_scheduler_is_refused_before_anything_is_written(tmp_path, capsys)
     argv = ["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "lcoal"]
     assert main(argv) == EXIT_USAGE
     assert "inprocess" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_the_bundled_specs_read():
+    from pathlib import Path
+
+    from vcc_mj.sweep import load_spec
+
+    for path in sorted((Path(__file__).parents[1] / "specs").glob("*.yaml")):
+        spec = load_spec(path)
+        assert len(spec) == 3600 and spec.keys == ("initial.psi1", "initial.psi2")
+        assert abs(spec.points[0]["initial.psi1"] + np.pi * 59 / 60) < 1e-12  # a cell centre

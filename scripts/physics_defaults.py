@@ -1,0 +1,323 @@
+"""Physics defaults by measurement: the cheapest integrator / timestep / servo gain / control
+rate whose runs stay within the fidelity the studies need; writes a section of docs/physics.md.
+
+For the paper scenarios of both robots (configs/space_robot.yaml, configs/hopping_robot.yaml:
+the full grid) and every other bundled robot scenario (``*_converged``, ``*_robust``,
+``*_literal``: RK4 over the timesteps, the config's gain and rate), each setting runs as a
+``vcc-mj sweep`` (:func:`vcc_mj.sweep.run_sweep`, one chunk per setting, its starts in one
+batch) on a Dask LocalCluster. Every run is compared with the run of the same start at the
+reference setting -- RK4 at 0.025 ms with the config's servo gain and control rate, i.e. the
+scenario's own physics, integrated finely:
+
+* relative angular-momentum drift (max |L| / peak base momentum, :mod:`vcc_mj.sim.plants.mujoco`)
+  <= 1e-5;
+* |theta - theta_ref| at the end <= 1e-4 rad, and the same status (a run the P2 guard stops must
+  be stopped in both).
+
+A setting passes where every run of every scenario meets both; the cheapest passing one is the
+recommended setting. Cheapest by work, not by the wall clock (the machine is shared: the wall
+times of two sweeps minutes apart differ by 2x): fewest force evaluations per simulated second,
+``stages / timestep`` with 4 stages for RK4 and 1 for Euler and implicitfast, then the lower
+control rate (fewer controller calls). The measured wall times are in the table too.
+
+Usage::
+
+    python scripts/physics_defaults.py [--write docs/physics.md] [--workers 2] [--quick]
+
+About 6-10 min on 2 cores (``--quick``: two timesteps and short runs, a smoke test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from vcc_mj.config import load_config
+from vcc_mj.io import write_section
+from vcc_mj.sweep import parse_spec, run_sweep
+
+INTEGRATORS = ("RK4", "implicitfast", "Euler")
+TIMESTEPS = (2.5e-5, 5e-5, 1e-4, 2e-4, 5e-4)
+#: servo gain (times the config's kv) and control rate, tried with RK4 at the coarser steps
+#: (a different gain or rate is a different physics: it passes only if its theta stays within
+#: THETA_TOL of the config's reference)
+KV_FACTORS = (0.5, 1.0, 2.0)
+CONTROL_RATES = (1000.0, 500.0)
+GAIN_RATE_STEPS = (1e-4, 2e-4, 5e-4)
+REF = ("RK4", 2.5e-5, 1.0, 1000.0)
+#: force evaluations per step: what a step costs, independent of the machine's load
+STAGES = {"RK4": 4, "implicitfast": 1, "Euler": 1}
+DRIFT_TOL, THETA_TOL = 1e-5, 1e-4
+#: the paper scenarios and a small sample of starts around the paper's (2 x 2)
+FULL = {
+    "space_robot": {"initial.psi1": ["-0.65*pi", "-0.6*pi"], "initial.psi2": ["0.25*pi"]},
+    "hopping_robot": {"initial.l": ["pi/3", 0.8], "initial.psi": [2.0]},
+}
+RK4_ONLY = (
+    "space_robot_converged",
+    "space_robot_robust",
+    "hopping_robot_converged",
+    "hopping_robot_robust",
+    "hopping_robot_literal",
+)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def measure(
+    name: str, grid: dict, client, work: Path, T: float | None, ref: dict | None = None
+) -> tuple[list[dict], dict]:
+    """One sweep of scenario ``name`` over ``grid``; per setting: drift, theta vs the reference
+    (rows of ``ref``, the columns of an earlier sweep, or of this one); and the columns."""
+    cfg = load_config(name)
+    kv0 = cfg.mujoco["kv"]
+    g = dict(grid)
+    if "mujoco.kv" in g:
+        g["mujoco.kv"] = [f * kv0 for f in g["mujoco.kv"]]
+    spec = parse_spec(
+        {
+            "base": name,
+            "model": "mujoco",
+            "grid": g,
+            "overrides": [f"simulation.T={T}"] if T else [],
+            "chunk_size": 64,
+        }
+    )
+    # resume: a --work folder of an earlier call keeps its chunks (the report is redone from them)
+    res = run_sweep(spec, work / name, client=client, progress=True, resume=True)
+    c = res.columns
+    setting_keys = [k for k in spec.keys if k.startswith("mujoco.")]
+    start_keys = [k for k in spec.keys if not k.startswith("mujoco.")]
+    ref_of = {
+        "mujoco.integrator": REF[0],
+        "mujoco.timestep": REF[1],
+        "mujoco.kv": REF[2] * kv0,
+        "mujoco.control_rate": REF[3],
+    }
+    n = len(c["run"])
+    rc = c if ref is None else ref
+    ref_rows = {}
+    for i in range(len(rc["run"])):
+        if all(rc[k][i] == ref_of[k] for k in setting_keys):
+            ref_rows[tuple(rc[k][i] for k in start_keys)] = i
+    groups: dict[tuple, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(tuple(c[k][i] for k in setting_keys), []).append(i)
+    out = []
+    for key, rows in groups.items():
+        s = dict(zip(setting_keys, key, strict=True))
+        refs = [ref_rows[tuple(c[k][i] for k in start_keys)] for i in rows]
+        same = all(c["status"][i] == rc["status"][r] for i, r in zip(rows, refs, strict=True))
+        done = [i for i in rows if c["status"][i] in ("converged", "not_converged")]
+        drift = max((c["relative_momentum_drift"][i] for i in done), default=math.nan)
+        dth = max(
+            (
+                abs(_wrap(c["final_theta"][i] - rc["final_theta"][r]))
+                for i, r in zip(rows, refs, strict=True)
+                if i in done
+            ),
+            default=math.nan,
+        )
+        sim_s = sum(c["t_final"][i] for i in rows)
+        wall = sum(c["wall_time_s"][i] for i in rows)
+        out.append(
+            {
+                "scenario": name,
+                "integrator": s.get("mujoco.integrator", cfg.mujoco["integrator"]),
+                "timestep": s.get("mujoco.timestep", cfg.mujoco["timestep"]),
+                "kv_factor": s.get("mujoco.kv", kv0) / kv0,
+                "kv": s.get("mujoco.kv", kv0),
+                "control_rate": s.get("mujoco.control_rate", cfg.mujoco["control_rate"]),
+                "runs": len(rows),
+                "T": T or cfg.simulation["T"],
+                "completed": len(done),
+                "same_status": same,
+                "statuses": sorted(
+                    {
+                        c["status"][i] + (f"/{c['reason'][i]}" if c["reason"][i] else "")
+                        for i in rows
+                    }
+                ),
+                "drift": drift,
+                "dtheta": dth,
+                "wall_per_sim_s": wall / sim_s if sim_s > 0 else math.nan,
+                "passes": bool(same and done and drift <= DRIFT_TOL and dth <= THETA_TOL),
+            }
+        )
+    return out, c
+
+
+def _fmt(v: float) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.2e}"
+
+
+def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, quick: bool) -> str:
+    L = [
+        "## Cheaper physics at equal fidelity (measured)",
+        "",
+        "Written by `python scripts/physics_defaults.py --write docs/physics.md`"
+        + (" (**--quick: a smoke test, not the measurement**)" if quick else "")
+        + f", in {elapsed:.0f} s on a Dask LocalCluster of {workers} workers; MuJoCo "
+        f"{mujoco.__version__}, numpy {np.__version__}, Python {platform.python_version()}. "
+        "Each setting is one chunk of a `vcc-mj sweep` (its starts in one batch); each run is "
+        "compared with the run of the same start at the reference: RK4 at 0.025 ms with the "
+        "config's kv and control rate (the scenario's own physics, finely integrated). A setting "
+        f"passes where every run keeps the relative momentum drift <= {DRIFT_TOL:g}, ends with "
+        f"|theta - theta_ref| <= {THETA_TOL:g} rad and ends with the reference's status. "
+        '"wall / sim s" is the measured wall time per simulated second of one run (one worker '
+        "core; the machine is shared, so compare within the table).",
+        "",
+    ]
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        sub = [r for r in rows if r["scenario"] == name]
+        cfg = load_config(name)
+        L.append(f"### {name}")
+        L.append("")
+        L.append(
+            f"{sub[0]['runs']} start(s) per setting; config: {cfg.mujoco['integrator']}, "
+            f"{cfg.mujoco['timestep']:g} s, kv {cfg.mujoco['kv']:g}, "
+            f"{cfg.mujoco['control_rate']:g} Hz; runs of T = {sub[0]['T']:g} s."
+        )
+        L.append("")
+        L.append(
+            "| integrator | timestep [ms] | kv | control rate [Hz] | statuses | "
+            "max relative drift | max abs(theta - theta_ref) [rad] | wall / sim s | passes |"
+        )
+        L.append("|---|---|---|---|---|---|---|---|---|")
+        for r in sorted(
+            sub, key=lambda r: (r["integrator"], r["kv"], -r["control_rate"], r["timestep"])
+        ):
+            L.append(
+                f"| {r['integrator']} | {r['timestep'] * 1e3:g} | {r['kv']:g} | "
+                f"{r['control_rate']:g} | {', '.join(r['statuses'])} | {_fmt(r['drift'])} | "
+                f"{_fmt(r['dtheta'])} | {r['wall_per_sim_s']:.3g} | "
+                f"{'**yes**' if r['passes'] else 'no'} |"
+            )
+        L.append("")
+    if choice is None:
+        L.append("**No setting of the grid passes on both paper scenarios.**")
+    else:
+        L.append(
+            f"**Cheapest setting that passes on both paper scenarios: {choice['integrator']} at "
+            f"{choice['timestep'] * 1e3:g} ms, kv x {choice['kv_factor']:g} (the config's), "
+            f"control {choice['control_rate']:g} Hz** "
+            f"({choice['speedup']:.1f}x fewer force evaluations per simulated second than the "
+            f"configs' RK4 at {choice['config_timestep'] * 1e3:g} ms; measured wall time per "
+            f"simulated second {choice['wall_speedup']:.1f}x less). RK4 at that timestep on the "
+            "other "
+            f"bundled scenarios: {choice['others']}."
+        )
+    L.append("")
+    L.append(
+        "The bundled configs keep RK4 at 0.05 ms: tests/test_baseline.py pins their numbers to "
+        "1e-9, and their paper-reproduction physics is part of docs/reproduction.md. The cheaper "
+        "setting is what the studies' sweep specs use (`specs/space_roa.yaml`: "
+        "`overrides: [mujoco.timestep=...]`), where 1e-4 rad in theta and 1e-5 in drift are the "
+        "fidelity the maps need."
+    )
+    return "\n".join(L)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", type=Path, default=None, help="write the section into this file")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="two timesteps, T = 0.6 s: smoke test")
+    ap.add_argument("--work", type=Path, default=None, help="keep the sweeps' folders here")
+    args = ap.parse_args()
+    from dask.distributed import Client, LocalCluster
+
+    t0 = time.perf_counter()
+    work = args.work or Path(tempfile.mkdtemp(prefix="physics_defaults-"))
+    steps = (2.5e-5, 2e-4) if args.quick else TIMESTEPS
+    gr_steps = (2e-4,) if args.quick else GAIN_RATE_STEPS
+    rk4_steps = steps if args.quick else TIMESTEPS[:-1]  # 0.5 ms: RK4 unstable at kv 2000
+    T = 0.6 if args.quick else None
+    cluster = LocalCluster(
+        n_workers=args.workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    client = Client(cluster)
+    rows: list[dict] = []
+    try:
+        for name, starts in FULL.items():
+            # integrators x timesteps at the config's gain and rate (with the reference) ...
+            grid = {
+                "mujoco.integrator": list(INTEGRATORS),
+                "mujoco.timestep": list(steps),
+                "mujoco.kv": [1.0],
+                "mujoco.control_rate": [REF[3]],
+                **starts,
+            }
+            found, ref = measure(name, grid, client, work, T)
+            rows += found
+            # ... and RK4 with other gains and rates at the coarser steps, against that reference
+            grid = {
+                "mujoco.integrator": ["RK4"],
+                "mujoco.timestep": list(gr_steps),
+                "mujoco.kv": list(KV_FACTORS),
+                "mujoco.control_rate": list(CONTROL_RATES),
+                **starts,
+            }
+            more, _ = measure(name, grid, client, work / "gain_rate", T, ref=ref)
+            rows += [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
+        for name in RK4_ONLY:
+            rows += measure(name, {"mujoco.timestep": list(rk4_steps)}, client, work, T)[0]
+    finally:
+        client.close()
+        cluster.close()
+    # cheapest setting passing on both paper scenarios
+    cand: dict[tuple, list[dict]] = {}
+    for r in rows:
+        if r["scenario"] in FULL:
+            key = (r["integrator"], r["timestep"], r["kv_factor"], r["control_rate"])
+            cand.setdefault(key, []).append(r)
+    passing = {k: v for k, v in cand.items() if len(v) == len(FULL) and all(r["passes"] for r in v)}
+    choice = None
+    if passing:
+        cost = {k: (STAGES[k[0]] / k[1], k[3]) for k in passing}
+        best = min(cost, key=cost.get)
+        cfg_steps = load_config("space_robot").mujoco["timestep"]
+        base = ("RK4", cfg_steps, 1.0, 1000.0)
+        base_cost = sum(r["wall_per_sim_s"] for r in cand.get(base, [])) or math.nan
+        others = []
+        for name in RK4_ONLY:
+            r = next((r for r in rows if r["scenario"] == name and r["timestep"] == best[1]), None)
+            if r is not None:
+                others.append(
+                    f"{name} drift {_fmt(r['drift'])}, theta {_fmt(r['dtheta'])} rad "
+                    f"({'passes' if r['passes'] else 'fails'})"
+                )
+        choice = {
+            "integrator": best[0],
+            "timestep": best[1],
+            "kv_factor": best[2],
+            "control_rate": best[3],
+            "speedup": (STAGES["RK4"] / cfg_steps) / cost[best][0],
+            "wall_speedup": base_cost / sum(r["wall_per_sim_s"] for r in passing[best]),
+            "config_timestep": cfg_steps,
+            "others": "; ".join(others) or "not measured",
+        }
+    text = report(rows, choice, time.perf_counter() - t0, args.workers, args.quick)
+    print(text)
+    if args.write:
+        write_section(args.write, "physics-defaults", text)
+        print(f"wrote {args.write}")
+
+
+if __name__ == "__main__":
+    main()

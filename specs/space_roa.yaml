@@ -1,0 +1,19 @@
+# The space robot's region of attraction over the initial arm angles, on MuJoCo
+# (docs/studies.md, "space robot region of attraction"): 60 x 60 cell centres of [-pi, pi)^2,
+# the paper's theta(0), target, gains and schedule (Ts = 0.5 s, T = 4 s).
+#
+#   vcc-mj sweep specs/space_roa.yaml --out sweeps/space_roa
+#   python scripts/plot_roa.py sweeps/space_roa/results.csv
+base: space_robot
+model: mujoco
+overrides:
+  # docs/physics.md: the cheapest setting that keeps the momentum drift <= 1e-5 and theta
+  # within 1e-4 rad of the 0.025 ms reference (the config keeps 0.05 ms, pinned by the tests)
+  - mujoco.timestep=2e-4
+  # the 60 starts with psi1 = target psi1 (a cell centre) have H(q0) = 0, where stage 1 is
+  # singular: they start with the paper's departure motion (no effect on any other start)
+  - schedule.depart=true
+grid:
+  initial.psi1: {linspace: [-pi + pi/60, pi - pi/60, 60]}
+  initial.psi2: {linspace: [-pi + pi/60, pi - pi/60, 60]}
+chunk_size: 100
