@@ -130,7 +130,7 @@ def measure(
             default=math.nan,
         )
         sim_s = sum(c["t_final"][i] for i in rows)
-        wall = sum(c["wall_time_s"][i] for i in rows)
+        wall = sum(c["wall_time_s"][i] for i in rows)  # the runs' shares of their chunk's wall
         out.append(
             {
                 "scenario": name,
@@ -152,6 +152,7 @@ def measure(
                 "drift": drift,
                 "dtheta": dth,
                 "wall_per_sim_s": wall / sim_s if sim_s > 0 else math.nan,
+                "work_s": wall,
                 "passes": bool(same and done and drift <= DRIFT_TOL and dth <= THETA_TOL),
             }
         )
@@ -168,7 +169,9 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
         "",
         "Written by `python scripts/physics_defaults.py --write docs/physics.md`"
         + (" (**--quick: a smoke test, not the measurement**)" if quick else "")
-        + f", in {elapsed:.0f} s on a Dask LocalCluster of {workers} workers; MuJoCo "
+        + f": {sum(r['work_s'] for r in rows) / 60:.0f} worker-minutes of simulation on a Dask "
+        f"LocalCluster of {workers} workers (this report written {elapsed:.0f} s after its "
+        "start; a --work folder of an earlier call keeps its chunks); MuJoCo "
         f"{mujoco.__version__}, numpy {np.__version__}, Python {platform.python_version()}. "
         "Each setting is one chunk of a `vcc-mj sweep` (its starts in one batch); each run is "
         "compared with the run of the same start at the reference: RK4 at 0.025 ms with the "
@@ -205,6 +208,34 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
                 f"{'**yes**' if r['passes'] else 'no'} |"
             )
         L.append("")
+    L.append("Cheapest passing timestep per scenario (config's integrator, kv and rate):")
+    L.append("")
+    L.append("| scenario | cheapest passing timestep [ms] | first-order integrators: least drift |")
+    L.append("|---|---|---|")
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        cfg = load_config(name)
+        ok = [
+            r["timestep"]
+            for r in rows
+            if r["scenario"] == name
+            and r["passes"]
+            and r["integrator"] == "RK4"
+            and r["kv_factor"] == 1.0
+            and r["control_rate"] == cfg.mujoco["control_rate"]
+        ]
+        first = [
+            r["drift"]
+            for r in rows
+            if r["scenario"] == name and r["integrator"] != "RK4" and not math.isnan(r["drift"])
+        ]
+        L.append(
+            f"| {name} | {max(ok) * 1e3:g} | "
+            + (f"{min(first):.1e} (none passes)" if first else "not run")
+            + " |"
+            if ok
+            else f"| {name} | none | - |"
+        )
+    L.append("")
     if choice is None:
         L.append("**No setting of the grid passes on both paper scenarios.**")
     else:
@@ -219,12 +250,16 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
             f"bundled scenarios: {choice['others']}."
         )
     L.append("")
+    step = f"{choice['timestep']:g}" if choice else "..."
     L.append(
-        "The bundled configs keep RK4 at 0.05 ms: tests/test_baseline.py pins their numbers to "
-        "1e-9, and their paper-reproduction physics is part of docs/reproduction.md. The cheaper "
-        "setting is what the studies' sweep specs use (`specs/space_roa.yaml`: "
-        "`overrides: [mujoco.timestep=...]`), where 1e-4 rad in theta and 1e-5 in drift are the "
-        "fidelity the maps need."
+        "So the cheaper step holds for the paper's fixed-Ts scenarios, not for every config: "
+        "the per-scenario table says which configs need a finer step (stiffer servos, kv 2000, "
+        "are less stable in RK4). The bundled configs therefore keep RK4 at 0.05 ms "
+        "(tests/test_baseline.py also pins their "
+        "numbers to 1e-9, and docs/reproduction.md reproduces the paper with them). The cheaper "
+        "step is what the studies' sweep specs of the paper scenarios use (`specs/space_roa.yaml`:"
+        f" `mujoco.timestep={step}`), where 1e-4 rad in theta and 1e-5 in drift are the fidelity "
+        "the maps need; a spec on another config should take that config's row above."
     )
     return "\n".join(L)
 
@@ -298,10 +333,12 @@ def main() -> None:
         for name in RK4_ONLY:
             r = next((r for r in rows if r["scenario"] == name and r["timestep"] == best[1]), None)
             if r is not None:
-                others.append(
-                    f"{name} drift {_fmt(r['drift'])}, theta {_fmt(r['dtheta'])} rad "
-                    f"({'passes' if r['passes'] else 'fails'})"
+                what = (
+                    f"drift {_fmt(r['drift'])}, theta {_fmt(r['dtheta'])} rad"
+                    if r["completed"]
+                    else ", ".join(r["statuses"])
                 )
+                others.append(f"{name} {what} ({'passes' if r['passes'] else 'fails'})")
         choice = {
             "integrator": best[0],
             "timestep": best[1],
