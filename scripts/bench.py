@@ -265,6 +265,13 @@ def main() -> None:
         help="bare stepping of the sweep's batch for this fraction of T (twice: before, after)",
     )
     ap.add_argument("--no-closed-loop", action="store_true", help="only the --sweep case")
+    ap.add_argument(
+        "--runs",
+        type=int,
+        default=None,
+        help="time only the spec's first RUNS points (a loaded machine); the full sweep's wall "
+        "time is then extrapolated from the measured rate and said to be",
+    )
     args = ap.parse_args()
     info = machine()
     if not args.no_closed_loop:
@@ -277,22 +284,26 @@ def main() -> None:
             write_section(path, "closed-loop", text, title=TITLE)
             print(f"wrote {path}")
     if args.sweep:
-        text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info)
+        text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info, args.runs)
         print(text)
         if args.write:
             write_section(Path(args.write), "sweep", text, title=TITLE)
             print(f"wrote {args.write}")
 
 
-def bench_sweep(spec_path: str, workers: int, fraction: float, info: dict[str, str]) -> str:
+def bench_sweep(
+    spec_path: str, workers: int, fraction: float, info: dict[str, str], runs: int | None = None
+) -> str:
     """Wall time of a whole `vcc-mj sweep` (LocalCluster, the CLI's code path) and its ratio
     to bare batch stepping of the same physics on the same cores, in one run."""
+    import dataclasses
     import tempfile
 
     from vcc_mj.simulation import bare_batch_stepping
     from vcc_mj.sweep import load_spec, run_sweep
 
-    spec = load_spec(spec_path)
+    full = load_spec(spec_path)
+    spec = full if runs is None else dataclasses.replace(full, points=full.points[:runs])
     cfg = spec.configs()[0]
     n = len(spec)
     T = float(cfg.simulation["T"])
@@ -321,7 +332,8 @@ def bench_sweep(spec_path: str, workers: int, fraction: float, info: dict[str, s
             f"## A whole sweep: `vcc-mj sweep {spec_path}`",
             "",
             f"Measured by `python scripts/bench.py --no-closed-loop --sweep {spec_path} "
-            "--write docs/performance.md`: the sweep exactly as the command runs it (spec "
+            + (f"--runs {n} " if n != len(full) else "")
+            + "--write docs/performance.md`: the sweep exactly as the command runs it (spec "
             "validated, chunks planned, a Dask LocalCluster of "
             f"{workers} worker processes started and stopped, every chunk written, results.csv, "
             "summary.json and map.png), timed from the call to its return; bare stepping of "
@@ -343,6 +355,19 @@ def bench_sweep(spec_path: str, workers: int, fraction: float, info: dict[str, s
             f"{after['simulated_seconds_per_wall_second']:.2f}) |",
             f"| runs / wall s | {n / wall:.1f} | - |",
             "",
+            *(
+                []
+                if n == len(full)
+                else [
+                    f"**Only the first {n} of the spec's {len(full)} runs were timed** (`--runs "
+                    f"{n}`: the shared machine's load made the whole sweep too long for the "
+                    f"session); at the measured {n / wall:.2f} runs / wall s the whole sweep "
+                    f"would take about {len(full) / (n / wall) / 60:.0f} min here "
+                    "(extrapolated, not measured; the first rows of the grid need not stop early "
+                    "as often as the whole).",
+                    "",
+                ]
+            ),
             f"**Ratio sweep / bare stepping (simulated seconds per wall second): "
             f"{rate / bare_rate:.2f}.** The bare rate moved by {100 * spread:.0f} % between "
             "its two measurements (the machine's load), which is how precisely the ratio is "
