@@ -52,10 +52,10 @@ def group_key(cfg: Config, model: str) -> str:
     raw = cfg.to_dict()
     raw.pop("description", None)
     raw["initial"] = {k: v for k, v in raw["initial"].items() if k not in cfg.coordinates}
-    raw.pop("gains")
+    raw.pop("gains", None)
     raw["schedule"] = {k: v for k, v in raw["schedule"].items() if k in SCHEDULE_PER_BATCH}
     if model == "reduced":
-        raw.pop("params")
+        raw.pop("params", None)
         raw.pop("video", None)
         raw.pop("mujoco", None)  # the reduced model's batch reads only mujoco.u_max
         raw["u_max"] = cfg.mujoco["u_max"]

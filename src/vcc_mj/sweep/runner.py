@@ -24,6 +24,7 @@ import numpy as np
 
 from ..config import Config, validate
 from ..errors import ConfigError
+from ..progress import on_terminal
 from .io import (
     check_out_dir,
     finished_chunks,
@@ -218,7 +219,7 @@ def run_sweep(
         todo = [ch for ch in chunks if ch.index not in done]
         computed: list[int] = []
         bar = None
-        if progress:
+        if progress and on_terminal():  # as every bar of the package: only on a terminal
             from tqdm import tqdm
 
             bar = tqdm(
