@@ -58,7 +58,6 @@ from typing import Any
 
 import numpy as np
 
-from ..core.angles import wrap_angle
 from ..core.control import Controller, reference_margin
 from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
 from ..core.stages import Segment, Stage
@@ -883,12 +882,7 @@ class Supervisor:
 
     def errors(self, q: np.ndarray) -> np.ndarray:
         """q - q_r with angles wrapped to (-pi, pi], shape (..., 3)."""
-        s = self.system
-        e = np.asarray(q, float) - s.qr
-        for j, c in enumerate(s.coordinates):
-            if c in s.angles:
-                e[..., j] = wrap_angle(e[..., j])
-        return e
+        return self.system.errors(q)
 
     # ---- trips ---------------------------------------------------------------------------------
     def finite_trip(self, i: int, t: float, q: np.ndarray, u: np.ndarray | None) -> Trip | None:

@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..angles import wrap_angle
 from ..first_integral import _div, _plain
 
 #: A state is evaluated on plain floats only while every coordinate is below this in size: then
@@ -112,6 +113,15 @@ class ReducedSystem(ABC):
         #: integral constants of eq. (11)
         self.F0 = _plain(self.F(self.qr))
         self.N0 = _plain(self.N(self.qr))
+
+    def errors(self, q: ArrayLike) -> np.ndarray:
+        """q - q_r with the errors of angles wrapped to (-pi, pi], shape (..., 3) [rad or m]:
+        what ``tolerance.theta`` and ``tolerance.joints`` are compared with."""
+        e = np.asarray(q, float) - self.qr
+        for j, c in enumerate(self.coordinates):
+            if c in self.angles:
+                e[..., j] = wrap_angle(e[..., j])
+        return e
 
     # ---- the Pfaffian model (eqs. 1-3) ------------------------------------------------------
     @abstractmethod

@@ -240,9 +240,15 @@ class MujocoPlant:
         q0 = sup.runs.q0
         u0, _ = sup.inputs(q0)
         u0 = np.clip(np.where(np.isfinite(u0), u0, 0.0), -self.u_max, self.u_max)
+        self.reset_to(q0, u0, None if sup.runs.L0 is None else sup.runs.L0)
+
+    def reset_to(self, q0: np.ndarray, u0: np.ndarray, L0: np.ndarray | None = None) -> None:
+        """Every run i at q0[i] (B, 3), its servos at the set points u0[i] (B, 2) and moving at
+        them, zero linear momentum and the angular momentum L0[i] [kg m^2/s] (None: zero) --
+        :meth:`reset` without a supervisor (the Gymnasium environments start at rest)."""
         single = isinstance(self.backend, _SingleBackend)
         data = self.backend.data if single else None
-        L0 = np.zeros(self.B) if sup.runs.L0 is None else sup.runs.L0
+        L0 = np.zeros(self.B) if L0 is None else L0
         for i, model_i in enumerate(self.backend.models()):
             if data is None:
                 data = mujoco.MjData(model_i)
@@ -324,31 +330,46 @@ class MujocoPlant:
         return (self._every if self.k >= self.timing.n_ctrl else self._none).copy()
 
     def step(self, sup: Supervisor) -> None:
-        ids = sup.active_indices()
+        warned = self.advance(sup.active_indices())
+        if warned:
+            new = np.array(list(warned), int)
+            sup.fail(new, [self._warning_trip(sup, i, warned[i]) for i in warned])
+
+    def set_points(self, u: np.ndarray) -> None:
+        """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
+        (:meth:`apply` without a supervisor)."""
+        lo, hi = self._ctrl_range
+        self.backend.ctrl[:, self._actuator_ids] = np.minimum(np.maximum(u, lo), hi)
+
+    def advance(self, ids: np.ndarray) -> dict[int, str]:
+        """Step runs ``ids`` one control period; the runs among them that raised a new MuJoCo
+        warning, with its name (a key of :data:`MUJOCO_WARNINGS`)."""
         self.backend.step(ids, self.timing.substeps)
         self.k += 1
         warn = self.backend.warnings()
         if self.B <= 8 and warn.tolist() == self._warn0.tolist():
-            return  # no new warning: the common case, cheaper compared as lists for a few runs
+            return {}  # no new warning: the common case, cheaper compared as lists for a few runs
         if not (warn > self._warn0).any():
-            return
+            return {}
         new = ids[np.any(warn[ids] > self._warn0[ids], axis=1)]
-        if len(new):
-            sup.fail(new, [self._warning_trip(sup, i, warn[i]) for i in new])
-            self._warn0[new] = warn[new]
+        out = {}
+        for i in new.tolist():
+            names = [k for w, k in _WARNING_IDS if warn[i, w] > self._warn0[i, w]]
+            out[i] = names[0] if names else "UNKNOWN"
+        self._warn0[new] = warn[new]
+        return out
 
-    def _warning_trip(self, sup: Supervisor, i: int, counts: np.ndarray) -> Trip:
+    def _warning_trip(self, sup: Supervisor, i: int, name: str) -> Trip:
         t = self.k * self.timing.dt_ctrl
         q = np.array(self.backend.qpos[i, self.h.qpos_index], float)
-        names = [k for w, k in _WARNING_IDS if counts[w] > self._warn0[i, w]]
-        name = names[0] if names else "UNKNOWN"
         meaning = MUJOCO_WARNINGS.get(name, "")
         msg = (
             f"MuJoCo warning mjWARN_{name} during the step to t = {t:.6g} s in stage "
             f"{int(sup.stage[i])}: {meaning}. State: {format_state(sup.coordinates, q)}. The "
             "trajectory up to the last control instant is saved."
         )
-        details = {"warning": f"mjWARN_{name}", "count": int(counts[_warning_id(name)])}
+        count = int(self.backend.warnings()[i, _warning_id(name)])
+        details = {"warning": f"mjWARN_{name}", "count": count}
         return Trip(Reason.MUJOCO_WARNING, msg, t, q, int(sup.stage[i]), sup.coordinates, details)
 
     def info(self) -> dict[str, Any]:
