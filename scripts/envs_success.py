@@ -1,0 +1,145 @@
+"""Success rate of the VCC reference policy in the Gymnasium environments, from random resets.
+
+For each registered environment (``vcc_mj.envs.ENVS``) and each seed 0..N-1: ``env.reset(seed)``
+(a start and a target drawn as the environment draws them), then ``VCCPolicy`` until the episode
+terminates (success: every coordinate within the config's tolerance; or a MuJoCo warning) or is
+truncated at the time limit. Writes docs/envs/success.csv (one row per episode), success.json
+(the summary) and the measured block of docs/envs.md.
+
+    python scripts/envs_success.py            # 100 seeds per environment (~10 min on 2 cores)
+    python scripts/envs_success.py --seeds 3 --out /tmp/envs --doc /tmp/envs.md   # smoke test
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import re
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from _study_common import ROOT, write_csv, write_summary
+
+import vcc_mj
+import vcc_mj.envs as envs
+
+BEGIN, END = "<!-- BEGIN measured by scripts/envs_success.py -->", "<!-- END measured -->"
+
+
+def episode(env: gym.Env, policy: envs.VCCPolicy, seed: int) -> dict:
+    obs, info = env.reset(seed=seed)
+    q0, qr = obs[:3].copy(), obs[6:].copy()
+    ret, steps = 0.0, 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        ret += float(reward)
+        steps += 1
+        if terminated or truncated:
+            break
+    why = "success" if info["is_success"] else "truncated" if truncated else "failure"
+    if not info["is_success"] and policy.status["reason"]:
+        why += f" ({policy.status['reason']})"
+    return {
+        "seed": seed,
+        "success": bool(info["is_success"]),
+        "outcome": why,
+        "time_s": float(info["time"]),
+        "steps": steps,
+        "return": ret,
+        "theta_error": abs(float(info["theta_error"])),
+        "joint_error": float(np.max(np.abs(info["joint_errors"]))),
+        **{f"q0_{i}": float(v) for i, v in enumerate(q0)},
+        **{f"qr_{i}": float(v) for i, v in enumerate(qr)},
+    }
+
+
+def measure(env_id: str, seeds: int) -> tuple[list[dict], float]:
+    env = gym.make(env_id)
+    policy = envs.VCCPolicy(env)
+    wall = time.perf_counter()
+    rows = [episode(env, policy, s) for s in range(seeds)]
+    env.close()
+    return rows, time.perf_counter() - wall
+
+
+def summary_line(env_id: str, rows: list[dict], wall: float) -> dict:
+    ok = [r for r in rows if r["success"]]
+    t = np.array([r["time_s"] for r in ok]) if ok else np.array([np.nan])
+    fails: dict[str, int] = {}
+    for r in rows:
+        if not r["success"]:
+            fails[r["outcome"]] = fails.get(r["outcome"], 0) + 1
+    return {
+        "env": env_id,
+        "episodes": len(rows),
+        "successes": len(ok),
+        "success_rate": len(ok) / len(rows),
+        "time_to_success_median_s": float(np.median(t)),
+        "time_to_success_max_s": float(np.max(t)),
+        "failures": fails,
+        "wall_time_s": wall,
+    }
+
+
+def markdown(summaries: list[dict], seeds: int) -> str:
+    lines = [
+        BEGIN,
+        "",
+        f"VCCPolicy from `env.reset(seed=s)`, s = 0..{seeds - 1}, each environment with its "
+        "registered defaults "
+        f"(vcc-mj {vcc_mj.__version__}, gymnasium {gym.__version__}, {platform.machine()}):",
+        "",
+        "| environment | success | time to success: median / max [s] | not successful | wall [s] |",
+        "|---|---|---|---|---|",
+    ]
+    for s in summaries:
+        fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "none"
+        lines.append(
+            f"| `{s['env']}` | **{s['successes']} / {s['episodes']}** "
+            f"({100 * s['success_rate']:.0f} %) | {s['time_to_success_median_s']:.2f} / "
+            f"{s['time_to_success_max_s']:.2f} | {fails} | {s['wall_time_s']:.0f} |"
+        )
+    lines += [
+        "",
+        "Per episode (seed, start, target, outcome, time, errors): `docs/envs/success.csv`; "
+        "summary: `docs/envs/success.json`.",
+        "",
+        END,
+    ]
+    return "\n".join(lines)
+
+
+def write_doc(doc: Path, block: str) -> None:
+    text = doc.read_text()
+    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
+    if not pattern.search(text):
+        raise SystemExit(f"{doc}: no measured block ({BEGIN} ... {END}) to replace")
+    doc.write_text(pattern.sub(lambda _: block, text))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=100, help="episodes per environment")
+    p.add_argument("--out", type=Path, default=ROOT / "docs" / "envs", help="CSV/JSON folder")
+    p.add_argument("--doc", type=Path, default=ROOT / "docs" / "envs.md", help="page to update")
+    args = p.parse_args()
+    summaries, all_rows = [], []
+    for env_id in envs.ENVS:
+        rows, wall = measure(env_id, args.seeds)
+        s = summary_line(env_id, rows, wall)
+        print(f"{env_id}: {s['successes']}/{s['episodes']} in {wall:.0f} s; {s['failures']}")
+        summaries.append(s)
+        all_rows += [{"env": env_id, **r} for r in rows]
+    columns = {k: [r[k] for r in all_rows] for k in all_rows[0]}
+    write_csv(args.out / "success.csv", columns)
+    write_summary(args.out / "success.json", {"seeds": args.seeds, "environments": summaries})
+    if args.doc.exists():
+        write_doc(args.doc, markdown(summaries, args.seeds))
+    else:
+        args.doc.write_text(markdown(summaries, args.seeds) + "\n")
+
+
+if __name__ == "__main__":
+    main()

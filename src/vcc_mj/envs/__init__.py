@@ -1,0 +1,67 @@
+"""Gymnasium environments over the MuJoCo plants, and VCC as their reference policy.
+
+Needs the optional extra ``rl`` (``pip install 'vcc-mj[rl]'``, which brings gymnasium). Importing
+this package registers:
+
+==================================  =================================  ========================
+id                                  config (``VCCEnv(config=...)``)    draws at reset
+==================================  =================================  ========================
+``vcc_mj/SpaceRobotReorient-v0``    ``space_robot_robust``              :data:`SPACE_DRAWS`
+``vcc_mj/HoppingRobotFlight-v0``    ``hopping_robot_robust``            :data:`HOPPING_DRAWS`
+==================================  =================================  ========================
+
+Both step at 100 Hz (``control_rate``) and truncate at ``time_limit``; every keyword of
+:class:`VCCEnv` can be given to ``gymnasium.make``. docs/envs.md has the observation, action,
+reward and the success rate of :class:`VCCPolicy` (measured by ``scripts/envs_success.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+try:
+    import gymnasium
+except ImportError as exc:  # pragma: no cover - depends on the installed extras
+    raise ImportError(
+        "vcc_mj.envs needs gymnasium: pip install 'vcc-mj[rl]' (or pip install gymnasium)"
+    ) from exc
+
+from .env import VCCEnv
+from .policy import VCCPolicy
+
+#: Start and target draws of the space robot: uniform within these half widths [rad] of
+#: (psi1, psi2, theta) around the paper's start and target.
+SPACE_DRAWS: dict[str, Any] = {
+    "start_spread": (0.3, 0.3, 0.3),
+    "target_spread": (0.2, 0.2, 0.5),
+}
+#: The same for the hopping robot's (l [m], psi [rad], theta [rad]).
+HOPPING_DRAWS: dict[str, Any] = {
+    "start_spread": (0.2, 0.3, 0.3),
+    "target_spread": (0.1, 0.2, 0.5),
+}
+
+ENVS: dict[str, dict[str, Any]] = {
+    "vcc_mj/SpaceRobotReorient-v0": {
+        "config": "space_robot_robust",
+        "time_limit": 20.0,
+        **SPACE_DRAWS,
+    },
+    "vcc_mj/HoppingRobotFlight-v0": {
+        "config": "hopping_robot_robust",
+        "time_limit": 30.0,
+        **HOPPING_DRAWS,
+    },
+}
+
+
+def register() -> None:
+    """Register the environments with Gymnasium (done on import; a second call is a no-op)."""
+    for env_id, kwargs in ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point="vcc_mj.envs.env:VCCEnv", kwargs=kwargs)
+
+
+register()
+
+__all__ = ["ENVS", "HOPPING_DRAWS", "SPACE_DRAWS", "VCCEnv", "VCCPolicy", "register"]
