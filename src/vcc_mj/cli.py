@@ -144,6 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
     _add_sweep_parser(sub)
+    _add_view_parser(sub)
     return p
 
 
@@ -160,6 +161,22 @@ def _add_export_mjcf_parser(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--out", default=None, help="the XML file (default: <scenario>.xml)")
     e.add_argument("--force", action="store_true", help="replace an existing file")
     e.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
+
+
+def _add_view_parser(sub: argparse._SubParsersAction) -> None:
+    v = sub.add_parser(
+        "view",
+        help="watch the MuJoCo closed loop live (needs a display; else see run --video)",
+        description="Run CONFIG's closed loop on the MuJoCo model live in MuJoCo's passive "
+        "viewer, with a ghost of the target posture. Needs a display; without one, use "
+        "vcc-mj run CONFIG --model mujoco --video.",
+    )
+    v.add_argument("config", help="YAML config or bundled scenario name (vcc-mj list)")
+    v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    v.add_argument("--speed", type=float, default=1.0, help="playback speed (x real time)")
+    v.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
 
@@ -431,6 +448,25 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .viewer import DisplayUnavailable, no_display_message, view
+
+    cfg = load_config(args.config, args.overrides)
+    if cfg.system == "chained_form":
+        raise ConfigError("view: the chained form has no MuJoCo model; choose a robot config")
+    if not args.speed > 0:
+        raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
+    try:
+        status, message = view(cfg, speed=args.speed)
+    except DisplayUnavailable as exc:
+        print(f"vcc-mj: {no_display_message(str(exc), args.config)}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"{cfg.scenario} [mujoco, live]: {status}" + (f": {message}" if message else ""))
+    codes = {"converged": EXIT_OK, "not_converged": EXIT_NOT_CONVERGED}
+    return codes.get(status, EXIT_INTERRUPTED if status == "interrupted" else EXIT_FAILED)
+
+
 COMMANDS = {
     "run": _cmd_run,
     "check": _cmd_check,
@@ -438,6 +474,7 @@ COMMANDS = {
     "reproduce": _cmd_reproduce,
     "export-mjcf": _cmd_export_mjcf,
     "sweep": _cmd_sweep,
+    "view": _cmd_view,
 }
 
 
