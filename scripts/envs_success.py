@@ -6,7 +6,7 @@ terminates (success: every coordinate within the config's tolerance; or a MuJoCo
 truncated at the time limit. Writes docs/envs/success.csv (one row per episode), success.json
 (the summary) and the measured block of docs/envs.md.
 
-    python scripts/envs_success.py            # 100 seeds per environment (~10 min on 2 cores)
+    python scripts/envs_success.py            # 100 seeds per environment (~25 min, loaded 2 cores)
     python scripts/envs_success.py --seeds 3 --out /tmp/envs --doc /tmp/envs.md   # smoke test
 """
 
@@ -19,11 +19,13 @@ import time
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from _study_common import ROOT, write_csv, write_summary
 
 import vcc_mj
 import vcc_mj.envs as envs
+from vcc_mj.provenance import git_commit
 
 BEGIN, END = "<!-- BEGIN measured by scripts/envs_success.py -->", "<!-- END measured -->"
 
@@ -89,7 +91,8 @@ def markdown(summaries: list[dict], seeds: int) -> str:
         "",
         f"VCCPolicy from `env.reset(seed=s)`, s = 0..{seeds - 1}, each environment with its "
         "registered defaults "
-        f"(vcc-mj {vcc_mj.__version__}, gymnasium {gym.__version__}, {platform.machine()}):",
+        f"(vcc-mj {vcc_mj.__version__} at commit {(git_commit() or 'unknown')[:10]}, gymnasium "
+        f"{gym.__version__}, MuJoCo {mujoco.__version__}, {platform.machine()}):",
         "",
         "| environment | success | time to success: median / max [s] | not successful | wall [s] |",
         "|---|---|---|---|---|",
@@ -129,12 +132,16 @@ def main() -> None:
     for env_id in envs.ENVS:
         rows, wall = measure(env_id, args.seeds)
         s = summary_line(env_id, rows, wall)
-        print(f"{env_id}: {s['successes']}/{s['episodes']} in {wall:.0f} s; {s['failures']}")
+        print(
+            f"{env_id}: {s['successes']}/{s['episodes']} in {wall:.0f} s; {s['failures']}",
+            flush=True,
+        )
         summaries.append(s)
         all_rows += [{"env": env_id, **r} for r in rows]
     columns = {k: [r[k] for r in all_rows] for k in all_rows[0]}
     write_csv(args.out / "success.csv", columns)
-    write_summary(args.out / "success.json", {"seeds": args.seeds, "environments": summaries})
+    summary = {"seeds": args.seeds, "commit": git_commit(), "environments": summaries}
+    write_summary(args.out / "success.json", summary)
     if args.doc.exists():
         write_doc(args.doc, markdown(summaries, args.seeds))
     else:

@@ -10,7 +10,8 @@ id                                  config (``VCCEnv(config=...)``)    draws at 
 ``vcc_mj/HoppingRobotFlight-v0``    ``hopping_robot_robust``            :data:`HOPPING_DRAWS`
 ==================================  =================================  ========================
 
-Both step at 100 Hz (``control_rate``) and truncate at ``time_limit``; every keyword of
+Both step at 100 Hz (``control_rate``) and truncate at the config's ``simulation.T`` (25 s and
+40 s: the robust configs' run length, ``time_limit``); every keyword of
 :class:`VCCEnv` can be given to ``gymnasium.make``. docs/envs.md has the observation, action,
 reward and the success rate of :class:`VCCPolicy` (measured by ``scripts/envs_success.py``).
 """
@@ -44,12 +45,10 @@ HOPPING_DRAWS: dict[str, Any] = {
 ENVS: dict[str, dict[str, Any]] = {
     "vcc_mj/SpaceRobotReorient-v0": {
         "config": "space_robot_robust",
-        "time_limit": 20.0,
         **SPACE_DRAWS,
     },
     "vcc_mj/HoppingRobotFlight-v0": {
         "config": "hopping_robot_robust",
-        "time_limit": 30.0,
         **HOPPING_DRAWS,
     },
 }
