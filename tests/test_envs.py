@@ -185,6 +185,15 @@ def test_view_without_a_display_says_so_and_exits_2(monkeypatch, capsys):
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
+def test_view_with_an_unreachable_display_says_so_and_exits_2(monkeypatch, capsys):
+    monkeypatch.setenv("DISPLAY", ":97531")  # no X server there
+    assert main(["view", "hopping_robot_robust"]) == 2
+    err = capsys.readouterr().err
+    # GLFW fails to connect (or, on a machine without its X11 libraries, to start)
+    assert ("':97531'" in err or "GLFW" in err) and "--video" in err
+    assert len(err.strip().splitlines()) == 1
+
+
 def test_view_refuses_the_chained_form(capsys):
     assert main(["view", "chained_form"]) == 2
     assert "no MuJoCo model" in capsys.readouterr().err

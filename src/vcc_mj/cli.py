@@ -176,6 +176,7 @@ def _add_view_parser(sub: argparse._SubParsersAction) -> None:
     v.add_argument("config", help="YAML config or bundled scenario name (vcc-mj list)")
     v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     v.add_argument("--speed", type=float, default=1.0, help="playback speed (x real time)")
+    v.add_argument("--close-at-end", action="store_true", help="close the window when the run ends")
     v.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
@@ -458,7 +459,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
     try:
-        status, message = view(cfg, speed=args.speed)
+        status, message = view(cfg, speed=args.speed, keep_open=not args.close_at_end)
     except DisplayUnavailable as exc:
         print(f"vcc-mj: {no_display_message(str(exc), args.config)}", file=sys.stderr)
         return EXIT_USAGE

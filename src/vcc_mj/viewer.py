@@ -14,6 +14,7 @@ import os
 import sys
 import threading
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -51,7 +52,9 @@ def display_problem() -> str | None:
     except ImportError as exc:
         return f"the glfw package is missing ({exc})"
     try:
-        ok = glfw.init()
+        with warnings.catch_warnings():  # GLFW warns, then fails; the paragraph says it all
+            warnings.simplefilter("ignore")
+            ok = glfw.init()
     except Exception as exc:  # the library itself cannot be loaded
         return f"GLFW cannot start ({exc})"
     if not ok:
