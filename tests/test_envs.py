@@ -131,6 +131,23 @@ def test_vcc_policy_reaches_the_target_and_is_rewarded():
     env.close()
 
 
+def test_vcc_policy_starts_again_after_a_reset():
+    # the paper's fixed schedule switching to stage 2 after 0.02 s, episodes of 0.03 s
+    base = gym.make(IDS[0], config="space_robot", overrides=["schedule.Ts=0.02"], time_limit=0.03)
+    env = gym.wrappers.Autoreset(base)
+    policy = envs.VCCPolicy(env)
+    obs, _ = env.reset(seed=5)
+    for _ in range(4):  # 3 steps to the truncation, the 4th resets
+        assert policy.status["stage"] in (None, 1, 2)
+        obs, *_ = env.step(policy(obs))
+    assert policy.status["stage"] == 2
+    assert env.unwrapped.episode == 2 and env.unwrapped.time == 0.0
+    # the old policy on the new episode acts as a policy that never saw the old one
+    np.testing.assert_array_equal(policy(obs), envs.VCCPolicy(env)(obs))
+    assert policy.status["stage"] == 1
+    env.close()
+
+
 def test_truncation_at_the_time_limit():
     env = gym.make(IDS[0], time_limit=0.03)
     env.reset(seed=0)
@@ -170,7 +187,7 @@ def test_readme_training_loop_example_runs():
     block = re.search(r"<!-- envs example -->\s*```python\n(.*?)```", text, re.S)
     assert block is not None, "README has no training-loop example"
     code = block.group(1)
-    assert len(code.strip().splitlines()) <= 6
+    assert len(code.strip().splitlines()) == 5
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)  # as a user would paste it
     assert namespace["obs"].shape == (9,)
