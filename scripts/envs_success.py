@@ -41,8 +41,9 @@ def episode(env: gym.Env, policy: envs.VCCPolicy, seed: int) -> dict:
         if terminated or truncated:
             break
     why = "success" if info["is_success"] else "truncated" if truncated else "failure"
-    if not info["is_success"] and policy.status["reason"]:
-        why += f" ({policy.status['reason']})"
+    if not info["is_success"]:  # what vcc-mj run would have said of the run
+        status, reason, _ = policy.verdict(obs)
+        why += f" ({status}: {reason})" if reason else f" ({status})"
     return {
         "seed": seed,
         "success": bool(info["is_success"]),

@@ -128,6 +128,7 @@ def test_vcc_policy_reaches_the_target_and_is_rewarded():
     assert np.all(np.abs(info["joint_errors"]) <= tol["joints"])
     assert reward > 0.99  # the success bonus (1) less this step's shaped cost
     assert policy.status["active"] and policy.status["reason"] is None
+    assert policy.verdict(obs) == ("converged", None, None)
     env.close()
 
 
@@ -153,6 +154,18 @@ def test_truncation_at_the_time_limit():
     env.reset(seed=0)
     flags = [env.step(np.zeros(2))[2:4] for _ in range(3)]
     assert flags == [(False, False), (False, False), (False, True)]
+    env.close()
+
+
+def test_vcc_verdict_of_a_truncated_episode_is_the_runs():
+    env = gym.make(IDS[0], time_limit=0.05)
+    policy = envs.VCCPolicy(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = env.step(policy(obs))
+    status, reason, message = policy.verdict(obs)
+    assert (status, reason) == ("not_converged", "run_ended")
+    assert "tolerance.theta" in message
     env.close()
 
 

@@ -74,6 +74,17 @@ class VCCPolicy:
             return np.zeros(2)
         return np.clip(u[0], -env.u_max, env.u_max)
 
+    def verdict(self, obs: np.ndarray) -> tuple[str, str | None, str | None]:
+        """(status, reason, message) that ``vcc-mj run`` would give a run ending at ``obs``:
+        ``converged``, or ``not_converged`` with the schedule's reason (e.g. ``no_time_left``,
+        ``cycles_exhausted``), or ``failed`` with the guard's. Call it once, at the end."""
+        sup = self._sup
+        if sup is None:
+            raise RuntimeError("the policy has not acted yet")
+        sup.conclude(np.asarray(obs, float)[None, :3])
+        status, reason, message = sup.outcome(0)
+        return str(status), None if reason is None else str(reason), message
+
     @property
     def status(self) -> dict[str, Any]:
         """The supervisor's view of the episode: stage, whether it stopped the run and why."""
