@@ -86,13 +86,13 @@ def summary_line(env_id: str, rows: list[dict], wall: float) -> dict:
     }
 
 
-def markdown(summaries: list[dict], seeds: int) -> str:
+def markdown(summaries: list[dict], seeds: int, commit: str | None) -> str:
     lines = [
         BEGIN,
         "",
         f"VCCPolicy from `env.reset(seed=s)`, s = 0..{seeds - 1}, each environment with its "
         "registered defaults "
-        f"(vcc-mj {vcc_mj.__version__} at commit {(git_commit() or 'unknown')[:10]}, gymnasium "
+        f"(vcc-mj {vcc_mj.__version__} at commit {(commit or 'unknown')[:10]}, gymnasium "
         f"{gym.__version__}, MuJoCo {mujoco.__version__}, {platform.machine()}):",
         "",
         "| environment | success | time to success: median / max [s] | not successful | wall [s] |",
@@ -129,6 +129,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "envs", help="CSV/JSON folder")
     p.add_argument("--doc", type=Path, default=ROOT / "docs" / "envs.md", help="page to update")
     args = p.parse_args()
+    commit = git_commit()  # before this script's own outputs make the tree dirty
     summaries, all_rows = [], []
     for env_id in envs.ENVS:
         rows, wall = measure(env_id, args.seeds)
@@ -141,12 +142,12 @@ def main() -> None:
         all_rows += [{"env": env_id, **r} for r in rows]
     columns = {k: [r[k] for r in all_rows] for k in all_rows[0]}
     write_csv(args.out / "success.csv", columns)
-    summary = {"seeds": args.seeds, "commit": git_commit(), "environments": summaries}
+    summary = {"seeds": args.seeds, "commit": commit, "environments": summaries}
     write_summary(args.out / "success.json", summary)
     if args.doc.exists():
-        write_doc(args.doc, markdown(summaries, args.seeds))
+        write_doc(args.doc, markdown(summaries, args.seeds, commit))
     else:
-        args.doc.write_text(markdown(summaries, args.seeds) + "\n")
+        args.doc.write_text(markdown(summaries, args.seeds, commit) + "\n")
 
 
 if __name__ == "__main__":
