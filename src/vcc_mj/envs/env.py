@@ -1,8 +1,8 @@
 """A Gymnasium environment over the MuJoCo plant of a config: reorient the body by the joints.
 
-The episode's robot is the config's MuJoCo model (:func:`vcc_mj.multibody.model.build_model`,
-the one path from parameters to a model) stepped by :class:`vcc_mj.sim.plants.mujoco.MujocoPlant`
-(one ``MjData``), with its read-outs of q, q_dot and the angular momentum about the centre of
+The episode's robot is the config's MuJoCo model (:func:`vcc_mj.simulation.mujoco_plant`:
+the one path from parameters to a model and a plant, :class:`vcc_mj.sim.plants.mujoco.MujocoPlant`
+on one ``MjData``), with its read-outs of q, q_dot and the angular momentum about the centre of
 mass. An action is the two velocity-servo set points for one control period
 (``1 / mujoco.control_rate``); the plant clamps them to the ctrlrange ``mujoco.u_max``, as the
 closed loop does.
@@ -32,10 +32,9 @@ from gymnasium import spaces
 
 from ..config import Config, load_config, validate
 from ..errors import ConfigError
-from ..multibody.model import RobotHandles, build_model
 from ..scenario import make_system
 from ..sim.plants.mujoco import MUJOCO_WARNINGS, MujocoPlant
-from ..simulation import mujoco_timing
+from ..simulation import mujoco_plant, mujoco_timing
 
 #: Largest number of draws for a start and target whose VCC design exists before giving up.
 MAX_DRAWS = 100
@@ -124,10 +123,10 @@ class VCCEnv(gym.Env):
             cfg = config.with_overrides([*overrides, *extra])
         else:
             cfg = load_config(config, [*overrides, *extra])
-        if cfg.system not in ("hopping_robot", "space_robot"):
+        if cfg.system == "chained_form":
             raise ConfigError(
-                f"system = {cfg.system}: the environments need a MuJoCo model (hopping_robot or "
-                "space_robot)",
+                "system = chained_form: the environments need a MuJoCo model (hopping_robot, "
+                "space_robot or mjcf)",
                 fields=("system",),
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -238,10 +237,7 @@ class VCCEnv(gym.Env):
         self._system = make_system(self.episode_config)  # errors and tolerance, as a run's
         key = tuple(sorted(ep.plant_params.items()))
         if self._plant is None or key != self._plant_key:
-            model = build_model(ep)
-            self._plant = MujocoPlant(
-                model, RobotHandles.from_model(model, ep.system), 1, self.timing, u_max=self.u_max
-            )
+            self._plant = mujoco_plant(ep, self.timing, B=0)  # one MjData
             self._plant_key = key
             if self._scene is not None:
                 self._scene.close()

@@ -314,13 +314,10 @@ class MujocoPlant:
         # ~2 us, np.minimum(np.maximum()) is the same clamp (NaN stays NaN)
         idx = sup.active_indices()
         lo, hi = self._ctrl_range
-        integral = len(self._integral_ids) > 0
         if len(idx) == self.B:
-            ctrl = np.minimum(np.maximum(u, lo), hi)
-            self.backend.ctrl[:, self._actuator_ids] = ctrl
-            if integral:
-                self.backend.ctrl[:, self._integral_ids] = ctrl
+            self.set_points(u)
             return
+        integral = len(self._integral_ids) > 0
         ctrl = np.minimum(np.maximum(u[idx], lo), hi)
         self.backend.ctrl[np.ix_(idx, self._actuator_ids)] = ctrl
         if integral:
@@ -339,7 +336,10 @@ class MujocoPlant:
         """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
         (:meth:`apply` without a supervisor)."""
         lo, hi = self._ctrl_range
-        self.backend.ctrl[:, self._actuator_ids] = np.minimum(np.maximum(u, lo), hi)
+        ctrl = np.minimum(np.maximum(u, lo), hi)
+        self.backend.ctrl[:, self._actuator_ids] = ctrl
+        if len(self._integral_ids):  # the servos' integral parts (mujoco.ki) follow them too
+            self.backend.ctrl[:, self._integral_ids] = ctrl
 
     def advance(self, ids: np.ndarray) -> dict[int, str]:
         """Step runs ``ids`` one control period; the runs among them that raised a new MuJoCo
