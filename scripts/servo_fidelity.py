@@ -8,8 +8,12 @@ The starts: the paper's space-robot schedule (fixed Ts, no speed bound) over a g
 angles, those whose peak joint speed is between 150 and 300 rad/s on the reduced model (RK4
 batch, which agrees with DOP853 to 1e-8 here); ``mujoco.u_max`` raised to 1000 so that nothing
 saturates. For each servo setting: |theta_mujoco - theta_reduced| at the end of the run, the
-saturation count and the relative momentum drift. Writes ``docs/servo_fidelity.md`` and
-``docs/studies/servo_fidelity.json``.
+saturation count and the relative momentum drift.
+
+Then the hopping design maps' MuJoCo check (scripts/study_hopping_design.py, ``mujoco_check``:
+the converged schedule on an 8 x 8 grid of r x m1 and r x J) with the velocity servo and with
+its integral part: on how many designs MuJoCo and the reduced model agree on convergence.
+Writes ``docs/servo_fidelity.md`` and ``docs/studies/servo_fidelity.json``.
 
 Usage::
 
@@ -23,6 +27,7 @@ import time
 
 import numpy as np
 from _study_common import ROOT, arm_angle_grid, write_summary
+from study_hopping_design import PAIRS, mujoco_check
 
 from vcc_mj.config import load_config
 from vcc_mj.io import atomic_write
@@ -37,12 +42,19 @@ SERVOS = {
 }
 #: the issue's criterion [rad]
 AGREE = 5e-3
+#: hopping servo settings compared on the design maps (configs/hopping_robot_converged.yaml:
+#: kv 1000): ki ~ kv^2 / (4 I_eff) damps the slide critically for I_eff ~ 0.8 kg
+HOPPING_SERVOS = {
+    "velocity, kv 1000 (converged config)": [],
+    "PI, kv 1000, ki 3e5": ["mujoco.ki=3e5"],
+}
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--grid", type=int, default=30, help="n x n arm-angle grid searched")
     p.add_argument("--starts", type=int, default=12, help="starts compared (spread over peaks)")
+    p.add_argument("--mujoco-n", type=int, default=8, help="hopping design grid per axis (0: skip)")
     args = p.parse_args()
     t0 = time.perf_counter()
     base = ["mujoco.u_max=1000"]
@@ -66,10 +78,26 @@ def main() -> None:
             "status": mj.status_names().tolist(),
         }
         print(f"{name}: max {d.max():.3g}, {int(np.sum(d <= AGREE))}/{len(d)} within {AGREE:g}")
+    hopping: dict[str, dict] = {}
+    if args.mujoco_n:
+        paper = load_config("hopping_robot")
+        for name, ov in HOPPING_SERVOS.items():
+            cycles = load_config("hopping_robot_converged", ov)
+            hopping[name] = {
+                pair: mujoco_check(pair, rng, args.mujoco_n, paper, cycles)["summary"]
+                for pair, rng in PAIRS
+            }
+            print(name, {k: v["pct_agree"] for k, v in hopping[name].items()}, flush=True)
     wall = time.perf_counter() - t0
     write_summary(
         ROOT / "docs" / "studies" / "servo_fidelity.json",
-        {"q0": q0.tolist(), "peak_u": peak[pick].tolist(), "servos": rows, "wall_time_s": wall},
+        {
+            "q0": q0.tolist(),
+            "peak_u": peak[pick].tolist(),
+            "servos": rows,
+            "hopping_design": hopping,
+            "wall_time_s": wall,
+        },
     )
     lines = [
         "# Servo fidelity",
@@ -102,6 +130,29 @@ def main() -> None:
         "part `mujoco.ki` (a PI servo: kv (u - q_dot) + ki (integral of u - q)) keeps the "
         "joints on the integral of the commanded speeds, so the path error does not accumulate.",
         "",
+    ]
+    if hopping:
+        lines += [
+            "## Hopping design maps",
+            "",
+            f"The MuJoCo check of docs/studies.md ({args.mujoco_n} x {args.mujoco_n} designs per "
+            "map, `configs/hopping_robot_converged.yaml`, designs where the first integral "
+            "exists): converged = |theta - theta_r| <= 1e-3 at the end; agree = MuJoCo and the "
+            "reduced model both converge or both do not.",
+            "",
+            "| servo | map | designs | converged, reduced | converged, MuJoCo | agree | max "
+            "relative momentum drift |",
+            "|---|---|---:|---:|---:|---:|---:|",
+        ]
+        for name, maps in hopping.items():
+            for pair, m in maps.items():
+                lines.append(
+                    f"| {name} | r x {pair} | {m['runs']} | {m['pct_converged_reduced']:.1f} % | "
+                    f"{m['pct_converged_mujoco']:.1f} % | {m['pct_agree']:.1f} % | "
+                    f"{m['max_relative_momentum_drift']:.2g} |"
+                )
+        lines.append("")
+    lines += [
         f"Wall time {wall:.0f} s on a shared 2-core machine.",
         "",
     ]
