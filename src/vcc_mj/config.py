@@ -263,6 +263,17 @@ def _did_you_mean(word: str, options: Iterable[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def _refuse_unknown_keys(raw: Mapping[Any, Any], allowed: Any, section: str) -> None:
+    """A key of ``section`` outside ``allowed`` (names) is refused, with a "did you mean"."""
+    for key in raw:
+        if key not in allowed:
+            raise ConfigError(
+                f"{section}.{_show_key(key)}: unknown key{_did_you_mean(str(key), allowed)}; "
+                f"allowed keys: {', '.join(allowed) or '(none)'}",
+                fields=[f"{section}.{key}"],
+            )
+
+
 def _check_section(
     raw: Any, spec: Mapping[str, Any], section: str, *, allow_missing: bool = False
 ) -> dict[str, Any]:
@@ -273,13 +284,7 @@ def _check_section(
             f"{section}: expected a mapping of keys to values, got {type(raw).__name__} {raw!r}",
             fields=[section],
         )
-    for key in raw:
-        if key not in spec:
-            raise ConfigError(
-                f"{section}.{_show_key(key)}: unknown key{_did_you_mean(str(key), spec)}; "
-                f"allowed keys: {', '.join(spec) or '(none)'}",
-                fields=[f"{section}.{key}"],
-            )
+    _refuse_unknown_keys(raw, spec, section)
     out: dict[str, Any] = {}
     for key, field_spec in spec.items():
         name = f"{section}.{key}"
@@ -709,13 +714,7 @@ def _check_mjcf(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Num]]
             "[<x slide>, <y slide>, <hinge>], actuated: [<joint 1>, <joint 2>]}",
             fields=["mjcf"],
         )
-    for key in sec:
-        if key not in keys:
-            raise ConfigError(
-                f"mjcf.{_show_key(key)}: unknown key{_did_you_mean(str(key), keys)}; allowed "
-                f"keys: {', '.join(keys)}",
-                fields=[f"mjcf.{key}"],
-            )
+    _refuse_unknown_keys(sec, keys, "mjcf")
     for key in keys:
         if key not in sec:
             raise ConfigError(f"mjcf.{key}: required field is missing", fields=[f"mjcf.{key}"])
@@ -745,13 +744,7 @@ def _check_plant(raw: Any, system: str) -> dict[str, Any]:
     controller keeps), and the actuated joints' damping, armature and friction."""
     raw = {} if raw is None else raw
     if isinstance(raw, Mapping):
-        for key in raw:
-            if key not in PLANT_SPEC:
-                raise ConfigError(
-                    f"plant.{_show_key(key)}: unknown key{_did_you_mean(str(key), PLANT_SPEC)}; "
-                    f"allowed keys: {', '.join(PLANT_SPEC)}",
-                    fields=[f"plant.{key}"],
-                )
+        _refuse_unknown_keys(raw, PLANT_SPEC, "plant")
         given, raw = raw.get("params"), {k: v for k, v in raw.items() if k != "params"}
     else:
         given = None
