@@ -708,3 +708,29 @@ def test_robot_readme_tables_hold_the_shipped_values(name: str) -> None:
     # the README's viewer command names this scene
     text = (robot_dir(name) / "README.md").read_text(encoding="utf-8")
     assert f"python -m mujoco.viewer --mjcf assets/robots/{name}/scene.xml" in text
+
+
+@pytest.mark.parametrize("name", ["space_robot", "hopping_robot", "hopping_robot_hop"])
+def test_empty_constraint_stage_is_skipped_bit_for_bit(name: str) -> None:
+    """The paper robots have no contact, limit, equality or friction loss: build_model switches
+    MuJoCo's constraint stage off, and the states are bit for bit those with it on."""
+    cfg = load_config(name)
+    fast = build_model(cfg)
+    assert fast.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    full = build_spec(cfg).compile()
+    assert not full.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    states = []
+    for model in (fast, full):
+        data = mujoco.MjData(model)
+        data.qvel[:] = np.linspace(-0.7, 0.9, model.nv)
+        data.ctrl[:] = np.linspace(0.5, -1.5, model.nu)
+        mujoco.mj_step(model, data, nstep=2000)
+        states.append(np.r_[data.qpos, data.qvel, data.sensordata])
+    np.testing.assert_array_equal(states[0], states[1])
+
+
+def test_friction_keeps_the_constraint_stage() -> None:
+    """plant.friction is a friction-loss constraint: the stage must stay on, or it would vanish."""
+    model = build_model(load_config("space_robot", ["plant.friction=0.01"]))
+    assert not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    assert np.any(model.dof_frictionloss > 0)

@@ -159,8 +159,33 @@ def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: fl
 
 
 def build_model(cfg: Config) -> mujoco.MjModel:
-    """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`)."""
-    return build_spec(cfg).compile()
+    """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`), with
+    the constraint stage switched off when the model has nothing for it (:func:`skip_empty_constraints`)."""
+    return skip_empty_constraints(build_spec(cfg).compile())
+
+
+def skip_empty_constraints(model: mujoco.MjModel) -> mujoco.MjModel:
+    """Disable MuJoCo's constraint stage on a model that can have no constraint at all.
+
+    No geom can collide (``contype`` and ``conaffinity`` all zero), no equality, no joint or
+    tendon limit, no friction loss: then every step would build an empty constraint problem and
+    call the solver on it, ~15 % of an RK4 step of the paper robots. Disabling the stage leaves
+    every state bit for bit the same (tests/test_mujoco_model.py). A model with any of these (a
+    user's MJCF, ``plant.friction`` > 0) keeps the stage on.
+    """
+    can_collide = bool(np.any(model.geom_contype) or np.any(model.geom_conaffinity))
+    has_any = (
+        can_collide
+        or model.neq > 0
+        or bool(np.any(model.jnt_limited))
+        or bool(np.any(model.tendon_limited))
+        or bool(np.any(model.dof_frictionloss > 0))
+        or bool(np.any(model.tendon_frictionloss > 0))
+        or model.nflex > 0
+    )
+    if not has_any:
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    return model
 
 
 def _integral_ids(model: mujoco.MjModel, inputs: tuple[str, ...]) -> np.ndarray:
@@ -399,6 +424,7 @@ __all__ = [
     "TRACK_SITE",
     "RobotHandles",
     "build_model",
+    "skip_empty_constraints",
     "build_spec",
     "mjcf_dir",
     "robot_dir",
