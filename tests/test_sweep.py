@@ -155,7 +155,8 @@ def test_interrupted_sweep_keeps_finished_chunks_and_resume_does_not_recompute(
         "chunk-000001.json",
     ]
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
-    assert read_results(out / "results.csv")["run"] == [0.0, 1.0, 2.0, 3.0]
+    # chunks deal the runs round robin: chunk 0 holds runs 0 and 4, chunk 1 runs 1 and 5
+    assert read_results(out / "results.csv")["run"] == [0.0, 1.0, 4.0, 5.0]
     with pytest.raises(Exception, match="--resume"):
         run_sweep(spec, out, scheduler="inprocess", progress=False)  # not without --resume
     computed.clear()
@@ -210,6 +211,17 @@ def test_a_nonempty_out_without_resume_is_refused(tmp_path, capsys):
     (tmp_path / "o" / "x").write_text("")
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == EXIT_USAGE
     assert "--resume" in capsys.readouterr().err
+
+
+def test_chunks_deal_a_group_round_robin():
+    """Every chunk samples the whole group (similar cost per chunk): run j of a group of n goes
+    to chunk j mod ceil(n / chunk_size); sizes differ by at most one."""
+    spec = parse_spec(
+        {"base": "chained_form", "grid": {"gains.lambda2": list(range(6, 16))}, "chunk_size": 4}
+    )
+    chunks = plan_chunks(spec.configs(), spec.model, spec.chunk_size)
+    assert [c.runs for c in chunks] == [(0, 3, 6, 9), (1, 4, 7), (2, 5, 8)]
+    np.testing.assert_array_equal(chunks[1].gains["lambda2"], [7, 10, 13])
 
 
 def test_plan_groups_what_a_batch_cannot_vary():

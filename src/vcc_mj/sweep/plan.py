@@ -4,8 +4,11 @@ A batch (:func:`vcc_mj.scenario.make_runs`) varies per run the initial state, th
 of the schedule's keys and, on the reduced model, the parameters; everything else (the
 integrator and timestep, the control rate, ``simulation.T``, the tolerances, the schedule's kind
 and guard thresholds, the plant's faults, the sensors) is one value per batch. Runs are grouped
-by everything a batch cannot vary, and each group is cut into chunks of at most ``chunk_size``
-runs. On MuJoCo the parameters are a group key too: a chunk's model is compiled from its
+by everything a batch cannot vary, and each group is dealt into the fewest chunks of at most
+``chunk_size`` runs, round robin (run j of a group goes to chunk j mod k): every chunk samples the
+whole grid, so chunks cost about the same (a 2-worker sweep ends with both busy) and none is a
+block of starts that all stop early (a batch whose runs have stopped keeps paying the
+controller's per-instant cost for a few runs). On MuJoCo the parameters are a group key too: a chunk's model is compiled from its
 parameters exactly as a single run's is (per-run model fields written into ``mujoco.batch``
 agree with a compiled model only to about 1e-9, not bit for bit), so that every row equals the
 single run of its point. Noisy sensors draw one stream per batch: such runs go one per chunk.
@@ -76,8 +79,9 @@ def plan_chunks(configs: list[Config], model: str, chunk_size: int) -> list[Chun
     for members in groups.values():
         first = configs[members[0]]
         size = 1 if model == "mujoco" and first.sensors["noise_std"] > 0 else chunk_size
-        for s in range(0, len(members), size):
-            runs = members[s : s + size]
+        k = -(-len(members) // size)  # ceil: the fewest chunks of at most `size` runs
+        for c in range(k):
+            runs = members[c::k]
             cfgs = [configs[i] for i in runs]
             gains = {
                 k: np.array([c.gains[k] for c in cfgs], float)
