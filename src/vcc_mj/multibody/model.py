@@ -159,8 +159,8 @@ def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: fl
 
 
 def build_model(cfg: Config) -> mujoco.MjModel:
-    """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`), with
-    the constraint stage switched off when the model has nothing for it (:func:`skip_empty_constraints`)."""
+    """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`), its
+    constraint stage off where the model has nothing for it (:func:`skip_empty_constraints`)."""
     return skip_empty_constraints(build_spec(cfg).compile())
 
 
@@ -424,10 +424,10 @@ __all__ = [
     "TRACK_SITE",
     "RobotHandles",
     "build_model",
-    "skip_empty_constraints",
     "build_spec",
     "mjcf_dir",
     "robot_dir",
     "robot_path",
     "scene_path",
+    "skip_empty_constraints",
 ]

@@ -8,10 +8,11 @@ by everything a batch cannot vary, and each group is dealt into the fewest chunk
 ``chunk_size`` runs, round robin (run j of a group goes to chunk j mod k): every chunk samples the
 whole grid, so chunks cost about the same (a 2-worker sweep ends with both busy) and none is a
 block of starts that all stop early (a batch whose runs have stopped keeps paying the
-controller's per-instant cost for a few runs). On MuJoCo the parameters are a group key too: a chunk's model is compiled from its
-parameters exactly as a single run's is (per-run model fields written into ``mujoco.batch``
-agree with a compiled model only to about 1e-9, not bit for bit), so that every row equals the
-single run of its point. Noisy sensors draw one stream per batch: such runs go one per chunk.
+controller's per-instant cost for a few runs). On MuJoCo the parameters are a group key too: a
+chunk's model is compiled from its parameters exactly as a single run's is (per-run model
+fields written into ``mujoco.batch`` agree with a compiled model only to about 1e-9, not bit for
+bit), so that every row equals the single run of its point. Noisy sensors draw one stream per
+batch: such runs go one per chunk.
 """
 
 from __future__ import annotations
