@@ -262,3 +262,27 @@ def test_joint_moves_of_a_batch_are_one_evaluation_with_each_runs_references():
         ui, _ = sup.controllers[i].command(q0[i], sup.segments[i])
         assert np.array_equal(u[i], ui)
     assert len({(s.H_ref, s.N_ref) for s in sup.segments}) == 3
+
+
+def test_leg_events_of_a_batch_are_one_evaluation_with_each_runs_references():
+    """The legs' JointsReached events of B runs (each its own H_ref, N_ref) form one family and
+    one stacked evaluation; each run's value is its own event's at its own state (to the last
+    bit), also after some runs stopped."""
+    from vcc_mj.scenario import make_runs
+    from vcc_mj.simulation import supervisor
+
+    cfg = load_config(SPACE, ["target.theta=1.0"])
+    q0 = np.array([[1.0, -2.0, 0.0], [-2.0, 0.5, 0.3], [0.3, 2.9, -1.0], [2.0, 1.0, 0.5]])
+    sup = supervisor(cfg, make_runs(cfg, q0=q0), "reduced")
+    sup.start(0.0, q0)
+    events = [seg.event for seg in sup.segments]
+    assert len({e.key() for e in events}) == 4 and len({e.family() for e in events}) == 1
+    q = q0 + np.array([0.01, -0.02, 0.0])
+    for stopped in ([], [2]):
+        sup.finish(stopped)
+        idx, _ = sup._moving()
+        plan = sup._event_plan(idx)
+        assert len(plan) == 1  # one evaluation for every moving run
+        got = sup._event_values(q, idx)
+        want = [events[i](q[i]) for i in idx]
+        assert np.array_equal(got, want)

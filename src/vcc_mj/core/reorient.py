@@ -49,7 +49,7 @@ import numpy as np
 from .angles import wrap_angle
 from .control import VCCController
 from .schedules import COORDINATE_LOWER_BOUNDS, DEPART_MAX_TIME_CONSTANTS, CyclesSchedule
-from .stages import Segment, Stage
+from .stages import EventBase, Segment, Stage
 from .systems.base import ReducedSystem
 
 #: Gauss-Legendre nodes per leg on the scan grid (brackets roots; error ~1e-4 rad on long legs).
@@ -324,13 +324,18 @@ def _refine(
 
 # ----------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class JointsReached:
+class JointsReached(EventBase):
     """Event max(|H - H_ref|, |N - N_ref|) / tol - 1: a leg has brought both joints to their
-    references."""
+    references.
+
+    ``H_ref`` and ``N_ref`` are floats for one run; a :meth:`stack` of many runs' events holds
+    them as arrays (one per run), evaluated on those runs' stacked states in one go: the same
+    operations element by element, so the same numbers as each event on its own.
+    """
 
     system: ReducedSystem
-    H_ref: float
-    N_ref: float
+    H_ref: float | np.ndarray
+    N_ref: float | np.ndarray
     tol: float
 
     def __post_init__(self) -> None:
@@ -339,7 +344,16 @@ class JointsReached:
         # the supervisor asks once per run and instant: plain floats and indices at hand
         object.__setattr__(self, "_iH", iH)
         object.__setattr__(self, "_iN", s.coordinates.index(s.zero_dynamics))
-        object.__setattr__(self, "_H_at", float(s.qr[iH]) + float(self.H_ref))
+        H_ref = self.H_ref if np.ndim(self.H_ref) else float(self.H_ref)
+        object.__setattr__(self, "_H_at", float(s.qr[iH]) + H_ref)
+
+    def family(self) -> tuple[Any, ...]:
+        return ("joints_reached", self.tol)
+
+    def stack(self, events: list[Any]) -> JointsReached:
+        H_ref = np.array([e.H_ref for e in events], float)
+        N_ref = np.array([e.N_ref for e in events], float)
+        return JointsReached(self.system, H_ref, N_ref, self.tol)
 
     def __call__(self, q: np.ndarray) -> np.ndarray | float:
         if np.ndim(q) == 1:

@@ -57,7 +57,7 @@ import numpy as np
 
 from .angles import wrap_angle
 from .control import VCCController, reference_margin
-from .stages import Segment, Stage
+from .stages import EventBase, Segment, Stage
 from .systems.base import ReducedSystem
 
 #: A departure ends when |H| reaches this fraction of |H_ref| (an exponential approach never ends).
@@ -157,7 +157,7 @@ def stage1_converged(
 
 
 @dataclass(frozen=True, eq=False)
-class Stage1Converged:
+class Stage1Converged(EventBase):
     """Event: :func:`stage1_converged` has reached 0."""
 
     system: ReducedSystem
@@ -173,7 +173,7 @@ class Stage1Converged:
 
 
 @dataclass(frozen=True, eq=False)
-class Stage1Bounded:
+class Stage1Bounded(EventBase):
     """Event: stage 1 has converged (:func:`stage1_converged`) or stopped making progress.
 
     Stage 1 imposes H_dot = -lambda1 H and F_dot = -lambda2 (F - F0), so along its path (however
@@ -247,7 +247,7 @@ class Stage1Bounded:
 
 
 @dataclass(frozen=True, eq=False)
-class AtTarget:
+class AtTarget(EventBase):
     """Event max(|H|/H_tol, |N - N0|/N_tol) - 1: stage 2 has brought every joint to its target."""
 
     system: ReducedSystem
@@ -265,7 +265,7 @@ class AtTarget:
 
 
 @dataclass(frozen=True, eq=False)
-class Departed:
+class Departed(EventBase):
     """Event level - |H|: the departure has moved H to ``level`` = DEPART_FRACTION |H_ref|."""
 
     system: ReducedSystem
@@ -344,7 +344,7 @@ LOOP_H_FRACTION = 1e-2
 
 
 @dataclass(frozen=True, eq=False)
-class HReached:
+class HReached(EventBase):
     """Event |H - H_ref| / tol - 1: a loop's H leg (the departure law) has reached H_ref."""
 
     system: ReducedSystem
@@ -360,7 +360,7 @@ class HReached:
 
 
 @dataclass(frozen=True, eq=False)
-class Travelled:
+class Travelled(EventBase):
     """Event: a loop's N leg has moved N by ``distance`` from ``N_start``, or F - F0 has come
     within ``f_stop`` of 0 from the side ``f_sign``.
 

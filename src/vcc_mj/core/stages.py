@@ -38,6 +38,30 @@ class Event(Protocol):
         whose events have equal keys share one evaluation."""
         ...
 
+    def family(self) -> tuple[Any, ...]:
+        """The key without the numbers that may differ from run to run: events of one family
+        are evaluated as one (:meth:`stack`)."""
+        ...
+
+    def stack(self, events: list[Event]) -> Event:
+        """One event of ``events`` (all of this family) whose value at their states, stacked
+        (len(events), 3), is each event's value at its own state."""
+        ...
+
+
+class EventBase:
+    """What an event without per-run numbers does as a batch: runs share one evaluation only
+    where their keys are equal (family = key, a stack is the event itself)."""
+
+    def key(self) -> tuple[Any, ...]:
+        raise NotImplementedError
+
+    def family(self) -> tuple[Any, ...]:
+        return self.key()
+
+    def stack(self, events: list[Event]) -> Event:
+        return events[0]
+
 
 @dataclass(frozen=True)
 class Segment:
@@ -76,4 +100,4 @@ class Segment:
         return (int(self.stage), self.lambda2, self.H_ref)
 
 
-__all__ = ["Event", "Segment", "Stage"]
+__all__ = ["Event", "EventBase", "Segment", "Stage"]

@@ -238,6 +238,8 @@ class Supervisor:
         #: active runs that are not holding (update's runs) and those of them with an event
         self._moving_idx: np.ndarray | None = None
         self._with_event: np.ndarray | None = None
+        # the moving runs and, per event family, their positions there and one event: _event_plan
+        self._ev_plan: tuple[np.ndarray, list[tuple[np.ndarray, Any]]] | None = None
         self._due_margin = 1e-9 * max(1.0, self.T)
         self._no_det = np.full(B, _NAN)
         # P2 guard, per run
@@ -363,6 +365,7 @@ class Supervisor:
     def _invalidate(self) -> None:
         """Forget the cached index sets: a run has stopped."""
         self._groups = self._active_idx = self._moving_idx = self._with_event = None
+        self._ev_plan = None
         self._refs = {}
 
     def finish(self, idx: np.ndarray | list[int]) -> None:
@@ -423,6 +426,7 @@ class Supervisor:
         self.t_end[i] = min(seg.t_end, self.T)
         self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
         self._groups = self._moving_idx = self._with_event = None
+        self._ev_plan = None
         self._refs = {}
 
     def _advance(self, i: int, t: float, qi: np.ndarray) -> Segment | None:
@@ -432,7 +436,7 @@ class Supervisor:
         if nxt is None:
             self.holding[i] = True
             self.t_end[i] = self.T
-            self._moving_idx = self._with_event = None
+            self._moving_idx = self._with_event = self._ev_plan = None
             return None
         if (
             seg.stage == Stage.STAGE1
@@ -524,14 +528,7 @@ class Supervisor:
             with np.errstate(all="ignore"):
                 return np.array([float(ev(q[idx[0]]))])
         out = np.full(len(idx), _NAN)
-        by_key: dict[Any, list[int]] = {}
-        for j, i in enumerate(idx):
-            ev = self.segments[i].event
-            if ev is not None:
-                by_key.setdefault(ev.key(), []).append(j)
-        for js in by_key.values():
-            js = np.array(js)
-            ev = self.segments[idx[js[0]]].event
+        for js, ev in self._event_plan(idx):
             with np.errstate(all="ignore"):
                 if self.varied:  # the event of the batch's array-valued system, for every run
                     full = dataclasses.replace(ev, system=self.system)(q)
@@ -541,6 +538,30 @@ class Supervisor:
                 else:
                     out[js] = np.asarray(ev(q[idx[js]]), float)
         return out
+
+    def _event_plan(self, idx: np.ndarray) -> list[tuple[np.ndarray, Any]]:
+        """How to evaluate the events of runs ``idx`` (the moving runs): groups of positions in
+        idx with one event each, kept until a segment changes or a run stops. Events of one
+        family (:meth:`~vcc_mj.core.stages.Event.family`) are one :meth:`stack` evaluation --
+        the global schedule's legs, each with its own joint references, are one per instant
+        instead of one per run; with an array-valued system (``varied``) runs share an
+        evaluation only where their keys are equal."""
+        if self._ev_plan is not None and self._ev_plan[0] is idx:
+            return self._ev_plan[1]
+        groups: dict[Any, list[int]] = {}
+        for j, i in enumerate(idx.tolist()):
+            ev = self.segments[i].event
+            if ev is not None:
+                groups.setdefault(ev.key() if self.varied else ev.family(), []).append(j)
+        plan = []
+        for js in groups.values():
+            events = [self.segments[idx[j]].event for j in js]
+            ev = events[0]
+            if len({e.key() for e in events}) > 1:
+                ev = ev.stack(events)
+            plan.append((np.array(js), ev))
+        self._ev_plan = (idx, plan)
+        return plan
 
     def continuous_events(self, i: int) -> list[tuple[str, Any]]:
         """Run i's events as continuous functions f(t, q) for a root-finding integrator.

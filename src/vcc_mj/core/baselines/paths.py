@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..control import scale_to_limit
-from ..stages import Segment
+from ..stages import EventBase, Segment
 from ..systems.base import ReducedSystem
 
 
@@ -93,7 +93,7 @@ def _joints(q: np.ndarray) -> tuple[Any, Any]:
 
 
 @dataclass(frozen=True, eq=False)
-class Reached:
+class Reached(EventBase):
     """Event max(|phi1 - w1|, |phi2 - w2|) / tol - 1: a :class:`Line` has reached its point."""
 
     system: ReducedSystem
@@ -111,7 +111,7 @@ class Reached:
 
 
 @dataclass(frozen=True, eq=False)
-class QuarterDone:
+class QuarterDone(EventBase):
     """Event: the phase s of an :class:`Ellipse` has passed (quarter + 1) pi/2. Its value is
     cos s, sin s, -cos s, -sin s for quarters 0..3: 1 where the quarter starts, 0 where it
     ends, continuous in between."""
