@@ -18,6 +18,7 @@ numpy costs ~1 us per operation on arrays of one run).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -76,8 +77,8 @@ class _SingleBackend:
         self.xipos, self.subtree_com = d.xipos[None], d.subtree_com[None]
         self._warning_number = d.warning.number[None]  # a view: no accessor call per step
 
-    def models(self) -> list[mujoco.MjModel]:
-        return [self.model]
+    def models(self) -> Iterator[mujoco.MjModel]:
+        yield self.model
 
     def load(self, i: int, data: mujoco.MjData) -> None:
         if data is not self.data:
@@ -115,8 +116,13 @@ class _BatchBackend:
         self.xipos, self.subtree_com = b.bind("xipos"), b.bind("subtree_com")
         self._ids = np.arange(batch.nsim)
 
-    def models(self) -> list[mujoco.MjModel]:
-        return [self.batch.get_model(i) for i in range(self.batch.nsim)]
+    def models(self) -> Iterator[mujoco.MjModel]:
+        # one model written over for each run: a copy per run (get_model without a model to
+        # write into) costs ~1 ms, 0.9 s of setup for a batch of 900
+        buf = self.batch.get_model(0)
+        yield buf
+        for i in range(1, self.batch.nsim):
+            yield self.batch.get_model(i, model=buf)
 
     def load(self, i: int, data: mujoco.MjData) -> None:
         self.qpos[i], self.qvel[i], self.ctrl[i] = data.qpos, data.qvel, data.ctrl
