@@ -4,7 +4,8 @@
 # chosen so that the model's body angle ends at theta_r + 2 pi k; after a plan the body angle is
 # measured again and a correction (a small loop in the joints) is planned while
 # |theta - theta_r| > theta_tol. The revolute psi's target is taken at its equivalent nearest the
-# start; l stays >= 0. Any start and target through
+# start, theta_r modulo 2 pi (target.whole_turns: true takes both literally, docs/global.md); l
+# stays >= 0. Any start and target through
 #   vcc-mj run hopping_robot_global --set initial.l=1.2 --set initial.psi=-2.5 --set target.theta=0
 scenario: hopping_robot_global
 description: "Hopping robot, any start to any target: planned joint legs and loops within 5 m/s, 5 rad/s"

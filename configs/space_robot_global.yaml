@@ -3,7 +3,8 @@
 # references: no stage 1, so no D = 0 singular curve on the way), chosen so that the model's body
 # angle ends at theta_r + 2 pi k; after a plan the body angle is measured again and a correction
 # (a small loop in the joints) is planned while |theta - theta_r| > theta_tol. Revolute joint
-# targets are taken at their equivalent nearest the start. Any start and target through
+# targets are taken at their equivalent nearest the start, theta_r modulo 2 pi (unless
+# target.whole_turns asks for them literally, docs/global.md). Any start and target through
 #   vcc-mj run space_robot_global --set initial.psi1=2.5 --set target.theta=pi
 scenario: space_robot_global
 description: "Two-arm space robot, any start to any target: planned joint legs and loops within 5 rad/s"

@@ -252,6 +252,52 @@ class Flag:
         return value
 
 
+@dataclass(frozen=True)
+class WholeTurns:
+    """``target.whole_turns``: which angle targets are taken literally (q_r + 2 pi k is then
+    another target, not the same posture): ``true`` (every angle: theta and the revolute
+    joints), ``false``, one angle's name or a list of names. Resolves to the list of names in
+    coordinate order (``[]`` for none)."""
+
+    angles: tuple[str, ...]
+    coordinates: tuple[str, ...]
+    system: str
+    required: bool = False
+    default: None = None
+
+    def check(self, value: Any, field: str) -> list[str]:
+        if isinstance(value, bool):
+            if value and not self.angles:
+                raise ConfigError(
+                    f"{field}: {self.system} has no angle coordinates "
+                    f"({', '.join(self.coordinates)}): its targets are always taken literally; "
+                    "remove the key",
+                    fields=[field],
+                )
+            return list(self.angles) if value else []
+        names = [value] if isinstance(value, str) else value
+        if not isinstance(names, list | tuple) or not all(isinstance(n, str) for n in names):
+            raise ConfigError(
+                f"{field}: expected true, false or a list of angle coordinates (allowed: "
+                f"{', '.join(self.angles) or 'none'}), got {value!r}",
+                fields=[field],
+            )
+        for name in names:
+            if name not in self.angles:
+                what = (
+                    "not an angle (a length has no whole turns)"
+                    if name in self.coordinates
+                    else f"not a coordinate of {self.system}"
+                    + _did_you_mean(name, self.coordinates)
+                )
+                raise ConfigError(
+                    f"{field}: {name!r} is {what}; allowed: true, false or a list of "
+                    f"{', '.join(self.angles) or '(no angles)'}",
+                    fields=[field],
+                )
+        return [c for c in self.angles if c in names]
+
+
 def _show_key(key: Any) -> str:
     """A key as written in messages: plain if it is a simple name, else quoted (newlines...)."""
     text = str(key)
@@ -567,6 +613,12 @@ class Config:
     def qr(self) -> list[float]:
         return [self.raw["target"][c] for c in self.coordinates]
 
+    @property
+    def whole_turns(self) -> tuple[str, ...]:
+        """Angles whose target is taken literally (``target.whole_turns``); the others' targets
+        are orientations, the same at every q_r + 2 pi k."""
+        return tuple(self.raw["target"].get("whole_turns", ()))
+
     def to_dict(self) -> dict[str, Any]:
         return copy.deepcopy(self.raw)
 
@@ -664,7 +716,11 @@ def validate(raw: Any) -> Config:
     if system != "chained_form":  # a kinematic test system has no momentum
         initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
     out["initial"] = _check_section(raw.get("initial"), initial_spec, "initial")
-    out["target"] = _check_section(raw.get("target"), coord_spec, "target")
+    angles = tuple(c for c, f in coord_spec.items() if f.unit == "rad")
+    target_spec = {**coord_spec, "whole_turns": WholeTurns(angles, tuple(coord_spec), system)}
+    out["target"] = _check_section(raw.get("target"), target_spec, "target")
+    if not out["target"].get("whole_turns", True):  # false or []: as if absent
+        del out["target"]["whole_turns"]
     out["gains"] = _check_section(raw.get("gains"), GAIN_SPEC, "gains")
     out["schedule"] = _check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
     kind = out["schedule"]["kind"]
@@ -858,13 +914,9 @@ def _check_robust_schedule(sch: dict[str, Any]) -> None:
 
 def starts_at_target(system: Any, q0: Any, tolerance: Mapping[str, float]) -> bool:
     """Whether q0 is within ``tolerance`` (theta, joints) of the system's target (angles
-    wrapped): such a run has nothing to do and is converged at t = 0."""
-    from .core.angles import wrap_angle
-
-    err = np.asarray(q0, float) - np.asarray(system.qr, float)
-    for j, c in enumerate(system.coordinates):
-        if c in system.angles:
-            err[j] = wrap_angle(err[j])
+    wrapped unless taken literally, ``system.errors``): such a run has nothing to do and is
+    converged at t = 0."""
+    err = np.asarray(system.errors(np.asarray(q0, float)), float)
     return bool(
         abs(err[-1]) <= tolerance["theta"] and np.all(np.abs(err[:-1]) <= tolerance["joints"])
     )
@@ -878,8 +930,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
         if c.system == "mjcf":  # the reduced model derived from the MJCF file
             from .multibody.reduce import mjcf_system
 
-            return mjcf_system(c)
-        return SYSTEM_CLASSES[c.system](c.params, c.qr())
+            return mjcf_system(c).with_whole_turns(c.whole_turns)
+        return SYSTEM_CLASSES[c.system](c.params, c.qr()).with_whole_turns(c.whole_turns)
 
     c = Config(cfg)
     pfields = [f"params.{k}" for k in cfg["params"]]

@@ -45,6 +45,9 @@ class SimulationResult:
     extra
         model-specific columns (MuJoCo: ``L_z`` [kg m^2/s], ``com_x``, ``com_y`` [m],
         ``base_share``, ``qdot_<coordinate>``, ``ctrl_<input>``).
+    whole_turns
+        angles whose target is taken literally (``target.whole_turns``): their
+        :meth:`final_error` is not wrapped.
     info, events
         diagnostics (integrator, guards, momentum drift, ...) and what happened when.
     status, reason, message
@@ -71,6 +74,8 @@ class SimulationResult:
     F0: float
     p2_margin: np.ndarray
     switch_times: list[float] = field(default_factory=list)
+    #: angles whose target is taken literally (``target.whole_turns``): errors not wrapped
+    whole_turns: tuple[str, ...] = ()
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)
@@ -120,6 +125,7 @@ class SimulationResult:
             N=N,
             F0=float(system.F0),
             p2_margin=margin,
+            whole_turns=tuple(system.whole_turns),
             **fields,
         )
 
@@ -136,7 +142,8 @@ class SimulationResult:
         err = {}
         for i, c in enumerate(self.coordinates):
             e = float(self.q[-1, i] - self.q_target[i])
-            err[c] = float(wrap_angle(e)) if c in self.angles else e
+            wraps = c in self.angles and c not in self.whole_turns
+            err[c] = float(wrap_angle(e)) if wraps else e
         return err
 
     def windings(self) -> dict[str, dict[str, Any]]:
@@ -173,6 +180,7 @@ class SimulationResult:
             "target_state": {c: float(self.q_target[i]) for i, c in enumerate(self.coordinates)},
             "final_error": fe,
             **self.windings(),
+            "whole_turns": list(self.whole_turns),
             "theta_error": abs(fe[self.body_angle]),
             "final_F_error": float(self.F[-1] - self.F0) if len(self.F) else None,
             "switch_time": self.switch_times[0] if self.switch_times else None,

@@ -33,8 +33,10 @@ def make_system(cfg: Config, params: Mapping[str, Any] | None = None) -> Reduced
     """The reduced model of a config (parameters overridden by ``params``), with its VCC
     design for the config's target."""
     if cfg.system == "mjcf":
-        return _mjcf_system(cfg, params)
-    return SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
+        system = _mjcf_system(cfg, params)
+    else:
+        system = SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
+    return system.with_whole_turns(cfg.whole_turns)
 
 
 def _mjcf_system(cfg: Config, params: Mapping[str, Any] | None) -> ReducedSystem:

@@ -28,13 +28,21 @@ at theta_r + 2 pi k:
     x1 = X + h (|h| in ``sizes``), y1 solved for: a loop (a rectangle in the joints) whose
     holonomy is the body-angle error. The small corrections after a plan ran on a real plant.
 
+Targets taken literally (``system.whole_turns``, the config's ``target.whole_turns``): a literal
+joint's X_T, Y_T is its q_r itself, so a ``turns`` plan of a literal Y ends with Y back by its k
+turns at X = X_T (a loop: a turn is worth the difference of one turn at x1 and at X_T); a literal
+theta_r is solved for unwrapped (the residual is theta - theta_r itself), its ``turns`` scan has
+as many more turns as the rotation wanted needs, and a Y that wraps may end k - j turns back
+(the last leg Y -> Y_T + 2 pi j at X_T).
+
 The cheapest root (joint travel plus a cost per leg) over both orders and both families wins. The
 roots are bracketed on a grid (Gauss-Legendre legs of few nodes) and refined on the one chosen
 (Illinois regula falsi, legs of :data:`REFINE_NODES` nodes).
 
 :class:`GlobalSchedule` runs plans as segments: each leg a stage-0 segment with H_ref and N_ref,
 ended once both joints are at their references; after a plan it measures the body angle and
-plans again (a correction) while |theta - theta_r| (wrapped) > ``theta_tol``.
+plans again (a correction) while |theta - theta_r| (wrapped, unless theta_r is taken literally)
+> ``theta_tol``.
 """
 
 from __future__ import annotations
@@ -48,7 +56,12 @@ import numpy as np
 
 from .angles import wrap_angle
 from .control import VCCController
-from .schedules import COORDINATE_LOWER_BOUNDS, DEPART_MAX_TIME_CONSTANTS, CyclesSchedule
+from .schedules import (
+    COORDINATE_LOWER_BOUNDS,
+    DEPART_MAX_TIME_CONSTANTS,
+    CyclesSchedule,
+    body_angle_error,
+)
 from .stages import EventBase, Segment, Stage
 from .systems.base import ReducedSystem
 
@@ -73,6 +86,8 @@ MAX_REFINED = 6
 ROOT_TOL = 1e-9
 #: iterations of the root refinement (Illinois converges superlinearly; 1e-13 rad in < 15)
 REFINE_ITERATIONS = 40
+#: most turns a literal theta_r (``target.whole_turns``) adds to ``max_turns`` in a scan
+MAX_EXTRA_TURNS = 20
 
 
 @dataclass(frozen=True)
@@ -112,13 +127,21 @@ class Plan:
 
 def nearest_equivalent(system: ReducedSystem, q: np.ndarray) -> np.ndarray:
     """The target's joint values at their equivalent nearest q's (revolute joints: q_r + 2 pi k
-    within pi of q; prismatic ones as they are), shape (2,) in coordinate order."""
+    within pi of q; prismatic ones and those of ``system.whole_turns`` as they are), shape (2,)
+    in coordinate order."""
     q = np.asarray(q, float)
     out = np.array(system.qr[:2], float)
     for j in range(2):
-        if system.coordinates[j] in system.angles:
+        if system.wraps(system.coordinates[j]):
             out[j] = q[j] + wrap_angle(out[j] - q[j])
     return out
+
+
+def _residual(system: ReducedSystem, rot: Any, need: float) -> Any:
+    """The body-angle error the model predicts after a rotation ``rot`` when ``need`` is wanted:
+    wrapped (theta_r + 2 pi k is the same posture) unless theta's target is taken literally."""
+    r = np.asarray(rot, float) - need
+    return wrap_angle(r) if system.wraps(system.coordinates[-1]) else r
 
 
 @functools.lru_cache(maxsize=8)
@@ -157,11 +180,18 @@ def path_rotation(
 
 
 def _scans(
-    system: ReducedSystem, q: np.ndarray, sizes: tuple[float, ...], max_turns: int
+    system: ReducedSystem,
+    q: np.ndarray,
+    sizes: tuple[float, ...],
+    max_turns: int,
+    need: float = 0.0,
 ) -> list[tuple[str, list[tuple[int, Any]], int, np.ndarray, np.ndarray]]:
     """(family, moves with None at the scanned leg, that leg, scan grid, the model's rotation on
-    the grid) of every plan family from q (module docstring)."""
+    the grid) of every plan family from q (module docstring); ``need``: the rotation wanted,
+    which widens the turns scanned when theta's target is taken literally."""
     target = nearest_equivalent(system, q)
+    literal = [not system.wraps(system.coordinates[j]) for j in range(2)]
+    literal_theta = not system.wraps(system.coordinates[-1])
     bounds = COORDINATE_LOWER_BOUNDS.get(system.name, {})
     lower = [bounds.get(system.coordinates[j], -math.inf) for j in range(2)]
     revolute = [system.coordinates[j] in system.angles for j in range(2)]
@@ -178,12 +208,39 @@ def _scans(
             base = _leg_rotation(system, X, q[X], grid, q[Y], n)
             base = base + _leg_rotation(system, Y, q[Y], target[Y], grid, n)
             base = base + _leg_rotation(system, X, grid, target[X], target[Y], n)
-            ks = range(-max_turns, max_turns + 1) if revolute[Y] else range(1)
             turn = _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, grid, 2 * n)
+            # a turn of Y at X_T (the plan's last leg, if Y comes back by whole turns there)
+            turn_T = 0.0
+            if revolute[Y] and (literal[Y] or literal_theta):
+                turn_T = float(
+                    _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, target[X], 2 * n)
+                )
+            K = max_turns
+            if literal_theta and revolute[Y]:
+                # a literal theta_r may be whole turns away: at least the turns that the best
+                # turn on the grid needs to get there, and max_turns more to choose from
+                each = np.abs(turn - turn_T) if literal[Y] else np.abs(turn)
+                best = float(np.nanmax(each)) if np.any(np.isfinite(each)) else 0.0
+                if best > 0:
+                    K += min(MAX_EXTRA_TURNS, math.ceil(abs(need) / best))
+            ks = range(-K, K + 1) if revolute[Y] else range(1)
             for k in ks:
-                y1 = float(target[Y] + 2 * math.pi * k)
-                moves = [(X, None), (Y, y1), (X, float(target[X]))]
-                out.append(("turns", moves, 0, grid, base + k * turn))
+                # Y ends at Y_T + 2 pi j: j = k (no last leg) while theta_r is an orientation
+                # (the plans of docs/global.md); a literal Y's j = 0; a literal theta_r also
+                # tries Y back by k - j turns at X_T
+                if literal[Y]:
+                    js: Any = (0,)
+                elif literal_theta and revolute[Y]:
+                    js = ks
+                else:
+                    js = (k,)
+                for j in js:
+                    y1 = float(target[Y] + 2 * math.pi * k)
+                    moves = [(X, None), (Y, y1), (X, float(target[X]))]
+                    if j != k:
+                        moves.append((Y, float(target[Y] + 2 * math.pi * j)))
+                    rot = base + k * turn if j == k else base + k * turn + (j - k) * turn_T
+                    out.append(("turns", moves, 0, grid, rot))
             # loops: X -> X + h, Y -> y1 (scanned), X -> X_T, Y -> Y_T
             half = LOOPS_HALF_WIDTH if revolute[Y] else PRISMATIC_HALF_WIDTH
             lo = max(lower[Y], q[Y] - half)
@@ -243,8 +300,8 @@ def plan_path(
     theta_r = float(system.qr[-1])
     need = theta_r - q[-1]  # rotation wanted, modulo 2 pi
     candidates = []
-    for family, moves, leg, grid, rot in _scans(system, q, sizes, max_turns):
-        r = np.asarray(wrap_angle(rot - need), float)
+    for family, moves, leg, grid, rot in _scans(system, q, sizes, max_turns, need):
+        r = np.asarray(_residual(system, rot, need), float)
         ok = np.isfinite(r[1:]) & np.isfinite(r[:-1])
         cross = ok & (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
         idx = np.flatnonzero(cross)
@@ -277,7 +334,7 @@ def _plan(
         if abs(float(value) - cur[axis]) > 1e-12:
             kept.append((int(axis), float(value)))
             cur[axis] = float(value)
-    return Plan(tuple(kept), family, rot, float(wrap_angle(rot - need)), float(travel))
+    return Plan(tuple(kept), family, rot, float(_residual(system, rot, need)), float(travel))
 
 
 def _refine(
@@ -293,7 +350,7 @@ def _refine(
 
     def f(x: float) -> float:
         rot = float(path_rotation(system, q, _fill(moves, leg, x)))
-        return float(wrap_angle(rot - need))
+        return float(_residual(system, rot, need))
 
     fa, fb = f(a), f(b)
     if fa == 0.0:
@@ -493,7 +550,7 @@ class GlobalSchedule(CyclesSchedule):
 
     def _plan_done(self, t: float, q: np.ndarray) -> Segment:
         s = self.controller.system
-        err = float(wrap_angle(q[-1] - float(s.qr[-1])))
+        err = float(body_angle_error(s, q))
         left = self.T - t
         nxt = None
         if abs(err) > self.theta_tol and self.cycles < self.max_cycles:

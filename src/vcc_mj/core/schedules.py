@@ -280,9 +280,10 @@ class Departed(EventBase):
 
 
 def body_angle_error(system: ReducedSystem, q: np.ndarray) -> np.ndarray | float:
-    """Error of the last coordinate (theta; q3 of the chained form), wrapped if it is an angle."""
+    """Error of the last coordinate (theta; q3 of the chained form), wrapped if it is an angle
+    whose target is an orientation (not one of ``system.whole_turns``)."""
     e = np.asarray(q, float)[..., -1] - system.qr[-1]
-    if system.coordinates[-1] in system.angles:
+    if system.wraps(system.coordinates[-1]):
         e = wrap_angle(e)
     return _scalar_or_array(e)
 
@@ -448,7 +449,7 @@ def loop_travel(system: ReducedSystem, q: np.ndarray, max_travel: float) -> floa
     pts[..., iH] = hs[None, :]
     I3 = 0.5 * (h1 - h0) * np.sum(system.B(pts)[..., 2, iH] * wts, axis=-1)
     theta = q[-1] + I2 + I3 + I4
-    r = np.asarray(wrap_angle(theta - system.qr[-1]), float)
+    r = np.asarray(body_angle_error(system, theta[..., None]), float)
     # roots: sign changes of r away from its wrap at +-pi
     cross = (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
     idx = np.flatnonzero(cross)

@@ -174,7 +174,10 @@ class VCCEnv(gym.Env):
     ) -> dict[str, Any]:
         raw = self.config.to_dict()
         raw["initial"].update({c: float(v) for c, v in zip(self.coordinates, q0, strict=True)})
+        whole = raw["target"].get("whole_turns")  # how the target is read, kept per episode
         raw["target"] = {c: float(v) for c, v in zip(self.coordinates, qr, strict=True)}
+        if whole:
+            raw["target"]["whole_turns"] = whole
         raw["plant"]["params"] = {k: float(v) for k, v in plant_params.items()}
         return raw
 

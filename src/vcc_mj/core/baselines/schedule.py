@@ -90,11 +90,12 @@ class BaselineSchedule:
 
     # ---- decisions ---------------------------------------------------------------------------
     def target_joints(self, q: np.ndarray) -> tuple[float, float]:
-        """The target joints nearest to q (angles a whole number of turns from q_r)."""
+        """The target joints nearest to q (angles a whole number of turns from q_r, unless
+        their target is taken literally: ``system.whole_turns``)."""
         s, out = self.system, []
         for j in range(2):
             x, xr = float(q[j]), float(s.qr[j])
-            out.append(x + wrap_angle(xr - x) if s.coordinates[j] in s.angles else xr)
+            out.append(x + wrap_angle(xr - x) if s.wraps(s.coordinates[j]) else xr)
         return out[0], out[1]
 
     def _timed(self, seg: PathSegment, t: float, duration: float) -> PathSegment:

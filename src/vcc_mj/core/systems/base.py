@@ -12,6 +12,7 @@ run, a batch of initial states and a sweep over robot parameters.
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -100,6 +101,9 @@ class ReducedSystem(ABC):
     constrained: ClassVar[str]
     #: the coordinate that is the zero dynamics N of stage 1
     zero_dynamics: ClassVar[str]
+    #: angles whose target is taken literally (``target.whole_turns``): q_r + 2 pi k is then
+    #: another target, and their errors are not wrapped; the other angles' are
+    whole_turns: tuple[str, ...] = ()
 
     def __init__(self, params: dict[str, Any], qr: ArrayLike) -> None:
         self.params = as_params(params)
@@ -114,12 +118,37 @@ class ReducedSystem(ABC):
         self.F0 = _plain(self.F(self.qr))
         self.N0 = _plain(self.N(self.qr))
 
+    def with_whole_turns(self, names: tuple[str, ...] | list[str]) -> ReducedSystem:
+        """This system with the targets of the angles ``names`` taken literally (a shallow
+        copy: systems may be shared, e.g. the cached models of MJCF robots).
+
+        Raises
+        ------
+        ValueError
+            a name that is not one of the system's angles.
+        """
+        bad = sorted(set(names) - set(self.angles))
+        if bad:
+            raise ValueError(f"whole turns of {bad}: not angles of {self.name} {self.angles}")
+        names = tuple(c for c in self.coordinates if c in set(names))
+        if names == self.whole_turns:
+            return self
+        out = copy.copy(self)
+        out.whole_turns = names
+        return out
+
+    def wraps(self, coordinate: str) -> bool:
+        """Whether ``coordinate``'s target is an orientation, the same at every q_r + 2 pi k
+        (an angle not in :attr:`whole_turns`): its error is wrapped to (-pi, pi]."""
+        return coordinate in self.angles and coordinate not in self.whole_turns
+
     def errors(self, q: ArrayLike) -> np.ndarray:
-        """q - q_r with the errors of angles wrapped to (-pi, pi], shape (..., 3) [rad or m]:
-        what ``tolerance.theta`` and ``tolerance.joints`` are compared with."""
+        """q - q_r with the errors of angles wrapped to (-pi, pi] (not those of
+        :attr:`whole_turns`), shape (..., 3) [rad or m]: what ``tolerance.theta`` and
+        ``tolerance.joints`` are compared with."""
         e = np.asarray(q, float) - self.qr
         for j, c in enumerate(self.coordinates):
-            if c in self.angles:
+            if self.wraps(c):
                 e[..., j] = wrap_angle(e[..., j])
         return e
 
