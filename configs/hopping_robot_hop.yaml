@@ -20,6 +20,7 @@ target: {l: 0.0, psi: 0.0, theta: pi/2}     # [m, rad, rad] the paper's target (
 flight:
   duration: 1.0    # [s] take-off to touchdown (centre of mass back at its take-off height)
   gravity: 9.81    # [m/s^2]
+  forward_speed: 1.0  # [m/s] horizontal speed at take-off: a hop forward (the video's parabola)
 gains:
   lambda1: 40.0  # [1/s] l legs: short exponential tails (0.15 s to move_tol at u_limit)
   lambda2: 80.0  # [1/s] > lambda1 (P1); not used (no stage 1)

@@ -344,3 +344,58 @@ def test_rendering_shows_a_progress_bar_on_a_terminal_only(space_run, tmp_path, 
     monkeypatch.setattr(sys, "stderr", pipe)
     assert video.make_video(cfg, res, tmp_path / "b.mp4").path is not None
     assert pipe.getvalue() == ""
+
+
+# ---- a hop under gravity ------------------------------------------------------------------------
+@needs_gl
+def test_hop_video_has_a_fixed_camera_and_the_centre_of_mass_parabola(monkeypatch):
+    """configs/hopping_robot_hop.yaml: the camera stays put for the whole flight, the dots of
+    the path lie on the simulated centre of mass -- a parabola of take-off speed g T / 2 and
+    flight.forward_speed -- and fill in as the robot flies; the ground line is at the take-off
+    height, on the same image row in every frame."""
+    cfg = load_config("hopping_robot_hop", ["video.fps=10", "video.width=128", "video.height=96"])
+    res = simulate_mujoco(cfg)
+    fl = cfg.flight
+    g, v0, vx = fl["gravity"], 0.5 * fl["gravity"] * fl["duration"], fl["forward_speed"]
+    assert vx > 0
+    seen = []
+    original = RobotScene.render
+
+    def recording(self, *a, **k):
+        img = original(self, *a, **k)
+        seen.append((self.camera.lookat.copy(), float(self.camera.distance), list(self.marks)))
+        return img
+
+    monkeypatch.setattr(RobotScene, "render", recording)
+    frames = list(render_frames(cfg, res, VideoSettings.from_config(cfg), overlay=False))
+    assert len(frames) == len(seen) == 11
+    for lookat, dist, _ in seen:  # a fixed camera
+        np.testing.assert_array_equal(lookat, seen[0][0])
+        assert dist == seen[0][1]
+    t, com = res.t, np.column_stack([res.extra["com_x"], res.extra["com_y"]])
+    dot_t = np.linspace(t[0], t[-1], video.PATH_DOTS)
+    solid = []
+    for _, _, marks in seen:
+        dots = np.array([p for kind, p in marks if kind in ("path", "path_ahead")])
+        solid.append(sum(kind == "path" for kind, _ in marks))
+        assert len(dots) == video.PATH_DOTS
+        # on the simulated centre of mass (the dots stand in front of the robot: z differs)
+        on_path = np.column_stack([np.interp(dot_t, t, com[:, i]) for i in range(2)])
+        np.testing.assert_allclose(dots[:, :2], on_path, atol=1e-12)
+        # ... which is the parabola (linear interpolation between 2 ms samples: g dt^2 / 8)
+        rel = dots[:, :2] - dots[0, :2]
+        np.testing.assert_allclose(rel[:, 0], vx * dot_t, atol=1e-6)
+        np.testing.assert_allclose(rel[:, 1], v0 * dot_t - 0.5 * g * dot_t**2, atol=1e-5)
+        (ground,) = [p for kind, p in marks if kind == "ground"]
+        assert ground[1] == pytest.approx(com[0, 1], abs=1e-12)  # the take-off height
+    assert solid[0] == 1 and solid[-1] == video.PATH_DOTS and solid == sorted(solid)
+    # in the pixels: the ground line on one row throughout, the lit path growing
+    rows = []
+    lit = []
+    for f in frames:
+        x = f.astype(int)
+        grey = (x.max(axis=2) - x.min(axis=2) < 12) & (x.max(axis=2) < 75)
+        rows.append(tuple(np.flatnonzero(grey.mean(axis=1) > 0.3)))
+        lit.append(int(np.sum((x[..., 0] > 150) & (x[..., 1] < 110) & (x[..., 2] < 110))))
+    assert rows[0] and all(r == rows[0] for r in rows)
+    assert lit[-1] > 5 * max(lit[0], 1)

@@ -492,6 +492,9 @@ TOLERANCE_SPEC = {
 FLIGHT_SPEC = {
     "duration": Num("s", gt=0, le=100),
     "gravity": Num("m/s^2", ge=0, le=100, required=False, default=9.81),
+    # horizontal centre-of-mass speed at take-off (a hop forward: the path is a parabola in the
+    # plane, not only in time); a uniform translation, so the turn is unchanged
+    "forward_speed": Num("m/s", ge=-100, le=100, required=False, default=0.0),
 }
 
 VIDEO_SPEC = {

@@ -3,7 +3,10 @@
 The camera looks straight at the plane of motion -- found from how the root body turns with
 theta, so it does not depend on how the MJCF names or orients its joints -- from the side where
 a positive theta turns counter-clockwise, follows the centre of mass, and keeps one distance per
-clip, chosen so that every posture of the clip fits in the frame.
+clip, chosen so that every posture of the clip fits in the frame. A clip whose centre of mass
+travels (a hop under gravity) gets a fixed camera instead, framing the whole path, and may show
+that path (dots: travelled, solid; still to come, faint) and a ground line
+(:meth:`RobotScene.show_path`).
 
 Any failure to create an OpenGL context (no EGL, no display for GLFW, rendering switched off) is
 reported as :class:`RenderUnavailable` with the reason, so that callers can skip a video without
@@ -27,6 +30,13 @@ from .gl_backend import gl_note, requested_backend
 GHOST_RGBA = (0.30, 0.80, 1.0, 0.35)
 #: Free space around the robot's bounding box of the clip, as a factor on its size.
 FRAME_MARGIN = 1.08
+#: Colours of the centre-of-mass path (travelled, still to come) and of the ground line.
+PATH_RGBA = (0.85, 0.20, 0.15, 1.0)
+PATH_AHEAD_RGBA = (0.55, 0.45, 0.45, 0.45)
+GROUND_RGBA = (0.25, 0.25, 0.28, 1.0)
+#: Radius of a path dot and half thickness of the ground line, as fractions of the view height.
+PATH_DOT = 0.01
+GROUND_HALF_THICKNESS = 0.004
 #: Brightest sum of headlight (ambient + diffuse) and scene-light diffuse intensities; above
 #: this, lit faces saturate to white and the materials' colours are lost.
 MAX_EXPOSURE = 1.0
@@ -155,6 +165,17 @@ class RobotScene:
         self.ghost_offset = 0.0
         self._offset = np.zeros(3)
         self._backdrop_depth = -np.inf
+        #: the camera's fixed look-at point [m] (:meth:`fit` with a path), or None: it follows
+        #: the centre of mass
+        self.fixed_lookat: np.ndarray | None = None
+        self._front = 0.0  # depth of the robot's nearest faces over its CG, limbs lifted [m]
+        self._view_height = 1.0  # height of the view at the look-at point [m]
+        self._behind = 0.0  # depth behind the robot and its ghost, over the CG [m]
+        self._right = self._up = None  # the screen's axes in the world (set by fit)
+        self._path: np.ndarray | None = None
+        self._ground: np.ndarray | None = None
+        #: (kind, position) of the marks added to the last frame: "path", "path_ahead", "ground"
+        self.marks: list[tuple[str, np.ndarray]] = []
 
     # ---------------------------------------------------------------------------------------
     def _plane_normal(self) -> np.ndarray:
@@ -228,12 +249,16 @@ class RobotScene:
         qs: Iterable[Iterable[float]],
         region: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0),
         margin: float = FRAME_MARGIN,
+        *,
+        path: Iterable[Iterable[float]] | None = None,
     ) -> None:
         """Fix the camera so that every posture in ``qs`` fits in ``region`` of the image.
 
         ``region`` = (left, top, right, bottom) as fractions of the image width and height; the
-        rest is left to the overlay. The camera keeps following the centre of mass, with a
-        fixed offset that centres the postures in the region.
+        rest is left to the overlay. Without ``path`` the camera keeps following the centre of
+        mass, with a fixed offset that centres the postures in the region. With ``path``
+        (centre-of-mass positions [m], shape (n, 3)) the camera is fixed, framing every posture
+        at every point of the path: the robot moves across the image.
         """
         self.pose(self.data, np.asarray(self.cfg.q0(), float))
         self.camera.lookat[:] = self.com(self.data)
@@ -247,6 +272,13 @@ class RobotScene:
             bq = self.bounds(self.data, (right, up, self.normal))
             b[:, 0] = np.minimum(b[:, 0], bq[:, 0])
             b[:, 1] = np.maximum(b[:, 1], bq[:, 1])
+        anchor = None
+        if path is not None:  # the postures' box swept along the path (a Minkowski sum)
+            pts = np.asarray(list(path), float).reshape(-1, 3)
+            anchor = pts[0]
+            rel = (pts - anchor) @ np.column_stack([right, up, self.normal])
+            b[:, 0] += rel.min(axis=0)
+            b[:, 1] += rel.max(axis=0)
         left, top, rgt, bottom = region
         ndc_x = (2 * left - 1, 2 * rgt - 1)
         ndc_y = (1 - 2 * bottom, 1 - 2 * top)
@@ -269,6 +301,68 @@ class RobotScene:
         self.ghost_offset = 1.05 * (z1 - z0)
         # a backdrop plane of the scene must stay behind the ghost whatever the robot's size
         self._backdrop_depth = z0 - self.ghost_offset - 0.5 * (z1 - z0)
+        self.fixed_lookat = None if anchor is None else anchor + self._offset
+        self._front = z1 + self.limb_lift
+        self._behind = z0 - self.ghost_offset - 0.25 * (z1 - z0)
+        self._view_height = 2.0 * float(D) * tan_v
+        self._right, self._up = right, up
+
+    def show_path(
+        self, points: Iterable[Iterable[float]] | None, ground: Iterable[float] | None = None
+    ) -> None:
+        """Draw these centre-of-mass positions [m] (n, 3) as dots in every frame (the first
+        ``path_done`` of :meth:`render` solid, the rest faint), and with ``ground`` [m] a
+        horizontal line through that point across the view (behind the robot). None: off."""
+        self._path = None if points is None else np.asarray(list(points), float).reshape(-1, 3)
+        self._ground = None if ground is None else np.asarray(ground, float).reshape(3)
+
+    def _add_geom(
+        self, scene: Any, kind: Any, size: Any, pos: Any, mat: Any, rgba: Any, glow: float = 0.0
+    ) -> bool:
+        if scene.ngeom >= scene.maxgeom:
+            return False
+        g = scene.geoms[scene.ngeom]
+        self._mj.mjv_initGeom(
+            g,
+            kind,
+            np.asarray(size, float),
+            np.asarray(pos, float),
+            np.asarray(mat, float).ravel(),
+            np.asarray(rgba, np.float32),
+        )
+        g.category = int(self._mj.mjtCatBit.mjCAT_DECOR)
+        g.castshadow = 0
+        g.emission = glow  # lit from within: the path reads at any light
+        if rgba[3] < 1:
+            g.transparent = 1
+        scene.ngeom += 1
+        return True
+
+    def _add_marks(self, scene: Any, path_done: int | None) -> None:
+        """The path's dots in front of the robot, the ground line behind it."""
+        mj = self._mj
+        self.marks = []
+        h = self._view_height
+        if self._ground is not None and self._right is not None:
+            # across the whole view: twice its width at the look-at point
+            half = h * self.width / self.height
+            pos = self._ground + self._behind * self.normal
+            mat = np.column_stack([self._right, self._up, self.normal])
+            size = (half, GROUND_HALF_THICKNESS * h, 1e-4 * h)
+            if self._add_geom(scene, mj.mjtGeom.mjGEOM_BOX, size, pos, mat, GROUND_RGBA):
+                self.marks.append(("ground", pos))
+        if self._path is not None:
+            done = len(self._path) if path_done is None else int(path_done)
+            lift = (self._front + 2 * PATH_DOT * h) * self.normal
+            r = PATH_DOT * h
+            for i, p in enumerate(self._path):
+                ahead = i >= done
+                kind, rgba = ("path_ahead", PATH_AHEAD_RGBA) if ahead else ("path", PATH_RGBA)
+                pos = p + lift
+                sphere = mj.mjtGeom.mjGEOM_SPHERE
+                glow = 0.0 if ahead else 0.8
+                if self._add_geom(scene, sphere, (r, r, r), pos, np.eye(3), rgba, glow=glow):
+                    self.marks.append((kind, pos))
 
     # ---------------------------------------------------------------------------------------
     def render(
@@ -277,17 +371,20 @@ class RobotScene:
         q_ghost: Iterable[float] | None = None,
         *,
         com: Iterable[float] | None = None,
+        path_done: int | None = None,
     ) -> np.ndarray:
-        """RGB image (height, width, 3) uint8 of posture q; the ghost of q_ghost at the same CG."""
+        """RGB image (height, width, 3) uint8 of posture q; the ghost of q_ghost at the same CG;
+        the first ``path_done`` dots of :meth:`show_path` solid (None: all)."""
         mj = self._mj
         self.pose(self.data, q, com)
         c = self.com(self.data)
-        self.camera.lookat[:] = c + self._offset
+        self.camera.lookat[:] = c + self._offset if self.fixed_lookat is None else self.fixed_lookat
         self.renderer.update_scene(self.data, self.camera, self.option)
         scene = self.renderer.scene
         scene.flags[mj.mjtRndFlag.mjRND_SHADOW] = int(self.shadows)
         self._push_back_backdrop(scene, c)
         self._lift_limbs(scene)
+        self._add_marks(scene, path_done)
         if q_ghost is not None:
             self.pose(self.ghost_data, q_ghost)
             shift = c - self.com(self.ghost_data) - self.ghost_offset * self.normal
@@ -341,4 +438,4 @@ class RobotScene:
         self.close()
 
 
-__all__ = ["GHOST_RGBA", "RenderUnavailable", "RobotScene", "backend_in_use"]
+__all__ = ["GHOST_RGBA", "PATH_RGBA", "RenderUnavailable", "RobotScene", "backend_in_use"]

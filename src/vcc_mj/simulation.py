@@ -339,8 +339,18 @@ def mujoco_plant(
             apply_batch_params(batch, cfg.system, params, cfg.plant_params, pi)
     flight = cfg.flight  # a hop: the take-off speed that lands flight.duration s later
     v0 = 0.0 if flight is None else 0.5 * float(flight["gravity"]) * float(flight["duration"])
+    vx = 0.0 if flight is None else float(flight.get("forward_speed", 0.0))
     u_max = float(cfg.mujoco["u_max"])
-    return MujocoPlant(model, h, max(B, 1), timing, u_max=u_max, batch=batch, takeoff_speed=v0)
+    return MujocoPlant(
+        model,
+        h,
+        max(B, 1),
+        timing,
+        u_max=u_max,
+        batch=batch,
+        takeoff_speed=v0,
+        forward_speed=vx,
+    )
 
 
 def _mujoco_info(cfg: Config, plant: Any) -> dict[str, Any]:

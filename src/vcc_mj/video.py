@@ -5,7 +5,10 @@ logged trajectory (linear interpolation between samples, ``simulation.output_dt`
 simulated times ``t_k = t_0 + k * speed / fps``, so a clip plays in real time at ``speed = 1``.
 Each frame shows the robot, a translucent ghost of the target posture at the robot's centre of
 mass (:mod:`vcc_mj.render`), and an overlay drawn with Pillow: time, stage and theta - theta_r,
-a dial with theta and theta_r, and a strip chart of theta - theta_r with a cursor.
+a dial with theta and theta_r, and a strip chart of theta - theta_r with a cursor. A hop under
+gravity (``flight:``) is filmed by a fixed camera framing the whole flight -- the parabola of
+take-off speed g duration / 2 and the simulated centre of mass -- with the centre of mass path
+as dots and a ground line at the take-off height (:func:`flight_view`).
 
 Encoding uses imageio with imageio-ffmpeg's bundled ffmpeg (H.264, yuv420p, CRF 23): the optional
 ``video`` extra. Without it, or without a working OpenGL backend, :func:`render_result_video`
@@ -120,6 +123,75 @@ def sample_trajectory(result: SimulationResult, times: np.ndarray) -> Samples:
         cz = np.interp(times, t, result.extra["com_z"]) if "com_z" in result.extra else 0 * cx
         com = np.column_stack([cx, cy, cz])
     return Samples(times, q, stage, com)
+
+
+# --------------------------------------------------------------------------------------------
+#: dots of the centre-of-mass path in a flight's video
+PATH_DOTS = 30
+#: points of the predicted parabola the fixed camera frames
+PARABOLA_POINTS = 41
+
+
+@dataclass(frozen=True)
+class FlightView:
+    """What the video of a hop shows besides the robot (:func:`flight_view`).
+
+    Attributes
+    ----------
+    frame_path
+        centre-of-mass positions [m] the fixed camera frames: the parabola of the take-off speed
+        over the whole ``flight.duration`` and the simulated path.
+    com
+        the centre of mass at the result's samples [m], shape (N, 3): the simulated one, or on
+        the reduced model (which has no translation) the parabola from the start's CG.
+    dot_times, dots
+        times [s] and centre-of-mass positions [m] of the path's dots.
+    ground
+        the centre of mass at take-off [m]: the ground line runs through it.
+    """
+
+    frame_path: np.ndarray
+    com: np.ndarray
+    dot_times: np.ndarray
+    dots: np.ndarray
+    ground: np.ndarray
+
+
+def _parabola(t: np.ndarray, v0: float, vx: float, g: float, up: np.ndarray) -> np.ndarray:
+    """Centre-of-mass displacement [m] (n, 3) after times t [s] from a take-off at (vx, v0)."""
+    return np.outer(vx * t, (1.0, 0.0, 0.0)) + np.outer(v0 * t - 0.5 * g * t**2, up)
+
+
+def flight_view(cfg: Config, result: SimulationResult, scene: RobotScene) -> FlightView | None:
+    """The fixed camera's path, the path's dots and the ground of a hop (None: no ``flight:``).
+
+    The parabola is the take-off speed v0 = g duration / 2 along the scene's vertical (against
+    its gravity) and ``flight.forward_speed`` vx along x: height v0 t - g t^2 / 2 (apex
+    v0^2 / (2 g) at duration / 2) over the distance vx t.
+    """
+    flight = cfg.flight
+    if flight is None:
+        return None
+    g, duration = float(flight["gravity"]), float(flight["duration"])
+    v0, vx = 0.5 * g * duration, float(flight.get("forward_speed", 0.0))
+    grav = np.asarray(scene.model.opt.gravity, float)
+    up = -grav / np.linalg.norm(grav) if np.linalg.norm(grav) > 0 else np.array([0.0, 1.0, 0.0])
+    t = np.asarray(result.t, float)
+    ex = result.extra
+    if "com_x" in ex and "com_y" in ex:
+        cz = ex["com_z"] if "com_z" in ex else np.zeros_like(ex["com_x"])
+        com = np.column_stack([ex["com_x"], ex["com_y"], cz]).astype(float)
+    else:  # the reduced model: the centre of mass of a free flyer under uniform gravity
+        scene.pose(scene.data, result.q[0])
+        p0 = scene.com(scene.data)
+        com = p0 + _parabola(t - t[0], v0, vx, g, up)
+    p0 = com[0]
+    parabola = p0 + _parabola(np.linspace(0.0, duration, PARABOLA_POINTS), v0, vx, g, up)
+    every = max(1, len(com) // 200)
+    frame_path = np.vstack([parabola, com[::every], com[-1:]])
+    dot_times = np.linspace(t[0], t[-1], PATH_DOTS)
+    dots = np.column_stack([np.interp(dot_times, t, com[:, i]) for i in range(3)])
+    return FlightView(frame_path, com, dot_times, dots, p0.copy())
 
 
 # --------------------------------------------------------------------------------------------
@@ -364,10 +436,22 @@ def render_frames(
         # of a run are framed alike
         every = max(1, len(result.q) // 100)
         region = ov.view_region() if ov is not None else (0.03, 0.03, 0.97, 0.97)
-        scene.fit([*result.q[::every], result.q[-1], q_target], region)
+        flight = flight_view(cfg, result, scene)
+        postures = [*result.q[::every], result.q[-1], q_target]
+        coms = smp.com
+        if flight is None:
+            scene.fit(postures, region)
+        else:  # a hop: a fixed camera over the whole flight, its path and the ground
+            scene.fit(postures, region, path=flight.frame_path)
+            scene.show_path(flight.dots, ground=flight.ground)
+            t = np.asarray(result.t, float)
+            coms = np.column_stack([np.interp(smp.t, t, flight.com[:, i]) for i in range(3)])
         for k in range(len(smp.t)):
-            com = None if smp.com is None else smp.com[k]
-            img = scene.render(smp.q[k], q_target if ghost else None, com=com)
+            com = None if coms is None else coms[k]
+            done = None
+            if flight is not None:  # the dots up to this frame's time are solid
+                done = int(np.searchsorted(flight.dot_times, smp.t[k] + 1e-9, side="right"))
+            img = scene.render(smp.q[k], q_target if ghost else None, com=com, path_done=done)
             if ov is not None:
                 img = ov.apply(img, float(smp.t[k]), int(smp.stage[k]), smp.q[k, -1], q_target[-1])
             yield img
@@ -593,11 +677,13 @@ def write_gif(
 
 
 __all__ = [
+    "FlightView",
     "Overlay",
     "RenderUnavailable",
     "VideoReport",
     "VideoSettings",
     "VideoSkipped",
+    "flight_view",
     "frame_count",
     "make_video",
     "render_frames",

@@ -168,6 +168,8 @@ class MujocoPlant:
     takeoff_speed
         vertical (+y) speed of the centre of mass at t = 0 [m/s]: a hop under the model's
         gravity (0: no linear momentum).
+    forward_speed
+        horizontal (+x) speed of the centre of mass at t = 0 [m/s]: a hop forward.
     """
 
     def __init__(
@@ -181,9 +183,11 @@ class MujocoPlant:
         nthread: int = 0,
         batch: Batch | None = None,
         takeoff_speed: float = 0.0,
+        forward_speed: float = 0.0,
     ) -> None:
         self.model, self.h, self.B, self.timing = model, handles, B, timing
         self.takeoff_speed = float(takeoff_speed)
+        self.forward_speed = float(forward_speed)
         self.u_max = float(u_max)
         if batch is None and B == 1:
             self.backend: _SingleBackend | _BatchBackend = _SingleBackend(model)
@@ -258,7 +262,7 @@ class MujocoPlant:
         for i, model_i in enumerate(self.backend.models()):
             if data is None:
                 data = mujoco.MjData(model_i)
-            v = (0.0, self.takeoff_speed)
+            v = (self.forward_speed, self.takeoff_speed)
             self.h.set_state(model_i, data, q0[i], u0[i], float(L0[i]), com_velocity=v)
             self.backend.load(i, data)
         self.backend.forward()
