@@ -13,10 +13,17 @@ One CSV per (robot, schedule, model, n, delta) under docs/global/ (an interrupte
 the finished ones and skips them when run again); ``--doc`` reads them all, draws the figures
 and writes docs/global.md with every number.
 
+``--mismatch`` runs both global configs on plants whose parameters are each off by +-5 % (random
+signs, seeded draws) on the reduced model and in MuJoCo (docs/global/mismatch.csv);
+``--whole-turns`` the ``target.whole_turns`` examples (docs/global/whole_turns.json); ``--hop``
+the hop's trade-off curve, its MuJoCo run and a frame of its video.
+
 Usage::
 
     python scripts/study_global.py --robot space --schedule global --model reduced --n 60
     python scripts/study_global.py --robot space --schedule global --model mujoco --n 10
+    python scripts/study_global.py --mismatch --draws 5
+    python scripts/study_global.py --whole-turns
     python scripts/study_global.py --doc
 """
 
@@ -24,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import re
@@ -282,6 +290,274 @@ def draw_paths(png: Path) -> dict:
     return info
 
 
+# ---- the global configs on mismatched plants ---------------------------------------------------
+MISMATCH = 0.05  # every plant parameter off by +-5 % of the model's
+MISMATCH_SEED = 12
+MISMATCH_CSV = OUT / "mismatch.csv"
+MAX_CYCLES_MORE = 10  # the second variant of schedule.max_cycles (the configs': 6)
+MISMATCH_LOG = OUT / "mismatch_plans.json"
+
+
+def mismatch_factors(robot: str, draws: int) -> dict[str, np.ndarray]:
+    """Plant-over-model ratios 1 +- MISMATCH of each parameter: sign patterns drawn (seeded, one
+    stream per robot), each pattern once, in the order drawn (a smaller study is a prefix of a
+    larger one)."""
+    rng = np.random.default_rng([MISMATCH_SEED, ("space", "hopping").index(robot)])
+    params = list(load_config(CONFIGS[(robot, "global")]).params)
+    seen: list[tuple[float, ...]] = []
+    for row in rng.choice([-1.0, 1.0], size=(4 * 2 ** len(params), len(params))):
+        if tuple(row) not in seen:
+            seen.append(tuple(row))
+        if len(seen) == draws:
+            break
+    signs = np.array(seen)
+    return {k: 1.0 + MISMATCH * signs[:, j] for j, k in enumerate(params)}
+
+
+def plan_errors(cfg) -> list[float]:
+    """|theta - theta_r| [rad] after each plan of a global-schedule run on the reduced model
+    (the plant ``plant.params``): the same make_runs, supervisor, plant and loop as
+    :func:`vcc_mj.simulation.simulate_reduced`, kept open to read the schedule's log."""
+    from vcc_mj.scenario import make_runs, plant_system
+    from vcc_mj.sim.loop import run
+    from vcc_mj.sim.plants.reduced import ReferencePlant
+    from vcc_mj.simulation import supervisor
+
+    runs = make_runs(cfg)
+    sup = supervisor(cfg, runs, "reduced")
+    sim = cfg.simulation
+    run(ReferencePlant(plant_system(cfg), runs.T, rtol=sim["rtol"], atol=sim["atol"]), sup)
+    return [abs(float(e["theta_error"])) for e in runs.schedules[0].log]
+
+
+def mismatch_study(draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) -> None:
+    """Both global configs, the config's target and theta_r = theta_0 + pi, max_cycles 6 and 10,
+    on ``draws`` plants off by +-5 %: one batch per (robot, model, target, max_cycles)."""
+    rows: dict[str, list] = {}
+    for robot in ("space", "hopping"):
+        name = CONFIGS[(robot, "global")]
+        base = load_config(name)
+        f = mismatch_factors(robot, draws)
+        pp = {k: base.params[k] * f[k] for k in f}
+        label = [";".join(f"{k}{100 * (f[k][i] - 1):+.0f}%" for k in f) for i in range(draws)]
+        targets = {"config": [], "theta_0 + pi": [f"target.theta={base.q0()[2] + math.pi!r}"]}
+        for model in models:
+            for target, sets in targets.items():
+                for cycles in (int(base.schedule["max_cycles"]), MAX_CYCLES_MORE):
+                    cfg = load_config(name, [*sets, f"schedule.max_cycles={cycles}"])
+                    t0 = time.perf_counter()
+                    if model == "reduced":
+                        res = simulate_batch_reduced(
+                            cfg, dt=4e-3, stop_when_converged=(TOL, TOL), plant_params=pp
+                        )
+                        drift = np.full(draws, np.nan)
+                    else:
+                        res = simulate_batch_mujoco(
+                            cfg, nthread=1, stop_when_converged=(TOL, TOL), plant_params=pp
+                        )
+                        drift = res.extra["relative_momentum_drift"]
+                    wall = time.perf_counter() - t0
+                    cols = {
+                        "robot": [robot] * draws,
+                        "model": [model] * draws,
+                        "target": [target] * draws,
+                        "max_cycles": [cycles] * draws,
+                        "draw": list(range(draws)),
+                        "plant": label,
+                        "status": list(res.status_names()),
+                        "reason": list(res.reason_names()),
+                        "theta_error": list(res.theta_error),
+                        "joint_error": list(np.max(np.abs(res.error[:, :2]), axis=1)),
+                        "cycles": list(res.cycles),
+                        "converged_time": list(res.converged_time),
+                        "relative_momentum_drift": list(drift),
+                        "wall_s_per_run": [wall / draws] * draws,
+                    }
+                    for k, v in cols.items():
+                        rows.setdefault(k, []).extend(v)
+                    print(f"{robot} {model} {target} max_cycles {cycles}: {res.counts()}")
+                    write_csv(MISMATCH_CSV, rows)  # after every batch: nothing lost
+    mismatch_plans(draws)
+
+
+def mismatch_plans(draws: int) -> None:
+    """Why a run needs its corrections: |theta - theta_r| after each plan (reduced model, half a
+    turn, max_cycles 10) on each plant of :func:`mismatch_factors` (MISMATCH_LOG)."""
+    logs = {}
+    for robot in ("space", "hopping"):
+        name = CONFIGS[(robot, "global")]
+        base = load_config(name)
+        f = mismatch_factors(robot, draws)
+        sets = [
+            f"target.theta={base.q0()[2] + math.pi!r}",
+            f"schedule.max_cycles={MAX_CYCLES_MORE}",
+        ]
+        logs[robot] = [
+            plan_errors(
+                load_config(
+                    name,
+                    [*sets, *(f"plant.params.{k}={float(base.params[k] * f[k][i])!r}" for k in f)],
+                )
+            )
+            for i in range(draws)
+        ]
+    MISMATCH_LOG.write_text(json.dumps(logs, indent=1))
+
+
+def mismatch_text() -> str:
+    if not MISMATCH_CSV.exists():
+        return "(not run: `python scripts/study_global.py --mismatch`)"
+    d = read(MISMATCH_CSV)
+    lines = [
+        "| robot | model | target | max_cycles | runs | how they ended | theta error median / "
+        "max [rad] | plans max | time to converge max [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys = dict.fromkeys(zip(d["robot"], d["model"], d["target"], d["max_cycles"], strict=True))
+    for robot, model, target, cycles in keys:
+        m = (d["robot"] == robot) & (d["model"] == model) & (d["target"] == target)
+        m &= d["max_cycles"] == cycles
+        ended_as: dict[str, int] = {}
+        for st, rs in zip(d["status"][m], d["reason"][m], strict=True):
+            k = st if st == "converged" or not rs else f"{st} ({rs})"
+            ended_as[k] = ended_as.get(k, 0) + 1
+        e, ok = d["theta_error"][m], d["status"][m] == "converged"
+        t_conv = d["converged_time"][m][ok]
+        lines.append(
+            f"| {robot} | {model} | {target} | {cycles:g} | {int(m.sum())} | {ended(ended_as)} | "
+            f"{np.median(e):.2g} / {np.max(e):.2g} | {np.max(d['cycles'][m]):g} | "
+            f"{fmt(np.max(t_conv) if len(t_conv) else math.nan)} |"
+        )
+    used_up = []
+    for cycles in sorted(set(d["max_cycles"])):
+        m = (d["max_cycles"] == cycles) & (d["status"] == "converged")
+        full = m & (d["cycles"] >= cycles) & (d["theta_error"] > 2e-5)
+        worst = f" (theta error up to {np.max(d['theta_error'][full]):.2g})" if full.any() else ""
+        used_up.append(
+            f"with max_cycles {cycles:g}, {int(full.sum())} of the {int(m.sum())} converged runs "
+            f"used every plan and ended above theta_tol = 2e-5 but within the tolerance{worst}"
+        )
+    draws = int(np.max(d["draw"])) + 1
+    plants = sorted(set(zip(d["robot"], d["draw"], d["plant"], strict=True)))
+    listed = "\n".join(f"- {r} draw {int(i)}: {p}" for r, i, p in plants)
+    why = ""
+    if MISMATCH_LOG.exists():
+        parts = []
+        for robot, errors in json.loads(MISMATCH_LOG.read_text()).items():
+            first = [e[0] for e in errors if e]
+            ratios = [b / a for e in errors for a, b in itertools.pairwise(e) if a > 0]
+            plans = [len(e) for e in errors]
+            parts.append(
+                f"{robot} robot: the first plan leaves {min(first):.2g} to {max(first):.2g} rad, "
+                f"each correction divides the error by {1 / max(ratios):.3g} to "
+                f"{1 / min(ratios):.3g} (median {1 / float(np.median(ratios)):.3g}), and "
+                f"{min(plans)} to {max(plans)} plans bring it below theta_tol = 2e-5"
+            )
+        why = (
+            "\n\nWhy it converges, and how fast: every plan is made on the model, so on a "
+            "plant 5 % off the same joint path turns the body by a different amount (the "
+            "connection B[2, :] differs) and the plan misses; the next plan starts from the "
+            "measured theta and misses by a fraction of what it corrects, so the error falls "
+            "geometrically, plan after plan, until it is below `schedule.theta_tol`."
+            " Measured with `max_cycles` 10 and theta_r = theta_0 + pi on the reduced model "
+            f"(docs/global/{MISMATCH_LOG.name}): " + "; ".join(parts) + ". A run whose error "
+            "has not fallen below the tolerance after `schedule.max_cycles` plans ends "
+            "`not_converged` with the reason `cycles_exhausted` (and `no_time_left` if the next "
+            "plan would not fit in `simulation.T`); here " + "; ".join(used_up) + "."
+        )
+    return (
+        f"{draws} plants per robot, every parameter off by exactly +-{MISMATCH:.0%} of the "
+        f"model's (sign patterns drawn, seed {MISMATCH_SEED}, no pattern twice), the "
+        "controller keeping the model's (`plant.params`); the config's start, its target and "
+        "theta_r = theta_0 + pi; "
+        "`schedule.max_cycles` the configs' 6 and 10. Converged: every joint and theta within "
+        "1e-4 (`tolerance`).\n\n" + "\n".join(lines) + why + "\n\nThe plants:\n\n" + listed
+    )
+
+
+# ---- target.whole_turns -------------------------------------------------------------------------
+WHOLE_TURNS_JSON = OUT / "whole_turns.json"
+HOP_TURN = ["target.theta=pi/2+2*pi"]  # the issue's example: the paper's target and a turn
+SPACE_TURN = ["target.theta=2*pi"]
+#: (config, overrides, models): without the key, theta only, everything literal
+WHOLE_TURNS_CASES = [
+    ("hopping_robot_global", HOP_TURN, ("reduced", "mujoco")),
+    ("hopping_robot_global", [*HOP_TURN, "target.whole_turns=[theta]"], ("reduced", "mujoco")),
+    ("hopping_robot_global", [*HOP_TURN, "target.whole_turns=true"], ("reduced", "mujoco")),
+    ("space_robot_global", SPACE_TURN, ("reduced", "mujoco")),
+    ("space_robot_global", [*SPACE_TURN, "target.whole_turns=[theta]"], ("reduced", "mujoco")),
+    ("space_robot_global", [*SPACE_TURN, "target.whole_turns=true"], ("reduced",)),
+    (
+        "space_robot_global",
+        [*SPACE_TURN, "target.whole_turns=true", "simulation.T=60"],
+        ("reduced",),
+    ),
+    ("hopping_robot_converged", HOP_TURN, ("reduced",)),
+    ("hopping_robot_converged", [*HOP_TURN, "target.whole_turns=[theta]"], ("reduced",)),
+    (
+        "hopping_robot_global",
+        [
+            *HOP_TURN,
+            "target.whole_turns=[theta]",
+            "controller.kind=holonomy_loops",
+            "simulation.T=60",
+        ],
+        ("reduced",),
+    ),
+]
+
+
+def whole_turns_study() -> None:
+    """Each case of WHOLE_TURNS_CASES on its models: status, the unwrapped final theta, the
+    error as judged, the net windings and the joint travel (from the trajectory)."""
+    from vcc_mj.simulation import simulate_mujoco
+
+    rows = []
+    for name, sets, models in WHOLE_TURNS_CASES:
+        cfg = load_config(name, sets)
+        for model in models:
+            res = simulate_reduced(cfg) if model == "reduced" else simulate_mujoco(cfg)
+            m = res.metrics()
+            rows.append(
+                {
+                    "config": name,
+                    "sets": [x for x in sets if not x.startswith("target.theta=")],
+                    "theta_r": sets[0].split("=", 1)[1],
+                    "model": model,
+                    "status": m["status"],
+                    "reason": m["reason"] or "",
+                    "theta_final": m["final_state"]["theta"],
+                    "theta_error": m["theta_error"],
+                    "whole_turns": m["whole_turns"],
+                    "winding": m["net_winding_turns"],
+                    "travel": float(np.sum(np.abs(np.diff(res.q[:, :2], axis=0)))),
+                    "T": float(res.t[-1]),
+                }
+            )
+            print(rows[-1])
+            WHOLE_TURNS_JSON.write_text(json.dumps(rows, indent=1))
+
+
+def whole_turns_text() -> str:
+    if not WHOLE_TURNS_JSON.exists():
+        return "(not run: `python scripts/study_global.py --whole-turns`)"
+    lines = [
+        "| config | theta_r | other keys | model | status | theta(T) [rad] | error as judged "
+        "[rad] | net winding: theta, joints [turns] | joint travel [rad, m] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in json.loads(WHOLE_TURNS_JSON.read_text()):
+        st = r["status"] + (f" ({r['reason']})" if r["reason"] else "")
+        w = r["winding"]
+        joints = ", ".join(f"{c} {v:+.3f}" for c, v in w.items() if c != "theta")
+        lines.append(
+            f"| {r['config']} | {r['theta_r']} | {' '.join(r['sets']) or '–'} | {r['model']} | "
+            f"{st} | {r['theta_final']:.6f} | {r['theta_error']:.2g} | {w['theta']:+.4f}; "
+            f"{joints} | {r['travel']:.3g} |"
+        )
+    return "\n".join(lines)
+
+
 HOP_LIMITS = (3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0)  # [m/s, rad/s]
 
 
@@ -318,10 +594,17 @@ def hop_tradeoff() -> None:
         "joint_error": float(max(abs(e[0]), abs(e[1]))),
         "relative_momentum_drift": float(info["relative_momentum_drift"]),
         "peak_joint_speed": float(qd),
+        "com_distance": float(res.extra["com_x"][-1] - res.extra["com_x"][0]),
         **info["flight"],
     }
     (OUT / "hop_mujoco.json").write_text(json.dumps(hop, indent=1))
     print(hop)
+    from vcc_mj.video import RenderUnavailable, VideoSkipped, save_poster_frame
+
+    try:  # the video's last frame: the whole path of the centre of mass, the ground line
+        save_poster_frame(cfg, res, OUT / "hop_video.png", t=float(res.t[-1]))
+    except (RenderUnavailable, VideoSkipped) as exc:
+        print(f"no frame of the video: {exc}")
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
     ax.plot(rows["u_limit"], rows["t_land"], "o-")
     ax.axhline(1.0, color="0.5", ls="--", lw=0.8)
@@ -353,16 +636,27 @@ def main() -> None:
     p.add_argument("--nthread", type=int, default=1)
     p.add_argument("--hop", action="store_true", help="the hop: trade-off curve and MuJoCo run")
     p.add_argument("--doc", action="store_true", help="figures and docs/global.md from the CSVs")
+    p.add_argument("--mismatch", action="store_true", help="the global configs on +-5 % plants")
+    p.add_argument("--draws", type=int, default=5, help="plants per robot of --mismatch")
+    p.add_argument("--whole-turns", action="store_true", help="the target.whole_turns examples")
     args = p.parse_args()
     if args.doc:
         write_doc()
+        return
+    if args.mismatch:
+        OUT.mkdir(parents=True, exist_ok=True)
+        mismatch_study(args.draws)
+        return
+    if args.whole_turns:
+        OUT.mkdir(parents=True, exist_ok=True)
+        whole_turns_study()
         return
     if args.hop:
         OUT.mkdir(parents=True, exist_ok=True)
         hop_tradeoff()
         return
     if args.robot is None:
-        p.error("--robot is required unless --doc or --hop")
+        p.error("--robot is required unless --doc, --hop, --mismatch or --whole-turns")
     run_batch(args.robot, args.schedule, args.model, args.n, args.nthread)
 
 
@@ -468,6 +762,8 @@ def write_doc() -> None:
             for k, v in paths.items()
         ),
         hop=hop_text(hop, trade),
+        whole_turns=whole_turns_text(),
+        mismatch=mismatch_text(),
     )
     DOC.write_text(text)
     print(f"wrote {DOC}")
@@ -482,7 +778,8 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
     rows = "\n".join(f"| {u:g} | {fmt(t, '.3f')} |" for u, t in pairs)
     return (
         f"`vcc-mj run hopping_robot_hop --model mujoco` (gravity {hop['gravity']:g} m/s², "
-        f"take-off speed {hop['takeoff_speed']:.4g} m/s, flight {hop['duration']:g} s): "
+        f"take-off speed {hop['takeoff_speed']:.4g} m/s up and {hop['forward_speed']:g} m/s "
+        f"forward, flight {hop['duration']:g} s, {hop['com_distance']:.4g} m far): "
         f"status **{hop['status']}**, |θ − θr| = {hop['theta_error']:.2g} rad and joints within "
         f"{hop['joint_error']:.2g} at touchdown (t = {hop['t_final']:g} s, centre of mass "
         f"{hop['com_height_final']:.2g} m from its take-off height, apex "
@@ -496,7 +793,13 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
         "first time after which θ and the joints stay within 1e-3 of the landing posture):\n\n"
         "| u_limit [m/s, rad/s] | shortest flight [s] |\n|---|---|\n"
         + rows
-        + "\n\n![hop](global/hop.png)"
+        + "\n\n![hop](global/hop.png)\n\n"
+        "`vcc-mj run hopping_robot_hop --model mujoco --video` films the hop with a fixed camera "
+        "framing the whole flight (the parabola of the take-off speeds over `flight.duration`, "
+        "swept with every posture of the run, and the simulated centre of mass), the centre of "
+        "mass path as dots (solid: travelled; faint: still to come) and a ground line at the "
+        "take-off height of the centre of mass; its last frame:\n\n"
+        "![the hop's video at touchdown](global/hop_video.png)"
     )
 
 
@@ -566,6 +869,50 @@ an obstacle):
 |---|---|---|---|---|
 {paths}
 
+## Whole turns on request: `target.whole_turns`
+
+Targets are orientations: theta_r + 2 pi k is the same posture as theta_r, and so is a revolute
+joint at q_r + 2 pi k, so by default the planner takes the cheapest equivalent (above). A run
+that is asked for whole turns says so in its target:
+
+    target: {{l: 0.0, psi: 0.0, theta: pi/2 + 2*pi, whole_turns: [theta]}}   # or true, false
+
+`whole_turns: true` takes theta_r and every revolute joint target literally, a list only the
+angles it names (`[theta]`: the body makes its extra turn, the joints may end at any
+equivalent). `false` (or no key) is the default. A length (the hopping robot's l), an unknown
+name or a system without angles (the chained form) is refused with a message naming
+`target.whole_turns` (exit 2). What it changes:
+
+- **The global planner** solves its plans for the unwrapped body angle (the residual is
+  theta - theta_r itself, not wrapped), scans as many more whole turns as the rotation wanted
+  needs (the turns that the best turn on the scan grid needs, on top of `schedule.max_turns`),
+  and lets a joint that wraps come back by whole turns at the end (a leg Y -> Y_T + 2 pi j at
+  X_T). A literal joint ends at its target itself: a `turns` plan then brings it back by its
+  k turns at X = X_T, a loop whose holonomy is the difference of one turn at x1 and at X_T --
+  much smaller than a turn itself, so such plans are long.
+- **Every schedule kind and the baselines** judge the literal coordinates unwrapped: the status
+  (`tolerance`), the start-at-target check, the cycles' and the global schedule's re-checks,
+  the loops' plans (`ReducedSystem.errors` and `wraps`). The `fixed`, `event` and `cycles`
+  kinds need nothing else: VCC's stage 1 steers F to F0 of the literal target, so they always
+  aimed at the literal theta_r (that is why the converged schedule ends far from
+  pi/2 + 2 pi below); the key makes their verdict literal too. The baselines' loops aim at the
+  literal error as well.
+- metrics.json lists `whole_turns`; its `final_error` of a literal coordinate is not wrapped,
+  and `net_winding_turns` gives (q(T) - q(0)) / 2 pi of every angle.
+
+Measured by `python scripts/study_global.py --whole-turns` (the config's start; theta_0 is
+pi/6 for the hopping robot, -0.08 pi for the space robot):
+
+{whole_turns}
+
+With every joint literal too (`true`), the space robot's extra turn of the body must come from
+loops that bring psi2 back by its turns, each worth only the difference of a turn's rotation at
+two values of psi1: the plan is long, the run with the configs' 30 s ends mid-plan
+(`run_ended`), the same with `simulation.T=60` converges. The converged (event-cycles)
+schedule aims at the literal pi/2 + 2 pi with or without the key and misses it (stage 1 timed
+out); the key only makes its error literal (a whole turn more). The holonomy-loop baseline aims
+at the literal error too but removes only part of a whole turn in 60 s.
+
 ## Maps: fraction of the starts that converge
 
 A start **meets** the criteria when its run ends `converged` with every joint and theta
@@ -610,23 +957,31 @@ gravity -g along y, the vertical of the plane of motion, set through `multibody.
 duration / 2)` adds that speed to the base slides after the zero-momentum start, a uniform
 translation that leaves the angular momentum about the centre of mass at zero). No ground model
 is needed: the centre of mass flies a parabola and is back at its take-off height after
-`flight.duration`, where the run ends. Uniform gravity exerts no torque about the centre of mass,
-so the controller is the zero-gravity global one with a faster bound (9.8 m/s, rad/s) and faster
-legs (lambda = 40/s).
+`flight.duration`, where the run ends. `flight.forward_speed` (here 1 m/s) adds a horizontal
+take-off speed, so that the parabola is one in the plane and not only in time; like the
+vertical one it is a uniform translation and changes nothing of the turn. Uniform gravity
+exerts no torque about the centre of mass, so the controller is the zero-gravity global one
+with a faster bound (9.8 m/s, rad/s) and faster legs (lambda = 40/s).
 
 {hop}
+
+## On mismatched plants
+
+Measured by `python scripts/study_global.py --mismatch --draws 5` (reduced model: batch RK4 at
+4 ms; MuJoCo: the configs' RK4 at 0.05 ms; both stop a run once it holds its target within
+1e-4):
+
+{mismatch}
 
 ## What is not here
 
 - The full 60 x 60 reduced maps and the 20 x 20 MuJoCo subgrid (see "Grid sizes actually run").
-- The hop's video with the parabola: the camera of `vcc-mj run --video` follows the centre of
-  mass, so it does not show the parabola; the figure above does.
-- Whole turns on request: a key asking for joint targets at a given number of turns (the
-  planner always takes the nearest equivalent).
+- Whole turns of a joint at a chosen number of turns other than its literal target
+  (`whole_turns` takes the target as written; q_r + 2 pi k is written as such).
 - Robots whose H and N are not their first two coordinates (the MJCF robots of
   docs/any_robot.md may be): `GlobalSchedule` refuses them with a message.
-- A plant that is not the model (docs/robustness.md): the corrections re-measure theta, but the
-  global configs were not studied on mismatched plants here.
+- Mismatch beyond +-5 % and other plant faults (noise, servo lag, momentum) for the global
+  configs: docs/robustness.md studies them for the robust configs only.
 """
 
 

@@ -286,3 +286,18 @@ def test_leg_events_of_a_batch_are_one_evaluation_with_each_runs_references():
         got = sup._event_values(q, idx)
         want = [events[i](q[i]) for i in idx]
         assert np.array_equal(got, want)
+
+
+def test_global_config_on_a_plant_5_percent_off_still_converges():
+    """The controller keeps the model while every plant parameter is 5 % off (alternating
+    signs): its first plan misses, and the corrections, planned from the measured theta, bring
+    every joint and theta within 1e-4 (docs/global.md, "On mismatched plants"); on the model
+    itself one plan is enough."""
+    cfg = load_config(HOPPING)
+    off = {k: [v * (1 + 0.05 * (-1) ** i)] for i, (k, v) in enumerate(cfg.params.items())}
+    kw = {"dt": 4e-3, "stop_when_converged": (1e-4, 1e-4)}
+    res = simulate_batch_reduced(cfg, plant_params=off, **kw)
+    assert list(res.status_names()) == ["converged"], (res.reason_names(), res.theta_error)
+    assert res.theta_error[0] <= 1e-4 and np.all(np.abs(res.error[0, :2]) <= 1e-4)
+    assert res.cycles[0] >= 2
+    assert simulate_batch_reduced(cfg, **kw).cycles[0] == 1
