@@ -245,7 +245,7 @@ def test_converged_configs_in_mujoco(name):
 def test_converged_schedule_on_the_region_of_attraction_in_mujoco():
     """On a 20 x 20 grid of initial (psi1, psi2): of the points the paper's schedule turns to
     within 1e-2 rad in MuJoCo, at least 90 % end with theta and the joints within 1e-4, drift
-    <= 1e-5 and no joint faster than u_max under the converged schedule (scripts/study_space_roa.py
+    <= 1e-5 and no joint faster than u_max under the converged schedule (vcc-mj study space_roa
     measures the same on 60 x 60)."""
     from vcc_mj.simulation import simulate_batch_mujoco
 

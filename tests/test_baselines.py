@@ -240,7 +240,7 @@ def test_effort_recorder_on_a_straight_steer():
 
 @pytest.mark.slow
 def test_compare_script_writes_the_document_from_its_own_run(tmp_path):
-    """scripts/compare.py --quick: the document, its JSON and the figures, and every
+    """vcc-mj study compare --quick: the document, its JSON and the figures, and every
     paper-start status in the document is the one in the JSON of the same run."""
     import json
     import subprocess
@@ -249,9 +249,21 @@ def test_compare_script_writes_the_document_from_its_own_run(tmp_path):
 
     root = Path(__file__).resolve().parents[1]
     doc, out = tmp_path / "comparison.md", tmp_path / "comparison"
-    script = str(root / "scripts" / "compare.py")
     subprocess.run(
-        [sys.executable, script, "--quick", "--doc", str(doc), "--out", str(out)], check=True
+        [
+            sys.executable,
+            "-m",
+            "vcc_mj",
+            "study",
+            "compare",
+            "--quick",
+            "--doc",
+            str(doc),
+            "--out",
+            str(out),
+        ],
+        cwd=root,
+        check=True,
     )
     text = doc.read_text()
     data = json.loads((out / "comparison.json").read_text())

@@ -2,7 +2,7 @@
 
 Cheap by design: short episodes (a time limit of a few steps) except one VCC episode of the
 hopping robot (~0.4 s of wall time); the success rates over 100 seeds are measured by
-scripts/envs_success.py into docs/envs.md.
+`vcc-mj study envs_success` into docs/envs.md.
 """
 
 from __future__ import annotations
@@ -237,14 +237,17 @@ def test_success_script_writes_its_table_and_the_docs_block(tmp_path):
 
     doc = tmp_path / "envs.md"
     doc.write_text(
-        "# x\n\n<!-- BEGIN measured by scripts/envs_success.py -->\nold\n"
+        "# x\n\n<!-- BEGIN measured by vcc-mj study envs_success -->\nold\n"
         "<!-- END measured -->\ntail\n"
     )
     out = tmp_path / "envs"
     proc = subprocess.run(
         [
             sys.executable,
-            str(ROOT / "scripts" / "envs_success.py"),
+            "-m",
+            "vcc_mj",
+            "study",
+            "envs_success",
             "--seeds",
             "2",
             "--out",

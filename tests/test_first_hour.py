@@ -337,10 +337,8 @@ def test_check_and_run_warn_before_anything_runs(scenario, overrides, condition,
 
 
 def test_studies_show_a_progress_bar_over_simulated_time(monkeypatch):
-    monkeypatch.syspath_prepend(str(Path(__file__).parents[1] / "scripts"))
-    from _study_common import with_progress
-
     from vcc_mj.simulation import simulate_batch_reduced
+    from vcc_mj.studies.common import with_progress
 
     cfg = load_config("space_robot", ["simulation.T=0.5", "schedule.Ts=0.2"])
     seen: list[float] = []

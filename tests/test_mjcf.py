@@ -480,7 +480,7 @@ def test_robust_schedule_runs_on_an_mjcf_robot():
 
 @pytest.mark.slow
 def test_any_robot_script_writes_its_section(tmp_path):
-    """scripts/any_robot_map.py --quick fills the numbers section of a copy of the doc."""
+    """vcc-mj study any_robot_map --quick fills the numbers section of a copy of the doc."""
     import subprocess
     import sys
 
@@ -488,7 +488,7 @@ def test_any_robot_script_writes_its_section(tmp_path):
     doc = tmp_path / "any_robot.md"
     doc.write_text((root / "docs" / "any_robot.md").read_text())
     out = subprocess.run(
-        [sys.executable, str(root / "scripts" / "any_robot_map.py"), "--quick", "--out", str(doc)],
+        [sys.executable, "-m", "vcc_mj", "study", "any_robot_map", "--quick", "--out", str(doc)],
         capture_output=True,
         text=True,
         check=True,

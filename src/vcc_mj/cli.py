@@ -1,5 +1,5 @@
 """Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``,
-``vcc-mj export-mjcf``.
+``vcc-mj export-mjcf``, ``vcc-mj sweep``, ``vcc-mj study``, ``vcc-mj view``.
 
 Exit codes:
 
@@ -144,8 +144,25 @@ def build_parser() -> argparse.ArgumentParser:
         "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
     )
     _add_sweep_parser(sub)
+    _add_study_parser(sub)
     _add_view_parser(sub)
     return p
+
+
+def _add_study_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "study",
+        help="run one of the studies that write the pages of docs/ (vcc-mj study --list)",
+        description="Run a study (vcc_mj.studies): a long measurement that writes its CSV, JSON, "
+        "figures and doc page. The options after NAME are the study's own (vcc-mj study NAME "
+        "--help). Inside a vcc-mj checkout a study writes its docs/ page by default; elsewhere "
+        "give the output paths (--out, --doc, ...).",
+    )
+    s.add_argument("--list", action="store_true", help="list the studies with what each measures")
+    s.add_argument("name", nargs="?", default=None, help="the study (vcc-mj study --list)")
+    s.add_argument(
+        "options", nargs=argparse.REMAINDER, help="the study's options (vcc-mj study NAME --help)"
+    )
 
 
 def _add_export_mjcf_parser(sub: argparse._SubParsersAction) -> None:
@@ -449,6 +466,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from . import studies
+
+    if args.list:
+        if args.name is not None:
+            raise ConfigError("study --list takes no study name")
+        width = max(map(len, studies.STUDIES))
+        for name in studies.STUDIES:
+            print(f"{name:{width}s}  {studies.describe(name)}")
+        sys.stdout.flush()  # a closed pipe shows here, inside main
+        return EXIT_OK
+    if args.name is None:
+        raise ConfigError(
+            "study: give a study NAME (vcc-mj study --list shows them): "
+            + ", ".join(studies.STUDIES)
+        )
+    main = studies.load(args.name)
+    try:
+        return int(main(list(args.options)) or EXIT_OK)
+    except SystemExit as exc:  # the study's own argparse: --help (0) or a bad option (2)
+        code = exc.code
+        return code if isinstance(code, int) else (EXIT_OK if code is None else EXIT_USAGE)
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
     from .config import load_config
     from .viewer import DisplayUnavailable, no_display_message, view
@@ -475,6 +516,7 @@ COMMANDS = {
     "reproduce": _cmd_reproduce,
     "export-mjcf": _cmd_export_mjcf,
     "sweep": _cmd_sweep,
+    "study": _cmd_study,
     "view": _cmd_view,
 }
 

@@ -1035,15 +1035,26 @@ def _merged(base: dict[str, Any], new: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def bundled_file(package: str, name: str) -> Path:
+    """Path of a YAML file shipped as data of ``package`` (``NAME`` or ``NAME.yaml``); it may
+    not exist."""
+    fname = name if name.endswith(".yaml") else f"{name}.yaml"
+    return Path(str(resources.files(package).joinpath(fname)))
+
+
+def bundled_names(package: str) -> list[str]:
+    """The names of the YAML files shipped as data of ``package``."""
+    root = resources.files(package)
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
 def bundled_config(name: str) -> Path:
     """Path of a config shipped with the package (``space_robot`` or ``space_robot.yaml``)."""
-    fname = name if name.endswith(".yaml") else f"{name}.yaml"
-    return Path(str(resources.files("vcc_mj.assets_configs").joinpath(fname)))
+    return bundled_file("vcc_mj.assets_configs", name)
 
 
 def bundled_config_names() -> list[str]:
-    root = resources.files("vcc_mj.assets_configs")
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+    return bundled_names("vcc_mj.assets_configs")
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):

@@ -881,7 +881,7 @@ def check_reproduce_options(
             f"--out {str(out)!r}: the folder exists and is not empty ({shown}); nothing was "
             "overwritten. Pass --force to replace its files, or give another --out"
         )
-    if update_docs and not _is_checkout(Path.cwd()):
+    if update_docs and not is_checkout(Path.cwd()):
         raise ConfigError(
             f"--update-docs rewrites docs/reproduction.md and docs/img/ of a vcc-mj checkout: "
             f"run it from the repository's top folder (this folder, {str(Path.cwd())!r}, has no "
@@ -889,7 +889,10 @@ def check_reproduce_options(
         )
 
 
-def _is_checkout(root: Path) -> bool:
+def is_checkout(root: Path) -> bool:
+    """Whether ``root`` is the top folder of a vcc-mj checkout (its pyproject.toml and docs/):
+    only there may a command write the tracked docs (``reproduce --update-docs``, the studies'
+    default outputs)."""
     pyproject = root / "pyproject.toml"
     try:
         text = pyproject.read_text()

@@ -13,7 +13,7 @@ id                                  config (``VCCEnv(config=...)``)    draws at 
 Both step at 100 Hz (``control_rate``) and truncate at the config's ``simulation.T`` (25 s and
 40 s: the robust configs' run length, ``time_limit``); every keyword of
 :class:`VCCEnv` can be given to ``gymnasium.make``. docs/envs.md has the observation, action,
-reward and the success rate of :class:`VCCPolicy` (measured by ``scripts/envs_success.py``).
+reward and the success rate of :class:`VCCPolicy` (measured by ``vcc-mj study envs_success``).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ that run as tasks on Dask distributed (a LocalCluster, an existing cluster) or i
 from .io import read_results
 from .plan import Chunk, plan_chunks
 from .runner import IN_PROCESS, LOCAL, SweepOutcome, run_chunk, run_sweep
-from .spec import SweepSpec, load_spec, parse_spec
+from .spec import SweepSpec, bundled_spec_names, load_spec, parse_spec
 
 __all__ = [
     "IN_PROCESS",
@@ -12,6 +12,7 @@ __all__ = [
     "Chunk",
     "SweepOutcome",
     "SweepSpec",
+    "bundled_spec_names",
     "load_spec",
     "parse_spec",
     "plan_chunks",

@@ -33,7 +33,10 @@ import numpy as np
 
 from ..config import (
     Config,
+    _did_you_mean,
     apply_overrides,
+    bundled_file,
+    bundled_names,
     parse_number,
     read_raw_config,
     read_yaml,
@@ -42,6 +45,8 @@ from ..config import (
 from ..errors import ConfigError
 
 MODELS = ("reduced", "mujoco")
+#: the package whose data are the bundled specs (specs/*.yaml of the repository)
+SPECS_PACKAGE = "vcc_mj.assets_specs"
 SPEC_KEYS = ("base", "model", "grid", "random", "overrides", "chunk_size", "description")
 #: at most this many runs in one sweep (a guard against a typo such as linspace n = 1e9)
 MAX_RUNS = 10_000_000
@@ -302,11 +307,24 @@ def parse_spec(doc: Any, source: str = "spec") -> SweepSpec:
     )
 
 
+def bundled_spec_names() -> list[str]:
+    """The sweep specs shipped with the package (``vcc-mj sweep NAME``)."""
+    return bundled_names(SPECS_PACKAGE)
+
+
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep spec file."""
+    """Read and validate a sweep spec: a YAML file, or the name of a bundled spec
+    (``space_roa``: specs/space_roa.yaml of the repository, shipped with the package)."""
     p = Path(path)
+    if not p.exists() and bundled_file(SPECS_PACKAGE, str(path)).is_file():
+        p = bundled_file(SPECS_PACKAGE, str(path))
     if not p.is_file():
-        raise ConfigError(f"sweep spec {str(path)!r}: no such file")
+        names = bundled_spec_names()
+        hint = "" if p.exists() else _did_you_mean(Path(str(path)).stem, names)
+        raise ConfigError(
+            f"sweep spec {str(path)!r}: no such file, and no bundled spec of that name{hint}; "
+            f"bundled: {', '.join(names)}"
+        )
     try:
         text = p.read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -319,4 +337,4 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise ConfigError(f"{p}: {exc}", fields=exc.fields) from None
 
 
-__all__ = ["SweepSpec", "load_spec", "parse_spec", "set_dotted"]
+__all__ = ["SweepSpec", "bundled_spec_names", "load_spec", "parse_spec", "set_dotted"]

@@ -1,5 +1,8 @@
-"""Physics defaults by measurement: the cheapest integrator / timestep / servo gain / control
-rate whose runs stay within the fidelity the studies need; writes a section of docs/physics.md.
+"""Physics defaults: the cheapest MuJoCo setting at the studies' fidelity (docs/physics.md).
+
+The cheapest integrator / timestep / servo gain / control rate whose runs stay within the
+fidelity the studies need; prints a section and writes it into the page ``--write`` (the
+"physics-defaults" section of docs/physics.md) when given.
 
 For the paper scenarios of both robots (configs/space_robot.yaml, configs/hopping_robot.yaml:
 the full grid) and every other bundled robot scenario (``*_converged``, ``*_robust``,
@@ -22,14 +25,13 @@ control rate (fewer controller calls). The measured wall times are in the table 
 
 Usage::
 
-    python scripts/physics_defaults.py [--write docs/physics.md] [--workers 2] [--quick]
+    vcc-mj study physics_defaults [--write docs/physics.md] [--workers 2] [--quick]
 
 About 6-10 min on 2 cores (``--quick``: two timesteps and short runs, a smoke test).
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
 import math
 import platform
@@ -40,9 +42,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from vcc_mj.config import load_config
-from vcc_mj.io import write_section
-from vcc_mj.sweep import parse_spec, run_sweep
+from ..config import load_config
+from ..io import write_section
+from ..sweep import parse_spec, run_sweep
+from .common import argument_parser
 
 INTEGRATORS = ("RK4", "implicitfast", "Euler")
 TIMESTEPS = (2.5e-5, 5e-5, 1e-4, 2e-4, 5e-4)
@@ -68,7 +71,6 @@ RK4_ONLY = (
     "hopping_robot_robust",
     "hopping_robot_literal",
 )
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _wrap(x: np.ndarray) -> np.ndarray:
@@ -167,7 +169,7 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     L = [
         "## Cheaper physics at equal fidelity (measured)",
         "",
-        "Written by `python scripts/physics_defaults.py --write docs/physics.md`"
+        "Written by `vcc-mj study physics_defaults --write docs/physics.md`"
         + (" (**--quick: a smoke test, not the measurement**)" if quick else "")
         + f": {sum(r['work_s'] for r in rows) / 60:.0f} worker-minutes of simulation on a Dask "
         f"LocalCluster of {workers} workers (this report written {elapsed:.0f} s after its "
@@ -264,13 +266,13 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     return "\n".join(L)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    ap = argument_parser("physics_defaults", __doc__)
     ap.add_argument("--write", type=Path, default=None, help="write the section into this file")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="two timesteps, T = 0.6 s: smoke test")
     ap.add_argument("--work", type=Path, default=None, help="keep the sweeps' folders here")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     from dask.distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
@@ -354,7 +356,8 @@ def main() -> None:
     if args.write:
         write_section(args.write, "physics-defaults", text)
         print(f"wrote {args.write}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

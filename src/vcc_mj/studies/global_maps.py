@@ -9,9 +9,10 @@ its joint travel. Schedules: ``global`` (configs/<robot>_global.yaml), ``paper``
 (configs/<robot>.yaml) and ``converged`` (configs/<robot>_converged.yaml). An n x n grid is the
 60 x 60 grid or an evenly spaced subgrid of it (n divides 60).
 
-One CSV per (robot, schedule, model, n, delta) under docs/global/ (an interrupted study keeps
-the finished ones and skips them when run again); ``--doc`` reads them all, draws the figures
-and writes docs/global.md with every number.
+One CSV per (robot, schedule, model, n, delta) in ``--out`` (default in a checkout:
+docs/global/; an interrupted study keeps the finished ones and skips them when run again);
+``--doc`` reads them all, draws the figures and writes the page ``--page`` (default in a
+checkout: docs/global.md) with every number.
 
 ``--mismatch`` runs both global configs on plants whose parameters are each off by +-5 % (random
 signs, seeded draws) on the reduced model and in MuJoCo (docs/global/mismatch.csv);
@@ -20,20 +21,20 @@ the hop's trade-off curve, its MuJoCo run and a frame of its video.
 
 Usage::
 
-    python scripts/study_global.py --robot space --schedule global --model reduced --n 60
-    python scripts/study_global.py --robot space --schedule global --model mujoco --n 10
-    python scripts/study_global.py --mismatch --draws 5
-    python scripts/study_global.py --whole-turns
-    python scripts/study_global.py --doc
+    vcc-mj study global --robot space --schedule global --model reduced --n 60
+    vcc-mj study global --robot space --schedule global --model mujoco --n 10
+    vcc-mj study global --mismatch --draws 5
+    vcc-mj study global --whole-turns
+    vcc-mj study global --doc
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import itertools
 import json
 import math
+import os
 import re
 import time
 from pathlib import Path
@@ -43,16 +44,19 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import ROOT, cell_centres, write_csv
 
-from vcc_mj.config import load_config
-from vcc_mj.core.control import Gains, VCCController
-from vcc_mj.core.reorient import plan_path
-from vcc_mj.scenario import build, make_system
-from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
+from ..config import load_config
+from ..core.control import Gains, VCCController
+from ..core.reorient import plan_path
+from ..errors import ConfigError
+from ..progress import iter_bar
+from ..scenario import build, make_system
+from ..simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
+from .common import argument_parser, cell_centres, docs_path, with_progress, write_csv
 
-OUT = ROOT / "docs" / "global"
-DOC = ROOT / "docs" / "global.md"
+#: the default --out and --page, inside a checkout
+OUT = "docs/global"
+DOC = "docs/global.md"
 DELTAS = {"-pi": -math.pi, "-pi/2": -math.pi / 2, "-pi/4": -math.pi / 4}
 DELTAS |= {"pi/4": math.pi / 4, "pi/2": math.pi / 2, "pi": math.pi}
 FULL = 60
@@ -73,7 +77,7 @@ CONFIGS = {
 def axes(robot: str, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The two start axes of an n x n subgrid of the 60 x 60 grid."""
     if FULL % n:
-        raise SystemExit(f"--n {n}: must divide {FULL}")
+        raise ConfigError(f"--n {n}: must divide {FULL}")
     if robot == "space":
         a = b = cell_centres(-np.pi, np.pi, FULL)
     else:
@@ -89,9 +93,9 @@ def starts(robot: str, n: int, theta0: float) -> np.ndarray:
     return np.stack([A.ravel(), B.ravel(), np.full(A.size, theta0)], -1)
 
 
-def csv_path(robot: str, schedule: str, model: str, n: int, key: str) -> Path:
+def csv_path(out: Path, robot: str, schedule: str, model: str, n: int, key: str) -> Path:
     d = key.replace("/", "_").replace("-", "m")
-    return OUT / f"{robot}_{schedule}_{model}_n{n}_{d}.csv"
+    return out / f"{robot}_{schedule}_{model}_n{n}_{d}.csv"
 
 
 def target_config(robot: str, schedule: str, delta: float):
@@ -100,10 +104,10 @@ def target_config(robot: str, schedule: str, delta: float):
     return load_config(CONFIGS[robot, schedule], [f"target.theta={theta0 + delta!r}"]), theta0
 
 
-def run_batch(robot: str, schedule: str, model: str, n: int, nthread: int) -> None:
-    OUT.mkdir(parents=True, exist_ok=True)
+def run_batch(out: Path, robot: str, schedule: str, model: str, n: int, nthread: int) -> None:
+    out.mkdir(parents=True, exist_ok=True)
     for key, delta in DELTAS.items():
-        path = csv_path(robot, schedule, model, n, key)
+        path = csv_path(out, robot, schedule, model, n, key)
         if path.exists():
             print(f"{path.name}: done before, skipped")
             continue
@@ -111,13 +115,26 @@ def run_batch(robot: str, schedule: str, model: str, n: int, nthread: int) -> No
         q0 = starts(robot, n, theta0)
         t0 = time.perf_counter()
         if model == "reduced":
-            res = simulate_batch_reduced(
-                cfg, q0=q0, dt=4e-3, max_dq=0.02, stop_when_converged=(TOL, TOL)
+            res = with_progress(
+                simulate_batch_reduced,
+                cfg,
+                f"delta {key} [reduced]",
+                q0=q0,
+                dt=4e-3,
+                max_dq=0.02,
+                stop_when_converged=(TOL, TOL),
             )
             speed = np.max(res.peak_u, axis=1)
             drift = np.full(len(q0), np.nan)
         else:
-            res = simulate_batch_mujoco(cfg, q0=q0, nthread=nthread, stop_when_converged=(TOL, TOL))
+            res = with_progress(
+                simulate_batch_mujoco,
+                cfg,
+                f"delta {key} [mujoco]",
+                q0=q0,
+                nthread=nthread,
+                stop_when_converged=(TOL, TOL),
+            )
             speed = res.extra["peak_joint_speed"]
             drift = res.extra["relative_momentum_drift"]
         wall = time.perf_counter() - t0
@@ -180,10 +197,10 @@ def why(d: dict[str, np.ndarray], i: int, model: str) -> str:
     return "; ".join(parts) or "?"
 
 
-def summarise(robot: str, schedule: str, model: str, n: int) -> dict | None:
+def summarise(out: Path, robot: str, schedule: str, model: str, n: int) -> dict | None:
     per = {}
     for key in DELTAS:
-        p = csv_path(robot, schedule, model, n, key)
+        p = csv_path(out, robot, schedule, model, n, key)
         if not p.exists():
             return None
         d = read(p)
@@ -213,12 +230,12 @@ def summarise(robot: str, schedule: str, model: str, n: int) -> dict | None:
     return {"runs": runs, "met": met, "pct": 100.0 * met / runs, "per_target": per}
 
 
-def draw_maps(robot: str, model: str, n: int, png: Path) -> None:
+def draw_maps(out: Path, robot: str, model: str, n: int, png: Path) -> None:
     """Time to converge of the global schedule per start, one panel per target (grey: not met)."""
     a, b = axes(robot, n)
     fig, axs = plt.subplots(2, 3, figsize=(12, 7.5), sharex=True, sharey=True)
     for ax, key in zip(axs.ravel(), DELTAS, strict=True):
-        d = read(csv_path(robot, "global", model, n, key))
+        d = read(csv_path(out, robot, "global", model, n, key))
         ok = meets(d, model)
         t = np.where(ok, d["converged_time"], np.nan).reshape(n, n)
         im = ax.pcolormesh(b, a, t, vmin=0, vmax=10, cmap="viridis", shading="nearest")
@@ -293,9 +310,9 @@ def draw_paths(png: Path) -> dict:
 # ---- the global configs on mismatched plants ---------------------------------------------------
 MISMATCH = 0.05  # every plant parameter off by +-5 % of the model's
 MISMATCH_SEED = 12
-MISMATCH_CSV = OUT / "mismatch.csv"
+MISMATCH_CSV = "mismatch.csv"  # in --out
 MAX_CYCLES_MORE = 10  # the second variant of schedule.max_cycles (the configs': 6)
-MISMATCH_LOG = OUT / "mismatch_plans.json"
+MISMATCH_LOG = "mismatch_plans.json"
 
 
 def mismatch_factors(robot: str, draws: int) -> dict[str, np.ndarray]:
@@ -318,10 +335,10 @@ def plan_errors(cfg) -> list[float]:
     """|theta - theta_r| [rad] after each plan of a global-schedule run on the reduced model
     (the plant ``plant.params``): the same make_runs, supervisor, plant and loop as
     :func:`vcc_mj.simulation.simulate_reduced`, kept open to read the schedule's log."""
-    from vcc_mj.scenario import make_runs, plant_system
-    from vcc_mj.sim.loop import run
-    from vcc_mj.sim.plants.reduced import ReferencePlant
-    from vcc_mj.simulation import supervisor
+    from ..scenario import make_runs, plant_system
+    from ..sim.loop import run
+    from ..sim.plants.reduced import ReferencePlant
+    from ..simulation import supervisor
 
     runs = make_runs(cfg)
     sup = supervisor(cfg, runs, "reduced")
@@ -330,7 +347,7 @@ def plan_errors(cfg) -> list[float]:
     return [abs(float(e["theta_error"])) for e in runs.schedules[0].log]
 
 
-def mismatch_study(draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) -> None:
+def mismatch_study(out: Path, draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) -> None:
     """Both global configs, the config's target and theta_r = theta_0 + pi, max_cycles 6 and 10,
     on ``draws`` plants off by +-5 %: one batch per (robot, model, target, max_cycles)."""
     rows: dict[str, list] = {}
@@ -346,14 +363,25 @@ def mismatch_study(draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) 
                 for cycles in (int(base.schedule["max_cycles"]), MAX_CYCLES_MORE):
                     cfg = load_config(name, [*sets, f"schedule.max_cycles={cycles}"])
                     t0 = time.perf_counter()
+                    desc = f"{robot} {target} max_cycles {cycles} [{model}]"
                     if model == "reduced":
-                        res = simulate_batch_reduced(
-                            cfg, dt=4e-3, stop_when_converged=(TOL, TOL), plant_params=pp
+                        res = with_progress(
+                            simulate_batch_reduced,
+                            cfg,
+                            desc,
+                            dt=4e-3,
+                            stop_when_converged=(TOL, TOL),
+                            plant_params=pp,
                         )
                         drift = np.full(draws, np.nan)
                     else:
-                        res = simulate_batch_mujoco(
-                            cfg, nthread=1, stop_when_converged=(TOL, TOL), plant_params=pp
+                        res = with_progress(
+                            simulate_batch_mujoco,
+                            cfg,
+                            desc,
+                            nthread=1,
+                            stop_when_converged=(TOL, TOL),
+                            plant_params=pp,
                         )
                         drift = res.extra["relative_momentum_drift"]
                     wall = time.perf_counter() - t0
@@ -376,11 +404,11 @@ def mismatch_study(draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) 
                     for k, v in cols.items():
                         rows.setdefault(k, []).extend(v)
                     print(f"{robot} {model} {target} max_cycles {cycles}: {res.counts()}")
-                    write_csv(MISMATCH_CSV, rows)  # after every batch: nothing lost
-    mismatch_plans(draws)
+                    write_csv(out / MISMATCH_CSV, rows)  # after every batch: nothing lost
+    mismatch_plans(out, draws)
 
 
-def mismatch_plans(draws: int) -> None:
+def mismatch_plans(out: Path, draws: int) -> None:
     """Why a run needs its corrections: |theta - theta_r| after each plan (reduced model, half a
     turn, max_cycles 10) on each plant of :func:`mismatch_factors` (MISMATCH_LOG)."""
     logs = {}
@@ -401,13 +429,13 @@ def mismatch_plans(draws: int) -> None:
             )
             for i in range(draws)
         ]
-    MISMATCH_LOG.write_text(json.dumps(logs, indent=1))
+    (out / MISMATCH_LOG).write_text(json.dumps(logs, indent=1))
 
 
-def mismatch_text() -> str:
-    if not MISMATCH_CSV.exists():
-        return "(not run: `python scripts/study_global.py --mismatch`)"
-    d = read(MISMATCH_CSV)
+def mismatch_text(out: Path) -> str:
+    if not (out / MISMATCH_CSV).exists():
+        return "(not run: `vcc-mj study global --mismatch`)"
+    d = read(out / MISMATCH_CSV)
     lines = [
         "| robot | model | target | max_cycles | runs | how they ended | theta error median / "
         "max [rad] | plans max | time to converge max [s] |",
@@ -441,9 +469,9 @@ def mismatch_text() -> str:
     plants = sorted(set(zip(d["robot"], d["draw"], d["plant"], strict=True)))
     listed = "\n".join(f"- {r} draw {int(i)}: {p}" for r, i, p in plants)
     why = ""
-    if MISMATCH_LOG.exists():
+    if (out / MISMATCH_LOG).exists():
         parts = []
-        for robot, errors in json.loads(MISMATCH_LOG.read_text()).items():
+        for robot, errors in json.loads((out / MISMATCH_LOG).read_text()).items():
             first = [e[0] for e in errors if e]
             ratios = [b / a for e in errors for a, b in itertools.pairwise(e) if a > 0]
             plans = [len(e) for e in errors]
@@ -460,7 +488,7 @@ def mismatch_text() -> str:
             "measured theta and misses by a fraction of what it corrects, so the error falls "
             "geometrically, plan after plan, until it is below `schedule.theta_tol`."
             " Measured with `max_cycles` 10 and theta_r = theta_0 + pi on the reduced model "
-            f"(docs/global/{MISMATCH_LOG.name}): " + "; ".join(parts) + ". A run whose error "
+            f"(docs/global/{MISMATCH_LOG}): " + "; ".join(parts) + ". A run whose error "
             "has not fallen below the tolerance after `schedule.max_cycles` plans ends "
             "`not_converged` with the reason `cycles_exhausted` (and `no_time_left` if the next "
             "plan would not fit in `simulation.T`); here " + "; ".join(used_up) + "."
@@ -476,7 +504,7 @@ def mismatch_text() -> str:
 
 
 # ---- target.whole_turns -------------------------------------------------------------------------
-WHOLE_TURNS_JSON = OUT / "whole_turns.json"
+WHOLE_TURNS_JSON = "whole_turns.json"  # in --out
 HOP_TURN = ["target.theta=pi/2+2*pi"]  # the issue's example: the paper's target and a turn
 SPACE_TURN = ["target.theta=2*pi"]
 #: (config, overrides, models): without the key, theta only, everything literal
@@ -507,13 +535,13 @@ WHOLE_TURNS_CASES = [
 ]
 
 
-def whole_turns_study() -> None:
+def whole_turns_study(out: Path) -> None:
     """Each case of WHOLE_TURNS_CASES on its models: status, the unwrapped final theta, the
     error as judged, the net windings and the joint travel (from the trajectory)."""
-    from vcc_mj.simulation import simulate_mujoco
+    from ..simulation import simulate_mujoco
 
     rows = []
-    for name, sets, models in WHOLE_TURNS_CASES:
+    for name, sets, models in iter_bar(WHOLE_TURNS_CASES, "whole turns", unit="case"):
         cfg = load_config(name, sets)
         for model in models:
             res = simulate_reduced(cfg) if model == "reduced" else simulate_mujoco(cfg)
@@ -535,18 +563,18 @@ def whole_turns_study() -> None:
                 }
             )
             print(rows[-1])
-            WHOLE_TURNS_JSON.write_text(json.dumps(rows, indent=1))
+            (out / WHOLE_TURNS_JSON).write_text(json.dumps(rows, indent=1))
 
 
-def whole_turns_text() -> str:
-    if not WHOLE_TURNS_JSON.exists():
-        return "(not run: `python scripts/study_global.py --whole-turns`)"
+def whole_turns_text(out: Path) -> str:
+    if not (out / WHOLE_TURNS_JSON).exists():
+        return "(not run: `vcc-mj study global --whole-turns`)"
     lines = [
         "| config | theta_r | other keys | model | status | theta(T) [rad] | error as judged "
         "[rad] | net winding: theta, joints [turns] | joint travel [rad, m] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in json.loads(WHOLE_TURNS_JSON.read_text()):
+    for r in json.loads((out / WHOLE_TURNS_JSON).read_text()):
         st = r["status"] + (f" ({r['reason']})" if r["reason"] else "")
         w = r["winding"]
         joints = ", ".join(f"{c} {v:+.3f}" for c, v in w.items() if c != "theta")
@@ -561,12 +589,12 @@ def whole_turns_text() -> str:
 HOP_LIMITS = (3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0)  # [m/s, rad/s]
 
 
-def hop_tradeoff() -> None:
+def hop_tradeoff(out: Path) -> None:
     """Shortest flight against the joint-speed bound (configs/hopping_robot_hop.yaml, reduced
     model, DOP853): the first time after which theta and the joints stay within 1e-3; and the
     config itself in MuJoCo with gravity."""
     rows: dict[str, list] = {"u_limit": [], "t_land": [], "status": []}
-    for u in HOP_LIMITS:
+    for u in iter_bar(HOP_LIMITS, "hop: u_limit", unit="run"):
         cfg = load_config(
             "hopping_robot_hop",
             [f"schedule.u_limit={u}", "simulation.T=6.0", "flight=null", f"mujoco.u_max={2 * u}"],
@@ -580,8 +608,8 @@ def hop_tradeoff() -> None:
         rows["t_land"].append(t_land if len(bad) else 0.0)
         rows["status"].append(str(res.status))
         print(f"u_limit {u:g}: lands within 1e-3 after {t_land:.3f} s")
-    write_csv(OUT / "hop_tradeoff.csv", rows)
-    from vcc_mj.simulation import simulate_mujoco
+    write_csv(out / "hop_tradeoff.csv", rows)
+    from ..simulation import simulate_mujoco
 
     cfg = load_config("hopping_robot_hop")
     res = simulate_mujoco(cfg)
@@ -597,12 +625,12 @@ def hop_tradeoff() -> None:
         "com_distance": float(res.extra["com_x"][-1] - res.extra["com_x"][0]),
         **info["flight"],
     }
-    (OUT / "hop_mujoco.json").write_text(json.dumps(hop, indent=1))
+    (out / "hop_mujoco.json").write_text(json.dumps(hop, indent=1))
     print(hop)
-    from vcc_mj.video import RenderUnavailable, VideoSkipped, save_poster_frame
+    from ..video import RenderUnavailable, VideoSkipped, save_poster_frame
 
     try:  # the video's last frame: the whole path of the centre of mass, the ground line
-        save_poster_frame(cfg, res, OUT / "hop_video.png", t=float(res.t[-1]))
+        save_poster_frame(cfg, res, out / "hop_video.png", t=float(res.t[-1]))
     except (RenderUnavailable, VideoSkipped) as exc:
         print(f"no frame of the video: {exc}")
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
@@ -623,55 +651,71 @@ def hop_tradeoff() -> None:
     bx.set_title(f"MuJoCo, gravity on: theta error at touchdown {hop['theta_error']:.2g} rad")
     bx.legend(loc="lower center", fontsize=8)
     fig.tight_layout()
-    fig.savefig(OUT / "hop.png", dpi=90)
+    fig.savefig(out / "hop.png", dpi=90)
     plt.close(fig)
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = argument_parser("global", __doc__)
     p.add_argument("--robot", choices=["space", "hopping"])
     p.add_argument("--schedule", choices=["global", "paper", "converged"], default="global")
     p.add_argument("--model", choices=["reduced", "mujoco"], default="reduced")
     p.add_argument("--n", type=int, default=FULL)
     p.add_argument("--nthread", type=int, default=1)
     p.add_argument("--hop", action="store_true", help="the hop: trade-off curve and MuJoCo run")
-    p.add_argument("--doc", action="store_true", help="figures and docs/global.md from the CSVs")
+    p.add_argument("--doc", action="store_true", help="figures and the page from the CSVs")
     p.add_argument("--mismatch", action="store_true", help="the global configs on +-5 % plants")
     p.add_argument("--draws", type=int, default=5, help="plants per robot of --mismatch")
     p.add_argument("--whole-turns", action="store_true", help="the target.whole_turns examples")
-    args = p.parse_args()
-    if args.doc:
-        write_doc()
-        return
-    if args.mismatch:
-        OUT.mkdir(parents=True, exist_ok=True)
-        mismatch_study(args.draws)
-        return
-    if args.whole_turns:
-        OUT.mkdir(parents=True, exist_ok=True)
-        whole_turns_study()
-        return
-    if args.hop:
-        OUT.mkdir(parents=True, exist_ok=True)
-        hop_tradeoff()
-        return
-    if args.robot is None:
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"folder of the CSVs and figures (default in a checkout: {OUT})",
+    )
+    p.add_argument(
+        "--page",
+        type=Path,
+        default=None,
+        help=f"the page --doc writes (default in a checkout: {DOC})",
+    )
+    args = p.parse_args(argv)
+    if args.robot is None and not (args.doc or args.hop or args.mismatch or args.whole_turns):
         p.error("--robot is required unless --doc, --hop, --mismatch or --whole-turns")
-    run_batch(args.robot, args.schedule, args.model, args.n, args.nthread)
+    if args.n < 1 or FULL % args.n:
+        p.error(f"--n {args.n}: must divide {FULL}")
+    out = docs_path(args.out, OUT, "--out")
+    if args.doc:
+        write_doc(out, docs_path(args.page, DOC, "--page"))
+        return 0
+    if args.mismatch:
+        out.mkdir(parents=True, exist_ok=True)
+        mismatch_study(out, args.draws)
+        return 0
+    if args.whole_turns:
+        out.mkdir(parents=True, exist_ok=True)
+        whole_turns_study(out)
+        return 0
+    if args.hop:
+        out.mkdir(parents=True, exist_ok=True)
+        hop_tradeoff(out)
+        return 0
+    run_batch(out, args.robot, args.schedule, args.model, args.n, args.nthread)
+    return 0
 
 
 NAME = r"(space|hopping)_(global|paper|converged)_(reduced|mujoco)_n(\d+)_"
 
 
-def found() -> list[tuple[str, str, str, int]]:
+def found(folder: Path) -> list[tuple[str, str, str, int]]:
     """(robot, schedule, model, n) of every complete study on disk."""
     out = set()
-    for path in OUT.glob("*_n*_*.csv"):
+    for path in folder.glob("*_n*_*.csv"):
         m = re.match(NAME, path.name)
         if m:
             out.add((m[1], m[2], m[3], int(m[4])))
     order = {"global": 0, "converged": 1, "paper": 2}
-    done = [k for k in out if summarise(*k) is not None]
+    done = [k for k in out if summarise(folder, *k) is not None]
     return sorted(done, key=lambda k: (k[0] != "space", order[k[1]], k[2], -k[3]))
 
 
@@ -735,21 +779,21 @@ def failures(summaries: dict, limit: int = 40) -> list[str]:
     return lines
 
 
-def write_doc() -> None:
-    OUT.mkdir(parents=True, exist_ok=True)
-    keys = found()
-    summaries = {k: summarise(*k) for k in keys}
-    (OUT / "summary.json").write_text(
+def write_doc(out: Path, page: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    keys = found(out)
+    summaries = {k: summarise(out, *k) for k in keys}
+    (out / "summary.json").write_text(
         json.dumps({"_".join(map(str, k)): v for k, v in summaries.items()}, indent=1)
     )
     maps = []
     for robot, schedule, model, n in keys:
         if schedule == "global":
-            png = OUT / f"{robot}_{model}_n{n}.png"
-            draw_maps(robot, model, n, png)
+            png = out / f"{robot}_{model}_n{n}.png"
+            draw_maps(out, robot, model, n, png)
             maps.append((robot, model, n, png.name))
-    paths = draw_paths(OUT / "paths.png")
-    hop_json, hop_csv = OUT / "hop_mujoco.json", OUT / "hop_tradeoff.csv"
+    paths = draw_paths(out / "paths.png")
+    hop_json, hop_csv = out / "hop_mujoco.json", out / "hop_tradeoff.csv"
     hop = json.loads(hop_json.read_text()) if hop_json.exists() else None
     trade = read(hop_csv) if hop_csv.exists() else None
     text = DOC_TEMPLATE.format(
@@ -762,16 +806,20 @@ def write_doc() -> None:
             for k, v in paths.items()
         ),
         hop=hop_text(hop, trade),
-        whole_turns=whole_turns_text(),
-        mismatch=mismatch_text(),
+        whole_turns=whole_turns_text(out),
+        mismatch=mismatch_text(out),
     )
-    DOC.write_text(text)
-    print(f"wrote {DOC}")
+    # the figures' links, written as global/<file>, relative to the page wherever both are
+    figures = Path(os.path.relpath(out.resolve(), page.resolve().parent)).as_posix()
+    text = text.replace("](global/", f"]({figures}/")
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text(text)
+    print(f"wrote {page}")
 
 
 def hop_text(hop: dict | None, trade: dict | None) -> str:
     if hop is None or trade is None:
-        return "(not run: `python scripts/study_global.py --hop`)"
+        return "(not run: `vcc-mj study global --hop`)"
     pairs = zip(trade["u_limit"], trade["t_land"], strict=True)
     u_one = float(np.interp(1.0, trade["t_land"][::-1], trade["u_limit"][::-1]))
     t_five = float(np.interp(5.0, trade["u_limit"], trade["t_land"]))
@@ -805,7 +853,7 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
 
 DOC_TEMPLATE = """# Turn from any posture to any posture
 
-*Written by `python scripts/study_global.py --doc` from the CSVs in `docs/global/`; every number
+*Written by `vcc-mj study global --doc` from the CSVs in `docs/global/`; every number
 below is computed there. Configs: `configs/space_robot_global.yaml`,
 `configs/hopping_robot_global.yaml`, `configs/hopping_robot_hop.yaml`.*
 
@@ -900,7 +948,7 @@ name or a system without angles (the chained form) is refused with a message nam
 - metrics.json lists `whole_turns`; its `final_error` of a literal coordinate is not wrapped,
   and `net_winding_turns` gives (q(T) - q(0)) / 2 pi of every angle.
 
-Measured by `python scripts/study_global.py --whole-turns` (the config's start; theta_0 is
+Measured by `vcc-mj study global --whole-turns` (the config's start; theta_0 is
 pi/6 for the hopping robot, -0.08 pi for the space robot):
 
 {whole_turns}
@@ -932,7 +980,7 @@ targets from the subgrid in their row with their own configs (their own T: 4 s a
 2 cores); at the measured CPU cost per run (last column below) the full grids did not fit in
 the time, so the tables hold the subgrids that did (the size is in each row; the MuJoCo
 subgrids of different n hold different starts). Rerun with `--n 60` (reduced) and `--model
-mujoco --n 20` to fill them in; the script skips what is done. The last column is wall time on
+mujoco --n 20` to fill them in; the study skips what is done. The last column is wall time on
 that shared machine, not CPU time. theta_r - theta_0 = -pi and pi are the same posture (targets
 are orientations), so their rows agree. Peak joint speeds are the measured maxima: MuJoCo's
 servos overshoot the bound u_limit = 4.9 by about 0.1 %; the paper's schedule has no bound, and
@@ -967,7 +1015,7 @@ with a faster bound (9.8 m/s, rad/s) and faster legs (lambda = 40/s).
 
 ## On mismatched plants
 
-Measured by `python scripts/study_global.py --mismatch --draws 5` (reduced model: batch RK4 at
+Measured by `vcc-mj study global --mismatch --draws 5` (reduced model: batch RK4 at
 4 ms; MuJoCo: the configs' RK4 at 0.05 ms; both stop a run once it holds its target within
 1e-4):
 
@@ -986,4 +1034,4 @@ Measured by `python scripts/study_global.py --mismatch --draws 5` (reduced model
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

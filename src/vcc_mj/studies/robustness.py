@@ -12,16 +12,17 @@ against ``tolerance`` (1e-3 rad, joints 1e-3) and the status each run reports:
 * ``agreement``: reduced model against MuJoCo over an n x n grid of the space robot's starts
   (converged config, u_limit 5 rad/s): |theta_mujoco - theta_reduced| at the end.
 
-Each study is written to ``OUT/<study>.json`` and ``.csv`` as soon as it is done, and a later
-call skips the studies already there (``--force`` recomputes): an interrupted call loses nothing
-it wrote. Then the figures and ``docs/robustness_study.md`` are made from those files, so every
-number in that page comes from the runs that wrote them. MuJoCo runs stop stepping once they
-hold their final stage within tolerance (``stop_when_converged``), whose state is then the final
-one (stage 2 holds the joints and, without momentum, the body).
+Each study is written to ``OUT/<study>.json`` and ``.csv`` as soon as it is done (``--out``,
+default in a checkout: docs/studies/robustness/), and a later call skips the studies already
+there (``--force`` recomputes): an interrupted call loses nothing it wrote. Then the figures and
+the page ``--doc`` (default in a checkout: docs/robustness_study.md) are made from those files,
+so every number in that page comes from the runs that wrote them. MuJoCo runs stop stepping
+once they hold their final stage within tolerance (``stop_when_converged``), whose state is then
+the final one (stage 2 holds the joints and, without momentum, the body).
 
 Usage::
 
-    python scripts/study_robustness.py [--draws 200] [--mj-draws 50] [--grid 12] [--only NAME]
+    vcc-mj study robustness [--draws 200] [--mj-draws 50] [--grid 12] [--only NAME]
 """
 
 from __future__ import annotations
@@ -38,15 +39,24 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import ROOT, cell_centres, write_csv, write_summary
 
-from vcc_mj.config import load_config
-from vcc_mj.io import atomic_write
-from vcc_mj.sim.results import BatchResult
-from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+from ..config import load_config
+from ..io import atomic_write
+from ..progress import iter_bar
+from ..sim.results import BatchResult
+from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+from .common import (
+    argument_parser,
+    cell_centres,
+    docs_path,
+    with_progress,
+    write_csv,
+    write_summary,
+)
 
-OUT = ROOT / "docs" / "studies" / "robustness"
-DOC = ROOT / "docs" / "robustness_study.md"
+#: the default --out and --doc, inside a checkout
+OUT = "docs/studies/robustness"
+DOC = "docs/robustness_study.md"
 
 #: physical parameters of each robot, in the order the draws are made
 PARAMS = {
@@ -101,8 +111,15 @@ def extend(acc: dict[str, list], more: dict[str, list]) -> None:
 def run_batch(name: str, model: str, overrides: list[str], **kw: Any) -> BatchResult:
     cfg = load_config(name, overrides)
     if model == "reduced":
-        return simulate_batch_reduced(cfg, **kw)
-    return simulate_batch_mujoco(cfg, nthread=2, stop_when_converged=tolerances(cfg), **kw)
+        return with_progress(simulate_batch_reduced, cfg, f"{name} [reduced]", **kw)
+    return with_progress(
+        simulate_batch_mujoco,
+        cfg,
+        f"{name} [mujoco]",
+        nthread=2,
+        stop_when_converged=tolerances(cfg),
+        **kw,
+    )
 
 
 # ---- the studies ---------------------------------------------------------------------------------
@@ -166,8 +183,8 @@ def study_agreement(args: argparse.Namespace) -> dict[str, list]:
     P1, P2 = np.meshgrid(x, x, indexing="ij")
     cfg = load_config("space_robot_converged")
     q0 = np.stack([P1.ravel(), P2.ravel(), np.full(n * n, cfg.q0()[2])], -1)
-    red = simulate_batch_reduced(cfg, q0=q0)
-    mj = simulate_batch_mujoco(cfg, q0=q0, nthread=2)
+    red = with_progress(simulate_batch_reduced, cfg, "agreement [reduced]", q0=q0)
+    mj = with_progress(simulate_batch_mujoco, cfg, "agreement [mujoco]", q0=q0, nthread=2)
     rows = rows_of(mj, psi1_0=q0[:, 0], psi2_0=q0[:, 1])
     rows["reduced_theta_error"] = list(red.theta_error)
     rows["reduced_status"] = list(red.status_names())
@@ -210,8 +227,8 @@ def compute(study: str, args: argparse.Namespace) -> dict[str, list]:
 
 
 # ---- report --------------------------------------------------------------------------------------
-def load(study: str) -> dict[str, np.ndarray]:
-    doc = json.loads((OUT / f"{study}.json").read_text())
+def load(out: Path, study: str) -> dict[str, np.ndarray]:
+    doc = json.loads((out / f"{study}.json").read_text())
     return {k: np.asarray(v) for k, v in doc["rows"].items()}
 
 
@@ -226,8 +243,8 @@ def fmt(v: float) -> str:
     return "-" if not np.isfinite(v) else f"{v:.2g}"
 
 
-def mismatch_section(lines: list[str], study: str) -> None:
-    r = load(study)
+def mismatch_section(lines: list[str], out: Path, study: str) -> None:
+    r = load(out, study)
     model = "reduced" if study == "mismatch" else "mujoco"
     lines += [
         f"## Model mismatch, {model}",
@@ -266,8 +283,8 @@ def mismatch_section(lines: list[str], study: str) -> None:
     ]
 
 
-def acceptance_section(lines: list[str]) -> None:
-    r = load("acceptance")
+def acceptance_section(lines: list[str], out: Path) -> None:
+    r = load(out, "acceptance")
     e = r["theta_error"].astype(float)
     conv = r["status"] == "converged"
     reasons = {k: int(np.sum(r["reason"] == k)) for k in sorted(set(r["reason"]) - {""})}
@@ -288,9 +305,9 @@ def acceptance_section(lines: list[str]) -> None:
     ]
 
 
-def single_key_section(lines: list[str], study: str) -> None:
+def single_key_section(lines: list[str], out: Path, study: str) -> None:
     key, _ = SINGLE_KEY[study]
-    r = load(study)
+    r = load(out, study)
     lines += [
         f"## `{key}` (robust space config, MuJoCo, paper start)",
         "",
@@ -310,8 +327,8 @@ def single_key_section(lines: list[str], study: str) -> None:
     lines += ["", f"Runs reporting `converged` above tolerance: {honest(r)}.", ""]
 
 
-def agreement_section(lines: list[str]) -> None:
-    r = load("agreement")
+def agreement_section(lines: list[str], out: Path) -> None:
+    r = load(out, "agreement")
     d = r["theta_mujoco_minus_reduced"].astype(float)
     both = (r["status"] == "converged") & (r["reduced_status"] == "converged")
     same = r["status"] == r["reduced_status"]
@@ -332,11 +349,11 @@ def agreement_section(lines: list[str]) -> None:
     ]
 
 
-def figures() -> None:
+def figures(out: Path) -> None:
     for study in ("mismatch", "mismatch_mujoco"):
-        if not (OUT / f"{study}.json").exists():
+        if not (out / f"{study}.json").exists():
             continue
-        r = load(study)
+        r = load(out, study)
         fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
         for ax, robot in zip(axes, CONFIGS, strict=True):
             for name in CONFIGS[robot]:
@@ -356,10 +373,10 @@ def figures() -> None:
             ax.legend(fontsize=7)
         axes[0].set_ylabel("|theta - theta_r| [rad] (median, 95 % dashed)")
         fig.tight_layout()
-        fig.savefig(OUT / f"{study}.png", dpi=110)
+        fig.savefig(out / f"{study}.png", dpi=110)
         plt.close(fig)
-    if (OUT / "agreement.json").exists():
-        r = load("agreement")
+    if (out / "agreement.json").exists():
+        r = load(out, "agreement")
         d = r["theta_mujoco_minus_reduced"].astype(float)
         n = math.isqrt(len(d))
         fig, ax = plt.subplots(figsize=(5.5, 4.5))
@@ -373,68 +390,76 @@ def figures() -> None:
         ax.set_xlabel("psi1(0) [rad]")
         ax.set_ylabel("psi2(0) [rad]")
         fig.tight_layout()
-        fig.savefig(OUT / "agreement.png", dpi=110)
+        fig.savefig(out / "agreement.png", dpi=110)
         plt.close(fig)
 
 
-def report() -> None:
-    figures()
+def report(out: Path, doc_path: Path) -> None:
+    figures(out)
     lines = [
         "# Robustness studies",
         "",
-        "Generated by `python scripts/study_robustness.py` from the runs in "
+        "Generated by `vcc-mj study robustness` from the runs in "
         "`docs/studies/robustness/*.json` (the design these numbers test: docs/robustness.md). "
         "MuJoCo at each config's own physics (RK4, 5e-5 s).",
         "",
     ]
     meta = []
     for study in STUDIES:
-        if not (OUT / f"{study}.json").exists():
+        if not (out / f"{study}.json").exists():
             lines += [f"## {study}", "", "Not computed yet.", ""]
             continue
-        doc = json.loads((OUT / f"{study}.json").read_text())
+        doc = json.loads((out / f"{study}.json").read_text())
         meta.append(f"`{study}` {doc['wall_time_s']:.0f} s ({doc['machine']['date']})")
         if study in ("mismatch", "mismatch_mujoco"):
-            mismatch_section(lines, study)
+            mismatch_section(lines, out, study)
         elif study == "acceptance":
-            acceptance_section(lines)
+            acceptance_section(lines, out)
         elif study == "agreement":
-            agreement_section(lines)
+            agreement_section(lines, out)
         else:
-            single_key_section(lines, study)
+            single_key_section(lines, out, study)
     lines += ["Wall times on a shared 2-core machine: " + ", ".join(meta) + ".", ""]
     text = "\n".join(lines)
-    atomic_write(DOC, lambda f: f.write(text))
-    print(f"wrote {DOC}")
+    atomic_write(doc_path, lambda f: f.write(text))
+    print(f"wrote {doc_path}")
 
 
-def main() -> None:
-    global OUT, DOC
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = argument_parser("robustness", __doc__)
     p.add_argument("--draws", type=int, default=200, help="mismatch draws (reduced)")
     p.add_argument("--mj-draws", type=int, default=50, help="mismatch draws / noise seeds (MuJoCo)")
     p.add_argument("--grid", type=int, default=12, help="agreement grid n x n")
     p.add_argument("--only", choices=STUDIES, action="append", help="these studies only")
     p.add_argument("--force", action="store_true", help="recompute studies already written")
     p.add_argument("--report-only", action="store_true", help="only the figures and the page")
-    p.add_argument("--out", type=Path, default=OUT, help="folder of the study files")
-    p.add_argument("--doc", type=Path, default=DOC, help="the page written")
-    args = p.parse_args()
-    OUT, DOC = args.out, args.doc
-    OUT.mkdir(parents=True, exist_ok=True)
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"folder of the study files (default in a checkout: {OUT})",
+    )
+    p.add_argument(
+        "--doc", type=Path, default=None, help=f"the page written (default in a checkout: {DOC})"
+    )
+    args = p.parse_args(argv)
+    out = docs_path(args.out, OUT, "--out")
+    doc = docs_path(args.doc, DOC, "--doc")
+    out.mkdir(parents=True, exist_ok=True)
     if not args.report_only:
-        for study in args.only or STUDIES:
-            path = OUT / f"{study}.json"
+        for study in iter_bar(args.only or STUDIES, "robustness studies", unit="study"):
+            path = out / f"{study}.json"
             if path.exists() and not args.force:
                 print(f"{study}: kept {path}")
                 continue
             t = time.perf_counter()
             print(f"{study} ...", flush=True)
             rows = compute(study, args)
-            write_csv(OUT / f"{study}.csv", rows)
+            write_csv(out / f"{study}.csv", rows)
             write_summary(path, {"wall_time_s": time.perf_counter() - t, "rows": rows})
-    report()
+    report(out, doc)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -15,11 +15,12 @@ the paper's, read as (theta, psi, l) like configs/hopping_robot.yaml):
   schedule itself (kind cycles; vcc_mj.simulation.simulate_batch_mujoco, per-run body masses
   and positions in one mujoco.batch).
 
-Writes hopping_design.png, hopping_design.csv, hopping_design.json.
+Writes hopping_design.png, hopping_design.csv, hopping_design.json into ``--out`` (default in
+a checkout: docs/studies/, the hopping design section of docs/studies.md quotes them).
 
 Usage::
 
-    python scripts/study_hopping_design.py [--n 40] [--out docs/studies]
+    vcc-mj study hopping_design [--n 40] [--out docs/studies]
 """
 
 from __future__ import annotations
@@ -31,12 +32,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, save_study, with_progress
 
-from vcc_mj.config import load_config
-from vcc_mj.core.systems import HoppingRobot
-from vcc_mj.sim.status import Reason
-from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+from ..config import load_config
+from ..core.systems import HoppingRobot
+from ..sim.status import Reason
+from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+from .common import DEFAULT_OUT, THETA_TOL, docs_path, parser, pct, save_study, with_progress
 
 #: (name of the second parameter, its range); r always spans RANGE_R
 PAIRS = (("m1", (0.05, 4.0)), ("J", (0.05, 4.0)))
@@ -158,8 +159,8 @@ def summarise(name: str, d: dict) -> dict:
     return s
 
 
-def main() -> None:
-    p = parser(__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = parser("hopping_design", __doc__)
     p.add_argument("--n", type=int, default=40, help="grid points per axis")
     p.add_argument(
         "--mujoco-n",
@@ -167,7 +168,8 @@ def main() -> None:
         default=8,
         help="coarse grid per axis for the MuJoCo check (0: none)",
     )
-    args = p.parse_args()
+    args = p.parse_args(argv)
+    out = docs_path(args.out, DEFAULT_OUT, "--out")
     n = 8 if args.quick else args.n
     n_mj = min(args.mujoco_n, 3) if args.quick else args.mujoco_n
     paper = load_config("hopping_robot")
@@ -205,7 +207,8 @@ def main() -> None:
         for k in list(rows)[3:]:
             rows[k] += list(d[k])
     draw = lambda path: plot(path, results, n, paper)  # noqa: E731
-    save_study(args.out, "hopping_design", rows, summary, draw, t0)
+    save_study(out, "hopping_design", rows, summary, draw, t0)
+    return 0
 
 
 def plot(path, results, n, paper) -> None:
@@ -279,4 +282,4 @@ def plot(path, results, n, paper) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -10,14 +10,15 @@ singular curve of Fig. 5 (the P2 guard of vcc_mj.sim.supervisor stopped it), for
   against the issue's criteria (theta and joints within 1e-4, relative momentum drift <= 1e-5,
   no joint faster than mujoco.u_max).
 
-Writes space_roa.png, space_roa.csv and space_roa.json (the numbers of docs/studies.md). Per
+Writes space_roa.png, space_roa.csv and space_roa.json into ``--out`` (default in a checkout:
+docs/studies/; the numbers of docs/studies.md). Per
 panel the CSV has ``<panel>_status`` (how the run ended, ``BatchResult.status_names``: e.g.
 ``singular_P2``; empty where the panel did not run the point) and ``<panel>_ok`` (1: the run
 reached its end, 0: it was stopped early; NaN: not run).
 
 Usage::
 
-    python scripts/study_space_roa.py [--n 60] [--models reduced,mujoco] [--out docs/studies]
+    vcc-mj study space_roa [--n 60] [--models reduced,mujoco] [--out docs/studies]
 """
 
 from __future__ import annotations
@@ -31,13 +32,21 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import arm_angle_grid, parser, pct, save_study, with_progress
 
-from vcc_mj.config import load_config
-from vcc_mj.core.control import Gains, VCCController
-from vcc_mj.scenario import make_system
-from vcc_mj.sim.status import Reason
-from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+from ..config import load_config
+from ..core.control import Gains, VCCController
+from ..scenario import make_system
+from ..sim.status import Reason
+from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+from .common import (
+    DEFAULT_OUT,
+    arm_angle_grid,
+    docs_path,
+    parser,
+    pct,
+    save_study,
+    with_progress,
+)
 
 PAPER_TOL = 1e-2  # the paper's schedule "turns" a point when it ends within this [rad]
 GOAL_TOL = 1e-4  # the converged schedule's target precision [rad]
@@ -64,16 +73,17 @@ def criteria_met(res, u_max: float) -> np.ndarray:
     return ok
 
 
-def main() -> None:
-    p = parser(__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = parser("space_roa", __doc__)
     p.add_argument("--n", type=int, default=60, help="grid points per axis")
     p.add_argument("--models", default="reduced,mujoco", help="comma-separated: reduced,mujoco")
     p.add_argument("--replot", action="store_true", help="only redraw the PNG from the CSV")
-    args = p.parse_args()
+    args = p.parse_args(argv)
+    out = docs_path(args.out, DEFAULT_OUT, "--out")
     if args.replot:
-        x, maps = maps_from_csv(args.out / "space_roa.csv")
-        plot(args.out / "space_roa.png", x, maps, load_config("space_robot"))
-        return
+        x, maps = maps_from_csv(out / "space_roa.csv")
+        plot(out / "space_roa.png", x, maps, load_config("space_robot"))
+        return 0
     n = 12 if args.quick else args.n
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     paper = load_config("space_robot")
@@ -148,7 +158,8 @@ def main() -> None:
             crit = np.full(n * n, np.nan)
             crit[turned] = met
             cols["mujoco_converged_criteria_met"] = crit
-    save_study(args.out, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
+    save_study(out, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
+    return 0
 
 
 #: numeric status codes of CSVs written before the status columns held names
@@ -244,4 +255,4 @@ def plot(path: Path, x: np.ndarray, maps: dict[str, np.ndarray], paper) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

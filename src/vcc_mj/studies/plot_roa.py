@@ -1,17 +1,19 @@
-"""Draw a region-of-attraction map from the results.csv of a sweep over the space robot's
-initial arm angles (specs/space_roa.yaml, specs/space_roa_reduced.yaml).
+"""Region-of-attraction map (PNG) of a sweep over the space robot's initial arm angles.
+
+Draws the map from the results.csv of a sweep over the space robot's initial arm angles
+(``vcc-mj sweep space_roa``, ``vcc-mj sweep space_roa_reduced``: the bundled specs
+specs/space_roa.yaml, specs/space_roa_reduced.yaml); writes no doc page, only the PNG.
 
 log10 of the final |theta - theta_r| per start, the runs the P2 guard stopped in grey, the
 singular curves det(R1)/H = 0 of Fig. 5 in red, the paper's start and target.
 
 Usage::
 
-    python scripts/plot_roa.py RESULTS_CSV [--out FIGURE.png] [--config space_robot]
+    vcc-mj study plot_roa RESULTS_CSV [--out FIGURE.png] [--config space_robot]
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import matplotlib
@@ -20,21 +22,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vcc_mj.config import load_config
-from vcc_mj.core.control import Gains, VCCController
-from vcc_mj.io import atomic_path
-from vcc_mj.scenario import make_system
-from vcc_mj.sweep import read_results
-
-
-def singular_curves(cfg, n: int = 721):
-    """det(R1)/H on a fine grid: its zero level is the D = 0 curves of Fig. 5."""
-    ctl = VCCController(make_system(cfg), Gains.from_dict(cfg.gains))
-    x = np.linspace(-np.pi, np.pi, n)
-    X1, X2 = np.meshgrid(x, x, indexing="ij")
-    q = np.stack([X1, X2, np.zeros_like(X1)], -1)
-    with np.errstate(all="ignore"):
-        return x, ctl.p2_margin(q)
+from ..config import load_config
+from ..errors import ConfigError
+from ..io import atomic_path
+from ..sweep import read_results
+from .common import argument_parser
+from .space_roa import singular_curves
 
 
 def plot(results: Path, out: Path, cfg) -> dict[str, float]:
@@ -42,7 +35,7 @@ def plot(results: Path, out: Path, cfg) -> dict[str, float]:
     p1, p2 = np.array(c["initial.psi1"]), np.array(c["initial.psi2"])
     x, y = np.unique(p1), np.unique(p2)
     if len(x) * len(y) != len(p1):
-        raise SystemExit(f"{results}: not a full grid over initial.psi1 x initial.psi2")
+        raise ConfigError(f"{results}: not a full grid over initial.psi1 x initial.psi2")
     i, j = np.searchsorted(x, p1), np.searchsorted(y, p2)
     status = np.array(c["status"], dtype=object)
     reason = np.array(c["reason"], dtype=object)
@@ -89,15 +82,16 @@ def plot(results: Path, out: Path, cfg) -> dict[str, float]:
     return shares
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    ap = argument_parser("plot_roa", __doc__)
     ap.add_argument("results", type=Path)
     ap.add_argument("--out", type=Path, default=None, help="default: roa.png beside the CSV")
     ap.add_argument("--config", default="space_robot", help="scenario of the singular curves")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out = args.out or args.results.with_name("roa.png")
     print(plot(args.results, out, load_config(args.config)), "->", out)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

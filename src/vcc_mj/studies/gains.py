@@ -7,11 +7,12 @@ of stage 2): P1 says that for lambda2 < lambda1 the stage-1 input grows like
 exp((lambda1 - lambda2) t) as H -> 0 (eqs. 28, 46), for lambda2 > lambda1 it stays bounded. The
 config refuses lambda2 <= lambda1; the study sets the gains per run and maps both sides.
 
-Writes gains.png, gains.csv, gains.json.
+Writes gains.png, gains.csv, gains.json into ``--out`` (default in a checkout: docs/studies/,
+the gains section of docs/studies.md quotes them).
 
 Usage::
 
-    python scripts/study_gains.py [--n 32] [--out docs/studies]
+    vcc-mj study gains [--n 32] [--out docs/studies]
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import THETA_TOL, parser, pct, save_study, with_progress
 
-from vcc_mj.config import load_config
-from vcc_mj.sim.status import Reason
-from vcc_mj.simulation import simulate_batch_reduced
+from ..config import load_config
+from ..sim.status import Reason
+from ..simulation import simulate_batch_reduced
+from .common import DEFAULT_OUT, THETA_TOL, docs_path, parser, pct, save_study, with_progress
 
 #: a run whose input exceeds this is stopped as diverged [rad/s or m/s]
 U_CAP = 1e3
@@ -35,10 +36,11 @@ U_CAP = 1e3
 ROBOTS = {"space_robot": (2.0, (0.5, 8.0)), "hopping_robot": (4.0, (0.25, 4.0))}
 
 
-def main() -> None:
-    p = parser(__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = parser("gains", __doc__)
     p.add_argument("--n", type=int, default=32, help="grid points per axis")
-    args = p.parse_args()
+    args = p.parse_args(argv)
+    out = docs_path(args.out, DEFAULT_OUT, "--out")
     n = 6 if args.quick else args.n
     t0 = time.perf_counter()
     summary: dict = {"grid": n, "theta_tol": THETA_TOL}
@@ -102,7 +104,8 @@ def main() -> None:
         rows["N_excursion"] += list(res.N_excursion)
         rows["H_switch"] += list(res.H_switch)
         rows["F_switch"] += list(res.F_switch)
-    save_study(args.out, "gains", rows, summary, lambda path: plot(path, maps), t0)
+    save_study(out, "gains", rows, summary, lambda path: plot(path, maps), t0)
+    return 0
 
 
 def plot(path, maps) -> None:
@@ -150,4 +153,4 @@ def plot(path, maps) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

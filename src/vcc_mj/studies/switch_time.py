@@ -7,11 +7,12 @@ batched over the schedules. The paper leaves Ts to "an appropriate time": too sh
 F - F0 are not yet small when stage 2 starts (settling error), too long and the zero dynamics N
 has integrated far (excursion) and stage 2 must bring it back (speed).
 
-Writes switch_time.png, switch_time.csv, switch_time.json.
+Writes switch_time.png, switch_time.csv, switch_time.json into ``--out`` (default in a
+checkout: docs/studies/, the switch-time section of docs/studies.md quotes them).
 
 Usage::
 
-    python scripts/study_switch_time.py [--n 30] [--models reduced,mujoco] [--out docs/studies]
+    vcc-mj study switch_time [--n 30] [--models reduced,mujoco] [--out docs/studies]
 """
 
 from __future__ import annotations
@@ -23,20 +24,21 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from _study_common import parser, save_study, with_progress
 
-from vcc_mj.config import load_config
-from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+from ..config import load_config
+from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+from .common import DEFAULT_OUT, docs_path, parser, save_study, with_progress
 
 #: robot -> (shortest Ts, longest Ts, settling time after the longest) [s]
 ROBOTS = {"hopping_robot": (0.05, 12.0, 6.0), "space_robot": (0.05, 5.0, 4.0)}
 
 
-def main() -> None:
-    p = parser(__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = parser("switch_time", __doc__)
     p.add_argument("--n", type=int, default=30, help="switch times per robot")
     p.add_argument("--models", default="reduced,mujoco", help="comma-separated: reduced,mujoco")
-    args = p.parse_args()
+    args = p.parse_args(argv)
+    out = docs_path(args.out, DEFAULT_OUT, "--out")
     n = 5 if args.quick else args.n
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     t0 = time.perf_counter()
@@ -112,7 +114,8 @@ def main() -> None:
             rows["F_switch"] += list(res.F_switch)
             rows["status"] += list(names)
             rows["relative_momentum_drift"] += list(drift)
-    save_study(args.out, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
+    save_study(out, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
+    return 0
 
 
 def plot(path, curves) -> None:
@@ -143,4 +146,4 @@ def plot(path, curves) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,18 +1,18 @@
-"""Success rate of the VCC reference policy in the Gymnasium environments, from random resets.
+"""Success rate of the VCC policy in the Gymnasium environments, random resets (docs/envs.md).
 
 For each registered environment (``vcc_mj.envs.ENVS``) and each seed 0..N-1: ``env.reset(seed)``
 (a start and a target drawn as the environment draws them), then ``VCCPolicy`` until the episode
 terminates (success: every coordinate within the config's tolerance; or a MuJoCo warning) or is
-truncated at the time limit. Writes docs/envs/success.csv (one row per episode), success.json
-(the summary) and the measured block of docs/envs.md.
+truncated at the time limit. Writes success.csv (one row per episode) and success.json (the
+summary) into ``--out`` (default in a checkout: docs/envs/) and the measured block of the page
+``--doc`` (default in a checkout: docs/envs.md). Needs the rl extra (gymnasium).
 
-    python scripts/envs_success.py            # 100 seeds per environment (~25 min, loaded 2 cores)
-    python scripts/envs_success.py --seeds 3 --out /tmp/envs --doc /tmp/envs.md   # smoke test
+    vcc-mj study envs_success            # 100 seeds per environment (~25 min, loaded 2 cores)
+    vcc-mj study envs_success --seeds 3 --out /tmp/envs --doc /tmp/envs.md   # smoke test
 """
 
 from __future__ import annotations
 
-import argparse
 import platform
 import re
 import time
@@ -21,13 +21,14 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _study_common import ROOT, write_csv, write_summary
 
-import vcc_mj
-import vcc_mj.envs as envs
-from vcc_mj.provenance import git_commit
+from .. import __version__, envs
+from ..errors import ConfigError
+from ..progress import iter_bar
+from ..provenance import git_commit
+from .common import argument_parser, docs_path, write_csv, write_summary
 
-BEGIN, END = "<!-- BEGIN measured by scripts/envs_success.py -->", "<!-- END measured -->"
+BEGIN, END = "<!-- BEGIN measured by vcc-mj study envs_success -->", "<!-- END measured -->"
 
 
 def episode(env: gym.Env, policy: envs.VCCPolicy, seed: int) -> dict:
@@ -62,7 +63,7 @@ def measure(env_id: str, seeds: int) -> tuple[list[dict], float]:
     env = gym.make(env_id)
     policy = envs.VCCPolicy(env)
     wall = time.perf_counter()
-    rows = [episode(env, policy, s) for s in range(seeds)]
+    rows = [episode(env, policy, s) for s in iter_bar(range(seeds), env_id, unit="episode")]
     env.close()
     return rows, time.perf_counter() - wall
 
@@ -92,7 +93,7 @@ def markdown(summaries: list[dict], seeds: int, commit: str | None) -> str:
         "",
         f"VCCPolicy from `env.reset(seed=s)`, s = 0..{seeds - 1}, each environment with its "
         "registered defaults "
-        f"(vcc-mj {vcc_mj.__version__} at commit {(commit or 'unknown')[:10]}, gymnasium "
+        f"(vcc-mj {__version__} at commit {(commit or 'unknown')[:10]}, gymnasium "
         f"{gym.__version__}, MuJoCo {mujoco.__version__}, {platform.machine()}):",
         "",
         "| environment | success | time to success: median / max [s] | not successful | wall [s] |",
@@ -119,16 +120,25 @@ def write_doc(doc: Path, block: str) -> None:
     text = doc.read_text()
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     if not pattern.search(text):
-        raise SystemExit(f"{doc}: no measured block ({BEGIN} ... {END}) to replace")
+        raise ConfigError(f"{doc}: no measured block ({BEGIN} ... {END}) to replace")
     doc.write_text(pattern.sub(lambda _: block, text))
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    p = argument_parser("envs_success", __doc__)
     p.add_argument("--seeds", type=int, default=100, help="episodes per environment")
-    p.add_argument("--out", type=Path, default=ROOT / "docs" / "envs", help="CSV/JSON folder")
-    p.add_argument("--doc", type=Path, default=ROOT / "docs" / "envs.md", help="page to update")
-    args = p.parse_args()
+    p.add_argument(
+        "--out", type=Path, default=None, help="CSV/JSON folder (default in a checkout: docs/envs)"
+    )
+    p.add_argument(
+        "--doc",
+        type=Path,
+        default=None,
+        help="page to update (default in a checkout: docs/envs.md)",
+    )
+    args = p.parse_args(argv)
+    args.out = docs_path(args.out, "docs/envs", "--out")
+    args.doc = docs_path(args.doc, "docs/envs.md", "--doc")
     commit = git_commit()  # before this script's own outputs make the tree dirty
     summaries, all_rows = [], []
     for env_id in envs.ENVS:
@@ -148,7 +158,8 @@ def main() -> None:
         write_doc(args.doc, markdown(summaries, args.seeds, commit))
     else:
         args.doc.write_text(markdown(summaries, args.seeds, commit) + "\n")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
