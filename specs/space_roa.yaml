@@ -2,8 +2,8 @@
 # (docs/studies.md, "space robot region of attraction"): 60 x 60 cell centres of [-pi, pi)^2,
 # the paper's theta(0), target, gains and schedule (Ts = 0.5 s, T = 4 s).
 #
-#   vcc-mj sweep specs/space_roa.yaml --out sweeps/space_roa
-#   python scripts/plot_roa.py sweeps/space_roa/results.csv
+#   vcc-mj sweep space_roa --out sweeps/space_roa     (or the file: specs/space_roa.yaml)
+#   vcc-mj study plot_roa sweeps/space_roa/results.csv
 base: space_robot
 model: mujoco
 overrides:
