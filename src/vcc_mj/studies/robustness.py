@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -420,7 +421,9 @@ def report(out: Path, doc_path: Path) -> None:
         else:
             single_key_section(lines, out, study)
     lines += ["Wall times on a shared 2-core machine: " + ", ".join(meta) + ".", ""]
-    text = "\n".join(lines)
+    # the figures' links, written as studies/robustness/<file>, relative to the page
+    links = Path(os.path.relpath(out.resolve(), doc_path.resolve().parent)).as_posix()
+    text = "\n".join(lines).replace("](studies/robustness/", f"]({links}/")
     atomic_write(doc_path, lambda f: f.write(text))
     print(f"wrote {doc_path}")
 
