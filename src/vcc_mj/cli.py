@@ -418,7 +418,9 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         "chunks, each one batch simulation, as tasks on Dask distributed; writes results.csv "
         "(one row per run), summary.json and, for two swept keys, map.png.",
     )
-    s.add_argument("spec", help="sweep spec (YAML)")
+    s.add_argument(
+        "spec", help="sweep spec: a YAML file, or a bundled spec's name (e.g. space_roa)"
+    )
     s.add_argument("--out", default=None, help="output folder (default: sweeps/<spec>-<time>)")
     s.add_argument(
         "--scheduler",
