@@ -222,3 +222,24 @@ def test_study_writes_its_figure_table_and_summary(tmp_path, name, args, rows):
         proc = _study(name, "--replot", "--out", str(out), cwd=tmp_path, timeout=120)
         assert proc.returncode == 0, proc.stderr[-2000:]
         assert (out / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
+@pytest.mark.slow
+def test_the_robustness_page_is_what_the_study_writes_from_its_files(tmp_path):
+    """docs/robustness_study.md is regenerated, not edited: the study's --report-only, on a copy
+    of docs/studies/robustness/, writes the committed page byte for byte."""
+    out = tmp_path / "studies" / "robustness"
+    shutil.copytree(ROOT / "docs" / "studies" / "robustness", out)
+    page = tmp_path / "robustness_study.md"
+    proc = _study(
+        "robustness",
+        "--report-only",
+        "--out",
+        str(out),
+        "--doc",
+        str(page),
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert page.read_text() == (ROOT / "docs" / "robustness_study.md").read_text()
