@@ -664,7 +664,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--nthread", type=int, default=1)
     p.add_argument("--hop", action="store_true", help="the hop: trade-off curve and MuJoCo run")
     p.add_argument("--doc", action="store_true", help="figures and the page from the CSVs")
-    p.add_argument("--mismatch", action="store_true", help="the global configs on +-5 % plants")
+    p.add_argument("--mismatch", action="store_true", help="the global configs on +-5 %% plants")
     p.add_argument("--draws", type=int, default=5, help="plants per robot of --mismatch")
     p.add_argument("--whole-turns", action="store_true", help="the target.whole_turns examples")
     p.add_argument(
