@@ -36,7 +36,6 @@ from unittest import mock
 
 import mujoco
 import numpy as np
-from _study_common import arm_angle_grid
 
 import vcc_mj.simulation
 from vcc_mj.config import load_config
@@ -49,6 +48,7 @@ from vcc_mj.simulation import (
     simulate_batch_reduced,
     simulate_reduced,
 )
+from vcc_mj.studies.common import arm_angle_grid
 
 
 def head(load0: tuple[float, float, float]) -> list[str]:

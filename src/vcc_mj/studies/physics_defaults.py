@@ -5,12 +5,13 @@ fidelity the studies need; prints a section and writes it into the page ``--writ
 "physics-defaults" section of docs/physics.md) when given.
 
 For the paper scenarios of both robots (configs/space_robot.yaml, configs/hopping_robot.yaml:
-the full grid) and every other bundled robot scenario (``*_converged``, ``*_robust``,
-``*_literal``: RK4 over the timesteps, the config's gain and rate), each setting runs as a
-``vcc-mj sweep`` (:func:`vcc_mj.sweep.run_sweep`, one chunk per setting, its starts in one
-batch) on a Dask LocalCluster. Every run is compared with the run of the same start at the
-reference setting -- RK4 at 0.025 ms with the config's servo gain and control rate, i.e. the
-scenario's own physics, integrated finely:
+the full grid), every other bundled robot scenario (``*_converged``, ``*_robust``,
+``*_literal``: RK4 over the timesteps, the config's gain and rate) and a sample of the global
+maps (``*_global``: corner starts of the maps' grids turned by pi, RK4 over the timesteps), each
+setting runs as a ``vcc-mj sweep`` (:func:`vcc_mj.sweep.run_sweep`, one chunk per setting, its
+starts in one batch) on a Dask LocalCluster. Every run is compared with the run of the same
+start at the reference setting -- RK4 at 0.025 ms with the config's servo gain and control rate,
+i.e. the scenario's own physics, integrated finely:
 
 * relative angular-momentum drift (max |L| / peak base momentum, :mod:`vcc_mj.sim.plants.mujoco`)
   <= 1e-5;
@@ -71,6 +72,22 @@ RK4_ONLY = (
     "hopping_robot_robust",
     "hopping_robot_literal",
 )
+#: a sample of the global maps (docs/global.md): starts at opposite corners of each robot's grid,
+#: each turned by pi (the longest plans there); runs of GLOBAL_T s (the maps' runs converge
+#: within 7.5 s; the rest holds the target)
+GLOBAL_SAMPLE = {
+    "space_robot_global": {
+        "initial.psi1": [-2.6, 2.6],
+        "initial.psi2": [2.6],
+        "target.theta": ["-0.08*pi + pi"],
+    },
+    "hopping_robot_global": {
+        "initial.l": [0.2, 1.2],
+        "initial.psi": [-2.5],
+        "target.theta": ["pi"],
+    },
+}
+GLOBAL_T = 12.0
 
 
 def _wrap(x: np.ndarray) -> np.ndarray:
@@ -314,6 +331,9 @@ def main(argv: list[str] | None = None) -> int:
             rows += [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
         for name in RK4_ONLY:
             rows += measure(name, {"mujoco.timestep": list(rk4_steps)}, client, work, T)[0]
+        for name, sample in GLOBAL_SAMPLE.items():
+            grid = {"mujoco.timestep": list(rk4_steps), **sample}
+            rows += measure(name, grid, client, work, T or GLOBAL_T)[0]
     finally:
         client.close()
         cluster.close()
@@ -332,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
         base = ("RK4", cfg_steps, 1.0, 1000.0)
         base_cost = sum(r["wall_per_sim_s"] for r in cand.get(base, [])) or math.nan
         others = []
-        for name in RK4_ONLY:
+        for name in (*RK4_ONLY, *GLOBAL_SAMPLE):
             r = next((r for r in rows if r["scenario"] == name and r["timestep"] == best[1]), None)
             if r is not None:
                 what = (
