@@ -16,4 +16,7 @@ overrides:
 grid:
   initial.psi1: {linspace: [-pi + pi/60, pi - pi/60, 60]}
   initial.psi2: {linspace: [-pi + pi/60, pi - pi/60, 60]}
-chunk_size: 100
+# runs per task: the controller's per-instant cost is paid once per batch, so larger batches
+# spend a smaller share of the time outside the physics (docs/performance.md); 6 chunks keep
+# both workers of a 2-core LocalCluster busy to the end (chunks deal the grid round robin)
+chunk_size: 600
