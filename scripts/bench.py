@@ -31,6 +31,7 @@ import argparse
 import os
 import platform
 import subprocess
+import textwrap
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -280,7 +281,7 @@ def main() -> None:
         print(table)
         if args.write:
             path = Path(args.write)
-            text = PERFORMANCE_HEAD + "\n" + table + "\n" + PERFORMANCE_TAIL
+            text = PERFORMANCE_HEAD + "\n" + table + "\n" + reading(rows)
             write_section(path, "closed-loop", text, title=TITLE)
             print(f"wrote {path}")
     if args.sweep:
@@ -389,8 +390,8 @@ is a ratio measured in one run, never a timed unit test).
   physics, controller, schedule, momentum and centre of mass at every control instant, logging).
 * **ratio**: closed-loop wall time per physics step divided by a bare `mj_step` on the same model
   in the same process (the `nstep` loop in C from the same start state), timed before and after
-  the closed loop. The target is ratio <= 2: the controller and the logging cost no more than the
-  physics.
+  the closed loop. Issue 14's target is ratio <= 1.2 (the controller and the logging cost at
+  most a fifth of the physics); the one before it was 2.
 * **where a control instant goes**: each part of one instant of the same run (B = 1, on
   MjData), timed on its own at the start state (stage 1) over many calls: the physics
   (`substeps` bare `mj_step`); the supervisor (`vcc_mj.sim.supervisor.Supervisor`): `update`
@@ -405,20 +406,37 @@ is a ratio measured in one run, never a timed unit test).
   bookkeeping, recording every `output_dt`, the run's setup spread over its instants).
 """
 
-PERFORMANCE_TAIL = """
-### Reading the numbers
 
-Per control period the loop does `substeps` physics steps in C and, in Python, the parts of the
-second table. The VCC input, the supervisor's check and the plant's read-outs evaluate one
-run on plain Python floats (the same formulas as the batch code, held equal by
-tests/test_fast_path.py); the VCC input is measured at the start, in stage 1, whose first
-integral is the dearest part. With 20 physics steps per
-control period (RK4 at 0.05 ms, control at 1 kHz) the Python side stays below the physics cost
-when the ratio is below 2. The controller is the shared core (never a copy of the control law)
-and the supervisor and the plant are the ones every simulator uses, so making the Python side
-faster is a change to the reduced models (e.g. keep scalar parameters as Python floats) or to
-those shared classes, not to a simulator of its own.
-"""
+def reading(rows: list[dict]) -> str:
+    """The closing paragraph of the closed-loop section, with this run's numbers."""
+
+    def span(values: list[float], fmt: str = ".0f") -> str:
+        return f"{min(values):{fmt}}-{max(values):{fmt}}"
+
+    keys = ("update_us", "inputs_us", "check_us", "measure_us", "plant_io_us", "step_extra_us")
+    python = [r["instant_us"] - r["physics_us"] for r in rows]
+    parts = [sum(r[k] for k in keys) for r in rows]
+    physics = [r["physics_us"] for r in rows]
+    ctl = [r["ctl_us"] for r in rows]
+    text = (
+        "Per control period the loop does `substeps` physics steps in C and, in Python, the "
+        "parts of the second table. The VCC input, the supervisor's check and the plant's "
+        "read-outs evaluate one run on plain Python floats (the same formulas as the batch "
+        "code, held equal by tests/test_fast_path.py); the VCC input is measured at the start, "
+        "in stage 1, whose first integral is the dearest part. In this run the VCC input took "
+        f"{span(ctl, '.1f')} us (issue 14: <= 10 us), and the whole Python side of an instant "
+        f"{span(python)} us ({span(parts)} us in the parts timed on their own, the rest in the "
+        f"loop's bookkeeping and recording) against {span(physics)} us of physics. The ratio "
+        f"<= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per instant: "
+        "not met. That would take a compiled instant (the reduced model, the law and the "
+        "guards in one kernel), a second implementation of the control law beside the one "
+        "every simulator shares -- not done. At a coarser physics step the ratio grows (5 RK4 "
+        "steps at 0.2 ms cost less than the Python side), which is why sweeps run many runs "
+        "per batch: there the per-instant Python cost is shared by the batch (see the batch "
+        "and sweep sections)."
+    )
+    return "\n### Reading the numbers\n\n" + textwrap.fill(text, 96) + "\n"
+
 
 if __name__ == "__main__":
     main()
