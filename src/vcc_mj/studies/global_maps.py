@@ -60,6 +60,8 @@ DOC = "docs/global.md"
 DELTAS = {"-pi": -math.pi, "-pi/2": -math.pi / 2, "-pi/4": -math.pi / 4}
 DELTAS |= {"pi/4": math.pi / 4, "pi/2": math.pi / 2, "pi": math.pi}
 FULL = 60
+#: failing runs per target kept with their reasons in summary.json
+FAILURES_KEPT = 50
 TOL = 1e-4  # [rad, m] every joint and theta
 T_MAX = 30.0  # [s]
 SPEED_MAX = 5.0  # [rad/s, m/s]
@@ -220,9 +222,12 @@ def summarise(out: Path, robot: str, schedule: str, model: str, n: int) -> dict 
             else math.nan,
             "wall_s_per_run": float(d["wall_s_per_run"][0]),
             "statuses": {s: int(np.sum(d["status"] == s)) for s in sorted(set(d["status"]))},
+            # the first FAILURES_KEPT with their reasons (the page lists at most 40; every
+            # run is in the CSV): the paper's schedule fails thousands of 60 x 60 starts
+            "failed": int(np.sum(~ok)),
             "failures": [
                 {"q0": [float(d["q1_0"][i]), float(d["q2_0"][i])], "why": why(d, i, model)}
-                for i in np.flatnonzero(~ok)
+                for i in np.flatnonzero(~ok)[:FAILURES_KEPT]
             ],
         }
     runs = sum(v["runs"] for v in per.values())
@@ -766,7 +771,8 @@ def failures(summaries: dict, limit: int = 40) -> list[str]:
         if schedule != "global":
             continue
         rows = [(key, f) for key, v in sm["per_target"].items() for f in v["failures"]]
-        head = f"- **{robot}, {model} {n} x {n}**: {len(rows)} of {sm['runs']} not met"
+        failed = sum(v["failed"] for v in sm["per_target"].values())
+        head = f"- **{robot}, {model} {n} x {n}**: {failed} of {sm['runs']} not met"
         if not rows:
             lines.append(head + ".")
             continue
@@ -774,8 +780,8 @@ def failures(summaries: dict, limit: int = 40) -> list[str]:
         for key, f in rows[:limit]:
             q = ", ".join(f"{x:.4g}" for x in f["q0"])
             lines.append(f"  - start ({q}), theta_r - theta_0 = {key}: {f['why']}")
-        if len(rows) > limit:
-            lines.append(f"  - ... and {len(rows) - limit} more (in the CSVs)")
+        if failed > min(limit, len(rows)):
+            lines.append(f"  - ... and {failed - min(limit, len(rows))} more (in the CSVs)")
     return lines
 
 
