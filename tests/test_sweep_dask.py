@@ -10,6 +10,7 @@ import logging
 import os
 import signal
 
+import dask
 import numpy as np
 import pytest
 
@@ -84,3 +85,17 @@ def test_a_killed_worker_costs_no_row(client, in_process, tmp_path):
     _same_rows(res.columns, in_process.columns)
     client.wait_for_workers(2, timeout=60)  # the nanny restarted it
     assert killed[0] not in client.run(os.getpid).values()
+
+
+def test_the_sweeps_own_cluster_quiets_its_workers_periodic_work():
+    """The LocalCluster a sweep starts gives its workers LOCAL_WORKER_CONFIG (no stack
+    profiler, slow ticks, no spilling): their event loops take the GIL from the chunks' Python
+    controller otherwise (docs/performance.md)."""
+    from vcc_mj.sweep.runner import LOCAL_WORKER_CONFIG, _Executor
+
+    with _Executor("local", 1) as ex:
+        seen = ex.client.run(
+            lambda: {k: dask.config.get(k) for k in LOCAL_WORKER_CONFIG}  # in the worker
+        )
+    assert list(seen.values()) == [LOCAL_WORKER_CONFIG]
+    assert dask.config.get("distributed.worker.profile.enabled")  # the caller's is untouched

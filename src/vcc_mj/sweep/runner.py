@@ -39,6 +39,22 @@ from .spec import SweepSpec
 
 #: ``scheduler`` values besides a scheduler address: a LocalCluster, or no Dask at all
 LOCAL, IN_PROCESS = "local", "inprocess"
+#: Dask settings of the workers of the LocalCluster a sweep starts (a cluster given by address
+#: keeps its own). A worker runs its task in a thread beside its event loop, whose periodic
+#: work takes the GIL from the chunk's Python controller: the statistical profiler sampling
+#: the task's stack every 10 ms, the 20 ms tick, the memory monitor every 100 ms and its
+#: spilling (a chunk keeps no data on a worker). Measured on the 3,600-run space_roa sweep
+#: in two chunks of 1800: each chunk took 144-147 s with Dask's defaults, 135-139 s without
+#: the profiler, 126-128 s with these settings -- as long as the same chunk in a plain
+#: process next to another (127 s).
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.worker.memory.target": False,
+    "distributed.worker.memory.spill": False,
+    "distributed.worker.memory.pause": False,
+}
 
 
 def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]]:
@@ -119,13 +135,16 @@ class _Executor:
         from dask.distributed import Client, LocalCluster
 
         if self.scheduler == LOCAL:
-            cluster = LocalCluster(
-                n_workers=self.workers or os.cpu_count() or 1,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            import dask
+
+            with dask.config.set(LOCAL_WORKER_CONFIG):  # the workers take it when they start
+                cluster = LocalCluster(
+                    n_workers=self.workers or os.cpu_count() or 1,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
             self._own.append(cluster)
             self.client = Client(cluster)
         else:
