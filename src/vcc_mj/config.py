@@ -606,6 +606,16 @@ class Config:
         return None if f is None else dict(f)
 
     @property
+    def takeoff_velocity(self) -> tuple[float, float]:
+        """Centre-of-mass velocity at t = 0 [m/s], (along x, up): ``flight.forward_speed`` and
+        the vertical speed g duration / 2 that lands ``flight.duration`` s later at the take-off
+        height; (0, 0) without ``flight:``."""
+        f = self.flight
+        if f is None:
+            return 0.0, 0.0
+        return float(f["forward_speed"]), 0.5 * float(f["gravity"]) * float(f["duration"])
+
+    @property
     def angular_momentum(self) -> float:
         """``initial.angular_momentum`` [kg m^2/s] about the centre of mass (0 if not given)."""
         return float(self.raw["initial"].get("angular_momentum", 0.0))

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .core.angles import wrap_angle
+from .core.angles import wrap_angle, wraps
 from .io import atomic_write
 
 
@@ -142,8 +142,7 @@ class SimulationResult:
         err = {}
         for i, c in enumerate(self.coordinates):
             e = float(self.q[-1, i] - self.q_target[i])
-            wraps = c in self.angles and c not in self.whole_turns
-            err[c] = float(wrap_angle(e)) if wraps else e
+            err[c] = float(wrap_angle(e)) if wraps(c, self.angles, self.whole_turns) else e
         return err
 
     def windings(self) -> dict[str, dict[str, Any]]:

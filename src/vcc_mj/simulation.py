@@ -337,9 +337,7 @@ def mujoco_plant(
         if params:
             pi = cfg.mujoco["point_inertia"]
             apply_batch_params(batch, cfg.system, params, cfg.plant_params, pi)
-    flight = cfg.flight  # a hop: the take-off speed that lands flight.duration s later
-    v0 = 0.0 if flight is None else 0.5 * float(flight["gravity"]) * float(flight["duration"])
-    vx = 0.0 if flight is None else float(flight.get("forward_speed", 0.0))
+    vx, v0 = cfg.takeoff_velocity  # a hop: lands flight.duration s later
     u_max = float(cfg.mujoco["u_max"])
     return MujocoPlant(
         model,

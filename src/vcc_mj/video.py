@@ -173,7 +173,7 @@ def flight_view(cfg: Config, result: SimulationResult, scene: RobotScene) -> Fli
     if flight is None:
         return None
     g, duration = float(flight["gravity"]), float(flight["duration"])
-    v0, vx = 0.5 * g * duration, float(flight.get("forward_speed", 0.0))
+    vx, v0 = cfg.takeoff_velocity
     grav = np.asarray(scene.model.opt.gravity, float)
     up = -grav / np.linalg.norm(grav) if np.linalg.norm(grav) > 0 else np.array([0.0, 1.0, 0.0])
     t = np.asarray(result.t, float)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
+
 import numpy as np
 
 
@@ -11,4 +13,10 @@ def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
     return float(y) if np.ndim(y) == 0 else y
 
 
-__all__ = ["wrap_angle"]
+def wraps(coordinate: str, angles: Collection[str], whole_turns: Collection[str] = ()) -> bool:
+    """Whether ``coordinate``'s target is an orientation, the same at every q_r + 2 pi k: an
+    angle whose target is not taken literally (``target.whole_turns``). Its error is wrapped."""
+    return coordinate in angles and coordinate not in whole_turns
+
+
+__all__ = ["wrap_angle", "wraps"]

@@ -238,7 +238,8 @@ class Supervisor:
         #: active runs that are not holding (update's runs) and those of them with an event
         self._moving_idx: np.ndarray | None = None
         self._with_event: np.ndarray | None = None
-        # the moving runs and, per event family, their positions there and one event: _event_plan
+        # the moving runs and, per event family, their positions there and one event: kept
+        # while _moving() returns that same array (it makes a new one when a segment changes)
         self._ev_plan: tuple[np.ndarray, list[tuple[np.ndarray, Any]]] | None = None
         self._due_margin = 1e-9 * max(1.0, self.T)
         self._no_det = np.full(B, _NAN)
@@ -365,7 +366,6 @@ class Supervisor:
     def _invalidate(self) -> None:
         """Forget the cached index sets: a run has stopped."""
         self._groups = self._active_idx = self._moving_idx = self._with_event = None
-        self._ev_plan = None
         self._refs = {}
 
     def finish(self, idx: np.ndarray | list[int]) -> None:
@@ -426,7 +426,6 @@ class Supervisor:
         self.t_end[i] = min(seg.t_end, self.T)
         self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
         self._groups = self._moving_idx = self._with_event = None
-        self._ev_plan = None
         self._refs = {}
 
     def _advance(self, i: int, t: float, qi: np.ndarray) -> Segment | None:
@@ -436,7 +435,7 @@ class Supervisor:
         if nxt is None:
             self.holding[i] = True
             self.t_end[i] = self.T
-            self._moving_idx = self._with_event = self._ev_plan = None
+            self._moving_idx = self._with_event = None
             return None
         if (
             seg.stage == Stage.STAGE1
@@ -541,7 +540,8 @@ class Supervisor:
 
     def _event_plan(self, idx: np.ndarray) -> list[tuple[np.ndarray, Any]]:
         """How to evaluate the events of runs ``idx`` (the moving runs): groups of positions in
-        idx with one event each, kept until a segment changes or a run stops. Events of one
+        idx with one event each, kept while idx is the same array (:meth:`_moving` makes a new
+        one when a segment changes or a run stops). Events of one
         family (:meth:`~vcc_mj.core.stages.Event.family`) are one :meth:`stack` evaluation --
         the global schedule's legs, each with its own joint references, are one per instant
         instead of one per run; with an array-valued system (``varied``) runs share an

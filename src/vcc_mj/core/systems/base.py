@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..angles import wrap_angle
+from ..angles import wrap_angle, wraps
 from ..first_integral import _div, _plain
 
 #: A state is evaluated on plain floats only while every coordinate is below this in size: then
@@ -140,7 +140,7 @@ class ReducedSystem(ABC):
     def wraps(self, coordinate: str) -> bool:
         """Whether ``coordinate``'s target is an orientation, the same at every q_r + 2 pi k
         (an angle not in :attr:`whole_turns`): its error is wrapped to (-pi, pi]."""
-        return coordinate in self.angles and coordinate not in self.whole_turns
+        return wraps(coordinate, self.angles, self.whole_turns)
 
     def errors(self, q: ArrayLike) -> np.ndarray:
         """q - q_r with the errors of angles wrapped to (-pi, pi] (not those of
