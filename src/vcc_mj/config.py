@@ -12,6 +12,7 @@ import ast
 import copy
 import dataclasses
 import difflib
+import functools
 import hashlib
 import json
 import math
@@ -935,6 +936,15 @@ def starts_at_target(system: Any, q0: Any, tolerance: Mapping[str, float]) -> bo
     )
 
 
+@functools.lru_cache(maxsize=256)
+def _design_system(key: tuple, cls: type) -> Any:
+    """The reduced system of ``key`` = (name, params items, q_r, whole_turns), built once: a
+    sweep's points share their parameters and target far more often than not (3,600 points of
+    one design: 0.8 s of building the same system), and systems are immutable, shared values."""
+    _, params, qr, whole_turns = key
+    return cls(dict(params), list(qr)).with_whole_turns(whole_turns)
+
+
 def _check_design(cfg: dict[str, Any]) -> None:
     """The reduced model's design must exist for these parameters and this target."""
     from .core.systems import SYSTEM_CLASSES  # local import: systems use config constants
@@ -944,7 +954,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
             from .multibody.reduce import mjcf_system
 
             return mjcf_system(c).with_whole_turns(c.whole_turns)
-        return SYSTEM_CLASSES[c.system](c.params, c.qr()).with_whole_turns(c.whole_turns)
+        key = (c.system, tuple(c.params.items()), tuple(c.qr()), c.whole_turns)
+        return _design_system(key, SYSTEM_CLASSES[c.system])
 
     c = Config(cfg)
     pfields = [f"params.{k}" for k in cfg["params"]]
