@@ -9,6 +9,7 @@ slow``. The rest takes a few seconds.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import importlib
 import json
@@ -243,3 +244,71 @@ def test_the_robustness_page_is_what_the_study_writes_from_its_files(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert page.read_text() == (ROOT / "docs" / "robustness_study.md").read_text()
+
+
+def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeypatch):
+    """Hours of MuJoCo runs at 200 draws: each part (50 draws of one config and level) is on disk
+    as soon as it is done, and a second call computes none of them again -- it returns the
+    rows it wrote, identical; the acceptance runs (the same draws) are not run twice."""
+    from vcc_mj.studies import robustness as rb
+
+    calls: list[tuple[str, float, int]] = []
+
+    class Fake:
+        def __init__(self, n: int) -> None:
+            self.n = n
+
+        def counts(self) -> dict:
+            return {}
+
+    def run_batch(name, model, overrides, plant_params):
+        n = len(next(iter(plant_params.values())))
+        calls.append((name, model, n))
+        return Fake(n)
+
+    def rows_of(res, **fixed):
+        B = res.n
+        rows = {
+            k: [v] * B if not hasattr(v, "__len__") or isinstance(v, str) else list(v)
+            for k, v in fixed.items()
+        }
+        rows["draw"] = [int(d) for d in fixed["draw"]]
+        rows["theta_error"] = [1e-3 * (d + 1) for d in rows["draw"]]
+        return rows
+
+    monkeypatch.setattr(rb, "run_batch", run_batch)
+    monkeypatch.setattr(rb, "rows_of", rows_of)
+    args = argparse.Namespace(out=tmp_path, draws=200, mj_draws=120)
+    first = rb.study_mismatch(args, "mujoco")
+    n_calls = len(calls)
+    # 2 robots x 3 configs: 1 run at 0 %, 120 draws in parts of 50, 50, 20 at four levels
+    assert n_calls == 6 * (1 + 4 * 3)
+    assert {n for _, _, n in calls} == {1, 50, 20}
+    assert len(list((tmp_path / "mismatch_mujoco.parts").glob("*.json"))) == n_calls
+    again = rb.study_mismatch(args, "mujoco")
+    assert len(calls) == n_calls  # nothing recomputed
+    assert again == first
+    assert len(first["draw"]) == 6 * (1 + 4 * 120)
+    # with the acceptance study on disk, its draws are the robust space config's 10 % rows
+    other = tmp_path / "with_acceptance"
+    other.mkdir()
+    accepted = rows_of(
+        Fake(200),
+        robot="space_robot",
+        model="mujoco",
+        config="space_robot_robust",
+        level=0.10,
+        draw=range(200),
+    )
+    accepted["factor_M"] = [1.0] * 200
+    (other / "acceptance.json").write_text(json.dumps({"rows": accepted}))
+    calls.clear()
+    rows = rb.study_mismatch(argparse.Namespace(out=other, draws=200, mj_draws=120), "mujoco")
+    assert len(calls) == n_calls - 3  # its three parts at 10 % were not run
+    sel = [
+        i
+        for i, (c, lv) in enumerate(zip(rows["config"], rows["level"], strict=True))
+        if c == "space_robot_robust" and lv == 0.10
+    ]
+    assert [rows["theta_error"][i] for i in sel] == accepted["theta_error"][:120]
+    assert "factor_M" not in rows

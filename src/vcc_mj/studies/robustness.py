@@ -70,6 +70,8 @@ CONFIGS = {
 }
 LEVELS = (0.0, 0.02, 0.05, 0.10, 0.20)
 SEED = 11
+#: the issue's acceptance test: this config in MuJoCo at this mismatch level
+ACCEPTANCE = ("space_robot_robust", 0.10)
 
 
 def factors(robot: str, level: float, n: int) -> dict[str, np.ndarray]:
@@ -124,29 +126,54 @@ def run_batch(name: str, model: str, overrides: list[str], **kw: Any) -> BatchRe
 
 
 # ---- the studies ---------------------------------------------------------------------------------
+#: MuJoCo mismatch runs per part file: each part is written as soon as it is done, so that an
+#: interrupted study (hours at 200 draws) resumes where it stopped
+PART_DRAWS = 50
+
+
 def study_mismatch(args: argparse.Namespace, model: str) -> dict[str, list]:
     rows: dict[str, list] = {}
+    parts = args.out / f"mismatch_{model}.parts" if model == "mujoco" else None
     for robot, names in CONFIGS.items():
         for level in LEVELS:
             for name in names:
                 n = args.draws if model == "reduced" else args.mj_draws
                 n = 1 if level == 0.0 else n  # every draw is the model itself
-                f = factors(robot, level, n)
-                p = load_config(name).params
-                pp = {k: p[k] * f[k] for k in f}
-                t = time.perf_counter()
-                res = run_batch(name, model, [], plant_params=pp)
-                print(
-                    f"  mismatch {model} {name} {level:.0%}: {res.counts()} "
-                    f"({time.perf_counter() - t:.0f} s)",
-                    flush=True,
-                )
-                extend(
-                    rows,
-                    rows_of(
-                        res, robot=robot, model=model, config=name, level=level, draw=np.arange(n)
-                    ),
-                )
+                step = PART_DRAWS if parts is not None else n
+                for a in range(0, n, step):
+                    b = min(n, a + step)
+                    extend(rows, mismatch_part(name, robot, model, level, a, b, parts))
+    return rows
+
+
+def mismatch_part(
+    name: str, robot: str, model: str, level: float, a: int, b: int, parts: Path | None
+) -> dict[str, list]:
+    """Draws a..b-1 of config ``name`` at mismatch ``level``: their rows, read from the part
+    file of an earlier call when there is one (``parts``, MuJoCo only)."""
+    path = None if parts is None else parts / f"{name}-{level:g}-{a}-{b}.json"
+    if path is not None and path.exists():
+        return json.loads(path.read_text())["rows"]
+    acceptance = None if parts is None else parts.parent / "acceptance.json"
+    if name == ACCEPTANCE[0] and level == ACCEPTANCE[1] and acceptance and acceptance.exists():
+        # the acceptance study ran these very draws (the same factors, config and call)
+        done = json.loads(acceptance.read_text())["rows"]
+        if len(done["draw"]) >= b:
+            keep = [k for k in done if not k.startswith("factor_")]
+            return {k: done[k][a:b] for k in keep}
+    f = {k: v[a:b] for k, v in factors(robot, level, b).items()}
+    p = load_config(name).params
+    t = time.perf_counter()
+    res = run_batch(name, model, [], plant_params={k: p[k] * f[k] for k in f})
+    print(
+        f"  mismatch {model} {name} {level:.0%} draws {a}-{b - 1}: {res.counts()} "
+        f"({time.perf_counter() - t:.0f} s)",
+        flush=True,
+    )
+    rows = rows_of(res, robot=robot, model=model, config=name, level=level, draw=np.arange(a, b))
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_summary(path, {"wall_time_s": time.perf_counter() - t, "rows": rows})
     return rows
 
 
@@ -196,8 +223,9 @@ def study_agreement(args: argparse.Namespace) -> dict[str, list]:
 
 def study_acceptance(args: argparse.Namespace) -> dict[str, list]:
     """The issue's test: the robust space config in MuJoCo, 10 % mismatch, ``--draws`` draws."""
-    name, robot = "space_robot_robust", "space_robot"
-    f = factors(robot, 0.10, args.draws)
+    name, level = ACCEPTANCE
+    robot = "space_robot"
+    f = factors(robot, level, args.draws)
     p = load_config(name).params
     res = run_batch(name, "mujoco", [], plant_params={k: p[k] * f[k] for k in f})
     print(f"  acceptance: {res.counts()}", flush=True)
@@ -446,7 +474,7 @@ def main(argv: list[str] | None = None) -> int:
         "--doc", type=Path, default=None, help=f"the page written (default in a checkout: {DOC})"
     )
     args = p.parse_args(argv)
-    out = docs_path(args.out, OUT, "--out")
+    out = args.out = docs_path(args.out, OUT, "--out")
     doc = docs_path(args.doc, DOC, "--doc")
     out.mkdir(parents=True, exist_ok=True)
     if not args.report_only:
