@@ -305,6 +305,7 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     calls.clear()
     rows = rb.study_mismatch(argparse.Namespace(out=other, draws=200, mj_draws=120), "mujoco")
     assert len(calls) == n_calls - 3  # its three parts at 10 % were not run
+    assert len(list((other / "mismatch_mujoco.parts").glob("*.json"))) == n_calls
     sel = [
         i
         for i, (c, lv) in enumerate(zip(rows["config"], rows["level"], strict=True))

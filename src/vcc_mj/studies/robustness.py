@@ -134,9 +134,12 @@ PART_DRAWS = 50
 def study_mismatch(args: argparse.Namespace, model: str) -> dict[str, list]:
     rows: dict[str, list] = {}
     parts = args.out / f"mismatch_{model}.parts" if model == "mujoco" else None
-    for robot, names in CONFIGS.items():
-        for level in LEVELS:
-            for name in names:
+    # the robust configs first, the paper's next, the converged ones (the dearest: on a plant
+    # off the model they run to T) last: an interrupted MuJoCo study has the telling ones
+    for kind in (2, 0, 1):
+        for robot, names in CONFIGS.items():
+            name = names[kind]
+            for level in LEVELS:
                 n = args.draws if model == "reduced" else args.mj_draws
                 n = 1 if level == 0.0 else n  # every draw is the model itself
                 step = PART_DRAWS if parts is not None else n
@@ -160,7 +163,11 @@ def mismatch_part(
         done = json.loads(acceptance.read_text())["rows"]
         if len(done["draw"]) >= b:
             keep = [k for k in done if not k.startswith("factor_")]
-            return {k: done[k][a:b] for k in keep}
+            rows = {k: done[k][a:b] for k in keep}
+            assert path is not None
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_summary(path, {"from": acceptance.name, "rows": rows})
+            return rows
     f = {k: v[a:b] for k, v in factors(robot, level, b).items()}
     p = load_config(name).params
     t = time.perf_counter()
@@ -257,8 +264,23 @@ def compute(study: str, args: argparse.Namespace) -> dict[str, list]:
 
 # ---- report --------------------------------------------------------------------------------------
 def load(out: Path, study: str) -> dict[str, np.ndarray]:
-    doc = json.loads((out / f"{study}.json").read_text())
-    return {k: np.asarray(v) for k, v in doc["rows"].items()}
+    """A study's rows. The MuJoCo mismatch study's cells (config x level) that its part files
+    cover are taken from those (a call still under way, or interrupted, shows what it has done;
+    each cell of the page says how many runs it holds), the others from its last complete file."""
+    rows = json.loads((out / f"{study}.json").read_text())["rows"]
+    parts = sorted((out / f"{study}.parts").glob("*.json"))
+    if study == "mismatch_mujoco" and parts:
+        done: dict[str, list] = {}
+        for path in parts:
+            extend(done, json.loads(path.read_text())["rows"])
+        cells = set(zip(done["config"], done["level"], strict=True))
+        keep = [
+            i
+            for i, cell in enumerate(zip(rows["config"], rows["level"], strict=True))
+            if cell not in cells
+        ]
+        rows = {k: [v[i] for i in keep] + list(done[k]) for k, v in rows.items()}
+    return {k: np.asarray(v) for k, v in rows.items()}
 
 
 def honest(rows: dict[str, np.ndarray], theta_tol: float = 1e-3, joint_tol: float = 1e-3) -> int:
