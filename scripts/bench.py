@@ -375,8 +375,34 @@ def bench_sweep(
             f"known. Machine: {info.get('cpu', '?')}, nproc = {os.cpu_count()}; load average "
             f"{load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f} at the start; MuJoCo "
             f"{mujoco.__version__}.",
+            "",
+            *_sweep_time_split(res.summary, wall, sim_s, bare_rate, workers),
         ]
     )
+
+
+def _sweep_time_split(
+    summary: dict, wall: float, sim_s: float, bare_rate: float, workers: int
+) -> list[str]:
+    """Where the sweep's wall time went, from its summary.json ``timing``."""
+    tm = summary["timing"]
+    chunks, physics = tm["chunks_wall_s"], tm["chunks_physics_s"]
+    setup = tm["validate_s"] + tm["plan_s"] + tm["cluster_start_s"]
+    in_chunks = chunks / workers  # the chunks' wall time per worker
+    step_rate = sim_s / (physics / workers)
+    return [
+        "Where its wall time went (summary.json `timing`): "
+        f"{tm['validate_s']:.1f} s validating the points, {tm['plan_s']:.1f} s planning the "
+        f"chunks, {tm['cluster_start_s']:.1f} s starting the cluster ({100 * setup / wall:.0f} % "
+        f"of the wall time in all); the chunks' batch simulations took {chunks:.0f} s of worker "
+        f"time ({in_chunks:.0f} s per worker, {100 * in_chunks / wall:.0f} % of the wall time; "
+        "the rest is the tasks' transfer, the workers' imports, writing each chunk and the "
+        f"results, and the workers waiting for each other at the end), of which "
+        f"{100 * physics / chunks:.0f} % in MuJoCo's stepping (the controller, the read-outs "
+        f"and the bookkeeping of the batch: {100 * (1 - physics / chunks):.0f} %). Stepping "
+        f"alone ran at {step_rate:.1f} simulated s per wall s on {workers} workers, "
+        f"{step_rate / bare_rate:.2f} x the bare rate.",
+    ]
 
 
 TITLE = "Performance"

@@ -91,6 +91,13 @@ def test_every_mujoco_row_equals_the_single_run_of_its_point(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "complete" and summary["counts"]["not_converged"] == 8
     assert (out / "sweep.json").exists() and not (out / "map.png").exists()  # 4 swept keys
+    # where the time went: the chunks' MuJoCo stepping is part of their wall time, which is
+    # part of the sweep's
+    tm = summary["timing"]
+    assert 0 < tm["chunks_physics_s"] < tm["chunks_wall_s"] < summary["wall_time_s"]
+    assert tm["validate_s"] > 0 and tm["plan_s"] > 0 and tm["cluster_start_s"] >= 0
+    walls = {(c, w) for c, w in zip(cols["chunk"], cols["chunk_wall_time_s"], strict=True)}
+    assert len(walls) == 2 and abs(sum(w for _, w in walls) - tm["chunks_wall_s"]) < 1e-9
 
 
 def test_reduced_rows_equal_a_batch_of_one_and_the_reference_run(tmp_path):

@@ -13,6 +13,7 @@ worker (the nanny restarts the dead one), so the sweep still completes with ever
 from __future__ import annotations
 
 import logging
+import math
 import os
 import time
 from collections.abc import Callable, Iterator
@@ -104,6 +105,8 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         converged_time=res.converged_time,
         wall_time_s=np.full(B, wall / B),
         chunk_wall_time_s=np.full(B, wall),
+        # of which in MuJoCo's stepping (NaN: the reduced model)
+        chunk_physics_time_s=np.full(B, res.info.get("physics_wall_time_s", np.nan)),
     )
     return {k: np.asarray(v).tolist() for k, v in cols.items()}
 
@@ -226,13 +229,16 @@ def run_sweep(
             "a Dask scheduler's address such as tcp://host:8786"
         )
     configs = spec.configs()  # every point validated before anything runs
+    t_valid = time.perf_counter()
     chunks = plan_chunks(configs, spec.model, spec.chunk_size)
+    t_plan = time.perf_counter()
     out = Path(out)
     check_out_dir(out, spec, resume=resume)
     where = (
         "client" if client is not None else "inprocess" if scheduler == IN_PROCESS else scheduler
     )
     with _Executor(scheduler, workers, client) as ex:  # connected before anything is written
+        t_up = time.perf_counter()
         write_manifest(out, spec, chunks, command=command)
         done = finished_chunks(out, spec, len(chunks)) if resume else {}
         todo = [ch for ch in chunks if ch.index not in done]
@@ -277,11 +283,34 @@ def run_sweep(
                 wall_time_s=time.perf_counter() - t0,
                 scheduler=where,
                 workers=workers,
+                timing=_timing(t0, t_valid, t_plan, t_up, [done[i] for i in computed]),
             )
             write_results(out, columns)
     if len(spec.keys) == 2:
         write_map(out / "map.png", spec, columns)
     return SweepOutcome(out, columns, summary, computed, sorted(set(done) - set(computed)))
+
+
+def _timing(
+    t0: float, t_valid: float, t_plan: float, t_up: float, chunks: list[dict[str, list]]
+) -> dict[str, float]:
+    """Where the sweep's wall time went [s]: validating the points, planning the chunks,
+    starting (or reaching) the cluster, and, summed over the chunks this call computed, their
+    batch simulations' wall time and the part of it in MuJoCo's stepping."""
+
+    def total(key: str) -> float:
+        return float(sum(cols[key][0] for cols in chunks if cols.get(key)))
+
+    out = {
+        "validate_s": t_valid - t0,
+        "plan_s": t_plan - t_valid,
+        "cluster_start_s": t_up - t_plan,
+        "chunks_wall_s": total("chunk_wall_time_s"),
+    }
+    physics = total("chunk_physics_time_s")
+    if math.isfinite(physics):
+        out["chunks_physics_s"] = physics
+    return out
 
 
 def _rows(

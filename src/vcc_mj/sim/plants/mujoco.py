@@ -18,6 +18,7 @@ numpy costs ~1 us per operation on arrays of one run).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -196,6 +197,9 @@ class MujocoPlant:
                 batch if batch is not None else Batch(model, B, nthread=nthread)
             )
         self.k = 0
+        #: wall time spent in MuJoCo's stepping [s] (the rest of a run's wall time is the
+        #: controller, the read-outs and the bookkeeping)
+        self.physics_wall_s = 0.0
         h = handles
         self._ones = np.ones(B)
         self._every, self._none = np.ones(B, bool), np.zeros(B, bool)
@@ -354,7 +358,9 @@ class MujocoPlant:
     def advance(self, ids: np.ndarray) -> dict[int, str]:
         """Step runs ``ids`` one control period; the runs among them that raised a new MuJoCo
         warning, with its name (a key of :data:`MUJOCO_WARNINGS`)."""
+        t0 = time.perf_counter()
         self.backend.step(ids, self.timing.substeps)
+        self.physics_wall_s += time.perf_counter() - t0
         self.k += 1
         warn = self.backend.warnings()
         if self.B <= 8 and warn.tolist() == self._warn0.tolist():
@@ -387,6 +393,7 @@ class MujocoPlant:
             "substeps": self.timing.substeps,
             "control_instants": self.timing.n_ctrl,
             "nthread": self.backend.nthread,
+            "physics_wall_time_s": self.physics_wall_s,
         }
 
 
@@ -410,8 +417,6 @@ def bare_stepping(
 ) -> dict[str, float]:
     """Wall time of stepping a batch of ``nsim`` copies for the closed loop's simulated time
     with no controller: ctrl stays at zero, the step calls are the closed loop's."""
-    import time
-
     batch = Batch(model, nsim, nthread=nthread)
     batch.forward()
     wall = time.perf_counter()
