@@ -20,6 +20,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vcc_mj import studies
@@ -255,11 +256,16 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     calls: list[tuple[str, float, int]] = []
 
     class Fake:
+        status = "converged"
+
         def __init__(self, n: int) -> None:
             self.n = n
 
         def counts(self) -> dict:
             return {}
+
+        def status_names(self):
+            return np.array([self.status] * self.n)
 
     def run_batch(name, model, overrides, plant_params):
         n = len(next(iter(plant_params.values())))
@@ -313,3 +319,10 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     ]
     assert [rows["theta_error"][i] for i in sel] == accepted["theta_error"][:120]
     assert "factor_M" not in rows
+    # an interrupted batch (Ctrl-C, SIGTERM) stops the study and writes no part of its runs
+    fresh = tmp_path / "interrupted"
+    fresh.mkdir()
+    Fake.status = "interrupted"
+    with pytest.raises(KeyboardInterrupt):
+        rb.study_mismatch(argparse.Namespace(out=fresh, draws=200, mj_draws=120), "mujoco")
+    assert not list(fresh.glob("mismatch_mujoco.parts/*.json"))

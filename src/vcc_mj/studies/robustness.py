@@ -172,6 +172,8 @@ def mismatch_part(
     p = load_config(name).params
     t = time.perf_counter()
     res = run_batch(name, model, [], plant_params={k: p[k] * f[k] for k in f})
+    if np.any(res.status_names() == "interrupted"):  # Ctrl-C, SIGTERM: no part of unfinished runs
+        raise KeyboardInterrupt
     print(
         f"  mismatch {model} {name} {level:.0%} draws {a}-{b - 1}: {res.counts()} "
         f"({time.perf_counter() - t:.0f} s)",
