@@ -227,3 +227,18 @@ def test_event_schedule_takes_the_anti_windup_too():
     ev = sched.start(0.0, q0).event
     assert isinstance(ev, Stage1Bounded)
     assert ev.N_start == pytest.approx(q0[1]) and float(ev(q0)) == pytest.approx(1 - 1 / 3)
+
+
+def test_a_loop_leg_at_its_time_limit_is_not_a_stage1_timeout():
+    """A loop's N leg is stage 1 ended by its travel: where it ends at its time limit and the run
+    then ends outside tolerance, the reason is the time the run had, not stage 1's Ts_max --
+    the hopping robust config on a plant 10 % off (draw 189 of the robustness study, reduced
+    model: ends 1.01e-3 rad off with its N legs stalled at F = F0; measured). A real stage-1
+    timeout still says stage_timed_out (tests/test_status.py)."""
+    from vcc_mj.studies.robustness import factors
+
+    cfg = load_config("hopping_robot_robust")
+    f = factors("hopping_robot", 0.10, 190)
+    res = simulate_batch_reduced(cfg, plant_params={k: cfg.params[k] * f[k][189:] for k in f})
+    assert res.status_names()[0] == "not_converged" and res.theta_error[0] > 1e-3
+    assert res.reason_names()[0] == "no_time_left"

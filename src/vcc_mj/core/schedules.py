@@ -742,6 +742,7 @@ class CyclesSchedule(EventSchedule):
             min(t_end, self.T),
             HReached(self.controller.system, h, LOOP_H_FRACTION * abs(h)),
             H_ref=h,
+            leg=1,
         )
 
     def _loop_N_leg(
@@ -768,7 +769,7 @@ class CyclesSchedule(EventSchedule):
         ev = Travelled(s, N_start, distance, 1.0 if f > 0 else -1.0, f_stop)
         u_limit = float(ctl.u_limit or 1.0)
         t_end = t + 2.0 * abs(float(s.N(q)) - (N_start + direction * distance)) / u_limit + 0.5
-        return Segment(Stage.STAGE1, min(t_end, self.T), ev, lambda2=lam2)
+        return Segment(Stage.STAGE1, min(t_end, self.T), ev, lambda2=lam2, leg=2)
 
     def _loop_H_back(self, t: float) -> Segment:
         """Leg 3: H back to 0 with N held."""
@@ -781,6 +782,7 @@ class CyclesSchedule(EventSchedule):
             min(t_end, self.T),
             HReached(self.controller.system, 0.0, tol),
             H_ref=0.0,
+            leg=3,
         )
 
     def _loop_advance(self, t: float, q: np.ndarray, seg: Segment) -> Segment:
@@ -813,7 +815,7 @@ class CyclesSchedule(EventSchedule):
         self._leg = None  # leg 3 done: leg 4 is stage 2 to the target
         if float(self.target_event(q)) <= 0:  # already there (a loop without N travel)
             return self._at_target(t, q)
-        return Segment(Stage.STAGE2, self.T, self.target_event)
+        return Segment(Stage.STAGE2, self.T, self.target_event, leg=4)
 
     def advance(self, t: float, q: np.ndarray, seg: Segment) -> Segment | None:
         if self._leg is not None:

@@ -81,6 +81,10 @@ class Segment:
         stage-1 lambda2 override [1/s] (None: the configured gain).
     N_ref
         N target of a departure stage [unit of N] (None: N held, the paper's departure).
+    leg
+        which leg of a holonomy loop this segment is (1-4; None: a stage of the VCC law
+        itself). A loop's N leg is stage 1 ended by its travel, not by convergence: its time
+        limit says nothing about whether stage 1 converges.
     """
 
     stage: Stage
@@ -89,6 +93,7 @@ class Segment:
     H_ref: float = 0.0
     lambda2: float | None = None
     N_ref: float | None = None
+    leg: int | None = None
 
     def control_key(self) -> tuple[int, float | None, float | str]:
         """What decides the control law: runs with equal keys share one input evaluation.

@@ -483,7 +483,7 @@ class Supervisor:
         for j in ending:
             i = int(idx[j])
             seg = self.segments[i]
-            if seg.stage == Stage.STAGE1 and seg.event is not None:
+            if seg.stage == Stage.STAGE1 and seg.event is not None and seg.leg is None:
                 # ended by its time limit, not by its event: stage 1 did not converge
                 self.stage1_timed_out[i] = not (crossed is not None and crossed[j])
             old = self._advance(i, float(t[i]), q[i])
@@ -509,7 +509,7 @@ class Supervisor:
     def end_segment(self, i: int, t: float, q: np.ndarray) -> Segment | None:
         """End run i's segment at (t, q), where a root-finding plant located its event."""
         q = np.asarray(q, float)
-        if self.segments[i].stage == Stage.STAGE1:
+        if self.segments[i].stage == Stage.STAGE1 and self.segments[i].leg is None:
             self.stage1_timed_out[i] = False
         old = self._advance(i, t, q)
         if self.stage[i] == Stage.STAGE1 and old is not None:
