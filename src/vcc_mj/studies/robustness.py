@@ -308,6 +308,15 @@ def mismatch_section(lines: list[str], out: Path, study: str) -> None:
         "model itself, one run).",
         "",
     ]
+    parts = sorted((out / f"{study}.parts").glob("*.json"))
+    if model == "mujoco" and parts:
+        lines += [
+            f"The cells its part files cover ({len(parts)} files in `{study}.parts/`, up to "
+            f"{PART_DRAWS} draws each, written as each is done: the study takes hours on two "
+            "cores and resumes from them) hold the draws done so far; the other cells are "
+            "from its last complete call.",
+            "",
+        ]
     for robot, names in CONFIGS.items():
         lines += [
             f"### {robot}",
