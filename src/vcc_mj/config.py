@@ -71,6 +71,8 @@ PARAMS: dict[str, dict[str, str]] = {
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+#: the servos' feed-forward (vcc_mj.sim.plants.mujoco.FEEDFORWARD, the same tuple: a test)
+FEEDFORWARD = ("none", "backward", "predict")
 
 
 # --------------------------------------------------------------------------------------------
@@ -444,6 +446,9 @@ MUJOCO_SPEC = {
     # A load on the joint (centrifugal, reaction) leaves a velocity servo a steady speed error
     # load / kv; the integral term removes it (docs/physics.md, "Servo fidelity")
     "ki": Num("N m/rad or N/m", ge=0, le=1e9, required=False, default=0.0),
+    # the servos' computed-torque feed-forward M_eff u_dot + c_eff (vcc_mj.sim.plants.feedforward,
+    # docs/servo_fidelity.md) and how it estimates u_dot; none: a plain velocity servo
+    "feedforward": Choice(FEEDFORWARD, required=False, default="none"),
     "u_max": Num("rad/s or m/s", gt=0, required=False, default=50.0),
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
 }

@@ -348,6 +348,7 @@ def mujoco_plant(
         batch=batch,
         takeoff_speed=v0,
         forward_speed=vx,
+        feedforward=str(cfg.mujoco["feedforward"]),
     )
 
 

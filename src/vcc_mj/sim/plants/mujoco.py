@@ -30,6 +30,15 @@ from mujoco.batch import Batch
 from ...multibody.model import RobotHandles
 from ..status import Reason, Trip, format_state
 from ..supervisor import Supervisor
+from .feedforward import EffectiveDynamics
+
+#: how the servos' computed-torque feed-forward estimates u_dot (``mujoco.feedforward``; "none":
+#: no feed-forward). "backward": the last two set points, (u_k - u_k-1) / dt_ctrl; "predict":
+#: the controller's input one control period ahead at the state extrapolated with MuJoCo's
+#: joint speeds, (u(q + q_dot dt_ctrl) - u_k) / dt_ctrl, plus the jump the last prediction
+#: missed. "predict" reads the simulated (true) state, not the sensors: with sensors.noise_std
+#: it knows more than the controller does; "backward" uses only the set points.
+FEEDFORWARD = ("none", "backward", "predict")
 
 #: What each MuJoCo warning means for a run (mjtWarning names without the ``mjWARN_`` prefix).
 MUJOCO_WARNINGS = {
@@ -76,6 +85,9 @@ class _SingleBackend:
         self.qpos, self.qvel, self.ctrl = d.qpos[None], d.qvel[None], d.ctrl[None]
         self.sensordata = d.sensordata[None]
         self.xipos, self.subtree_com = d.xipos[None], d.subtree_com[None]
+        # the feed-forward's inputs (mass matrix, bias forces) and its output (applied forces)
+        self.M, self.qfrc_bias = d.M[None], d.qfrc_bias[None]
+        self.qfrc_applied = d.qfrc_applied[None]
         self._warning_number = d.warning.number[None]  # a view: no accessor call per step
 
     def models(self) -> Iterator[mujoco.MjModel]:
@@ -115,6 +127,8 @@ class _BatchBackend:
         self.act = b.bind("act") if batch.get_model(0).na else None  # the servos' integrals
         self.sensordata = b.bind("sensordata")
         self.xipos, self.subtree_com = b.bind("xipos"), b.bind("subtree_com")
+        self.M, self.qfrc_bias = b.bind("M"), b.bind("qfrc_bias")
+        self.qfrc_applied = b.bind("qfrc_applied")
         self._ids = np.arange(batch.nsim)
 
     def models(self) -> Iterator[mujoco.MjModel]:
@@ -127,6 +141,7 @@ class _BatchBackend:
 
     def load(self, i: int, data: mujoco.MjData) -> None:
         self.qpos[i], self.qvel[i], self.ctrl[i] = data.qpos, data.qvel, data.ctrl
+        self.qfrc_applied[i] = data.qfrc_applied
         if self.act is not None:
             self.act[i] = data.act
 
@@ -171,6 +186,10 @@ class MujocoPlant:
         gravity (0: no linear momentum).
     forward_speed
         horizontal (+x) speed of the centre of mass at t = 0 [m/s]: a hop forward.
+    feedforward
+        the servos' computed-torque feed-forward (:data:`FEEDFORWARD`,
+        :mod:`vcc_mj.sim.plants.feedforward`): a force M_eff u_dot + c_eff on the actuated
+        joints (``qfrc_applied``) beside the velocity servos, whose set points stay u.
     """
 
     def __init__(
@@ -185,8 +204,12 @@ class MujocoPlant:
         batch: Batch | None = None,
         takeoff_speed: float = 0.0,
         forward_speed: float = 0.0,
+        feedforward: str = "none",
     ) -> None:
+        if feedforward not in FEEDFORWARD:
+            raise ValueError(f"feedforward = {feedforward!r}; allowed {', '.join(FEEDFORWARD)}")
         self.model, self.h, self.B, self.timing = model, handles, B, timing
+        self.feedforward = feedforward
         self.takeoff_speed = float(takeoff_speed)
         self.forward_speed = float(forward_speed)
         self.u_max = float(u_max)
@@ -211,6 +234,8 @@ class MujocoPlant:
         self._angmom = int(model.sensor("angmom").adr[0]) + 2
         self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
         self._act_dofs = h.dof_index[:2]
+        self._dynamics = EffectiveDynamics(model, self._act_dofs) if feedforward != "none" else None
+        self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
         self._mass0, self._inertia_z0 = float(self.mass[0]), float(self.inertia_z[0])
         # per-run maxima of the read-outs
@@ -269,8 +294,11 @@ class MujocoPlant:
             v = (self.forward_speed, self.takeoff_speed)
             self.h.set_state(model_i, data, q0[i], u0[i], float(L0[i]), com_velocity=v)
             self.backend.load(i, data)
+        self.backend.qfrc_applied[:] = 0.0  # no feed-forward force left from an earlier run
         self.backend.forward()
         self.k = 0
+        self._u_prev = np.minimum(np.maximum(np.asarray(u0, float), -self.u_max), self.u_max)
+        self._u_pred = self._u_prev.copy()
         self._com0 = self.com().copy()
         self._warn0 = self.backend.warnings()
 
@@ -329,8 +357,10 @@ class MujocoPlant:
         idx = sup.active_indices()
         lo, hi = self._ctrl_range
         if len(idx) == self.B:
-            self.set_points(u)
+            self.set_points(u, sup)
             return
+        if self._dynamics is not None:
+            self._feedforward(np.minimum(np.maximum(u, lo), hi), sup)
         integral = len(self._integral_ids) > 0
         ctrl = np.minimum(np.maximum(u[idx], lo), hi)
         self.backend.ctrl[np.ix_(idx, self._actuator_ids)] = ctrl
@@ -346,14 +376,42 @@ class MujocoPlant:
             new = np.array(list(warned), int)
             sup.fail(new, [self._warning_trip(sup, i, warned[i]) for i in warned])
 
-    def set_points(self, u: np.ndarray) -> None:
+    def set_points(self, u: np.ndarray, sup: Supervisor | None = None) -> None:
         """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
-        (:meth:`apply` without a supervisor)."""
+        (:meth:`apply` without a supervisor: the "predict" feed-forward then falls back to the
+        backward estimate)."""
         lo, hi = self._ctrl_range
         ctrl = np.minimum(np.maximum(u, lo), hi)
+        if self._dynamics is not None:
+            self._feedforward(ctrl, sup)
         self.backend.ctrl[:, self._actuator_ids] = ctrl
         if len(self._integral_ids):  # the servos' integral parts (mujoco.ki) follow them too
             self.backend.ctrl[:, self._integral_ids] = ctrl
+
+    def _feedforward(self, u: np.ndarray, sup: Supervisor | None) -> None:
+        """The feed-forward force M_eff u_dot + c_eff of every run at this instant's state for
+        the clamped set points u (B, 2), into ``qfrc_applied`` of the actuated dofs."""
+        # u is clamped first: a saturated servo's set point holds still, so its feed-forward is
+        # c_eff alone, and the saturation count (the supervisor's, on u) means what it meant
+        # without the feed-forward; the force itself is not limited (nor is the servo's)
+        dynamics = self._dynamics
+        if dynamics is None:
+            return
+        b, dt = self.backend, self.timing.dt_ctrl
+        lo, hi = self._ctrl_range
+        if self.feedforward == "predict" and sup is not None:
+            ahead = b.qpos[:, self._qpos_index] + b.qvel[:, self.h.dof_index] * dt
+            u_next, _ = sup.inputs(ahead)
+            u_next = np.minimum(np.maximum(u_next, lo), hi)
+            # the slope ahead, and what the last prediction missed (a set point's jump at a
+            # switch of segment, which no prediction within a segment sees)
+            u_dot = (u_next - u) / dt + (u - self._u_pred) / dt
+            self._u_pred = u_next
+        else:
+            u_dot = (u - self._u_prev) / dt
+        self._u_prev = u.copy()
+        tau = dynamics.torque(b.M, b.qfrc_bias, u_dot)
+        b.qfrc_applied[:, self._act_dofs] = np.where(np.isfinite(tau), tau, 0.0)
 
     def advance(self, ids: np.ndarray) -> dict[int, str]:
         """Step runs ``ids`` one control period; the runs among them that raised a new MuJoCo

@@ -1,0 +1,86 @@
+"""Computed-torque feed-forward of the velocity servos (``mujoco.feedforward``).
+
+A velocity servo kv (u - q_dot) moves its joint only through its speed error: to accelerate the
+joint at u_dot against a load it needs the error (M_eff u_dot + c_eff) / kv, and that error,
+integrated along the run, is a position error that changes the path of the joints and so the
+body angle (docs/servo_fidelity.md). The feed-forward adds the force the joint needs:
+
+    tau_ff = M_eff u_dot + c_eff
+
+where, the base dofs b being unforced (free flight), the actuated dofs a obey
+
+    M_eff qdd_a + c_eff = tau_a,    M_eff = M_aa - M_ab M_bb^-1 M_ba,
+                                    c_eff = c_a - M_ab M_bb^-1 c_b
+
+(the Schur complement of MuJoCo's joint-space inertia M over the base dofs; c = ``qfrc_bias``:
+Coriolis, centrifugal and gravity forces). With it the speed error e = u - q_dot of a joint
+obeys M_eff e_dot = -kv e: it decays instead of being held up by the load.
+
+It uses the simulated robot's own M and c -- a servo drive with a model of its robot -- never the
+controller's reduced model; passive forces (``plant.joint_damping``, ``plant.friction``) are
+faults of the plant and are not compensated.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+
+class EffectiveDynamics:
+    """M_eff and c_eff of the actuated dofs of a model, for B states at once.
+
+    Parameters
+    ----------
+    model
+        the compiled robot (its sparse inertia layout ``M_rownnz``, ``M_rowadr``,
+        ``M_colind`` is the same for every run of a batch).
+    actuated
+        dofs of the actuated joints in input order (in ``qvel``); every other dof is unforced.
+    """
+
+    def __init__(self, model: mujoco.MjModel, actuated: np.ndarray) -> None:
+        nv = int(model.nv)
+        rows, cols, adr = [], [], []
+        for i in range(nv):
+            start = int(model.M_rowadr[i])
+            for j in range(int(model.M_rownnz[i])):
+                rows.append(i)
+                cols.append(int(model.M_colind[start + j]))
+                adr.append(start + j)
+        self.nv = nv
+        self._rows, self._cols = np.array(rows, np.intp), np.array(cols, np.intp)
+        self._adr = np.array(adr, np.intp)
+        self.a = np.asarray(actuated, np.intp)
+        self.b = np.array([i for i in range(nv) if i not in set(self.a.tolist())], np.intp)
+
+    def dense(self, M: np.ndarray) -> np.ndarray:
+        """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
+        (what :func:`mujoco.mj_fullM` gives for one MjData)."""
+        out = np.zeros((M.shape[0], self.nv, self.nv))
+        vals = M[:, self._adr]
+        out[:, self._rows, self._cols] = vals
+        out[:, self._cols, self._rows] = vals
+        return out
+
+    def __call__(self, M: np.ndarray, bias: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M_eff (B, na, na) and c_eff (B, na) of states with sparse inertia ``M`` (B, nM) and
+        bias forces ``bias`` (B, nv)."""
+        D = self.dense(M)
+        a, b = self.a, self.b
+        M_aa = D[:, a][:, :, a]
+        M_ab = D[:, a][:, :, b]
+        M_bb = D[:, b][:, :, b]
+        rhs = np.concatenate([np.swapaxes(M_ab, 1, 2), bias[:, b, None]], axis=2)
+        X = np.linalg.solve(M_bb, rhs)  # M_bb^-1 [M_ba, c_b]
+        reduced = M_ab @ X
+        na = len(a)
+        return M_aa - reduced[:, :, :na], bias[:, a] - reduced[:, :, na]
+
+    def torque(self, M: np.ndarray, bias: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
+        """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na)."""
+        M_eff, c_eff = self(M, bias)
+        return np.einsum("bij,bj->bi", M_eff, u_dot) + c_eff
+
+
+__all__ = ["EffectiveDynamics"]

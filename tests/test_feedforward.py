@@ -1,0 +1,117 @@
+"""The servos' computed-torque feed-forward (``mujoco.feedforward``): the effective dynamics of the
+actuated joints under a free base (the Schur complement of MuJoCo's inertia), and that the force
+M_eff u_dot + c_eff beside the velocity servo makes a joint track a ramp of set points."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from vcc_mj import config as config_module
+from vcc_mj.config import load_config
+from vcc_mj.errors import ConfigError
+from vcc_mj.multibody.model import RobotHandles, build_model
+from vcc_mj.sim.plants import mujoco as mujoco_plant_module
+from vcc_mj.sim.plants.feedforward import EffectiveDynamics
+from vcc_mj.simulation import mujoco_plant, mujoco_timing
+
+CONFIGS = ("space_robot", "hopping_robot_converged")
+
+
+def random_state(cfg_name: str, seed: int) -> tuple[mujoco.MjModel, mujoco.MjData, np.ndarray]:
+    """A model of the config at a random posture and random velocities (forward done), and the
+    dofs of its actuated joints."""
+    cfg = load_config(cfg_name)
+    model = build_model(cfg)
+    h = RobotHandles.for_config(model, cfg)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(seed)
+    q = np.asarray(cfg.q0(), float) + rng.normal(0.0, 0.3, 3)
+    h.set_state(model, data, q, rng.normal(0.0, 2.0, 2))
+    data.qvel[:] += rng.normal(0.0, 1.0, model.nv)  # any velocities: c has every term
+    mujoco.mj_forward(model, data)
+    return model, data, np.asarray(h.dof_index[:2], np.intp)
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_dense_inertia_is_mujocos_full_matrix(name):
+    model, data, dofs = random_state(name, 1)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    dense = EffectiveDynamics(model, dofs).dense(np.asarray(data.M)[None])[0]
+    np.testing.assert_allclose(dense, full, rtol=0, atol=1e-14)
+    assert np.all(np.linalg.eigvalsh(full) > 0)
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_effective_dynamics_predict_mujocos_joint_accelerations(name):
+    """Any force tau on the actuated joints, nothing on the base: MuJoCo's qacc of the joints
+    satisfies M_eff qdd_a + c_eff = tau (to 1e-9 of tau), and M_eff is symmetric positive
+    definite and smaller than the joints' own block M_aa (the base gives way)."""
+    model, data, dofs = random_state(name, 2)
+    dyn = EffectiveDynamics(model, dofs)
+    M_eff, c_eff = dyn(np.asarray(data.M)[None], np.asarray(data.qfrc_bias)[None])
+    tau = np.array([3.0, -1.5])
+    data.ctrl[:] = 0.0
+    data.ctrl[: len(dofs)] = data.qvel[dofs]  # the velocity servos exert no force
+    data.qfrc_applied[dofs] = tau
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.actuator_force[:2], 0.0, atol=1e-12)
+    lhs = M_eff[0] @ data.qacc[dofs] + c_eff[0]
+    np.testing.assert_allclose(lhs, tau, rtol=0, atol=1e-9 * np.abs(tau).max())
+    np.testing.assert_allclose(M_eff[0], M_eff[0].T, atol=1e-12)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    M_aa = full[np.ix_(dofs, dofs)]
+    assert np.all(np.linalg.eigvalsh(M_eff[0]) > 0)
+    assert np.all(np.linalg.eigvalsh(M_aa - M_eff[0]) > -1e-12)
+
+
+def path_error(feedforward: str, rate: float = 2000.0, top: float = 200.0) -> np.ndarray:
+    """Largest error [rad] of psi1 and psi2 against the integral of their set points over 0.2 s:
+    psi1 commanded u = min(rate t, top) [rad/s] from rest, psi2 u = 0 (the reaction of psi1's
+    acceleration and the centrifugal forces load its servo), the paper's space robot (kv 500,
+    1 kHz control) on the plant's own set_points / advance."""
+    cfg = load_config("space_robot", [f"mujoco.feedforward={feedforward}", "mujoco.u_max=1000"])
+    timing = mujoco_timing(cfg)
+    plant = mujoco_plant(cfg, timing, B=0)
+    q0 = np.asarray(cfg.q0(), float)
+    plant.reset_to(q0[None], np.zeros((1, 2)))
+    ids, dt, path = np.array([0]), timing.dt_ctrl, 0.0
+    err = np.zeros(2)
+    for k in range(round(0.2 / dt)):
+        u = min(rate * k * dt, top)
+        plant.set_points(np.array([[u, 0.0]]))
+        plant.advance(ids)
+        path += u * dt
+        q = plant.state()[1][0]
+        err = np.maximum(err, np.abs([q[0] - q0[0] - path, q[1] - q0[1]]))
+    return err
+
+
+def test_feedforward_makes_the_servo_track_a_ramp_under_load():
+    """The plain servo runs behind the ramp (its speed error (M_eff u_dot + c_eff) / kv,
+    integrated: 0.08 rad) and lets the loaded psi2 drift (0.04 rad); the feed-forward keeps
+    both joints within a tenth of that."""
+    plain = path_error("none")
+    ff = path_error("backward")
+    assert np.all(plain > 0.02)  # the lag the feed-forward removes is there to remove
+    assert np.all(ff < plain / 10)
+
+
+def test_feedforward_key_is_checked_and_the_plant_knows_the_same_choices():
+    assert config_module.FEEDFORWARD == mujoco_plant_module.FEEDFORWARD
+    assert load_config("space_robot").mujoco["feedforward"] == "none"
+    with pytest.raises(ConfigError, match=r"mujoco\.feedforward"):
+        load_config("space_robot", ["mujoco.feedforward=forward"])
+
+
+def test_single_and_batch_feedforward_agree():
+    """One implementation for MjData and mujoco.batch: the same final state to 1e-12."""
+    from vcc_mj.simulation import simulate_batch_mujoco, simulate_mujoco
+
+    cfg = load_config("space_robot_converged", ["mujoco.feedforward=backward", "simulation.T=0.3"])
+    single = simulate_mujoco(cfg)
+    batch = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0(), cfg.q0()]), nthread=1)
+    np.testing.assert_allclose(batch.q_final, np.tile(single.q[-1], (2, 1)), rtol=0, atol=1e-12)
