@@ -115,3 +115,18 @@ def test_single_and_batch_feedforward_agree():
     single = simulate_mujoco(cfg)
     batch = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0(), cfg.q0()]), nthread=1)
     np.testing.assert_allclose(batch.q_final, np.tile(single.q[-1], (2, 1)), rtol=0, atol=1e-12)
+
+
+def test_physics_table_keeps_the_servo_fidelity_section():
+    """`vcc-mj study physics_table` rewrites docs/physics.md but keeps the sections the
+    physics_defaults and servo_fidelity studies write there."""
+    from vcc_mj.studies.physics_table import keep_sections
+
+    old = (
+        "# old\n<!-- begin physics-defaults -->\nA\n<!-- end physics-defaults -->\n"
+        "<!-- begin servo-fidelity -->\nB\n<!-- end servo-fidelity -->\n"
+    )
+    new = keep_sections("# new\n", old)
+    assert new.startswith("# new\n") and "# old" not in new
+    assert "<!-- begin servo-fidelity -->\nB\n<!-- end servo-fidelity -->" in new
+    assert "<!-- begin physics-defaults -->\nA\n<!-- end physics-defaults -->" in new

@@ -122,6 +122,9 @@ def mujoco_check(name: str, rng: tuple[float, float], n: int, paper, cycles) -> 
         "converged_mujoco": conv_mj,
         "converged_reduced": conv_red,
         "theta_error_mujoco": mj.theta_error,
+        "theta_error_reduced": red.theta_error,
+        "cycles_mujoco": mj.cycles,
+        "cycles_reduced": red.cycles,
         "summary": {
             "grid": n,
             "runs": int(ok.sum()),

@@ -42,6 +42,22 @@ KVS = (200.0, 500.0, 1000.0, 2000.0)
 POINT_INERTIAS = (1e-9, 1e-7, 1e-5)
 #: the section of docs/physics.md that `vcc-mj study physics_defaults` writes
 KEEP_BEGIN, KEEP_END = "<!-- begin physics-defaults -->", "<!-- end physics-defaults -->"
+#: every section of docs/physics.md another study writes: `vcc-mj study physics_defaults` and
+#: `vcc-mj study servo_fidelity`
+KEPT = (
+    (KEEP_BEGIN, KEEP_END),
+    ("<!-- begin servo-fidelity -->", "<!-- end servo-fidelity -->"),
+)
+
+
+def keep_sections(text: str, old: str) -> str:
+    """``text`` followed by the sections of :data:`KEPT` that the page ``old`` has (the other
+    studies' numbers survive a rewrite of the page)."""
+    for begin, end in KEPT:
+        i, j = old.find(begin), old.find(end)
+        if 0 <= i < j:
+            text = text.rstrip("\n") + "\n\n" + old[i : j + len(end)] + "\n"
+    return text
 
 
 def run_one(args: tuple[str, list[str]]) -> dict:
@@ -187,9 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(TEXT_TAIL)
     text = "\n".join(lines)
     old = Path(args.out).read_text() if Path(args.out).exists() else ""
-    i, j = old.find(KEEP_BEGIN), old.find(KEEP_END)
-    if 0 <= i < j:  # `vcc-mj study physics_defaults` owns this section: keep it
-        text = text.rstrip("\n") + "\n\n" + old[i : j + len(KEEP_END)] + "\n"
+    text = keep_sections(text, old)
     write_text(args.out, text)
     print("\n".join(lines))
     return 0
@@ -316,6 +330,13 @@ one `MjData` for a single run and on `mujoco.batch` for a batch, with the same r
 run starts at the servos' steady state: joint speeds = the first input, and the base velocities
 solved from MuJoCo's own mass matrix so that the linear and angular momentum are zero (machine
 precision).
+
+Two servo additions, both off in the bundled configs: `mujoco.ki` > 0 adds the servo's integral
+part (a PI velocity servo, kv (u - q_dot) + ki (integral of u - q), a second actuator whose
+activation integrates the same set point), and `mujoco.feedforward` (`backward` or `predict`)
+the computed-torque feed-forward M_eff u_dot + c_eff (`vcc_mj.sim.plants.feedforward`, written
+into `qfrc_applied` beside the servo, whose set point stays the clamped u). What each buys:
+"Servo fidelity" below.
 
 ## Angular momentum, its drift and the centre of mass
 

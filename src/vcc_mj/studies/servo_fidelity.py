@@ -11,14 +11,20 @@ saturates. For each servo setting: |theta_mujoco - theta_reduced| at the end of 
 saturation count and the relative momentum drift.
 
 Then the hopping design maps' MuJoCo check (vcc_mj.studies.hopping_design, ``mujoco_check``:
-the converged schedule on an 8 x 8 grid of r x m1 and r x J) with the velocity servo and with
-its integral part: on how many designs MuJoCo and the reduced model agree on convergence.
+the converged schedule on an 8 x 8 grid of r x m1 and r x J) with the velocity servo, its
+integral part and its computed-torque feed-forward (``mujoco.feedforward``,
+vcc_mj.sim.plants.feedforward): on how many designs MuJoCo and the reduced model agree on
+convergence, and for the designs where they do not, both models' final theta errors.
 Writes the page ``--doc`` (default in a checkout: docs/servo_fidelity.md) and
 ``servo_fidelity.json`` into ``--out`` (default in a checkout: docs/studies/).
 
 Usage::
 
     vcc-mj study servo_fidelity [--grid 30] [--starts 12] [--out DIR --doc PAGE.md]
+                                [--physics docs/physics.md]
+
+It also writes the section "servo-fidelity" of ``--physics`` (default in a checkout:
+docs/physics.md): what a velocity servo can and cannot do, from these numbers.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import load_config
-from ..io import atomic_write
+from ..io import atomic_write, write_section
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
 from .common import (
     DEFAULT_OUT,
@@ -47,15 +53,61 @@ SERVOS = {
     "PI, kv 500, ki 3e5": ["mujoco.ki=3e5"],
     "velocity, kv 2000": ["mujoco.kv=2000"],
     "PI, kv 2000, ki 2e6": ["mujoco.kv=2000", "mujoco.ki=2e6"],
+    "velocity + feed-forward (backward), kv 500": ["mujoco.feedforward=backward"],
+    "velocity + feed-forward (predict), kv 500": ["mujoco.feedforward=predict"],
+    "PI + feed-forward (backward), kv 500, ki 3e5": [
+        "mujoco.feedforward=backward",
+        "mujoco.ki=3e5",
+    ],
 }
-#: the issue's criterion [rad]
+#: the issue's criteria: |theta_mujoco - theta_reduced| [rad] on the fast starts, and the share
+#: of the hopping designs where MuJoCo and the reduced model agree on convergence [%]
 AGREE = 5e-3
+AGREE_MAPS = 95.0
 #: hopping servo settings compared on the design maps (configs/hopping_robot_converged.yaml:
 #: kv 1000): ki ~ kv^2 / (4 I_eff) damps the slide critically for I_eff ~ 0.8 kg
 HOPPING_SERVOS = {
     "velocity, kv 1000 (converged config)": [],
     "PI, kv 1000, ki 3e5": ["mujoco.ki=3e5"],
+    "velocity + feed-forward (backward), kv 1000": ["mujoco.feedforward=backward"],
+    "PI + feed-forward (backward), kv 1000, ki 3e5": [
+        "mujoco.feedforward=backward",
+        "mujoco.ki=3e5",
+    ],
 }
+
+
+def disagreements(chk: dict, pair: str) -> list[dict]:
+    """The designs of a MuJoCo check where MuJoCo and the reduced model disagree on convergence:
+    the design, both final theta errors [rad] and both cycle counts."""
+    out = []
+    bad = np.flatnonzero(chk["converged_mujoco"] != chk["converged_reduced"])
+    for i in bad.tolist():
+        out.append(
+            {
+                "r": float(chk["r"][i]),
+                pair: float(chk[pair][i]),
+                "theta_error_reduced": float(chk["theta_error_reduced"][i]),
+                "theta_error_mujoco": float(chk["theta_error_mujoco"][i]),
+                "cycles_reduced": int(chk["cycles_reduced"][i]),
+                "cycles_mujoco": int(chk["cycles_mujoco"][i]),
+            }
+        )
+    return out
+
+
+def one_cycle(bad: list[dict], pair: str, overrides: list[str]) -> None:
+    """Add to each disagreeing design MuJoCo's and the reduced model's |theta - theta_r| [rad]
+    at the end of a run of one VCC cycle (``schedule.max_cycles = 1``): how close the first
+    cycle came, before the schedule's re-check decides on another."""
+    if not bad:
+        return
+    cfg = load_config("hopping_robot_converged", [*overrides, "schedule.max_cycles=1"])
+    params = {k: np.array([b[k] for b in bad]) for k in ("r", pair)}
+    mj = simulate_batch_mujoco(cfg, params=params)
+    red = simulate_batch_reduced(cfg, params=params)
+    for b, em, er in zip(bad, mj.theta_error.tolist(), red.theta_error.tolist(), strict=True):
+        b["one_cycle_theta_error_mujoco"], b["one_cycle_theta_error_reduced"] = em, er
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,9 +127,16 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="the page written (default in a checkout: docs/servo_fidelity.md)",
     )
+    p.add_argument(
+        "--physics",
+        type=Path,
+        default=None,
+        help="the page whose section servo-fidelity is written (default: docs/physics.md)",
+    )
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
     doc = docs_path(args.doc, "docs/servo_fidelity.md", "--doc")
+    physics = docs_path(args.physics, "docs/physics.md", "--physics")
     t0 = time.perf_counter()
     base = ["mujoco.u_max=1000"]
     cfg = load_config("space_robot", base)
@@ -111,10 +170,12 @@ def main(argv: list[str] | None = None) -> int:
         paper = load_config("hopping_robot")
         for name, ov in HOPPING_SERVOS.items():
             cycles = load_config("hopping_robot_converged", ov)
-            hopping[name] = {
-                pair: mujoco_check(pair, rng, args.mujoco_n, paper, cycles)["summary"]
-                for pair, rng in PAIRS
-            }
+            hopping[name] = {}
+            for pair, rng in PAIRS:
+                chk = mujoco_check(pair, rng, args.mujoco_n, paper, cycles)
+                bad = disagreements(chk, pair)
+                one_cycle(bad, pair, ov)
+                hopping[name][pair] = {**chk["summary"], "disagree": bad}
             print(name, {k: v["pct_agree"] for k, v in hopping[name].items()}, flush=True)
     wall = time.perf_counter() - t0
     write_summary(
@@ -158,6 +219,18 @@ def main(argv: list[str] | None = None) -> int:
         "part `mujoco.ki` (a PI servo: kv (u - q_dot) + ki (integral of u - q)) keeps the "
         "joints on the integral of the commanded speeds, so the path error does not accumulate.",
         "",
+        "The computed-torque feed-forward `mujoco.feedforward` (vcc_mj.sim.plants.feedforward) "
+        "adds, beside the velocity servo, the force the joint needs to follow u: M_eff u_dot + "
+        "c_eff, with M_eff = M_aa - M_ab M_bb^-1 M_ba and c_eff = c_a - M_ab M_bb^-1 c_b the "
+        "actuated joints' effective inertia and bias force under the free base (the Schur "
+        "complement of MuJoCo's mass matrix `M` over the base dofs, c = `qfrc_bias`), written "
+        "into `qfrc_applied` at each control instant. The speed error then decays as M_eff "
+        "e_dot = -kv e instead of being held at (load + M_eff u_dot) / kv. `backward` estimates "
+        "u_dot from the last two set points; `predict` evaluates the controller one period "
+        "ahead at the state extrapolated with MuJoCo's joint speeds (plus the part of this "
+        "set point the last prediction missed: the jump at a switch of segment, which no "
+        "prediction within a segment sees).",
+        "",
     ]
     if hopping:
         lines += [
@@ -179,6 +252,31 @@ def main(argv: list[str] | None = None) -> int:
                     f"{m['pct_converged_mujoco']:.1f} % | {m['pct_agree']:.1f} % | "
                     f"{m['max_relative_momentum_drift']:.2g} |"
                 )
+        lines += [
+            "",
+            "Where they disagree: the designs, both models' final |theta - theta_r| [rad] and the "
+            "VCC cycles each ran (the converged schedule starts another cycle while |theta - "
+            "theta_r| > schedule.theta_tol = "
+            f"{load_config('hopping_robot_converged').schedule['theta_tol']:g} rad):",
+            "",
+            "| servo | map | disagree | theta error, reduced | theta error, MuJoCo | cycles, "
+            "reduced | cycles, MuJoCo | after one cycle, reduced | after one cycle, MuJoCo |",
+            "|---|---|---:|---|---|---|---|---|---|",
+        ]
+        for name, maps in hopping.items():
+            for pair, m in maps.items():
+                bad = m["disagree"]
+                if not bad:
+                    lines.append(f"| {name} | r x {pair} | 0 | | | | | | |")
+                    continue
+                cr = sorted({b["cycles_reduced"] for b in bad})
+                cm = sorted({b["cycles_mujoco"] for b in bad})
+                lines.append(
+                    f"| {name} | r x {pair} | {len(bad)} | {_span(bad, 'theta_error_reduced')} | "
+                    f"{_span(bad, 'theta_error_mujoco')} | {', '.join(map(str, cr))} | "
+                    f"{', '.join(map(str, cm))} | {_span(bad, 'one_cycle_theta_error_reduced')} | "
+                    f"{_span(bad, 'one_cycle_theta_error_mujoco')} |"
+                )
         lines.append("")
     lines += [
         f"Wall time {wall:.0f} s on a shared 2-core machine.",
@@ -186,8 +284,125 @@ def main(argv: list[str] | None = None) -> int:
     ]
     text = "\n".join(lines)
     atomic_write(doc, lambda f: f.write(text))
-    print(f"wrote {doc}")
+    write_section(physics, "servo-fidelity", physics_section(rows, hopping))
+    print(f"wrote {doc} and the section servo-fidelity of {physics}")
     return 0
+
+
+def _span(bad: list[dict], key: str) -> str:
+    v = [b[key] for b in bad if key in b]
+    return f"{min(v):.2g} - {max(v):.2g}" if v else ""
+
+
+def _why_maps_disagree(hopping: dict[str, dict], tol: float) -> str:
+    """What the designs where MuJoCo and the reduced model disagree have in common, from the
+    numbers (each clause only where every such design bears it out)."""
+    bad = [b for maps in hopping.values() for m in maps.values() for b in m["disagree"]]
+    if not bad:
+        return "Every setting agrees with the reduced model on every design."
+    err = np.array([b["theta_error_reduced"] for b in bad])
+    final = np.array([b["theta_error_mujoco"] for b in bad])
+    near = int(np.sum((err > 1e-4) & (err < 1e-2)))
+    one = np.array([b["cycles_reduced"] == 1 for b in bad])
+    more = np.array([b["cycles_mujoco"] > 1 for b in bad])
+    first = np.array([b.get("one_cycle_theta_error_mujoco", np.nan) for b in bad])
+    text = (
+        f"Over all settings {len(bad)} design runs disagree. The reduced model ends them "
+        f"{err.min():.2g} - {err.max():.2g} rad off ({near} within a decade of the 1e-3 "
+        f"threshold), in one cycle on {int(one.sum())}. MuJoCo's first cycle ends "
+        f"{np.nanmin(first):.2g} - {np.nanmax(first):.2g} rad off, above schedule.theta_tol = "
+        f"{tol:g} rad on {int(np.sum(first > tol))}: the converged schedule then starts another "
+        f"cycle from a posture near the target (on {int(more.sum())}), and MuJoCo ends "
+        f"{final[more].min() if more.any() else np.nan:.2g} - "
+        f"{final[more].max() if more.any() else np.nan:.2g} rad off after it."
+    )
+    if near == 0 and np.all(err <= 1e-3) and np.all(first > tol) and more.sum() >= len(bad) - 1:
+        text += (
+            " So no disagreement is decided at the 1e-3 convergence threshold: the reduced "
+            "model converges on every one, and what decides is whether MuJoCo's first cycle "
+            "lands within schedule.theta_tol (each setting's first-cycle errors: the table "
+            "above), because the second cycle, started near the target, converged on none of "
+            "these designs within simulation.T."
+        )
+    return text
+
+
+def physics_section(rows: dict[str, dict], hopping: dict[str, dict]) -> str:
+    """The section of docs/physics.md: what a velocity servo can and cannot do, with the
+    numbers of this run (the servo settings, their fast-start and design-map agreement, and
+    why the settings that fall short do)."""
+    tol = load_config("hopping_robot_converged").schedule["theta_tol"]
+    lines = [
+        "## Servo fidelity: what a velocity servo can and cannot do",
+        "",
+        "Written by `vcc-mj study servo_fidelity` (the tables behind these numbers: "
+        "[servo_fidelity.md](servo_fidelity.md)).",
+        "",
+        "The reduced model takes q1_dot = u. A velocity servo kv (u - q_dot) exerts a force "
+        "only through a speed error: to accelerate its joint at u_dot against the load c_eff "
+        "(the reaction of the other joint, centrifugal and Coriolis forces) it needs e = (M_eff "
+        "u_dot + c_eff) / kv, with M_eff = M_aa - M_ab M_bb^-1 M_ba the joint's inertia under "
+        "the free base. The integral of e is a position error along the path; theta is the "
+        "holonomy of the joints' path, so it inherits that error. A stiffer servo shrinks e "
+        "only as 1/kv, and an explicit integrator bounds kv (h kv / M_eff small). Two additions "
+        "remove e instead of shrinking it: the integral part `mujoco.ki` (a PI servo) pulls "
+        "the joint back onto the integral of u, and the computed-torque feed-forward "
+        "`mujoco.feedforward` exerts M_eff u_dot + c_eff itself (MuJoCo's own M and qfrc_bias "
+        "of the simulated robot, not the controller's model), leaving the servo only the decay "
+        "M_eff e_dot = -kv e. The issue's criteria: on the fast starts (nothing "
+        f"saturating) |theta_mujoco - theta_reduced| <= {AGREE:g} rad on every start; on the "
+        f"hopping design maps agreement on convergence on >= {AGREE_MAPS:g} % of the designs.",
+        "",
+        "| servo (space robot, fast starts) | max abs(theta_mj - theta_red) [rad] | within "
+        f"{AGREE:g} | relative momentum drift |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, r in rows.items():
+        d = np.asarray(r["dtheta"])
+        lines.append(
+            f"| {name} | {d.max():.2g} | {int(np.sum(d <= AGREE))}/{len(d)} | {r['drift']:.2g} |"
+        )
+    if hopping:
+        lines += [
+            "",
+            "| servo (hopping robot, design maps) | agree, r x m1 | agree, r x J | max relative "
+            "momentum drift | designs where they disagree: MuJoCo after one cycle [rad] |",
+            "|---|---:|---:|---:|---|",
+        ]
+        for name, maps in hopping.items():
+            agree = " | ".join(f"{maps[p]['pct_agree']:.1f} %" for p, _ in PAIRS if p in maps)
+            drift = max(m["max_relative_momentum_drift"] for m in maps.values())
+            bad = [b for m in maps.values() for b in m["disagree"]]
+            one = f"{len(bad)}: {_span(bad, 'one_cycle_theta_error_mujoco')}" if bad else "none"
+            lines.append(f"| {name} | {agree} | {drift:.2g} | {one} |")
+        lines += ["", _why_maps_disagree(hopping, tol)]
+        space = {n: np.max(r["dtheta"]) <= AGREE for n, r in rows.items()}
+        maps_ok = {
+            n: all(m["pct_agree"] >= AGREE_MAPS for m in maps.values())
+            for n, maps in hopping.items()
+        }
+        met = [n for n, ok in maps_ok.items() if ok]
+        fast = [n for n, ok in space.items() if ok]
+        lines += [
+            "",
+            "Settings that meet the map criterion: "
+            + ("; ".join(f"'{n}'" for n in met) if met else "none")
+            + ". Settings that meet the fast-start criterion: "
+            + ("; ".join(f"'{n}'" for n in fast) if fast else "none")
+            + ".",
+        ]
+    defaults = {
+        name: (load_config(name).mujoco["feedforward"], load_config(name).mujoco["ki"])
+        for name in ("space_robot", "hopping_robot_converged")
+    }
+    lines += [
+        "",
+        "The bundled configs' servos: "
+        + "; ".join(f"{n}: feedforward {ff}, ki {ki:g}" for n, (ff, ki) in defaults.items())
+        + ".",
+        "",
+    ]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

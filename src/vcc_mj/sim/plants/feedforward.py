@@ -18,7 +18,8 @@ obeys M_eff e_dot = -kv e: it decays instead of being held up by the load.
 
 It uses the simulated robot's own M and c -- a servo drive with a model of its robot -- never the
 controller's reduced model; passive forces (``plant.joint_damping``, ``plant.friction``) are
-faults of the plant and are not compensated.
+faults of the plant and are not compensated. The force is the plant's, computed at each control
+instant (``vcc_mj.sim.plants.mujoco.MujocoPlant``): an exported MJCF has the servos, not it.
 """
 
 from __future__ import annotations
