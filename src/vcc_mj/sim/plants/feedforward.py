@@ -50,28 +50,32 @@ class EffectiveDynamics:
                 cols.append(int(model.M_colind[start + j]))
                 adr.append(start + j)
         self.nv = nv
-        self._rows, self._cols = np.array(rows, np.intp), np.array(cols, np.intp)
-        self._adr = np.array(adr, np.intp)
         self.a = np.asarray(actuated, np.intp)
         self.b = np.array([i for i in range(nv) if i not in set(self.a.tolist())], np.intp)
+        # where each dense entry (i, j) lives in the sparse lower triangle; nM (one past the
+        # end, a zero appended at run time) where M has no entry
+        nM = int(model.nM)
+        self._where = np.full((nv, nv), nM, np.intp)
+        self._where[rows, cols] = adr
+        self._where[cols, rows] = adr
+        a, b = self.a, self.b
+        self._aa, self._ab, self._bb = (
+            self._where[np.ix_(a, a)],
+            self._where[np.ix_(a, b)],
+            self._where[np.ix_(b, b)],
+        )
 
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
         (what :func:`mujoco.mj_fullM` gives for one MjData)."""
-        out = np.zeros((M.shape[0], self.nv, self.nv))
-        vals = M[:, self._adr]
-        out[:, self._rows, self._cols] = vals
-        out[:, self._cols, self._rows] = vals
-        return out
+        return _padded(M)[:, self._where]
 
     def __call__(self, M: np.ndarray, bias: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """M_eff (B, na, na) and c_eff (B, na) of states with sparse inertia ``M`` (B, nM) and
         bias forces ``bias`` (B, nv)."""
-        D = self.dense(M)
+        Mp = _padded(M)
         a, b = self.a, self.b
-        M_aa = D[:, a][:, :, a]
-        M_ab = D[:, a][:, :, b]
-        M_bb = D[:, b][:, :, b]
+        M_aa, M_ab, M_bb = Mp[:, self._aa], Mp[:, self._ab], Mp[:, self._bb]
         rhs = np.concatenate([np.swapaxes(M_ab, 1, 2), bias[:, b, None]], axis=2)
         X = np.linalg.solve(M_bb, rhs)  # M_bb^-1 [M_ba, c_b]
         reduced = M_ab @ X
@@ -82,6 +86,11 @@ class EffectiveDynamics:
         """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na)."""
         M_eff, c_eff = self(M, bias)
         return np.einsum("bij,bj->bi", M_eff, u_dot) + c_eff
+
+
+def _padded(M: np.ndarray) -> np.ndarray:
+    """M (B, nM) with a zero appended to each row: the value of the entries M does not store."""
+    return np.concatenate([M, np.zeros((M.shape[0], 1))], axis=1)
 
 
 __all__ = ["EffectiveDynamics"]
