@@ -253,8 +253,9 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
     model = build_model(cfg)
     expected = _expected_fields(name, cfg)
     mj = cfg.mujoco
-    # every parameter and every model-side mujoco setting has a check here
-    model_keys = set(cfg.params) | (set(mj) - {"control_rate"})
+    # every parameter and every model-side mujoco setting has a check here (the control rate
+    # and the servos' feed-forward are the plant's: a clock and a force it computes at run time)
+    model_keys = set(cfg.params) | (set(mj) - {"control_rate", "feedforward"})
     assert model_keys == set(expected) | {"timestep", "integrator", "kv", "u_max", "ki"}
     for items in expected.values():
         for field, element, value in items:
@@ -285,6 +286,9 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
         ("ki", 4e5, lambda m: np.all(m.actuator_biasprm[2:, 1] == -4e5)),
     ):
         assert check(build_model(cfg.with_overrides([f"mujoco.{key}={value}"]))), key
+    with_ff = build_model(cfg.with_overrides(["mujoco.feedforward=backward"]))
+    assert with_ff.nu == model.nu and with_ff.nq == model.nq
+    np.testing.assert_array_equal(with_ff.actuator_gainprm, model.actuator_gainprm)
 
 
 def test_changing_a_mass_changes_the_dynamics() -> None:
