@@ -49,6 +49,9 @@ from vcc_mj.sim.supervisor import Supervisor
 from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_mujoco
 
 ROBOTS = ("hopping_robot", "space_robot")
+#: the same scenarios with another servo (a row each): the feed-forward and PI servo that meets
+#: issue 11's servo-fidelity criteria (docs/physics.md), not yet the configs' default
+VARIANTS = (("space_robot", ("mujoco.feedforward=backward", "mujoco.ki=3e5")),)
 
 #: calls per timing of one part of a control instant
 CALLS = 2000
@@ -154,8 +157,8 @@ def machine() -> dict[str, str]:
     }
 
 
-def bench(name: str, repeat: int, T: float | None = None) -> dict:
-    cfg = load_config(name, [] if T is None else [f"simulation.T={T}"])
+def bench(name: str, repeat: int, T: float | None = None, overrides: tuple = ()) -> dict:
+    cfg = load_config(name, [*overrides, *([] if T is None else [f"simulation.T={T}"])])
     mj, T = cfg.mujoco, cfg.simulation["T"]
     timing = mujoco_timing(cfg)
     n_steps = timing.n_ctrl * timing.substeps
@@ -176,7 +179,8 @@ def bench(name: str, repeat: int, T: float | None = None) -> dict:
     )
     us = 1e6
     return {
-        "robot": name,
+        "robot": name + (f" ({', '.join(overrides)})" if overrides else ""),
+        "overrides": overrides,
         "integrator": mj["integrator"],
         "timestep": mj["timestep"],
         "control_rate": mj["control_rate"],
@@ -277,6 +281,7 @@ def main() -> None:
     info = machine()
     if not args.no_closed_loop:
         rows = [bench(n, args.repeat, args.T) for n in ROBOTS]
+        rows += [bench(n, args.repeat, args.T, ov) for n, ov in VARIANTS]
         table = report(rows, info, args.repeat)
         print(table)
         if args.write:
@@ -439,6 +444,8 @@ def reading(rows: list[dict]) -> str:
     def span(values: list[float], fmt: str = ".0f") -> str:
         return f"{min(values):{fmt}}-{max(values):{fmt}}"
 
+    variants = [r for r in rows if r["overrides"]]
+    rows = [r for r in rows if not r["overrides"]]
     keys = ("update_us", "inputs_us", "check_us", "measure_us", "plant_io_us", "step_extra_us")
     python = [r["instant_us"] - r["physics_us"] for r in rows]
     parts = [sum(r[k] for k in keys) for r in rows]
@@ -454,13 +461,27 @@ def reading(rows: list[dict]) -> str:
         f"{span(python)} us ({span(parts)} us in the parts timed on their own, the rest in the "
         f"loop's bookkeeping and recording) against {span(physics)} us of physics. The ratio "
         f"<= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per instant: "
-        "not met. That would take a compiled instant (the reduced model, the law and the "
-        "guards in one kernel), a second implementation of the control law beside the one "
-        "every simulator shares -- not done. At a coarser physics step the ratio grows (5 RK4 "
-        "steps at 0.2 ms cost less than the Python side), which is why sweeps run many runs "
-        "per batch: there the per-instant Python cost is shared by the batch (see the batch "
-        "and sweep sections)."
+        + (
+            "met on every robot."
+            if all(r["ratio"] <= 1.2 for r in rows)
+            else "not met. That would take a compiled instant (the reduced model, the law and "
+            "the guards in one kernel), a second implementation of the control law beside the "
+            "one every simulator shares -- not done."
+        )
+        + " At a coarser physics step the ratio grows (5 RK4 steps at 0.2 ms cost less than the "
+        "Python side), which is why sweeps run many runs per batch: there the per-instant "
+        "Python cost is shared by the batch (see the batch and sweep sections)."
     )
+    for v in variants:
+        base = next(r for r in rows if v["robot"].startswith(r["robot"] + " "))
+        text += (
+            f" The row {v['robot']} is the servo that meets issue 11's servo-fidelity "
+            "criteria (docs/physics.md; not yet the configs' default): its feed-forward, "
+            "computed in `MujocoPlant.apply` at every instant, costs "
+            f"{v['plant_io_us'] - base['plant_io_us']:.1f} us more in state + apply and "
+            f"{v['instant_us'] - base['instant_us']:.1f} us more per instant in the loop "
+            f"(ratio {v['ratio']:.2f} against {base['ratio']:.2f})."
+        )
     return "\n### Reading the numbers\n\n" + textwrap.fill(text, 96) + "\n"
 
 
