@@ -55,6 +55,10 @@ mujoco:
   control_rate: 1000 # [Hz]
   kv: 1000           # [N s/m, N m s/rad] as configs/hopping_robot.yaml
   u_max: 10          # [m/s, rad/s] actuator ctrlrange; the schedule keeps |u| <= u_limit = 5
+  # the plain velocity servo this design was made and accepted with (docs/robustness.md),
+  # written out so that a future default servo (docs/physics.md, "Servo fidelity") leaves it
+  ki: 0              # [N m/rad or N/m] no integral part
+  feedforward: none  # no computed-torque feed-forward
 tolerance:
   theta: 1.0e-3      # [rad] converged: |theta - theta_r| within this ...
   joints: 1.0e-3     # [m, rad] ... and every joint within this at the end of the run

@@ -61,6 +61,10 @@ mujoco:
   control_rate: 1000 # [Hz]
   kv: 2000           # [N m s/rad] stiff servos, as configs/space_robot_converged.yaml
   u_max: 10          # [rad/s] actuator ctrlrange; the schedule keeps |u| <= u_limit = 5
+  # the plain velocity servo this design was made and accepted with (docs/robustness.md),
+  # written out so that a future default servo (docs/physics.md, "Servo fidelity") leaves it
+  ki: 0              # [N m/rad or N/m] no integral part
+  feedforward: none  # no computed-torque feed-forward
 tolerance:
   theta: 1.0e-3      # [rad] converged: |theta - theta_r| within this ...
   joints: 1.0e-3     # [rad] ... and every joint within this at the end of the run
