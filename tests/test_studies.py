@@ -294,6 +294,14 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     again = rb.study_mismatch(args, "mujoco")
     assert len(calls) == n_calls  # nothing recomputed
     assert again == first
+    # a part made with another version of its config (e.g. another servo) is run again
+    part = tmp_path / "mismatch_mujoco.parts" / "hopping_robot-0.05-50-100.json"
+    doc = json.loads(part.read_text())
+    part.write_text(json.dumps({**doc, "config_hash": "an older config"}))
+    assert rb.study_mismatch(args, "mujoco") == first
+    assert calls[n_calls:] == [("hopping_robot", "mujoco", 50)]
+    assert json.loads(part.read_text())["config_hash"] == doc["config_hash"]
+    del calls[n_calls:]
     assert len(first["draw"]) == 6 * (1 + 4 * 120)
     # with the acceptance study on disk, its draws are the robust space config's 10 % rows
     other = tmp_path / "with_acceptance"

@@ -153,10 +153,16 @@ def mismatch_part(
     name: str, robot: str, model: str, level: float, a: int, b: int, parts: Path | None
 ) -> dict[str, list]:
     """Draws a..b-1 of config ``name`` at mismatch ``level``: their rows, read from the part
-    file of an earlier call when there is one (``parts``, MuJoCo only)."""
+    file of an earlier call when there is one (``parts``, MuJoCo only) and it ran the config as
+    it is now (its resolved config's hash: a part of a config since changed, e.g. its servo, is
+    run again)."""
     path = None if parts is None else parts / f"{name}-{level:g}-{a}-{b}.json"
+    config_hash = load_config(name).hash()
     if path is not None and path.exists():
-        return json.loads(path.read_text())["rows"]
+        doc = json.loads(path.read_text())
+        if doc.get("config_hash") == config_hash:
+            return doc["rows"]
+        print(f"  {path.name}: made with another {name} config: run again", flush=True)
     acceptance = None if parts is None else parts.parent / "acceptance.json"
     if name == ACCEPTANCE[0] and level == ACCEPTANCE[1] and acceptance and acceptance.exists():
         # the acceptance study ran these very draws (the same factors, config and call)
@@ -166,7 +172,7 @@ def mismatch_part(
             rows = {k: done[k][a:b] for k in keep}
             assert path is not None
             path.parent.mkdir(parents=True, exist_ok=True)
-            write_summary(path, {"from": acceptance.name, "rows": rows})
+            write_summary(path, {"from": acceptance.name, "config_hash": config_hash, "rows": rows})
             return rows
     f = {k: v[a:b] for k, v in factors(robot, level, b).items()}
     p = load_config(name).params
@@ -182,7 +188,8 @@ def mismatch_part(
     rows = rows_of(res, robot=robot, model=model, config=name, level=level, draw=np.arange(a, b))
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_summary(path, {"wall_time_s": time.perf_counter() - t, "rows": rows})
+        wall = time.perf_counter() - t
+        write_summary(path, {"wall_time_s": wall, "config_hash": config_hash, "rows": rows})
     return rows
 
 
