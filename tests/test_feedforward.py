@@ -107,6 +107,20 @@ def test_feedforward_key_is_checked_and_the_plant_knows_the_same_choices():
         load_config("space_robot", ["mujoco.feedforward=forward"])
 
 
+@pytest.mark.parametrize("name", CONFIGS)
+def test_one_state_on_floats_is_the_batch_formula(name):
+    """torque_one (a single run, plain floats, Gaussian elimination) gives the vectorised
+    torque (np.linalg.solve) to 1e-12 relative, at random postures and velocities."""
+    for seed in range(5):
+        model, data, dofs = random_state(name, 10 + seed)
+        dyn = EffectiveDynamics(model, dofs)
+        u_dot = np.random.default_rng(seed).normal(0.0, 50.0, 2)
+        M, bias = np.asarray(data.M), np.asarray(data.qfrc_bias)
+        want = dyn.torque(M[None], bias[None], u_dot[None])[0]
+        got = dyn.torque_one(M.tolist(), bias.tolist(), u_dot.tolist())
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
+
+
 def test_single_and_batch_feedforward_agree():
     """One implementation for MjData and mujoco.batch: the same final state to 1e-12."""
     from vcc_mj.simulation import simulate_batch_mujoco, simulate_mujoco

@@ -65,6 +65,12 @@ class EffectiveDynamics:
             self._where[np.ix_(b, b)],
         )
 
+        # the same addresses as plain ints, for one state on floats (:meth:`torque_one`)
+        self._aa_list, self._ab_list, self._bb_list = (
+            w.tolist() for w in (self._aa, self._ab, self._bb)
+        )
+        self._a_list, self._b_list = self.a.tolist(), self.b.tolist()
+
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
         (what :func:`mujoco.mj_fullM` gives for one MjData)."""
@@ -86,6 +92,46 @@ class EffectiveDynamics:
         """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na)."""
         M_eff, c_eff = self(M, bias)
         return np.einsum("bij,bj->bi", M_eff, u_dot) + c_eff
+
+    def torque_one(self, M: list[float], bias: list[float], u_dot: list[float]) -> list[float]:
+        """:meth:`torque` of one state on plain floats: M (nM,), bias (nv,) and u_dot (na,) as
+        lists; the same formula, without numpy's ~1 us per operation on arrays of one run (the
+        single run pays it at every control instant). M_bb is symmetric positive definite, so
+        Gaussian elimination needs no pivoting. tests/test_feedforward.py holds it to
+        :meth:`torque`."""
+        Mp = [*M, 0.0]
+        ab = [[Mp[k] for k in row] for row in self._ab_list]  # (na, nb)
+        bb = [[Mp[k] for k in row] for row in self._bb_list]  # (nb, nb)
+        nb, na = len(bb), len(ab)
+        # X = M_bb^-1 [M_ba, c_b]: rows of the augmented system, eliminated in place
+        rows = [[*bb[i], *(ab[j][i] for j in range(na)), bias[self._b_list[i]]] for i in range(nb)]
+        for k in range(nb):
+            pivot = rows[k]
+            inv = 1.0 / pivot[k]
+            for i in range(k + 1, nb):
+                f = rows[i][k] * inv
+                if f:
+                    ri = rows[i]
+                    for j in range(k, nb + na + 1):
+                        ri[j] -= f * pivot[j]
+        X = [[0.0] * (na + 1) for _ in range(nb)]
+        for i in reversed(range(nb)):
+            ri = rows[i]
+            for c in range(na + 1):
+                acc = ri[nb + c]
+                for j in range(i + 1, nb):
+                    acc -= ri[j] * X[j][c]
+                X[i][c] = acc / ri[i]
+        tau = []
+        for i in range(na):
+            abi = ab[i]
+            c_eff = bias[self._a_list[i]] - sum(abi[j] * X[j][na] for j in range(nb))
+            t = c_eff
+            for c in range(na):
+                m_eff = Mp[self._aa_list[i][c]] - sum(abi[j] * X[j][c] for j in range(nb))
+                t += m_eff * u_dot[c]
+            tau.append(t)
+        return tau
 
 
 def _padded(M: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ numpy costs ~1 us per operation on arrays of one run).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -407,6 +408,16 @@ class MujocoPlant:
             # switch of segment, which no prediction within a segment sees)
             u_dot = (u_next - u) / dt + (u - self._u_pred) / dt
             self._u_pred = u_next
+        elif self.B == 1:  # one run: the same formula on plain floats
+            u0, u1 = u[0].tolist()
+            p0, p1 = self._u_prev[0].tolist()
+            self._u_prev[0] = u0, u1
+            M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
+            t0, t1 = dynamics.torque_one(M, bias, [(u0 - p0) / dt, (u1 - p1) / dt])
+            d0, d1 = self._act_dofs.tolist()
+            b.qfrc_applied[0, d0] = t0 if math.isfinite(t0) else 0.0
+            b.qfrc_applied[0, d1] = t1 if math.isfinite(t1) else 0.0
+            return
         else:
             u_dot = (u - self._u_prev) / dt
         self._u_prev = u.copy()
