@@ -180,6 +180,7 @@ def bench(name: str, repeat: int, T: float | None = None, overrides: tuple = ())
     us = 1e6
     return {
         "robot": name + (f" ({', '.join(overrides)})" if overrides else ""),
+        "scenario": name,
         "overrides": overrides,
         "integrator": mj["integrator"],
         "timestep": mj["timestep"],
@@ -473,7 +474,7 @@ def reading(rows: list[dict]) -> str:
         "Python cost is shared by the batch (see the batch and sweep sections)."
     )
     for v in variants:
-        base = next(r for r in rows if v["robot"].startswith(r["robot"] + " "))
+        base = next(r for r in rows if r["scenario"] == v["scenario"])
         text += (
             f" The row {v['robot']} is the servo that meets issue 11's servo-fidelity "
             "criteria (docs/physics.md; not yet the configs' default): its feed-forward, "

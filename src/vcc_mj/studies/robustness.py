@@ -28,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -157,11 +158,12 @@ def mismatch_part(
     it is now (its resolved config's hash: a part of a config since changed, e.g. its servo, is
     run again)."""
     path = None if parts is None else parts / f"{name}-{level:g}-{a}-{b}.json"
-    config_hash = load_config(name).hash()
+    cfg = load_config(name)
+    config_hash = _config_hash(name)
     if path is not None and path.exists():
-        doc = json.loads(path.read_text())
-        if doc.get("config_hash") == config_hash:
-            return doc["rows"]
+        done = part_rows(path)
+        if done is not None:
+            return done
         print(f"  {path.name}: made with another {name} config: run again", flush=True)
     acceptance = None if parts is None else parts.parent / "acceptance.json"
     if name == ACCEPTANCE[0] and level == ACCEPTANCE[1] and acceptance and acceptance.exists():
@@ -175,7 +177,7 @@ def mismatch_part(
             write_summary(path, {"from": acceptance.name, "config_hash": config_hash, "rows": rows})
             return rows
     f = {k: v[a:b] for k, v in factors(robot, level, b).items()}
-    p = load_config(name).params
+    p = cfg.params
     t = time.perf_counter()
     res = run_batch(name, model, [], plant_params={k: p[k] * f[k] for k in f})
     if np.any(res.status_names() == "interrupted"):  # Ctrl-C, SIGTERM: no part of unfinished runs
@@ -191,6 +193,20 @@ def mismatch_part(
         wall = time.perf_counter() - t
         write_summary(path, {"wall_time_s": wall, "config_hash": config_hash, "rows": rows})
     return rows
+
+
+def part_rows(path: Path) -> dict[str, list] | None:
+    """The rows of a mismatch part file, or None if it was made with another version of its
+    config than the bundled one now (its resolved config's hash): such a part is run again,
+    and no page shows it."""
+    doc = json.loads(path.read_text())
+    rows = doc["rows"]
+    return rows if doc.get("config_hash") == _config_hash(rows["config"][0]) else None
+
+
+@functools.lru_cache(maxsize=16)
+def _config_hash(name: str) -> str:
+    return load_config(name).hash()
 
 
 #: one key at a time on the robust space config in MuJoCo (paper start)
@@ -277,11 +293,12 @@ def load(out: Path, study: str) -> dict[str, np.ndarray]:
     cover are taken from those (a call still under way, or interrupted, shows what it has done;
     each cell of the page says how many runs it holds), the others from its last complete file."""
     rows = json.loads((out / f"{study}.json").read_text())["rows"]
-    parts = sorted((out / f"{study}.parts").glob("*.json"))
+    paths = sorted((out / f"{study}.parts").glob("*.json"))
+    parts = [part for part in map(part_rows, paths) if part is not None]
     if study == "mismatch_mujoco" and parts:
         done: dict[str, list] = {}
-        for path in parts:
-            extend(done, json.loads(path.read_text())["rows"])
+        for part in parts:
+            extend(done, part)
         cells = set(zip(done["config"], done["level"], strict=True))
         keep = [
             i
@@ -315,7 +332,8 @@ def mismatch_section(lines: list[str], out: Path, study: str) -> None:
         "model itself, one run).",
         "",
     ]
-    parts = sorted((out / f"{study}.parts").glob("*.json"))
+    paths = sorted((out / f"{study}.parts").glob("*.json"))
+    parts = [part for part in map(part_rows, paths) if part is not None]
     if model == "mujoco" and parts:
         lines += [
             f"The cells its part files cover ({len(parts)} files in `{study}.parts/`, up to "

@@ -308,7 +308,7 @@ def _timing(
         "chunks_wall_s": total("chunk_wall_time_s"),
     }
     physics = total("chunk_physics_time_s")
-    if math.isfinite(physics):
+    if chunks and math.isfinite(physics):  # MuJoCo chunks computed by this call
         out["chunks_physics_s"] = physics
     return out
 
