@@ -33,3 +33,7 @@ mujoco:
   control_rate: 1000 # [Hz]
   kv: 1000           # velocity-servo gain [N s/m, N m s/rad] (docs/physics.md)
   u_max: 50          # actuator ctrlrange [m/s, rad/s]
+  # the servo that tracks the reduced model's joint paths (docs/physics.md, "Servo fidelity"):
+  # a PI servo (ki / kv = 600 1/s) with MuJoCo's own computed-torque feed-forward
+  ki: 3.0e+5         # [N m/rad or N/m] integral part
+  feedforward: backward  # M_eff u_dot + c_eff, u_dot from the last two set points

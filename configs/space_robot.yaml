@@ -30,3 +30,7 @@ mujoco:
   control_rate: 1000 # [Hz]
   kv: 500            # velocity-servo gain [N m s/rad] (docs/physics.md)
   u_max: 100         # actuator ctrlrange [rad/s]; the paper start needs psi2_dot = 65.7
+  # the servo that tracks the reduced model's joint paths (docs/physics.md, "Servo fidelity"):
+  # a PI servo (ki / kv = 600 1/s) with MuJoCo's own computed-torque feed-forward
+  ki: 3.0e+5         # [N m/rad or N/m] integral part
+  feedforward: backward  # M_eff u_dot + c_eff, u_dot from the last two set points

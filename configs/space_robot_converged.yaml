@@ -43,3 +43,7 @@ mujoco:
   kv: 2000           # [N m s/rad] stiff servos: their tracking error keeps stage 1 from
                      # reaching |H| = 2e-4 at kv = 500 (docs/studies.md)
   u_max: 10          # [rad/s] actuator ctrlrange; the schedule keeps |u| <= u_limit = 5
+  # the servo that tracks the reduced model's joint paths (docs/physics.md, "Servo fidelity"):
+  # a PI servo (ki / kv = 600 1/s) with MuJoCo's own computed-torque feed-forward
+  ki: 1.2e+6         # [N m/rad or N/m] integral part
+  feedforward: backward  # M_eff u_dot + c_eff, u_dot from the last two set points

@@ -4,6 +4,15 @@ tests/data/baseline_metrics.json: the numbers tests/test_baseline.py holds later
 Run it only on a commit whose behaviour is the reference (it was run on b3dc78a, before the
 closed-loop refactor of the architecture issue); rerunning it on later code would make the pin
 test unable to fail.
+
+A deliberate change of a scenario's behaviour (a config's new default servo, say) re-records only
+the entries it changes::
+
+    python scripts/record_baseline.py --rerecord space_robot/mujoco ... --was mujoco.ki=0 ...
+
+Each entry named is recorded anew from the current code, and its previous values move, with the
+commit that recorded them, to ``superseded`` together with the overrides (``--was``) under which
+the current code must still give them: tests/test_baseline.py holds the current code to both.
 """
 
 from __future__ import annotations
@@ -65,14 +74,14 @@ def batch_starts(name: str) -> np.ndarray:
 def record_batch(name: str, overrides: list[str], model: str) -> dict:
     cfg = load_config(name, overrides)
     q0 = batch_starts(name)
-    if model == "reduced":
-        from vcc_mj.batch_reduced import simulate_batch_reduced as sim
-    else:
-        from vcc_mj.batch_mujoco import simulate_batch_mujoco as sim
+    from vcc_mj.simulation import simulate_batch_mujoco, simulate_batch_reduced
+
+    sim = simulate_batch_reduced if model == "reduced" else simulate_batch_mujoco
     res = sim(cfg, q0=q0)
     out = {
         "q0": q0.tolist(),
         "status": [str(s) for s in res.status_names()],
+        "reason": [str(r) for r in res.reason_names()],
         "q_final": res.q_final.tolist(),
         "t_final": res.t_final.tolist(),
         "switch_time": res.switch_time.tolist(),
@@ -87,12 +96,54 @@ def record_batch(name: str, overrides: list[str], model: str) -> dict:
     return out
 
 
-def main() -> None:
-    path = Path(__file__).resolve().parents[1] / "tests" / "data" / "baseline_metrics.json"
-    commit = subprocess.run(
+PATH = Path(__file__).resolve().parents[1] / "tests" / "data" / "baseline_metrics.json"
+
+
+def _commit() -> str:
+    return subprocess.run(
         ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=False
     ).stdout.strip()
-    doc: dict = {"commit": commit, "runs": {}}
+
+
+def rerecord(keys: list[str], was: list[str], why: str) -> None:
+    """Record ``keys`` (``name/model`` runs, ``name/model/overrides`` batches) anew; their old
+    values go to ``superseded`` with the overrides ``was`` that must still reproduce them."""
+    doc = json.loads(PATH.read_text())
+    commit = _commit()
+    sup = doc.setdefault("superseded", [])
+    old: dict = {"runs": {}, "batches": {}}
+    for key in keys:
+        parts = key.split("/")
+        group = "runs" if len(parts) == 2 else "batches"
+        if key not in doc[group]:
+            raise SystemExit(f"{key}: not in {PATH.name} ({group})")
+        entry = doc[group][key]
+        old[group][key] = entry
+        if group == "runs":
+            new = record(parts[0], parts[1])
+        else:
+            new = record_batch(parts[0], parts[2].split() if parts[2] else [], parts[1])
+        new["recorded"] = commit
+        doc[group][key] = new
+        print(key, "re-recorded", file=sys.stderr)
+    recorded_by = {k: v.get("recorded", doc["commit"]) for g in old.values() for k, v in g.items()}
+    sup.append({"why": why, "overrides": was, "recorded": recorded_by, **old})
+    PATH.write_text(json.dumps(doc, indent=1) + "\n")
+
+
+def main() -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rerecord", nargs="+", metavar="KEY", help="re-record only these entries")
+    ap.add_argument("--was", nargs="*", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--why", default="", help="why their behaviour changed")
+    args = ap.parse_args()
+    if args.rerecord:
+        rerecord(args.rerecord, args.was, args.why)
+        return
+    path = PATH
+    doc: dict = {"commit": _commit(), "runs": {}}
     for name in bundled_config_names():
         for model in ("reduced", "mujoco"):
             if model == "mujoco" and load_config(name).system == "chained_form":

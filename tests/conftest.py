@@ -38,6 +38,12 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
 
 
+#: overrides that give a config the plain velocity servo (no integral part, no feed-forward):
+#: what the bundled paper and converged configs had before their servo became PI + feed-forward,
+#: and what tests of the plain servo's own properties (model structure, bit-identity) run on
+PLAIN_SERVO = ("mujoco.ki=0", "mujoco.feedforward=none")
+
+
 @functools.cache
 def bundled_run(name: str, model: str) -> SimulationResult:
     """One simulation of a bundled scenario, shared by every test that reads it (a MuJoCo run

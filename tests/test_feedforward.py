@@ -72,8 +72,9 @@ def path_error(feedforward: str, rate: float = 2000.0, top: float = 200.0) -> np
     """Largest error [rad] of psi1 and psi2 against the integral of their set points over 0.2 s:
     psi1 commanded u = min(rate t, top) [rad/s] from rest, psi2 u = 0 (the reaction of psi1's
     acceleration and the centrifugal forces load its servo), the paper's space robot (kv 500,
-    1 kHz control) on the plant's own set_points / advance."""
-    cfg = load_config("space_robot", [f"mujoco.feedforward={feedforward}", "mujoco.u_max=1000"])
+    no integral part, 1 kHz control) on the plant's own set_points / advance."""
+    over = [f"mujoco.feedforward={feedforward}", "mujoco.ki=0", "mujoco.u_max=1000"]
+    cfg = load_config("space_robot", over)
     timing = mujoco_timing(cfg)
     plant = mujoco_plant(cfg, timing, B=0)
     q0 = np.asarray(cfg.q0(), float)
@@ -102,7 +103,9 @@ def test_feedforward_makes_the_servo_track_a_ramp_under_load():
 
 def test_feedforward_key_is_checked_and_the_plant_knows_the_same_choices():
     assert config_module.FEEDFORWARD == mujoco_plant_module.FEEDFORWARD
-    assert load_config("space_robot").mujoco["feedforward"] == "none"
+    # the paper's configs use it; the robust ones keep the plain servo they were accepted with
+    assert load_config("space_robot").mujoco["feedforward"] == "backward"
+    assert load_config("space_robot_robust").mujoco["feedforward"] == "none"
     with pytest.raises(ConfigError, match=r"mujoco\.feedforward"):
         load_config("space_robot", ["mujoco.feedforward=forward"])
 

@@ -16,7 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
-from conftest import COMPLETED, bundled_run
+from conftest import COMPLETED, PLAIN_SERVO, bundled_run
 
 from vcc_mj import scenario
 from vcc_mj.config import load_config
@@ -139,7 +139,7 @@ def test_run_writes_the_reduced_files_plus_momentum(runs, name: str) -> None:
 def test_a_mujoco_warning_fails_the_run_with_a_partial_result() -> None:
     """(d) an unstable setting (explicit RK4, kv = 5000: the servo's pole is beyond RK4's
     stability limit at this step) is reported, not hidden."""
-    cfg = load_config("space_robot", ["mujoco.kv=5000", "mujoco.timestep=1e-4"])
+    cfg = load_config("space_robot", ["mujoco.kv=5000", "mujoco.timestep=1e-4", *PLAIN_SERVO])
     res = simulate_mujoco(cfg)
     assert res.status == "failed" and res.reason == "mujoco_warning"
     assert "mjWARN_BADQACC" in res.message
@@ -218,9 +218,10 @@ def test_schedule_objects_drive_the_mujoco_loop(monkeypatch) -> None:
     assert mj.stage[k] == Stage.STAGE1 and mj.stage[k + 1] == Stage.STAGE2
     step = cfg.gains["lambda1"] * h0 / 2 / cfg.mujoco["control_rate"]
     assert h0 / 2 - 1.5 * step < abs(mj.H[k]) <= h0 / 2
-    # it is later than the reduced model's by the servo lag: the psi1 servo is pushed back by the
-    # reaction of psi2 braking from 65.7 rad/s (docs/physics.md)
-    assert 0 <= mj.switch_times[0] - red.switch_times[0] < 0.01
+    # within a control period of the reduced model's: the servo (PI + computed-torque
+    # feed-forward) tracks u; a plain velocity servo switches up to 10 ms late, its psi1 pushed
+    # back by the reaction of psi2 braking from 65.7 rad/s (docs/physics.md)
+    assert abs(mj.switch_times[0] - red.switch_times[0]) < 1 / cfg.mujoco["control_rate"]
     # the segment's own lambda2 is the one used
     from vcc_mj.scenario import build
 

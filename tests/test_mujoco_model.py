@@ -16,6 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import PLAIN_SERVO
 from mujoco.batch import Batch
 
 from vcc_mj.config import load_config
@@ -43,12 +44,19 @@ from vcc_mj.simulation import mujoco_timing
 
 ROBOTS = ("hopping_robot", "space_robot")
 
+
+def xml_config(name: str):
+    """The paper config with the plain velocity servo that its scene XML holds (the configs'
+    PI servo adds integral actuators: tests/test_servo.py)."""
+    return load_config(name, list(PLAIN_SERVO))
+
+
 # random robots around the paper's (each factor in [0.5, 2]); they must pass config validation
 RANDOM_PARAMS = 3
 
 
 def _random_configs(name: str, rng: np.random.Generator) -> list:
-    cfg = load_config(name)
+    cfg = xml_config(name)
     out = [cfg]
     while len(out) < 1 + RANDOM_PARAMS:
         sets = [f"params.{k}={v * rng.uniform(0.5, 2.0)!r}" for k, v in cfg.params.items()]
@@ -102,7 +110,7 @@ def test_a_over_m0_is_the_locked_inertia_about_the_centre_of_mass(name: str) -> 
     positions: the geometric meaning of eq. (34)/(50). For the hopping robot with r = 0 the
     three masses are on one line and this is c1/m0 (c2 = c3 = 0)."""
     rng = np.random.default_rng(5)
-    cfgs = [load_config(name)]
+    cfgs = [xml_config(name)]
     if name == "hopping_robot":
         cfgs.append(load_config(name, ["params.r=0"]))
     for cfg in cfgs:
@@ -127,7 +135,7 @@ def test_a_over_m0_is_the_locked_inertia_about_the_centre_of_mass(name: str) -> 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_zero_momentum_initial_state(name: str) -> None:
     """set_state: joint speeds as asked, centre of mass at rest at the origin, L = 0."""
-    cfg = load_config(name)
+    cfg = xml_config(name)
     model = build_model(cfg)
     data = mujoco.MjData(model)
     h = RobotHandles.from_model(model, name)
@@ -147,7 +155,7 @@ def test_zero_momentum_initial_state(name: str) -> None:
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_handles_read_and_write_named_elements(name: str) -> None:
-    model = build_model(load_config(name))
+    model = build_model(xml_config(name))
     data = mujoco.MjData(model)
     h = RobotHandles.from_model(model, name)
     qs, vs = [0.1, 0.2, 0.3], [-0.2, -0.4, -0.6]
@@ -171,7 +179,7 @@ def test_handles_read_and_write_named_elements(name: str) -> None:
 @pytest.mark.parametrize("name", ROBOTS)
 def test_models_compile_and_every_element_is_named(name: str) -> None:
     """(d) compile from the config; every body, joint, geom, site, actuator, sensor is named."""
-    model = build_model(load_config(name))
+    model = build_model(xml_config(name))
     kinds = {
         mujoco.mjtObj.mjOBJ_BODY: model.nbody,
         mujoco.mjtObj.mjOBJ_JOINT: model.njnt,
@@ -195,7 +203,7 @@ def test_models_compile_and_every_element_is_named(name: str) -> None:
 @pytest.mark.parametrize("name", ROBOTS)
 def test_physics_has_only_what_the_paper_has(name: str) -> None:
     """No gravity, contacts, armature, damping, friction, springs or joint limits."""
-    model = build_model(load_config(name))
+    model = build_model(xml_config(name))
     np.testing.assert_array_equal(model.opt.gravity, 0.0)
     np.testing.assert_array_equal(model.dof_armature, 0.0)
     np.testing.assert_array_equal(model.dof_damping, 0.0)
@@ -205,7 +213,7 @@ def test_physics_has_only_what_the_paper_has(name: str) -> None:
     np.testing.assert_array_equal(model.geom_contype, 0)
     np.testing.assert_array_equal(model.geom_conaffinity, 0)
     # mass comes only from the paper's bodies and point masses
-    cfg = load_config(name)
+    cfg = xml_config(name)
     p = cfg.params
     m0 = p["M"] + p["m1"] + p["m2"]
     assert model.body_subtreemass[model.body(BASE_BODY).id] == pytest.approx(m0, rel=1e-15)
@@ -249,7 +257,7 @@ def _field(model: mujoco.MjModel, field: str, element: str) -> np.ndarray:
 def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
     """(e) the config is the one source of truth: each key sets its field, and changing it
     (by a factor 1.3) changes the compiled model there."""
-    cfg = load_config(name)
+    cfg = xml_config(name)
     model = build_model(cfg)
     expected = _expected_fields(name, cfg)
     mj = cfg.mujoco
@@ -309,7 +317,7 @@ def test_mjcf_files_hold_the_paper_values(name: str) -> None:
     """The files open as they are with the paper's robot: compiling the scene XML directly gives
     the same model as building it from the paper config (nothing in the XML is stale)."""
     raw = mujoco.MjModel.from_xml_path(str(scene_path(name)))
-    built = build_model(load_config(name))
+    built = build_model(xml_config(name))
     for field in (
         "body_mass",
         "body_inertia",
@@ -337,7 +345,7 @@ def test_mjcf_files_hold_the_paper_values(name: str) -> None:
     # the robot file is one robot, loadable on its own
     assert mujoco.MjModel.from_xml_path(str(robot_path(name))).nu == 2
     # every field the parameters set holds exactly the paper config's value in the file itself
-    cfg = load_config(name)
+    cfg = xml_config(name)
     fields = physical_fields(name, cfg.params, cfg.mujoco["point_inertia"])
     for key, value in read_fields(raw, fields).items():
         np.testing.assert_array_equal(value, fields[key], err_msg=str(key))
@@ -352,7 +360,7 @@ def test_spec_is_free_of_controller_state(name: str) -> None:
     """build_spec returns a fresh spec each call: two calls compile to the same model, and
     editing one spec (as a parameter sweep or a controller might) changes neither the other
     spec nor any spec built later."""
-    cfg = load_config(name)
+    cfg = xml_config(name)
     s1, s2 = build_spec(cfg), build_spec(cfg)
     fields = ("body_mass", "body_inertia", "body_pos", "actuator_gainprm", "actuator_biasprm")
     ref = s2.compile()
@@ -465,7 +473,7 @@ VISUAL_FIELDS = frozenset(
 def _parameter_sets(name: str, n_random: int = 4, seed: int = 11) -> list:
     """The paper config, r = 0, and random robots (parameters and point inertia)."""
     rng = np.random.default_rng(seed)
-    cfg = load_config(name)
+    cfg = xml_config(name)
     out = [cfg, cfg.with_overrides(["params.r=0"])]
     while len(out) < 2 + n_random:
         sets = [f"params.{k}={v * rng.uniform(0.5, 2.0)!r}" for k, v in cfg.params.items()]
@@ -698,7 +706,7 @@ def test_robot_readme_tables_hold_the_shipped_values(name: str) -> None:
     from fractions import Fraction
 
     assert {p.name for p in robot_dir(name).iterdir()} >= {f"{name}.xml", "scene.xml", "README.md"}
-    cfg = load_config(name)
+    cfg = xml_config(name)
     rows = _readme_rows(name)
     values = {**cfg.params, **cfg.mujoco}
     expected = [*cfg.params, "point_inertia", "timestep", "integrator", "kv", "u_max"]
@@ -718,7 +726,7 @@ def test_robot_readme_tables_hold_the_shipped_values(name: str) -> None:
 def test_empty_constraint_stage_is_skipped_bit_for_bit(name: str) -> None:
     """The paper robots have no contact, limit, equality or friction loss: build_model switches
     MuJoCo's constraint stage off, and the states are bit for bit those with it on."""
-    cfg = load_config(name)
+    cfg = xml_config(name)
     fast = build_model(cfg)
     assert fast.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     full = build_spec(cfg).compile()

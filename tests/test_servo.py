@@ -62,7 +62,7 @@ def test_single_and_batch_agree_with_the_integral_part():
 
 
 def test_no_integral_actuator_without_ki():
-    model = build_model(load_config("space_robot_converged"))
+    model = build_model(load_config("space_robot_converged", ["mujoco.ki=0"]))
     assert model.nu == 2 and model.na == 0
     model = build_model(load_config("space_robot_converged", ["mujoco.ki=1e5"]))
     assert model.nu == 4 and model.na == 2

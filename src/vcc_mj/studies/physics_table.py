@@ -331,12 +331,14 @@ run starts at the servos' steady state: joint speeds = the first input, and the 
 solved from MuJoCo's own mass matrix so that the linear and angular momentum are zero (machine
 precision).
 
-Two servo additions, both off in the bundled configs: `mujoco.ki` > 0 adds the servo's integral
-part (a PI velocity servo, kv (u - q_dot) + ki (integral of u - q), a second actuator whose
-activation integrates the same set point), and `mujoco.feedforward` (`backward` or `predict`)
-the computed-torque feed-forward M_eff u_dot + c_eff (`vcc_mj.sim.plants.feedforward`, written
-into `qfrc_applied` beside the servo, whose set point stays the clamped u). What each buys:
-"Servo fidelity" below.
+Two servo additions, both on in the paper and converged configs (ki / kv = 600 1/s, feed-forward
+`backward`) and off in the robust ones (accepted with the plain servo) and by default:
+`mujoco.ki` > 0 adds the servo's integral part (a PI velocity servo, kv (u - q_dot) + ki
+(integral of u - q), a second actuator whose activation integrates the same set point), and
+`mujoco.feedforward` (`backward` or `predict`) the computed-torque feed-forward M_eff u_dot +
+c_eff (`vcc_mj.sim.plants.feedforward`, written into `qfrc_applied` beside the servo, whose set
+point stays the clamped u). What each buys: "Servo fidelity" below; the tables of this section
+vary kv with the configs' ki and feed-forward.
 
 ## Angular momentum, its drift and the centre of mass
 

@@ -29,6 +29,7 @@ docs/physics.md): what a velocity servo can and cannot do, from these numbers.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -47,9 +48,12 @@ from .common import (
 )
 from .hopping_design import PAIRS, mujoco_check
 
-#: servo settings compared: name -> overrides (the paper config: RK4, 5e-5 s, kv 500)
+#: every setting below starts from this plain velocity servo, so that each row is the servo it
+#: names whatever the configs' own servo is (the paper and converged configs now use the last)
+PLAIN = ["mujoco.ki=0", "mujoco.feedforward=none"]
+#: servo settings compared: name -> overrides of the paper config (RK4, 5e-5 s, kv 500)
 SERVOS = {
-    "velocity, kv 500 (paper config)": [],
+    "velocity, kv 500": [],
     "PI, kv 500, ki 3e5": ["mujoco.ki=3e5"],
     "velocity, kv 2000": ["mujoco.kv=2000"],
     "PI, kv 2000, ki 2e6": ["mujoco.kv=2000", "mujoco.ki=2e6"],
@@ -67,7 +71,7 @@ AGREE_MAPS = 95.0
 #: hopping servo settings compared on the design maps (configs/hopping_robot_converged.yaml:
 #: kv 1000): ki ~ kv^2 / (4 I_eff) damps the slide critically for I_eff ~ 0.8 kg
 HOPPING_SERVOS = {
-    "velocity, kv 1000 (converged config)": [],
+    "velocity, kv 1000": [],
     "PI, kv 1000, ki 3e5": ["mujoco.ki=3e5"],
     "velocity + feed-forward (backward), kv 1000": ["mujoco.feedforward=backward"],
     "PI + feed-forward (backward), kv 1000, ki 3e5": [
@@ -133,10 +137,20 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="the page whose section servo-fidelity is written (default: docs/physics.md)",
     )
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite the pages from servo_fidelity.json (no simulation)",
+    )
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
     doc = docs_path(args.doc, "docs/servo_fidelity.md", "--doc")
     physics = docs_path(args.physics, "docs/physics.md", "--physics")
+    if args.report_only:
+        src = out / "servo_fidelity.json"
+        if not src.exists():
+            raise SystemExit(f"--report-only: {src} does not exist (run the study first)")
+        return report(json.loads(src.read_text()), doc, physics)
     t0 = time.perf_counter()
     base = ["mujoco.u_max=1000"]
     cfg = load_config("space_robot", base)
@@ -152,13 +166,14 @@ def main(argv: list[str] | None = None) -> int:
     for name, ov in SERVOS.items():
         mj = with_progress(
             simulate_batch_mujoco,
-            load_config("space_robot", base + ov),
+            load_config("space_robot", base + PLAIN + ov),
             f"{name} [mujoco]",
             q0=q0,
             nthread=2,
         )
         d = np.abs(np.angle(np.exp(1j * (mj.q_final[:, 2] - red.q_final[:, 2]))))
         rows[name] = {
+            "overrides": PLAIN + ov,
             "dtheta": d.tolist(),
             "saturated_instants": int(np.sum(mj.saturation_count)),
             "drift": float(np.max(mj.extra["relative_momentum_drift"])),
@@ -169,35 +184,67 @@ def main(argv: list[str] | None = None) -> int:
     if args.mujoco_n:
         paper = load_config("hopping_robot")
         for name, ov in HOPPING_SERVOS.items():
-            cycles = load_config("hopping_robot_converged", ov)
+            cycles = load_config("hopping_robot_converged", PLAIN + ov)
             hopping[name] = {}
             for pair, rng in PAIRS:
                 chk = mujoco_check(pair, rng, args.mujoco_n, paper, cycles)
                 bad = disagreements(chk, pair)
-                one_cycle(bad, pair, ov)
+                one_cycle(bad, pair, PLAIN + ov)
                 hopping[name][pair] = {**chk["summary"], "disagree": bad}
             print(name, {k: v["pct_agree"] for k, v in hopping[name].items()}, flush=True)
-    wall = time.perf_counter() - t0
-    write_summary(
-        out / "servo_fidelity.json",
-        {
-            "q0": q0.tolist(),
-            "peak_u": peak[pick].tolist(),
-            "servos": rows,
-            "hopping_design": hopping,
-            "wall_time_s": wall,
-        },
-    )
+    data = {
+        "grid": args.grid,
+        "completed_starts": int(np.sum(scan.ok)),
+        "mujoco_n": args.mujoco_n,
+        "q0": q0.tolist(),
+        "peak_u": peak[pick].tolist(),
+        "servos": rows,
+        "hopping_overrides": {n: PLAIN + ov for n, ov in HOPPING_SERVOS.items()},
+        "hopping_design": hopping,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    write_summary(out / "servo_fidelity.json", data)
+    return report(data, doc, physics)
+
+
+def _servo_of(name: str, overrides: list[str], kind: str) -> str:
+    """``name``, marked where its setting is the servo of a bundled config."""
+    ref = "space_robot" if kind == "space" else "hopping_robot_converged"
+    keys = ("kv", "ki", "feedforward")
+    mine = {k: load_config(ref, overrides).mujoco[k] for k in keys}
+    users = [
+        c
+        for c in (
+            ("space_robot", "space_robot_converged")
+            if kind == "space"
+            else ("hopping_robot", "hopping_robot_converged")
+        )
+        if {k: load_config(c).mujoco[k] for k in keys} == mine
+    ]
+    return f"{name} ({', '.join(users)})" if users else name
+
+
+def report(data: dict, doc: Path, physics: Path) -> int:
+    """Write docs/servo_fidelity.md and the section of docs/physics.md from the study's
+    numbers (``vcc-mj study servo_fidelity --report-only`` rewrites them from its JSON)."""
+    q0 = np.asarray(data["q0"])
+    peak = np.asarray(data["peak_u"])
+    wall = data["wall_time_s"]
+    rows = {_servo_of(n, r["overrides"], "space"): r for n, r in data["servos"].items()}
+    hopping = {
+        _servo_of(n, data["hopping_overrides"][n], "hopping"): m
+        for n, m in data["hopping_design"].items()
+    }
     lines = [
         "# Servo fidelity",
         "",
         "Generated by `vcc-mj study servo_fidelity` (the numbers of the run that wrote it).",
         "",
         f"{len(q0)} starts of the paper's space-robot schedule (fixed Ts = 0.5 s, T = 4 s) whose "
-        f"peak joint speed on the reduced model is {peak[pick].min():.0f}-{peak[pick].max():.0f} "
-        f"rad/s (of {np.sum(scan.ok)} completed starts on a {args.grid} x {args.grid} grid of arm "
-        "angles), `mujoco.u_max` = 1000 so that nothing saturates, RK4 at 5e-5 s, 1 kHz control. "
-        "|theta_mujoco - theta_reduced| at the end of the run [rad]:",
+        f"peak joint speed on the reduced model is {peak.min():.0f}-{peak.max():.0f} rad/s (of "
+        f"{data['completed_starts']} completed starts on a {data['grid']} x {data['grid']} grid "
+        "of arm angles), `mujoco.u_max` = 1000 so that nothing saturates, RK4 at 5e-5 s, 1 kHz "
+        "control. |theta_mujoco - theta_reduced| at the end of the run [rad]:",
         "",
         f"| servo | max | median | within {AGREE:g} | saturated instants | relative momentum "
         "drift |",
@@ -236,8 +283,8 @@ def main(argv: list[str] | None = None) -> int:
         lines += [
             "## Hopping design maps",
             "",
-            f"The MuJoCo check of docs/studies.md ({args.mujoco_n} x {args.mujoco_n} designs per "
-            "map, `configs/hopping_robot_converged.yaml`, designs where the first integral "
+            f"The MuJoCo check of docs/studies.md ({data['mujoco_n']} x {data['mujoco_n']} designs "
+            "per map, `configs/hopping_robot_converged.yaml`, designs where the first integral "
             "exists): converged = |theta - theta_r| <= 1e-3 at the end; agree = MuJoCo and the "
             "reduced model both converge or both do not.",
             "",
@@ -391,15 +438,27 @@ def physics_section(rows: dict[str, dict], hopping: dict[str, dict]) -> str:
             + ("; ".join(f"'{n}'" for n in fast) if fast else "none")
             + ".",
         ]
-    defaults = {
-        name: (load_config(name).mujoco["feedforward"], load_config(name).mujoco["ki"])
-        for name in ("space_robot", "hopping_robot_converged")
+    servos = {
+        name: load_config(name).mujoco
+        for name in (
+            "space_robot",
+            "space_robot_converged",
+            "hopping_robot",
+            "hopping_robot_converged",
+            "space_robot_robust",
+            "hopping_robot_robust",
+        )
     }
     lines += [
         "",
         "The bundled configs' servos: "
-        + "; ".join(f"{n}: feedforward {ff}, ki {ki:g}" for n, (ff, ki) in defaults.items())
-        + ".",
+        + "; ".join(
+            f"{n}: kv {m['kv']:g}, ki {m['ki']:g}, feedforward {m['feedforward']}"
+            for n, m in servos.items()
+        )
+        + ". The robust configs keep the plain velocity servo they were designed and accepted "
+        "with (docs/robustness.md); space_robot_converged keeps its stiffer kv 2000 with the "
+        "same ratio ki / kv = 600 1/s as the others.",
         "",
     ]
     return "\n".join(lines)
