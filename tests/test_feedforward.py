@@ -147,3 +147,19 @@ def test_physics_table_keeps_the_servo_fidelity_section():
     assert new.startswith("# new\n") and "# old" not in new
     assert "<!-- begin servo-fidelity -->\nB\n<!-- end servo-fidelity -->" in new
     assert "<!-- begin physics-defaults -->\nA\n<!-- end physics-defaults -->" in new
+
+
+def test_no_slope_is_taken_across_a_switch_of_segment():
+    """At the stage switch of the converged space config the set point jumps; the servo alone
+    closes a step within M_eff / kv, so a slope (u_k - u_k-1) / dt taken across the jump would
+    push the joint past its new set point (measured 6.44 rad/s against the schedule's 5 rad/s
+    bound). The feed-forward skips it: the peak joint speed, at every control instant, stays
+    within 1 % of the bound (measured 5.013)."""
+    from vcc_mj.simulation import simulate_batch_mujoco
+
+    over = ["mujoco.ki=0", "simulation.T=5"]  # the switch is at 4.6 s
+    cfg = load_config("space_robot_converged", over)
+    res = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0()]))
+    assert res.switch_time[0] == pytest.approx(4.6, abs=0.05)
+    bound = cfg.schedule["u_limit"]
+    assert res.extra["peak_joint_speed"][0] <= 1.01 * bound

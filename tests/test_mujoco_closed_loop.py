@@ -51,7 +51,7 @@ def runs(tmp_path_factory) -> dict:
 def test_run_is_clean(runs, name: str) -> None:
     """(d) no MuJoCo warning, no NaN, no saturation of the servos in the paper scenarios."""
     m = runs[name]["metrics"]
-    # the paper's fixed Ts leaves 3.3e-3 (space) and 0.35 rad (hopping): an honest miss
+    # the paper's fixed Ts leaves 3.7e-3 (space) and 0.35 rad (hopping): an honest miss
     assert m["status"] == "not_converged" and m["reason"] == "run_ended", m["message"]
     assert m["saturation_count"] == 0
     cfg = runs[name]["cfg"]

@@ -32,9 +32,9 @@ def test_plant_params_reach_the_plants_and_not_the_controller():
 
 
 def test_a_mismatched_mass_moves_both_plants_alike():
-    """m1 10 % heavier than the controller believes: theta ends 5.6e-3 (reduced) and 6.0e-3
-    (MuJoCo) off instead of 3.8e-3 / 3.3e-3; the two plants agree to 1e-3 (they agree to 5e-4
-    without mismatch; nothing saturates)."""
+    """m1 10 % heavier than the controller believes: theta ends 5.58e-3 (reduced) and 5.71e-3
+    (MuJoCo) off instead of 3.79e-3 / 3.66e-3; the two plants agree to 5e-4 (measured 1.3e-4,
+    as without mismatch; 4.6e-4 on the plain velocity servo; nothing saturates)."""
     over = ["plant.params.m1=3.3"]
     red, mj = (
         simulate_reduced(load_config("space_robot", over)),
@@ -43,7 +43,7 @@ def test_a_mismatched_mass_moves_both_plants_alike():
     nominal = simulate_reduced(load_config("space_robot")).final_error()["theta"]
     e_red, e_mj = red.final_error()["theta"], mj.final_error()["theta"]
     assert abs(e_red - nominal) > 1e-3  # the mismatch matters ...
-    assert abs(e_red - e_mj) < 1e-3  # ... the same way in both plants
+    assert abs(e_red - e_mj) < 5e-4  # ... the same way in both plants
     assert mj.info["saturation_count"] == 0
 
 

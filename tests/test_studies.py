@@ -334,3 +334,31 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     with pytest.raises(KeyboardInterrupt):
         rb.study_mismatch(argparse.Namespace(out=fresh, draws=200, mj_draws=120), "mujoco")
     assert not list(fresh.glob("mismatch_mujoco.parts/*.json"))
+
+
+def test_the_page_leaves_out_rows_of_a_config_changed_since(tmp_path):
+    """The MuJoCo mismatch study's last complete file records the hash of each config it ran;
+    rows of a config whose resolved config is no longer that (a new servo, say) are not shown
+    under its name, the others are."""
+    from vcc_mj.studies import robustness as rb
+
+    rows = {
+        "robot": ["space_robot", "space_robot"],
+        "config": ["space_robot", "space_robot_robust"],
+        "level": [0.02, 0.02],
+        "theta_error": [1e-3, 2e-4],
+        "status": ["not_converged", "converged"],
+    }
+    hashes = {"space_robot": "an older config", "space_robot_robust": rb._config_hash(
+        "space_robot_robust")}  # fmt: skip
+    (tmp_path / "mismatch_mujoco.json").write_text(
+        json.dumps({"rows": rows, "config_hashes": hashes})
+    )
+    got = rb.load(tmp_path, "mismatch_mujoco")
+    assert got["config"].tolist() == ["space_robot_robust"]
+    assert got["theta_error"].tolist() == [2e-4]
+    hashes["space_robot"] = rb._config_hash("space_robot")
+    (tmp_path / "mismatch_mujoco.json").write_text(
+        json.dumps({"rows": rows, "config_hashes": hashes})
+    )
+    assert rb.load(tmp_path, "mismatch_mujoco")["config"].tolist() == rows["config"]

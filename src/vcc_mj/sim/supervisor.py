@@ -220,6 +220,9 @@ class Supervisor:
             self.m_target = np.full(B, reference_margin(runs.controllers[0]))
         # per-run state
         self.segments: list[Segment] = [Segment(Stage.STAGE1, self.T)] * B
+        #: segments each run has entered: a change is a switch of segment, where the inputs may
+        #: jump (a plant's servo feed-forward takes no slope across it)
+        self.segment_count = np.zeros(B, int)
         self.stage = np.ones(B, int)
         self.t_end = np.full(B, self.T)
         self.holding = np.zeros(B, bool)
@@ -422,6 +425,7 @@ class Supervisor:
 
     def _enter(self, i: int, t: float, qi: np.ndarray, seg: Segment) -> None:
         self.segments[i] = seg
+        self.segment_count[i] += 1
         self.stage[i] = int(seg.stage)
         self.t_end[i] = min(seg.t_end, self.T)
         self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN

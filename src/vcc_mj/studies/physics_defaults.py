@@ -269,18 +269,39 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
             f"bundled scenarios: {choice['others']}."
         )
     L.append("")
-    step = f"{choice['timestep']:g}" if choice else "..."
     L.append(
         "So the cheaper step holds for the paper's fixed-Ts scenarios, not for every config: "
         "the per-scenario table says which configs need a finer step (stiffer servos, kv 2000, "
         "are less stable in RK4). The bundled configs therefore keep RK4 at 0.05 ms "
-        "(tests/test_baseline.py also pins their "
-        "numbers to 1e-9, and docs/reproduction.md reproduces the paper with them). The cheaper "
-        "step is what the studies' sweep specs of the paper scenarios use (`specs/space_roa.yaml`:"
-        f" `mujoco.timestep={step}`), where 1e-4 rad in theta and 1e-5 in drift are the fidelity "
-        "the maps need; a spec on another config should take that config's row above."
+        "(tests/test_baseline.py also pins their numbers to 1e-9, and docs/reproduction.md "
+        "reproduces the paper with them). The cheaper setting is for the studies' sweep specs "
+        "of the paper scenarios, where 1e-4 rad in theta and 1e-5 in drift are the fidelity the "
+        "maps need; a spec on another config should take that config's row above. "
+        + _spec_agrees(choice)
     )
     return "\n".join(L)
+
+
+def _spec_agrees(choice: dict | None) -> str:
+    """Whether specs/space_roa.yaml runs the setting chosen here (its overrides, read)."""
+    from ..sweep.spec import load_spec
+
+    spec = load_spec("space_roa")
+    cfg = load_config(spec.base, list(spec.overrides))
+    mj, base = cfg.mujoco, load_config(spec.base).mujoco
+    used = (
+        f"`specs/space_roa.yaml` runs {mj['integrator']} at {mj['timestep'] * 1e3:g} ms, kv "
+        f"{mj['kv']:g} (x {mj['kv'] / base['kv']:g}), {mj['control_rate']:g} Hz"
+    )
+    if choice is None:
+        return used + "."
+    same = (
+        mj["integrator"] == choice["integrator"]
+        and math.isclose(mj["timestep"], choice["timestep"])
+        and math.isclose(mj["kv"] / base["kv"], choice["kv_factor"])
+        and math.isclose(mj["control_rate"], choice["control_rate"])
+    )
+    return used + (": the setting chosen above." if same else ": NOT the setting chosen above.")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,6 +71,8 @@ def run_one(args: tuple[str, list[str]]) -> dict:
         "integrator": cfg.mujoco["integrator"],
         "timestep": cfg.mujoco["timestep"],
         "kv": cfg.mujoco["kv"],
+        "ki": cfg.mujoco["ki"],
+        "feedforward": cfg.mujoco["feedforward"],
         "point_inertia": cfg.mujoco["point_inertia"],
         "status": m["status"],
         "reason": m["reason"],
@@ -166,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
             )
         c = configured[n]
         lines.append(
-            f"\nConfigured run ({c['integrator']}, {c['timestep']:g} s, kv {c['kv']:g}): drift "
+            f"\nConfigured run ({c['integrator']}, {c['timestep']:g} s, kv {c['kv']:g}, ki "
+            f"{c['ki']:g}, feed-forward {c['feedforward']}): drift "
             f"{_fmt(c['drift'])}, com drift {_fmt(c['com_drift'])} m, abs(theta - theta_r) "
             f"{c['theta_error']:.4e} rad, abs(theta_mj - theta_red) "
             f"{abs(float(wrap_angle(c['theta_final'] - th_red))):.2e} rad; overlay: "

@@ -291,8 +291,16 @@ def compute(study: str, args: argparse.Namespace) -> dict[str, list]:
 def load(out: Path, study: str) -> dict[str, np.ndarray]:
     """A study's rows. The MuJoCo mismatch study's cells (config x level) that its part files
     cover are taken from those (a call still under way, or interrupted, shows what it has done;
-    each cell of the page says how many runs it holds), the others from its last complete file."""
-    rows = json.loads((out / f"{study}.json").read_text())["rows"]
+    each cell of the page says how many runs it holds), the others from its last complete file.
+    Rows of a config that has changed since they were made (the hash of the resolved config each
+    MuJoCo study records) are left out, like such parts: a page never shows another config's
+    numbers under a config's name."""
+    doc = json.loads((out / f"{study}.json").read_text())
+    rows = doc["rows"]
+    if "config_hashes" in doc:
+        current = {n for n, h in doc["config_hashes"].items() if _config_hash(n) == h}
+        keep = [i for i, n in enumerate(rows["config"]) if n in current]
+        rows = {k: [v[i] for i in keep] for k, v in rows.items()}
     paths = sorted((out / f"{study}.parts").glob("*.json"))
     parts = [part for part in map(part_rows, paths) if part is not None]
     if study == "mismatch_mujoco" and parts:
@@ -339,7 +347,7 @@ def mismatch_section(lines: list[str], out: Path, study: str) -> None:
             f"The cells its part files cover ({len(parts)} files in `{study}.parts/`, up to "
             f"{PART_DRAWS} draws each, written as each is done: the study takes hours on two "
             "cores and resumes from them) hold the draws done so far; the other cells are "
-            "from its last complete call.",
+            "from its last complete call (-: none yet with the config as it is now).",
             "",
         ]
     for robot, names in CONFIGS.items():
@@ -545,7 +553,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{study} ...", flush=True)
             rows = compute(study, args)
             write_csv(out / f"{study}.csv", rows)
-            write_summary(path, {"wall_time_s": time.perf_counter() - t, "rows": rows})
+            summary = {"wall_time_s": time.perf_counter() - t, "rows": rows}
+            if study == "mismatch_mujoco":  # the configs it ran, which the page checks
+                summary["config_hashes"] = {n: _config_hash(n) for n in set(rows["config"])}
+            write_summary(path, summary)
     report(out, doc)
     return 0
 

@@ -237,6 +237,8 @@ class MujocoPlant:
         self._act_dofs = h.dof_index[:2]
         self._dynamics = EffectiveDynamics(model, self._act_dofs) if feedforward != "none" else None
         self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
+        self._no_switch = np.zeros(B, bool)
+        self._segments_seen = None
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
         self._mass0, self._inertia_z0 = float(self.mass[0]), float(self.inertia_z[0])
         # per-run maxima of the read-outs
@@ -300,6 +302,7 @@ class MujocoPlant:
         self.k = 0
         self._u_prev = np.minimum(np.maximum(np.asarray(u0, float), -self.u_max), self.u_max)
         self._u_pred = self._u_prev.copy()
+        self._segments_seen: np.ndarray | None = None  # Supervisor.segment_count at the last apply
         self._com0 = self.com().copy()
         self._warn0 = self.backend.warnings()
 
@@ -400,17 +403,23 @@ class MujocoPlant:
             return
         b, dt = self.backend, self.timing.dt_ctrl
         lo, hi = self._ctrl_range
+        # Where a run's segment has just switched, its set point may jump: a jump is no slope.
+        # The servo closes a step within M_eff / kv (0.07 ms here, well inside a control
+        # period) on its own; the impulse M_eff du / dt of a slope taken across the jump would
+        # come on top and overshoot the new set point (measured: 6.5 rad/s after a switch to a
+        # 5 rad/s bound, against 5.0 without it)
+        switched = self._switched(sup)
         if self.feedforward == "predict" and sup is not None:
             ahead = b.qpos[:, self._qpos_index] + b.qvel[:, self.h.dof_index] * dt
             u_next, _ = sup.inputs(ahead)
             u_next = np.minimum(np.maximum(u_next, lo), hi)
-            # the slope ahead, and what the last prediction missed (a set point's jump at a
-            # switch of segment, which no prediction within a segment sees)
-            u_dot = (u_next - u) / dt + (u - self._u_pred) / dt
+            # the slope ahead, and what the last prediction missed within the segment
+            missed = np.where(switched[:, None], 0.0, u - self._u_pred)
+            u_dot = (u_next - u) / dt + missed / dt
             self._u_pred = u_next
         elif self.B == 1:  # one run: the same formula on plain floats
             u0, u1 = u[0].tolist()
-            p0, p1 = self._u_prev[0].tolist()
+            p0, p1 = (u0, u1) if switched[0] else self._u_prev[0].tolist()
             self._u_prev[0] = u0, u1
             M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
             t0, t1 = dynamics.torque_one(M, bias, [(u0 - p0) / dt, (u1 - p1) / dt])
@@ -419,10 +428,21 @@ class MujocoPlant:
             b.qfrc_applied[0, d1] = t1 if math.isfinite(t1) else 0.0
             return
         else:
-            u_dot = (u - self._u_prev) / dt
+            u_dot = np.where(switched[:, None], 0.0, u - self._u_prev) / dt
         self._u_prev = u.copy()
         tau = dynamics.torque(b.M, b.qfrc_bias, u_dot)
         b.qfrc_applied[:, self._act_dofs] = np.where(np.isfinite(tau), tau, 0.0)
+
+    def _switched(self, sup: Supervisor | None) -> np.ndarray:
+        """Runs whose segment changed since the last set points, (B,) bool (none without a
+        supervisor, or at the first set points after a reset)."""
+        if sup is None:
+            return self._no_switch
+        seen, now = self._segments_seen, sup.segment_count
+        self._segments_seen = now.copy()
+        if seen is None:
+            return self._no_switch
+        return now != seen
 
     def advance(self, ids: np.ndarray) -> dict[int, str]:
         """Step runs ``ids`` one control period; the runs among them that raised a new MuJoCo
