@@ -29,6 +29,7 @@ docs/physics.md): what a velocity servo can and cannot do, from these numbers.
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 from pathlib import Path
@@ -138,6 +139,13 @@ def main(argv: list[str] | None = None) -> int:
         help="the page whose section servo-fidelity is written (default: docs/physics.md)",
     )
     p.add_argument(
+        "--only",
+        default=None,
+        metavar="TEXT",
+        help="run only the settings whose name contains TEXT (e.g. feed-forward); the others "
+        "are kept from servo_fidelity.json, which must hold them for the same starts",
+    )
+    p.add_argument(
         "--report-only",
         action="store_true",
         help="rewrite the pages from servo_fidelity.json (no simulation)",
@@ -162,8 +170,14 @@ def main(argv: list[str] | None = None) -> int:
     pick = pick[np.linspace(0, len(pick) - 1, min(args.starts, len(pick))).round().astype(int)]
     q0 = grid[pick]
     red = with_progress(simulate_batch_reduced, cfg, "starts [reduced]", q0=q0)
+    earlier = _earlier(out / "servo_fidelity.json", q0, args) if args.only else None
+    kept = []
     rows: dict[str, dict] = {}
     for name, ov in SERVOS.items():
+        if earlier is not None and args.only not in name:
+            rows[name] = earlier["servos"][name]
+            kept.append(name)
+            continue
         mj = with_progress(
             simulate_batch_mujoco,
             load_config("space_robot", base + PLAIN + ov),
@@ -184,6 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.mujoco_n:
         paper = load_config("hopping_robot")
         for name, ov in HOPPING_SERVOS.items():
+            if earlier is not None and args.only not in name:
+                hopping[name] = earlier["hopping_design"][name]
+                kept.append(f"{name} (design maps)")
+                continue
             cycles = load_config("hopping_robot_converged", PLAIN + ov)
             hopping[name] = {}
             for pair, rng in PAIRS:
@@ -201,10 +219,28 @@ def main(argv: list[str] | None = None) -> int:
         "servos": rows,
         "hopping_overrides": {n: PLAIN + ov for n, ov in HOPPING_SERVOS.items()},
         "hopping_design": hopping,
+        "kept_from_earlier_call": kept,
         "wall_time_s": time.perf_counter() - t0,
     }
     write_summary(out / "servo_fidelity.json", data)
     return report(data, doc, physics)
+
+
+def _earlier(path: Path, q0: np.ndarray, args: argparse.Namespace) -> dict:
+    """The earlier call's numbers that ``--only`` keeps: the same starts and grids, or none."""
+    if not path.exists():
+        raise SystemExit(f"--only: {path} does not exist (run the whole study first)")
+    doc = json.loads(path.read_text())
+    same = (
+        np.array_equal(np.asarray(doc["q0"]), q0)
+        and doc.get("grid") == args.grid
+        and doc.get("mujoco_n") == args.mujoco_n
+    )
+    if not same:
+        raise SystemExit(f"--only: {path} holds other starts or grids (run the whole study)")
+    if set(doc["servos"]) != set(SERVOS) or set(doc["hopping_design"]) != set(HOPPING_SERVOS):
+        raise SystemExit(f"--only: {path} holds other settings (run the whole study)")
+    return doc
 
 
 def _servo_of(name: str, overrides: list[str], kind: str) -> str:
@@ -325,8 +361,15 @@ def report(data: dict, doc: Path, physics: Path) -> int:
                     f"{_span(bad, 'one_cycle_theta_error_mujoco')} |"
                 )
         lines.append("")
+    kept = data.get("kept_from_earlier_call") or []
     lines += [
-        f"Wall time {wall:.0f} s on a shared 2-core machine.",
+        f"Wall time {wall:.0f} s on a shared 2-core machine"
+        + (
+            f"; kept from the call before (`--only`: settings no change since has touched): "
+            f"{'; '.join(kept)}."
+            if kept
+            else "."
+        ),
         "",
     ]
     text = "\n".join(lines)
