@@ -311,8 +311,8 @@ def report(data: dict, doc: Path, physics: Path) -> int:
         "e_dot = -kv e instead of being held at (load + M_eff u_dot) / kv. `backward` estimates "
         "u_dot from the last two set points; `predict` evaluates the controller one period "
         "ahead at the state extrapolated with MuJoCo's joint speeds (plus the part of this "
-        "set point the last prediction missed: the jump at a switch of segment, which no "
-        "prediction within a segment sees).",
+        "set point the last prediction missed). Neither takes a slope across a switch of "
+        'segment, where the set point steps (docs/physics.md, "Servo fidelity").',
         "",
     ]
     if hopping:
@@ -439,7 +439,14 @@ def physics_section(rows: dict[str, dict], hopping: dict[str, dict]) -> str:
         "the joint back onto the integral of u, and the computed-torque feed-forward "
         "`mujoco.feedforward` exerts M_eff u_dot + c_eff itself (MuJoCo's own M and qfrc_bias "
         "of the simulated robot, not the controller's model), leaving the servo only the decay "
-        "M_eff e_dot = -kv e. The issue's criteria: on the fast starts (nothing "
+        "M_eff e_dot = -kv e. Where a segment switches (the paper schedule's Ts) the set "
+        "point steps by du; a slope is no estimate across a step, so the feed-forward takes "
+        "none there (its impulse M_eff du / dt would come on top of the servo's and overshoot "
+        "the new set point), and the servo closes the step alone, lagging the joint angle by "
+        "about du M_eff / kv. On the fast starts, whose steps at Ts are hundreds of rad/s, "
+        "that lag is most of what the plain servo misses: the feed-forward alone changes "
+        "little there, and the integral part, which recovers the lag by passing the new set "
+        "point for a moment, closes it. The issue's criteria: on the fast starts (nothing "
         f"saturating) |theta_mujoco - theta_reduced| <= {AGREE:g} rad on every start; on the "
         f"hopping design maps agreement on convergence on >= {AGREE_MAPS:g} % of the designs.",
         "",
