@@ -70,6 +70,10 @@ class EffectiveDynamics:
             w.tolist() for w in (self._aa, self._ab, self._bb)
         )
         self._a_list, self._b_list = self.a.tolist(), self.b.tolist()
+        self._torque_one_source = _elimination_source(
+            self._aa_list, self._ab_list, self._bb_list, self._a_list, self._b_list, nM
+        )
+        self._torque_one = _compile(self._torque_one_source)
 
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
@@ -98,40 +102,69 @@ class EffectiveDynamics:
         lists; the same formula, without numpy's ~1 us per operation on arrays of one run (the
         single run pays it at every control instant). M_bb is symmetric positive definite, so
         Gaussian elimination needs no pivoting. tests/test_feedforward.py holds it to
-        :meth:`torque`."""
-        Mp = [*M, 0.0]
-        ab = [[Mp[k] for k in row] for row in self._ab_list]  # (na, nb)
-        bb = [[Mp[k] for k in row] for row in self._bb_list]  # (nb, nb)
-        nb, na = len(bb), len(ab)
-        # X = M_bb^-1 [M_ba, c_b]: rows of the augmented system, eliminated in place
-        rows = [[*bb[i], *(ab[j][i] for j in range(na)), bias[self._b_list[i]]] for i in range(nb)]
-        for k in range(nb):
-            pivot = rows[k]
-            inv = 1.0 / pivot[k]
-            for i in range(k + 1, nb):
-                f = rows[i][k] * inv
-                if f:
-                    ri = rows[i]
-                    for j in range(k, nb + na + 1):
-                        ri[j] -= f * pivot[j]
-        X = [[0.0] * (na + 1) for _ in range(nb)]
-        for i in reversed(range(nb)):
-            ri = rows[i]
-            for c in range(na + 1):
-                acc = ri[nb + c]
-                for j in range(i + 1, nb):
-                    acc -= ri[j] * X[j][c]
-                X[i][c] = acc / ri[i]
-        tau = []
-        for i in range(na):
-            abi = ab[i]
-            c_eff = bias[self._a_list[i]] - sum(abi[j] * X[j][na] for j in range(nb))
-            t = c_eff
-            for c in range(na):
-                m_eff = Mp[self._aa_list[i][c]] - sum(abi[j] * X[j][c] for j in range(nb))
-                t += m_eff * u_dot[c]
-            tau.append(t)
-        return tau
+        :meth:`torque`.
+
+        The elimination (:func:`_elimination_source`) is written out once per model as
+        straight-line Python on local variables, for this model's dofs and sparsity: ~10 us a
+        call as loops over lists, ~2 us written out."""
+        return self._torque_one(M, bias, u_dot)
+
+
+def _elimination_source(
+    aa: list[list[int]],
+    ab: list[list[int]],
+    bb: list[list[int]],
+    a: list[int],
+    b: list[int],
+    nM: int,
+) -> str:
+    """Python source of ``torque_one(M, bias, u_dot)`` for one model: tau_ff = M_eff u_dot +
+    c_eff with X = M_bb^-1 [M_ba, c_b] by Gaussian elimination of the augmented rows (no
+    pivoting: M_bb is SPD) and back substitution, every operation in the order a loop over the
+    rows and columns does it (so the result is the loop's to the bit), with the entries M does
+    not store as 0.0. ``aa``, ``ab``, ``bb``: addresses in M of the blocks (nM: no entry)."""
+    nb, na = len(bb), len(ab)
+    w = nb + na + 1  # augmented row: M_bb | M_ba | c_b
+
+    def m(k: int) -> str:
+        return "0.0" if k == nM else f"M[{k}]"
+
+    lines = ["def torque_one(M, bias, u_dot):"]
+    emit = lines.append
+    for i in range(nb):
+        row = [m(k) for k in bb[i]] + [m(ab[c][i]) for c in range(na)] + [f"bias[{b[i]}]"]
+        for j, v in enumerate(row):
+            emit(f"    r{i}_{j} = {v}")
+    for k in range(nb):  # eliminate column k below the pivot (column k itself is not read again)
+        if k + 1 < nb:
+            emit(f"    inv = 1.0 / r{k}_{k}")
+        for i in range(k + 1, nb):
+            emit(f"    f = r{i}_{k} * inv")
+            emit("    if f:")
+            for j in range(k + 1, w):
+                emit(f"        r{i}_{j} -= f * r{k}_{j}")
+    for i in reversed(range(nb)):  # back substitution: x{i}_{c} = X[i][c]
+        for c in range(na + 1):
+            terms = "".join(f" - r{i}_{j} * x{j}_{c}" for j in range(i + 1, nb))
+            emit(f"    x{i}_{c} = (r{i}_{nb + c}{terms}) / r{i}_{i}")
+    out = []
+    for i in range(na):
+
+        def reduced(c: int, i: int = i) -> str:  # sum over the base dofs, as sum() adds them
+            return "(0.0" + "".join(f" + {m(ab[i][j])} * x{j}_{c}" for j in range(nb)) + ")"
+
+        emit(f"    t{i} = bias[{a[i]}] - {reduced(na)}")
+        for c in range(na):
+            emit(f"    t{i} += ({m(aa[i][c])} - {reduced(c)}) * u_dot[{c}]")
+        out.append(f"t{i}")
+    emit(f"    return [{', '.join(out)}]")
+    return "\n".join(lines) + "\n"
+
+
+def _compile(source: str):
+    namespace: dict = {}
+    exec(compile(source, "<torque_one>", "exec"), namespace)
+    return namespace["torque_one"]
 
 
 def _padded(M: np.ndarray) -> np.ndarray:
