@@ -176,6 +176,8 @@ _PER_RUN = (
     "_last_q",
     "_side",
     "_scale",
+    "joint_path",
+    "_path_q",
 )
 
 
@@ -349,3 +351,14 @@ def test_mujoco_read_outs_of_one_run_equal_a_batch_of_three(name):
     for attr in ("L_max", "share_max", "com_drift", "joint_speed_max", "t_final"):
         np.testing.assert_array_equal(np.tile(getattr(p1, attr), 3), getattr(p3, attr), attr)
     assert p1.L_max[0] > 0 and p1.share_max[0] > 0 and p1.joint_speed_max[0] > 0
+    # a trajectory sample on floats (the recorder's) is the array read-outs, to the bit
+    for plant in (p1, p3):
+        for i in range(plant.B):
+            want = (
+                plant.angular_momentum()[i],
+                *plant.com()[i],
+                plant.base_share()[i],
+                *plant.qdot()[i],
+                *plant.servo_setpoints()[i],
+            )
+            assert plant.sample_of(i) == tuple(float(v) for v in want)

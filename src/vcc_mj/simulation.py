@@ -279,19 +279,8 @@ class _MujocoRecorder:
 
     def _row(self, sup: Supervisor, plant: Any, i: int, u: np.ndarray, stage: int) -> None:
         t, q = plant.state()
-        self.rows.append(
-            (
-                float(t[i]),
-                *q[i].tolist(),
-                *np.asarray(u, float).tolist(),
-                stage,
-                float(plant.angular_momentum()[i]),
-                *plant.com()[i].tolist(),
-                float(plant.base_share()[i]),
-                *plant.qdot()[i].tolist(),
-                *plant.servo_setpoints()[i].tolist(),
-            )
-        )
+        row = (float(t[i]), *q[i].tolist(), *np.asarray(u, float).tolist(), stage)
+        self.rows.append(row + plant.sample_of(i))  # read-outs on floats, not one array each
 
     def switched(self, sup: Supervisor, plant: Any, changes: list[tuple[int, Segment]]) -> None:
         _, q = plant.state()

@@ -112,7 +112,9 @@ def _close(
 ) -> None:
     next_progress = 0.0
     # runs that start at their target end at once (Supervisor.start), after one sample
-    done_at_start = sup.at_target_start.copy()
+    done_at_start: np.ndarray | None = sup.at_target_start.copy()
+    if not any_true(done_at_start):
+        done_at_start = None
     try:
         while True:
             t, q = plant.state()
@@ -124,7 +126,7 @@ def _close(
             changes = sup.update(t, q)
             if recorder is not None and changes:
                 recorder.switched(sup, plant, changes)
-            u, det = sup.inputs(q)
+            u, det = sup.inputs(q, quiet=True)  # run()'s np.errstate holds
             sup.check(t, q, u, det)
             if recorder is not None and sup.active_indices() is not live:
                 tripped = live[~sup.active[live]]
@@ -136,15 +138,19 @@ def _close(
                 done = idx[sup.converged_mask(plant.state()[1], idx, *stop_when_converged)]
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
-            at_end = sup.active & plant.at_end()
-            if any_true(done_at_start):
-                at_end |= sup.active & done_at_start
-                done_at_start[:] = False
+            # the runs that end here; only the active ones count, and the recorder is told
+            # of those it samples (the active ones), so at_end[idx] = ends[idx]
+            ends = plant.at_end()
+            if done_at_start is not None:
+                ends = ends | done_at_start
+                done_at_start = None
             if recorder is not None:
                 idx = sup.active_indices()
-                recorder.sample(sup, plant, idx, u, at_end[idx])
-            if any_true(at_end):
-                sup.finish(np.flatnonzero(at_end))
+                recorder.sample(sup, plant, idx, u, ends if len(idx) == len(ends) else ends[idx])
+            if any_true(ends):
+                at_end = sup.active & ends
+                if any_true(at_end):
+                    sup.finish(np.flatnonzero(at_end))
             if not len(sup.active_indices()):
                 break
             if progress is not None:

@@ -51,6 +51,7 @@ segments exactly with :meth:`Supervisor.end_segment`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -59,6 +60,7 @@ from typing import Any
 import numpy as np
 
 from ..core.control import Controller, reference_margin
+from ..core.first_integral import _div_quiet
 from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
 from ..core.stages import Segment, Stage
 from .status import Reason, Status, Trip, format_state, num
@@ -182,8 +184,11 @@ def _nonzero(b: np.ndarray) -> np.ndarray:
     return np.flatnonzero(b) if any_true(b) else _NO_RUNS
 
 
+_NOTHING = contextlib.nullcontext()  # for `with`: reusable, unlike an np.errstate
 _NO_RUNS = np.zeros(0, int)
 _NO_RUNS.flags.writeable = False
+_ONE_RUN = np.zeros(1, int)  # the one run of a batch of one
+_ONE_RUN.flags.writeable = False
 
 
 class Supervisor:
@@ -469,18 +474,10 @@ class Supervisor:
         if not len(idx):
             return []
         t = _per_run(t, self.B)
-        every = len(idx) == self.B
-        ti = t if every else t[idx]
-        due = ti >= (self.t_end if every else self.t_end[idx]) - self._due_margin
-        if len(with_event):  # runs without an event have NaN values: nothing crosses
-            ev = self._event_values(q, idx)
-            prev = self.ev_prev if every else self.ev_prev[idx]
-            crossed = (prev > 0) & (ev <= 0)
-            self.ev_prev[idx] = np.where(np.isnan(ev), prev, ev)
-            due |= crossed
+        if self.B == 1 and not self.varied:
+            ending, crossed = self._due_one(float(t[0]), q, bool(len(with_event)))
         else:
-            crossed = None
-        ending = _nonzero(due & (ti < self.T - 1e-12))
+            ending, crossed = self._due(t, q, idx, with_event)
         if not len(ending):
             return []
         changed = []
@@ -497,6 +494,43 @@ class Supervisor:
         if new1:
             self._begin_stage1(np.array(new1), t, q)
         return changed
+
+    def _due(
+        self, t: np.ndarray, q: np.ndarray, idx: np.ndarray, with_event: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Positions in idx (the moving runs) of the segments that end at (t, q), and where
+        each run's event crossed zero (None: no run has an event); the events' last values
+        move on to these."""
+        every = len(idx) == self.B
+        ti = t if every else t[idx]
+        due = ti >= (self.t_end if every else self.t_end[idx]) - self._due_margin
+        if len(with_event):  # runs without an event have NaN values: nothing crosses
+            ev = self._event_values(q, idx)
+            prev = self.ev_prev if every else self.ev_prev[idx]
+            crossed = (prev > 0) & (ev <= 0)
+            self.ev_prev[idx] = np.where(np.isnan(ev), prev, ev)
+            due |= crossed
+        else:
+            crossed = None
+        return _nonzero(due & (ti < self.T - 1e-12)), crossed
+
+    def _due_one(
+        self, t: float, q: np.ndarray, with_event: bool
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`_due` of a single moving run on plain floats (the same tests: numpy's
+        comparisons of float64 are Python's), without numpy's ~1 us per operation on arrays of
+        one run."""
+        due = t >= float(self.t_end[0]) - self._due_margin
+        crossed = None
+        if with_event:
+            ev = self._event_values(q, _ONE_RUN).item()
+            prev = float(self.ev_prev[0])
+            hit = prev > 0 and ev <= 0
+            if ev == ev:  # NaN keeps the last value
+                self.ev_prev[0] = ev
+            due = due or hit
+            crossed = np.array([hit])
+        return (_ONE_RUN if due and t < self.T - 1e-12 else _NO_RUNS), crossed
 
     def _moving(self) -> tuple[np.ndarray, np.ndarray]:
         """The active runs that do not hold their last segment, and those of them whose segment
@@ -603,9 +637,15 @@ class Supervisor:
             self._groups = {k: np.array(v) for k, v in keys.items()}
         return self._groups
 
-    def inputs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def inputs(self, q: np.ndarray, *, quiet: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Input u (B, 2) and decoupling determinant (B,) of every active run at q (B, 3);
-        zero input and NaN determinant for runs that have stopped."""
+        zero input and NaN determinant for runs that have stopped. ``quiet``: numpy's
+        floating-point warnings are already off (the closed loop's np.errstate; entering
+        another costs ~1 us)."""
+        if self.B == 1 and not self.varied and self.active[0]:  # one run: no batch arrays
+            with _NOTHING if quiet else np.errstate(all="ignore"):
+                u1, d1 = self.controller.command(q[0], self.segments[0])
+            return np.array(u1, float, ndmin=2), np.array([d1], float)
         u = np.zeros((self.B, 2))
         det = self._no_det.copy()
         with np.errstate(all="ignore"):
@@ -853,24 +893,34 @@ class Supervisor:
         if int(self.stage[0]) == _STAGE1:
             margin = float(self.controller.singularity_margin(qi, det[0]))
             mu = float(self._side[0]) * margin / float(self._scale[0])
-            near = abs(s.H(qi)) / self.H_tol <= 1.0  # np.float64: numpy's division by 0
+            # s._H on the floats: s.H(qi) without coords() again; numpy's division by 0
+            near = _div_quiet(abs(s._H((x0, x1, x2))), self.H_tol) <= 1.0
             watch = not (near and stage1_converged(s, qi, self.H_tol, self.F_tol) <= 0)
             if watch and not (mu >= self.threshold):
                 return False
         if lim.u_cap is not None and max(a0, a1) > lim.u_cap:
             return False
         # nothing trips: the bookkeeping
-        j0, j1 = self._path_q[0].tolist()
-        self.joint_path[0] += (abs(x0 - j0), abs(x1 - j1))
-        self._path_q[0] = (x0, x1)
-        p0, p1 = self.peak_u[0].tolist()
-        self.peak_u[0] = (p0 if p0 >= a0 else a0, p1 if p1 >= a1 else a1)
+        # (element by element: numpy converts a tuple into an array first)
+        path, at = self.joint_path, self._path_q
+        j0, j1 = at[0].tolist()
+        w0, w1 = path[0].tolist()
+        path[0, 0] = w0 + abs(x0 - j0)
+        path[0, 1] = w1 + abs(x1 - j1)
+        at[0, 0] = x0
+        at[0, 1] = x1
+        peak = self.peak_u
+        p0, p1 = peak[0].tolist()
+        if not p0 >= a0:
+            peak[0, 0] = a0
+        if not p1 >= a1:
+            peak[0, 1] = a1
         if lim.joint_speed_limit is not None:
             self._last_t[0] = ti
             self._last_q[0] = qi
         if watch and mu < float(self.min_margin[0]):
             self.min_margin[0], self.t_min_margin[0] = mu, ti
-        N = abs(float(s.N(qi) - s.N0))
+        N = abs(s._N((x0, x1, x2)) - s.N0)  # s.N(qi) - N0 without coords() again
         if N > float(self.N_excursion[0]):
             self.N_excursion[0] = N
         if lim.u_max is not None:

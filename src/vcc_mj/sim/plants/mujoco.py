@@ -110,6 +110,10 @@ class _SingleBackend:
     def warnings(self) -> np.ndarray:
         return self._warning_number.copy()
 
+    def warnings_list(self) -> list[list[int]]:
+        """:meth:`warnings` as lists (no copy of the array)."""
+        return self._warning_number.tolist()
+
     def body_mass_inertia_z(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         return (
             np.array([self.model.body_mass[body]]),
@@ -157,6 +161,9 @@ class _BatchBackend:
 
     def warnings(self) -> np.ndarray:
         return np.asarray(self.batch.warning[:, :, 1]).copy()
+
+    def warnings_list(self) -> list[list[int]]:
+        return np.asarray(self.batch.warning[:, :, 1]).tolist()
 
     def body_mass_inertia_z(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         view = self.batch.body(body)
@@ -235,12 +242,17 @@ class MujocoPlant:
         self._angmom = int(model.sensor("angmom").adr[0]) + 2
         self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
         self._act_dofs = h.dof_index[:2]
+        # one run's addresses as plain ints (the read-outs and set points on floats)
+        self._act_dof_list = self._act_dofs.tolist()
+        self._dof_list = np.asarray(h.dof_index, np.intp).tolist()
+        self._actuator_list = self._actuator_ids.tolist()
+        self._integral_list = self._integral_ids.tolist()
         self._dynamics = EffectiveDynamics(model, self._act_dofs) if feedforward != "none" else None
         self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
         self._no_switch = np.zeros(B, bool)
         self._segments_seen = None
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
-        self._mass0, self._inertia_z0 = float(self.mass[0]), float(self.inertia_z[0])
+        self._mass_list, self._inertia_z_list = self.mass.tolist(), self.inertia_z.tolist()
         # per-run maxima of the read-outs
         self.L_max = np.zeros(B)
         self.share_max = np.zeros(B)
@@ -248,7 +260,8 @@ class MujocoPlant:
         self.joint_speed_max = np.zeros(B)
         self.t_final = np.zeros(B)
         self._com0 = np.zeros((B, 2))
-        self._warn0 = np.zeros_like(self.backend.warnings())
+        self._com0_list = self._com0.tolist()
+        self._set_warn0(np.zeros_like(self.backend.warnings()))
 
     # ---- read-outs ------------------------------------------------------------------------------
     def angular_momentum(self) -> np.ndarray:
@@ -304,10 +317,18 @@ class MujocoPlant:
         self._u_pred = self._u_prev.copy()
         self._segments_seen: np.ndarray | None = None  # Supervisor.segment_count at the last apply
         self._com0 = self.com().copy()
-        self._warn0 = self.backend.warnings()
+        self._com0_list = self._com0.tolist()
+        self._set_warn0(self.backend.warnings())
+
+    def _set_warn0(self, warn: np.ndarray) -> None:
+        """The warning counts the runs have had so far (a new count is a new warning)."""
+        self._warn0 = warn
+        self._warn0_list = warn.tolist()  # compared as lists for a few runs
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        return self._ones * (self.k * self.timing.dt_ctrl), self.backend.qpos[:, self._qpos_index]
+        # np.take: the copy qpos[:, index] makes, at a third of its cost
+        t = self._ones * (self.k * self.timing.dt_ctrl)
+        return t, self.backend.qpos.take(self._qpos_index, axis=1)
 
     def measure(self, idx: np.ndarray) -> None:
         """Fold this instant's read-outs of runs ``idx`` into the per-run maxima."""
@@ -334,25 +355,57 @@ class MujocoPlant:
         self.t_final[idx] = self.k * self.timing.dt_ctrl
 
     def _measure_one(self) -> None:
-        """:meth:`measure` of a single run on plain floats: the same read-outs (:func:`_share`
-        for the base's share), folded as np.maximum folds them (NaN sticks), without numpy's
-        ~1 us per operation on arrays of one run."""
-        b = self.backend
-        base = self._base
-        L = abs(b.sensordata[0, self._angmom].item())
-        xb, yb, _ = b.xipos[0, base].tolist()
-        xc, yc, _ = b.subtree_com[0, base].tolist()
-        qvel = b.qvel[0].tolist()
-        share = _share(self._inertia_z0, self._mass0, xb - xc, yb - yc, qvel[self._th_dof])
-        x0, y0 = self._com0[0].tolist()
-        drift = float(np.hypot(xc - x0, yc - y0))  # numpy's hypot: math.hypot rounds otherwise
-        d0, d1 = self._act_dofs.tolist()
+        """:meth:`measure` of a single run on plain floats: the read-outs of
+        :meth:`readouts_of`, folded as np.maximum folds them (NaN sticks)."""
+        L, xc, yc, share, qvel = self._readouts_of(0)
+        x0, y0 = self._com0_list[0]
+        dx, dy = xc - x0, yc - y0
+        drift_max = self.com_drift.item()
+        # numpy's hypot (math.hypot rounds otherwise, and np.hypot of floats costs ~1 us) only
+        # where it can raise the maximum: below (1 - 1e-9) drift_max^2, dx^2 + dy^2 (within a
+        # few ulp of the true square; drift_max^2 neither under- nor overflows) is a distance
+        # that rounds below drift_max, so the maximum stays what it is. NaN goes to np.hypot.
+        if not (
+            1e-140 <= drift_max <= 1e140 and dx * dx + dy * dy < drift_max * drift_max * _BELOW
+        ):
+            self.com_drift[0] = _nan_max(drift_max, float(np.hypot(dx, dy)))
+        d0, d1 = self._act_dof_list
         speed = _nan_max(abs(qvel[d0]), abs(qvel[d1]))
-        self.L_max[0] = _nan_max(self.L_max.item(), L)
+        self.L_max[0] = _nan_max(self.L_max.item(), abs(L))
         self.share_max[0] = _nan_max(self.share_max.item(), share)
-        self.com_drift[0] = _nan_max(self.com_drift.item(), drift)
         self.joint_speed_max[0] = _nan_max(self.joint_speed_max.item(), speed)
         self.t_final[0] = self.k * self.timing.dt_ctrl
+
+    def _readouts_of(self, i: int) -> tuple[float, float, float, float, list[float]]:
+        """Run i's read-outs on plain floats, without numpy's ~1 us per operation on arrays
+        of one run: the angular momentum (:meth:`angular_momentum`), the centre of mass
+        (:meth:`com`), the base's share (:meth:`base_share`, the same :func:`_share`) and
+        ``qvel``."""
+        b = self.backend
+        base = self._base
+        L = b.sensordata[i, self._angmom].item()
+        xb, yb, _ = b.xipos[i, base].tolist()
+        xc, yc, _ = b.subtree_com[i, base].tolist()
+        qvel = b.qvel[i].tolist()
+        share = _share(
+            self._inertia_z_list[i], self._mass_list[i], xb - xc, yb - yc, qvel[self._th_dof]
+        )
+        return L, xc, yc, share, qvel
+
+    def sample_of(self, i: int) -> tuple[float, ...]:
+        """Run i's read-outs as one trajectory sample on plain floats: L_z, com_x, com_y,
+        base_share, q_dot (3) and the servo set points (2) -- :meth:`angular_momentum`,
+        :meth:`com`, :meth:`base_share`, :meth:`qdot` and :meth:`servo_setpoints` of run i."""
+        L, xc, yc, share, qvel = self._readouts_of(i)
+        ctrl = self.backend.ctrl[i].tolist()
+        return (
+            L,
+            xc,
+            yc,
+            share,
+            *(qvel[j] for j in self._dof_list),
+            *(ctrl[j] for j in self._actuator_list),
+        )
 
     def apply(self, u: np.ndarray, sup: Supervisor) -> None:
         # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
@@ -384,6 +437,9 @@ class MujocoPlant:
         """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
         (:meth:`apply` without a supervisor: the "predict" feed-forward then falls back to the
         backward estimate)."""
+        if self.B == 1 and (self.feedforward != "predict" or sup is None):
+            self._set_points_one(*u[0].tolist(), sup)
+            return
         lo, hi = self._ctrl_range
         ctrl = np.minimum(np.maximum(u, lo), hi)
         if self._dynamics is not None:
@@ -391,6 +447,41 @@ class MujocoPlant:
         self.backend.ctrl[:, self._actuator_ids] = ctrl
         if len(self._integral_ids):  # the servos' integral parts (mujoco.ki) follow them too
             self.backend.ctrl[:, self._integral_ids] = ctrl
+
+    def _set_points_one(self, u0: float, u1: float, sup: Supervisor | None) -> None:
+        """:meth:`set_points` of a single run on plain floats (the same clamp: NaN stays NaN;
+        the backward feed-forward of :meth:`_feedforward_one`)."""
+        hi = self.u_max
+        lo = -hi
+        c0 = lo if u0 < lo else (hi if u0 > hi else u0)
+        c1 = lo if u1 < lo else (hi if u1 > hi else u1)
+        if self._dynamics is not None:
+            self._feedforward_one(c0, c1, self._switched_one(sup))
+        ctrl = self.backend.ctrl
+        a0, a1 = self._actuator_list
+        ctrl[0, a0] = c0
+        ctrl[0, a1] = c1
+        if self._integral_list:
+            i0, i1 = self._integral_list
+            ctrl[0, i0] = c0
+            ctrl[0, i1] = c1
+
+    def _feedforward_one(self, u0: float, u1: float, switched: bool) -> None:
+        """The backward feed-forward of a single run on plain floats (:meth:`_feedforward`;
+        ``switched``: its segment has just switched, no slope)."""
+        dynamics = self._dynamics
+        assert dynamics is not None
+        b, dt = self.backend, self.timing.dt_ctrl
+        prev = self._u_prev
+        p0, p1 = (u0, u1) if switched else prev[0].tolist()
+        prev[0, 0] = u0
+        prev[0, 1] = u1
+        M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
+        t0, t1 = dynamics.torque_one(M, bias, [(u0 - p0) / dt, (u1 - p1) / dt])
+        d0, d1 = self._act_dof_list
+        force = b.qfrc_applied
+        force[0, d0] = t0 if math.isfinite(t0) else 0.0
+        force[0, d1] = t1 if math.isfinite(t1) else 0.0
 
     def _feedforward(self, u: np.ndarray, sup: Supervisor | None) -> None:
         """The feed-forward force M_eff u_dot + c_eff of every run at this instant's state for
@@ -418,20 +509,28 @@ class MujocoPlant:
             u_dot = (u_next - u) / dt + missed / dt
             self._u_pred = u_next
         elif self.B == 1:  # one run: the same formula on plain floats
-            u0, u1 = u[0].tolist()
-            p0, p1 = (u0, u1) if switched[0] else self._u_prev[0].tolist()
-            self._u_prev[0] = u0, u1
-            M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
-            t0, t1 = dynamics.torque_one(M, bias, [(u0 - p0) / dt, (u1 - p1) / dt])
-            d0, d1 = self._act_dofs.tolist()
-            b.qfrc_applied[0, d0] = t0 if math.isfinite(t0) else 0.0
-            b.qfrc_applied[0, d1] = t1 if math.isfinite(t1) else 0.0
+            self._feedforward_one(*u[0].tolist(), bool(switched[0]))
             return
         else:
             u_dot = np.where(switched[:, None], 0.0, u - self._u_prev) / dt
         self._u_prev = u.copy()
         tau = dynamics.torque(b.M, b.qfrc_bias, u_dot)
         b.qfrc_applied[:, self._act_dofs] = np.where(np.isfinite(tau), tau, 0.0)
+
+    def _switched_one(self, sup: Supervisor | None) -> bool:
+        """:meth:`_switched` of a single run as a bool (the same record of the segments seen,
+        updated in place: it is the plant's own copy)."""
+        if sup is None:
+            return False
+        seen, now = self._segments_seen, sup.segment_count
+        if seen is None:
+            self._segments_seen = now.copy()
+            return False
+        n = now.item(0)
+        if seen.item(0) == n:
+            return False
+        seen[0] = n
+        return True
 
     def _switched(self, sup: Supervisor | None) -> np.ndarray:
         """Runs whose segment changed since the last set points, (B,) bool (none without a
@@ -451,9 +550,9 @@ class MujocoPlant:
         self.backend.step(ids, self.timing.substeps)
         self.physics_wall_s += time.perf_counter() - t0
         self.k += 1
-        warn = self.backend.warnings()
-        if self.B <= 8 and warn.tolist() == self._warn0.tolist():
+        if self.B <= 8 and self.backend.warnings_list() == self._warn0_list:
             return {}  # no new warning: the common case, cheaper compared as lists for a few runs
+        warn = self.backend.warnings()
         if not (warn > self._warn0).any():
             return {}
         new = ids[np.any(warn[ids] > self._warn0[ids], axis=1)]
@@ -461,7 +560,9 @@ class MujocoPlant:
         for i in new.tolist():
             names = [k for w, k in _WARNING_IDS if warn[i, w] > self._warn0[i, w]]
             out[i] = names[0] if names else "UNKNOWN"
-        self._warn0[new] = warn[new]
+        warn0 = self._warn0.copy()
+        warn0[new] = warn[new]
+        self._set_warn0(warn0)
         return out
 
     def _warning_trip(self, sup: Supervisor, i: int, name: str) -> Trip:
@@ -490,6 +591,10 @@ def _share(inertia_z: Any, mass: Any, rx: Any, ry: Any, theta_dot: Any) -> Any:
     """(J + M |r|^2) |theta_dot|, r = (rx, ry) (floats for one run or arrays for many; the
     squares as x * x, which numpy computes for x**2 of an array and pow(x, 2) may not)."""
     return (inertia_z + mass * (rx * rx + ry * ry)) * abs(theta_dot)
+
+
+#: a squared distance below this fraction of the squared maximum cannot raise it (_measure_one)
+_BELOW = 1.0 - 1e-9
 
 
 def _nan_max(a: float, b: float) -> float:
