@@ -868,10 +868,10 @@ class Supervisor:
         the two equal."""
         if not self.active[0]:
             return True
-        ti = float(_per_run(t, 1)[0])
-        qi, ui = q[0], u[0]
+        ti = float(t.item(0)) if isinstance(t, np.ndarray) else float(t)
+        qi = q[0]
         x0, x1, x2 = qi.tolist()
-        u0, u1 = ui.tolist()
+        ((u0, u1),) = u.tolist()
         a0, a1 = abs(u0), abs(u1)
         if not (
             math.isfinite(x0)
@@ -883,9 +883,9 @@ class Supervisor:
             return False
         lim = self.limits
         if lim.joint_speed_limit is not None:
-            dt = ti - float(self._last_t[0])
+            dt = ti - self._last_t.item(0)
             if dt > 0.0:  # NaN before the first check
-                l0, l1, _ = self._last_q[0].tolist()
+                ((l0, l1, _),) = self._last_q.tolist()
                 if max(abs(x0 - l0), abs(x1 - l1)) / dt > lim.joint_speed_limit:
                     return False
         s = self.system
@@ -903,14 +903,14 @@ class Supervisor:
         # nothing trips: the bookkeeping
         # (element by element: numpy converts a tuple into an array first)
         path, at = self.joint_path, self._path_q
-        j0, j1 = at[0].tolist()
-        w0, w1 = path[0].tolist()
+        ((j0, j1),) = at.tolist()
+        ((w0, w1),) = path.tolist()
         path[0, 0] = w0 + abs(x0 - j0)
         path[0, 1] = w1 + abs(x1 - j1)
         at[0, 0] = x0
         at[0, 1] = x1
         peak = self.peak_u
-        p0, p1 = peak[0].tolist()
+        ((p0, p1),) = peak.tolist()
         if not p0 >= a0:
             peak[0, 0] = a0
         if not p1 >= a1:
@@ -921,7 +921,7 @@ class Supervisor:
         if watch and mu < float(self.min_margin[0]):
             self.min_margin[0], self.t_min_margin[0] = mu, ti
         N = abs(s._N((x0, x1, x2)) - s.N0)  # s.N(qi) - N0 without coords() again
-        if N > float(self.N_excursion[0]):
+        if N > self.N_excursion.item(0):
             self.N_excursion[0] = N
         if lim.u_max is not None:
             self.n_checked[0] += 1

@@ -19,6 +19,7 @@ numpy costs ~1 us per operation on arrays of one run).
 from __future__ import annotations
 
 import math
+import operator
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -244,9 +245,10 @@ class MujocoPlant:
         self._act_dofs = h.dof_index[:2]
         # one run's addresses as plain ints (the read-outs and set points on floats)
         self._act_dof_list = self._act_dofs.tolist()
-        self._dof_list = np.asarray(h.dof_index, np.intp).tolist()
         self._actuator_list = self._actuator_ids.tolist()
         self._integral_list = self._integral_ids.tolist()
+        self._pick_dofs = operator.itemgetter(*np.asarray(h.dof_index, np.intp).tolist())
+        self._pick_actuators = operator.itemgetter(*self._actuator_list)
         self._dynamics = EffectiveDynamics(model, self._act_dofs) if feedforward != "none" else None
         self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
         self._no_switch = np.zeros(B, bool)
@@ -356,24 +358,33 @@ class MujocoPlant:
 
     def _measure_one(self) -> None:
         """:meth:`measure` of a single run on plain floats: the read-outs of
-        :meth:`readouts_of`, folded as np.maximum folds them (NaN sticks)."""
+        :meth:`_readouts_of`, folded as np.maximum folds them (NaN sticks; a maximum is
+        written only where it changes)."""
         L, xc, yc, share, qvel = self._readouts_of(0)
         x0, y0 = self._com0_list[0]
         dx, dy = xc - x0, yc - y0
-        drift_max = self.com_drift.item()
+        m = self.com_drift.item()
         # numpy's hypot (math.hypot rounds otherwise, and np.hypot of floats costs ~1 us) only
-        # where it can raise the maximum: below (1 - 1e-9) drift_max^2, dx^2 + dy^2 (within a
-        # few ulp of the true square; drift_max^2 neither under- nor overflows) is a distance
-        # that rounds below drift_max, so the maximum stays what it is. NaN goes to np.hypot.
-        if not (
-            1e-140 <= drift_max <= 1e140 and dx * dx + dy * dy < drift_max * drift_max * _BELOW
-        ):
-            self.com_drift[0] = _nan_max(drift_max, float(np.hypot(dx, dy)))
+        # where it can raise the maximum: below (1 - 1e-9) m^2, dx^2 + dy^2 (within a few ulp
+        # of the true square; m^2 neither under- nor overflows) is a distance that rounds
+        # below m, so the maximum stays what it is. NaN goes to np.hypot.
+        if not (1e-140 <= m <= 1e140 and dx * dx + dy * dy < m * m * _BELOW):
+            v = float(np.hypot(dx, dy))
+            if not (m >= v or m != m):
+                self.com_drift[0] = v
         d0, d1 = self._act_dof_list
-        speed = _nan_max(abs(qvel[d0]), abs(qvel[d1]))
-        self.L_max[0] = _nan_max(self.L_max.item(), abs(L))
-        self.share_max[0] = _nan_max(self.share_max.item(), share)
-        self.joint_speed_max[0] = _nan_max(self.joint_speed_max.item(), speed)
+        v, w = abs(qvel[d0]), abs(qvel[d1])
+        v = v if (v >= w or v != v) else w  # _nan_max, written out (as below)
+        m = self.joint_speed_max.item()
+        if not (m >= v or m != m):
+            self.joint_speed_max[0] = v
+        v = abs(L)
+        m = self.L_max.item()
+        if not (m >= v or m != m):
+            self.L_max[0] = v
+        m = self.share_max.item()
+        if not (m >= share or m != m):
+            self.share_max[0] = share
         self.t_final[0] = self.k * self.timing.dt_ctrl
 
     def _readouts_of(self, i: int) -> tuple[float, float, float, float, list[float]]:
@@ -398,14 +409,7 @@ class MujocoPlant:
         :meth:`com`, :meth:`base_share`, :meth:`qdot` and :meth:`servo_setpoints` of run i."""
         L, xc, yc, share, qvel = self._readouts_of(i)
         ctrl = self.backend.ctrl[i].tolist()
-        return (
-            L,
-            xc,
-            yc,
-            share,
-            *(qvel[j] for j in self._dof_list),
-            *(ctrl[j] for j in self._actuator_list),
-        )
+        return (L, xc, yc, share, *self._pick_dofs(qvel), *self._pick_actuators(ctrl))
 
     def apply(self, u: np.ndarray, sup: Supervisor) -> None:
         # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
