@@ -97,6 +97,15 @@ def _cramer(R: tuple[tuple, tuple], r0, r1):
     return _div_quiet(d * r0 - b * r1, det), _div_quiet(a * r1 - c * r0, det), det
 
 
+def _solve(R: tuple[tuple, tuple], r0, r1):
+    """:func:`_cramer` with numpy's warnings off for arrays (floats warn of nothing: no
+    context to enter, which costs three calls on the single run's path)."""
+    if type(r0) is float and type(r1) is float and type(R[0][0]) is float:
+        return _cramer(R, r0, r1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _cramer(R, r0, r1)
+
+
 def _entries(R: np.ndarray) -> tuple[tuple, tuple]:
     return (R[..., 0, 0], R[..., 0, 1]), (R[..., 1, 0], R[..., 1, 1])
 
@@ -324,8 +333,7 @@ class VCCController:
             r0 = -g.lambda1 * H
             r1 = -lam2 * (s._F(x) - s.F0)
             R = self._R(x, s._dF(x))
-            with _quiet(type(r0) is float and type(r1) is float and type(R[0][0]) is float):
-                u0, u1, det = _cramer(R, r0, r1)
+            u0, u1, det = _solve(R, r0, r1)
             if self.u_limit is not None:
                 u0, u1 = _scale_to_limit(u0, u1, self.u_limit)
             return u0, u1, det
@@ -338,11 +346,10 @@ class VCCController:
         else:
             raise ValueError(f"stage must be 0, 1 or 2, got {stage!r}")
         R = self._R(x, s._dN(x))
-        with _quiet(type(r0) is float and type(r1) is float and type(R[0][0]) is float):
-            u0, u1, det = _cramer(R, r0, r1)
-            if self.u_limit is None:
-                return u0, u1, det
-            uH0, uH1, _ = _cramer(R, r0, 0.0)
+        u0, u1, det = _solve(R, r0, r1)
+        if self.u_limit is None:
+            return u0, u1, det
+        uH0, uH1, _ = _solve(R, r0, 0.0)
         u0, u1 = _limit_second_row(uH0, uH1, u0 - uH0, u1 - uH1, self.u_limit)
         return u0, u1, det
 

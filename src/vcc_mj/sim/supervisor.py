@@ -51,7 +51,6 @@ segments exactly with :meth:`Supervisor.end_segment`.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -184,7 +183,6 @@ def _nonzero(b: np.ndarray) -> np.ndarray:
     return np.flatnonzero(b) if any_true(b) else _NO_RUNS
 
 
-_NOTHING = contextlib.nullcontext()  # for `with`: reusable, unlike an np.errstate
 _NO_RUNS = np.zeros(0, int)
 _NO_RUNS.flags.writeable = False
 _ONE_RUN = np.zeros(1, int)  # the one run of a batch of one
@@ -643,8 +641,11 @@ class Supervisor:
         floating-point warnings are already off (the closed loop's np.errstate; entering
         another costs ~1 us)."""
         if self.B == 1 and not self.varied and self.active[0]:  # one run: no batch arrays
-            with _NOTHING if quiet else np.errstate(all="ignore"):
+            if quiet:
                 u1, d1 = self.controller.command(q[0], self.segments[0])
+            else:
+                with np.errstate(all="ignore"):
+                    u1, d1 = self.controller.command(q[0], self.segments[0])
             return np.array(u1, float, ndmin=2), np.array([d1], float)
         u = np.zeros((self.B, 2))
         det = self._no_det.copy()

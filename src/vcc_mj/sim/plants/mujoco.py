@@ -416,10 +416,13 @@ class MujocoPlant:
         # ctrl holds the set point the servo really follows; np.clip's Python wrapper costs
         # ~2 us, np.minimum(np.maximum()) is the same clamp (NaN stays NaN)
         idx = sup.active_indices()
-        lo, hi = self._ctrl_range
         if len(idx) == self.B:
-            self.set_points(u, sup)
+            if self.B == 1 and self.feedforward != "predict":
+                self._set_points_one(*u[0].tolist(), sup)  # set_points of one run
+            else:
+                self.set_points(u, sup)
             return
+        lo, hi = self._ctrl_range
         if self._dynamics is not None:
             self._feedforward(np.minimum(np.maximum(u, lo), hi), sup)
         integral = len(self._integral_ids) > 0
