@@ -43,7 +43,8 @@ class Controller(Protocol):
 
     def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
         """Input u of shape (..., 2) at states q (..., 3) in a schedule segment, and the
-        determinant of the decoupling matrix the law inverts there, shape (...)."""
+        determinant of the decoupling matrix the law inverts there, shape (...). u is a new
+        array at every call (the supervisor hands a single run's on without copying it)."""
         ...
 
     def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:

@@ -646,7 +646,9 @@ class Supervisor:
             else:
                 with np.errstate(all="ignore"):
                     u1, d1 = self.controller.command(q[0], self.segments[0])
-            return np.array(u1, float, ndmin=2), np.array([d1], float)
+            # the controller's u is a new array (Controller.command): a view of it is the row
+            u = u1[None] if type(u1) is np.ndarray else np.array(u1, float, ndmin=2)
+            return u, np.array([d1], float)
         u = np.zeros((self.B, 2))
         det = self._no_det.copy()
         with np.errstate(all="ignore"):

@@ -328,8 +328,10 @@ class MujocoPlant:
         self._warn0_list = warn.tolist()  # compared as lists for a few runs
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        # np.take: the copy qpos[:, index] makes, at a third of its cost
-        t = self._ones * (self.k * self.timing.dt_ctrl)
+        # np.take: the copy qpos[:, index] makes, at a third of its cost; np.array of one
+        # time: half of the multiplication's
+        now = self.k * self.timing.dt_ctrl
+        t = np.array((now,)) if self.B == 1 else self._ones * now
         return t, self.backend.qpos.take(self._qpos_index, axis=1)
 
     def measure(self, idx: np.ndarray) -> None:
@@ -480,7 +482,7 @@ class MujocoPlant:
         assert dynamics is not None
         b, dt = self.backend, self.timing.dt_ctrl
         prev = self._u_prev
-        p0, p1 = (u0, u1) if switched else prev[0].tolist()
+        ((p0, p1),) = ((u0, u1),) if switched else prev.tolist()
         prev[0, 0] = u0
         prev[0, 1] = u1
         M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
