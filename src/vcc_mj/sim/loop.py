@@ -128,16 +128,17 @@ def _close(
                 recorder.switched(sup, plant, changes)
             u, det = sup.inputs(q, quiet=True)  # run()'s np.errstate holds
             sup.check(t, q, u, det)
-            if recorder is not None and sup.active_indices() is not live:
+            idx = sup.active_indices()  # the runs still going (a new array once one stops)
+            if recorder is not None and idx is not live:
                 tripped = live[~sup.active[live]]
                 if len(tripped):
                     recorder.sample(sup, plant, tripped, u, np.ones(len(tripped), bool))
             plant.apply(u, sup)
             if stop_when_converged is not None:
-                idx = sup.active_indices()
                 done = idx[sup.converged_mask(plant.state()[1], idx, *stop_when_converged)]
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
+                idx = sup.active_indices()
             # the runs that end here; only the active ones count, and the recorder is told
             # of those it samples (the active ones), so at_end[idx] = ends[idx]
             ends = plant.at_end()
@@ -145,13 +146,13 @@ def _close(
                 ends = ends | done_at_start
                 done_at_start = None
             if recorder is not None:
-                idx = sup.active_indices()
                 recorder.sample(sup, plant, idx, u, ends if len(idx) == len(ends) else ends[idx])
             if any_true(ends):
                 at_end = sup.active & ends
                 if any_true(at_end):
                     sup.finish(np.flatnonzero(at_end))
-            if not len(sup.active_indices()):
+                    idx = sup.active_indices()
+            if not len(idx):
                 break
             if progress is not None:
                 now = float(np.min(t[sup.active]))

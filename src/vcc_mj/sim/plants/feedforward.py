@@ -73,7 +73,14 @@ class EffectiveDynamics:
         self._torque_one_source = _elimination_source(
             self._aa_list, self._ab_list, self._bb_list, self._a_list, self._b_list, nM
         )
-        self._torque_one = _compile(self._torque_one_source)
+        #: :meth:`torque` of one state on plain floats, ``torque_one(M, bias, u_dot)`` with M
+        #: (nM,), bias (nv,) and u_dot (na,) as lists -> [tau_i]: the same formula without
+        #: numpy's ~1 us per operation on arrays of one run (the single run pays it at every
+        #: control instant). M_bb is symmetric positive definite, so Gaussian elimination needs
+        #: no pivoting; it is written out once per model as straight-line Python on local
+        #: variables (:func:`_elimination_source`: ~10 us a call as loops over lists, ~1 us
+        #: written out). tests/test_feedforward.py holds it to :meth:`torque`.
+        self.torque_one = _compile(self._torque_one_source)
 
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
@@ -96,18 +103,6 @@ class EffectiveDynamics:
         """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na)."""
         M_eff, c_eff = self(M, bias)
         return np.einsum("bij,bj->bi", M_eff, u_dot) + c_eff
-
-    def torque_one(self, M: list[float], bias: list[float], u_dot: list[float]) -> list[float]:
-        """:meth:`torque` of one state on plain floats: M (nM,), bias (nv,) and u_dot (na,) as
-        lists; the same formula, without numpy's ~1 us per operation on arrays of one run (the
-        single run pays it at every control instant). M_bb is symmetric positive definite, so
-        Gaussian elimination needs no pivoting. tests/test_feedforward.py holds it to
-        :meth:`torque`.
-
-        The elimination (:func:`_elimination_source`) is written out once per model as
-        straight-line Python on local variables, for this model's dofs and sparsity: ~10 us a
-        call as loops over lists, ~2 us written out."""
-        return self._torque_one(M, bias, u_dot)
 
 
 def _elimination_source(

@@ -23,7 +23,7 @@ import operator
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -171,6 +171,33 @@ class _BatchBackend:
         return np.asarray(view.mass)[:, 0].copy(), np.asarray(view.inertia)[:, 2].copy()
 
 
+class _RunRows(NamedTuple):
+    """Run 0's rows of a backend's arrays, as views made once: one run read on plain floats
+    would otherwise make a new view at every read (~0.1 us each)."""
+
+    sensordata: np.ndarray
+    xipos_base: np.ndarray  # the base body's row
+    subtree_com_base: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    M: np.ndarray
+    qfrc_bias: np.ndarray
+    qfrc_applied: np.ndarray
+
+    @classmethod
+    def of(cls, b: _SingleBackend | _BatchBackend, base: int) -> _RunRows:
+        return cls(
+            b.sensordata[0],
+            b.xipos[0, base],
+            b.subtree_com[0, base],
+            b.qvel[0],
+            b.ctrl[0],
+            b.M[0],
+            b.qfrc_bias[0],
+            b.qfrc_applied[0],
+        )
+
+
 class MujocoPlant:
     """B runs of the multibody model (see the module docstring).
 
@@ -253,6 +280,7 @@ class MujocoPlant:
         self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
         self._no_switch = np.zeros(B, bool)
         self._segments_seen = None
+        self._rows = _RunRows.of(self.backend, self._base) if B == 1 else None
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
         self._mass_list, self._inertia_z_list = self.mass.tolist(), self.inertia_z.tolist()
         # per-run maxima of the read-outs
@@ -394,12 +422,18 @@ class MujocoPlant:
         of one run: the angular momentum (:meth:`angular_momentum`), the centre of mass
         (:meth:`com`), the base's share (:meth:`base_share`, the same :func:`_share`) and
         ``qvel``."""
-        b = self.backend
-        base = self._base
-        L = b.sensordata[i, self._angmom].item()
-        xb, yb, _ = b.xipos[i, base].tolist()
-        xc, yc, _ = b.subtree_com[i, base].tolist()
-        qvel = b.qvel[i].tolist()
+        r = self._rows
+        if r is not None:  # one run
+            L = r.sensordata.item(self._angmom)
+            xb, yb, _ = r.xipos_base.tolist()
+            xc, yc, _ = r.subtree_com_base.tolist()
+            qvel = r.qvel.tolist()
+        else:
+            b, base = self.backend, self._base
+            L = b.sensordata[i, self._angmom].item()
+            xb, yb, _ = b.xipos[i, base].tolist()
+            xc, yc, _ = b.subtree_com[i, base].tolist()
+            qvel = b.qvel[i].tolist()
         share = _share(
             self._inertia_z_list[i], self._mass_list[i], xb - xc, yb - yc, qvel[self._th_dof]
         )
@@ -410,7 +444,7 @@ class MujocoPlant:
         base_share, q_dot (3) and the servo set points (2) -- :meth:`angular_momentum`,
         :meth:`com`, :meth:`base_share`, :meth:`qdot` and :meth:`servo_setpoints` of run i."""
         L, xc, yc, share, qvel = self._readouts_of(i)
-        ctrl = self.backend.ctrl[i].tolist()
+        ctrl = (self.backend.ctrl[i] if self._rows is None else self._rows.ctrl).tolist()
         return (L, xc, yc, share, *self._pick_dofs(qvel), *self._pick_actuators(ctrl))
 
     def apply(self, u: np.ndarray, sup: Supervisor) -> None:
@@ -466,31 +500,34 @@ class MujocoPlant:
         c1 = lo if u1 < lo else (hi if u1 > hi else u1)
         if self._dynamics is not None:
             self._feedforward_one(c0, c1, self._switched_one(sup))
-        ctrl = self.backend.ctrl
+        r = self._rows
+        assert r is not None  # B = 1
+        ctrl = r.ctrl
         a0, a1 = self._actuator_list
-        ctrl[0, a0] = c0
-        ctrl[0, a1] = c1
+        ctrl[a0] = c0
+        ctrl[a1] = c1
         if self._integral_list:
             i0, i1 = self._integral_list
-            ctrl[0, i0] = c0
-            ctrl[0, i1] = c1
+            ctrl[i0] = c0
+            ctrl[i1] = c1
 
     def _feedforward_one(self, u0: float, u1: float, switched: bool) -> None:
         """The backward feed-forward of a single run on plain floats (:meth:`_feedforward`;
         ``switched``: its segment has just switched, no slope)."""
         dynamics = self._dynamics
         assert dynamics is not None
-        b, dt = self.backend, self.timing.dt_ctrl
+        r, dt = self._rows, self.timing.dt_ctrl
+        assert r is not None  # B = 1
         prev = self._u_prev
         ((p0, p1),) = ((u0, u1),) if switched else prev.tolist()
         prev[0, 0] = u0
         prev[0, 1] = u1
-        M, bias = b.M[0].tolist(), b.qfrc_bias[0].tolist()
-        t0, t1 = dynamics.torque_one(M, bias, [(u0 - p0) / dt, (u1 - p1) / dt])
+        u_dot = [(u0 - p0) / dt, (u1 - p1) / dt]
+        t0, t1 = dynamics.torque_one(r.M.tolist(), r.qfrc_bias.tolist(), u_dot)
         d0, d1 = self._act_dof_list
-        force = b.qfrc_applied
-        force[0, d0] = t0 if math.isfinite(t0) else 0.0
-        force[0, d1] = t1 if math.isfinite(t1) else 0.0
+        force = r.qfrc_applied
+        force[d0] = t0 if math.isfinite(t0) else 0.0
+        force[d1] = t1 if math.isfinite(t1) else 0.0
 
     def _feedforward(self, u: np.ndarray, sup: Supervisor | None) -> None:
         """The feed-forward force M_eff u_dot + c_eff of every run at this instant's state for
