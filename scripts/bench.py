@@ -49,12 +49,15 @@ from vcc_mj.sim.supervisor import Supervisor
 from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_mujoco
 
 ROBOTS = ("hopping_robot", "space_robot")
-#: the same scenarios with another servo (a row each): the feed-forward and PI servo that meets
-#: issue 11's servo-fidelity criteria (docs/physics.md), not yet the configs' default
-VARIANTS = (("space_robot", ("mujoco.feedforward=backward", "mujoco.ki=3e5")),)
+#: the same scenarios with another servo (a row each): the plain velocity servo the configs had
+#: before issue 11's servo fidelity (no feed-forward, no integral part; the configs' default is
+#: now the PI servo with the feed-forward, docs/physics.md)
+VARIANTS = (("space_robot", ("mujoco.feedforward=none", "mujoco.ki=0")),)
 
 #: calls per timing of one part of a control instant
 CALLS = 2000
+#: calls per timing of one part right after a physics step (each call after ``substeps`` steps)
+CALLS_AFTER_STEP = 300
 
 
 def _best(fn: Callable[[], object], repeat: int) -> float:
@@ -118,19 +121,42 @@ def instant_parts(cfg: Config, timing: Timing, repeat: int) -> dict[str, float]:
         mujoco.mj_step1(plant.model, data)
         plant.backend.warnings()
 
+    parts: dict[str, Callable[[], object]] = {
+        "update": lambda: sup.update(t, q),
+        "inputs": lambda: sup.inputs(q, quiet=True),  # as the loop calls it
+        "check": lambda: sup.check(t, q, u, det),
+        "measure": lambda: plant.measure(idx),
+        "plant_io": plant_io,
+        "step_extra": step_extra,
+    }
+    # the same calls, each right after `substeps` physics steps (of another MjData of the
+    # model, so that the run's state stays as it is): where the loop makes them, MuJoCo's
+    # stepping has just run and the Python side's code and data are no longer in the caches
+    other = mujoco.MjData(plant.model)
+    mujoco.mj_copyData(other, plant.model, data)
+
+    def after_step(fn: Callable[[], object]) -> float:
+        best = np.inf
+        for _ in range(repeat):
+            total = 0.0
+            for _ in range(CALLS_AFTER_STEP):
+                mujoco.mj_step(plant.model, other, nstep=timing.substeps)
+                t0 = time.perf_counter()
+                fn()
+                total += time.perf_counter() - t0
+            best = min(best, total / CALLS_AFTER_STEP)
+        return best
+
     with np.errstate(all="ignore"):  # as in the loop
-        return {
+        out: dict[str, float] = {
             "stage": int(seg.stage),
             "vcc_input": _per_call(
                 lambda: ctl.input(q1, seg.stage, lambda2=seg.lambda2, H_ref=seg.H_ref), repeat
             ),
-            "update": _per_call(lambda: sup.update(t, q), repeat),
-            "inputs": _per_call(lambda: sup.inputs(q), repeat),
-            "check": _per_call(lambda: sup.check(t, q, u, det), repeat),
-            "measure": _per_call(lambda: plant.measure(idx), repeat),
-            "plant_io": _per_call(plant_io, repeat),
-            "step_extra": _per_call(step_extra, repeat),
         }
+        out.update({k: _per_call(fn, repeat) for k, fn in parts.items()})
+        out["after_step"] = sum(after_step(fn) for fn in parts.values())
+        return out
 
 
 def machine() -> dict[str, str]:
@@ -205,6 +231,7 @@ def bench(name: str, repeat: int, T: float | None = None, overrides: tuple = ())
         "plant_io_us": parts["plant_io"] * us,
         "step_extra_us": parts["step_extra"] * us,
         "rest_us": (per_instant - physics - timed) * us,
+        "after_step_us": parts["after_step"] * us,
     }
 
 
@@ -226,15 +253,16 @@ def report(rows: list[dict], info: dict[str, str], repeat: int) -> str:
         "",
         "| robot | closed loop | physics (substeps x mj_step) | Supervisor.update | "
         "Supervisor.inputs | of which VCC input | Supervisor.check | MujocoPlant.measure | "
-        "state + apply | mj_step1 + warning check | rest of the loop |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "state + apply | mj_step1 + warning check | rest of the loop | "
+        "the same parts, each right after a physics step |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['robot']} | {r['instant_us']:.1f} | {r['physics_us']:.1f} | "
             f"{r['update_us']:.1f} | {r['inputs_us']:.1f} | {r['ctl_us']:.1f} | "
             f"{r['check_us']:.1f} | {r['measure_us']:.1f} | {r['plant_io_us']:.1f} | "
-            f"{r['step_extra_us']:.1f} | {r['rest_us']:.1f} |"
+            f"{r['step_extra_us']:.1f} | {r['rest_us']:.1f} | {r['after_step_us']:.1f} |"
         )
     lines.append("")
     lines.append(
@@ -432,10 +460,14 @@ is a ratio measured in one run, never a timed unit test).
   `check` (the guards: finite state, joint jumps, the P2 margin in stage 1, the saturation
   count); the MuJoCo plant (`vcc_mj.sim.plants.mujoco.MujocoPlant`): `measure` (angular
   momentum from the `angmom` sensor, the base body's share, centre of mass, joint speeds),
-  `state` + `apply` (q from `qpos`, the clamped set points into `ctrl`) and, besides the physics
-  in its step, `mj_step1` (fields and sensors at the new state) and the warning check. "Rest of
-  the loop" is the closed loop per instant minus all these (`vcc_mj.sim.loop.run`'s own
-  bookkeeping, recording every `output_dt`, the run's setup spread over its instants).
+  `state` + `apply` (q from `qpos`, the clamped set points into `ctrl` and, with
+  `mujoco.feedforward`, the servos' feed-forward force) and, besides the physics in its step,
+  `mj_step1` (fields and sensors at the new state) and the warning check. "Rest of the loop" is
+  the closed loop per instant minus all these (`vcc_mj.sim.loop.run`'s own bookkeeping,
+  recording every `output_dt`, the run's setup spread over its instants, and what the parts
+  cost more in the loop than in a tight loop of their own). The last column times the same
+  parts (not the VCC input on its own) each right after `substeps` physics steps, as the loop
+  calls them.
 """
 
 
@@ -450,24 +482,38 @@ def reading(rows: list[dict]) -> str:
     keys = ("update_us", "inputs_us", "check_us", "measure_us", "plant_io_us", "step_extra_us")
     python = [r["instant_us"] - r["physics_us"] for r in rows]
     parts = [sum(r[k] for k in keys) for r in rows]
+    after = [r["after_step_us"] for r in rows]
     physics = [r["physics_us"] for r in rows]
     ctl = [r["ctl_us"] for r in rows]
+    over = [r for r in rows if r["ratio"] > 1.2]
     text = (
         "Per control period the loop does `substeps` physics steps in C and, in Python, the "
-        "parts of the second table. The VCC input, the supervisor's check and the plant's "
-        "read-outs evaluate one run on plain Python floats (the same formulas as the batch "
-        "code, held equal by tests/test_fast_path.py); the VCC input is measured at the start, "
-        "in stage 1, whose first integral is the dearest part. In this run the VCC input took "
-        f"{span(ctl, '.1f')} us (issue 14: <= 10 us), and the whole Python side of an instant "
-        f"{span(python)} us ({span(parts)} us in the parts timed on their own, the rest in the "
-        f"loop's bookkeeping and recording) against {span(physics)} us of physics. The ratio "
-        f"<= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per instant: "
+        "parts of the second table. The VCC input, the supervisor, the plant's read-outs, set "
+        "points and feed-forward evaluate one run on plain Python floats (the same formulas as "
+        "the batch code, held equal by tests/test_fast_path.py and tests/test_feedforward.py); "
+        "the VCC input is measured at the start, in stage 1, whose first integral is the "
+        f"dearest part. In this run the VCC input took {span(ctl, '.1f')} us (issue 14: <= 10 "
+        f"us), and the whole Python side of an instant {span(python)} us against "
+        f"{span(physics)} us of physics: {span(parts)} us in the parts timed in a tight loop of "
+        f"their own, {span(after)} us in the same parts each timed right after a physics step "
+        "(MuJoCo's stepping leaves the Python side's code and data out of the caches, so the "
+        "same calls cost more in the loop), the rest in the loop's bookkeeping and recording. "
+        f"The ratio <= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per "
+        "instant: "
         + (
             "met on every robot."
-            if all(r["ratio"] <= 1.2 for r in rows)
-            else "not met. That would take a compiled instant (the reduced model, the law and "
-            "the guards in one kernel), a second implementation of the control law beside the "
-            "one every simulator shares -- not done."
+            if not over
+            else "not met on "
+            + ", ".join(
+                f"{r['robot']} (ratio {r['ratio']:.2f}, "
+                f"{r['instant_us'] - 1.2 * r['physics_us']:.1f} us per instant over)"
+                for r in over
+            )
+            + ". What is left is spread over the Python calls and the small numpy calls of an "
+            "instant (the law's helpers, the guards' bookkeeping, the read-outs, the "
+            "recording), none of them large; a compiled instant (the reduced model, the law "
+            "and the guards in one kernel) would be a second implementation of the control law "
+            "beside the one every simulator shares -- not done."
         )
         + " At a coarser physics step the ratio grows (5 RK4 steps at 0.2 ms cost less than the "
         "Python side), which is why sweeps run many runs per batch: there the per-instant "
@@ -476,12 +522,12 @@ def reading(rows: list[dict]) -> str:
     for v in variants:
         base = next(r for r in rows if r["scenario"] == v["scenario"])
         text += (
-            f" The row {v['robot']} is the servo that meets issue 11's servo-fidelity "
-            "criteria (docs/physics.md; not yet the configs' default): its feed-forward, "
-            "computed in `MujocoPlant.apply` at every instant, costs "
-            f"{v['plant_io_us'] - base['plant_io_us']:.1f} us more in state + apply and "
-            f"{v['instant_us'] - base['instant_us']:.1f} us more per instant in the loop "
-            f"(ratio {v['ratio']:.2f} against {base['ratio']:.2f})."
+            f" The row {v['robot']} is the plain velocity servo the configs had before issue "
+            "11's servo fidelity: the configs' feed-forward (computed in `MujocoPlant.apply` at "
+            f"every instant) costs {base['plant_io_us'] - v['plant_io_us']:.1f} us more in "
+            f"state + apply and {base['instant_us'] - v['instant_us']:.1f} us more per instant "
+            f"in the loop, the PI servo's integral part {base['physics_us'] - v['physics_us']:.1f}"
+            f" us more in the physics (ratio {base['ratio']:.2f} against {v['ratio']:.2f})."
         )
     return "\n### Reading the numbers\n\n" + textwrap.fill(text, 96) + "\n"
 
