@@ -466,8 +466,9 @@ is a ratio measured in one run, never a timed unit test).
   the closed loop per instant minus all these (`vcc_mj.sim.loop.run`'s own bookkeeping,
   recording every `output_dt`, the run's setup spread over its instants, and what the parts
   cost more in the loop than in a tight loop of their own). The last column times the same
-  parts (not the VCC input on its own) each right after `substeps` physics steps, as the loop
-  calls them.
+  parts (not the VCC input on its own) each as the first call after `substeps` physics steps:
+  an upper bound of their cost in the loop, where only the first call after the step finds
+  the Python side's code and data out of the caches.
 """
 
 
@@ -495,9 +496,11 @@ def reading(rows: list[dict]) -> str:
         f"dearest part. In this run the VCC input took {span(ctl, '.1f')} us (issue 14: <= 10 "
         f"us), and the whole Python side of an instant {span(python)} us against "
         f"{span(physics)} us of physics: {span(parts)} us in the parts timed in a tight loop of "
-        f"their own, {span(after)} us in the same parts each timed right after a physics step "
-        "(MuJoCo's stepping leaves the Python side's code and data out of the caches, so the "
-        "same calls cost more in the loop), the rest in the loop's bookkeeping and recording. "
+        f"their own, {span(after)} us in the same parts each timed as the first call after a "
+        "physics step (MuJoCo's stepping leaves the Python side's code and data out of the "
+        "caches, so the same calls cost more in the loop than in a tight loop: the loop's "
+        "Python side lies between the two sums), the rest in the loop's bookkeeping and "
+        "recording. "
         f"The ratio <= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per "
         "instant: "
         + (
