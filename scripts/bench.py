@@ -498,9 +498,8 @@ def reading(rows: list[dict]) -> str:
         f"{span(physics)} us of physics: {span(parts)} us in the parts timed in a tight loop of "
         f"their own, {span(after)} us in the same parts each timed as the first call after a "
         "physics step (MuJoCo's stepping leaves the Python side's code and data out of the "
-        "caches, so the same calls cost more in the loop than in a tight loop: the loop's "
-        "Python side lies between the two sums), the rest in the loop's bookkeeping and "
-        "recording. "
+        "caches, so the same calls cost more in the loop than in a tight loop), the rest in "
+        "the loop's bookkeeping and recording. "
         f"The ratio <= 1.2 needs the Python side at or below ~{0.2 * min(physics):.0f} us per "
         "instant: "
         + (
