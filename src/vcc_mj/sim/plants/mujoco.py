@@ -392,16 +392,10 @@ class MujocoPlant:
         written only where it changes)."""
         L, xc, yc, share, qvel = self._readouts_of(0)
         x0, y0 = self._com0_list[0]
-        dx, dy = xc - x0, yc - y0
+        v = float(np.hypot(xc - x0, yc - y0))  # numpy's hypot: math.hypot rounds otherwise
         m = self.com_drift.item()
-        # numpy's hypot (math.hypot rounds otherwise, and np.hypot of floats costs ~1 us) only
-        # where it can raise the maximum: below (1 - 1e-9) m^2, dx^2 + dy^2 (within a few ulp
-        # of the true square; m^2 neither under- nor overflows) is a distance that rounds
-        # below m, so the maximum stays what it is. NaN goes to np.hypot.
-        if not (1e-140 <= m <= 1e140 and dx * dx + dy * dy < m * m * _BELOW):
-            v = float(np.hypot(dx, dy))
-            if not (m >= v or m != m):
-                self.com_drift[0] = v
+        if not (m >= v or m != m):
+            self.com_drift[0] = v
         d0, d1 = self._act_dof_list
         v, w = abs(qvel[d0]), abs(qvel[d1])
         v = v if (v >= w or v != v) else w  # _nan_max, written out (as below)
@@ -637,10 +631,6 @@ def _share(inertia_z: Any, mass: Any, rx: Any, ry: Any, theta_dot: Any) -> Any:
     """(J + M |r|^2) |theta_dot|, r = (rx, ry) (floats for one run or arrays for many; the
     squares as x * x, which numpy computes for x**2 of an array and pow(x, 2) may not)."""
     return (inertia_z + mass * (rx * rx + ry * ry)) * abs(theta_dot)
-
-
-#: a squared distance below this fraction of the squared maximum cannot raise it (_measure_one)
-_BELOW = 1.0 - 1e-9
 
 
 def _nan_max(a: float, b: float) -> float:
