@@ -286,7 +286,9 @@ class MujocoPlant:
         # per-run maxima of the read-outs
         self.L_max = np.zeros(B)
         self.share_max = np.zeros(B)
-        self.com_drift = np.zeros(B)
+        self._com_drift = np.zeros(B)
+        #: one run's centre-of-mass displacements (dx, dy, dx, dy, ...) not yet in com_drift
+        self._drift_pending: list[float] = []
         self.joint_speed_max = np.zeros(B)
         self.t_final = np.zeros(B)
         self._com0 = np.zeros((B, 2))
@@ -392,10 +394,13 @@ class MujocoPlant:
         written only where it changes)."""
         L, xc, yc, share, qvel = self._readouts_of(0)
         x0, y0 = self._com0_list[0]
-        v = float(np.hypot(xc - x0, yc - y0))  # numpy's hypot: math.hypot rounds otherwise
-        m = self.com_drift.item()
-        if not (m >= v or m != m):
-            self.com_drift[0] = v
+        # the distance by numpy's hypot (math.hypot rounds otherwise), of many instants at
+        # once: np.hypot of two floats costs ~0.5 us, of 64 pairs hardly more
+        pending = self._drift_pending
+        pending.append(xc - x0)
+        pending.append(yc - y0)
+        if len(pending) >= 2 * _DRIFT_BATCH:
+            self._fold_drift()
         d0, d1 = self._act_dof_list
         v, w = abs(qvel[d0]), abs(qvel[d1])
         v = v if (v >= w or v != v) else w  # _nan_max, written out (as below)
@@ -410,6 +415,23 @@ class MujocoPlant:
         if not (m >= share or m != m):
             self.share_max[0] = share
         self.t_final[0] = self.k * self.timing.dt_ctrl
+
+    @property
+    def com_drift(self) -> np.ndarray:
+        """Largest distance of each robot's centre of mass from where it started [m], (B,)."""
+        if self._drift_pending:
+            self._fold_drift()
+        return self._com_drift
+
+    def _fold_drift(self) -> None:
+        """Fold the pending displacements of one run into its com_drift, as np.maximum folds
+        them one by one (the maximum of many is the same; NaN sticks)."""
+        d = np.array(self._drift_pending).reshape(-1, 2)
+        self._drift_pending = []
+        v = float(np.max(np.hypot(d[:, 0], d[:, 1])))  # NaN if any is
+        m = self._com_drift.item()
+        if not (m >= v or m != m):
+            self._com_drift[0] = v
 
     def _readouts_of(self, i: int) -> tuple[float, float, float, float, list[float]]:
         """Run i's read-outs on plain floats, without numpy's ~1 us per operation on arrays
@@ -631,6 +653,10 @@ def _share(inertia_z: Any, mass: Any, rx: Any, ry: Any, theta_dot: Any) -> Any:
     """(J + M |r|^2) |theta_dot|, r = (rx, ry) (floats for one run or arrays for many; the
     squares as x * x, which numpy computes for x**2 of an array and pow(x, 2) may not)."""
     return (inertia_z + mass * (rx * rx + ry * ry)) * abs(theta_dot)
+
+
+#: instants of one run whose centre-of-mass distances are computed at once (_measure_one)
+_DRIFT_BATCH = 64
 
 
 def _nan_max(a: float, b: float) -> float:
