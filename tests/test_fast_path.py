@@ -12,6 +12,7 @@ of one run equal to that of three copies of it.
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -362,3 +363,26 @@ def test_mujoco_read_outs_of_one_run_equal_a_batch_of_three(name):
                 *plant.servo_setpoints()[i],
             )
             assert plant.sample_of(i) == tuple(float(v) for v in want)
+
+
+def test_one_run_supervisor_and_plant_survive_pickling():
+    """One run's memoryviews (supervisor and plant) and the written-out feed-forward do not
+    pickle: they are made anew, on the unpickled object's own arrays."""
+    cfg = load_config("space_robot")
+    runs = make_runs(cfg)
+    sup = Supervisor(runs, guard_limits(cfg, "mujoco"))
+    plant = mujoco_plant(cfg, mujoco_timing(cfg), B=0)
+    sup.start(0.0, runs.q0)
+    plant.reset(sup)
+    plant.measure(sup.active_indices())
+    sup2, plant2 = pickle.loads(pickle.dumps((sup, plant)))
+    assert sup2._one_run[5].obj is sup2.joint_path and plant2._one_run[0].obj is plant2.L_max
+    np.testing.assert_array_equal(sup2.joint_path, sup.joint_path)
+    q = np.asarray(cfg.q0(), float)[None]
+    u, det = sup2.inputs(q)
+    assert sup2._check_one(np.array([0.01]), q, u, det)  # the fast path, on the new arrays
+    assert sup2.n_checked[0] == sup.n_checked[0] + 1
+    M, bias = np.asarray(plant.backend.data.M).tolist(), [0.1, 0.2, 0.3, 0.4, 0.5]
+    assert plant2._dynamics.torque_one(M, bias, [1.0, 2.0]) == plant._dynamics.torque_one(
+        M, bias, [1.0, 2.0]
+    )

@@ -279,6 +279,24 @@ class Supervisor:
         #: travel of each actuated joint over the run (sum of |dq| between supervised instants)
         self.joint_path = np.zeros((B, 2))
         self._path_q = np.full((B, 2), _NAN)
+        self._one_run = self._one_run_views()
+
+    def _one_run_views(self) -> tuple[memoryview, ...] | None:
+        """One run (:meth:`_check_one`): the arrays it reads and writes as memoryviews,
+        indexed [0] or [0, j] -- a float at half numpy's cost (the arrays are never
+        replaced); None for a batch."""
+        if self.B != 1:
+            return None
+        arrays = (self.active, self.stage, self._last_t, self._last_q, self._path_q)
+        arrays += (self.joint_path, self.peak_u, self.N_excursion, self.n_checked)
+        return tuple(memoryview(a) for a in arrays)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_one_run": None}  # memoryviews do not pickle
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._one_run = self._one_run_views()
 
     # ---- status ----------------------------------------------------------------------------
     def active_indices(self) -> np.ndarray:
@@ -869,7 +887,8 @@ class Supervisor:
         nothing, where a guard would trip (or a value is not finite): :meth:`check` then does
         the instant, trips and messages included, the batch way. tests/test_fast_path.py holds
         the two equal."""
-        if not self.active[0]:
+        active, stage, last_t, last_q, at, path, peak, N_max, n_checked = self._one_run  # B = 1
+        if not active[0]:
             return True
         ti = float(t.item(0)) if isinstance(t, np.ndarray) else float(t)
         qi = q[0]
@@ -886,14 +905,13 @@ class Supervisor:
             return False
         lim = self.limits
         if lim.joint_speed_limit is not None:
-            dt = ti - self._last_t.item(0)
+            dt = ti - last_t[0]
             if dt > 0.0:  # NaN before the first check
-                ((l0, l1, _),) = self._last_q.tolist()
-                if max(abs(x0 - l0), abs(x1 - l1)) / dt > lim.joint_speed_limit:
+                if max(abs(x0 - last_q[0, 0]), abs(x1 - last_q[0, 1])) / dt > lim.joint_speed_limit:
                     return False
         s = self.system
         watch, mu = False, _NAN
-        if int(self.stage[0]) == _STAGE1:
+        if stage[0] == _STAGE1:
             margin = float(self.controller.singularity_margin(qi, det[0]))
             mu = float(self._side[0]) * margin / float(self._scale[0])
             # s._H on the floats: s.H(qi) without coords() again; numpy's division by 0
@@ -904,30 +922,26 @@ class Supervisor:
         if lim.u_cap is not None and max(a0, a1) > lim.u_cap:
             return False
         # nothing trips: the bookkeeping
-        # (element by element: numpy converts a tuple into an array first)
-        path, at = self.joint_path, self._path_q
-        ((j0, j1),) = at.tolist()
-        ((w0, w1),) = path.tolist()
-        path[0, 0] = w0 + abs(x0 - j0)
-        path[0, 1] = w1 + abs(x1 - j1)
+        path[0, 0] += abs(x0 - at[0, 0])
+        path[0, 1] += abs(x1 - at[0, 1])
         at[0, 0] = x0
         at[0, 1] = x1
-        peak = self.peak_u
-        ((p0, p1),) = peak.tolist()
-        if not p0 >= a0:
+        if not peak[0, 0] >= a0:
             peak[0, 0] = a0
-        if not p1 >= a1:
+        if not peak[0, 1] >= a1:
             peak[0, 1] = a1
         if lim.joint_speed_limit is not None:
-            self._last_t[0] = ti
-            self._last_q[0] = qi
+            last_t[0] = ti
+            last_q[0, 0] = x0
+            last_q[0, 1] = x1
+            last_q[0, 2] = x2
         if watch and mu < float(self.min_margin[0]):
             self.min_margin[0], self.t_min_margin[0] = mu, ti
         N = abs(s._N((x0, x1, x2)) - s.N0)  # s.N(qi) - N0 without coords() again
-        if N > self.N_excursion.item(0):
-            self.N_excursion[0] = N
+        if N > N_max[0]:
+            N_max[0] = N
         if lim.u_max is not None:
-            self.n_checked[0] += 1
+            n_checked[0] += 1
             over0, over1 = a0 > lim.u_max, a1 > lim.u_max
             if over0 or over1:
                 self.n_saturated[0] += 1

@@ -82,6 +82,13 @@ class EffectiveDynamics:
         #: written out). tests/test_feedforward.py holds it to :meth:`torque`.
         self.torque_one = _compile(self._torque_one_source)
 
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "torque_one"}  # written anew
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.torque_one = _compile(self._torque_one_source)
+
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
         (what :func:`mujoco.mj_fullM` gives for one MjData)."""

@@ -172,21 +172,22 @@ class _BatchBackend:
 
 
 class _RunRows(NamedTuple):
-    """Run 0's rows of a backend's arrays, as views made once: one run read on plain floats
-    would otherwise make a new view at every read (~0.1 us each)."""
+    """Run 0's rows of a backend's arrays as memoryviews made once: one run read and written
+    on plain floats would otherwise make a new view at every read (~0.1 us each), and a
+    memoryview reads or writes one float in half the time numpy's indexing takes."""
 
-    sensordata: np.ndarray
-    xipos_base: np.ndarray  # the base body's row
-    subtree_com_base: np.ndarray
-    qvel: np.ndarray
-    ctrl: np.ndarray
-    M: np.ndarray
-    qfrc_bias: np.ndarray
-    qfrc_applied: np.ndarray
+    sensordata: memoryview
+    xipos_base: memoryview  # the base body's row
+    subtree_com_base: memoryview
+    qvel: memoryview
+    ctrl: memoryview
+    M: memoryview
+    qfrc_bias: memoryview
+    qfrc_applied: memoryview
 
     @classmethod
     def of(cls, b: _SingleBackend | _BatchBackend, base: int) -> _RunRows:
-        return cls(
+        rows = (
             b.sensordata[0],
             b.xipos[0, base],
             b.subtree_com[0, base],
@@ -196,6 +197,7 @@ class _RunRows(NamedTuple):
             b.qfrc_bias[0],
             b.qfrc_applied[0],
         )
+        return cls(*(memoryview(r) for r in rows))
 
 
 class MujocoPlant:
@@ -280,7 +282,6 @@ class MujocoPlant:
         self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
         self._no_switch = np.zeros(B, bool)
         self._segments_seen = None
-        self._rows = _RunRows.of(self.backend, self._base) if B == 1 else None
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
         self._mass_list, self._inertia_z_list = self.mass.tolist(), self.inertia_z.tolist()
         # per-run maxima of the read-outs
@@ -291,9 +292,27 @@ class MujocoPlant:
         self._drift_pending: list[float] = []
         self.joint_speed_max = np.zeros(B)
         self.t_final = np.zeros(B)
+        self._one_run = self._one_run_views()
         self._com0 = np.zeros((B, 2))
         self._com0_list = self._com0.tolist()
         self._set_warn0(np.zeros_like(self.backend.warnings()))
+
+    def _one_run_views(self) -> tuple[memoryview, ...] | None:
+        """One run: its maxima and time as memoryviews (index 0; a float read or write at half
+        numpy's cost, the arrays are never replaced) and, in ``_rows``, the backend's rows;
+        None for a batch."""
+        self._rows = _RunRows.of(self.backend, self._base) if self.B == 1 else None
+        if self.B != 1:
+            return None
+        arrays = (self.L_max, self.share_max, self._com_drift, self.joint_speed_max)
+        return (*(memoryview(a) for a in arrays), memoryview(self.t_final))
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_one_run": None, "_rows": None}  # memoryviews do not pickle
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._one_run = self._one_run_views()
 
     # ---- read-outs ------------------------------------------------------------------------------
     def angular_momentum(self) -> np.ndarray:
@@ -401,20 +420,21 @@ class MujocoPlant:
         pending.append(yc - y0)
         if len(pending) >= 2 * _DRIFT_BATCH:
             self._fold_drift()
+        L_max, share_max, _, speed_max, t_final = self._one_run  # B = 1
         d0, d1 = self._act_dof_list
         v, w = abs(qvel[d0]), abs(qvel[d1])
         v = v if (v >= w or v != v) else w  # _nan_max, written out (as below)
-        m = self.joint_speed_max.item()
+        m = speed_max[0]
         if not (m >= v or m != m):
-            self.joint_speed_max[0] = v
+            speed_max[0] = v
         v = abs(L)
-        m = self.L_max.item()
+        m = L_max[0]
         if not (m >= v or m != m):
-            self.L_max[0] = v
-        m = self.share_max.item()
+            L_max[0] = v
+        m = share_max[0]
         if not (m >= share or m != m):
-            self.share_max[0] = share
-        self.t_final[0] = self.k * self.timing.dt_ctrl
+            share_max[0] = share
+        t_final[0] = self.k * self.timing.dt_ctrl
 
     @property
     def com_drift(self) -> np.ndarray:
@@ -440,7 +460,7 @@ class MujocoPlant:
         ``qvel``."""
         r = self._rows
         if r is not None:  # one run
-            L = r.sensordata.item(self._angmom)
+            L = r.sensordata[self._angmom]
             xb, yb, _ = r.xipos_base.tolist()
             xc, yc, _ = r.subtree_com_base.tolist()
             qvel = r.qvel.tolist()
