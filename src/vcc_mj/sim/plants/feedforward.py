@@ -24,6 +24,8 @@ instant (``vcc_mj.sim.plants.mujoco.MujocoPlant``): an exported MJCF has the ser
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
@@ -163,7 +165,10 @@ def _elimination_source(
     return "\n".join(lines) + "\n"
 
 
+@functools.lru_cache(maxsize=64)
 def _compile(source: str):
+    """The function ``torque_one`` of the source (one per model's source: compiling costs
+    ~0.4 ms, a run's setup; the function keeps no state, so runs share it)."""
     namespace: dict = {}
     exec(compile(source, "<torque_one>", "exec"), namespace)
     return namespace["torque_one"]
