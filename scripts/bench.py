@@ -476,7 +476,8 @@ def reading(rows: list[dict]) -> str:
     """The closing paragraph of the closed-loop section, with this run's numbers."""
 
     def span(values: list[float], fmt: str = ".0f") -> str:
-        return f"{min(values):{fmt}}-{max(values):{fmt}}"
+        lo, hi = f"{min(values):{fmt}}", f"{max(values):{fmt}}"
+        return lo if lo == hi else f"{lo}-{hi}"
 
     variants = [r for r in rows if r["overrides"]]
     rows = [r for r in rows if not r["overrides"]]
@@ -523,13 +524,16 @@ def reading(rows: list[dict]) -> str:
     )
     for v in variants:
         base = next(r for r in rows if r["scenario"] == v["scenario"])
+        python_more = (base["instant_us"] - base["physics_us"]) - (
+            v["instant_us"] - v["physics_us"]
+        )
         text += (
             f" The row {v['robot']} is the plain velocity servo the configs had before issue "
             "11's servo fidelity: the configs' feed-forward (computed in `MujocoPlant.apply` at "
             f"every instant) costs {base['plant_io_us'] - v['plant_io_us']:.1f} us more in "
-            f"state + apply and {base['instant_us'] - v['instant_us']:.1f} us more per instant "
-            f"in the loop, the PI servo's integral part {base['physics_us'] - v['physics_us']:.1f}"
-            f" us more in the physics (ratio {base['ratio']:.2f} against {v['ratio']:.2f})."
+            f"state + apply timed on its own ({python_more:+.1f} us in the loop's Python side), "
+            f"the PI servo's integral part {base['physics_us'] - v['physics_us']:+.1f} us in "
+            f"the physics (ratio {base['ratio']:.2f} against {v['ratio']:.2f})."
         )
     return "\n### Reading the numbers\n\n" + textwrap.fill(text, 96) + "\n"
 
