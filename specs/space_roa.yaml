@@ -8,10 +8,8 @@ base: space_robot
 model: mujoco
 overrides:
   # docs/physics.md: the cheapest setting that keeps the momentum drift <= 1e-5 and theta
-  # within 1e-4 rad of the 0.025 ms reference (the config keeps 0.05 ms, pinned by the tests):
-  # RK4 at 0.2 ms with the servo gain halved (on the PI + feed-forward servo kv 500 needs 0.1 ms)
+  # within 1e-4 rad of the 0.025 ms reference (the config keeps 0.05 ms, pinned by the tests)
   - mujoco.timestep=2e-4
-  - mujoco.kv=250
   # the 60 starts with psi1 = target psi1 (a cell centre) have H(q0) = 0, where stage 1 is
   # singular: they start with the paper's departure motion (no effect on any other start)
   - schedule.depart=true
