@@ -111,10 +111,10 @@ PLAIN_SERVO = ("mujoco.ki=0", "mujoco.feedforward=none")
 @pytest.mark.parametrize("name", ["hopping_robot", "space_robot"])
 def test_mujoco_batch_equals_simulate_mujoco(name, servo):
     """Same model, same controller, same control instants, same read-outs: the single run (on
-    MjData) and each run of a batch (on mujoco.batch) agree -- bit for bit on a plain velocity
-    servo; to 1e-12 with the feed-forward, whose single run evaluates the same formula on plain
-    floats (EffectiveDynamics.torque_one) -- and their momentum drift, peak joint speed and
-    status agree to 1e-12."""
+    MjData) and each run of a batch (on mujoco.batch) have bit-identical states, on the plain
+    velocity servo and on the configs' PI + feed-forward (whose single run and batch do the
+    same elimination, on floats and on columns), and their momentum drift, peak joint speed
+    and status agree to 1e-12."""
     from vcc_mj.simulation import simulate_batch_mujoco, simulate_mujoco
 
     # output_dt = one control period: the single run samples every instant the batch reads
@@ -122,13 +122,12 @@ def test_mujoco_batch_equals_simulate_mujoco(name, servo):
     cfg = load_config(name, over)
     ref = simulate_mujoco(cfg)
     res = simulate_batch_mujoco(cfg, q0=np.tile(cfg.q0(), (3, 1)), nthread=2)
-    atol = 0.0 if cfg.mujoco["feedforward"] == "none" else 1e-12
-    np.testing.assert_allclose(res.q_final, np.tile(ref.q[-1], (3, 1)), rtol=0, atol=atol)
+    np.testing.assert_array_equal(res.q_final, np.tile(ref.q[-1], (3, 1)))
     m = ref.metrics()
     assert list(res.status) == [m["status"]] * 3 == ["not_converged"] * 3
     assert list(res.reason) == [m["reason"]] * 3 == ["run_ended"] * 3
     for key in ("relative_momentum_drift", "max_abs_angular_momentum", "com_drift"):
-        np.testing.assert_allclose(res.extra[key], m[key], rtol=1e-12, atol=atol)
+        np.testing.assert_allclose(res.extra[key], m[key], rtol=1e-12, atol=0)
     speed = max(np.max(np.abs(ref.extra[f"qdot_{c}"])) for c in ref.coordinates[:2])
     np.testing.assert_allclose(res.extra["peak_joint_speed"], speed, rtol=1e-12)
     assert res.switch_time[0] == ref.switch_times[0]

@@ -83,13 +83,21 @@ class EffectiveDynamics:
         #: variables (:func:`_elimination_source`: ~10 us a call as loops over lists, ~1 us
         #: written out). tests/test_feedforward.py holds it to :meth:`torque`.
         self.torque_one = _compile(self._torque_one_source)
+        self._torque_columns_source = _elimination_source(
+            self._aa_list, self._ab_list, self._bb_list, self._a_list, self._b_list, nM,
+            arrays=True,
+        )  # fmt: skip
+        self._torque_columns = _compile(self._torque_columns_source)
 
-    def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "torque_one"}  # written anew
+    def __getstate__(self) -> dict:  # the generated functions are written anew
+        return {
+            k: v for k, v in self.__dict__.items() if k not in ("torque_one", "_torque_columns")
+        }
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self.torque_one = _compile(self._torque_one_source)
+        self._torque_columns = _compile(self._torque_columns_source)
 
     def dense(self, M: np.ndarray) -> np.ndarray:
         """Dense joint-space inertia (B, nv, nv) of MuJoCo's sparse lower triangle ``M`` (B, nM)
@@ -109,9 +117,14 @@ class EffectiveDynamics:
         return M_aa - reduced[:, :, :na], bias[:, a] - reduced[:, :, na]
 
     def torque(self, M: np.ndarray, bias: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
-        """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na)."""
-        M_eff, c_eff = self(M, bias)
-        return np.einsum("bij,bj->bi", M_eff, u_dot) + c_eff
+        """tau_ff = M_eff u_dot + c_eff (B, na) [N m or N] for joint accelerations u_dot (B, na):
+        :meth:`torque_one`'s elimination on the columns of B states (a batch's 3 x 3 solves
+        through ``np.linalg.solve`` cost ~1 us each; this is ~50 numpy operations for all B),
+        bit for bit what :meth:`torque_one` gives each state."""
+        cols = self._torque_columns(
+            np.ascontiguousarray(M.T), np.ascontiguousarray(bias.T), np.ascontiguousarray(u_dot.T)
+        )
+        return np.stack(cols, axis=1)
 
 
 def _elimination_source(
@@ -121,12 +134,17 @@ def _elimination_source(
     a: list[int],
     b: list[int],
     nM: int,
+    *,
+    arrays: bool = False,
 ) -> str:
     """Python source of ``torque_one(M, bias, u_dot)`` for one model: tau_ff = M_eff u_dot +
     c_eff with X = M_bb^-1 [M_ba, c_b] by Gaussian elimination of the augmented rows (no
     pivoting: M_bb is SPD) and back substitution, every operation in the order a loop over the
     rows and columns does it (so the result is the loop's to the bit), with the entries M does
-    not store as 0.0. ``aa``, ``ab``, ``bb``: addresses in M of the blocks (nM: no entry)."""
+    not store as 0.0. ``aa``, ``ab``, ``bb``: addresses in M of the blocks (nM: no entry).
+    ``arrays``: the same operations on arrays of B states (M[k], bias[k], u_dot[c] columns):
+    without the test that skips a zero factor (a zero factor subtracts 0.0, which leaves the
+    row's finite entries as they are), so each state's result is the floats' to the bit."""
     nb, na = len(bb), len(ab)
     w = nb + na + 1  # augmented row: M_bb | M_ba | c_b
 
@@ -144,9 +162,11 @@ def _elimination_source(
             emit(f"    inv = 1.0 / r{k}_{k}")
         for i in range(k + 1, nb):
             emit(f"    f = r{i}_{k} * inv")
-            emit("    if f:")
+            pad = "    " if arrays else "        "
+            if not arrays:
+                emit("    if f:")
             for j in range(k + 1, w):
-                emit(f"        r{i}_{j} -= f * r{k}_{j}")
+                emit(f"{pad}r{i}_{j} = r{i}_{j} - f * r{k}_{j}")
     for i in reversed(range(nb)):  # back substitution: x{i}_{c} = X[i][c]
         for c in range(na + 1):
             terms = "".join(f" - r{i}_{j} * x{j}_{c}" for j in range(i + 1, nb))
@@ -159,7 +179,7 @@ def _elimination_source(
 
         emit(f"    t{i} = bias[{a[i]}] - {reduced(na)}")
         for c in range(na):
-            emit(f"    t{i} += ({m(aa[i][c])} - {reduced(c)}) * u_dot[{c}]")
+            emit(f"    t{i} = t{i} + ({m(aa[i][c])} - {reduced(c)}) * u_dot[{c}]")
         out.append(f"t{i}")
     emit(f"    return [{', '.join(out)}]")
     return "\n".join(lines) + "\n"
