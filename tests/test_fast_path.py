@@ -16,7 +16,6 @@ import pickle
 
 import numpy as np
 import pytest
-from conftest import PLAIN_SERVO
 
 from vcc_mj.config import load_config
 from vcc_mj.core.control import Gains, VCCController
@@ -335,10 +334,8 @@ def test_reduced_run_stopped_by_p2_equals_three_copies():
 
 @pytest.mark.parametrize("name", ["hopping_robot", "space_robot"])
 def test_mujoco_read_outs_of_one_run_equal_a_batch_of_three(name):
-    """MjData (one run, read-outs folded on floats) against mujoco.batch (three copies), bit for
-    bit on the plain velocity servo (with the feed-forward, whose single run evaluates it on
-    floats, to 1e-12: tests/test_batch.py)."""
-    cfg = load_config(name, ["simulation.T=0.1", "schedule.Ts=0.05", *PLAIN_SERVO])
+    """MjData (one run, read-outs folded on floats) against mujoco.batch (three copies)."""
+    cfg = load_config(name, ["simulation.T=0.1", "schedule.Ts=0.05"])
     timing = mujoco_timing(cfg)
     out = []
     for B in (0, 3):

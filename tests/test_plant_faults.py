@@ -6,7 +6,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from conftest import PLAIN_SERVO
 
 from vcc_mj.config import load_config
 from vcc_mj.errors import ConfigError
@@ -48,8 +47,7 @@ def test_a_mismatched_mass_moves_both_plants_alike():
 
 
 def test_per_run_plant_params_in_a_batch_equal_single_runs():
-    # bit for bit on the plain servo (the feed-forward's single run is on floats: 1e-12)
-    cfg = load_config("space_robot", ["simulation.T=1", "schedule.Ts=0.4", *PLAIN_SERVO])
+    cfg = load_config("space_robot", ["simulation.T=1", "schedule.Ts=0.4"])
     m1 = np.array([2.7, 3.0, 3.3])
     red = simulate_batch_reduced(cfg, plant_params={"m1": m1})
     mj = simulate_batch_mujoco(cfg, plant_params={"m1": m1}, nthread=2)

@@ -48,9 +48,7 @@ def _assert_row_equals(cols: dict, i: int, ref: dict, tol: float = 1e-12) -> Non
 
 def test_every_mujoco_row_equals_the_single_run_of_its_point(tmp_path, capsys):
     """Initial states, gains and switch times vary inside one batch, masses make chunks of
-    their own: each row equals `vcc-mj run --set ...` of its point to 1e-12 (measured: 0 on a
-    plain velocity servo; ~1e-15 with the configs' feed-forward, which a single run evaluates on
-    plain floats)."""
+    their own: each row equals `vcc-mj run --set ...` of its point to 1e-12 (measured: 0)."""
     spec_path = tmp_path / "s.yaml"
     spec_path.write_text(
         json.dumps(
@@ -87,7 +85,9 @@ def test_every_mujoco_row_equals_the_single_run_of_its_point(tmp_path, capsys):
     assert cols["status"][5] == m["status"]
     for c, v in m["final_error"].items():
         assert abs(cols[f"error_{c}"][5] - v) <= 1e-12
-    assert abs(cols["relative_momentum_drift"][5] - m["relative_momentum_drift"]) <= 1e-12
+    assert abs(cols["relative_momentum_drift"][5] - m["relative_momentum_drift"]) <= 1e-12 * abs(
+        m["relative_momentum_drift"]
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "complete" and summary["counts"]["not_converged"] == 8
     assert (out / "sweep.json").exists() and not (out / "map.png").exists()  # 4 swept keys
