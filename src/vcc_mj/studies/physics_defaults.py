@@ -7,8 +7,10 @@ fidelity the studies need; prints a section and writes it into the page ``--writ
 For the paper scenarios of both robots (configs/space_robot.yaml, configs/hopping_robot.yaml:
 the full grid), every other bundled robot scenario (``*_converged``, ``*_robust``,
 ``*_literal``: RK4 over the timesteps, the config's gain and rate) and a sample of the global
-maps (``*_global``: corner starts of the maps' grids turned by pi, RK4 over the timesteps), each
-setting runs as a ``vcc-mj sweep`` (:func:`vcc_mj.sweep.run_sweep`, one chunk per setting, its
+maps (``*_global``: corner starts of the maps' grids turned by pi, RK4 over the timesteps) and a
+sample of the region-of-attraction sweep the setting is chosen for (``specs/space_roa.yaml``:
+5 x 5 of its 60 x 60 starts, with its own overrides; RK4 over the timesteps, gains and rates),
+each setting runs as a ``vcc-mj sweep`` (:func:`vcc_mj.sweep.run_sweep`, one chunk per setting, its
 starts in one batch) on a Dask LocalCluster. Every run is compared with the run of the same
 start at the reference setting -- RK4 at 0.025 ms with the config's servo gain and control rate,
 i.e. the scenario's own physics, integrated finely:
@@ -18,8 +20,11 @@ i.e. the scenario's own physics, integrated finely:
 * |theta - theta_ref| at the end <= 1e-4 rad, and the same status (a run the P2 guard stops must
   be stopped in both).
 
-A setting passes where every run of every scenario meets both; the cheapest passing one is the
-recommended setting. Cheapest by work, not by the wall clock (the machine is shared: the wall
+A setting passes where every run of a scenario meets both; the recommended setting is the
+cheapest one that passes on both paper scenarios and on the sample of the sweep's grid (the
+starts near the paper's alone do not show the fast starts of the grid, whose joints turn at up
+to the servo's 100 rad/s and whose servo mode, kv / M_eff ~ 1.4e4 1/s, is then what RK4 must
+resolve). Cheapest by work, not by the wall clock (the machine is shared: the wall
 times of two sweeps minutes apart differ by 2x): fewest force evaluations per simulated second,
 ``stages / timestep`` with 4 stages for RK4 and 1 for Euler and implicitfast, then the lower
 control rate (fewer controller calls). The measured wall times are in the table too.
@@ -49,7 +54,8 @@ from ..sweep import parse_spec, run_sweep
 from .common import argument_parser
 
 INTEGRATORS = ("RK4", "implicitfast", "Euler")
-TIMESTEPS = (2.5e-5, 5e-5, 1e-4, 2e-4, 5e-4)
+#: 1/15 ms: 15 steps per 1 ms control period, between 0.05 and 0.1 ms
+TIMESTEPS = (2.5e-5, 5e-5, 1e-3 / 15, 1e-4, 2e-4, 5e-4)
 #: servo gain (times the config's kv) and control rate, tried with RK4 at the coarser steps
 #: (a different gain or rate is a different physics: it passes only if its theta stays within
 #: THETA_TOL of the config's reference)
@@ -88,6 +94,27 @@ GLOBAL_SAMPLE = {
     },
 }
 GLOBAL_T = 12.0
+#: the sweep whose setting is chosen here, and every ROA_EVERY-th value of each of its grid's
+#: axes from ROA_FIRST (5 x 5 of its 60 x 60 starts, spread over [-pi, pi)^2)
+ROA_SPEC = "space_roa"
+ROA_FIRST, ROA_EVERY = 5, 12
+ROA_LABEL = "space_roa sample"
+#: where the recommended setting must pass: the paper scenarios and the sweep's sample
+CHOSEN = (*FULL, ROA_LABEL)
+CHOSEN_ON = "both paper scenarios and the sample of the space_roa sweep"
+
+
+def roa_sample() -> tuple[str, dict, list[str]]:
+    """The sample of ``specs/space_roa.yaml``'s grid: its base, the sampled grid, and its
+    overrides other than the physics (``mujoco.*``, which this study sets)."""
+    from ..sweep.spec import load_spec
+
+    spec = load_spec(ROA_SPEC)
+    grid = {
+        k: list(dict.fromkeys(p[k] for p in spec.points))[ROA_FIRST::ROA_EVERY] for k in spec.keys
+    }
+    overrides = [o for o in spec.overrides if not o.startswith("mujoco.")]
+    return spec.base, grid, overrides
 
 
 def _wrap(x: np.ndarray) -> np.ndarray:
@@ -95,11 +122,20 @@ def _wrap(x: np.ndarray) -> np.ndarray:
 
 
 def measure(
-    name: str, grid: dict, client, work: Path, T: float | None, ref: dict | None = None
+    name: str,
+    grid: dict,
+    client,
+    work: Path,
+    T: float | None,
+    ref: dict | None = None,
+    *,
+    overrides: list[str] | None = None,
+    label: str | None = None,
 ) -> tuple[list[dict], dict]:
-    """One sweep of scenario ``name`` over ``grid``; per setting: drift, theta vs the reference
-    (rows of ``ref``, the columns of an earlier sweep, or of this one); and the columns."""
-    cfg = load_config(name)
+    """One sweep of scenario ``name`` (with ``overrides``) over ``grid``; per setting: drift,
+    theta vs the reference (rows of ``ref``, the columns of an earlier sweep, or of this one);
+    and the columns. Rows are labelled ``label`` (default: ``name``)."""
+    cfg = load_config(name, overrides or [])
     kv0 = cfg.mujoco["kv"]
     g = dict(grid)
     if "mujoco.kv" in g:
@@ -109,12 +145,12 @@ def measure(
             "base": name,
             "model": "mujoco",
             "grid": g,
-            "overrides": [f"simulation.T={T}"] if T else [],
+            "overrides": [*(overrides or []), *([f"simulation.T={T}"] if T else [])],
             "chunk_size": 64,
         }
     )
     # resume: a --work folder of an earlier call keeps its chunks (the report is redone from them)
-    res = run_sweep(spec, work / name, client=client, progress=True, resume=True)
+    res = run_sweep(spec, work / (label or name), client=client, progress=True, resume=True)
     c = res.columns
     setting_keys = [k for k in spec.keys if k.startswith("mujoco.")]
     start_keys = [k for k in spec.keys if not k.startswith("mujoco.")]
@@ -152,7 +188,9 @@ def measure(
         wall = sum(c["wall_time_s"][i] for i in rows)  # the runs' shares of their chunk's wall
         out.append(
             {
-                "scenario": name,
+                "scenario": label or name,
+                "config": name,
+                "overrides": list(overrides or []),
                 "integrator": s.get("mujoco.integrator", cfg.mujoco["integrator"]),
                 "timestep": s.get("mujoco.timestep", cfg.mujoco["timestep"]),
                 "kv_factor": s.get("mujoco.kv", kv0) / kv0,
@@ -176,6 +214,30 @@ def measure(
             }
         )
     return out, c
+
+
+def choose(rows: list[dict]) -> tuple[tuple | None, dict, dict]:
+    """The cheapest setting ``(integrator, timestep, kv_factor, control_rate)`` whose rows pass
+    on every scenario of :data:`CHOSEN` (None if none does), the passing settings' rows and
+    every candidate's rows. Cheapest: fewest force evaluations per simulated second, then the
+    lower control rate, then the gain nearest the config's (a tie in work keeps its physics)."""
+    cand: dict[tuple, list[dict]] = {}
+    for r in rows:
+        if r["scenario"] in CHOSEN:
+            key = (r["integrator"], r["timestep"], r["kv_factor"], r["control_rate"])
+            cand.setdefault(key, []).append(r)
+    passing = {
+        k: v
+        for k, v in cand.items()
+        if {r["scenario"] for r in v} == set(CHOSEN) and all(r["passes"] for r in v)
+    }
+    if not passing:
+        return None, passing, cand
+
+    def cost(k: tuple) -> tuple[float, float, float]:
+        return (STAGES[k[0]] / k[1], k[3], abs(math.log(k[2])))
+
+    return min(passing, key=cost), passing, cand
 
 
 def _fmt(v: float) -> str:
@@ -203,11 +265,19 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     ]
     for name in dict.fromkeys(r["scenario"] for r in rows):
         sub = [r for r in rows if r["scenario"] == name]
-        cfg = load_config(name)
+        cfg = load_config(sub[0]["config"])
         L.append(f"### {name}")
         L.append("")
+        if name == ROA_LABEL:
+            L.append(
+                f"A sample of the sweep `specs/{ROA_SPEC}.yaml`: every {ROA_EVERY}th start of "
+                f"each axis of its grid from the {ROA_FIRST + 1}th, with its overrides other than "
+                f"the physics ({', '.join(sub[0]['overrides']) or 'none'})."
+            )
+            L.append("")
         L.append(
-            f"{sub[0]['runs']} start(s) per setting; config: {cfg.mujoco['integrator']}, "
+            f"{sub[0]['runs']} start(s) per setting; config {sub[0]['config']}: "
+            f"{cfg.mujoco['integrator']}, "
             f"{cfg.mujoco['timestep']:g} s, kv {cfg.mujoco['kv']:g}, "
             f"{cfg.mujoco['control_rate']:g} Hz; runs of T = {sub[0]['T']:g} s."
         )
@@ -232,7 +302,7 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     L.append("| scenario | cheapest passing timestep [ms] | first-order integrators: least drift |")
     L.append("|---|---|---|")
     for name in dict.fromkeys(r["scenario"] for r in rows):
-        cfg = load_config(name)
+        cfg = load_config(next(r["config"] for r in rows if r["scenario"] == name))
         ok = [
             r["timestep"]
             for r in rows
@@ -256,30 +326,56 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
         )
     L.append("")
     if choice is None:
-        L.append("**No setting of the grid passes on both paper scenarios.**")
+        L.append(f"**No setting of the grid passes on {CHOSEN_ON}.**")
     else:
+        own = " (the config's)" if choice["kv_factor"] == 1.0 else ""
         L.append(
-            f"**Cheapest setting that passes on both paper scenarios: {choice['integrator']} at "
-            f"{choice['timestep'] * 1e3:g} ms, kv x {choice['kv_factor']:g} (the config's), "
+            f"**Cheapest setting that passes on {CHOSEN_ON}: {choice['integrator']} at "
+            f"{choice['timestep'] * 1e3:g} ms, kv x {choice['kv_factor']:g}{own}, "
             f"control {choice['control_rate']:g} Hz** "
             f"({choice['speedup']:.1f}x fewer force evaluations per simulated second than the "
-            f"configs' RK4 at {choice['config_timestep'] * 1e3:g} ms; measured wall time per "
-            f"simulated second {choice['wall_speedup']:.1f}x less). RK4 at that timestep on the "
+            f"configs' RK4 at {choice['config_timestep'] * 1e3:g} ms; "
+            + (
+                "the configs' setting was not measured here"
+                if math.isnan(choice["wall_speedup"])
+                else f"measured wall time per simulated second {choice['wall_speedup']:.1f}x less"
+            )
+            + "). RK4 at that timestep on the "
             "other "
             f"bundled scenarios: {choice['others']}."
         )
     L.append("")
-    L.append(
-        "So the cheaper step holds for the paper's fixed-Ts scenarios, not for every config: "
-        "the per-scenario table says which configs need a finer step (stiffer servos, kv 2000, "
-        "are less stable in RK4). The bundled configs therefore keep RK4 at 0.05 ms "
-        "(tests/test_baseline.py also pins their numbers to 1e-9, and docs/reproduction.md "
-        "reproduces the paper with them). The cheaper setting is for the studies' sweep specs "
-        "of the paper scenarios, where 1e-4 rad in theta and 1e-5 in drift are the fidelity the "
-        "maps need; a spec on another config should take that config's row above. "
-        + _spec_agrees(choice)
-    )
+    L.append(_closing(choice))
     return "\n".join(L)
+
+
+def _closing(choice: dict | None) -> str:
+    """What the choice means for the bundled configs and the sweep specs."""
+    keep = (
+        "The bundled configs keep RK4 at 0.05 ms (tests/test_baseline.py pins their numbers to "
+        "1e-9, and docs/reproduction.md reproduces the paper with them). "
+    )
+    if choice is not None and choice["speedup"] > 1.0 + 1e-9:
+        text = (
+            "So the cheaper step holds for the paper's fixed-Ts scenarios and the sweep's grid, "
+            "not for every config: the per-scenario tables say which configs need a finer step "
+            "(stiffer servos, kv 2000, are less stable in RK4). "
+            + keep
+            + "The cheaper setting is for the sweep specs of the paper scenarios, where 1e-4 rad "
+            "in theta and 1e-5 in drift are the fidelity the maps need; a spec on another config "
+            "should take that config's row above. "
+        )
+    else:
+        text = (
+            "So no setting cheaper than the configs' own passes: on the sweep's grid the fast "
+            "starts turn the joints at up to the servos' 100 rad/s, and the servo's stiff mode "
+            "(kv / M_eff) must be resolved finely there, while the starts near the paper's pass "
+            "at coarser steps. "
+            + keep
+            + "A coarser step or a softer servo is a different physics on those starts: the "
+            "tables give its theta error against the reference, for a user who accepts it. "
+        )
+    return text + _spec_agrees(choice)
 
 
 def _spec_agrees(choice: dict | None) -> str:
@@ -355,20 +451,37 @@ def main(argv: list[str] | None = None) -> int:
         for name, sample in GLOBAL_SAMPLE.items():
             grid = {"mujoco.timestep": list(rk4_steps), **sample}
             rows += measure(name, grid, client, work, T or GLOBAL_T)[0]
+        # the sweep the setting is for, on a sample of its own grid: RK4 over the timesteps at
+        # the config's gain and rate (with the reference), then the other gains and rates
+        roa_base, sample, extra = roa_sample()
+        if args.quick:
+            sample = {k: v[:2] for k, v in sample.items()}
+        kw = dict(overrides=extra, label=ROA_LABEL)
+        grid = {
+            "mujoco.integrator": ["RK4"],
+            "mujoco.timestep": list(steps),
+            "mujoco.kv": [1.0],
+            "mujoco.control_rate": [REF[3]],
+            **sample,
+        }
+        found, ref = measure(roa_base, grid, client, work, T, **kw)
+        rows += found
+        grid = {
+            "mujoco.integrator": ["RK4"],
+            "mujoco.timestep": list(gr_steps),
+            "mujoco.kv": list(KV_FACTORS),
+            "mujoco.control_rate": list(CONTROL_RATES),
+            **sample,
+        }
+        more, _ = measure(roa_base, grid, client, work / "gain_rate", T, ref=ref, **kw)
+        rows += [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
     finally:
         client.close()
         cluster.close()
-    # cheapest setting passing on both paper scenarios
-    cand: dict[tuple, list[dict]] = {}
-    for r in rows:
-        if r["scenario"] in FULL:
-            key = (r["integrator"], r["timestep"], r["kv_factor"], r["control_rate"])
-            cand.setdefault(key, []).append(r)
-    passing = {k: v for k, v in cand.items() if len(v) == len(FULL) and all(r["passes"] for r in v)}
+    best, passing, cand = choose(rows)
     choice = None
-    if passing:
-        cost = {k: (STAGES[k[0]] / k[1], k[3]) for k in passing}
-        best = min(cost, key=cost.get)
+    if best is not None:
+        work_per_s = STAGES[best[0]] / best[1]  # force evaluations per simulated second
         cfg_steps = load_config("space_robot").mujoco["timestep"]
         base = ("RK4", cfg_steps, 1.0, 1000.0)
         base_cost = sum(r["wall_per_sim_s"] for r in cand.get(base, [])) or math.nan
@@ -387,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
             "timestep": best[1],
             "kv_factor": best[2],
             "control_rate": best[3],
-            "speedup": (STAGES["RK4"] / cfg_steps) / cost[best][0],
+            "speedup": (STAGES["RK4"] / cfg_steps) / work_per_s,
             "wall_speedup": base_cost / sum(r["wall_per_sim_s"] for r in passing[best]),
             "config_timestep": cfg_steps,
             "others": "; ".join(others) or "not measured",
