@@ -389,6 +389,12 @@ def bench_sweep(
             f"{before['simulated_seconds_per_wall_second']:.2f}, after "
             f"{after['simulated_seconds_per_wall_second']:.2f}) |",
             f"| runs / wall s | {n / wall:.1f} | - |",
+            f"| the sweep's {sim_s:.0f} simulated s at the bare rate [s] | - | "
+            f"**{sim_s / bare_rate:.0f}** |",
+            "",
+            f"The last row is the floor under any controller on these {workers} cores: MuJoCo's "
+            f"stepping alone of the runs' simulated time at this physics setting "
+            f"({sim_s / bare_rate:.0f} s against issue 14's 120 s target).",
             "",
             *(
                 []

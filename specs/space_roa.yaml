@@ -8,8 +8,9 @@ base: space_robot
 model: mujoco
 overrides:
   # docs/physics.md: the cheapest setting that keeps the momentum drift <= 1e-5 and theta
-  # within 1e-4 rad of the 0.025 ms reference (the config keeps 0.05 ms, pinned by the tests)
-  - mujoco.timestep=2e-4
+  # within 1e-4 rad of the 0.025 ms reference on a sample of this grid (the config keeps
+  # 0.05 ms, pinned by the tests): RK4 at 1/15 ms, 15 steps per 1 ms control period
+  - mujoco.timestep=1e-3/15
   # the 60 starts with psi1 = target psi1 (a cell centre) have H(q0) = 0, where stage 1 is
   # singular: they start with the paper's departure motion (no effect on any other start)
   - schedule.depart=true

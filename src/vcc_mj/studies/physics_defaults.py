@@ -356,10 +356,16 @@ def _closing(choice: dict | None) -> str:
         "1e-9, and docs/reproduction.md reproduces the paper with them). "
     )
     if choice is not None and choice["speedup"] > 1.0 + 1e-9:
+        reach = (
+            "So the cheaper step holds for the paper's fixed-Ts scenarios, the sweep's grid and "
+            "every other bundled scenario measured (the list above). "
+            if choice["others_pass"]
+            else "So the cheaper step holds for the paper's fixed-Ts scenarios and the sweep's "
+            "grid, not for every config: the per-scenario tables say which configs need a finer "
+            "step (stiffer servos, kv 2000, are less stable in RK4). "
+        )
         text = (
-            "So the cheaper step holds for the paper's fixed-Ts scenarios and the sweep's grid, "
-            "not for every config: the per-scenario tables say which configs need a finer step "
-            "(stiffer servos, kv 2000, are less stable in RK4). "
+            reach
             + keep
             + "The cheaper setting is for the sweep specs of the paper scenarios, where 1e-4 rad "
             "in theta and 1e-5 in drift are the fidelity the maps need; a spec on another config "
@@ -485,7 +491,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg_steps = load_config("space_robot").mujoco["timestep"]
         base = ("RK4", cfg_steps, 1.0, 1000.0)
         base_cost = sum(r["wall_per_sim_s"] for r in cand.get(base, [])) or math.nan
-        others = []
+        others, others_pass = [], True
         for name in (*RK4_ONLY, *GLOBAL_SAMPLE):
             r = next((r for r in rows if r["scenario"] == name and r["timestep"] == best[1]), None)
             if r is not None:
@@ -495,6 +501,7 @@ def main(argv: list[str] | None = None) -> int:
                     else ", ".join(r["statuses"])
                 )
                 others.append(f"{name} {what} ({'passes' if r['passes'] else 'fails'})")
+                others_pass = others_pass and r["passes"]
         choice = {
             "integrator": best[0],
             "timestep": best[1],
@@ -504,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
             "wall_speedup": base_cost / sum(r["wall_per_sim_s"] for r in passing[best]),
             "config_timestep": cfg_steps,
             "others": "; ".join(others) or "not measured",
+            "others_pass": bool(others) and others_pass,
         }
     text = report(rows, choice, time.perf_counter() - t0, args.workers, args.quick)
     print(text)
