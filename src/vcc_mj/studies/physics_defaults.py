@@ -216,6 +216,42 @@ def measure(
     return out, c
 
 
+def measure_settings(
+    name: str,
+    starts: dict,
+    integrators: tuple[str, ...],
+    steps: tuple[float, ...],
+    gain_rate_steps: tuple[float, ...],
+    client,
+    work: Path,
+    T: float | None,
+    *,
+    overrides: list[str] | None = None,
+    label: str | None = None,
+) -> list[dict]:
+    """The rows of scenario ``name`` over ``starts``: ``integrators`` x ``steps`` at the
+    config's gain and rate (with the reference), then RK4 with the other gains and rates at
+    ``gain_rate_steps``, against that reference."""
+    kw = dict(overrides=overrides, label=label)
+    grid = {
+        "mujoco.integrator": list(integrators),
+        "mujoco.timestep": list(steps),
+        "mujoco.kv": [1.0],
+        "mujoco.control_rate": [REF[3]],
+        **starts,
+    }
+    rows, ref = measure(name, grid, client, work, T, **kw)
+    grid = {
+        "mujoco.integrator": ["RK4"],
+        "mujoco.timestep": list(gain_rate_steps),
+        "mujoco.kv": list(KV_FACTORS),
+        "mujoco.control_rate": list(CONTROL_RATES),
+        **starts,
+    }
+    more, _ = measure(name, grid, client, work / "gain_rate", T, ref=ref, **kw)
+    return rows + [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
+
+
 def choose(rows: list[dict]) -> tuple[tuple | None, dict, dict]:
     """The cheapest setting ``(integrator, timestep, kv_factor, control_rate)`` whose rows pass
     on every scenario of :data:`CHOSEN` (None if none does), the passing settings' rows and
@@ -432,55 +468,29 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[dict] = []
     try:
         for name, starts in FULL.items():
-            # integrators x timesteps at the config's gain and rate (with the reference) ...
-            grid = {
-                "mujoco.integrator": list(INTEGRATORS),
-                "mujoco.timestep": list(steps),
-                "mujoco.kv": [1.0],
-                "mujoco.control_rate": [REF[3]],
-                **starts,
-            }
-            found, ref = measure(name, grid, client, work, T)
-            rows += found
-            # ... and RK4 with other gains and rates at the coarser steps, against that reference
-            grid = {
-                "mujoco.integrator": ["RK4"],
-                "mujoco.timestep": list(gr_steps),
-                "mujoco.kv": list(KV_FACTORS),
-                "mujoco.control_rate": list(CONTROL_RATES),
-                **starts,
-            }
-            more, _ = measure(name, grid, client, work / "gain_rate", T, ref=ref)
-            rows += [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
+            rows += measure_settings(name, starts, INTEGRATORS, steps, gr_steps, client, work, T)
         for name in RK4_ONLY:
             rows += measure(name, {"mujoco.timestep": list(rk4_steps)}, client, work, T)[0]
         for name, sample in GLOBAL_SAMPLE.items():
             grid = {"mujoco.timestep": list(rk4_steps), **sample}
             rows += measure(name, grid, client, work, T or GLOBAL_T)[0]
-        # the sweep the setting is for, on a sample of its own grid: RK4 over the timesteps at
-        # the config's gain and rate (with the reference), then the other gains and rates
+        # the sweep the setting is for, on a sample of its own grid (RK4 only: the first-order
+        # integrators fail on the paper scenarios already)
         roa_base, sample, extra = roa_sample()
         if args.quick:
             sample = {k: v[:2] for k, v in sample.items()}
-        kw = dict(overrides=extra, label=ROA_LABEL)
-        grid = {
-            "mujoco.integrator": ["RK4"],
-            "mujoco.timestep": list(steps),
-            "mujoco.kv": [1.0],
-            "mujoco.control_rate": [REF[3]],
-            **sample,
-        }
-        found, ref = measure(roa_base, grid, client, work, T, **kw)
-        rows += found
-        grid = {
-            "mujoco.integrator": ["RK4"],
-            "mujoco.timestep": list(gr_steps),
-            "mujoco.kv": list(KV_FACTORS),
-            "mujoco.control_rate": list(CONTROL_RATES),
-            **sample,
-        }
-        more, _ = measure(roa_base, grid, client, work / "gain_rate", T, ref=ref, **kw)
-        rows += [r for r in more if (r["kv_factor"], r["control_rate"]) != (1.0, REF[3])]
+        rows += measure_settings(
+            roa_base,
+            sample,
+            ("RK4",),
+            steps,
+            gr_steps,
+            client,
+            work,
+            T,
+            overrides=extra,
+            label=ROA_LABEL,
+        )
     finally:
         client.close()
         cluster.close()
