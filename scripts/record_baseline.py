@@ -2,8 +2,9 @@
 tests/data/baseline_metrics.json: the numbers tests/test_baseline.py holds later code to.
 
 Run it only on a commit whose behaviour is the reference (it was run on b3dc78a, before the
-closed-loop refactor of the architecture issue); rerunning it on later code would make the pin
-test unable to fail.
+closed loop became one loop for every plant); rerunning it on later code would make the pin test
+unable to fail. The numbers are compared at the tolerances of tests/pins.py (docs/testing.md);
+a new entry must pass the slow suite's perturbed-start check on the machine that records it.
 
 A deliberate change of a scenario's behaviour (a config's new default servo, say) re-records only
 the entries it changes::
