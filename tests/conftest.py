@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import functools
+import os
+
+if os.environ.get("VCC_MJ_ROUNDING_NOISE"):  # before anything computes (tests/rounding_noise.py)
+    import rounding_noise
+
+    rounding_noise.install(int(os.environ["VCC_MJ_ROUNDING_NOISE"]))
 
 import numpy as np
 import pytest
