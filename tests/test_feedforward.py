@@ -102,7 +102,7 @@ def test_feedforward_makes_the_servo_track_a_ramp_under_load():
 
 
 def test_feedforward_key_is_checked_and_the_plant_knows_the_same_choices():
-    assert config_module.FEEDFORWARD == mujoco_plant_module.FEEDFORWARD
+    assert config_module.FEEDFORWARD is mujoco_plant_module.FEEDFORWARD
     # the paper's configs use it; the robust ones keep the plain servo they were accepted with
     assert load_config("space_robot").mujoco["feedforward"] == "backward"
     assert load_config("space_robot_robust").mujoco["feedforward"] == "none"

@@ -13,6 +13,8 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .sim.kinds import MODELS
+
 if TYPE_CHECKING:
     from .config import Config
     from .diagnosis import Diagnosis
@@ -21,7 +23,6 @@ if TYPE_CHECKING:
     from .video import VideoReport
 
 #: the models a scenario runs on
-MODELS = ("reduced", "mujoco")
 
 
 def scenarios() -> list[str]:

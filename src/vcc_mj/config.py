@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from .errors import ConfigError
+from .sim.kinds import FEEDFORWARD
 
 #: ``mjcf``: any planar free-floating robot, its reduced model derived from its MJCF file
 SYSTEMS = ("chained_form", "hopping_robot", "space_robot", "mjcf")
@@ -71,8 +72,6 @@ PARAMS: dict[str, dict[str, str]] = {
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
-#: the servos' feed-forward (vcc_mj.sim.plants.mujoco.FEEDFORWARD, the same tuple: a test)
-FEEDFORWARD = ("none", "backward", "predict")
 
 
 # --------------------------------------------------------------------------------------------

@@ -18,6 +18,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from .errors import ConfigError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -64,6 +66,27 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def refuse_nonempty_folder(path: Path, force: bool, otherwise: str) -> list[str]:
+    """The names in the folder ``--out`` names; refuses a file, or a non-empty folder without
+    ``force`` (nothing is overwritten then). ``otherwise`` ends the message: what else to do.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` is a file, or a folder with files in it and ``force`` is false.
+    """
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"--out {str(path)!r}: exists and is not a folder")
+    existing = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
+    if existing and not force:
+        shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
+        raise ConfigError(
+            f"--out {str(path)!r}: the folder exists and is not empty ({shown}); nothing was "
+            f"overwritten. Pass --force to replace its files, or {otherwise}"
+        )
+    return existing
 
 
 def atomic_write(

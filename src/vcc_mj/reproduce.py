@@ -29,6 +29,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .io import refuse_nonempty_folder
+from .sim.kinds import MODELS
+
 if TYPE_CHECKING:
     from .config import Config
     from .result import SimulationResult
@@ -42,7 +45,6 @@ SCENARIOS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 README_IMAGES = Path("docs") / "img"
 #: the models ``--models`` may name; the claims are measured on the reduced runs, so it is required
-MODELS = ("reduced", "mujoco")
 
 #: The only settling precision the paper states ("a settling error of less than 1e-4", Fig. 1):
 #: the tolerance of every "converges to q_r" criterion at the end of a finite run.
@@ -872,15 +874,7 @@ def check_reproduce_options(
             "the list must contain reduced (allowed: reduced, or reduced,mujoco)"
         )
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: exists and is not a folder")
-    existing = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
-    if existing and not force:
-        shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
-        raise ConfigError(
-            f"--out {str(out)!r}: the folder exists and is not empty ({shown}); nothing was "
-            "overwritten. Pass --force to replace its files, or give another --out"
-        )
+    refuse_nonempty_folder(out, force, "give another --out")
     if update_docs and not is_checkout(Path.cwd()):
         raise ConfigError(
             f"--update-docs rewrites docs/reproduction.md and docs/img/ of a vcc-mj checkout: "

@@ -25,11 +25,10 @@ from typing import Any
 
 from .config import Config
 from .errors import ConfigError
-from .io import write_json
+from .io import refuse_nonempty_folder, write_json
 from .provenance import provenance
 from .result import SimulationResult
-
-MODELS = ("reduced", "mujoco")
+from .sim.kinds import MODELS
 
 
 def check_model(cfg: Config, model: str) -> None:
@@ -94,16 +93,7 @@ def prepare_out_dir(
             return path, [], True
         raise ConfigError(f"cannot find a free output folder name beside {str(base)!r}")
     path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"--out {str(path)!r}: exists and is not a folder")
-    existing = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
-    if existing and not force:
-        shown = ", ".join(existing[:5]) + (", ..." if len(existing) > 5 else "")
-        raise ConfigError(
-            f"--out {str(path)!r}: the folder exists and is not empty ({shown}); nothing was "
-            "overwritten. Pass --force to replace its files, or omit --out for a new "
-            "timestamped folder"
-        )
+    existing = refuse_nonempty_folder(path, force, "omit --out for a new timestamped folder")
     created = not path.exists()
     try:
         path.mkdir(parents=True, exist_ok=True)

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
-import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -30,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .config import VIDEO_SPEC, Config
+from .io import atomic_path
 from .render import RenderUnavailable, RobotScene
 from .result import SimulationResult
 from .sim.status import Status
@@ -470,24 +469,11 @@ def _imageio() -> Any:
 
 
 def _write_atomically(path: str | Path, write: Callable[[str], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
-
-    The temporary name keeps the extension, from which ffmpeg and Pillow choose the format; the
-    file gets the permissions of a normally created file (mkstemp would leave it owner-only).
-    """
+    """Call ``write(tmp)`` on a temporary file beside ``path`` (:func:`~vcc_mj.io.atomic_path`:
+    its name keeps the extension, from which ffmpeg and Pillow choose the format)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        write(str(tmp))
     return path
 
 

@@ -43,8 +43,8 @@ from ..config import (
     validate,
 )
 from ..errors import ConfigError
+from ..sim.kinds import MODELS
 
-MODELS = ("reduced", "mujoco")
 #: the package whose data are the bundled specs (specs/*.yaml of the repository)
 SPECS_PACKAGE = "vcc_mj.assets_specs"
 SPEC_KEYS = ("base", "model", "grid", "random", "overrides", "chunk_size", "description")

@@ -30,6 +30,7 @@ import numpy as np
 from mujoco.batch import Batch
 
 from ...multibody.model import RobotHandles
+from ..kinds import FEEDFORWARD
 from ..status import Reason, Trip, format_state
 from ..supervisor import Supervisor
 from .feedforward import EffectiveDynamics
@@ -40,7 +41,6 @@ from .feedforward import EffectiveDynamics
 #: joint speeds, (u(q + q_dot dt_ctrl) - u_k) / dt_ctrl, plus the jump the last prediction
 #: missed. "predict" reads the simulated (true) state, not the sensors: with sensors.noise_std
 #: it knows more than the controller does; "backward" uses only the set points.
-FEEDFORWARD = ("none", "backward", "predict")
 
 #: What each MuJoCo warning means for a run (mjtWarning names without the ``mjWARN_`` prefix).
 MUJOCO_WARNINGS = {
