@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -99,6 +100,48 @@ def supervisor(cfg: Config, runs: Runs, model: str, *, u_cap: float | None = Non
     )
 
 
+@dataclass
+class Assembly:
+    """One run put together from its config, ready for :func:`vcc_mj.sim.loop.run`: the runs
+    (controller, schedule, target), their supervisor and the plant. Every single run -- the
+    ``simulate_*`` functions, the live viewer, the studies that read a schedule's log -- is
+    assembled here, so that none of them builds a run another way (angular momentum, plant
+    parameters and guard limits included)."""
+
+    runs: Runs
+    sup: Supervisor
+    plant: Any
+    timing: Any = None  # MuJoCo's control and physics steps (:func:`mujoco_timing`)
+
+
+def _parts(a: Assembly) -> tuple[Runs, Supervisor, Any, Any]:
+    return a.runs, a.sup, a.plant, a.timing
+
+
+def assemble_reduced(
+    cfg: Config, *, rtol: float | None = None, atol: float | None = None
+) -> Assembly:
+    """One run on the reduced model's reference integrator (DOP853 at the config's ``rtol``,
+    ``atol`` unless given), from the plant's parameters and angular momentum."""
+    sim = cfg.simulation
+    runs = make_runs(cfg)
+    plant = ReferencePlant(
+        plant_system(cfg),
+        runs.T,
+        rtol=sim["rtol"] if rtol is None else rtol,
+        atol=sim["atol"] if atol is None else atol,
+        L0=cfg.angular_momentum,
+    )
+    return Assembly(runs, supervisor(cfg, runs, "reduced"), plant)
+
+
+def assemble_mujoco(cfg: Config) -> Assembly:
+    """One run on the MuJoCo model on ``MjData``."""
+    timing = mujoco_timing(cfg)
+    runs = make_runs(cfg)
+    return Assembly(runs, supervisor(cfg, runs, "mujoco"), mujoco_plant(cfg, timing, B=0), timing)
+
+
 # ---- reduced model -------------------------------------------------------------------------------
 def simulate_reduced(
     cfg: Config,
@@ -134,9 +177,7 @@ def simulate_reduced(
     rtol = sim["rtol"] if rtol is None else rtol
     atol = sim["atol"] if atol is None else atol
     _refuse_noise(cfg, "reduced")
-    runs = make_runs(cfg)
-    sup = supervisor(cfg, runs, "reduced")
-    plant = ReferencePlant(plant_system(cfg), runs.T, rtol=rtol, atol=atol, L0=cfg.angular_momentum)
+    runs, sup, plant, _ = _parts(assemble_reduced(cfg, rtol=rtol, atol=atol))
     run(plant, sup, progress=progress, progress_every=progress_every)
     ts, qs, us, stages = plant.trajectory(sup, sim["output_dt"])
     info: dict[str, Any] = {
@@ -378,10 +419,7 @@ def simulate_mujoco(
         ``status = "failed"`` and a ``reason``.
     """
     wall = time.perf_counter()
-    timing = mujoco_timing(cfg)
-    runs = make_runs(cfg)
-    sup = supervisor(cfg, runs, "mujoco")
-    plant = mujoco_plant(cfg, timing, B=0)
+    runs, sup, plant, timing = _parts(assemble_mujoco(cfg))
     rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
     run(
         plant,

@@ -145,13 +145,10 @@ def view(cfg: Config, *, speed: float = 1.0, keep_open: bool = True) -> tuple[st
         raise DisplayUnavailable(why)
     import mujoco.viewer
 
-    from .scenario import make_runs
-    from .simulation import mujoco_plant, mujoco_timing, supervisor
+    from .simulation import assemble_mujoco
 
-    timing = mujoco_timing(cfg)
-    runs = make_runs(cfg)
-    sup = supervisor(cfg, runs, "mujoco")
-    plant = mujoco_plant(cfg, timing, B=0)
+    a = assemble_mujoco(cfg)
+    runs, sup, plant, timing = a.runs, a.sup, a.plant, a.timing
     data = plant.backend.data
     sup.start(0.0, runs.q0)
     plant.reset(sup)  # the viewer opens on the start posture; loop.run resets it again

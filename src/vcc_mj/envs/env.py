@@ -34,6 +34,7 @@ from ..config import Config, load_config, validate
 from ..errors import ConfigError
 from ..scenario import make_system
 from ..sim.plants.mujoco import MUJOCO_WARNINGS, MujocoPlant
+from ..sim.supervisor import Tolerance
 from ..simulation import mujoco_plant, mujoco_timing
 
 #: Largest number of draws for a start and target whose VCC design exists before giving up.
@@ -145,6 +146,8 @@ class VCCEnv(gym.Env):
         self.plant_spread = float(plant_spread)
         self.success_bonus = float(success_bonus)
         self.tolerance = cfg.tolerance
+        #: success is the supervisor's "at the target" (:meth:`Tolerance.within`)
+        self._at_target = Tolerance(cfg.tolerance["theta"], cfg.tolerance["joints"])
         self.u_max = float(cfg.mujoco["u_max"])
         self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
@@ -282,8 +285,7 @@ class VCCEnv(gym.Env):
         warned = self._plant.advance(self._ids)
         obs = self._obs()
         e = np.abs(self._system.errors(obs[:3]))
-        tol = self.tolerance
-        success = bool(e[-1] <= tol["theta"] and np.all(e[:2] <= tol["joints"]))
+        success = bool(self._at_target.within(e))
         failed = bool(warned) or not np.all(np.isfinite(obs))
         reward = -self.dt * float(e.sum()) if math.isfinite(float(e.sum())) else -1.0
         if success and not failed:

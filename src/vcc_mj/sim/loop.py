@@ -24,7 +24,7 @@ import numpy as np
 from ..core.stages import Segment
 from ..errors import interruption_name
 from .plants import Plant
-from .supervisor import Supervisor, any_true
+from .supervisor import Supervisor, Tolerance, any_true
 
 
 class Sensor(Protocol):
@@ -111,6 +111,7 @@ def _close(
     progress_every: float,
 ) -> None:
     next_progress = 0.0
+    stop_tol = None if stop_when_converged is None else Tolerance(*stop_when_converged)
     # runs that start at their target end at once (Supervisor.start), after one sample
     done_at_start: np.ndarray | None = sup.at_target_start.copy()
     if not any_true(done_at_start):
@@ -134,8 +135,8 @@ def _close(
                 if len(tripped):
                     recorder.sample(sup, plant, tripped, u, np.ones(len(tripped), bool))
             plant.apply(u, sup)
-            if stop_when_converged is not None:
-                done = idx[sup.converged_mask(plant.state()[1], idx, *stop_when_converged)]
+            if stop_tol is not None:
+                done = idx[sup.converged_mask(plant.state()[1], idx, stop_tol)]
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
                 idx = sup.active_indices()

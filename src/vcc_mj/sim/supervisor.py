@@ -106,6 +106,13 @@ class Tolerance:
     theta: float = 1e-3
     joints: float = 1e-3
 
+    def within(self, err: np.ndarray) -> np.ndarray:
+        """Whether errors ``err`` (..., n) -- body angle last, wrapped where it is an angle --
+        are within tolerance: the one definition of "at the target" that a run's status, the
+        start-at-target check, a batch's early stop and the environments' success share."""
+        err = np.abs(np.asarray(err, float))
+        return (err[..., -1] <= self.theta) & np.all(err[..., :-1] <= self.joints, axis=-1)
+
 
 @dataclass
 class Runs:
@@ -332,7 +339,7 @@ class Supervisor:
                 continue
             e_th = abs(float(err[i, -1]))
             e_j = np.abs(err[i, :-1])
-            if e_th <= tol.theta and np.all(e_j <= tol.joints):
+            if tol.within(err[i]):
                 self.outcomes[i] = (Status.CONVERGED, None, None)
                 continue
             worst = int(np.argmax(e_j))
@@ -429,9 +436,7 @@ class Supervisor:
         self.N_start[:] = np.asarray(self.system.N(q0), float) * np.ones(self.B)
         err = self.errors(q0)
         tol = self.tolerance
-        self.at_target_start = (np.abs(err[:, -1]) <= tol.theta) & np.all(
-            np.abs(err[:, :-1]) <= tol.joints, axis=1
-        )
+        self.at_target_start = tol.within(err)
         self._path_q[:] = np.broadcast_to(q0, (self.B, 3))[:, :2]
         for i, schedule in enumerate(self.schedules):
             if self.at_target_start[i]:
@@ -961,16 +966,11 @@ class Supervisor:
             return np.array([fn(qi[0])], float)
         return np.asarray(fn(qi))
 
-    def converged_mask(self, q: np.ndarray, idx: np.ndarray, theta_tol: float, joint_tol: float):
-        """Runs of idx that hold the final stage with every coordinate within tolerance."""
-        err = self.errors(q[idx])
+    def converged_mask(self, q: np.ndarray, idx: np.ndarray, tol: Tolerance) -> np.ndarray:
+        """Runs of idx that hold the final stage with every coordinate within ``tol``."""
         final = self.holding[idx] | (self.t_end[idx] >= self.T - 1e-12)
         final &= np.array([self.segments[i].event is None for i in idx], bool)
-        return (
-            final
-            & (np.abs(err[:, -1]) <= theta_tol)
-            & np.all(np.abs(err[:, :-1]) <= joint_tol, axis=1)
-        )
+        return final & tol.within(self.errors(q[idx]))
 
     def errors(self, q: np.ndarray) -> np.ndarray:
         """q - q_r with angles wrapped to (-pi, pi], shape (..., 3)."""

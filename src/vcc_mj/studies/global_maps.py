@@ -340,16 +340,12 @@ def plan_errors(cfg) -> list[float]:
     """|theta - theta_r| [rad] after each plan of a global-schedule run on the reduced model
     (the plant ``plant.params``): the same make_runs, supervisor, plant and loop as
     :func:`vcc_mj.simulation.simulate_reduced`, kept open to read the schedule's log."""
-    from ..scenario import make_runs, plant_system
     from ..sim.loop import run
-    from ..sim.plants.reduced import ReferencePlant
-    from ..simulation import supervisor
+    from ..simulation import assemble_reduced
 
-    runs = make_runs(cfg)
-    sup = supervisor(cfg, runs, "reduced")
-    sim = cfg.simulation
-    run(ReferencePlant(plant_system(cfg), runs.T, rtol=sim["rtol"], atol=sim["atol"]), sup)
-    return [abs(float(e["theta_error"])) for e in runs.schedules[0].log]
+    a = assemble_reduced(cfg)
+    run(a.plant, a.sup)
+    return [abs(float(e["theta_error"])) for e in a.runs.schedules[0].log]
 
 
 def mismatch_study(out: Path, draws: int, models: tuple[str, ...] = ("reduced", "mujoco")) -> None:
