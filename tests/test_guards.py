@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 
 import vcc_mj.sim.plants.reduced as reduced_plant
 from vcc_mj.config import bundled_config_names, load_config
+from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.scenario import build, guard_limits, make_runs
 from vcc_mj.sim.supervisor import Supervisor
 from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_reduced
@@ -99,14 +100,44 @@ def test_start_beyond_a_D0_curve_stops_at_the_threshold_and_saves_the_trajectory
 
 
 def test_the_trip_is_the_finite_time_blow_up_not_an_artefact_of_the_threshold():
-    """u2 ~ 1/D: D reaches 0 in finite time; thresholds 1e-3 and 1e-6 trip within 1e-6 s."""
+    """u2 ~ 1/D: D reaches 0 in finite time t*, and the trip of every threshold is t*.
+
+    Near the curve d(mu^2)/dt tends to a constant -k (mu_dot ~ 1/mu), so mu ~ sqrt(k (t* - t))
+    and a threshold trips at t* - threshold^2 / k: the trips of 1e-3 and 1e-6 differ by
+    (1e-3^2 - 1e-6^2) / k (here 2.83e-9 s; the next order is relative O(mu) = O(1e-3), measured
+    5.1e-4, allowed 5e-3), with k = -2 mu^2 m_dot / m at the 1e-3 trip (m = det(R1)/H, m_dot
+    along the closed loop's field; the normalisation of mu cancels). Thresholds 1e-9 and 1e-12
+    would trip 3e-21 s and 3e-27 s before t*, below the spacing of t (1e-19 s at t = 7.8e-4 s):
+    those runs end where DOP853's step collapses, at t* (measured within 5e-18 s of it, allowed
+    5 % of the 1e-6 trip's 2.8e-15 s), with the reason the guard or the integrator gives there.
+    """
     psi1_0 = space_singular_psi1() + 0.3
     over = [f"initial.psi1={psi1_0}", "initial.psi2=0.5*pi"]
-    t3 = simulate_reduced(load_config("space_robot", over)).t[-1]
-    t6 = simulate_reduced(
-        load_config("space_robot", [*over, "simulation.singular_threshold=1e-6"])
-    ).t[-1]
+    runs = {
+        th: simulate_reduced(
+            load_config("space_robot", [*over, f"simulation.singular_threshold={th}"])
+        )
+        for th in (1e-3, 1e-6, 1e-9, 1e-12)
+    }
+    for th in (1e-3, 1e-6):
+        assert runs[th].reason == "singular_P2"
+        assert runs[th].events[-1]["normalised_margin"] == pytest.approx(th, rel=1e-4)
+    t3, t6 = runs[1e-3].t[-1], runs[1e-6].t[-1]
     assert t3 < t6 < t3 + 1e-6
+    ctl, _ = build(load_config("space_robot", over))
+    q3 = runs[1e-3].q[-1]
+    f = reduced_plant.closed_loop_rhs(ctl, Segment(Stage.STAGE1, 4.0), ctl.system)(0.0, q3)
+    h = 1e-12  # [s], 3e-4 of the 2.8e-9 s left to t*: h = 1e-10 .. 1e-13 agree on k to 3e-8
+    m_dot = (float(ctl.p2_margin(q3 + h * f)) - float(ctl.p2_margin(q3 - h * f))) / (2 * h)
+    k = -2 * 1e-3**2 * m_dot / float(ctl.p2_margin(q3))  # d(mu^2)/dt -> -k, k > 0
+    assert k > 0
+    assert t6 - t3 == pytest.approx((1e-3**2 - 1e-6**2) / k, rel=5e-3)
+    t_star = t6 + 1e-6**2 / k
+    for th in (1e-9, 1e-12):
+        res = runs[th]
+        assert res.status == "failed" and res.reason in ("integration_failed", "singular_P2")
+        assert abs(res.t[-1] - t_star) < 0.05 * 1e-6**2 / k, res.message
+        assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.u))
 
 
 def test_without_the_guard_the_integrator_dies_at_the_singularity():

@@ -50,7 +50,8 @@ class Reason(StrEnum):
     SINGULAR_P2 = "singular_P2"
     #: the state or the input stopped being finite
     NON_FINITE = "non_finite"
-    #: the reference ODE integrator could not continue (steps too small)
+    #: the reference ODE integrator could not continue: the step it needs fell below DOP853's
+    #: floor (ten spacings of floating-point numbers at t), e.g. at a finite-time blow-up
     INTEGRATION_FAILED = "integration_failed"
     #: MuJoCo raised a warning (bad qacc, ...)
     MUJOCO_WARNING = "mujoco_warning"

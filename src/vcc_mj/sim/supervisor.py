@@ -629,19 +629,27 @@ class Supervisor:
             ev = seg.event
             events.append(("schedule", lambda _t, y, ev=ev: ev(y)))
         if seg.stage == Stage.STAGE1:
-            ctl = self.controllers[i]
-            s = ctl.system
 
             def p2(t: float, y: np.ndarray) -> float:
-                if stage1_converged(s, y, self.H_tol, self.F_tol) <= 0:
+                mu = self.normalised_margin(i, y)
+                if mu is None:
                     return 1.0
-                with np.errstate(all="ignore"):
-                    mu = float(self._side[i] * ctl.p2_margin(y) / self._scale[i])
                 self._observe(i, t, mu)
                 return mu - self.threshold if np.isfinite(mu) else -1.0
 
             events.append(("P2", p2))
         return events
+
+    def normalised_margin(self, i: int, qi: np.ndarray) -> float | None:
+        """The normalised P2 margin mu of run i at the state qi (NaN where it is not finite);
+        None where the guard does not watch it: outside stage 1, or once stage 1 converged."""
+        if self.stage[i] != _STAGE1:
+            return None
+        ctl = self.controllers[i]
+        if stage1_converged(ctl.system, qi, self.H_tol, self.F_tol) <= 0:
+            return None
+        with np.errstate(all="ignore"):
+            return float(self._side[i] * ctl.p2_margin(qi) / self._scale[i])
 
     # ---- control -------------------------------------------------------------------------------
     def groups(self) -> dict[tuple, np.ndarray]:

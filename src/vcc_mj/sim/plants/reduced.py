@@ -11,10 +11,18 @@ here rather than inside ``solve_ivp`` -- the same steps and the same root findin
 numbers -- so that every accepted step is kept: a run stopped by a guard or Ctrl-C keeps its
 trajectory up to the last accepted step. Each schedule segment is integrated on its own (the
 input jumps at a switch) and ends on its event, located by root finding.
+
+Where the input blows up in finite time (u ~ 1/D at a D = 0 curve, D ~ sqrt(t* - t)), the steps
+shrink geometrically until the P2 guard's event or DOP853's floor on the step (ten spacings of
+floating-point numbers at t) ends the run, at a state on the trajectory: an event is located to
+the floating-point time past its crossing (brentq's absolute tolerance is wider than such a
+step), one at the very start of a step adds no interval to the trajectory, and a step that
+cannot be taken is a trip with its time and step size (``integration_failed``).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,11 +34,14 @@ from scipy.optimize import brentq
 from ...core.control import Controller
 from ...core.stages import Segment
 from ...core.systems.base import ReducedSystem
-from ..status import Reason, Trip, format_state
+from ..status import Reason, Trip, format_state, num
 from ..supervisor import Supervisor
 
 #: brentq tolerance of the event roots (the one solve_ivp uses)
 _EPS = np.finfo(float).eps
+#: a stall below this normalised P2 margin is the finite-time blow-up at a D = 0 curve (the
+#: margin has fallen 100-fold from its reference) and its message says so
+_NEAR_P2 = 1e-2
 
 
 class RK4Plant:
@@ -176,6 +187,15 @@ class _Piece:
     def t_stop(self) -> float:
         return self.ts[-1] if self.ts else self.t0
 
+    def add(self, t: float, interp: Any) -> bool:
+        """Keep a step that ends at t; False, keeping nothing, if t does not advance (scipy's
+        OdeSolution takes strictly increasing times only)."""
+        if not t > self.t_stop:
+            return False
+        self.ts.append(t)
+        self.interpolants.append(interp)
+        return True
+
     def sample(self, dt_out: float) -> tuple[np.ndarray, np.ndarray]:
         """States on the output grid inside the piece plus both of its end points."""
         t0, t1 = self.t0, self.t_stop
@@ -188,6 +208,39 @@ class _Piece:
         qs = sol(ts).T
         qs[0] = self.q0  # exact end points, not interpolated ones
         return ts, qs
+
+
+def _root(fn: Callable[[float, np.ndarray], float], interp: Any, t0: float, t1: float) -> float:
+    """Where the event fn, positive at the step's start t0 and not at its end t1, has reached
+    zero on the step's interpolant: brentq (solve_ivp's tolerance), then, where its root is
+    still on the positive side, bisection to the first floating-point time past the crossing.
+
+    brentq's tolerance, 4 eps (1 + |t|) s, is absolute: on the steps of 1e-15 s of a blow-up
+    (u ~ 1/D) the P2 margin changes by per cents within it, and a guard that stops "below the
+    threshold" must stop there. The interpolant rounds the end points' states: where the event
+    is already <= 0 at t0 on it the root is t0, where it is still > 0 at t1 the root is t1.
+    """
+    g = lambda s: fn(s, interp(s))  # noqa: E731
+    if not g(t0) > 0:
+        return t0
+    if g(t1) > 0:
+        return t1
+    tol = 4 * _EPS
+    a = float(brentq(g, t0, t1, xtol=tol, rtol=tol))
+    if not g(a) > 0:
+        return a
+    # brentq stops with the crossing within tol (1 + |a|) of its root: bisect there
+    b = a + 2 * tol * (1 + abs(a))
+    if not (b < t1 and not g(b) > 0):
+        b = t1
+    while True:  # g(a) > 0 >= g(b)
+        m = 0.5 * (a + b)
+        if not a < m < b:
+            return b
+        if g(m) > 0:
+            a = m
+        else:
+            b = m
 
 
 def closed_loop_rhs(
@@ -282,43 +335,42 @@ class ReferencePlant:
         self._bad.clear()
         message = solver.step()
         if solver.status == "failed":
-            sup.fail([0], [self._failed(sup, str(message), bool(self._bad))])
+            # DOP853's only failure: the step it needs is below its floor (the last accepted
+            # one is t - t_old; none yet in this piece: NaN)
+            h = solver.t - solver.t_old if solver.t_old is not None else math.nan
+            detail = f"DOP853: {str(message).rstrip('.')}"
+            sup.fail([0], [self._failed(sup, detail, bool(self._bad), h)])
             return
-        t_new, y_new = solver.t, solver.y.copy()
+        t_new, y_new = float(solver.t), solver.y.copy()
         if not (np.all(np.isfinite(y_new)) and np.all(np.isfinite(solver.f))):
-            sup.fail([0], [self._failed(sup, "the state or its derivative is not finite", False)])
+            detail = "the state or its derivative is not finite"
+            sup.fail([0], [self._failed(sup, detail, False, t_new - self.t)])
+            return
+        if not t_new > self.t:
+            detail = f"its step to t = {t_new!r} s did not advance time"
+            sup.fail([0], [self._failed(sup, detail, False, t_new - self.t)])
             return
         interp = solver.dense_output()
         g_new = [fn(t_new, y_new) for _, fn in self._events]
         hits = [i for i in range(len(self._events)) if self._g[i] >= 0 and g_new[i] <= 0]
         if hits:
-            roots = {}
-            for i in hits:
-                fn = self._events[i][1]
-                roots[i] = brentq(
-                    lambda s, fn=fn, interp=interp: fn(s, interp(s)),
-                    solver.t_old,
-                    t_new,
-                    xtol=4 * _EPS,
-                    rtol=4 * _EPS,
-                )
+            roots = {i: _root(self._events[i][1], interp, self.t, t_new) for i in hits}
             first = min(roots, key=roots.get)
-            t_root = float(roots[first])
-            piece.ts.append(t_root)
-            piece.interpolants.append(interp)
-            self.t, self.q = t_root, np.asarray(interp(t_root), float)
+            t_root = roots[first]
+            if piece.add(t_root, interp):
+                self.t, self.q = t_root, np.asarray(interp(t_root), float)
+            # else the event lies at the step's start, the last accepted state (self.t, self.q)
             self._solver = None
             if self._events[first][0] == "P2":
                 sup.fail([0], [sup.p2_trip(0, self.t, self.q)])
             else:
                 sup.end_segment(0, self.t, self.q)
             return
-        piece.ts.append(float(t_new))
-        piece.interpolants.append(interp)
-        self.t, self.q, self._g = float(t_new), y_new, g_new
+        piece.add(t_new, interp)
+        self.t, self.q, self._g = t_new, y_new, g_new
 
-    def _failed(self, sup: Supervisor, detail: str, non_finite_field: bool) -> Trip:
-        """Why DOP853 could not continue from the last good state."""
+    def _failed(self, sup: Supervisor, detail: str, non_finite_field: bool, h: float) -> Trip:
+        """Why DOP853 could not continue from the last good state; h: the last step [s]."""
         t, q, seg = self.t, self.q, sup.segments[0]
         with np.errstate(all="ignore"):
             u, det = sup.controllers[0].command(q, seg)
@@ -330,14 +382,31 @@ class ReferencePlant:
                 f"{detail} The closed-loop vector field B(q) u was not finite at "
                 f"t = {self._bad[-1]:.6g} s"
             )
+        # the floor under DOP853's step: ten spacings of floating-point numbers at t
+        floor = 10.0 * float(np.spacing(t))
+        details: dict[str, Any] = {"step_size": num(h), "step_floor": floor}
+        near = ""
+        mu = sup.normalised_margin(0, q)
+        if mu is not None:
+            details["normalised_margin"] = num(mu)
+            near = (
+                f" The normalised P2 margin is {mu:.3g} here, above simulation.singular_threshold"
+                f" = {sup.threshold:g}: the stage-1 input grows like 1/det(R1), and the D = 0 "
+                "curve lies closer in time than t can resolve; a larger threshold stops the "
+                "run as singular_P2 before the step collapses."
+                if 0 <= mu < _NEAR_P2
+                else f" The normalised P2 margin is {mu:.3g} here."
+            )
         msg = (
-            f"the ODE integrator stopped at t = {t:.6g} s in stage {int(seg.stage)} ({detail}); "
-            f"state {format_state(sup.coordinates, q)}; input u = "
+            f"the ODE integrator stalled at t = {t:.10g} s in stage {int(seg.stage)} ({detail}; "
+            f"the last accepted step: {h:.3g} s, DOP853's floor on the step at t: {floor:.3g} s, "
+            f"ten spacings of floating-point numbers); state "
+            f"{format_state(sup.coordinates, q)}; input u = "
             f"({', '.join(f'{float(v):.3g}' for v in u)}), det of the decoupling matrix = "
-            f"{float(det):.3g}. The trajectory up to t is saved."
+            f"{float(det):.3g}.{near} The trajectory up to t is saved."
         )
         reason = Reason.NON_FINITE if non_finite_field else Reason.INTEGRATION_FAILED
-        return Trip(reason, msg, t, q.copy(), int(seg.stage), sup.coordinates)
+        return Trip(reason, msg, t, q.copy(), int(seg.stage), sup.coordinates, details)
 
     def trajectory(
         self, sup: Supervisor, dt_out: float
