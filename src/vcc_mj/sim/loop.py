@@ -116,6 +116,8 @@ def _close(
     if not any_true(done_at_start):
         done_at_start = None
     try:
+        if recorder is not None:
+            _sample_stopped_at_start(sup, plant, recorder)
         while True:
             t, q = plant.state()
             if sensor is not None:
@@ -164,6 +166,20 @@ def _close(
         t, _ = plant.state()
         sup.interrupt(t, interruption_name(exc))
     sup.conclude(plant.state()[1])
+
+
+def _sample_stopped_at_start(sup: Supervisor, plant: Plant, recorder: Recorder) -> None:
+    """The one sample of the runs that :meth:`Supervisor.start` stopped (a stage-1 start on a
+    singular curve): the loop never sees them active, and their trajectory is their start,
+    with the input the law commands there."""
+    stopped = np.flatnonzero(~sup.active)
+    if not len(stopped):
+        return
+    _, q = plant.state()
+    u = np.zeros((sup.B, 2))
+    for i in stopped:
+        u[i] = sup.segment_input(int(i), q[i])
+    recorder.sample(sup, plant, stopped, u, np.ones(len(stopped), bool))
 
 
 __all__ = ["GaussianSensor", "Recorder", "Sensor", "run"]
