@@ -302,10 +302,15 @@ def test_a_mujoco_warning_stops_the_run_once_with_its_name(B):
     assert sup.active.all()
     bad = sup.B - 1
     plant.backend.qvel[bad, 0] = 1e12  # beyond mjMAXVAL: MuJoCo warns and resets
+    _, q_before = plant.state()
     plant.step(sup)
     trip = sup.trips[bad]
     assert trip is not None and trip.reason == "mujoco_warning"
     assert "mjWARN_BADQVEL" in trip.message and "t = 0.002 s" in trip.message
+    # the trip is where the step started, not MuJoCo's reset state
+    assert trip.t == 0.001 and "State at t = 0.001 s" in trip.message
+    np.testing.assert_array_equal(trip.q, q_before[bad])
+    assert not np.array_equal(plant.state()[1][bad], q_before[bad])
     assert sup.active.tolist() == [True] * (sup.B - 1) + [False]
     plant.step(sup)
     assert len(sup.events[bad]) == 1  # reported once

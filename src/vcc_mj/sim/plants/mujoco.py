@@ -507,10 +507,14 @@ class MujocoPlant:
         return (self._every if self.k >= self.timing.n_ctrl else self._none).copy()
 
     def step(self, sup: Supervisor) -> None:
+        # MuJoCo resets a run whose step it warns about (BADQACC, ...): the trip keeps the state
+        # the step started from, where the run's trajectory ends
+        q_before = self.backend.qpos.take(self._qpos_index, axis=1)
         warned = self.advance(sup.active_indices())
         if warned:
             new = np.array(list(warned), int)
-            sup.fail(new, [self._warning_trip(sup, i, warned[i]) for i in warned])
+            trips = [self._warning_trip(sup, i, warned[i], q_before[i]) for i in warned]
+            sup.fail(new, trips)
 
     def set_points(self, u: np.ndarray, sup: Supervisor | None = None) -> None:
         """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
@@ -647,18 +651,21 @@ class MujocoPlant:
         self._set_warn0(warn0)
         return out
 
-    def _warning_trip(self, sup: Supervisor, i: int, name: str) -> Trip:
-        t = self.k * self.timing.dt_ctrl
-        q = np.array(self.backend.qpos[i, self.h.qpos_index], float)
+    def _warning_trip(self, sup: Supervisor, i: int, name: str, q: np.ndarray) -> Trip:
+        """Run i's warning ``name`` in the step to now from the state q: the trip is at the
+        step's start, the last control instant, where the run's trajectory ends."""
+        t0, t = (self.k - 1) * self.timing.dt_ctrl, self.k * self.timing.dt_ctrl
+        q = np.array(q, float)
         meaning = MUJOCO_WARNINGS.get(name, "")
         msg = (
-            f"MuJoCo warning mjWARN_{name} during the step to t = {t:.6g} s in stage "
-            f"{int(sup.stage[i])}: {meaning}. State: {format_state(sup.coordinates, q)}. The "
-            "trajectory up to the last control instant is saved."
+            f"MuJoCo warning mjWARN_{name} during the step from t = {t0:.6g} s to t = {t:.6g} s "
+            f"in stage {int(sup.stage[i])}: {meaning}. State at t = {t0:.6g} s: "
+            f"{format_state(sup.coordinates, q)}. The trajectory up to that control instant is "
+            "saved."
         )
         count = int(self.backend.warnings()[i, _warning_id(name)])
         details = {"warning": f"mjWARN_{name}", "count": count}
-        return Trip(Reason.MUJOCO_WARNING, msg, t, q, int(sup.stage[i]), sup.coordinates, details)
+        return Trip(Reason.MUJOCO_WARNING, msg, t0, q, int(sup.stage[i]), sup.coordinates, details)
 
     def info(self) -> dict[str, Any]:
         return {
