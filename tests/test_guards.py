@@ -120,6 +120,8 @@ def test_the_trip_is_the_finite_time_blow_up_not_an_artefact_of_the_threshold():
         for th in (1e-3, 1e-6, 1e-9, 1e-12)
     }
     for th in (1e-3, 1e-6):
+        # located to the spacing of t (1.1e-19 s), which moves mu by k / (2 mu) 1.1e-19, 1.9e-5
+        # of 1e-6 (measured 4e-6; up to 1.9e-5 under tests/rounding_noise.py)
         assert runs[th].reason == "singular_P2"
         assert runs[th].events[-1]["normalised_margin"] == pytest.approx(th, rel=1e-4)
     t3, t6 = runs[1e-3].t[-1], runs[1e-6].t[-1]

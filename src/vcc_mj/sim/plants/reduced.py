@@ -211,9 +211,9 @@ class _Piece:
 
 
 def _root(fn: Callable[[float, np.ndarray], float], interp: Any, t0: float, t1: float) -> float:
-    """Where the event fn, positive at the step's start t0 and not at its end t1, has reached
-    zero on the step's interpolant: brentq (solve_ivp's tolerance), then, where its root is
-    still on the positive side, bisection to the first floating-point time past the crossing.
+    """The first floating-point time at which the event fn, positive at the step's start t0 and
+    not at its end t1, is <= 0 on the step's interpolant: brentq (solve_ivp's tolerance), then
+    bisection within brentq's tolerance of its root, on whichever side the crossing lies.
 
     brentq's tolerance, 4 eps (1 + |t|) s, is absolute: on the steps of 1e-15 s of a blow-up
     (u ~ 1/D) the P2 margin changes by per cents within it, and a guard that stops "below the
@@ -226,13 +226,17 @@ def _root(fn: Callable[[float, np.ndarray], float], interp: Any, t0: float, t1: 
     if g(t1) > 0:
         return t1
     tol = 4 * _EPS
-    a = float(brentq(g, t0, t1, xtol=tol, rtol=tol))
-    if not g(a) > 0:
-        return a
-    # brentq stops with the crossing within tol (1 + |a|) of its root: bisect there
-    b = a + 2 * tol * (1 + abs(a))
-    if not (b < t1 and not g(b) > 0):
-        b = t1
+    x = float(brentq(g, t0, t1, xtol=tol, rtol=tol))
+    # brentq stops with the crossing within tol (1 + |x|) of its root
+    width = 2 * tol * (1 + abs(x))
+    if g(x) > 0:
+        a, b = x, x + width
+        if not (b < t1 and not g(b) > 0):
+            b = t1
+    else:
+        a, b = x - width, x
+        if not (a > t0 and g(a) > 0):
+            a = t0
     while True:  # g(a) > 0 >= g(b)
         m = 0.5 * (a + b)
         if not a < m < b:
