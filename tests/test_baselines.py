@@ -13,6 +13,7 @@ from vcc_mj.config import load_config
 from vcc_mj.core.baselines import (
     Ellipse,
     JointPathController,
+    Line,
     PathSegment,
     chained_form_period,
     curvature,
@@ -114,6 +115,72 @@ def test_the_ellipse_law_follows_the_sinusoids():
     assert sol.y[1] == pytest.approx(a2 * np.sin(omega * ts), abs=1e-8)
 
 
+def test_a_departure_ramp_scales_the_law_by_one_factor():
+    """With ``accel`` the input is the law's times one factor in (0, 1]: its speed max_i |u_i|
+    is min(the law's, u_limit, sqrt(start_speed^2 + 2 accel d)), d the max-norm distance from
+    the path's start -- the direction, hence the path, is the law's (at random joints near an
+    ellipse and a line of the hopping robot)."""
+    s = _system("hopping_robot_converged")
+    plain = JointPathController(s, gain=20.0, u_limit=5.0)
+    accel, v0 = 10.0, 2e-3
+    ramped = JointPathController(s, gain=20.0, u_limit=5.0, accel=accel, start_speed=v0)
+    rng = np.random.default_rng(3)
+    paths = [Ellipse(0.4, 0.1, 0.3, -0.6, 4.0), Line(0.9, -1.0, start=(0.2, 0.3))]
+    for path in paths:
+        seg = PathSegment(Stage.STEER, 10.0, None, path=path)
+        start = np.array(path.start)
+        q = np.column_stack([start + rng.uniform(-0.3, 0.3, (200, 2)), np.zeros(200)])
+        u0, _ = plain.command(q, seg)
+        u, _ = ramped.command(q, seg)
+        d = np.max(np.abs(q[:, :2] - start), axis=1)
+        speed = np.minimum(np.max(np.abs(u0), axis=1), np.sqrt(v0**2 + 2 * accel * d))
+        np.testing.assert_allclose(np.max(np.abs(u), axis=1), speed, rtol=1e-12)
+        cross = u[:, 0] * u0[:, 1] - u[:, 1] * u0[:, 0]
+        np.testing.assert_allclose(cross, 0.0, atol=1e-12)
+        assert np.all(np.sum(u * u0, axis=1) > 0)
+        assert np.any(speed < np.max(np.abs(u0), axis=1) - 1.0)  # the ramp binds somewhere
+        for qi, ui in zip(q[:5], u[:5], strict=True):  # one state on floats: the same input
+            np.testing.assert_allclose(ramped.command(qi, seg)[0], ui, rtol=1e-12, atol=1e-15)
+    seg = PathSegment(Stage.STEER, 10.0, None, path=paths[1])
+    at_start = ramped.command(np.array([0.2, 0.3, 0.0]), seg)[0]
+    assert np.max(np.abs(at_start)) == pytest.approx(v0, rel=1e-12)
+
+
+def test_a_ramped_period_turns_the_body_as_the_sinusoids_do():
+    """The ramp only re-times the motion: one period of the ellipse law on the hopping robot's
+    reduced model, from its start at the start speed, ends at the same body angle as the
+    open-loop sinusoids (1e-8 rad), later, and slows into its end (the start speed again)."""
+    s = _system("hopping_robot_converged")
+    a1, a2, omega = 0.3, 0.6, 4.0
+    path = Ellipse(a1, 0.0, a1, a2, omega)  # starts at (0, 0)
+    seg = PathSegment(Stage.SINUSOID, 10.0, None, path=path)
+    q0 = np.array([0.0, 0.0, 1.0])
+    ends = []
+    for ctl in (
+        JointPathController(s, gain=20.0, u_limit=10.0),
+        JointPathController(s, gain=20.0, u_limit=10.0, accel=20.0, start_speed=1e-3),
+    ):
+
+        def f(t, q, ctl=ctl):
+            return s.B(q) @ ctl.command(q, seg)[0]
+
+        def done(t, q):  # -sin s: from + to - where the period ends (s = 2 pi)
+            return -path.phase(q[0], q[1])[1]
+
+        done.terminal, done.direction = True, -1
+        first = solve_ivp(f, (0.0, 0.3), q0, method="DOP853", **TIGHT)  # well into quarter 0
+        rest = solve_ivp(f, (0.3, 20.0), first.y[:, -1], method="DOP853", events=done, **TIGHT)
+        t_end, q_end = float(rest.t_events[0][0]), rest.y_events[0][0]
+        ends.append((t_end, q_end, ctl.command(q_end, seg)[0]))
+    (t_plain, q_plain, _), (t_ramp, q_ramp, u_end) = ends
+    assert t_plain == pytest.approx(2 * math.pi / omega, rel=1e-8)
+    assert q_ramp[:2] == pytest.approx([0.0, 0.0], abs=1e-8)
+    assert q_ramp[2] == pytest.approx(q_plain[2], abs=1e-8)
+    assert abs(q_plain[2] - q0[2]) > 1e-2  # the period turns the body: the test can fail
+    assert t_ramp > t_plain + 0.1
+    assert np.max(np.abs(u_end)) == pytest.approx(1e-3, abs=1e-5)
+
+
 # ---- Reyhanoglu-McClamroch: holonomy of a closed loop -------------------------------------------
 def _rectangle_by_integration(system, corner, h1: float, h2: float) -> float:
     """theta change of the reduced model driven around the rectangle leg by leg."""
@@ -196,25 +263,48 @@ def test_a_baseline_single_mujoco_run_and_a_batch_of_two_agree():
     assert set(ref.stage.tolist()) == {int(Stage.STEER)}
 
 
+def test_a_loops_first_leg_stays_within_the_bound_in_mujoco():
+    """The hopping robot's holonomy loops in MuJoCo for 1 s: the steer to the target and the
+    first leg of a loop, which leaves the target at the bound. The commanded speed reaches 5 m/s
+    and the measured one stays within 1 % of it (the PI servo took a step to the bound there to
+    5.40 m/s: the departure ramp is what keeps it down)."""
+    cfg = load_config(
+        "hopping_robot_converged", ["controller.kind=holonomy_loops", "simulation.T=1"]
+    )
+    res = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0()]))
+    u_limit = cfg.schedule["u_limit"]
+    assert np.max(res.peak_u[0]) == pytest.approx(u_limit, rel=1e-12)
+    assert res.extra["peak_joint_speed"][0] <= 1.01 * u_limit
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["sinusoids", "holonomy_loops"])
 @pytest.mark.parametrize("name", ["hopping_robot_converged", "space_robot_converged"])
 def test_baselines_reach_the_target_from_the_papers_start_in_mujoco(name, kind):
-    """The issue's must-show: from the paper's start, MuJoCo, simulation.T = 40 s, the body
-    angle ends within 1e-3 rad, every joint within 1e-3, the joints within 1 % of u_limit."""
+    """From the paper's start, MuJoCo, simulation.T = 40 s: the body angle ends within 1e-3
+    rad, every joint within 1e-3. The commanded input reaches u_limit and never passes it; the
+    measured joint speed stays within 1 % of it: the departures ramp up at gain u_limit, and
+    where a ramp ends the backward feed-forward's slope is one control period late, leaving the
+    joint about M_eff accel / kv above its set point (at most 0.025 m/s measured on the hopping
+    leg, 0.007 rad/s on the space robot; a step to the bound instead took the PI servo to
+    5.25-5.63, docs/physics.md)."""
     cfg = load_config(name, [f"controller.kind={kind}", "simulation.T=40"])
     res = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0()]))
     assert str(res.status[0]) == "converged", res.reason[0]
     assert res.theta_error[0] <= 1e-3
-    assert res.extra["peak_joint_speed"][0] <= 1.01 * cfg.schedule["u_limit"]
+    u_limit = cfg.schedule["u_limit"]
+    assert np.max(res.peak_u[0]) == pytest.approx(u_limit, rel=1e-12)
+    assert res.extra["peak_joint_speed"][0] <= 1.01 * u_limit
 
 
 def test_effort_recorder_on_a_straight_steer():
     """The chained form's paper start needs no loop (the straight line from (0, 0) to (2, 2)
     gives q3 = int q2 dq1 = 2, the target; the line ends 1e-4 short, 4e-4 off in q3, inside
-    controller.theta_tol = 1e-3): the joint path is 2 sqrt 2 long, and the input
-    energy is the cruise at 5 in both inputs until the error is 5 / gain = 0.25 (50 x 0.35 s)
-    plus the exponential tail (2 gain^2 0.25^2 / (2 gain) = 1.25)."""
+    controller.theta_tol = 1e-3): the joint path is 2 sqrt 2 long, and the input energy is the
+    departure ramp at accel = gain u = 100 from rest to u = 5 in both inputs (2 u^3 / (3 accel),
+    over u^2 / (2 accel) = 0.125 of each joint), the cruise at 5 until the error is
+    5 / gain = 0.25 (50 x (1.75 - 0.125) / 5 s) and the exponential tail
+    (2 gain^2 0.25^2 / (2 gain) = 1.25)."""
     from vcc_mj.sim.effort import EffortRecorder
 
     cfg = load_config(
@@ -231,11 +321,17 @@ def test_effort_recorder_on_a_straight_steer():
     res = simulate_batch_reduced(cfg, dt=1e-3, recorder=rec)
     assert str(res.status[0]) == "converged"
     assert rec.path_length[0] == pytest.approx(2 * math.sqrt(2), rel=1e-6)
-    assert rec.energy[0] == pytest.approx(50 * 0.35 + 1.25, rel=1e-2)
-    gain = cfg.controller["gain"]
+    gain, u = cfg.controller["gain"], 5.0
+    accel = gain * u
+    ramp = 2 * u**3 / (3 * accel)
+    cruise = 2 * u**2 * (1.75 - u**2 / (2 * accel)) / u
+    assert rec.energy[0] == pytest.approx(ramp + cruise + 1.25, rel=1e-2)
+    assert rec.energy[0] < 50 * 0.35 + 1.25 - 0.3  # what a step to the bound would cost
     # on the line q3 = s^2 / 2, so q3 is off by 2 e where the joints are off by e: the body
-    # coordinate enters its 1e-3 last, at e = 5e-4 -- cruise 0.35 s, then 0.25 exp(-gain t)
-    assert rec.time_to_converge[0] == pytest.approx(0.35 + math.log(500) / gain, abs=3e-3)
+    # coordinate enters its 1e-3 last, at e = 5e-4 -- the ramp (u / accel for u^2 / (2 accel)),
+    # the cruise, then 0.25 exp(-gain t)
+    t_in = 0.35 + u / (2 * accel) + math.log(500) / gain
+    assert rec.time_to_converge[0] == pytest.approx(t_in, abs=3e-3)
 
 
 @pytest.mark.slow

@@ -170,8 +170,9 @@ def _sigma(bound):
     return np.where(np.isnan(sigma), 1.0, sigma)
 
 
-def scale_to_limit(u: np.ndarray, u_limit: float) -> np.ndarray:
-    """u times min(1, u_limit / max_i |u_i|): the same direction of q_dot, at most u_limit fast.
+def scale_to_limit(u: np.ndarray, u_limit: float | np.ndarray) -> np.ndarray:
+    """u times min(1, u_limit / max_i |u_i|): the same direction of q_dot, at most u_limit fast
+    (``u_limit`` one number, or one per row of u with shape (..., 1)).
 
     The closed loop q_dot = B(q) u(q) is autonomous, so multiplying u by a positive function of
     q only re-times it: the path through q is the law's own, and a stage that ends on a state

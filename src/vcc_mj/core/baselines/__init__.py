@@ -37,8 +37,17 @@ DEFAULT_SIZES: dict[str, tuple[float, float]] = {
 def make_baseline(
     spec: BaselineSpec, system: ReducedSystem, u_limit: float, T: float
 ) -> tuple[JointPathController, BaselineSchedule]:
-    """The controller and a fresh schedule of one baseline run."""
-    controller = JointPathController(system, spec.gain, u_limit)
+    """The controller and a fresh schedule of one baseline run: its departures ramp up at
+    gain u_limit, the largest deceleration of a :class:`Line`'s approach u = gain (w - phi),
+    from gain waypoint_tol, the speed at which a line arrives at its point
+    (:class:`JointPathController`)."""
+    controller = JointPathController(
+        system,
+        spec.gain,
+        u_limit,
+        accel=spec.gain * u_limit,
+        start_speed=spec.gain * spec.waypoint_tol,
+    )
     return controller, BaselineSchedule(spec, controller, T)
 
 

@@ -28,10 +28,13 @@ from ..systems.base import ReducedSystem
 @dataclass(frozen=True)
 class Line:
     """The joints to the point (w1, w2) on a straight line: u = gain (w - phi), scaled to the
-    speed bound as a whole (the direction, hence the line, is kept)."""
+    speed bound as a whole (the direction, hence the line, is kept). ``start``: the joints the
+    line departs from, where :class:`JointPathController` ramps the speed up (None: a hold,
+    no departure)."""
 
     w1: float
     w2: float
+    start: tuple[float, float] | None = None
 
     def velocity(self, x1: Any, x2: Any, gain: float) -> tuple[Any, Any]:
         return gain * (self.w1 - x1), gain * (self.w2 - x2)
@@ -132,7 +135,21 @@ class QuarterDone(EventBase):
 class JointPathController:
     """The :class:`~vcc_mj.core.control.Controller` of the baselines: the joint velocity of the
     segment's path, at most ``u_limit`` in every input (one factor for both inputs,
-    :func:`~vcc_mj.core.control.scale_to_limit`).
+    :func:`~vcc_mj.core.control.scale_to_limit`), and, with ``accel``, at most
+
+        v(d) = sqrt(start_speed^2 + 2 accel d),    d = max_i |phi_i - start_i|,
+
+    where ``start`` is the point the path departs from (a :class:`Line`'s ``start``, an
+    :class:`Ellipse`'s loop start). Along a path the speed max_i |phi_i_dot| bounds the rate of
+    d, so the speed rises from ``start_speed`` at an acceleration of at most ``accel`` instead
+    of stepping to the bound when a segment begins, and an ellipse, which ends where it started,
+    slows down into its end the same way. One positive factor on both inputs only re-times the
+    motion: the joint path, and so the loop's holonomy, is the law's own.
+
+    Why: a velocity servo cannot follow a step of its set point; the PI servo of the MuJoCo
+    plant (``mujoco.ki``) lags the step by about M_eff du / kv and then recovers that angle by
+    passing the new set point (docs/physics.md), so a step to ``u_limit`` would take the joint
+    above it.
 
     Parameters
     ----------
@@ -142,24 +159,59 @@ class JointPathController:
         rate at which the joints return to their path [1/s].
     u_limit
         bound on max_i |u_i| [the inputs' units], the one VCC gets.
+    accel
+        largest acceleration of a departure [the inputs' units per s]; None: none (the path's
+        velocity from the first instant).
+    start_speed
+        speed at the start point itself [the inputs' units]; > 0 where ``accel`` is given (a
+        joint exactly at its start must move).
     """
 
-    def __init__(self, system: ReducedSystem, gain: float, u_limit: float) -> None:
+    def __init__(
+        self,
+        system: ReducedSystem,
+        gain: float,
+        u_limit: float,
+        accel: float | None = None,
+        start_speed: float = 0.0,
+    ) -> None:
         self.system = system
         self.gain = float(gain)
         self.u_limit = float(u_limit)
+        self.accel = None if accel is None else float(accel)
+        self.start_speed = float(start_speed)
+        if self.accel is not None and not (self.accel > 0 and self.start_speed > 0):
+            raise ValueError(
+                f"accel and start_speed must be > 0, got {self.accel!r}, {self.start_speed!r}"
+            )
+
+    def speed_limit(self, path: Line | Ellipse, x1: Any, x2: Any) -> Any:
+        """The bound on max_i |u_i| at the joints (x1, x2) on ``path``: ``u_limit``, or less
+        near the path's start (see the class docstring)."""
+        start = path.start
+        if self.accel is None or start is None:
+            return self.u_limit
+        d1, d2 = abs(x1 - start[0]), abs(x2 - start[1])
+        if type(d1) is float and type(d2) is float:
+            d = d1 if d1 >= d2 else d2
+            return min(self.u_limit, math.sqrt(self.start_speed**2 + 2.0 * self.accel * d))
+        v = np.sqrt(self.start_speed**2 + 2.0 * self.accel * np.maximum(d1, d2))
+        return np.minimum(self.u_limit, v)
 
     def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
         """Input of shape (..., 2) and a NaN determinant (no decoupling matrix is inverted)."""
         if not isinstance(segment, PathSegment) or segment.path is None:
             raise ValueError(f"a baseline segment needs a joint path, got {segment!r}")
         x1, x2 = _joints(q)
-        u1, u2 = segment.path.velocity(x1, x2, self.gain)
+        path = segment.path
+        u1, u2 = path.velocity(x1, x2, self.gain)
+        limit = self.speed_limit(path, x1, x2)
         if type(u1) is float and type(u2) is float:
             peak = max(abs(u1), abs(u2))
-            f = self.u_limit / peak if peak > self.u_limit else 1.0
+            f = limit / peak if peak > limit else 1.0
             return np.array([u1 * f, u2 * f]), np.float64(np.nan)
-        u = scale_to_limit(np.stack(np.broadcast_arrays(u1, u2), axis=-1), self.u_limit)
+        u = np.stack(np.broadcast_arrays(u1, u2), axis=-1)
+        u = scale_to_limit(u, limit if np.ndim(limit) == 0 else np.asarray(limit)[..., None])
         return u, np.full(u.shape[:-1], np.nan)
 
     def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:

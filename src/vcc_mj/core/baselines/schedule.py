@@ -103,9 +103,17 @@ class BaselineSchedule:
         return PathSegment(seg.stage, min(self.T, t + limit), seg.event, path=seg.path)
 
     def _line(self, w: tuple[float, float], q: np.ndarray) -> tuple[PathSegment, float]:
-        dist = max(abs(w[0] - float(q[0])), abs(w[1] - float(q[1])))
+        start = (float(q[0]), float(q[1]))
         ev = Reached(self.system, w[0], w[1], self.spec.waypoint_tol)
-        return PathSegment(Stage.STEER, self.T, ev, path=Line(*w)), dist / self.controller.u_limit
+        path = Line(*w, start=start)
+        return PathSegment(Stage.STEER, self.T, ev, path=path), self._duration(start, w)
+
+    def _duration(self, a: tuple[float, float], b: tuple[float, float]) -> float:
+        """Nominal time of a straight leg from a to b [s]: at the bound, plus what the ramp up
+        to it costs (u_limit / (2 accel))."""
+        c = self.controller
+        ramp = 0.0 if c.accel is None else 0.5 * c.u_limit / c.accel
+        return max(abs(b[0] - a[0]), abs(b[1] - a[1])) / c.u_limit + ramp
 
     def _hold(self, w: tuple[float, float]) -> PathSegment:
         return PathSegment(Stage.STEER, self.T, None, path=Line(*w))
@@ -164,8 +172,8 @@ class BaselineSchedule:
         legs, prev = [], w
         for c in corners:
             ev = Reached(s, c[0], c[1], sp.waypoint_tol)
-            dist = max(abs(c[0] - prev[0]), abs(c[1] - prev[1]))
-            legs.append((PathSegment(Stage.STEER, self.T, ev, path=Line(*c)), dist / u_lim))
+            path = Line(*c, start=prev)
+            legs.append((PathSegment(Stage.STEER, self.T, ev, path=path), self._duration(prev, c)))
             prev = c
         return legs
 
