@@ -493,6 +493,10 @@ def main(argv: list[str] | None = None) -> int:
         "further periods. Holonomy loops use the model's exact area integral, so on the model a "
         "loop that fits within the size bounds removes the whole error, and on a plant 10 % off "
         "it each loop leaves the model's error in the enclosed curvature.",
+        "* The baselines leave every path's start on a ramp (up from gain × waypoint_tol at "
+        "gain × u_limit), not with a step to the bound: that only re-times their joint paths, "
+        "and the PI servo of the paper and converged configs would pass a step's new set point "
+        "(docs/physics.md). VCC's stage switch is such a step.",
         "* VCC's converged configs re-run VCC cycles when the body angle is off; on a plant that "
         "is not the model their stage 1 may not converge (`stage_timed_out`), which the robust "
         "variant's anti-windup and model-planned loops address (docs/robustness.md).",

@@ -343,6 +343,23 @@ c_eff (`vcc_mj.sim.plants.feedforward`, written into `qfrc_applied` beside the s
 point stays the clamped u). What each buys: "Servo fidelity" below; the tables of this section
 vary kv with the configs' ki and feed-forward.
 
+What `schedule.u_limit` bounds is the commanded input: max_i |u_i| <= u_limit at every control
+instant (`peak_u`; VCC and the baselines scale u to it as a whole). The joints' measured speed
+(`peak_joint_speed`, MuJoCo's `qvel`) follows u with the servo's transient. Where u steps by du,
+the angle error e = integral of (u - q_dot) of the PI servo with the feed-forward's c_eff obeys
+M_eff e'' + kv e' + ki e = 0 from e' = du: the joint lags by about M_eff du / kv and, with
+ki > 0, recovers that angle by passing the new set point -- by 0.40 m/s after a 5 m/s step of the
+hopping robot's leg at its target, by 0.19 and 0.27 rad/s after one of the space robot's psi1
+and psi2 at theirs (MuJoCo: 0.40, 0.18 and 0.27; 0.63 m/s from a corner of a loop where the leg
+is out and M_eff larger). A plain velocity servo (ki = 0) does not pass it. So the baselines
+never step to the bound: each departure from a path's start ramps up from gain waypoint_tol at
+gain u_limit (`vcc_mj.core.baselines.JointPathController`), which only re-times the joint path,
+and their measured joint speed stays within 1 % of u_limit (where a ramp ends, the backward
+feed-forward's slope is one control period late and leaves the joint about M_eff accel / kv above
+its set point: at most 5.026 measured, against 5.25-5.63 with the steps). VCC's stage switch is
+such a step of its law: on the converged configs it takes the joints to 5.59 rad/s (space robot,
+a reversal of 10 rad/s) and 5.79 m/s (hopping robot, 5 m/s).
+
 ## Angular momentum, its drift and the centre of mass
 
 * `L_z` (column of trajectory.csv): the z component of the MJCF's `subtreeangmom` sensor

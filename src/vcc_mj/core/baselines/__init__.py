@@ -14,7 +14,8 @@ loop (:mod:`.curvature`) -- re-planned from the measured body angle after every 
 
 Each is a :class:`~vcc_mj.core.control.Controller` (:class:`.paths.JointPathController`) with its
 schedule (:class:`.schedule.BaselineSchedule`), run by the same closed loop, supervisor and plants
-as VCC, under the same joint-speed bound.
+as VCC, under the same joint-speed bound; every departure from a path's start ramps up to it
+rather than stepping (a servo passes a step's new set point: docs/physics.md).
 """
 
 from __future__ import annotations
