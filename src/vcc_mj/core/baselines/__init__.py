@@ -14,7 +14,8 @@ loop (:mod:`.curvature`) -- re-planned from the measured body angle after every 
 
 Each is a :class:`~vcc_mj.core.control.Controller` (:class:`.paths.JointPathController`) with its
 schedule (:class:`.schedule.BaselineSchedule`), run by the same closed loop, supervisor and plants
-as VCC, under the same joint-speed bound.
+as VCC, under the same joint-speed bound; every departure from a path's start ramps up to it
+rather than stepping (a servo passes a step's new set point: docs/physics.md).
 """
 
 from __future__ import annotations
@@ -37,8 +38,17 @@ DEFAULT_SIZES: dict[str, tuple[float, float]] = {
 def make_baseline(
     spec: BaselineSpec, system: ReducedSystem, u_limit: float, T: float
 ) -> tuple[JointPathController, BaselineSchedule]:
-    """The controller and a fresh schedule of one baseline run."""
-    controller = JointPathController(system, spec.gain, u_limit)
+    """The controller and a fresh schedule of one baseline run: its departures ramp up at
+    gain u_limit, the largest deceleration of a :class:`Line`'s approach u = gain (w - phi),
+    from gain waypoint_tol, the speed at which a line arrives at its point
+    (:class:`JointPathController`)."""
+    controller = JointPathController(
+        system,
+        spec.gain,
+        u_limit,
+        accel=spec.gain * u_limit,
+        start_speed=spec.gain * spec.waypoint_tol,
+    )
     return controller, BaselineSchedule(spec, controller, T)
 
 
