@@ -194,13 +194,16 @@ def test_alpha_minus_abs_beta_is_at_least_m0_J(rng):
 
 def test_a_closed_form_error_from_the_system_names_the_params(monkeypatch):
     """alpha <= |beta| cannot be reached with J > 0 (test above); the wrapper still names params."""
-    import vcc_mj.core.systems as systems
+    import dataclasses
+
+    from vcc_mj import robots
 
     class Broken(HoppingRobot):
         def __init__(self, params, qr):
             raise ClosedFormError("the closed-form first integral (eq. 40) needs alpha > |beta|")
 
-    monkeypatch.setitem(systems.SYSTEM_CLASSES, "hopping_robot", Broken)
+    broken = dataclasses.replace(robots.get("hopping_robot"), system_class=Broken)
+    monkeypatch.setitem(robots.REGISTRY, "hopping_robot", broken)
     refused(raw("hopping_robot"), "params (M = 2, J = 0.666667", "needs alpha > |beta|")
 
 

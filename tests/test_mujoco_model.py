@@ -19,13 +19,11 @@ import pytest
 from conftest import PLAIN_SERVO
 from mujoco.batch import Batch
 
+from vcc_mj import robots
 from vcc_mj.config import load_config
 from vcc_mj.errors import ConfigError
 from vcc_mj.multibody.model import (
-    ACTUATORS,
-    BASE_BODY,
     INTEGRATORS,
-    POINT_BODIES,
     RobotHandles,
     build_model,
     build_spec,
@@ -41,6 +39,11 @@ from vcc_mj.multibody.params import (
 )
 from vcc_mj.scenario import make_system
 from vcc_mj.simulation import mujoco_timing
+
+#: the shipped robots' MJCF names, from their modules (vcc_mj.robots)
+ACTUATORS = {r.name: r.multibody.actuators for r in robots.REGISTRY.values() if r.multibody}
+POINT_BODIES = {r.name: r.multibody.point_bodies for r in robots.REGISTRY.values() if r.multibody}
+BASE_BODY = "base"  # the base body of both shipped robots: the paper's body (M, J)
 
 ROBOTS = ("hopping_robot", "space_robot")
 

@@ -202,15 +202,16 @@ def _add_view_parser(sub: argparse._SubParsersAction) -> None:
 def _cmd_export_mjcf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from . import robots
     from .api import export_mjcf
     from .config import load_config
 
     cfg = load_config(args.config, args.overrides)
     _print_config_notes(cfg)
-    if cfg.system == "chained_form":
+    robot = robots.get(cfg.system)
+    if not robot.has_multibody:
         raise ConfigError(
-            "export-mjcf: the chained form is a kinematic test system with no multibody model; "
-            "give a hopping_robot or space_robot config"
+            f"export-mjcf: {robot.no_multibody()}; give a {robots.with_multibody()} config"
         )
     path = Path(args.out if args.out is not None else f"{cfg.scenario}.xml")
     if path.exists() and not args.force:
@@ -376,8 +377,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for w in d.warnings:
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     if args.plot:
-        if cfg.system == "chained_form":
-            raise ConfigError("--plot: the chained form has no singular curves (no D) to draw")
+        from . import robots
+
+        robot = robots.get(cfg.system)
+        if not robot.singular_curves:
+            raise ConfigError(f"--plot: {robot.title} has no singular curves (no D) to draw")
         from .plotting import singular_map_figure
         from .scenario import make_system
 
@@ -493,12 +497,14 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
+    from . import robots
     from .config import load_config
     from .viewer import DisplayUnavailable, no_display_message, view
 
     cfg = load_config(args.config, args.overrides)
-    if cfg.system == "chained_form":
-        raise ConfigError("view: the chained form has no MuJoCo model; choose a robot config")
+    robot = robots.get(cfg.system)
+    if not robot.has_multibody:
+        raise ConfigError(f"view: {robot.title} has no MuJoCo model; choose a robot config")
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
     try:

@@ -27,47 +27,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from . import robots
 from .errors import ConfigError
-
-#: ``mjcf``: any planar free-floating robot, its reduced model derived from its MJCF file
-SYSTEMS = ("chained_form", "hopping_robot", "space_robot", "mjcf")
-
-#: Coordinates of q per system, in the order of the paper (actuated first, body angle last).
-COORDINATES: dict[str, tuple[str, ...]] = {
-    "chained_form": ("q1", "q2", "q3"),
-    "hopping_robot": ("l", "psi", "theta"),
-    "space_robot": ("psi1", "psi2", "theta"),
-}
-
-#: Coordinates that are angles (their errors are wrapped to (-pi, pi]).
-ANGLES: dict[str, tuple[str, ...]] = {
-    "chained_form": (),
-    "hopping_robot": ("psi", "theta"),
-    "space_robot": ("psi1", "psi2", "theta"),
-}
-
-#: Structural parameters per system with their meaning and unit (paper notation).
-PARAMS: dict[str, dict[str, str]] = {
-    "chained_form": {},
-    "hopping_robot": {
-        "M": "body mass [kg]",
-        "J": "body moment of inertia about its CG [kg m^2]",
-        "r": "waist joint offset from the body CG [m]",
-        "m1": "point mass at the lower-leg tip [kg]",
-        "m2": "point mass at the upper-leg centre [kg]",
-        "d": "half length of the upper leg [m]",
-    },
-    "space_robot": {
-        "M": "body mass [kg]",
-        "J": "body moment of inertia about its CG [kg m^2]",
-        "r": "arm joint offset from the body CG [m]",
-        "m1": "point mass at the tip of arm 1 [kg]",
-        "m2": "point mass at the tip of arm 2 [kg]",
-        "l1": "length of arm 1 [m]",
-        "l2": "length of arm 2 [m]",
-    },
-    "mjcf": {},  # the physics is the MJCF file's
-}
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
@@ -478,7 +439,7 @@ CONTROLLER_SPEC = {
     # baselines only: rate at which the joints return to their path
     "gain": Num("1/s", gt=0, le=1e3, required=False, default=20.0),
     # largest excursion of the first / second actuated joint from its target in one loop
-    # (absent: per system, vcc_mj.core.baselines.DEFAULT_SIZES)
+    # (absent: per robot, its baseline_sizes in vcc_mj.robots)
     "size1": Num("unit of the first joint", gt=0, le=100, required=False),
     "size2": Num("unit of the second joint", gt=0, le=100, required=False),
     # a straight-line joint motion has arrived within this; another loop while |theta error| >
@@ -552,9 +513,7 @@ class Config:
 
     @property
     def coordinates(self) -> tuple[str, ...]:
-        if self.system == "mjcf":  # the actuated joints' names and theta
-            return (*self.raw["mjcf"]["actuated"], "theta")
-        return COORDINATES[self.system]
+        return robots.get(self.system).coordinate_names(self.raw.get("mjcf"))
 
     @property
     def params(self) -> dict[str, float]:
@@ -651,38 +610,18 @@ class Config:
 
 
 def _param_spec(system: str) -> dict[str, Num]:
-    spec = {}
-    for key, text in PARAMS[system].items():
-        unit = text.split("[")[-1].rstrip("]")
-        why = ""
-        if key == "J" and system == "hopping_robot":
-            why = (
-                "The closed form of g (eq. 40) exists only if alpha > |beta|; since "
-                "alpha + beta cos(psi) is m0 times the robot's moment of inertia at l = l_r, "
-                "alpha - |beta| >= m0 J, so J > 0 guarantees it"
-            )
-        spec[key] = Num(unit, gt=0, le=_PARAM_MAX[unit], why=why)
-    if "r" in spec:
-        # r = 0 puts the joint(s) on the body CG: the paper's trivial case h2 = 0 (eq. 47)
-        spec["r"] = Num("m", ge=0, le=_PARAM_MAX["m"])
-    return spec
+    """The ``params:`` fields of a robot: each parameter's unit and range."""
+    return {
+        p.name: Num(p.unit, gt=p.gt, ge=p.ge, le=p.upper, why=p.why)
+        for p in robots.get(system).params
+    }
 
 
-#: Upper bounds of the structural parameters by unit: far beyond any robot, and low enough that
-#: the products of eqs. (34), (50), (52) (up to mass^3 length^2) cannot overflow a double.
-_PARAM_MAX = {"kg": 1e9, "kg m^2": 1e12, "m": 1e4}
+def _coordinate_spec(system: str) -> dict[str, Num]:
+    """The ``initial:`` / ``target:`` fields of a robot: each coordinate's unit and lower
+    bound (the hopping robot's leg length l >= 0)."""
+    return {c.name: Num(c.unit, ge=c.lower, why=c.why) for c in robots.get(system).coordinates}
 
-
-#: Coordinates with a physical lower bound: the hopping robot's leg length l.
-COORDINATE_SPEC: dict[str, dict[str, Num]] = {
-    "chained_form": {c: Num("") for c in COORDINATES["chained_form"]},
-    "hopping_robot": {
-        "l": Num("m", ge=0, why="l is the length of the lower leg"),
-        "psi": Num("rad"),
-        "theta": Num("rad"),
-    },
-    "space_robot": {c: Num("rad") for c in COORDINATES["space_robot"]},
-}
 
 #: Largest number of output samples T / output_dt (memory of the trajectory).
 MAX_SAMPLES = 10_000_000
@@ -713,26 +652,27 @@ def validate(raw: Any) -> Config:
             )
     if "system" not in raw:
         raise ConfigError(
-            f"system: required field is missing (choose one of {', '.join(SYSTEMS)})",
+            f"system: required field is missing (choose one of {', '.join(robots.names())})",
             fields=["system"],
         )
-    system = Choice(SYSTEMS).check(raw.get("system"), "system")
+    system = Choice(robots.names()).check(raw.get("system"), "system")
+    robot = robots.get(system)
     out: dict[str, Any] = {"system": system}
     out["scenario"] = Text(name=True).check(raw.get("scenario", system), "scenario")
     if "description" in raw:
         out["description"] = Text().check(raw["description"], "description")
 
-    if system == "mjcf":
+    if robot.from_mjcf:
         out["mjcf"], coord_spec = _check_mjcf(raw)
     elif "mjcf" in raw:
         raise ConfigError(
             f"mjcf: this section belongs to system: mjcf (here system: {system})", fields=["mjcf"]
         )
     else:
-        coord_spec = COORDINATE_SPEC[system]
+        coord_spec = _coordinate_spec(system)
     out["params"] = _check_section(raw.get("params"), _param_spec(system), "params")
     initial_spec = dict(coord_spec)
-    if system != "chained_form":  # a kinematic test system has no momentum
+    if robot.has_mass:  # a kinematic test system has no momentum
         initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
     out["initial"] = _check_section(raw.get("initial"), initial_spec, "initial")
     angles = tuple(c for c, f in coord_spec.items() if f.unit == "rad")
@@ -757,10 +697,11 @@ def validate(raw: Any) -> Config:
     out["controller"] = _check_section(raw.get("controller"), CONTROLLER_SPEC, "controller")
     out["video"] = _check_section(raw.get("video"), VIDEO_SPEC, "video")
     if raw.get("flight") is not None:  # only when given: other configs resolve as before
-        if system == "chained_form":
+        if not robot.has_mass:
+            allowed = [r.name for r in robots.REGISTRY.values() if r.has_mass]
             raise ConfigError(
-                "flight: the chained form is kinematic (no mass, no gravity); allowed for "
-                "hopping_robot and space_robot",
+                f"flight: system {system} is kinematic (no mass, no gravity); allowed for "
+                f"{', '.join(allowed)}",
                 fields=["flight"],
             )
         out["flight"] = _check_section(raw.get("flight"), FLIGHT_SPEC, "flight")
@@ -942,25 +883,25 @@ def starts_at_target(system: Any, q0: Any, tolerance: Mapping[str, float]) -> bo
 
 
 @functools.lru_cache(maxsize=256)
-def _design_system(key: tuple, cls: type) -> Any:
+def _design_system(key: tuple, robot: robots.Robot) -> Any:
     """The reduced system of ``key`` = (name, params items, q_r, whole_turns), built once: a
     sweep's points share their parameters and target far more often than not (3,600 points of
     one design: 0.8 s of building the same system), and systems are immutable, shared values."""
     _, params, qr, whole_turns = key
-    return cls(dict(params), list(qr)).with_whole_turns(whole_turns)
+    return robot.reduced_system(dict(params), list(qr)).with_whole_turns(whole_turns)
 
 
 def _check_design(cfg: dict[str, Any]) -> None:
     """The reduced model's design must exist for these parameters and this target."""
-    from .core.systems import SYSTEM_CLASSES  # local import: systems use config constants
+    robot = robots.get(cfg["system"])
 
     def make_system(c: Config):
-        if c.system == "mjcf":  # the reduced model derived from the MJCF file
+        if robot.from_mjcf:  # the reduced model derived from the MJCF file
             from .multibody.reduce import mjcf_system
 
             return mjcf_system(c).with_whole_turns(c.whole_turns)
         key = (c.system, tuple(c.params.items()), tuple(c.qr()), c.whole_turns)
-        return _design_system(key, SYSTEM_CLASSES[c.system])
+        return _design_system(key, robot)
 
     c = Config(cfg)
     pfields = [f"params.{k}" for k in cfg["params"]]
@@ -969,7 +910,7 @@ def _check_design(cfg: dict[str, Any]) -> None:
         with np.errstate(all="ignore"):
             system = make_system(c)
     except ConfigError as exc:  # ClosedFormError: alpha <= |beta|
-        if c.system == "mjcf":  # names the file's element already
+        if robot.from_mjcf:  # names the file's element already
             raise
         values = ", ".join(f"{k} = {v:g}" for k, v in cfg["params"].items())
         raise ConfigError(

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from . import robots
 from .config import Config, starts_at_target
 from .core.control import reference_margin
 from .scenario import make_runs, make_system
@@ -138,7 +139,7 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
     mu = abs(m0) / scale if scale and math.isfinite(scale) else math.nan
     thr = float(cfg.simulation["singular_threshold"])
     at_target = starts_at_target(s, q0, cfg.tolerance)
-    u_max = None if cfg.system == "chained_form" else float(cfg.mujoco["u_max"])
+    u_max = float(cfg.mujoco["u_max"]) if robots.get(cfg.system).has_multibody else None
     d = Diagnosis(
         scenario=cfg.scenario,
         system=cfg.system,
@@ -155,7 +156,7 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
         singular_threshold=thr,
         u_max=u_max,
     )
-    if cfg.system == "hopping_robot":
+    if hasattr(s, "h1_h2"):  # the hopping robot's h1, h2 of eq. (47)
         h1, h2 = s.h1_h2(0.0)
         d.h1, d.h2 = float(h1), float(h2)
     if not at_target and abs(H0) > cfg.schedule["H_tol"]:

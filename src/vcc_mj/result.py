@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from . import robots
 from .core.angles import wrap_angle, wraps
 from .io import atomic_write
 
@@ -208,7 +209,8 @@ class SimulationResult:
 
     def units(self) -> dict[str, str]:
         """Unit of each column of :meth:`columns` ("" for a dimensionless one)."""
-        sig = _SIGNAL_UNITS.get(self.system, {})
+        robot = robots.REGISTRY.get(self.system)  # units of H, F, N, non-angle coordinates
+        sig = robot.signal_units if robot is not None else {}
 
         def of(c: str) -> str:
             return "rad" if c in self.angles else sig.get(c, "")
@@ -254,11 +256,6 @@ class SimulationResult:
         return atomic_write(path, writer)
 
 
-#: units of H, F, N (and of non-angle coordinates) per system
-_SIGNAL_UNITS: dict[str, dict[str, str]] = {
-    "hopping_robot": {"l": "m", "H": "m", "F": "rad", "N": "rad"},
-    "space_robot": {"H": "rad", "F": "rad", "N": "rad"},
-}
 #: units of the MuJoCo read-outs
 _EXTRA_UNITS = {"L_z": "kg m^2/s", "com_x": "m", "com_y": "m", "base_share": "kg m^2/s"}
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import robots
 from .config import Config
 from .errors import ConfigError
 from .io import write_json
@@ -36,10 +37,11 @@ def check_model(cfg: Config, model: str) -> None:
     """Refuse a model the config cannot run on, before any folder is made."""
     if model not in MODELS:
         raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
-    if model == "mujoco" and cfg.system == "chained_form":
+    robot = robots.get(cfg.system)
+    if model == "mujoco" and not robot.has_multibody:
         raise ConfigError(
-            "--model mujoco: the chained form is a kinematic test system with no multibody "
-            "model; use --model reduced, or a hopping_robot / space_robot config"
+            f"--model mujoco: {robot.no_multibody()}; use --model reduced, or a "
+            f"{robots.with_multibody()} config"
         )
 
 

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import robots
 from .config import Config
-from .core.baselines import DEFAULT_SIZES, BaselineSpec, make_baseline
+from .core.baselines import BaselineSpec, make_baseline
 from .core.control import Gains, VCCController
 from .core.schedules import Schedule, ScheduleSpec, make_schedule
-from .core.systems import SYSTEM_CLASSES
 from .core.systems.base import ReducedSystem, per_run
 from .errors import ConfigError
 from .sim.supervisor import GuardLimits, Runs
@@ -32,10 +32,11 @@ _SPEC_FIELDS = {f.name for f in dataclasses.fields(ScheduleSpec)}
 def make_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
     """The reduced model of a config (parameters overridden by ``params``), with its VCC
     design for the config's target."""
-    if cfg.system == "mjcf":
+    robot = robots.get(cfg.system)
+    if robot.from_mjcf:
         system = _mjcf_system(cfg, params)
     else:
-        system = SYSTEM_CLASSES[cfg.system]({**cfg.params, **(params or {})}, cfg.qr())
+        system = robot.reduced_system({**cfg.params, **(params or {})}, cfg.qr())
     return system.with_whole_turns(cfg.whole_turns)
 
 
@@ -55,10 +56,11 @@ def _mjcf_system(cfg: Config, params: Mapping[str, Any] | None) -> ReducedSystem
 def plant_system(cfg: Config, params: Mapping[str, Any] | None = None) -> ReducedSystem:
     """The reduced model of the simulated robot: ``plant.params`` on top of ``params`` (and of
     the per-run ``params``), which the controller does not know."""
-    if cfg.system == "mjcf":  # plant faults of an MJCF robot are MuJoCo's (plant: joint_damping)
+    robot = robots.get(cfg.system)
+    if robot.from_mjcf:  # plant faults of an MJCF robot are MuJoCo's (plant: joint_damping)
         return _mjcf_system(cfg, params)
     try:
-        return SYSTEM_CLASSES[cfg.system]({**cfg.plant_params, **(params or {})}, cfg.qr())
+        return robot.reduced_system({**cfg.plant_params, **(params or {})}, cfg.qr())
     except ConfigError as exc:
         raise ConfigError(f"plant.params {cfg.plant['params']}: {exc}", fields=exc.fields) from None
 
@@ -81,7 +83,7 @@ def guard_limits(cfg: Config, model: str, *, u_cap: float | None = None) -> Guar
     ``JUMP_FACTOR * mujoco.u_max`` between two checks.
     """
     sch, sim = cfg.schedule, cfg.simulation
-    u_max = None if cfg.system == "chained_form" else float(cfg.mujoco["u_max"])
+    u_max = float(cfg.mujoco["u_max"]) if robots.get(cfg.system).has_multibody else None
     jump = JUMP_FACTOR * float(cfg.mujoco["u_max"]) if model == "mujoco" else None
     return GuardLimits(
         singular_threshold=float(sim["singular_threshold"]),
@@ -190,7 +192,7 @@ def baseline_spec(cfg: Config) -> BaselineSpec:
     c = cfg.controller
     # a robot of its own MJCF (system: mjcf) gets the BaselineSpec defaults unless it says
     default = BaselineSpec("")
-    size1, size2 = DEFAULT_SIZES.get(cfg.system, (default.size1, default.size2))
+    size1, size2 = robots.get(cfg.system).baseline_sizes or (default.size1, default.size2)
     return BaselineSpec(
         kind=c["kind"],
         gain=float(c["gain"]),

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import robots
 from .config import Config
 from .core.schedules import DepartureFirst
 from .core.stages import Segment
@@ -78,7 +79,7 @@ def _refuse_noise(cfg: Config, model: str) -> None:
 def _mjcf_info(cfg: Config) -> dict[str, Any]:
     """For ``system: mjcf``: the SHA-256 of each MJCF file of the robot (the physics is the
     file's, so the config's hash alone does not say which robot ran)."""
-    if cfg.system != "mjcf":
+    if not robots.get(cfg.system).from_mjcf:
         return {}
     from .multibody.mjcf import file_digests
 

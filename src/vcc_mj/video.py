@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from . import robots
 from .config import VIDEO_SPEC, Config
 from .render import RenderUnavailable, RobotScene
 from .result import SimulationResult
@@ -374,7 +375,7 @@ def _title(result: SimulationResult, settings: VideoSettings | None) -> str:
 
 
 def _check_result(result: SimulationResult) -> None:
-    if result.system not in ("hopping_robot", "space_robot", "mjcf"):
+    if not robots.get(result.system).has_multibody:
         raise VideoSkipped(f"the {result.system} has no multibody model to render")
     if len(result.t) < 2:
         raise VideoSkipped("the run has fewer than two samples: nothing to animate")

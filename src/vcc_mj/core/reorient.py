@@ -57,7 +57,6 @@ import numpy as np
 from .angles import wrap_angle
 from .control import VCCController
 from .schedules import (
-    COORDINATE_LOWER_BOUNDS,
     DEPART_MAX_TIME_CONSTANTS,
     CyclesSchedule,
     body_angle_error,
@@ -192,7 +191,7 @@ def _scans(
     target = nearest_equivalent(system, q)
     literal = [not system.wraps(system.coordinates[j]) for j in range(2)]
     literal_theta = not system.wraps(system.coordinates[-1])
-    bounds = COORDINATE_LOWER_BOUNDS.get(system.name, {})
+    bounds = system.lower_bounds
     lower = [bounds.get(system.coordinates[j], -math.inf) for j in range(2)]
     revolute = [system.coordinates[j] in system.angles for j in range(2)]
     n = SCAN_NODES

@@ -64,8 +64,6 @@ from .systems.base import ReducedSystem
 DEPART_FRACTION = 0.9
 #: ... or after this many time constants 1/lambda1 (ln 10 = 2.3 suffice in the reduced model).
 DEPART_MAX_TIME_CONSTANTS = 10.0
-#: Lower bounds of coordinates that a departure must respect (the hopping leg length l >= 0).
-COORDINATE_LOWER_BOUNDS: dict[str, dict[str, float]] = {"hopping_robot": {"l": 0.0}}
 
 
 class Schedule(Protocol):
@@ -296,7 +294,7 @@ def departure_direction(controller: VCCController, q0: np.ndarray, size: float) 
     g = np.asarray(s.dH(q0), float)
     e = g / float(g @ g)
     m_target = reference_margin(controller)
-    bounds = COORDINATE_LOWER_BOUNDS.get(s.name, {})
+    bounds = s.lower_bounds
     best, best_score = 1.0, -math.inf
     for sign in (1.0, -1.0):
         qc = np.asarray(q0, float) + sign * size * e
@@ -488,7 +486,7 @@ def loop_plan(
     s = controller.system
     q = np.asarray(q, float)
     iN = s.coordinates.index(s.zero_dynamics)
-    bounds = COORDINATE_LOWER_BOUNDS.get(s.name, {})
+    bounds = s.lower_bounds
     m_target = abs(reference_margin(controller))
     best: tuple[float, float] | None = None
     for sign in (-1.0, 1.0):
@@ -963,7 +961,6 @@ def make_schedule(spec: ScheduleSpec, T: float, controller: VCCController) -> Sc
 
 
 __all__ = [
-    "COORDINATE_LOWER_BOUNDS",
     "DEPART_FRACTION",
     "DEPART_MAX_TIME_CONSTANTS",
     "AtTarget",

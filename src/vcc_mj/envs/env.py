@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .. import robots
 from ..config import Config, load_config, validate
 from ..errors import ConfigError
 from ..scenario import make_system
@@ -123,15 +124,16 @@ class VCCEnv(gym.Env):
             cfg = config.with_overrides([*overrides, *extra])
         else:
             cfg = load_config(config, [*overrides, *extra])
-        if cfg.system == "chained_form":
+        if not robots.get(cfg.system).has_multibody:
             raise ConfigError(
-                "system = chained_form: the environments need a MuJoCo model (hopping_robot, "
-                "space_robot or mjcf)",
+                f"system = {cfg.system}: the environments need a MuJoCo model "
+                f"({robots.with_multibody()})",
                 fields=("system",),
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: allowed None or 'rgb_array'")
         self.config = cfg
+        self.robot = robots.get(cfg.system)
         self.coordinates: tuple[str, ...] = cfg.coordinates
         self.timing = mujoco_timing(cfg)
         self.dt = float(self.timing.dt_ctrl)  # [s] one step
@@ -211,10 +213,8 @@ class VCCEnv(gym.Env):
             if options.get("plant_params") is not None:
                 pp = {**cfg.plant["params"], **dict(options["plant_params"])}
             elif self.plant_spread > 0:
-                pp = {
-                    k: v * (1.0 + self.plant_spread * rng.uniform(-1, 1))
-                    for k, v in cfg.plant_params.items()
-                }
+                f = self.robot.randomise(rng, self.plant_spread, 1)
+                pp = {k: v * f[k][0] for k, v in cfg.plant_params.items()}
             else:
                 pp = cfg.plant["params"]
             try:

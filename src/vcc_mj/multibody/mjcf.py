@@ -29,6 +29,8 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError
+from ..robots.base import assets_root
+from .servo import INTEGRATORS, set_servo
 
 #: the key of the base hinge among the coordinates, whatever the joint's name
 THETA = "theta"
@@ -95,8 +97,6 @@ class MjcfRobot:
 def resolve_path(path: str | Path) -> Path:
     """An existing MJCF file: absolute, relative to the working directory, or a shipped robot
     (``assets/robots/<robot>/...`` also when the package is installed)."""
-    from .model import mjcf_dir
-
     try:
         p = Path(path).expanduser()
     except (TypeError, RuntimeError):
@@ -106,7 +106,7 @@ def resolve_path(path: str | Path) -> Path:
     candidates = [p] if p.is_absolute() else [Path.cwd() / p]
     parts = p.parts
     if not p.is_absolute() and len(parts) > 2 and parts[:2] == ("assets", "robots"):
-        candidates.append(mjcf_dir().joinpath(*parts[2:]))
+        candidates.append(assets_root().joinpath(*parts[2:]))
     for c in candidates:
         try:
             if c.is_file():
@@ -539,8 +539,6 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
     ``plant.joint_damping``, ``armature``, ``friction`` added to the actuated joints' own; an
     ``angmom`` sensor if the file has none. Masses, inertias and geometry are the file's.
     """
-    from .model import INTEGRATORS, set_servo
-
     robot = robot_of(cfg)
     mj = cfg.mujoco
     spec = _load_spec(robot.path)

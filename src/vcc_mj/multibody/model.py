@@ -17,60 +17,42 @@ velocity-servo inputs, the angular momentum about the centre of mass and the cen
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..config import COORDINATES, Config
-from .params import SYSTEMS, apply_fields, check_system, physical_fields, visual_fields
+from .. import robots
+from ..robots.base import assets_root
+from .mjcf import build_spec as build_mjcf_spec
+from .mjcf import robot_of
+from .params import apply_fields, check_system, multibody_of, physical_fields, visual_fields
+from .servo import INTEGRAL_SUFFIX, INTEGRATORS, set_servo
 
-#: the base (floating) body of both robots: the robot's body (M, J) of the paper
-BASE_BODY = "base"
-#: joints of the planar floating base, in qpos order
-BASE_JOINTS = ("base_x", "base_y", "theta")
-#: actuator names = the reduced model's input names, in input order
-ACTUATORS: dict[str, tuple[str, str]] = {
-    "hopping_robot": ("l_dot", "psi_dot"),
-    "space_robot": ("psi1_dot", "psi2_dot"),
-}
-#: bodies that carry a point mass (their tiny rotational inertia is mujoco.point_inertia)
-POINT_BODIES: dict[str, tuple[str, ...]] = {
-    "hopping_robot": ("upper_leg", "lower_leg"),
-    "space_robot": ("arm1", "arm2"),
-}
-#: a site or body a camera can follow (the base CG); the MJCF also has a "track" camera
-TRACK_SITE = "base_cg"
-
-INTEGRATORS = {
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-}
+if TYPE_CHECKING:  # the config is only read here, never imported: it imports this package
+    from ..config import Config
 
 
 def mjcf_dir() -> Path:
     """Folder of the shipped robots (``assets/robots`` of the repository): one folder each."""
-    return Path(str(resources.files("vcc_mj.assets_robots")))
+    return assets_root()
 
 
 def robot_dir(system: str) -> Path:
     """The robot's folder: ``<system>.xml``, ``scene.xml`` and ``README.md``."""
-    return mjcf_dir() / check_system(system)
+    return robots.get(check_system(system)).assets_dir()
 
 
 def robot_path(system: str) -> Path:
     """The robot's own MJCF file (bodies, joints, actuators, sensors)."""
-    return robot_dir(system) / f"{system}.xml"
+    return robots.get(check_system(system)).robot_path()
 
 
 def scene_path(system: str) -> Path:
     """The scene MJCF (includes the robot; options, light, backdrop)."""
-    return robot_dir(system) / "scene.xml"
+    return robots.get(check_system(system)).scene_path()
 
 
 def build_spec(cfg: Config) -> mujoco.MjSpec:
@@ -88,11 +70,11 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
         :func:`~vcc_mj.multibody.params.physical_fields` of ``cfg.params``, its visual geometry
         :func:`~vcc_mj.multibody.params.visual_fields` of those; everything else is the MJCF's.
     """
-    if cfg.system == "mjcf":  # the user's file as it is, with the config's numerical settings
-        from .mjcf import build_spec as build_mjcf_spec
-
+    robot = robots.get(cfg.system)
+    if robot.from_mjcf:  # the user's file as it is, with the config's numerical settings
         return build_mjcf_spec(cfg)
     system = check_system(cfg.system)
+    names = multibody_of(system)
     mj = cfg.mujoco
     spec = mujoco.MjSpec.from_file(str(scene_path(system)))
     spec.modelname = cfg.scenario
@@ -109,53 +91,16 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
     apply_fields(spec, fields)
     apply_fields(spec, visuals)
-    for name in ACTUATORS[system]:
+    for name in names.actuators:
         set_servo(spec, spec.actuator(name), mj)
     plant = cfg.plant
-    for name in COORDINATES[system][:2]:  # the actuated joints
+    for name in robot.coordinate_names()[: robot.n_joints]:  # the actuated joints
         joint = spec.joint(name)
         # MjsJoint.damping is [linear, quadratic, cubic] in MuJoCo 4: viscous is the first
         joint.damping = np.array([float(plant["joint_damping"]), 0.0, 0.0])
         joint.armature = float(plant["armature"])
         joint.frictionloss = float(plant["friction"])
     return spec
-
-
-#: suffix of the integral part of a servo (``mujoco.ki``): ``<input name>_integral``
-INTEGRAL_SUFFIX = "_integral"
-
-
-def set_servo(spec: mujoco.MjSpec, act: Any, mj: dict[str, Any]) -> None:
-    """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
-    ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
-    for the paper's robots and for ``system: mjcf``)."""
-    u_max = float(mj["u_max"])
-    act.set_to_velocity(kv=float(mj["kv"]))
-    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    act.ctrlrange = np.array([-u_max, u_max])
-    if float(mj["ki"]) > 0:
-        _add_integral_servo(spec, act, float(mj["ki"]), u_max)
-
-
-def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: float) -> None:
-    """The integral part of the servo on ``velocity``'s joint: an actuator whose activation
-    integrates the same set point u (act_dot = u) and whose force is ki (act - q). With act
-    started at the joint's position it is ki times the integral of (u - q_dot): the servo is a
-    PI velocity controller, kv (u - q_dot) + ki (integral of u - q)."""
-    act = spec.add_actuator()
-    act.name = velocity.name + INTEGRAL_SUFFIX
-    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-    act.target = velocity.target
-    act.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR
-    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-    gain = np.zeros(len(act.gainprm))
-    gain[0] = ki
-    bias = np.zeros(len(act.biasprm))
-    bias[1] = -ki
-    act.gainprm, act.biasprm = gain, bias
-    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    act.ctrlrange = np.array([-u_max, u_max])
 
 
 def build_model(cfg: Config) -> mujoco.MjModel:
@@ -241,10 +186,8 @@ class RobotHandles:
     def for_config(cls, model: mujoco.MjModel, cfg: Config) -> RobotHandles:
         """The handles of a config's model: by the paper robots' names, or for ``system:
         mjcf`` by the joints the config names (:meth:`from_names`)."""
-        if cfg.system != "mjcf":
+        if not robots.get(cfg.system).from_mjcf:
             return cls.from_model(model, cfg.system)
-        from .mjcf import robot_of
-
         robot = robot_of(cfg)
         return cls.from_names(
             model,
@@ -281,19 +224,20 @@ class RobotHandles:
     def from_model(cls, model: mujoco.MjModel, system_name: str) -> RobotHandles:
         """Look the named elements up once."""
         system = check_system(system_name)
-        coords = COORDINATES[system]
+        names = multibody_of(system)
+        coords = robots.get(system).coordinate_names()
         joints = [model.joint(c) for c in coords]
-        base = [model.joint(n) for n in BASE_JOINTS]
+        base = [model.joint(n) for n in names.base_joints]
         return cls(
             system=system,
             coordinates=coords,
             qpos_index=np.array([int(j.qposadr[0]) for j in joints]),
             dof_index=np.array([int(j.dofadr[0]) for j in joints]),
             base_dofs=np.array([int(j.dofadr[0]) for j in base]),
-            actuator_ids=np.array([model.actuator(n).id for n in ACTUATORS[system]]),
-            base_body=model.body(BASE_BODY).id,
-            point_bodies=np.array([model.body(n).id for n in POINT_BODIES[system]]),
-            integral_ids=_integral_ids(model, ACTUATORS[system]),
+            actuator_ids=np.array([model.actuator(n).id for n in names.actuators]),
+            base_body=model.body(names.base_body).id,
+            point_bodies=np.array([model.body(n).id for n in names.point_bodies]),
+            integral_ids=_integral_ids(model, names.actuators),
         )
 
     # ---- state --------------------------------------------------------------------------------
@@ -415,13 +359,7 @@ class RobotHandles:
 
 
 __all__ = [
-    "ACTUATORS",
-    "BASE_BODY",
-    "BASE_JOINTS",
     "INTEGRATORS",
-    "POINT_BODIES",
-    "SYSTEMS",
-    "TRACK_SITE",
     "RobotHandles",
     "build_model",
     "build_spec",

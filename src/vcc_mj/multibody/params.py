@@ -5,9 +5,9 @@ A config (or a parameter sweep) changes exactly the fields that the paper's para
 body masses, inertias, mass positions and joint offsets -- and nothing else:
 
 * :func:`physical_fields` maps the parameters (scalars, or arrays with one value per run) onto
-  those fields, keyed ``(kind, name, attr)`` as in ``model.body(name).mass``. It is the only place
-  in the package that knows which parameter sits where in the MJCF; the robots' ``README.md``
-  tables list the same mapping for readers.
+  those fields, keyed ``(kind, name, attr)`` as in ``model.body(name).mass``, through the robot's
+  own map (``field_map`` of its module in :mod:`vcc_mj.robots`, the only place that knows which
+  parameter sits where in the MJCF; the robots' ``README.md`` tables list it for readers).
 * :func:`apply_fields` writes such fields into an :class:`mujoco.MjSpec` (compiled afterwards, as
   :func:`vcc_mj.multibody.model.build_model` does), a compiled :class:`mujoco.MjModel` (then
   ``mj_setConst``) or a :class:`mujoco.batch.Batch` (per-run values, then ``set_const()``), so a
@@ -29,44 +29,34 @@ import numpy as np
 from mujoco.batch import Batch
 from numpy.typing import ArrayLike
 
-from ..config import PARAMS
+from .. import robots
 from ..core.systems.base import per_run
 from ..errors import ConfigError
-
-#: a model field: (element kind, element name, attribute), e.g. ("body", "arm1", "mass")
-FieldKey = tuple[str, str, str]
-#: field -> value; per run, a leading axis of length nsim
-Fields = dict[FieldKey, np.ndarray]
-
-#: systems with a multibody model
-SYSTEMS = ("hopping_robot", "space_robot")
-
-#: the base box's half-extent towards the joint(s) never drops below this fraction of the robot's
-#: length (space robot: mean arm length; hopping robot: d), so that it stays visible when r = 0.
-BASE_BOX_FLOOR = {"hopping_robot": 0.25, "space_robot": 0.2}
-
-#: per system: the body whose pos is the joint offset r, and the bodies whose mass positions give
-#: the robot's length (hopping: d; space: the mean arm length) that the visual sizes scale with
-_VISUAL_SCALE = {
-    "hopping_robot": ("upper_leg", ("upper_leg",)),
-    "space_robot": ("arm1", ("arm1", "arm2")),
-}
+from ..robots.base import FieldKey, Fields, Multibody
 
 Target = mujoco.MjSpec | mujoco.MjModel | Batch
 
 
+def shipped_systems() -> tuple[str, ...]:
+    """The robots with a shipped, parameterised multibody model (``assets/robots/<robot>/``)."""
+    return tuple(r.name for r in robots.REGISTRY.values() if r.multibody is not None)
+
+
 def check_system(system: str) -> str:
-    """``system`` if it has a multibody model, else ConfigError."""
-    if system not in SYSTEMS:
+    """``system`` if it has a shipped multibody model, else ConfigError."""
+    if system not in robots.REGISTRY or robots.get(system).multibody is None:
         raise ConfigError(
-            f"system = {system!r} has no multibody model: choose one of {', '.join(SYSTEMS)}"
+            f"system = {system!r} has no multibody model: choose one of "
+            f"{', '.join(shipped_systems())}"
         )
     return system
 
 
-def _vec(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """(..., 3) from three components of one shape."""
-    return np.stack(np.broadcast_arrays(x, y, z), axis=-1)
+def multibody_of(system: str) -> Multibody:
+    """The MJCF names and field maps of a robot with a shipped multibody model."""
+    mb = robots.get(check_system(system)).multibody
+    assert mb is not None
+    return mb
 
 
 def physical_fields(system: str, params: Mapping[str, ArrayLike], point_inertia: float) -> Fields:
@@ -75,10 +65,10 @@ def physical_fields(system: str, params: Mapping[str, ArrayLike], point_inertia:
     Parameters
     ----------
     system
-        ``hopping_robot`` or ``space_robot``.
+        a robot with a shipped multibody model (:func:`shipped_systems`).
     params
-        every structural parameter of the system (:data:`vcc_mj.config.PARAMS`), each a scalar
-        or an array; arrays broadcast together and give one value per element (per run).
+        every structural parameter of the robot (:attr:`vcc_mj.robots.Robot.params`), each a
+        scalar or an array; arrays broadcast together and give one value per element (per run).
     point_inertia
         rotational inertia of the point-mass bodies [kg m^2] (``mujoco.point_inertia``): the
         paper's point masses have none, MuJoCo needs a positive one.
@@ -90,55 +80,18 @@ def physical_fields(system: str, params: Mapping[str, ArrayLike], point_inertia:
         (shape ``S + (3,)``), ``S`` the broadcast shape of the parameters (``()`` for scalars).
         Fields that no parameter changes (the base's CG at its origin, the lower leg's mass at
         its frame's origin, joint axes, frame rotations) are the MJCF's and are not listed.
-
-    Hopping robot (paper Section 3, Fig. 2, eqs. 33-34): the body (M, J) at the base origin, the
-    waist at (0, -r, 0), m2 at the centre (d, 0, 0) of the upper leg, whose end (2d, 0, 0) is
-    the lower leg's frame, with m1 at its origin. Space robot (Section 4, Fig. 4, eq. 50): the
-    body (M, J) at the base origin, the hinges at (+r, 0, 0) and (-r, 0, 0), m1 and m2 at
-    (l1, 0, 0) and (l2, 0, 0) of their arm frames.
+        Where each parameter sits is the robot module's ``field_map``
+        (:mod:`vcc_mj.robots.hopping`, :mod:`vcc_mj.robots.space`).
     """
-    check_system(system)
-    names = tuple(PARAMS[system])
+    robot = robots.get(check_system(system))
+    names = robot.param_names
     missing = [k for k in names if k not in params]
     unknown = [k for k in params if k not in names]
     if missing or unknown:
         raise ConfigError(
             f"{system} parameters: missing {missing}, unknown {unknown} (expected {list(names)})"
         )
-    arrays = [np.asarray(params[k], float) for k in names]
-    arrays = np.broadcast_arrays(*arrays)
-    p = dict(zip(names, arrays, strict=True))
-    zero = np.zeros_like(arrays[0])
-    pi3 = _vec(*(np.full_like(zero, float(point_inertia)),) * 3)
-    M, J, r, m1, m2 = (p[k] for k in ("M", "J", "r", "m1", "m2"))
-    out: Fields = {
-        ("body", "base", "mass"): M,
-        ("body", "base", "inertia"): _vec(J, J, J),
-    }
-    if system == "hopping_robot":
-        d = p["d"]
-        out |= {
-            ("body", "upper_leg", "pos"): _vec(zero, -r, zero),
-            ("body", "upper_leg", "mass"): m2,
-            ("body", "upper_leg", "inertia"): pi3,
-            ("body", "upper_leg", "ipos"): _vec(d, zero, zero),
-            ("body", "lower_leg", "pos"): _vec(2 * d, zero, zero),
-            ("body", "lower_leg", "mass"): m1,
-            ("body", "lower_leg", "inertia"): pi3,
-        }
-    else:
-        l1, l2 = p["l1"], p["l2"]
-        out |= {
-            ("body", "arm1", "pos"): _vec(r, zero, zero),
-            ("body", "arm1", "mass"): m1,
-            ("body", "arm1", "inertia"): pi3,
-            ("body", "arm1", "ipos"): _vec(l1, zero, zero),
-            ("body", "arm2", "pos"): _vec(-r, zero, zero),
-            ("body", "arm2", "mass"): m2,
-            ("body", "arm2", "inertia"): pi3,
-            ("body", "arm2", "ipos"): _vec(l2, zero, zero),
-        }
-    return out
+    return robot.fields(params, point_inertia)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -259,7 +212,7 @@ def apply_batch_params(
         a :class:`mujoco.batch.Batch` of the model of ``base_params`` (e.g. of
         ``build_model(cfg)``), ``batch.nsim`` runs.
     system
-        ``hopping_robot`` or ``space_robot``.
+        a robot with a shipped multibody model (:func:`shipped_systems`).
     params_per_run
         the parameters that differ between runs, each a scalar or shape ``(nsim,)``; may be empty.
     base_params
@@ -273,12 +226,12 @@ def apply_batch_params(
     model's. Raises :class:`~vcc_mj.errors.ConfigError` for a parameter the system does not have,
     and ValueError for an array of the wrong length.
     """
-    check_system(system)
+    names = robots.get(check_system(system)).param_names
     n = batch.nsim
-    unknown = [k for k in params_per_run if k not in PARAMS[system]]
+    unknown = [k for k in params_per_run if k not in names]
     if unknown:
         raise ConfigError(
-            f"{system} has no parameter {', '.join(unknown)} (choose from {list(PARAMS[system])})"
+            f"{system} has no parameter {', '.join(unknown)} (choose from {list(names)})"
         )
     p = per_run({**base_params, **params_per_run}, n)
     apply_fields(batch, physical_fields(system, p, point_inertia))
@@ -295,7 +248,7 @@ def visual_fields(system: str, fields: Mapping[FieldKey, ArrayLike], spec: mujoc
     Parameters
     ----------
     system
-        ``hopping_robot`` or ``space_robot``.
+        a robot with a shipped multibody model (:func:`shipped_systems`).
     fields
         :func:`physical_fields` of scalar parameters (one model).
     spec
@@ -310,18 +263,18 @@ def visual_fields(system: str, fields: Mapping[FieldKey, ArrayLike], spec: mujoc
         point mass or the next joint, each sphere sits on its mass, the tip sites on the tips.
         Sizes are the MJCF's, times the ratio of the robot's length (hopping: d; space: mean arm
         length) to the MJCF's; the base box scales with the joint offset r instead, but not below
-        :data:`BASE_BOX_FLOOR` of the length. The tracking camera's height scales with the length.
+        the robot's ``Multibody.box_floor`` of the length. The tracking camera's height scales
+        with the length.
     """
-    check_system(system)
+    mb = multibody_of(system)
     f = {k: np.asarray(v, float) for k, v in fields.items()}
     ref = read_fields(spec, f)
-    joint_body, length_bodies = _VISUAL_SCALE[system]
 
     def length(g: Mapping[FieldKey, np.ndarray]) -> float:
-        return sum(_norm(g[("body", b, "ipos")]) for b in length_bodies) / len(length_bodies)
+        return sum(_norm(g[("body", b, "ipos")]) for b in mb.length_bodies) / len(mb.length_bodies)
 
     def box_reach(g: Mapping[FieldKey, np.ndarray]) -> float:
-        return max(_norm(g[("body", joint_body, "pos")]), BASE_BOX_FLOOR[system] * length(g))
+        return max(_norm(g[("body", mb.joint_body, "pos")]), mb.box_floor * length(g))
 
     k = length(f) / length(ref)
     k_box = box_reach(f) / box_reach(ref)
@@ -332,41 +285,19 @@ def visual_fields(system: str, fields: Mapping[FieldKey, ArrayLike], spec: mujoc
     out: Fields = {("geom", "base_box", "size"): size("base_box", k_box)}
     cam = np.asarray(_element(spec, "camera", "track").pos, float)
     out[("camera", "track", "pos")] = np.array([cam[0], cam[1], cam[2] * k])
-    origin = np.zeros(3)
-    if system == "hopping_robot":
-        knee = f[("body", "lower_leg", "pos")]
-        out |= {
-            ("geom", "upper_leg_capsule", "fromto"): np.concatenate([origin, knee]),
-            ("geom", "upper_leg_capsule", "size"): size("upper_leg_capsule", k),
-            ("geom", "m2_sphere", "pos"): f[("body", "upper_leg", "ipos")],
-            ("geom", "m2_sphere", "size"): size("m2_sphere", k),
-            # the lower leg's fixed part reaches back to the waist (its frame is at the knee)
-            ("geom", "lower_leg_capsule", "fromto"): np.concatenate([0.0 - knee, origin]),
-            ("geom", "lower_leg_capsule", "size"): size("lower_leg_capsule", k),
-            ("geom", "foot_sphere", "size"): size("foot_sphere", k),
-        }
-    else:
-        for i in (1, 2):
-            tip = f[("body", f"arm{i}", "ipos")]
-            out |= {
-                ("geom", f"arm{i}_capsule", "fromto"): np.concatenate([origin, tip]),
-                ("geom", f"arm{i}_capsule", "size"): size(f"arm{i}_capsule", k),
-                ("geom", f"tip{i}_sphere", "pos"): tip,
-                ("geom", f"tip{i}_sphere", "size"): size(f"tip{i}_sphere", k),
-                ("site", f"tip{i}", "pos"): tip,
-            }
+    out |= mb.visual_map(f, size, k)
     return out
 
 
 __all__ = [
-    "BASE_BOX_FLOOR",
-    "SYSTEMS",
     "FieldKey",
     "Fields",
     "apply_batch_params",
     "apply_fields",
     "check_system",
+    "multibody_of",
     "physical_fields",
     "read_fields",
+    "shipped_systems",
     "visual_fields",
 ]

@@ -38,11 +38,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .. import robots
 from ..config import load_config
 from ..io import atomic_path, write_json, write_text
 from ..scenario import make_system
 from ..sim.effort import EffortRecorder
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
+from ..robots import CoordinateKind
 from .common import argument_parser, docs_path, with_progress
 
 #: RK4 step of the reduced batches [s] (at u_limit = 5 the plant's max_dq = 0.02 allows 4 ms)
@@ -73,10 +75,6 @@ CONTROLLERS: dict[str, list[tuple[str, str, list[str]]]] = {
 }
 #: the chained form's config has no speed bound: every controller gets this one [units/s]
 CHAINED_U_LIMIT = 5.0
-PARAMS = {
-    "hopping_robot": ("M", "J", "r", "m1", "m2", "d"),
-    "space_robot": ("M", "J", "r", "m1", "m2", "l1", "l2"),
-}
 #: values within this fraction of each other are a tie in the verdicts
 TIE = 0.02
 METRICS = (
@@ -89,7 +87,8 @@ METRICS = (
 
 
 def config(label: str, name: str, overrides: list[str], T: float):
-    extra = [f"schedule.u_limit={CHAINED_U_LIMIT}"] if name == "chained_form" else []
+    unbounded = "u_limit" not in load_config(name, overrides).schedule
+    extra = [f"schedule.u_limit={CHAINED_U_LIMIT}"] if unbounded else []
     return load_config(name, [*overrides, *extra, f"simulation.T={T}"])
 
 
@@ -174,19 +173,16 @@ def grid_starts(robot: str, n: int, theta0: float) -> np.ndarray:
         e = np.linspace(lo, hi, n + 1)
         return 0.5 * (e[:-1] + e[1:])
 
-    ranges = {
-        "chained_form": ((-3.0, 3.0), (-3.0, 3.0)),
-        "hopping_robot": ((0.0, 2.0), (-np.pi, np.pi)),
-        "space_robot": ((-np.pi, np.pi), (-np.pi, np.pi)),
-    }[robot]
+    ranges = robots.get(robot).joint_box
     a, b = np.meshgrid(centres(*ranges[0]), centres(*ranges[1]), indexing="ij")
     return np.stack([a.ravel(), b.ravel(), np.full(n * n, theta0)], -1)
 
 
 def mismatch_draws(robot: str, cfg, draws: int) -> dict[str, np.ndarray]:
-    """Plant parameters, each the model's times U(0.9, 1.1), the first ``draws`` of 200."""
+    """Plant parameters, each the model's times 1 + 0.1 U(-1, 1), the first ``draws`` of 200
+    (the robot's randomiser, as the robustness study's)."""
     rng = np.random.default_rng(SEED)
-    factors = {k: rng.uniform(0.9, 1.1, 200)[:draws] for k in PARAMS[robot]}
+    factors = robots.get(robot).randomise(rng, 0.1, draws, pool=200)
     return {k: cfg.params[k] * f for k, f in factors.items()}
 
 
@@ -196,16 +192,17 @@ STYLES = ("-", "--", "-.", ":")
 
 
 def plot_theta(path: Path, robot: str, runs: dict[str, dict[str, np.ndarray]], qr) -> None:
+    last = robots.get(robot).coordinates[-1]  # the body angle (the chained form's q3)
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     for (label, tr), ls in zip(runs.items(), STYLES, strict=False):
         e = tr["q"][:, 2] - qr[2]
-        if robot != "chained_form":
+        if last.kind is CoordinateKind.ANGLE:
             e = (e + np.pi) % (2 * np.pi) - np.pi
         ax0.plot(tr["t"], tr["q"][:, 2], ls=ls, label=label)
         ax1.semilogy(tr["t"], np.maximum(np.abs(e), 1e-9), ls=ls, label=label)
     ax0.axhline(qr[2], color="k", lw=0.8, ls=":")
     ax1.axhline(1e-3, color="k", lw=0.8, ls=":", label="tolerance")
-    name = "q3" if robot == "chained_form" else "θ [rad]"
+    name = "θ [rad]" if last.kind is CoordinateKind.ANGLE else last.name
     ax0.set_ylabel(name)
     ax1.set_ylabel(f"|{name.split()[0]} − target|")
     ax1.set_xlabel("t [s]")
@@ -376,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     must: list[str] = []
     for robot, ctrls in CONTROLLERS.items():
-        model = "reduced" if robot == "chained_form" else "mujoco"
+        model = "mujoco" if robots.get(robot).has_multibody else "reduced"
         doc[robot] = {}
         md += [f"## {robot.replace('_', ' ')}", ""]
         # 1. the paper's start, whole run kept
@@ -448,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
             "",
         ]
         # 3. plant mismatch
-        if robot in PARAMS:
+        if robots.get(robot).params:
             mis = {}
             for label, name, ov in ctrls:
                 cfg = config(label, name, ov, args.T)

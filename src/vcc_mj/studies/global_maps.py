@@ -45,6 +45,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .. import robots
 from ..config import load_config
 from ..core.control import Gains, VCCController
 from ..core.reorient import plan_path
@@ -52,6 +53,7 @@ from ..errors import ConfigError
 from ..progress import iter_bar
 from ..scenario import build, make_system
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
+from ..robots import Spread
 from .common import argument_parser, cell_centres, docs_path, with_progress, write_csv
 
 #: the default --out and --page, inside a checkout
@@ -325,15 +327,8 @@ def mismatch_factors(robot: str, draws: int) -> dict[str, np.ndarray]:
     stream per robot), each pattern once, in the order drawn (a smaller study is a prefix of a
     larger one)."""
     rng = np.random.default_rng([MISMATCH_SEED, ("space", "hopping").index(robot)])
-    params = list(load_config(CONFIGS[(robot, "global")]).params)
-    seen: list[tuple[float, ...]] = []
-    for row in rng.choice([-1.0, 1.0], size=(4 * 2 ** len(params), len(params))):
-        if tuple(row) not in seen:
-            seen.append(tuple(row))
-        if len(seen) == draws:
-            break
-    signs = np.array(seen)
-    return {k: 1.0 + MISMATCH * signs[:, j] for j, k in enumerate(params)}
+    system = load_config(CONFIGS[(robot, "global")]).system
+    return robots.get(system).randomise(rng, MISMATCH, draws, spread=Spread.SIGNS)
 
 
 def plan_errors(cfg) -> list[float]:

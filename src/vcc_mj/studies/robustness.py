@@ -42,6 +42,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .. import robots
 from ..config import load_config
 from ..io import atomic_write
 from ..progress import iter_bar
@@ -60,11 +61,6 @@ from .common import (
 OUT = "docs/studies/robustness"
 DOC = "docs/robustness_study.md"
 
-#: physical parameters of each robot, in the order the draws are made
-PARAMS = {
-    "space_robot": ("M", "J", "r", "m1", "m2", "l1", "l2"),
-    "hopping_robot": ("M", "J", "r", "m1", "m2", "d"),
-}
 CONFIGS = {
     robot: (robot, f"{robot}_converged", f"{robot}_robust")
     for robot in ("space_robot", "hopping_robot")
@@ -78,8 +74,7 @@ ACCEPTANCE = ("space_robot_robust", 0.10)
 def factors(robot: str, level: float, n: int) -> dict[str, np.ndarray]:
     """Plant-over-model ratios of each parameter: n uniform draws within +-level (seed 11; the
     first n of 200 whatever n, so that a smaller study is a prefix of a larger one)."""
-    rng = np.random.default_rng(SEED)
-    return {k: 1.0 + level * rng.uniform(-1.0, 1.0, max(n, 200))[:n] for k in PARAMS[robot]}
+    return robots.get(robot).randomise(np.random.default_rng(SEED), level, n, pool=200)
 
 
 def tolerances(cfg) -> tuple[float, float]:

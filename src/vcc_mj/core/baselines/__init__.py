@@ -25,14 +25,6 @@ from .paths import Ellipse, JointPathController, Line, PathSegment
 from .planners import chained_form_period, plan_rectangle, plan_sinusoid
 from .schedule import KINDS, BaselineSchedule, BaselineSpec
 
-#: Loop sizes (size1, size2) per system [joint units] where the config gives none: about the
-#: joint ranges the paper's starts span (the hopping leg's 1 m is its start's pi/3 m, rounded).
-DEFAULT_SIZES: dict[str, tuple[float, float]] = {
-    "chained_form": (2.0, 2.0),
-    "hopping_robot": (1.0, 2.0),
-    "space_robot": (0.6, 2.0),
-}
-
 
 def make_baseline(
     spec: BaselineSpec, system: ReducedSystem, u_limit: float, T: float
@@ -43,7 +35,6 @@ def make_baseline(
 
 
 __all__ = [
-    "DEFAULT_SIZES",
     "KINDS",
     "BaselineSchedule",
     "BaselineSpec",

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..angles import wrap_angle
-from ..schedules import COORDINATE_LOWER_BOUNDS, body_angle_error
+from ..schedules import body_angle_error
 from ..stages import Stage
 from .curvature import connection
 from .paths import Ellipse, JointPathController, Line, PathSegment, QuarterDone, Reached
@@ -142,7 +142,7 @@ class BaselineSchedule:
                 size1=sp.size1,
                 size2=sp.size2,
                 u_limit=u_lim,
-                bounds=COORDINATE_LOWER_BOUNDS,
+                bounds={s.name: s.lower_bounds},
             )
             if p is None:
                 return []
@@ -154,7 +154,7 @@ class BaselineSchedule:
                 for j in range(4)
             ]
         p = plan_rectangle(
-            s, w, err, size1=sp.size1, size2=sp.size2, bounds=COORDINATE_LOWER_BOUNDS
+            s, w, err, size1=sp.size1, size2=sp.size2, bounds={s.name: s.lower_bounds}
         )
         if p is None:
             return []

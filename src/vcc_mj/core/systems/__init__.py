@@ -7,13 +7,7 @@ from .chained import ChainedForm
 from .hopping import HoppingRobot
 from .space import SpaceRobot
 
-SYSTEM_CLASSES: dict[str, type[ReducedSystem]] = {
-    cls.name: cls for cls in (ChainedForm, HoppingRobot, SpaceRobot)
-}
-
-
 __all__ = [
-    "SYSTEM_CLASSES",
     "ChainedForm",
     "HoppingRobot",
     "ReducedSystem",

@@ -97,6 +97,9 @@ class ReducedSystem(ABC):
     inputs: ClassVar[tuple[str, ...]]
     #: coordinates that are angles
     angles: ClassVar[tuple[str, ...]] = ()
+    #: physical lower bounds of coordinates (a length cannot be negative): the planners keep
+    #: the joints above them
+    lower_bounds: ClassVar[dict[str, float]] = {}
     #: the coordinate the control constraint H fixes
     constrained: ClassVar[str]
     #: the coordinate that is the zero dynamics N of stage 1

@@ -8,7 +8,7 @@ inertias (m0 = m1 + m2 + M): the physical angular momentum about the system CG i
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -31,6 +31,7 @@ class HoppingRobot(ReducedSystem):
     constrained = "l"
     inputs = ("l_dot", "psi_dot")
     angles = ("psi", "theta")
+    lower_bounds: ClassVar[dict[str, float]] = {"l": 0.0}  # the lower leg's length [m]
 
     def __init__(self, params: dict, qr: ArrayLike) -> None:
         p = as_params(params)

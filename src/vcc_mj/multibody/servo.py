@@ -1,0 +1,57 @@
+"""The actuated joints' servos, one path for the shipped robots and for ``system: mjcf``: a
+velocity servo with its set-point range and, with ``mujoco.ki`` > 0, its integral part; and the
+integrators by their config names."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+
+#: suffix of the integral part of a servo (``mujoco.ki``): ``<input name>_integral``
+INTEGRAL_SUFFIX = "_integral"
+
+
+def set_servo(spec: mujoco.MjSpec, act: Any, mj: dict[str, Any]) -> None:
+    """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
+    ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
+    for the paper's robots and for ``system: mjcf``)."""
+    u_max = float(mj["u_max"])
+    act.set_to_velocity(kv=float(mj["kv"]))
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    act.ctrlrange = np.array([-u_max, u_max])
+    if float(mj["ki"]) > 0:
+        _add_integral_servo(spec, act, float(mj["ki"]), u_max)
+
+
+def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: float) -> None:
+    """The integral part of the servo on ``velocity``'s joint: an actuator whose activation
+    integrates the same set point u (act_dot = u) and whose force is ki (act - q). With act
+    started at the joint's position it is ki times the integral of (u - q_dot): the servo is a
+    PI velocity controller, kv (u - q_dot) + ki (integral of u - q)."""
+    act = spec.add_actuator()
+    act.name = velocity.name + INTEGRAL_SUFFIX
+    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    act.target = velocity.target
+    act.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    gain = np.zeros(len(act.gainprm))
+    gain[0] = ki
+    bias = np.zeros(len(act.biasprm))
+    bias[1] = -ki
+    act.gainprm, act.biasprm = gain, bias
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    act.ctrlrange = np.array([-u_max, u_max])
+
+
+__all__ = ["INTEGRAL_SUFFIX", "INTEGRATORS", "set_servo"]
