@@ -15,6 +15,7 @@ from vcc_mj.core.control import (
     limit_second_row,
     scale_to_limit,
 )
+from vcc_mj.core.schedule_factory import make_schedule
 from vcc_mj.core.schedules import (
     AtTarget,
     CyclesSchedule,
@@ -23,7 +24,6 @@ from vcc_mj.core.schedules import (
     FixedSchedule,
     Stage1Converged,
     body_angle_error,
-    make_schedule,
 )
 from vcc_mj.core.stages import Stage
 from vcc_mj.errors import ConfigError

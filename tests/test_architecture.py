@@ -23,39 +23,66 @@ def test_the_core_imports_neither_the_config_nor_mujoco_nor_a_simulator():
     assert out.stdout.strip() == "", out.stdout
 
 
-def _module_level_imports() -> dict[str, set[str]]:
+def _modules() -> dict[str, Path]:
     mods = {}
     for p in SRC.rglob("*.py"):
         parts = p.relative_to(SRC.parent).with_suffix("").parts
-        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-        mods[name] = p
+        mods[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
+    return mods
+
+
+def _type_checking_only(tree: ast.AST) -> set[int]:
+    """Nodes under ``if TYPE_CHECKING:``: read by type checkers, never run."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            out |= {id(n) for b in node.body for n in ast.walk(b)}
+    return out
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, str | None, int]]:
+    """(module, imported name or None, line) of every import the module can run: at module
+    level and inside functions (a function-level import is an import all the same)."""
+    pkg = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    tree = ast.parse(path.read_text())
+    skip = _type_checking_only(tree)
+    out: list[tuple[str, str | None, int]] = []
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            out += [(a.name, None, node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = pkg.split(".")
+                base = parts[: len(parts) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            out += [(target, a.name, node.lineno) for a in node.names]
+    return out
+
+
+def _import_graph() -> dict[str, set[str]]:
+    mods = _modules()
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for name, p in mods.items():
-        pkg = name if p.name == "__init__.py" else name.rsplit(".", 1)[0]
-        for node in ast.parse(p.read_text()).body:  # module level: what importing it runs
-            if not isinstance(node, ast.ImportFrom):
-                continue
-            if node.level:
-                base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            elif node.module and node.module.startswith("vcc_mj"):
-                target = node.module
-            else:
-                continue
-            for alias in node.names:
-                sub = f"{target}.{alias.name}"
-                graph[name].add(sub if sub in mods else target)
+        for target, alias, _ in _imports(name, p):
+            sub = f"{target}.{alias}" if alias else target
+            graph[name].add(sub if sub in mods else target)
     return {m: {t for t in ts if t in mods and t != m} for m, ts in graph.items()}
 
 
 def test_there_is_no_import_cycle():
-    graph = _module_level_imports()
+    """Among vcc_mj's modules, counting imports inside functions too."""
+    graph = _import_graph()
     assert "vcc_mj.sim.supervisor" in graph and graph["vcc_mj.simulation"]  # it read the tree
+    assert "vcc_mj.multibody.reduce" in graph["vcc_mj.config"]  # a function-level import
     state: dict[str, int] = {}
 
     def visit(m: str, path: list[str]) -> None:
         state[m] = 1
-        for t in graph[m]:
+        for t in sorted(graph[m]):
             assert state.get(t) != 1, " -> ".join([*path, t])
             if t not in state:
                 visit(t, [*path, t])
@@ -64,3 +91,21 @@ def test_there_is_no_import_cycle():
     for m in graph:
         if m not in state:
             visit(m, [m])
+
+
+def test_the_core_imports_only_numpy_scipy_the_standard_library_and_errors():
+    allowed = {"numpy", "scipy", *sys.stdlib_module_names}
+    bad = []
+    for name, p in _modules().items():
+        if not name.startswith("vcc_mj.core"):
+            continue
+        for target, _, line in _imports(name, p):
+            top = target.split(".")[0]
+            ok = (
+                target.startswith("vcc_mj.core")
+                or target == "vcc_mj.errors"
+                or (top != "vcc_mj" and top in allowed)
+            )
+            if not ok:
+                bad.append(f"{p.relative_to(SRC.parent)}:{line} imports {target}")
+    assert not bad, bad

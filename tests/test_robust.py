@@ -10,13 +10,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from vcc_mj.config import load_config
+from vcc_mj.core.schedule_factory import make_schedule
 from vcc_mj.core.schedules import (
     CyclesSchedule,
     EventSchedule,
     Stage1Bounded,
     Stage1Converged,
     loop_plan,
-    make_schedule,
 )
 from vcc_mj.core.stages import Stage
 from vcc_mj.scenario import build, schedule_spec

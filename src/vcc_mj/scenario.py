@@ -18,7 +18,8 @@ from . import robots
 from .config import Config
 from .core.baselines import BaselineSpec, make_baseline
 from .core.control import Gains, VCCController
-from .core.schedules import Schedule, ScheduleSpec, make_schedule
+from .core.schedule_factory import make_schedule
+from .core.schedules import Schedule, ScheduleSpec
 from .core.systems.base import ReducedSystem, per_run
 from .errors import ConfigError
 from .sim.supervisor import GuardLimits, Runs

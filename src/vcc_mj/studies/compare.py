@@ -41,10 +41,10 @@ import numpy as np
 from .. import robots
 from ..config import load_config
 from ..io import atomic_path, write_json, write_text
+from ..robots import CoordinateKind
 from ..scenario import make_system
 from ..sim.effort import EffortRecorder
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
-from ..robots import CoordinateKind
 from .common import argument_parser, docs_path, with_progress
 
 #: RK4 step of the reduced batches [s] (at u_limit = 5 the plant's max_dq = 0.02 allows 4 ms)

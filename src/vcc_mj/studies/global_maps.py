@@ -51,9 +51,9 @@ from ..core.control import Gains, VCCController
 from ..core.reorient import plan_path
 from ..errors import ConfigError
 from ..progress import iter_bar
+from ..robots import Spread
 from ..scenario import build, make_system
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
-from ..robots import Spread
 from .common import argument_parser, cell_centres, docs_path, with_progress, write_csv
 
 #: the default --out and --page, inside a checkout
