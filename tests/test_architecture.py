@@ -4,6 +4,7 @@ cycle (docs/architecture.md)."""
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +22,19 @@ def test_the_core_imports_neither_the_config_nor_mujoco_nor_a_simulator():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
+
+
+def test_importing_the_package_or_its_core_has_no_side_effect():
+    """MUJOCO_GL stays as the user left it: it is chosen where something renders."""
+    code = (
+        "import os, vcc_mj, vcc_mj.core.control, vcc_mj.core.schedules, vcc_mj.robots; "
+        "print('MUJOCO_GL' in os.environ)"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.strip() == "False", out.stdout
 
 
 def _modules() -> dict[str, Path]:

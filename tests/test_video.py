@@ -302,6 +302,7 @@ def test_mujoco_gl_is_egl_unless_the_user_chose(user, expected):
         env["MUJOCO_GL"] = user
     code = (
         "import os, sys, vcc_mj; assert 'mujoco' not in sys.modules; "
+        "from vcc_mj.gl_backend import select_gl_backend; select_gl_backend(); "
         "import mujoco; print(os.environ['MUJOCO_GL'])"
     )
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
@@ -311,6 +312,23 @@ def test_mujoco_gl_is_egl_unless_the_user_chose(user, expected):
 
         expected = "osmesa" if ctypes.util.find_library("OSMesa") else "disable"
     assert proc.stdout.strip() == expected
+
+
+@needs_gl
+def test_a_scene_renders_after_a_simulation_imported_mujoco_without_a_backend():
+    """MUJOCO_GL unset and no display: MuJoCo, imported by the simulation before anything
+    renders, picked GLFW; the renderer still gets the headless backend (prepare_rendering)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    code = (
+        "import os, sys; from vcc_mj.config import load_config; "
+        "from vcc_mj.multibody.model import build_model; cfg = load_config('space_robot'); "
+        "build_model(cfg); assert 'mujoco' in sys.modules and 'MUJOCO_GL' not in os.environ; "
+        "from vcc_mj.render import RobotScene; RobotScene(cfg, 32, 32).close(); "
+        "print(os.environ['MUJOCO_GL'])"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "egl"
 
 
 def test_select_gl_backend_rules(monkeypatch):

@@ -27,13 +27,9 @@ Names are imported on first use, so ``import vcc_mj`` stays cheap (the command l
 
 from __future__ import annotations
 
-# MuJoCo reads MUJOCO_GL when it is first imported: choose a headless backend (EGL) before any
-# module of this package can import mujoco. A user's own MUJOCO_GL is kept (see gl_backend.py).
-from .gl_backend import select_gl_backend as _select_gl_backend
-
+# Importing the package has no side effect: MuJoCo's OpenGL backend (MUJOCO_GL) is chosen where
+# something renders (gl_backend.py).
 __version__ = "0.1.0"
-
-_select_gl_backend()
 
 #: public name -> module that defines it (imported on first access, PEP 562)
 _EXPORTS = {

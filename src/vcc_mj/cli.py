@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 
 from . import __version__
 from .errors import ConfigError, Terminated
+from .gl_backend import select_gl_backend
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -560,6 +561,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.argv = None if argv is None else list(argv)
     debug = getattr(args, "debug", False)
+    # before any command imports MuJoCo: a run may simulate and then render its video
+    select_gl_backend()
     try:
         with _sigterm_as_interrupt():
             return COMMANDS[args.command](args)

@@ -1,8 +1,10 @@
-"""Choose MuJoCo's OpenGL backend before MuJoCo is imported.
+"""Choose MuJoCo's OpenGL backend when something renders.
 
-MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported, so this runs from
-``vcc_mj/__init__.py`` -- before any module of the package can import MuJoCo. It imports nothing
-but the standard library.
+MuJoCo reads ``MUJOCO_GL`` when ``mujoco`` is first imported. Importing ``vcc_mj`` leaves it
+alone; the choice is made where rendering needs it: the command line makes it before a command
+runs (a run may simulate, which imports MuJoCo, and then render its video), and the renderer
+(:mod:`vcc_mj.render`) through :func:`prepare_rendering`, which also brings a MuJoCo imported
+before the choice to the chosen backend. It imports nothing but the standard library.
 
 - ``MUJOCO_GL`` unset or empty: use ``egl``, which works headless (servers, CI, ssh) and, with
   Mesa's software EGL, without a GPU. MuJoCo's own default (GLFW) needs a display.
@@ -16,8 +18,10 @@ but the standard library.
 from __future__ import annotations
 
 import ctypes.util
+import importlib
 import os
 import platform
+import sys
 
 #: Values of MUJOCO_GL that MuJoCo accepts, per OS (mujoco/rendering/classic/gl_context.py).
 _OFF = ("disable", "disabled", "off", "false", "0")
@@ -50,7 +54,8 @@ def select_gl_backend() -> str:
         os.environ["MUJOCO_GL"] = DEFAULT
         return DEFAULT
     if value in _OFF:
-        _note = f"MUJOCO_GL={raw!r} switches MuJoCo rendering off"
+        if _note is None:  # else: switched off by an earlier call, which said why
+            _note = f"MUJOCO_GL={raw!r} switches MuJoCo rendering off"
         return value
     if value not in valid_values():
         _note = (
@@ -70,6 +75,20 @@ def select_gl_backend() -> str:
     return value
 
 
+def prepare_rendering() -> str:
+    """Choose the backend (:func:`select_gl_backend`) just before a renderer is made.
+
+    If MuJoCo was imported before the choice (a simulation ran first, with ``MUJOCO_GL``
+    unset: MuJoCo then picked GLFW, which needs a display), its OpenGL context module is read
+    again so that the renderer uses the chosen backend. Nothing else of MuJoCo depends on it.
+    """
+    value = select_gl_backend()
+    ctx = sys.modules.get("mujoco.rendering.classic.gl_context")
+    if _note is None and ctx is not None and getattr(ctx, "_MUJOCO_GL", value) != value:
+        importlib.reload(ctx)
+    return value
+
+
 def gl_note() -> str | None:
     """Why rendering is known to be unavailable before trying, or None."""
     return _note
@@ -80,4 +99,11 @@ def requested_backend() -> str | None:
     return _requested
 
 
-__all__ = ["DEFAULT", "gl_note", "requested_backend", "select_gl_backend", "valid_values"]
+__all__ = [
+    "DEFAULT",
+    "gl_note",
+    "prepare_rendering",
+    "requested_backend",
+    "select_gl_backend",
+    "valid_values",
+]

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config
-from .gl_backend import gl_note, requested_backend
+from .gl_backend import gl_note, prepare_rendering
 
 #: Ghost colour: a light cyan, translucent enough to read as "where the robot should end up".
 GHOST_RGBA = (0.30, 0.80, 1.0, 0.35)
@@ -59,10 +59,7 @@ def _why_no_gl(exc: BaseException) -> str:
     if len(text) > 200:
         text = text[:197] + "..."
     if backend in ("", "glfw", "glx", "enable", "enabled", "on", "true", "1"):
-        if requested_backend() is None:
-            hint = "mujoco was imported before vcc_mj; set MUJOCO_GL=egl for headless rendering"
-        else:
-            hint = "GLFW needs a display; set MUJOCO_GL=egl for headless rendering"
+        hint = "GLFW needs a display; set MUJOCO_GL=egl for headless rendering"
     elif backend == "egl":
         hint = "install Mesa's EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) for software rendering"
     elif backend == "osmesa":
@@ -73,6 +70,7 @@ def _why_no_gl(exc: BaseException) -> str:
 
 
 def _import_mujoco() -> Any:
+    prepare_rendering()
     note = gl_note()
     if note:
         raise RenderUnavailable(note)

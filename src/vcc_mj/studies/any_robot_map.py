@@ -46,7 +46,7 @@ END = "<!-- END numbers -->"
 
 def _izz(model, b: int) -> float:
     """Moment of inertia about the world z axis through the body's CG [kg m^2]."""
-    import mujoco  # after vcc_mj, which chooses the headless OpenGL backend first
+    import mujoco
 
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, model.body_iquat[b])
