@@ -123,3 +123,15 @@ def test_the_core_imports_only_numpy_scipy_the_standard_library_and_errors():
             if not ok:
                 bad.append(f"{p.relative_to(SRC.parent)}:{line} imports {target}")
     assert not bad, bad
+
+
+def test_no_private_name_is_imported_across_modules():
+    """``from vcc_mj.x import _name`` (or ``from .x import _name``): a name another module
+    needs is an interface, and public."""
+    bad = []
+    for name, p in _modules().items():
+        for target, alias, line in _imports(name, p):
+            private = alias is not None and alias.startswith("_") and not alias.startswith("__")
+            if private and target.startswith("vcc_mj"):
+                bad.append(f"{p.relative_to(SRC.parent)}:{line} imports {alias} from {target}")
+    assert not bad, bad

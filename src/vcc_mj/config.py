@@ -11,7 +11,6 @@ from __future__ import annotations
 import ast
 import copy
 import dataclasses
-import difflib
 import functools
 import hashlib
 import json
@@ -28,7 +27,7 @@ import numpy as np
 import yaml
 
 from . import robots
-from .errors import ConfigError
+from .errors import ConfigError, did_you_mean
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
@@ -172,7 +171,7 @@ class Choice:
 
     def check(self, value: Any, field: str) -> str:
         if not isinstance(value, str) or value not in self.choices:
-            hint = _did_you_mean(str(value), self.choices)
+            hint = did_you_mean(str(value), self.choices)
             raise ConfigError(
                 f"{field} = {value!r} is not allowed: choose one of {', '.join(self.choices)}"
                 f"{hint}",
@@ -251,8 +250,7 @@ class WholeTurns:
                 what = (
                     "not an angle (a length has no whole turns)"
                     if name in self.coordinates
-                    else f"not a coordinate of {self.system}"
-                    + _did_you_mean(name, self.coordinates)
+                    else f"not a coordinate of {self.system}" + did_you_mean(name, self.coordinates)
                 )
                 raise ConfigError(
                     f"{field}: {name!r} is {what}; allowed: true, false or a list of "
@@ -268,17 +266,12 @@ def _show_key(key: Any) -> str:
     return text if re.fullmatch(r"[A-Za-z0-9_]+", text) else repr(key)
 
 
-def _did_you_mean(word: str, options: Iterable[str]) -> str:
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
 def _refuse_unknown_keys(raw: Mapping[Any, Any], allowed: Any, section: str) -> None:
     """A key of ``section`` outside ``allowed`` (names) is refused, with a "did you mean"."""
     for key in raw:
         if key not in allowed:
             raise ConfigError(
-                f"{section}.{_show_key(key)}: unknown key{_did_you_mean(str(key), allowed)}; "
+                f"{section}.{_show_key(key)}: unknown key{did_you_mean(str(key), allowed)}; "
                 f"allowed keys: {', '.join(allowed) or '(none)'}",
                 fields=[f"{section}.{key}"],
             )
@@ -646,7 +639,7 @@ def validate(raw: Any) -> Config:
     for key in raw:
         if key not in TOP_SPEC:
             raise ConfigError(
-                f"{_show_key(key)}: unknown top-level key{_did_you_mean(str(key), TOP_SPEC)}; "
+                f"{_show_key(key)}: unknown top-level key{did_you_mean(str(key), TOP_SPEC)}; "
                 f"allowed keys: {', '.join(TOP_SPEC)}",
                 fields=[str(key)],
             )
@@ -1114,7 +1107,7 @@ def read_raw_config(path: str | Path) -> tuple[dict[str, Any] | Any, Path, dict[
             p = alt
         else:
             names = bundled_config_names()
-            hint = _did_you_mean(Path(str(path)).stem, names)
+            hint = did_you_mean(Path(str(path)).stem, names)
             raise ConfigError(
                 f"config {str(path)!r}: no such file, and no bundled scenario of that name{hint}; "
                 f"bundled: {', '.join(names)}"

@@ -14,13 +14,14 @@ tests/test_vcc_core.py checks that they do.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .first_integral import _INF, _div_quiet
+from .floatmath import div_quiet
 from .stages import Segment, Stage
 from .systems.base import ReducedSystem, coords, vector
 
@@ -95,7 +96,7 @@ def _cramer(R: tuple[tuple, tuple], r0, r1):
     """u0, u1 of R u = (r0, r1) and det R (Cramer's rule); NaN and inf where det R = 0."""
     (a, b), (c, d) = R
     det = _det(R)
-    return _div_quiet(d * r0 - b * r1, det), _div_quiet(a * r1 - c * r0, det), det
+    return div_quiet(d * r0 - b * r1, det), div_quiet(a * r1 - c * r0, det), det
 
 
 def _solve(R: tuple[tuple, tuple], r0, r1):
@@ -144,7 +145,7 @@ def _nan_min(a, b):
 def _limit_factor(peak, u_limit: float):
     """min(1, u_limit / peak): 1 where peak <= u_limit or is NaN."""
     if type(peak) is float:
-        return _div_quiet(u_limit, peak) if peak > u_limit else 1.0
+        return div_quiet(u_limit, peak) if peak > u_limit else 1.0
     return np.where(peak > u_limit, u_limit / peak, 1.0)
 
 
@@ -154,7 +155,7 @@ def _sigma_bound(u_H, u_N, u_limit: float):
         if u_N > 0:
             return (u_limit - u_H) / u_N
         if u_N == 0:
-            return _INF
+            return math.inf
         return (-u_limit - u_H) / u_N
     bound = np.where(u_N > 0, (u_limit - u_H) / u_N, (-u_limit - u_H) / u_N)
     return np.where(u_N == 0, np.inf, bound)
@@ -371,7 +372,7 @@ class VCCController:
     def _margin(self, x: tuple, det_R1: Any) -> Any:
         H = self.system._H(x)
         if type(H) is float and isinstance(det_R1, float):
-            return np.float64(_div_quiet(float(det_R1), H))
+            return np.float64(div_quiet(float(det_R1), H))
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.asarray(det_R1, float) / H
 

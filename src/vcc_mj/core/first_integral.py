@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ClosedFormError
+from .floatmath import atan2, cos, div, floor, plain, sin
 
 # Below this |beta|/alpha the split eta/beta * x + (gamma - eta*alpha/beta) * I(x) loses digits
 # to cancellation; the series in beta is used instead (error ~ (beta/alpha)^3, far below 1e-12).
@@ -33,66 +34,6 @@ _SMALL_BETA = 1e-6
 _PI = math.pi
 _TWO_PI = 2 * math.pi
 _INF, _NAN = math.inf, math.nan
-
-
-# ---- elementary functions of a float or an array ---------------------------------------------
-# The formulas of the core are written once and evaluated either on arrays (a batch) or on plain
-# Python floats (one state of a single run's closed loop, where numpy's per-call overhead on 0-d
-# arrays costs ~50x the arithmetic). On floats they give the same IEEE results as numpy's loops:
-# +, -, *, / and sqrt are correctly rounded in both, numpy's float64 cos and sin are libm's (as
-# math's are), floor is exact. arctan2 is not: numpy's SIMD loop rounds differently from libm's
-# atan2, so floats go through the numpy ufunc too. Squares of states are x * x (numpy computes
-# x**2 of an array as x * x, while pow(x, 2) of a float may round differently).
-def _cos(x):
-    return math.cos(x) if type(x) is float else np.cos(x)
-
-
-def _sin(x):
-    return math.sin(x) if type(x) is float else np.sin(x)
-
-
-def _atan2(y, x):
-    if type(y) is float and type(x) is float:
-        return float(np.arctan2(y, x))
-    return np.arctan2(y, x)
-
-
-def _floor(x):
-    return float(math.floor(x)) if type(x) is float else np.floor(x)
-
-
-def _sq(x):
-    """x * x of a float state, x**2 otherwise (the square numpy takes of an array)."""
-    return x * x if type(x) is float else x**2
-
-
-def _ieee_quotient(a: float, b: float) -> float:
-    """a / b for b == 0 as IEEE 754 (and numpy) has it: +-inf, or NaN for 0/0 and NaN/0."""
-    if a != a or a == 0.0:
-        return _NAN
-    return math.copysign(_INF, a) * math.copysign(1.0, b)
-
-
-def _div(a, b):
-    """a / b; a float divided by zero gives numpy's +-inf or NaN (and its warning), not an
-    exception."""
-    try:
-        return a / b
-    except ZeroDivisionError:
-        return float(np.float64(a) / b)
-
-
-def _div_quiet(a, b):
-    """:func:`_div` where numpy's warnings are off (the law's divisions by det)."""
-    try:
-        return a / b
-    except ZeroDivisionError:
-        return _ieee_quotient(a, b)
-
-
-def _plain(v):
-    """A 0-d value as a Python float, an array as it is."""
-    return float(v) if np.ndim(v) == 0 else v
 
 
 def check_closed_form(alpha: ArrayLike, beta: ArrayLike, where: str = "") -> None:
@@ -113,8 +54,8 @@ def check_closed_form(alpha: ArrayLike, beta: ArrayLike, where: str = "") -> Non
 
 def integrand(x: ArrayLike, alpha: ArrayLike, beta: ArrayLike, gamma: ArrayLike, eta: ArrayLike):
     """:math:`(\\gamma + \\eta\\cos x)/(\\alpha + \\beta\\cos x)`, the slope of the integral."""
-    cx = _cos(x)
-    return _div(gamma + eta * cx, alpha + beta * cx)
+    cx = cos(x)
+    return div(gamma + eta * cx, alpha + beta * cx)
 
 
 def unwrapped_half_angle_atan(x: ArrayLike, k: ArrayLike) -> np.ndarray:
@@ -128,9 +69,9 @@ def unwrapped_half_angle_atan(x: ArrayLike, k: ArrayLike) -> np.ndarray:
 
 
 def _half_angle_atan(x, k):
-    m = _floor((x + _PI) / _TWO_PI)
+    m = floor((x + _PI) / _TWO_PI)
     y = x - _TWO_PI * m
-    return m * _PI + _atan2(k * _sin(y / 2), _cos(y / 2))
+    return m * _PI + atan2(k * sin(y / 2), cos(y / 2))
 
 
 class ClosedForm:
@@ -159,12 +100,12 @@ class ClosedForm:
         self.small = bool(small) if small.ndim == 0 else small
         self._any_small = bool(np.any(small))
         self._all_small = bool(np.all(small))
-        self.alpha, self.gamma, self.eta = _plain(alpha), _plain(gamma), _plain(eta)
-        self.k = _plain(np.sqrt((alpha - beta) / (alpha + beta)))
-        self.e, self.e2 = _plain(e), _plain(e**2)
+        self.alpha, self.gamma, self.eta = plain(alpha), plain(gamma), plain(eta)
+        self.k = plain(np.sqrt((alpha - beta) / (alpha + beta)))
+        self.e, self.e2 = plain(e), plain(e**2)
         # exact = eta / beta * x + 2 (gamma - eta alpha / beta) / s * atan(...)
-        self.c_lin = _plain(eta / safe_beta)
-        self.c_atan = _plain(2 * (gamma - eta * alpha / safe_beta) / s)
+        self.c_lin = plain(eta / safe_beta)
+        self.c_atan = plain(2 * (gamma - eta * alpha / safe_beta) / s)
 
     def __call__(self, x):
         if type(x) is not float:
@@ -182,10 +123,10 @@ class ClosedForm:
         # second-order series in e = beta/alpha of 1/(alpha + beta cos x), integrated term by term
         e, alpha = self.e, self.alpha
         i0 = x
-        i1 = -_sin(x)
-        i2 = x / 2 + _sin(2 * x) / 4
+        i1 = -sin(x)
+        i2 = x / 2 + sin(2 * x) / 4
         inv = (i0 + e * i1 + self.e2 * i2) / alpha  # integral of 1/(alpha + beta cos)
-        cos_inv = (_sin(x) - e * i2) / alpha  # integral of cos/(alpha + beta cos), O(e^2) error
+        cos_inv = (sin(x) - e * i2) / alpha  # integral of cos/(alpha + beta cos), O(e^2) error
         return self.gamma * inv + self.eta * cos_inv
 
 

@@ -18,7 +18,6 @@ none. The reduced model is derived from the same file (:mod:`vcc_mj.multibody.re
 
 from __future__ import annotations
 
-import difflib
 import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, did_you_mean
 from ..robots.base import assets_root
 from .servo import INTEGRATORS, set_servo
 
@@ -121,7 +120,9 @@ def resolve_path(path: str | Path) -> Path:
     )
 
 
-def _load_spec(path: Path) -> mujoco.MjSpec:
+def load_spec(path: Path) -> mujoco.MjSpec:
+    """The MJCF file as an :class:`mujoco.MjSpec`; a parse error is an :class:`MjcfError`
+    naming ``mjcf.path``."""
     try:
         return mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # MuJoCo's parser raises ValueError with the XML position
@@ -131,7 +132,9 @@ def _load_spec(path: Path) -> mujoco.MjSpec:
         ) from None
 
 
-def _compile(spec: mujoco.MjSpec, path: Path) -> mujoco.MjModel:
+def compile_spec(spec: mujoco.MjSpec, path: Path) -> mujoco.MjModel:
+    """``spec`` compiled; a compiler error is an :class:`MjcfError` naming ``mjcf.path`` (the
+    file ``path`` the spec was read from)."""
     try:
         return spec.compile()
     except Exception as exc:
@@ -144,11 +147,6 @@ def _compile(spec: mujoco.MjSpec, path: Path) -> mujoco.MjModel:
 
 def _name(model: mujoco.MjModel, obj: Any, i: int) -> str:
     return mujoco.mj_id2name(model, obj, i) or f"#{i}"
-
-
-def _did_you_mean(word: str, options: Sequence[str]) -> str:
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # ---- the checks ---------------------------------------------------------------------------
@@ -168,7 +166,7 @@ def _joint_ids(model: mujoco.MjModel, path: Path, names: Any, key: str, n: int) 
             raise _fail(
                 path,
                 f"mjcf.{key} names the joint {name!r}, which the file does not have"
-                f"{_did_you_mean(str(name), joints)}; its joints: {', '.join(joints) or 'none'}",
+                f"{did_you_mean(str(name), joints)}; its joints: {', '.join(joints) or 'none'}",
                 f"mjcf.{key}",
             )
         ids.append(model.joint(name).id)
@@ -447,8 +445,8 @@ def _check_angmom(model: mujoco.MjModel, path: Path, root: int) -> bool:
 
 @functools.lru_cache(maxsize=16)
 def _inspect(path: Path, stamp: tuple, base: tuple, actuated: tuple) -> MjcfRobot:
-    spec = _load_spec(path)
-    model = _compile(spec, path)
+    spec = load_spec(path)
+    model = compile_spec(spec, path)
     b = _joint_ids(model, path, list(base), "base", 3)
     a = _joint_ids(model, path, list(actuated), "actuated", 2)
     root = _check_base(model, path, b)
@@ -541,7 +539,7 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
     """
     robot = robot_of(cfg)
     mj = cfg.mujoco
-    spec = _load_spec(robot.path)
+    spec = load_spec(robot.path)
     spec.modelname = cfg.scenario
     spec.option.timestep = float(mj["timestep"])
     spec.option.integrator = INTEGRATORS[mj["integrator"]]
@@ -572,7 +570,7 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
 def build_model(cfg: Any) -> mujoco.MjModel:
     """Compiled plant of a ``system: mjcf`` config (:func:`build_spec`)."""
     robot = robot_of(cfg)
-    return _compile(build_spec(cfg), robot.path)
+    return compile_spec(build_spec(cfg), robot.path)
 
 
 __all__ = [
@@ -581,8 +579,10 @@ __all__ = [
     "MjcfRobot",
     "build_model",
     "build_spec",
+    "compile_spec",
     "file_digests",
     "inspect_mjcf",
+    "load_spec",
     "resolve_path",
     "robot_of",
 ]

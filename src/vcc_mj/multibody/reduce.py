@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from ..core.systems.tabulated import HINGE, MomentumMap, TabulatedSystem
-from .mjcf import MjcfError, MjcfRobot, robot_of
+from .mjcf import MjcfError, MjcfRobot, compile_spec, load_spec, robot_of
 
 #: Largest residual of the fitted a, b, c at postures off the fit's grid, relative to max |a|.
 FIT_TOL = 1e-9
@@ -131,9 +131,7 @@ def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
 
 @functools.lru_cache(maxsize=16)
 def _map_of(robot: MjcfRobot) -> MomentumMap:
-    from .mjcf import _compile, _load_spec
-
-    model = _compile(_load_spec(robot.path), robot.path)
+    model = compile_spec(load_spec(robot.path), robot.path)
     return momentum_map(model, robot)
 
 

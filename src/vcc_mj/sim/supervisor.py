@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..core.control import Controller, reference_margin
-from ..core.first_integral import _div_quiet
+from ..core.floatmath import div_quiet
 from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
 from ..core.stages import Segment, Stage
 from .status import Reason, Status, Trip, format_state, num
@@ -915,7 +915,7 @@ class Supervisor:
             margin = float(self.controller.singularity_margin(qi, det[0]))
             mu = float(self._side[0]) * margin / float(self._scale[0])
             # s._H on the floats: s.H(qi) without coords() again; numpy's division by 0
-            near = _div_quiet(abs(s._H((x0, x1, x2))), self.H_tol) <= 1.0
+            near = div_quiet(abs(s._H((x0, x1, x2))), self.H_tol) <= 1.0
             watch = not (near and stage1_converged(s, qi, self.H_tol, self.F_tol) <= 0)
             if watch and not (mu >= self.threshold):
                 return False

@@ -33,7 +33,6 @@ import numpy as np
 
 from ..config import (
     Config,
-    _did_you_mean,
     apply_overrides,
     bundled_file,
     bundled_names,
@@ -42,7 +41,7 @@ from ..config import (
     read_yaml,
     validate,
 )
-from ..errors import ConfigError
+from ..errors import ConfigError, did_you_mean
 
 MODELS = ("reduced", "mujoco")
 #: the package whose data are the bundled specs (specs/*.yaml of the repository)
@@ -320,7 +319,7 @@ def load_spec(path: str | Path) -> SweepSpec:
         p = bundled_file(SPECS_PACKAGE, str(path))
     if not p.is_file():
         names = bundled_spec_names()
-        hint = "" if p.exists() else _did_you_mean(Path(str(path)).stem, names)
+        hint = "" if p.exists() else did_you_mean(Path(str(path)).stem, names)
         raise ConfigError(
             f"sweep spec {str(path)!r}: no such file, and no bundled spec of that name{hint}; "
             f"bundled: {', '.join(names)}"

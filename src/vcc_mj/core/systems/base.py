@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..angles import wrap_angle, wraps
-from ..first_integral import _div, _plain
+from ..floatmath import div, plain
 
 #: A state is evaluated on plain floats only while every coordinate is below this in size: then
 #: no intermediate of the formulas can raise (math.cos(inf) does, numpy returns NaN).
@@ -118,8 +118,8 @@ class ReducedSystem(ABC):
         self._eH = tuple(1.0 if j == self._iH else 0.0 for j in range(3))
         self._eN = tuple(1.0 if j == self._iN else 0.0 for j in range(3))
         #: integral constants of eq. (11)
-        self.F0 = _plain(self.F(self.qr))
-        self.N0 = _plain(self.N(self.qr))
+        self.F0 = plain(self.F(self.qr))
+        self.N0 = plain(self.N(self.qr))
 
     def with_whole_turns(self, names: tuple[str, ...] | list[str]) -> ReducedSystem:
         """This system with the targets of the angles ``names`` taken literally (a shallow
@@ -167,7 +167,7 @@ class ReducedSystem(ABC):
     def _B(self, x: tuple) -> tuple:
         """Rows of B at coordinates x: ((1, 0), (0, 1), -A_2^{-1} A_1)."""
         a0, a1, a2 = self._A(x)
-        return (1.0, 0.0), (0.0, 1.0), (_div(-a0, a2), _div(-a1, a2))
+        return (1.0, 0.0), (0.0, 1.0), (div(-a0, a2), div(-a1, a2))
 
     def B(self, q: ArrayLike) -> np.ndarray:
         """Input matrix of eq. (3): [I_2; -A_2^{-1} A_1], shape (..., 3, 2)."""

@@ -13,7 +13,8 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..first_integral import ClosedForm, _cos, _plain, _sin, _sq, integrand
+from ..first_integral import ClosedForm, integrand
+from ..floatmath import cos, plain, sin, sq
 from .base import ReducedSystem, as_params, coords, full_like, scalar
 
 
@@ -50,7 +51,7 @@ class HoppingRobot(ReducedSystem):
         # np.float64: its square is pow(l_r, 2), as the float l_r of the formula always had
         lr = np.float64(np.asarray(qr, float)[0])
         # eq. (38): a_hat = alpha + beta cos psi, c_hat = gamma + eta cos psi, at l = l_r
-        c1r, c2r = _plain(self.c1(lr)), _plain(self.c2(lr))
+        c1r, c2r = plain(self.c1(lr)), plain(self.c2(lr))
         self.alpha = self._m0J + c1r + self.c3
         self.beta = 2 * c2r
         self.gamma = c1r
@@ -62,7 +63,7 @@ class HoppingRobot(ReducedSystem):
 
     # eq. (34)
     def c1(self, l: ArrayLike) -> np.ndarray:
-        return self._c1_ll * _sq(l) + self._c1_0 + self._c1_l * l * self._d
+        return self._c1_ll * sq(l) + self._c1_0 + self._c1_l * l * self._d
 
     def c2(self, l: ArrayLike) -> np.ndarray:
         return self._rM * (self.params["m1"] * (l + self._2d) + self._m2d)
@@ -70,9 +71,9 @@ class HoppingRobot(ReducedSystem):
     def _abc(self, x: tuple) -> tuple:
         l, psi = x[0], x[1]
         c1, c2 = self.c1(l), self.c2(l)
-        cp = _cos(psi)
+        cp = cos(psi)
         a = self._m0J + c1 + 2 * c2 * cp + self.c3
-        b = self._m1Mr * _sin(psi)
+        b = self._m1Mr * sin(psi)
         c = c1 + c2 * cp
         return a, b, c
 
@@ -88,10 +89,10 @@ class HoppingRobot(ReducedSystem):
         return self.m0
 
     def a_hat(self, psi: ArrayLike) -> np.ndarray:
-        return self.alpha + self.beta * _cos(psi)
+        return self.alpha + self.beta * cos(psi)
 
     def c_hat(self, psi: ArrayLike) -> np.ndarray:
-        return self.gamma + self.eta * _cos(psi)
+        return self.gamma + self.eta * cos(psi)
 
     def g(self, psi: ArrayLike) -> np.ndarray:
         """Eq. (40), continuous over turns: g'(psi) = c_hat / a_hat."""

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..first_integral import ClosedForm, _cos, _plain, _sin, integrand
+from ..first_integral import ClosedForm, integrand
+from ..floatmath import cos, plain, sin
 from .base import ReducedSystem, as_params, coords, full_like, scalar
 
 
@@ -54,7 +55,7 @@ class SpaceRobot(ReducedSystem):
         self.phi = np.arctan2(self.W3, self.W2)
         # plain floats (np.float64 arithmetic costs several times a float's on one state)
         self.W1, self.W2, self.W3, self.W5, self.W6, self.R, self.phi = (
-            _plain(v) for v in (self.W1, self.W2, self.W3, self.W5, self.W6, self.R, self.phi)
+            plain(v) for v in (self.W1, self.W2, self.W3, self.W5, self.W6, self.R, self.phi)
         )
         self._half_R = 0.5 * self.R
         self._G = ClosedForm(self.W1, self.R, self.W4, 0.5 * self.R, "space robot at psi1 = psi1r")
@@ -78,7 +79,7 @@ class SpaceRobot(ReducedSystem):
 
     def _abc(self, x: tuple) -> tuple:
         p1, p2 = x[0], x[1]
-        c1, c2, c12 = _cos(p1), _cos(p2), _cos(p1 - p2)
+        c1, c2, c12 = cos(p1), cos(p2), cos(p1 - p2)
         a = self._a0 + self._a1 * c1 + self._a2 * c2 + self._a12 * c12
         b = self._b0 + self._b1 * c1 + self._bc12 * c12
         c = self._c0 + self._c2 * c2 + self._bc12 * c12
@@ -96,10 +97,10 @@ class SpaceRobot(ReducedSystem):
         return self.m0
 
     def a_hat(self, psi2: ArrayLike) -> np.ndarray:
-        return self.W1 + self.W2 * _cos(psi2) + self.W3 * _sin(psi2)
+        return self.W1 + self.W2 * cos(psi2) + self.W3 * sin(psi2)
 
     def c_hat(self, psi2: ArrayLike) -> np.ndarray:
-        return self.W4 + self.W5 * _cos(psi2) + self.W6 * _sin(psi2)
+        return self.W4 + self.W5 * cos(psi2) + self.W6 * sin(psi2)
 
     def G(self, psi2: ArrayLike) -> np.ndarray:
         """Antiderivative of c_hat/a_hat (eq. 52), continuous over turns."""

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import ConfigError
-from ..first_integral import _cos, _div, _sin
+from ..floatmath import cos, div, sin
 from .base import ReducedSystem, coords, full_like, scalar
 
 HINGE, SLIDE = "hinge", "slide"
@@ -48,13 +48,13 @@ _TWO_PI = 2 * math.pi
 def _basis(kind: str, x: Any) -> tuple[Any, Any, Any]:
     """Basis functions of one coordinate: hinge (1, cos x, sin x), slide (1, x, x^2)."""
     if kind == HINGE:
-        return 1.0, _cos(x), _sin(x)
+        return 1.0, cos(x), sin(x)
     return 1.0, x, x * x
 
 
 def _dbasis(kind: str, x: Any) -> tuple[Any, Any, Any]:
     if kind == HINGE:
-        return 0.0, -_sin(x), _cos(x)
+        return 0.0, -sin(x), cos(x)
     return 0.0, 1.0, 2.0 * x
 
 
@@ -315,7 +315,7 @@ class TabulatedSystem(ReducedSystem):
     def slope(self, x2: Any) -> Any:
         """G'(phi2) = c_hat / a_hat."""
         v = _basis(self._k2, x2)
-        return _div(_dot(self._chat, v), _dot(self._ahat, v))
+        return div(_dot(self._chat, v), _dot(self._ahat, v))
 
     # ---- the VCC design -------------------------------------------------------------------------
     def _F(self, x: tuple) -> Any:
