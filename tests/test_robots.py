@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -28,6 +29,17 @@ def test_importing_the_registry_imports_neither_mujoco_nor_the_config():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
+
+
+def test_every_module_of_the_package_is_a_registered_robot():
+    """A robot is registered by its module being in vcc_mj/robots/: no list to edit."""
+    folder = Path(robots.__file__).parent
+    files = {p.stem for p in folder.glob("*.py")} - {"__init__", "base"}
+    modules = {type(r).__module__ for r in robots.REGISTRY.values()}
+    assert modules == {"vcc_mj.robots.base"}  # every robot is a Robot value ...
+    owners = {sys.modules[f"vcc_mj.robots.{f}"].ROBOT.name for f in files}
+    assert owners == set(robots.names())  # ... defined by one module each
+    assert robots.names()[-1] == "mjcf"  # the hand-derived robots first
 
 
 def test_every_bundled_config_names_a_registered_robot():

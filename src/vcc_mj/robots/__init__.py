@@ -5,18 +5,31 @@ package looks robots up here and reads their facts (coordinates, parameters, MJC
 maps, reduced models) instead of comparing robot names. Importing this package imports the pure
 core only: no MuJoCo, no config, no side effect.
 
-A new robot is a module here (its :class:`Robot`), a folder ``assets/robots/<name>/`` and a
-config (docs/architecture.md, "How to add a robot").
+A new robot is a module here (its ``ROBOT``, found without any list to edit), a folder
+``assets/robots/<name>/`` and a config (docs/architecture.md, "How to add a robot").
 """
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
+
 from ..errors import ConfigError
-from . import chained, hopping, mjcf, space
 from .base import BaseKind, Coordinate, CoordinateKind, Param, Robot, Spread, parameter_factors
 
+
+def _robot_modules() -> list[Robot]:
+    """The ``ROBOT`` of every module of this package but ``base``: a new robot's module is
+    registered by being here. Hand-derived robots first, by module name, then the MJCF robot."""
+    found = []
+    for info in pkgutil.iter_modules(__path__):
+        if info.name != "base":
+            found.append(importlib.import_module(f"{__name__}.{info.name}").ROBOT)
+    return sorted(found, key=lambda r: (r.from_mjcf, r.name))
+
+
 #: name -> robot, in the order listings show them
-REGISTRY: dict[str, Robot] = {m.ROBOT.name: m.ROBOT for m in (chained, hopping, space, mjcf)}
+REGISTRY: dict[str, Robot] = {r.name: r for r in _robot_modules()}
 
 
 def names() -> tuple[str, ...]:
