@@ -73,7 +73,8 @@ def test_a_shipped_robots_mjcf_has_every_element_the_registry_names(robot):
         assert model.joint(name).id >= 0
     for name in (mb.base_body, mb.joint_body, *mb.point_bodies, *mb.length_bodies):
         assert model.body(name).id >= 0
-    assert model.site(mb.track_site).id >= 0
+    assert model.site(mb.track_site).id >= 0 and model.camera(mb.camera).id >= 0
+    assert model.geom(mb.base_geom).bodyid[0] == model.body(mb.base_body).id
     assert robot.robot_path().is_file() and (robot.assets_dir() / "README.md").is_file()
 
 

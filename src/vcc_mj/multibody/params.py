@@ -282,9 +282,9 @@ def visual_fields(system: str, fields: Mapping[FieldKey, ArrayLike], spec: mujoc
     def size(geom: str, scale: float) -> np.ndarray:
         return np.asarray(_element(spec, "geom", geom).size, float) * scale
 
-    out: Fields = {("geom", "base_box", "size"): size("base_box", k_box)}
-    cam = np.asarray(_element(spec, "camera", "track").pos, float)
-    out[("camera", "track", "pos")] = np.array([cam[0], cam[1], cam[2] * k])
+    out: Fields = {("geom", mb.base_geom, "size"): size(mb.base_geom, k_box)}
+    cam = np.asarray(_element(spec, "camera", mb.camera).pos, float)
+    out[("camera", mb.camera, "pos")] = np.array([cam[0], cam[1], cam[2] * k])
     out |= mb.visual_map(f, size, k)
     return out
 

@@ -188,8 +188,12 @@ class Multibody:
     #: the base (floating) body: the robot's body (M, J) of the paper
     base_body: str = "base"
     base_joints: tuple[str, ...] = PLANAR_BASE_JOINTS
-    #: a site a camera can follow (the base CG); the MJCF also has a "track" camera
+    #: a site a camera can follow (the base CG)
     track_site: str = "base_cg"
+    #: the base body's box, whose size follows the joint offset r
+    base_geom: str = "base_box"
+    #: the camera whose height follows the robot's length
+    camera: str = "track"
 
 
 @dataclass(frozen=True, eq=False)  # one value per robot: equal means identical
