@@ -56,6 +56,7 @@ def test_an_unknown_robot_is_a_config_error_listing_the_known_ones():
 def test_a_robots_coordinates_are_its_reduced_models(robot):
     """Names, order, angles and lower bounds: the registry and core/systems say the same."""
     cls = robot.system_class
+    assert cls.name == robot.name
     assert robot.coordinate_names() == cls.coordinates
     assert robot.angles == cls.angles
     assert {c.name: c.lower for c in robot.coordinates if c.lower is not None} == cls.lower_bounds
