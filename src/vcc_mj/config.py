@@ -28,11 +28,10 @@ import yaml
 
 from . import robots
 from .errors import ConfigError, did_you_mean
+from .sim.kinds import FEEDFORWARD
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
-#: the servos' feed-forward (vcc_mj.sim.plants.mujoco.FEEDFORWARD, the same tuple: a test)
-FEEDFORWARD = ("none", "backward", "predict")
 
 
 # --------------------------------------------------------------------------------------------
