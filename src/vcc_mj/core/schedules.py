@@ -64,8 +64,6 @@ from .systems.base import ReducedSystem
 DEPART_FRACTION = 0.9
 #: ... or after this many time constants 1/lambda1 (ln 10 = 2.3 suffice in the reduced model).
 DEPART_MAX_TIME_CONSTANTS = 10.0
-#: Lower bounds of coordinates that a departure must respect (the hopping leg length l >= 0).
-COORDINATE_LOWER_BOUNDS: dict[str, dict[str, float]] = {"hopping_robot": {"l": 0.0}}
 
 
 class Schedule(Protocol):
@@ -296,7 +294,7 @@ def departure_direction(controller: VCCController, q0: np.ndarray, size: float) 
     g = np.asarray(s.dH(q0), float)
     e = g / float(g @ g)
     m_target = reference_margin(controller)
-    bounds = COORDINATE_LOWER_BOUNDS.get(s.name, {})
+    bounds = s.lower_bounds
     best, best_score = 1.0, -math.inf
     for sign in (1.0, -1.0):
         qc = np.asarray(q0, float) + sign * size * e
@@ -488,7 +486,7 @@ def loop_plan(
     s = controller.system
     q = np.asarray(q, float)
     iN = s.coordinates.index(s.zero_dynamics)
-    bounds = COORDINATE_LOWER_BOUNDS.get(s.name, {})
+    bounds = s.lower_bounds
     m_target = abs(reference_margin(controller))
     best: tuple[float, float] | None = None
     for sign in (-1.0, 1.0):
@@ -910,60 +908,7 @@ class DepartureFirst:
         return self._shift(self.inner.advance(t - self.offset, q, inner_seg))
 
 
-def make_schedule(spec: ScheduleSpec, T: float, controller: VCCController) -> Schedule:
-    """The schedule ``spec`` asks for, for one run of length T [s] with ``controller``.
-
-    Each run needs its own schedule object (the cycles schedule counts its cycles).
-    """
-    common = {
-        "H_tol": spec.H_tol,
-        "F_tol": spec.F_tol,
-        "Ts_max": spec.Ts_max,
-        "lambda2_stage1": spec.lambda2_stage1,
-        "N_excursion_max": spec.N_excursion_max,
-        "F_growth_max": spec.F_growth_max,
-    }
-    schedule: Schedule
-    if spec.kind == "fixed":
-        schedule = FixedSchedule(spec.Ts, T)
-    elif spec.kind == "event":
-        schedule = EventSchedule(controller, T, **common)
-    elif spec.kind == "cycles":  # departs by itself
-        return CyclesSchedule(
-            controller,
-            T,
-            N_tol=spec.N_tol,
-            theta_tol=spec.theta_tol,
-            max_cycles=spec.max_cycles,
-            departure=spec.departure,
-            loop_size=spec.loop_size,
-            loop_max_travel=spec.loop_max_travel,
-            loop_shrink=spec.loop_shrink,
-            **common,
-        )
-    elif spec.kind == "global":
-        from .reorient import GlobalSchedule  # builds on this module's cycles schedule
-
-        size = 0.6 if spec.loop_size is None else spec.loop_size
-        return GlobalSchedule(
-            controller,
-            T,
-            theta_tol=spec.theta_tol,
-            max_cycles=spec.max_cycles,
-            move_tol=spec.move_tol,
-            final_tol=spec.N_tol,
-            sizes=(0.5 * size, size, 2.0 * size, 4.0 * size),
-            max_turns=spec.max_turns,
-        )
-    else:
-        raise ValueError(f"schedule kind {spec.kind!r}: choose fixed, event, cycles or global")
-    if spec.depart:
-        schedule = DepartureFirst(schedule, controller, size=spec.departure, H_tol=spec.H_tol, T=T)
-    return schedule
-
-
 __all__ = [
-    "COORDINATE_LOWER_BOUNDS",
     "DEPART_FRACTION",
     "DEPART_MAX_TIME_CONSTANTS",
     "AtTarget",
@@ -983,7 +928,6 @@ __all__ = [
     "departure_segment",
     "loop_plan",
     "loop_travel",
-    "make_schedule",
     "model_corner",
     "stage1_converged",
 ]
