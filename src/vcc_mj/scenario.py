@@ -99,7 +99,7 @@ def batch_size(
     gains: Mapping[str, ArrayLike] | None,
     schedules: Sequence[Mapping[str, Any]] | None = None,
 ) -> int:
-    """B from whichever of q0 (B, 3), params or gains ((B,) arrays), schedules is given."""
+    """B from whichever of q0 (B, n_q), params or gains ((B,) arrays), schedules is given."""
     sizes = set()
     if q0 is not None:
         sizes.add(np.atleast_2d(np.asarray(q0, float)).shape[0])
@@ -130,7 +130,7 @@ def make_runs(
     cfg
         the scenario.
     q0
-        initial states (B, 3); None: the config's.
+        initial states (B, n_q); None: the config's.
     params, gains
         per-run values of some parameters / gains, each a scalar or shape (B,).
     schedules
@@ -142,7 +142,7 @@ def make_runs(
     B = batch_size(q0, params, gains, schedules)
     T = float(cfg.simulation["T"] if T is None else T)
     q0 = np.asarray(cfg.q0(), float) if q0 is None else np.asarray(q0, float)
-    q0 = np.array(np.broadcast_to(q0, (B, 3)), float)
+    q0 = np.array(np.broadcast_to(q0, (B, q0.shape[-1])), float)
     p_var, g_var = per_run(params, B), per_run(gains, B)
     sch_runs = (
         [cfg.schedule] * B if schedules is None else [{**cfg.schedule, **o} for o in schedules]
@@ -167,16 +167,15 @@ def make_runs(
         return _baseline_runs(cfg, q0, p_var, u_limit, T, L0)
     system = make_system(cfg, p_var)
     g_all = {**cfg.gains, **g_var}
-    controller = VCCController(system, Gains.from_dict(g_all), u_limit=u_limit)
+    law = VCCController
+    controller = law(system, Gains.from_dict(g_all), u_limit=u_limit)
     varied = bool(p_var or g_var)
     if varied:  # one scalar controller per run: the schedules read single states
         controllers = []
         for i in range(B):
             pi = {k: float(v[i]) for k, v in p_var.items()}
             gi = {k: float(np.broadcast_to(v, (B,))[i]) for k, v in g_all.items()}
-            controllers.append(
-                VCCController(make_system(cfg, pi), Gains.from_dict(gi), u_limit=u_limit)
-            )
+            controllers.append(law(make_system(cfg, pi), Gains.from_dict(gi), u_limit=u_limit))
     else:
         controllers = [controller] * B
     runs_schedules = [

@@ -271,16 +271,30 @@ def mujoco_timing(cfg: Config, T: float | None = None):
 
 
 class _MujocoRecorder:
-    """Samples of one MuJoCo run every ``every`` control instants (and where it stops)."""
+    """Samples of one MuJoCo run every ``every`` control instants (and where it stops), kept
+    as rows of plain floats and handed out as named columns (:meth:`columns`)."""
 
     def __init__(self, every: int) -> None:
         self.every = every
         self.rows: list[tuple[float, ...]] = []
+        #: the name of each value of a row (set at the first row, from the system and plant)
+        self.names: tuple[str, ...] = ()
 
     def _row(self, sup: Supervisor, plant: Any, i: int, u: np.ndarray, stage: int) -> None:
+        if not self.names:
+            q_names = tuple(f"q_{c}" for c in sup.coordinates)
+            u_names = tuple(f"u_{c}" for c in sup.inputs_names)
+            readouts = plant.sample_names(sup.coordinates, sup.inputs_names)
+            self.names = ("t", *q_names, *u_names, "stage", *readouts)
         t, q = plant.state()
         row = (float(t[i]), *q[i].tolist(), *np.asarray(u, float).tolist(), stage)
         self.rows.append(row + plant.sample_of(i))  # read-outs on floats, not one array each
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every recorded value by name: ``t``, ``q_<coordinate>``, ``u_<input>``, ``stage``
+        and the plant's read-outs (:meth:`MujocoPlant.sample_names`), each shape (samples,)."""
+        arr = np.array(self.rows, float).reshape(len(self.rows), len(self.names))
+        return {name: arr[:, k] for k, name in enumerate(self.names)}
 
     def switched(self, sup: Supervisor, plant: Any, changes: list[tuple[int, Segment]]) -> None:
         _, q = plant.state()
@@ -391,13 +405,11 @@ def simulate_mujoco(
         sensor=sensor(cfg, 1),
         progress=progress,
     )
-    arr = np.array(rec.rows, float).reshape(-1, 16)
+    cols = rec.columns()
     system = runs.controller.system
-    extra = {"L_z": arr[:, 7], "com_x": arr[:, 8], "com_y": arr[:, 9], "base_share": arr[:, 10]}
-    for i, c in enumerate(system.coordinates):
-        extra[f"qdot_{c}"] = arr[:, 11 + i]
-    for j, name in enumerate(system.inputs):
-        extra[f"ctrl_{name}"] = arr[:, 14 + j]
+    readouts = plant.sample_names(tuple(system.coordinates), tuple(system.inputs))
+    extra = {name: cols[name] for name in readouts}
+    com_y, t_rec = cols["com_y"], cols["t"]
     L_max, share_max = float(plant.L_max[0]), float(plant.share_max[0])
     info = {
         "max_abs_angular_momentum": L_max,
@@ -416,18 +428,18 @@ def simulate_mujoco(
         info["flight"] = {
             **cfg.flight,
             "takeoff_speed": plant.takeoff_speed,
-            "com_height_final": float(arr[-1, 9] - arr[0, 9]),
-            "com_height_max": float(np.max(arr[:, 9] - arr[0, 9])),
-            "t_final": float(arr[-1, 0]),
+            "com_height_final": float(com_y[-1] - com_y[0]),
+            "com_height_max": float(np.max(com_y - com_y[0])),
+            "t_final": float(t_rec[-1]),
         }
     res = SimulationResult.from_states(
         runs.controller,
         scenario=cfg.scenario,
         model="mujoco",
-        t=arr[:, 0],
-        q=arr[:, 1:4],
-        u=arr[:, 4:6],
-        stage=arr[:, 6].astype(int),
+        t=t_rec,
+        q=np.stack([cols[f"q_{c}"] for c in system.coordinates], axis=-1),
+        u=np.stack([cols[f"u_{c}"] for c in system.inputs], axis=-1),
+        stage=cols["stage"].astype(int),
         extra=extra,
         info=info,
         **_outcome(sup),

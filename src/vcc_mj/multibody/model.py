@@ -250,7 +250,7 @@ class RobotHandles:
             model,
             robot.actuated,
             robot.base,
-            tuple(robot.actuator_name(i) for i in range(2)),
+            tuple(robot.actuator_name(i) for i in range(len(robot.actuated))),
             robot.base_body,
         )
 
@@ -258,9 +258,9 @@ class RobotHandles:
     def from_names(
         cls,
         model: mujoco.MjModel,
-        actuated: tuple[str, str],
+        actuated: tuple[str, ...],
         base: tuple[str, str, str],
-        actuators: tuple[str, str],
+        actuators: tuple[str, ...],
         base_body: str,
     ) -> RobotHandles:
         """Handles of any planar robot: q = (actuated joints, base hinge), no point masses."""
@@ -298,11 +298,11 @@ class RobotHandles:
 
     # ---- state --------------------------------------------------------------------------------
     def read_q(self, data: mujoco.MjData) -> np.ndarray:
-        """q = (q1, q2, theta) from ``qpos``, shape (3,)."""
+        """q = (actuated joints, theta) from ``qpos``, shape (n_q,)."""
         return data.qpos[self.qpos_index]
 
     def read_qdot(self, data: mujoco.MjData) -> np.ndarray:
-        """q_dot from ``qvel``, shape (3,)."""
+        """q_dot from ``qvel``, shape (n_q,)."""
         return data.qvel[self.dof_index]
 
     def write_u(self, data: mujoco.MjData, u: ArrayLike) -> None:
@@ -340,7 +340,7 @@ class RobotHandles:
         slide_x, slide_y = (int(model.dof_jntid[d]) for d in self.base_dofs[:2])
         data.qpos[model.jnt_qposadr[slide_x]] -= c[0]
         data.qpos[model.jnt_qposadr[slide_y]] -= c[1]
-        act = self.dof_index[:2]
+        act = self.dof_index[:-1]  # the actuated joints: all but the base hinge
         data.qvel[act] = q1_dot
         mujoco.mj_forward(model, data)
         Mfull = np.zeros((model.nv, model.nv))
@@ -356,7 +356,7 @@ class RobotHandles:
         self.write_u(data, q1_dot)
         if len(self.integral_ids):  # the integral parts start at the joints' positions
             adr = model.actuator_actadr[self.integral_ids]
-            data.act[adr] = data.qpos[self.qpos_index[:2]]
+            data.act[adr] = data.qpos[self.qpos_index[:-1]]
         mujoco.mj_forward(model, data)
 
     # ---- momentum and centre of mass ------------------------------------------------------------

@@ -41,8 +41,10 @@ class EffortRecorder:
         self.path_length = np.zeros(B)
         self.energy = np.zeros(B)
         self._t = np.full(B, np.nan)
-        self._q = np.full((B, 3), np.nan)
-        self._u = np.zeros((B, 2))
+        # the last sample's q and u, sized from the first sample (the system's n and m)
+        self._q: np.ndarray | None = None
+        self._u: np.ndarray | None = None
+        self._B = B
         self._entered = np.full(B, np.nan)
         self.keep = keep
         self.samples: list[list[tuple[float, ...]]] = [[] for _ in range(B)]
@@ -55,10 +57,13 @@ class EffortRecorder:
     ) -> None:
         t, q = plant.state()
         ti, qi, ui = np.asarray(t, float)[idx], np.asarray(q, float)[idx], u[idx]
+        if self._q is None or self._u is None:
+            self._q = np.full((self._B, np.shape(q)[-1]), np.nan)
+            self._u = np.zeros((self._B, np.shape(u)[-1]))
         dt = ti - self._t[idx]
         seen = np.isfinite(dt)
-        dphi = qi[:, :2] - self._q[idx, :2]
-        step = np.where(seen, np.hypot(dphi[:, 0], dphi[:, 1]), 0.0)
+        dphi = qi[:, :-1] - self._q[idx, :-1]  # the actuated joints: all but the body angle
+        step = np.where(seen, _norm(dphi), 0.0)
         self.path_length[idx] += step
         self.energy[idx] += np.where(seen, np.sum(self._u[idx] ** 2, axis=1) * dt, 0.0)
         err = sup.errors(qi)
@@ -79,9 +84,19 @@ class EffortRecorder:
         return self._entered.copy()
 
     def trajectory(self, i: int) -> dict[str, np.ndarray]:
-        """Run i's kept samples: ``t`` (n,), ``q`` (n, 3), ``u`` (n, 2)."""
-        a = np.array(self.samples[i], float).reshape(-1, 6)
-        return {"t": a[:, 0], "q": a[:, 1:4], "u": a[:, 4:6]}
+        """Run i's kept samples: ``t`` (n,), ``q`` (n, n_q), ``u`` (n, n_u)."""
+        n_q = 0 if self._q is None else self._q.shape[1]
+        n_u = 0 if self._u is None else self._u.shape[1]
+        a = np.array(self.samples[i], float).reshape(-1, 1 + n_q + n_u)
+        t, q, u = np.split(a, [1, 1 + n_q], axis=1)
+        return {"t": t[:, 0], "q": q, "u": u}
+
+
+def _norm(d: np.ndarray) -> np.ndarray:
+    """Euclidean length of each row of d (runs, joints); np.hypot for two joints."""
+    if d.shape[1] == 2:
+        return np.hypot(d[:, 0], d[:, 1])
+    return np.sqrt(np.sum(d * d, axis=1))
 
 
 __all__ = ["EffortRecorder"]

@@ -19,7 +19,7 @@ class BatchResult:
     Attributes
     ----------
     q_final, error
-        final state (B, 3) and its error to the target, angles wrapped to (-pi, pi].
+        final state (B, n_q) and its error to the target, angles wrapped to (-pi, pi].
     theta_error
         |error| of the body angle (the last coordinate), shape (B,).
     status, reason
@@ -28,7 +28,7 @@ class BatchResult:
     t_final
         where each run ended [s] (T unless it failed or stopped early when converged).
     peak_u
-        max over the run of |u_i| (the controller's input, after ``u_limit``), (B, 2).
+        max over the run of |u_i| (the controller's input, after ``u_limit``), (B, n_u).
     switch_time
         first stage-1 -> other-stage switch [s] (NaN: none).
     H_switch, F_switch, N_switch
@@ -46,7 +46,7 @@ class BatchResult:
     saturation_count
         supervised instants with some |u_i| > u_max.
     joint_path
-        travel of each actuated joint over the run, (B, 2) [rad or m].
+        travel of each actuated joint over the run, (B, n_q - 1) [rad or m].
     extra
         plant-specific arrays (MuJoCo: momentum drift, peak joint speed, ...).
     info
@@ -131,7 +131,7 @@ class BatchResult:
     def columns(self) -> dict[str, np.ndarray]:
         """Flat per-run columns for a CSV."""
         cols: dict[str, np.ndarray] = {}
-        for i in range(3):
+        for i in range(self.q_final.shape[1]):
             cols[f"q{i + 1}_final"] = self.q_final[:, i]
             cols[f"e{i + 1}"] = self.error[:, i]
         cols.update(
@@ -139,8 +139,10 @@ class BatchResult:
             status=self.status_names(),
             reason=self.reason_names(),
             t_final=self.t_final,
-            peak_u1=self.peak_u[:, 0],
-            peak_u2=self.peak_u[:, 1],
+        )
+        for j in range(self.peak_u.shape[1]):  # per input
+            cols[f"peak_u{j + 1}"] = self.peak_u[:, j]
+        cols.update(
             switch_time=self.switch_time,
             H_switch=self.H_switch,
             F_switch=self.F_switch,
@@ -151,9 +153,9 @@ class BatchResult:
             cycles=self.cycles,
             converged_time=self.converged_time,
             saturation_count=self.saturation_count,
-            joint_path1=self.joint_path[:, 0],
-            joint_path2=self.joint_path[:, 1],
         )
+        for j in range(self.joint_path.shape[1]):  # per actuated joint
+            cols[f"joint_path{j + 1}"] = self.joint_path[:, j]
         cols.update(self.extra)
         return cols
 

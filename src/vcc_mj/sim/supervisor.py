@@ -178,6 +178,23 @@ def all_true(b: np.ndarray) -> bool:
     return False not in b.tolist() if len(b) <= _FEW else bool(b.all())
 
 
+def row_max(x: np.ndarray) -> np.ndarray:
+    """Largest entry of each row of x (runs, columns); NaN if any is (np.maximum of the columns,
+    folded in order: the same numbers for two columns as the paper robots' pairwise maximum)."""
+    out = x[:, 0]
+    for j in range(1, x.shape[1]):
+        out = np.maximum(out, x[:, j])
+    return out
+
+
+def _row_any(b: np.ndarray) -> np.ndarray:
+    """Whether any entry of each row of the bool array b (runs, columns) is set."""
+    out = b[:, 0]
+    for j in range(1, b.shape[1]):
+        out = out | b[:, j]
+    return out
+
+
 def _nonzero(b: np.ndarray) -> np.ndarray:
     """np.flatnonzero(b) of a bool array (an empty int array without a call when none is set)."""
     return np.flatnonzero(b) if any_true(b) else _NO_RUNS
@@ -214,6 +231,13 @@ class Supervisor:
         self.system = runs.controller.system
         self.coordinates: tuple[str, ...] = tuple(self.system.coordinates)
         self.inputs_names: tuple[str, ...] = tuple(self.system.inputs)
+        #: sizes read from the system: coordinates q (the actuated joints, then the body angle)
+        #: and inputs u
+        self.n_q, self.n_u = len(self.coordinates), len(self.inputs_names)
+        #: the actuated joints are every coordinate but the last (the body angle)
+        self.n_joints = self.n_q - 1
+        #: the single run's float fast path is written out for the paper's sizes (n = 3, m = 2)
+        self._fast_one = B == 1 and (self.n_q, self.n_u) == (3, 2)
         self.varied = runs.varied
         self.threshold = float(limits.singular_threshold)
         self.H_tol, self.F_tol = float(limits.H_tol), float(limits.F_tol)
@@ -259,12 +283,12 @@ class Supervisor:
         self.t_min_margin = np.full(B, _NAN)
         # joint-jump guard
         self._last_t = np.full(B, _NAN)
-        self._last_q = np.full((B, 3), _NAN)
+        self._last_q = np.full((B, self.n_q), _NAN)
         # diagnostics
-        self.peak_u = np.zeros((B, 2))
+        self.peak_u = np.zeros((B, self.n_u))
         self.n_checked = np.zeros(B, int)
         self.n_saturated = np.zeros(B, int)
-        self.saturated_per_input = np.zeros((B, 2), int)
+        self.saturated_per_input = np.zeros((B, self.n_u), int)
         self.first_saturation = np.full(B, _NAN)
         self.last_saturation = np.full(B, _NAN)
         self.switch_time = np.full(B, _NAN)
@@ -277,15 +301,15 @@ class Supervisor:
         #: runs that started within tolerance of their target: nothing to do, converged at t0
         self.at_target_start = np.zeros(B, bool)
         #: travel of each actuated joint over the run (sum of |dq| between supervised instants)
-        self.joint_path = np.zeros((B, 2))
-        self._path_q = np.full((B, 2), _NAN)
+        self.joint_path = np.zeros((B, self.n_joints))
+        self._path_q = np.full((B, self.n_joints), _NAN)
         self._one_run = self._one_run_views()
 
     def _one_run_views(self) -> tuple[memoryview, ...] | None:
         """One run (:meth:`_check_one`): the arrays it reads and writes as memoryviews,
         indexed [0] or [0, j] -- a float at half numpy's cost (the arrays are never
         replaced); None for a batch."""
-        if self.B != 1:
+        if not self._fast_one:
             return None
         arrays = (self.active, self.stage, self._last_t, self._last_q, self._path_q)
         arrays += (self.joint_path, self.peak_u, self.N_excursion, self.n_checked)
@@ -414,7 +438,7 @@ class Supervisor:
                     Reason.INTERRUPTED,
                     msg,
                     float(t[i]),
-                    np.full(3, _NAN),
+                    np.full(self.n_q, _NAN),
                     int(self.stage[i]),
                     self.coordinates,
                     status=Status.INTERRUPTED,
@@ -432,7 +456,7 @@ class Supervisor:
         self.at_target_start = (np.abs(err[:, -1]) <= tol.theta) & np.all(
             np.abs(err[:, :-1]) <= tol.joints, axis=1
         )
-        self._path_q[:] = np.broadcast_to(q0, (self.B, 3))[:, :2]
+        self._path_q[:] = np.broadcast_to(q0, (self.B, self.n_q))[:, : self.n_joints]
         for i, schedule in enumerate(self.schedules):
             if self.at_target_start[i]:
                 # nothing to do: stage 2 holds the target (its input is 0 there); the loop ends
@@ -568,7 +592,7 @@ class Supervisor:
         old = self._advance(i, t, q)
         if self.stage[i] == Stage.STAGE1 and old is not None:
             tt = np.full(self.B, float(t))
-            qq = np.broadcast_to(q, (self.B, 3))
+            qq = np.broadcast_to(q, (self.B, self.n_q))
             self._begin_stage1(np.array([i]), tt, qq)
         return old
 
@@ -667,7 +691,7 @@ class Supervisor:
             # the controller's u is a new array (Controller.command): a view of it is the row
             u = u1[None] if type(u1) is np.ndarray else np.array(u1, float, ndmin=2)
             return u, np.array([d1], float)
-        u = np.zeros((self.B, 2))
+        u = np.zeros((self.B, self.n_u))
         det = self._no_det.copy()
         with np.errstate(all="ignore"):
             for key, idx in self.groups().items():
@@ -759,7 +783,7 @@ class Supervisor:
             states (B, 3), the inputs (B, 2) and decoupling determinants (B,) that
             :meth:`inputs` returned for them.
         """
-        if idx is None and self.B == 1 and not self.varied and self._check_one(t, q, u, det):
+        if idx is None and self._fast_one and not self.varied and self._check_one(t, q, u, det):
             return
         idx = self.active_indices() if idx is None else idx[self.active[idx]]
         n = len(idx)
@@ -778,14 +802,15 @@ class Supervisor:
             old = self.peak_u[idx]
             peak = np.maximum(old, a)
             self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, old)
-        moved = np.abs(qi[:, :2] - (self._path_q if every else self._path_q[idx]))
+        nj = self.n_joints
+        moved = np.abs(qi[:, :nj] - (self._path_q if every else self._path_q[idx]))
         if every and all_finite:
             self.joint_path += moved
-            self._path_q[:] = qi[:, :2]
+            self._path_q[:] = qi[:, :nj]
         else:
             ok_idx = idx[finite]
             self.joint_path[ok_idx] += moved[finite]
-            self._path_q[ok_idx] = qi[finite, :2]
+            self._path_q[ok_idx] = qi[finite, :nj]
         failed: list[int] = []
         trips: list[Trip] = []
         if not all_finite:
@@ -798,8 +823,8 @@ class Supervisor:
                 (self._last_t, self._last_q) if every else (self._last_t[idx], self._last_q[idx])
             )
             dt = ti - last_t
-            moved = np.abs(qi[:, :2] - last_q[:, :2])
-            speed = np.maximum(moved[:, 0], moved[:, 1]) / dt  # max over the actuated joints
+            moved = np.abs(qi[:, :nj] - last_q[:, :nj])
+            speed = row_max(moved) / dt  # max over the actuated joints
             jump = (dt > 0) & (speed > lim.joint_speed_limit)
             if not all_finite:
                 jump &= finite
@@ -865,7 +890,7 @@ class Supervisor:
         if lim.u_max is not None:
             ok = idx if not failed else idx[self.active[idx]]
             over = (a if not failed else np.abs(u[ok])) > lim.u_max
-            any_over = over[:, 0] | over[:, 1]
+            any_over = _row_any(over)
             if every and not failed:
                 self.n_checked += 1
             else:
@@ -1138,4 +1163,4 @@ def _side_text(sign: float) -> str:
     return "det(R1)/H > 0" if sign > 0 else "det(R1)/H < 0"
 
 
-__all__ = ["GuardLimits", "Runs", "Supervisor"]
+__all__ = ["GuardLimits", "Runs", "Supervisor", "row_max"]

@@ -5,9 +5,9 @@ Pfaffian constraint :math:`A(q)\\dot q = 0` of eq. (1), together with the VCC de
 :math:`q_r`: the control constraint :math:`H` (eq. 4), the first integral :math:`F` of the
 constrained system (eqs. 6-7) and the zero dynamics :math:`N` of stage 1, each with its gradient.
 
-Every method takes ``q`` of shape ``(..., 3)`` and broadcasts over the leading axes, and the
-parameters may themselves be arrays broadcastable to those axes: one code path serves a single
-run, a batch of initial states and a sweep over robot parameters.
+Every method takes ``q`` of shape ``(..., n)`` (n = 3 for the paper's systems) and broadcasts
+over the leading axes, and the parameters may themselves be arrays broadcastable to those axes:
+one code path serves a single run, a batch of initial states and a sweep over robot parameters.
 """
 
 from __future__ import annotations
@@ -47,21 +47,26 @@ def per_run(values: Mapping[str, ArrayLike] | None, B: int) -> dict[str, np.ndar
     return out
 
 
-def coords(q: ArrayLike) -> tuple[Any, Any, Any]:
-    """The three coordinates of q (..., 3), what the formulas of the systems are written on.
+def coords(q: ArrayLike) -> tuple[Any, ...]:
+    """The coordinates of q (..., n), what the formulas of the systems are written on.
 
-    One finite state of shape (3,) gives three Python floats: the formulas then run on plain
+    One finite state of shape (n,) gives n Python floats: the formulas then run on plain
     floats, with the IEEE results numpy gives on arrays (:mod:`vcc_mj.core.first_integral`),
     at a fraction of the cost of 0-d arrays. Anything else -- a batch, a non-finite state --
     gives the arrays ``q[..., i]`` (numpy's semantics, NaN and inf included).
     """
     q = np.asarray(q, float)
-    if q.shape == (3,):
+    if q.shape == (3,):  # the paper's systems: written out, the single run's hot path
         x0, x1, x2 = q.tolist()
         b = _FLOAT_BOUND
         if -b < x0 < b and -b < x1 < b and -b < x2 < b:
             return x0, x1, x2
-    return q[..., 0], q[..., 1], q[..., 2]
+        return q[..., 0], q[..., 1], q[..., 2]
+    if q.ndim == 1:
+        x = q.tolist()
+        if all(-_FLOAT_BOUND < v < _FLOAT_BOUND for v in x):
+            return tuple(x)
+    return tuple(q[..., i] for i in range(q.shape[-1]))
 
 
 def scalar(v: Any) -> Any:
@@ -112,8 +117,9 @@ class ReducedSystem(ABC):
         self._iN = self.coordinates.index(self.zero_dynamics)
         self._qr = tuple(float(v) for v in self.qr)
         #: unit gradients dH/dq and dN/dq
-        self._eH = tuple(1.0 if j == self._iH else 0.0 for j in range(3))
-        self._eN = tuple(1.0 if j == self._iN else 0.0 for j in range(3))
+        n = len(self.coordinates)
+        self._eH = tuple(1.0 if j == self._iH else 0.0 for j in range(n))
+        self._eN = tuple(1.0 if j == self._iN else 0.0 for j in range(n))
         #: integral constants of eq. (11)
         self.F0 = _plain(self.F(self.qr))
         self.N0 = _plain(self.N(self.qr))
@@ -158,24 +164,41 @@ class ReducedSystem(ABC):
         """Components of the Pfaffian row at coordinates x."""
 
     def A(self, q: ArrayLike) -> np.ndarray:
-        """Row of the Pfaffian constraint A(q) q_dot = 0, shape (..., 3)."""
+        """Row of the Pfaffian constraint A(q) q_dot = 0, shape (..., n)."""
         return vector(self._A(coords(q)))
 
     def _B(self, x: tuple) -> tuple:
-        """Rows of B at coordinates x: ((1, 0), (0, 1), -A_2^{-1} A_1)."""
-        a0, a1, a2 = self._A(x)
-        return (1.0, 0.0), (0.0, 1.0), (_div(-a0, a2), _div(-a1, a2))
+        """Rows of B at coordinates x: the identity rows of the m actuated coordinates, then
+        -A_2^{-1} A_1 (for m = 2: ((1, 0), (0, 1), -A_2^{-1} A_1))."""
+        A = self._A(x)
+        if len(A) == 3:
+            a0, a1, a2 = A
+            return (1.0, 0.0), (0.0, 1.0), (_div(-a0, a2), _div(-a1, a2))
+        m, last = len(A) - 1, A[-1]
+        rows = tuple(tuple(1.0 if j == i else 0.0 for j in range(m)) for i in range(m))
+        return (*rows, tuple(_div(-a, last) for a in A[:-1]))
 
     def B(self, q: ArrayLike) -> np.ndarray:
-        """Input matrix of eq. (3): [I_2; -A_2^{-1} A_1], shape (..., 3, 2)."""
-        _, _, (b0, b1) = self._B(coords(q))
-        if type(b0) is float and type(b1) is float:
-            return np.array([[1.0, 0.0], [0.0, 1.0], [b0, b1]])
-        out = np.zeros((*np.shape(b0), 3, 2))
-        out[..., 0, 0] = 1.0
-        out[..., 1, 1] = 1.0
-        out[..., 2, 0] = b0
-        out[..., 2, 1] = b1
+        """Input matrix of eq. (3): [I_m; -A_2^{-1} A_1], shape (..., n, m), m = n - 1."""
+        rows = self._B(coords(q))
+        if len(rows) == 3:  # the paper's systems (m = 2), written out
+            _, _, (b0, b1) = rows
+            if type(b0) is float and type(b1) is float:
+                return np.array([[1.0, 0.0], [0.0, 1.0], [b0, b1]])
+            out = np.zeros((*np.shape(b0), 3, 2))
+            out[..., 0, 0] = 1.0
+            out[..., 1, 1] = 1.0
+            out[..., 2, 0] = b0
+            out[..., 2, 1] = b1
+            return out
+        last = rows[-1]
+        m = len(last)
+        if all(type(b) is float for b in last):
+            return np.array([*rows[:-1], last])
+        out = np.zeros((*np.shape(np.broadcast_arrays(*last)[0]), m + 1, m))
+        for i in range(m):
+            out[..., i, i] = 1.0
+            out[..., m, i] = last[i]
         return out
 
     def dynamics(self, t: float, q: ArrayLike, u: ArrayLike) -> np.ndarray:
@@ -188,7 +211,7 @@ class ReducedSystem(ABC):
         Shape (..., 3)."""
         A = self.A(q)
         out = np.zeros(A.shape)
-        out[..., 2] = self.momentum_scale() * np.asarray(L, float) / A[..., 2]
+        out[..., -1] = self.momentum_scale() * np.asarray(L, float) / A[..., -1]
         return out
 
     # ---- the VCC design (eqs. 4-11) ------------------------------------------------------------

@@ -31,7 +31,7 @@ from mujoco.batch import Batch
 
 from ...multibody.model import RobotHandles
 from ..status import Reason, Trip, format_state
-from ..supervisor import Supervisor
+from ..supervisor import Supervisor, row_max
 from .feedforward import EffectiveDynamics
 
 #: how the servos' computed-torque feed-forward estimates u_dot (``mujoco.feedforward``; "none":
@@ -271,7 +271,10 @@ class MujocoPlant:
         self._ctrl_range = (-self.u_max, self.u_max)
         self._angmom = int(model.sensor("angmom").adr[0]) + 2
         self._base, self._th_dof = h.base_body, int(h.base_dofs[2])
-        self._act_dofs = h.dof_index[:2]
+        self._act_dofs = h.dof_index[:-1]  # the actuated joints: every coordinate but theta
+        #: one run's set points, feed-forward and read-outs on plain floats are written out for
+        #: two actuated joints (the paper's robots); other sizes take the array path
+        self._two = len(self._act_dofs) == 2
         # one run's addresses as plain ints (the read-outs and set points on floats)
         self._act_dof_list = self._act_dofs.tolist()
         self._actuator_list = self._actuator_ids.tolist()
@@ -279,7 +282,8 @@ class MujocoPlant:
         self._pick_dofs = operator.itemgetter(*np.asarray(h.dof_index, np.intp).tolist())
         self._pick_actuators = operator.itemgetter(*self._actuator_list)
         self._dynamics = EffectiveDynamics(model, self._act_dofs) if feedforward != "none" else None
-        self._u_prev = np.zeros((B, 2))  # the last set points (the backward estimate of u_dot)
+        # the last set points (the backward estimate of u_dot)
+        self._u_prev = np.zeros((B, len(self._act_dofs)))
         self._no_switch = np.zeros(B, bool)
         self._segments_seen = None
         self.mass, self.inertia_z = self.backend.body_mass_inertia_z(h.base_body)
@@ -332,11 +336,11 @@ class MujocoPlant:
         return self.backend.subtree_com[:, self._base, :2]
 
     def qdot(self) -> np.ndarray:
-        """q_dot of each run from ``qvel``, (B, 3)."""
+        """q_dot of each run from ``qvel``, (B, n_q)."""
         return self.backend.qvel[:, self.h.dof_index]
 
     def servo_setpoints(self) -> np.ndarray:
-        """The set points the servos follow (``ctrl`` after the clamp), (B, 2)."""
+        """The set points the servos follow (``ctrl`` after the clamp), (B, n_u)."""
         return self.backend.ctrl[:, self.h.actuator_ids]
 
     # ---- the Plant interface ------------------------------------------------------------------
@@ -385,7 +389,7 @@ class MujocoPlant:
 
     def measure(self, idx: np.ndarray) -> None:
         """Fold this instant's read-outs of runs ``idx`` into the per-run maxima."""
-        if self.B == 1 and len(idx) == 1:
+        if self.B == 1 and len(idx) == 1 and self._two:
             self._measure_one()
             return
         if len(idx) == self.B:  # every run: whole arrays, in place (no fancy indexing)
@@ -394,7 +398,7 @@ class MujocoPlant:
             np.maximum(self.L_max, np.abs(self.angular_momentum()), out=self.L_max)
             np.maximum(self.share_max, self.base_share(), out=self.share_max)
             np.maximum(self.com_drift, np.hypot(d[:, 0], d[:, 1]), out=self.com_drift)
-            speed = np.maximum(v[:, 0], v[:, 1])  # the two actuated joints
+            speed = row_max(v)  # over the actuated joints
             np.maximum(self.joint_speed_max, speed, out=self.joint_speed_max)
             self.t_final[:] = self.k * self.timing.dt_ctrl
             return
@@ -475,10 +479,24 @@ class MujocoPlant:
         )
         return L, xc, yc, share, qvel
 
+    def sample_names(
+        self, coordinates: tuple[str, ...], inputs: tuple[str, ...]
+    ) -> tuple[str, ...]:
+        """Names of the values of :meth:`sample_of`, in its order: ``L_z`` [kg m^2/s],
+        ``com_x``, ``com_y`` [m], ``base_share`` [kg m^2/s], ``qdot_<coordinate>`` per
+        coordinate and ``ctrl_<input>`` per input (the system's names, in its order)."""
+        if len(coordinates) != len(self.h.dof_index) or len(inputs) != len(self.h.actuator_ids):
+            raise ValueError(
+                f"{len(coordinates)} coordinates and {len(inputs)} inputs for a robot with "
+                f"{len(self.h.dof_index)} and {len(self.h.actuator_ids)}"
+            )
+        qdot = tuple(f"qdot_{c}" for c in coordinates)
+        return ("L_z", "com_x", "com_y", "base_share", *qdot, *(f"ctrl_{u}" for u in inputs))
+
     def sample_of(self, i: int) -> tuple[float, ...]:
-        """Run i's read-outs as one trajectory sample on plain floats: L_z, com_x, com_y,
-        base_share, q_dot (3) and the servo set points (2) -- :meth:`angular_momentum`,
-        :meth:`com`, :meth:`base_share`, :meth:`qdot` and :meth:`servo_setpoints` of run i."""
+        """Run i's read-outs as one trajectory sample on plain floats, named by
+        :meth:`sample_names`: :meth:`angular_momentum`, :meth:`com`, :meth:`base_share`,
+        :meth:`qdot` and :meth:`servo_setpoints` of run i."""
         L, xc, yc, share, qvel = self._readouts_of(i)
         ctrl = (self.backend.ctrl[i] if self._rows is None else self._rows.ctrl).tolist()
         return (L, xc, yc, share, *self._pick_dofs(qvel), *self._pick_actuators(ctrl))
@@ -489,7 +507,7 @@ class MujocoPlant:
         # ~2 us, np.minimum(np.maximum()) is the same clamp (NaN stays NaN)
         idx = sup.active_indices()
         if len(idx) == self.B:
-            if self.B == 1 and self.feedforward != "predict":
+            if self.B == 1 and self._two and self.feedforward != "predict":
                 self._set_points_one(*u[0].tolist(), sup)  # set_points of one run
             else:
                 self.set_points(u, sup)
@@ -516,7 +534,7 @@ class MujocoPlant:
         """Servo set points u (B, 2) of every run, clamped to the ctrlrange as MuJoCo clamps them
         (:meth:`apply` without a supervisor: the "predict" feed-forward then falls back to the
         backward estimate)."""
-        if self.B == 1 and (self.feedforward != "predict" or sup is None):
+        if self.B == 1 and self._two and (self.feedforward != "predict" or sup is None):
             self._set_points_one(*u[0].tolist(), sup)
             return
         lo, hi = self._ctrl_range
@@ -590,7 +608,7 @@ class MujocoPlant:
             missed = np.where(switched[:, None], 0.0, u - self._u_pred)
             u_dot = (u_next - u) / dt + missed / dt
             self._u_pred = u_next
-        elif self.B == 1:  # one run: the same formula on plain floats
+        elif self.B == 1 and self._two:  # one run: the same formula on plain floats
             self._feedforward_one(*u[0].tolist(), bool(switched[0]))
             return
         else:

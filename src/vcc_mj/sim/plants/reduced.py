@@ -74,9 +74,9 @@ class RK4Plant:
         self.dt, self.max_dq, self.min_dt = float(dt), float(max_dq), float(min_dt)
         self.max_steps = int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
         self.t = np.zeros(B)
-        self.q = np.zeros((B, 3))
+        self.q = np.zeros((B, len(system.coordinates)))
         self.steps = 0
-        self._u = np.zeros((B, 2))
+        self._u = np.zeros((B, len(system.inputs)))
 
     def reset(self, sup: Supervisor) -> None:
         self.t = np.zeros(self.B)
@@ -233,7 +233,7 @@ class ReferencePlant:
         self.L0 = float(L0)
         self.T = float(T)
         self.rtol, self.atol = float(rtol), float(atol)
-        self.t, self.q = 0.0, np.zeros(3)
+        self.t, self.q = 0.0, np.zeros(len(system.coordinates))
         self.pieces: list[_Piece] = []
         self._solver: DOP853 | None = None
         self._seg: Segment | None = None
@@ -354,7 +354,7 @@ class ReferencePlant:
             ts_l, qs_l = [np.array([self.t])], [self.q[None].copy()]
             st_l, seg_of = [np.array([int(sup.stage[0])])], [sup.segments[0]]
         ts, qs, stages = np.concatenate(ts_l), np.concatenate(qs_l), np.concatenate(st_l)
-        us = np.empty((len(ts), 2))
+        us = np.empty((len(ts), len(self.system.inputs)))
         for k, sg in enumerate(seg_of):
             us[k] = sup.segment_input(0, qs[k], sg)
         return ts, qs, us, stages
