@@ -338,7 +338,7 @@ UNSUITABLE = {
         EXTRA_JOINT,
         SCENE_XML,
         {},
-        ["hinge joint 'wrist2'", "neither a base joint", "exactly two actuated joints"],
+        ["hinge joint 'wrist2'", "neither a base joint", "add it to mjcf.actuated"],
     ),
     "actuator that is not a velocity servo": (
         MOTOR,

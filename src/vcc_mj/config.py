@@ -976,6 +976,8 @@ def _check_design(cfg: dict[str, Any]) -> None:
             f"params ({values}) with target {c.qr()}: {exc}",
             fields=exc.fields or (*pfields, *tfields),
         ) from None
+    if len(system.inputs) != 2:  # more joints: no VCC design (scenario.make_runs: global only)
+        return
     with np.errstate(all="ignore"):
         design = {"F0": float(system.F0), "N0": float(system.N0)}
         q0 = np.asarray(c.q0())

@@ -58,7 +58,8 @@ class MjcfRobot:
     base
         joint names of the planar base: x slide, y slide, hinge (theta).
     actuated
-        names of the two actuated joints (phi1: H fixes it; phi2: the zero dynamics N).
+        names of the actuated joints, two or more (phi1: H fixes it; phi2: the zero dynamics
+        N; VCC's stage 1 needs exactly two, the global schedule takes any number).
     kinds
         ``"hinge"`` or ``"slide"`` of each actuated joint.
     ranges
@@ -73,17 +74,17 @@ class MjcfRobot:
 
     path: Path
     base: tuple[str, str, str]
-    actuated: tuple[str, str]
-    kinds: tuple[str, str]
-    ranges: tuple[tuple[float, float] | None, tuple[float, float] | None]
+    actuated: tuple[str, ...]
+    kinds: tuple[str, ...]
+    ranges: tuple[tuple[float, float] | None, ...]
     base_body: str
-    actuators: tuple[str | None, str | None]
+    actuators: tuple[str | None, ...]
     has_angmom: bool
     #: the files' versions the checks were made on (a cache of the reduction is keyed on it)
     stamp: tuple = ()
 
     @property
-    def coordinates(self) -> tuple[str, str, str]:
+    def coordinates(self) -> tuple[str, ...]:
         return (*self.actuated, THETA)
 
     def actuator_name(self, i: int) -> str:
@@ -274,9 +275,9 @@ def _check_joints(model: mujoco.MjModel, path: Path, base: list[int], act: list[
         raise _fail(
             path,
             f"the {_kind(model, j)} joint {name!r} is neither a base joint (mjcf.base) nor one "
-            f"of the two actuated joints (mjcf.actuated = {names}): VCC turns robots with "
-            "exactly two actuated joints and no other free motion; fix the joint (remove it) or "
-            "make it one of the two",
+            f"of the actuated joints (mjcf.actuated = {names}): every joint is either the "
+            "base's or actuated, so that no free motion is left; fix the joint (remove it) or "
+            "add it to mjcf.actuated",
             "mjcf.actuated",
         )
 
@@ -380,7 +381,7 @@ def _check_actuators(
     model: mujoco.MjModel, path: Path, base: list[int], act: list[int]
 ) -> list[str | None]:
     """Each actuated joint: no actuator (one is added) or one velocity servo; nothing else."""
-    found: list[str | None] = [None, None]
+    found: list[str | None] = [None] * len(act)
     for a in range(model.nu):
         name = _name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
         j = int(model.actuator_trnid[a, 0])
@@ -450,7 +451,7 @@ def _inspect(path: Path, stamp: tuple, base: tuple, actuated: tuple) -> MjcfRobo
     spec = _load_spec(path)
     model = _compile(spec, path)
     b = _joint_ids(model, path, list(base), "base", 3)
-    a = _joint_ids(model, path, list(actuated), "actuated", 2)
+    a = _joint_ids(model, path, list(actuated), "actuated", len(actuated))
     root = _check_base(model, path, b)
     _check_joints(model, path, b, a, root)
     _check_world(model, path, root)
@@ -491,11 +492,13 @@ def inspect_mjcf(path: str | Path, base: Sequence[str], actuated: Sequence[str])
         if (
             not isinstance(names, Sequence)
             or isinstance(names, str)
-            or len(names) != n
+            or len(names) < n
+            or (key == "base" and len(names) != n)
             or not all(isinstance(x, str) for x in names)
         ):
+            many = f"{n}" if key == "base" else f"at least {n}"
             raise MjcfError(
-                f"mjcf.{key} = {names!r}: expected a list of {n} joint names",
+                f"mjcf.{key} = {names!r}: expected a list of {many} joint names",
                 fields=(f"mjcf.{key}",),
             )
     return _inspect(p, _stamp(p), tuple(base), tuple(actuated))

@@ -24,6 +24,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from ..core.systems.joints import JointMomentumMap, JointsSystem, basis
 from ..core.systems.tabulated import HINGE, MomentumMap, TabulatedSystem
 from .mjcf import MjcfError, MjcfRobot, robot_of
 
@@ -36,21 +37,22 @@ _N_CHECK = 24
 
 
 class _Probe:
-    """a, b, c of a compiled model at any posture, from ``mj_angmomMat``."""
+    """a and the joints' columns (b, c, ...) of a compiled model at any posture, from
+    ``mj_angmomMat``."""
 
     def __init__(self, model: mujoco.MjModel, robot: MjcfRobot) -> None:
         self.model, self.data = model, mujoco.MjData(model)
         j = [model.joint(n) for n in (*robot.base, *robot.actuated)]
         self.qadr = [int(x.qposadr[0]) for x in j]
-        self.cols = [int(x.dofadr[0]) for x in (j[2], j[3], j[4])]  # theta, phi1, phi2
+        self.cols = [int(x.dofadr[0]) for x in j[2:]]  # theta, phi1, phi2, ...
         self.slide_cols = [int(j[0].dofadr[0]), int(j[1].dofadr[0])]
         self.body = model.body(robot.base_body).id
         self.mat = np.zeros((3, model.nv))
 
-    def __call__(self, phi1: float, phi2: float, base: tuple[float, float, float] = (0, 0, 0)):
+    def __call__(self, *phi: float, base: tuple[float, float, float] = (0, 0, 0)):
         d = self.data
         d.qpos[:] = self.model.qpos0
-        for adr, v in zip(self.qadr, (*base, phi1, phi2), strict=True):
+        for adr, v in zip(self.qadr, (*base, *phi), strict=True):
             d.qpos[adr] = v
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.model, d)
@@ -113,7 +115,7 @@ def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
         for kind, xs in zip(robot.kinds, (x1, x2), strict=True):
             p.append(rng.uniform(-np.pi, np.pi) if kind == HINGE else rng.uniform(xs[0], xs[-1]))
         base = (rng.uniform(-2, 2) * scale, rng.uniform(-2, 2) * scale, rng.uniform(-np.pi, np.pi))
-        got, s = probe(p[0], p[1], base)
+        got, s = probe(p[0], p[1], base=base)
         err = float(np.max(np.abs(got - np.array(mmap.abc(p[0], p[1])))))
         slide = max(slide, s)
         if err > worst:
@@ -129,28 +131,96 @@ def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
     return mmap
 
 
+def joint_momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> JointMomentumMap:
+    """:func:`momentum_map` of a robot with any number n >= 2 of actuated joints: a and every
+    b_j on the tensor basis of the joints (3^n coefficients each), fitted on a 5^n grid of
+    postures (the product of the per-joint pseudo-inverses: the grid is a tensor product) and
+    checked at random postures off it, with the same rules and tolerance.
+
+    Raises
+    ------
+    MjcfError
+        as :func:`momentum_map`.
+    """
+    probe = _Probe(model, robot)
+    n = len(robot.actuated)
+    scale = max(float(model.stat.extent), 0.1)
+    axes = [_grid(k, r, scale) for k, r in zip(robot.kinds, robot.ranges, strict=True)]
+    Y = np.zeros((n + 1, *(len(x) for x in axes)))
+    for idx in np.ndindex(*Y.shape[1:]):
+        Y[(slice(None), *idx)] = probe(*(float(axes[j][i]) for j, i in enumerate(idx)))[0]
+    a_scale = float(np.max(np.abs(Y[0])))
+    if not np.all(Y[0] > 0):
+        raise MjcfError(
+            f"{robot.path.name}: the robot's moment of inertia about its centre of mass (a) is "
+            f"not positive at every posture ({Y[0].min():.3g} kg m^2): give its bodies mass",
+            fields=("mjcf.path",),
+        )
+    coef = Y
+    for j, (kind, x) in enumerate(zip(robot.kinds, axes, strict=True)):
+        P = np.linalg.pinv(basis(kind, x))  # (3, samples) of joint j
+        coef = np.moveaxis(np.tensordot(P, coef, axes=([1], [j + 1])), 0, j + 1)
+    mmap = JointMomentumMap(
+        joints=robot.actuated,
+        kinds=robot.kinds,
+        coef=coef,
+        ranges=robot.ranges,
+        source=robot.path.name,
+    )
+    rng = np.random.default_rng(1)
+    worst, where, slide = 0.0, None, 0.0
+    for _ in range(_N_CHECK):
+        p = [
+            rng.uniform(-np.pi, np.pi) if kind == HINGE else rng.uniform(xs[0], xs[-1])
+            for kind, xs in zip(robot.kinds, axes, strict=True)
+        ]
+        base = (rng.uniform(-2, 2) * scale, rng.uniform(-2, 2) * scale, rng.uniform(-np.pi, np.pi))
+        got, s = probe(*p, base=base)
+        err = float(np.max(np.abs(got - mmap.values(np.array(p)))))
+        slide = max(slide, s)
+        if err > worst:
+            worst, where = err, (p, base)
+    if worst > FIT_TOL * a_scale or slide > FIT_TOL * a_scale:
+        raise MjcfError(
+            f"{robot.path.name}: the angular momentum is not that of a planar tree of rigid "
+            f"bodies: a and the b_j fitted on (1, cos, sin) per hinge and (1, x, x^2) per slide "
+            f"miss MuJoCo's mj_angmomMat by {max(worst, slide):.3g} kg m^2 (allowed "
+            f"{FIT_TOL:g} x {a_scale:.3g}) at {robot.actuated} = {where[0] if where else '?'}",
+            fields=("mjcf.path",),
+        )
+    return mmap
+
+
 @functools.lru_cache(maxsize=16)
-def _map_of(robot: MjcfRobot) -> MomentumMap:
+def _map_of(robot: MjcfRobot) -> MomentumMap | JointMomentumMap:
     from .mjcf import _compile, _load_spec
 
     model = _compile(_load_spec(robot.path), robot.path)
-    return momentum_map(model, robot)
+    if len(robot.actuated) == 2:  # the VCC design's map (a, b, c: TabulatedSystem)
+        return momentum_map(model, robot)
+    return joint_momentum_map(model, robot)
 
 
-def mjcf_momentum_map(cfg: Any) -> MomentumMap:
+def mjcf_momentum_map(cfg: Any) -> MomentumMap | JointMomentumMap:
     """The momentum map of a ``system: mjcf`` config's file (cached per file version)."""
     return _map_of(robot_of(cfg))
 
 
-def mjcf_system(cfg: Any, qr: Any = None) -> TabulatedSystem:
-    """The reduced model of a ``system: mjcf`` config, designed for its target (or ``qr``)."""
+def mjcf_system(cfg: Any, qr: Any = None) -> TabulatedSystem | JointsSystem:
+    """The reduced model of a ``system: mjcf`` config, designed for its target (or ``qr``):
+    with two actuated joints VCC's (:class:`TabulatedSystem`), with more the global
+    schedule's (:class:`JointsSystem`)."""
     qr = cfg.qr() if qr is None else qr
     return _system(mjcf_momentum_map(cfg), tuple(float(v) for v in qr))
 
 
 @functools.lru_cache(maxsize=64)
-def _system(mmap: MomentumMap, qr: tuple[float, ...]) -> TabulatedSystem:
+def _system(
+    mmap: MomentumMap | JointMomentumMap, qr: tuple[float, ...]
+) -> TabulatedSystem | JointsSystem:
+    if isinstance(mmap, JointMomentumMap):
+        return JointsSystem(mmap, qr)
     return TabulatedSystem(mmap, qr)
 
 
-__all__ = ["FIT_TOL", "mjcf_momentum_map", "mjcf_system", "momentum_map"]
+__all__ = ["FIT_TOL", "joint_momentum_map", "mjcf_momentum_map", "mjcf_system", "momentum_map"]
