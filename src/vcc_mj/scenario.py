@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 from .config import Config
 from .core.baselines import DEFAULT_SIZES, BaselineSpec, make_baseline
 from .core.control import Gains, VCCController
+from .core.reorient import JointController
 from .core.schedules import Schedule, ScheduleSpec, make_schedule
 from .core.systems import SYSTEM_CLASSES
 from .core.systems.base import ReducedSystem, per_run
@@ -167,7 +168,7 @@ def make_runs(
         return _baseline_runs(cfg, q0, p_var, u_limit, T, L0)
     system = make_system(cfg, p_var)
     g_all = {**cfg.gains, **g_var}
-    law = VCCController
+    law = _law(cfg, system, sch_runs)
     controller = law(system, Gains.from_dict(g_all), u_limit=u_limit)
     varied = bool(p_var or g_var)
     if varied:  # one scalar controller per run: the schedules read single states
@@ -182,6 +183,24 @@ def make_runs(
         make_schedule(schedule_spec(o), T, c) for o, c in zip(sch_runs, controllers, strict=True)
     ]
     return Runs(controller, controllers, runs_schedules, q0, T, varied, L0)
+
+
+def _law(cfg: Config, system: ReducedSystem, sch_runs: list[Mapping[str, Any]]) -> Any:
+    """The controller class of a system: VCC for two inputs (the paper's law, n = 3, m = 2);
+    for more actuated joints the global schedule's joint law, the only schedule they run."""
+    m = len(system.inputs)
+    if m == 2:
+        return VCCController
+    kinds = sorted({str(o.get("kind")) for o in sch_runs})
+    if kinds != ["global"]:
+        raise ConfigError(
+            f"schedule.kind = {', '.join(kinds)}: {cfg.system} has {m} actuated joints "
+            f"({', '.join(system.coordinates[:-1])}); VCC's stages 1 and 2 are the paper's "
+            "two-input law, so a robot with more joints runs schedule.kind: global (joint legs "
+            "planned on its model)",
+            fields=("schedule.kind",),
+        )
+    return JointController
 
 
 def baseline_spec(cfg: Config) -> BaselineSpec:

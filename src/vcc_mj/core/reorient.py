@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from .angles import wrap_angle
-from .control import VCCController
+from .control import Gains, VCCController, scale_to_limit
 from .schedules import (
     COORDINATE_LOWER_BOUNDS,
     DEPART_MAX_TIME_CONSTANTS,
@@ -125,13 +125,19 @@ class Plan:
         }
 
 
+def joint_count(system: ReducedSystem) -> int:
+    """Actuated joints of a system: every coordinate but the body angle (the last)."""
+    return len(system.coordinates) - 1
+
+
 def nearest_equivalent(system: ReducedSystem, q: np.ndarray) -> np.ndarray:
     """The target's joint values at their equivalent nearest q's (revolute joints: q_r + 2 pi k
-    within pi of q; prismatic ones and those of ``system.whole_turns`` as they are), shape (2,)
-    in coordinate order."""
+    within pi of q; prismatic ones and those of ``system.whole_turns`` as they are), shape
+    (n_joints,) in coordinate order."""
     q = np.asarray(q, float)
-    out = np.array(system.qr[:2], float)
-    for j in range(2):
+    nj = joint_count(system)
+    out = np.array(system.qr[:nj], float)
+    for j in range(nj):
         if system.wraps(system.coordinates[j]):
             out[j] = q[j] + wrap_angle(out[j] - q[j])
     return out
@@ -150,31 +156,45 @@ def _gauss(nodes: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(nodes)
 
 
+def _with(cur: list[Any], axis: int, value: Any) -> list[Any]:
+    """The joint values ``cur`` with joint ``axis`` at ``value``."""
+    out = list(cur)
+    out[axis] = value
+    return out
+
+
 def _leg_rotation(
-    system: ReducedSystem, axis: int, start: Any, end: Any, other: Any, nodes: int
+    system: ReducedSystem, axis: int, start: Any, end: Any, held: list[Any], nodes: int
 ) -> np.ndarray:
-    """Integral of B[2, axis] from ``start`` to ``end`` along ``axis`` with the other joint at
-    ``other`` (arrays broadcast), by Gauss-Legendre with ``nodes`` nodes."""
+    """Integral of B[theta, axis] from ``start`` to ``end`` along joint ``axis`` with every
+    other joint j at ``held[j]`` (``held[axis]`` is not read; arrays broadcast), by
+    Gauss-Legendre with ``nodes`` nodes [rad]."""
     x, w = _gauss(nodes)
-    start, end, other = np.broadcast_arrays(*(np.asarray(v, float) for v in (start, end, other)))
+    nj = len(held)
+    others = [j for j in range(nj) if j != axis]
+    arrays = np.broadcast_arrays(
+        *(np.asarray(v, float) for v in (start, end, *(held[j] for j in others)))
+    )
+    start, end = arrays[0], arrays[1]
     half = 0.5 * (end - start)
-    pts = np.zeros((*start.shape, nodes, 3))
+    pts = np.zeros((*start.shape, nodes, nj + 1))
     pts[..., axis] = start[..., None] + half[..., None] * (x + 1.0)
-    pts[..., 1 - axis] = other[..., None]
-    b = system.B(pts)[..., 2, axis]
+    for j, value in zip(others, arrays[2:], strict=True):
+        pts[..., j] = value[..., None]
+    b = system.B(pts)[..., -1, axis]
     return half * np.sum(b * w, axis=-1)
 
 
 def path_rotation(
     system: ReducedSystem, q: np.ndarray, moves: list[tuple[int, Any]], nodes: int = REFINE_NODES
 ) -> np.ndarray:
-    """The model's body rotation along legs ``moves`` from joints q[:2] (values may be arrays,
-    broadcast together) [rad]."""
-    cur = [np.asarray(q[0], float), np.asarray(q[1], float)]
+    """The model's body rotation along legs ``moves`` from the joints of q (values may be
+    arrays, broadcast together) [rad]."""
+    cur = [np.asarray(q[j], float) for j in range(joint_count(system))]
     total: Any = 0.0
     for axis, value in moves:
         value = np.asarray(value, float)
-        total = total + _leg_rotation(system, axis, cur[axis], value, cur[1 - axis], nodes)
+        total = total + _leg_rotation(system, axis, cur[axis], value, cur, nodes)
         cur[axis] = value
     return np.asarray(total, float)
 
@@ -185,35 +205,41 @@ def _scans(
     sizes: tuple[float, ...],
     max_turns: int,
     need: float = 0.0,
+    pair: tuple[int, int] = (0, 1),
 ) -> list[tuple[str, list[tuple[int, Any]], int, np.ndarray, np.ndarray]]:
     """(family, moves with None at the scanned leg, that leg, scan grid, the model's rotation on
-    the grid) of every plan family from q (module docstring); ``need``: the rotation wanted,
-    which widens the turns scanned when theta's target is taken literally."""
+    the grid) of every plan family of the joints ``pair`` from q, the other joints held where
+    q has them (module docstring); ``need``: the rotation wanted, which widens the turns
+    scanned when theta's target is taken literally."""
+    nj = joint_count(system)
     target = nearest_equivalent(system, q)
-    literal = [not system.wraps(system.coordinates[j]) for j in range(2)]
+    literal = [not system.wraps(system.coordinates[j]) for j in range(nj)]
     literal_theta = not system.wraps(system.coordinates[-1])
     bounds = COORDINATE_LOWER_BOUNDS.get(system.name, {})
-    lower = [bounds.get(system.coordinates[j], -math.inf) for j in range(2)]
-    revolute = [system.coordinates[j] in system.angles for j in range(2)]
+    lower = [bounds.get(system.coordinates[j], -math.inf) for j in range(nj)]
+    revolute = [system.coordinates[j] in system.angles for j in range(nj)]
+    cur = [q[j] for j in range(nj)]
     n = SCAN_NODES
     out = []
     with np.errstate(all="ignore"):
-        for X in (0, 1):
-            Y = 1 - X
+        for X, Y in (pair, pair[::-1]):
             # turns: X -> x1 (scanned), Y -> Y_T + 2 pi k, X -> X_T. B is 2 pi periodic in a
             # revolute Y, so the legs are shared: Y by k turns adds k times one turn's rotation
             half = TURNS_HALF_WIDTH if revolute[X] else PRISMATIC_HALF_WIDTH
             lo = max(lower[X], min(q[X], target[X]) - half)
             grid = np.linspace(lo, max(q[X], target[X]) + half, SCAN_POINTS)
-            base = _leg_rotation(system, X, q[X], grid, q[Y], n)
-            base = base + _leg_rotation(system, Y, q[Y], target[Y], grid, n)
-            base = base + _leg_rotation(system, X, grid, target[X], target[Y], n)
-            turn = _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, grid, 2 * n)
+            base = _leg_rotation(system, X, q[X], grid, cur, n)
+            base = base + _leg_rotation(system, Y, q[Y], target[Y], _with(cur, X, grid), n)
+            at_T = _with(cur, Y, target[Y])
+            base = base + _leg_rotation(system, X, grid, target[X], at_T, n)
+            turn_at = _with(cur, X, grid)
+            turn = _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, turn_at, 2 * n)
             # a turn of Y at X_T (the plan's last leg, if Y comes back by whole turns there)
             turn_T = 0.0
             if revolute[Y] and (literal[Y] or literal_theta):
+                end = target[Y] + 2 * math.pi
                 turn_T = float(
-                    _leg_rotation(system, Y, target[Y], target[Y] + 2 * math.pi, target[X], 2 * n)
+                    _leg_rotation(system, Y, target[Y], end, _with(cur, X, target[X]), 2 * n)
                 )
             K = max_turns
             if literal_theta and revolute[Y]:
@@ -245,15 +271,16 @@ def _scans(
             half = LOOPS_HALF_WIDTH if revolute[Y] else PRISMATIC_HALF_WIDTH
             lo = max(lower[Y], q[Y] - half)
             grid = np.linspace(lo, q[Y] + half, SCAN_POINTS)
-            tail = _leg_rotation(system, Y, grid, target[Y], target[X], n)
+            tail = _leg_rotation(system, Y, grid, target[Y], _with(cur, X, target[X]), n)
             for size in sizes:
                 for sign in (-1.0, 1.0):
                     x1 = float(q[X] + sign * size)
                     if x1 < lower[X]:
                         continue
-                    rot = _leg_rotation(system, X, q[X], x1, q[Y], n)
-                    rot = rot + _leg_rotation(system, Y, q[Y], grid, x1, n)
-                    rot = rot + _leg_rotation(system, X, x1, target[X], grid, n) + tail
+                    rot = _leg_rotation(system, X, q[X], x1, cur, n)
+                    rot = rot + _leg_rotation(system, Y, q[Y], grid, _with(cur, X, x1), n)
+                    rot = rot + _leg_rotation(system, X, x1, target[X], _with(cur, Y, grid), n)
+                    rot = rot + tail
                     moves = [(X, x1), (Y, None), (X, float(target[X])), (Y, float(target[Y]))]
                     out.append(("loops", moves, 1, grid, rot))
     return out
@@ -263,9 +290,10 @@ def _fill(moves: list[tuple[int, Any]], leg: int, value: Any) -> list[tuple[int,
     return [(a, value if i == leg else v) for i, (a, v) in enumerate(moves)]
 
 
-def _travel(q: np.ndarray, moves: list[tuple[int, Any]]) -> tuple[Any, Any]:
-    """Joint travel and number of non-empty legs of ``moves`` from q (values may be arrays)."""
-    cur = [np.asarray(q[0], float), np.asarray(q[1], float)]
+def _travel(q: np.ndarray, moves: list[tuple[int, Any]], nj: int = 2) -> tuple[Any, Any]:
+    """Joint travel and number of non-empty legs of ``moves`` from the ``nj`` joints of q
+    (values may be arrays)."""
+    cur = [np.asarray(q[j], float) for j in range(nj)]
     travel: Any = 0.0
     legs: Any = 0
     for axis, value in moves:
@@ -276,6 +304,20 @@ def _travel(q: np.ndarray, moves: list[tuple[int, Any]]) -> tuple[Any, Any]:
     return travel, legs
 
 
+def _pairs(system: ReducedSystem, q: np.ndarray) -> list[tuple[tuple[int, int], list]]:
+    """The joint pairs a plan may turn with, each with the legs that first bring every other
+    joint straight to its target (in coordinate order): for two joints the one pair and no
+    such leg; for more, every pair."""
+    nj = joint_count(system)
+    target = nearest_equivalent(system, q)
+    out = []
+    for a in range(nj):
+        for b in range(a + 1, nj):
+            rest = [(k, float(target[k])) for k in range(nj) if k not in (a, b)]
+            out.append(((a, b), rest))
+    return out
+
+
 def plan_path(
     system: ReducedSystem,
     q: np.ndarray,
@@ -284,6 +326,10 @@ def plan_path(
     max_turns: int = 2,
 ) -> Plan:
     """The cheapest plan (module docstring) from state q to the target posture.
+
+    With more than two actuated joints every pair of joints is tried: the other joints go
+    straight to their targets first (one leg each), then the pair's plan turns the body; the
+    cheapest plan of every pair wins.
 
     Parameters
     ----------
@@ -297,38 +343,51 @@ def plan_path(
         most whole turns of a revolute joint in a ``turns`` plan.
     """
     q = np.asarray(q, float)
+    nj = joint_count(system)
     theta_r = float(system.qr[-1])
-    need = theta_r - q[-1]  # rotation wanted, modulo 2 pi
+    need0 = theta_r - q[-1]  # rotation wanted, modulo 2 pi
     candidates = []
-    for family, moves, leg, grid, rot in _scans(system, q, sizes, max_turns, need):
-        r = np.asarray(_residual(system, rot, need), float)
-        ok = np.isfinite(r[1:]) & np.isfinite(r[:-1])
-        cross = ok & (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
-        idx = np.flatnonzero(cross)
-        if not len(idx):
-            continue
-        roots = grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / (r[idx + 1] - r[idx])
-        travel, legs = _travel(q, _fill(moves, leg, roots))
-        cost = np.asarray(travel + LEG_COST * legs, float)
-        for j in np.argsort(cost)[:3]:
-            candidates.append((float(cost[j]), family, moves, leg, grid[idx[j]], grid[idx[j] + 1]))
+    for pair, rest in _pairs(system, q):
+        start, need, extra = q, need0, 0.0
+        if rest:  # the other joints to their targets first: the pair plans from there
+            start = q.copy()
+            for axis, value in rest:
+                start[axis] = value
+            start[-1] = q[-1] + float(path_rotation(system, q, rest))
+            need = theta_r - start[-1]
+            travel, legs = _travel(q, rest, nj)
+            extra = float(travel + LEG_COST * legs)
+        for family, moves, leg, grid, rot in _scans(system, start, sizes, max_turns, need, pair):
+            r = np.asarray(_residual(system, rot, need), float)
+            ok = np.isfinite(r[1:]) & np.isfinite(r[:-1])
+            cross = ok & (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
+            idx = np.flatnonzero(cross)
+            if not len(idx):
+                continue
+            roots = grid[idx] - r[idx] * (grid[idx + 1] - grid[idx]) / (r[idx + 1] - r[idx])
+            travel, legs = _travel(start, _fill(moves, leg, roots), nj)
+            cost = np.asarray(travel + LEG_COST * legs, float) + extra
+            for j in np.argsort(cost)[:3]:
+                lo, hi = grid[idx[j]], grid[idx[j] + 1]
+                candidates.append((float(cost[j]), family, moves, leg, lo, hi, start, need, rest))
     candidates.sort(key=lambda c: c[0])
-    for _, family, moves, leg, a, b in candidates[:MAX_REFINED]:
-        value = _refine(system, q, moves, leg, need, a, b)
-        plan = _plan(system, q, _fill(moves, leg, value), family, need)
+    for _, family, moves, leg, a, b, start, need, rest in candidates[:MAX_REFINED]:
+        value = _refine(system, start, moves, leg, need, a, b)
+        plan = _plan(system, q, [*rest, *_fill(moves, leg, value)], family, need0)
         if abs(plan.residual) <= ROOT_TOL:
             return plan
     target = nearest_equivalent(system, q)
-    moves = [(0, float(target[0])), (1, float(target[1]))]
-    return _plan(system, q, moves, "direct", need)
+    moves = [(j, float(target[j])) for j in range(nj)]
+    return _plan(system, q, moves, "direct", need0)
 
 
 def _plan(
     system: ReducedSystem, q: np.ndarray, moves: list[tuple[int, Any]], family: str, need: float
 ) -> Plan:
+    nj = joint_count(system)
     rot = float(path_rotation(system, q, moves))
-    travel, _ = _travel(q, moves)
-    cur = [float(q[0]), float(q[1])]
+    travel, _ = _travel(q, moves, nj)
+    cur = [float(q[j]) for j in range(nj)]
     kept = []
     for axis, value in moves:  # empty legs dropped
         if abs(float(value) - cur[axis]) > 1e-12:
@@ -425,6 +484,83 @@ class JointsReached(EventBase):
         return ("joints_reached", self.H_ref, self.N_ref, self.tol)
 
 
+@dataclass(frozen=True, eq=False)
+class JointsAt(EventBase):
+    """Event max_j |q_j - ref_j| / tol - 1 over every actuated joint: a leg of a robot with
+    more than two joints has brought them to their references (:class:`JointsReached` for
+    two). ``refs`` is one run's (n_joints,) or, :meth:`stack`-ed, one row per run."""
+
+    system: ReducedSystem
+    refs: tuple[float, ...] | np.ndarray
+    tol: float
+
+    def family(self) -> tuple[Any, ...]:
+        return ("joints_at", self.tol)
+
+    def stack(self, events: list[Any]) -> JointsAt:
+        return JointsAt(self.system, np.array([e.refs for e in events], float), self.tol)
+
+    def __call__(self, q: np.ndarray) -> np.ndarray | float:
+        q = np.asarray(q, float)
+        refs = np.asarray(self.refs, float)
+        e = np.max(np.abs(q[..., : refs.shape[-1]] - refs), axis=-1) / self.tol - 1.0
+        return float(e) if np.ndim(e) == 0 else e
+
+    def key(self) -> tuple[Any, ...]:
+        return ("joints_at", tuple(np.asarray(self.refs, float).ravel().tolist()), self.tol)
+
+
+class JointController:
+    """The departure law of :class:`GlobalSchedule` for any number of actuated joints: each
+    joint to its reference, u_j = -lambda_j (q_j - q_j,ref), lambda1 for the first joint (H's)
+    and lambda3 for the others (N's and the rest), as VCC's stage 0 moves two joints (R2 = I);
+    then every input scaled by one factor to max_j |u_j| <= u_limit
+    (:func:`~vcc_mj.core.control.scale_to_limit`). The legs move one joint at a time, so this
+    is the two-joint law on every leg. It inverts no decoupling matrix: ``det`` is 1 and there
+    is no P2 margin (NaN).
+
+    Parameters
+    ----------
+    system
+        the reduced model (:class:`~vcc_mj.core.systems.joints.JointsSystem`).
+    gains
+        lambda1, lambda3 [1/s] (lambda2 is not used).
+    u_limit
+        bound on max_j |u_j| [the inputs' units].
+    """
+
+    def __init__(self, system: ReducedSystem, gains: Gains, *, u_limit: float | None) -> None:
+        if u_limit is None:
+            raise ValueError("schedule.kind global needs schedule.u_limit (it times the legs)")
+        self.system = system
+        self.gains = gains
+        self.u_limit = float(u_limit)
+        nj = joint_count(system)
+        lams = [gains.lambda1 if j == 0 else gains.lambda3 for j in range(nj)]
+        #: per joint [1/s], shape (n_joints,) (or (B, n_joints) for gains varied per run)
+        self._lam = np.stack(np.broadcast_arrays(*(np.asarray(v, float) for v in lams)), axis=-1)
+
+    def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
+        """u (..., n_joints) and det = 1 (...) at states q (..., n_joints + 1) in a stage-0
+        segment with ``joint_refs``."""
+        if segment.stage != Stage.DEPARTURE or segment.joint_refs is None:
+            raise ValueError(
+                f"JointController: stage {int(segment.stage)} without joint references; "
+                "only the global schedule's joint moves (stage 0) drive more than two joints"
+            )
+        q = np.asarray(q, float)
+        refs = np.asarray(segment.joint_refs, float)
+        u = scale_to_limit(-self._lam * (q[..., : refs.shape[-1]] - refs), self.u_limit)
+        det = np.ones(q.shape[:-1])
+        return u, (np.float64(1.0) if det.ndim == 0 else det)
+
+    def singularity_margin(self, q: np.ndarray, det: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(q)[:-1], np.nan)[()]
+
+    def p2_margin(self, q: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(q)[:-1], np.nan)[()]
+
+
 class GlobalSchedule(CyclesSchedule):
     """Plans of joint legs (:func:`plan_path`) until |theta - theta_r| <= theta_tol.
 
@@ -432,7 +568,8 @@ class GlobalSchedule(CyclesSchedule):
     ----------
     controller
         the run's controller (its system is the model the plans are made on; its u_limit and
-        lambda1, lambda3 time the legs).
+        lambda1, lambda3 time the legs): VCC's for two actuated joints, a
+        :class:`JointController` for more.
     T
         length of the run [s].
     theta_tol
@@ -456,7 +593,7 @@ class GlobalSchedule(CyclesSchedule):
 
     def __init__(
         self,
-        controller: VCCController,
+        controller: VCCController | JointController,
         T: float,
         *,
         theta_tol: float,
@@ -488,17 +625,23 @@ class GlobalSchedule(CyclesSchedule):
         self.move_tol, self.final_tol = float(move_tol), float(final_tol)
         self.sizes = tuple(float(s) for s in sizes)
         self.max_turns = int(max_turns)
-        self._legs: list[tuple[tuple[float, float], tuple[float, float], float]] = []
+        self._nj = joint_count(s)
+        self._legs: list[tuple[tuple[float, ...], tuple[float, ...], float]] = []
         self._plan: Plan | None = None
-        self._hold: tuple[float, float] = (0.0, 0.0)
+        self._hold: tuple[float, ...] = (0.0,) * self._nj
 
-    def _segment(self, t: float, cur: tuple[float, float], ref: tuple[float, float], tol: float):
-        """A leg from joints ``cur`` to ``ref`` starting at t: stage 0 with both references."""
+    def _segment(self, t: float, cur: tuple[float, ...], ref: tuple[float, ...], tol: float):
+        """A leg from joints ``cur`` to ``ref`` starting at t: stage 0 with both references
+        (with more than two joints: every joint's, :class:`JointController`)."""
         s, ctl = self.controller.system, self.controller
-        H_ref = ref[0] - float(s.qr[0])
         lam = min(float(ctl.gains.lambda1), float(ctl.gains.lambda3))
-        span = max(abs(ref[0] - cur[0]), abs(ref[1] - cur[1]))
+        span = max(abs(r - c) for r, c in zip(ref, cur, strict=True))
         t_end = t + span / float(ctl.u_limit) + DEPART_MAX_TIME_CONSTANTS / lam
+        if self._nj != 2:
+            return Segment(
+                Stage.DEPARTURE, min(t_end, self.T), JointsAt(s, ref, tol), joint_refs=ref
+            )
+        H_ref = ref[0] - float(s.qr[0])
         return Segment(
             Stage.DEPARTURE,
             min(t_end, self.T),
@@ -520,16 +663,16 @@ class GlobalSchedule(CyclesSchedule):
         self._plan = plan
         self.cycles += 1
         self._cycle_start = float(t)
-        cur = (float(q[0]), float(q[1]))
+        cur = tuple(float(q[j]) for j in range(self._nj))
         legs = []
         for i, (axis, value) in enumerate(plan.moves):
-            ref = (value, cur[1]) if axis == 0 else (cur[0], value)
+            ref = tuple(value if j == axis else c for j, c in enumerate(cur))
             tol = self.final_tol if i == len(plan.moves) - 1 else self.move_tol
             legs.append((cur, ref, tol))
             cur = ref
         if not legs:  # the joints are at the target already
             target = nearest_equivalent(s, q)
-            legs.append((cur, (float(target[0]), float(target[1])), self.final_tol))
+            legs.append((cur, tuple(float(v) for v in target), self.final_tol))
         self._hold = legs[-1][1]
         self._legs = legs
         return self._next_leg(t)
@@ -569,14 +712,19 @@ class GlobalSchedule(CyclesSchedule):
         )
         if again:
             return self._start_plan(t, q)
+        if self._nj != 2:
+            return Segment(Stage.DEPARTURE, self.T, None, joint_refs=self._hold)
         H_ref = self._hold[0] - float(s.qr[0])
         return Segment(Stage.DEPARTURE, self.T, None, H_ref=H_ref, N_ref=self._hold[1])
 
 
 __all__ = [
     "GlobalSchedule",
+    "JointController",
+    "JointsAt",
     "JointsReached",
     "Plan",
+    "joint_count",
     "nearest_equivalent",
     "path_rotation",
     "plan_path",

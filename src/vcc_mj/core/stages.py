@@ -85,6 +85,10 @@ class Segment:
         which leg of a holonomy loop this segment is (1-4; None: a stage of the VCC law
         itself). A loop's N leg is stage 1 ended by its travel, not by convergence: its time
         limit says nothing about whether stage 1 converges.
+    joint_refs
+        references of every actuated joint [rad or m] of a joint-space move of a robot with
+        more than two actuated joints (:class:`vcc_mj.core.reorient.JointController`); a batch
+        of such moves holds one row per run. None: the move is given by H_ref and N_ref.
     """
 
     stage: Stage
@@ -94,13 +98,14 @@ class Segment:
     lambda2: float | None = None
     N_ref: float | None = None
     leg: int | None = None
+    joint_refs: tuple[float, ...] | np.ndarray | None = None
 
     def control_key(self) -> tuple[int, float | None, float | str]:
         """What decides the control law: runs with equal keys share one input evaluation.
 
         Joint-space moves (a departure with ``N_ref``) share one key whatever their references:
         the supervisor evaluates them together with per-run H_ref and N_ref arrays."""
-        if self.N_ref is not None:
+        if self.N_ref is not None or self.joint_refs is not None:
             return (int(self.stage), self.lambda2, "joint_refs")
         return (int(self.stage), self.lambda2, self.H_ref)
 

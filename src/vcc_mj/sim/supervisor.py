@@ -696,7 +696,8 @@ class Supervisor:
         with np.errstate(all="ignore"):
             for key, idx in self.groups().items():
                 seg = self.segments[idx[0]]
-                if seg.N_ref is not None and (len(idx) > 1 or self.varied):
+                joint_move = seg.N_ref is not None or seg.joint_refs is not None
+                if joint_move and (len(idx) > 1 or self.varied):
                     if key not in self._refs:
                         self._refs[key] = self._joint_refs(seg, idx)
                     seg = self._refs[key]
@@ -714,8 +715,12 @@ class Supervisor:
         """``seg`` with the H_ref and N_ref of runs idx as arrays (of all B runs if the batch's
         controller is array-valued): one law evaluation for joint moves of different targets."""
         n = self.B if self.varied else len(idx)
-        H_ref, N_ref = np.zeros(n), np.zeros(n)
         at = idx if self.varied else np.arange(len(idx))
+        if seg.joint_refs is not None:  # more than two joints: every joint's reference
+            refs = np.zeros((n, self.n_joints))
+            refs[at] = [self.segments[i].joint_refs for i in idx]
+            return dataclasses.replace(seg, joint_refs=refs)
+        H_ref, N_ref = np.zeros(n), np.zeros(n)
         H_ref[at] = [self.segments[i].H_ref for i in idx]
         N_ref[at] = [self.segments[i].N_ref for i in idx]
         return dataclasses.replace(seg, H_ref=H_ref, N_ref=N_ref)
