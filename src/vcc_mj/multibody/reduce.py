@@ -68,10 +68,47 @@ def _grid(kind: str, rng: tuple[float, float] | None, scale: float) -> np.ndarra
     return np.linspace(lo, hi, _N_FIT)
 
 
-def _design(kind: str, x: np.ndarray) -> np.ndarray:
-    if kind == HINGE:
-        return np.stack([np.ones_like(x), np.cos(x), np.sin(x)], axis=-1)
-    return np.stack([np.ones_like(x), x, x * x], axis=-1)
+def _require_mass(Y0: np.ndarray, robot: MjcfRobot) -> None:
+    """a (the robot's moment of inertia about its centre of mass) > 0 at every grid posture."""
+    if not np.all(Y0 > 0):
+        raise MjcfError(
+            f"{robot.path.name}: the robot's moment of inertia about its centre of mass (a) is "
+            f"not positive at every posture ({Y0.min():.3g} kg m^2): give its bodies mass",
+            fields=("mjcf.path",),
+        )
+
+
+def _check_fit(
+    probe: _Probe,
+    robot: MjcfRobot,
+    axes: list[np.ndarray],
+    scale: float,
+    a_scale: float,
+    predict: Any,
+    what: str,
+) -> None:
+    """The fitted map ``predict(phi)`` against MuJoCo at :data:`_N_CHECK` random postures off
+    the grid (random theta and base position too); refused above :data:`FIT_TOL`."""
+    rng = np.random.default_rng(1)
+    worst, where, slide = 0.0, None, 0.0
+    for _ in range(_N_CHECK):
+        p = []
+        for kind, xs in zip(robot.kinds, axes, strict=True):
+            p.append(rng.uniform(-np.pi, np.pi) if kind == HINGE else rng.uniform(xs[0], xs[-1]))
+        base = (rng.uniform(-2, 2) * scale, rng.uniform(-2, 2) * scale, rng.uniform(-np.pi, np.pi))
+        got, s = probe(*p, base=base)
+        err = float(np.max(np.abs(got - predict(p))))
+        slide = max(slide, s)
+        if err > worst:
+            worst, where = err, (p, base)
+    if worst > FIT_TOL * a_scale or slide > FIT_TOL * a_scale:
+        raise MjcfError(
+            f"{robot.path.name}: the angular momentum is not that of a planar tree of rigid "
+            f"bodies: {what} fitted on (1, cos, sin) per hinge and (1, x, x^2) per slide miss "
+            f"MuJoCo's mj_angmomMat by {max(worst, slide):.3g} kg m^2 (allowed "
+            f"{FIT_TOL:g} x {a_scale:.3g}) at {robot.actuated} = {where[0] if where else '?'}",
+            fields=("mjcf.path",),
+        )
 
 
 def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
@@ -92,14 +129,9 @@ def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
         for j, v in enumerate(x2):
             Y[:, i, j] = probe(float(u), float(v))[0]
     a_scale = float(np.max(np.abs(Y[0])))
-    if not np.all(Y[0] > 0):
-        raise MjcfError(
-            f"{robot.path.name}: the robot's moment of inertia about its centre of mass (a) is "
-            f"not positive at every posture ({Y[0].min():.3g} kg m^2): give its bodies mass",
-            fields=("mjcf.path",),
-        )
-    P1 = np.linalg.pinv(_design(robot.kinds[0], x1))
-    P2 = np.linalg.pinv(_design(robot.kinds[1], x2))
+    _require_mass(Y[0], robot)
+    P1 = np.linalg.pinv(basis(robot.kinds[0], x1))
+    P2 = np.linalg.pinv(basis(robot.kinds[1], x2))
     coef = np.einsum("ai,kij,bj->kab", P1, Y, P2)
     mmap = MomentumMap(
         joints=robot.actuated,
@@ -108,26 +140,7 @@ def momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> MomentumMap:
         ranges=robot.ranges,
         source=robot.path.name,
     )
-    rng = np.random.default_rng(1)
-    worst, where, slide = 0.0, None, 0.0
-    for _ in range(_N_CHECK):
-        p = []
-        for kind, xs in zip(robot.kinds, (x1, x2), strict=True):
-            p.append(rng.uniform(-np.pi, np.pi) if kind == HINGE else rng.uniform(xs[0], xs[-1]))
-        base = (rng.uniform(-2, 2) * scale, rng.uniform(-2, 2) * scale, rng.uniform(-np.pi, np.pi))
-        got, s = probe(p[0], p[1], base=base)
-        err = float(np.max(np.abs(got - np.array(mmap.abc(p[0], p[1])))))
-        slide = max(slide, s)
-        if err > worst:
-            worst, where = err, (p, base)
-    if worst > FIT_TOL * a_scale or slide > FIT_TOL * a_scale:
-        raise MjcfError(
-            f"{robot.path.name}: the angular momentum is not that of a planar tree of rigid "
-            f"bodies: a, b, c fitted on (1, cos, sin) per hinge and (1, x, x^2) per slide miss "
-            f"MuJoCo's mj_angmomMat by {max(worst, slide):.3g} kg m^2 (allowed "
-            f"{FIT_TOL:g} x {a_scale:.3g}) at {robot.actuated} = {where[0] if where else '?'}",
-            fields=("mjcf.path",),
-        )
+    _check_fit(probe, robot, [x1, x2], scale, a_scale, lambda p: np.array(mmap.abc(*p)), "a, b, c")
     return mmap
 
 
@@ -150,12 +163,7 @@ def joint_momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> JointMomentum
     for idx in np.ndindex(*Y.shape[1:]):
         Y[(slice(None), *idx)] = probe(*(float(axes[j][i]) for j, i in enumerate(idx)))[0]
     a_scale = float(np.max(np.abs(Y[0])))
-    if not np.all(Y[0] > 0):
-        raise MjcfError(
-            f"{robot.path.name}: the robot's moment of inertia about its centre of mass (a) is "
-            f"not positive at every posture ({Y[0].min():.3g} kg m^2): give its bodies mass",
-            fields=("mjcf.path",),
-        )
+    _require_mass(Y[0], robot)
     coef = Y
     for j, (kind, x) in enumerate(zip(robot.kinds, axes, strict=True)):
         P = np.linalg.pinv(basis(kind, x))  # (3, samples) of joint j
@@ -167,27 +175,7 @@ def joint_momentum_map(model: mujoco.MjModel, robot: MjcfRobot) -> JointMomentum
         ranges=robot.ranges,
         source=robot.path.name,
     )
-    rng = np.random.default_rng(1)
-    worst, where, slide = 0.0, None, 0.0
-    for _ in range(_N_CHECK):
-        p = [
-            rng.uniform(-np.pi, np.pi) if kind == HINGE else rng.uniform(xs[0], xs[-1])
-            for kind, xs in zip(robot.kinds, axes, strict=True)
-        ]
-        base = (rng.uniform(-2, 2) * scale, rng.uniform(-2, 2) * scale, rng.uniform(-np.pi, np.pi))
-        got, s = probe(*p, base=base)
-        err = float(np.max(np.abs(got - mmap.values(np.array(p)))))
-        slide = max(slide, s)
-        if err > worst:
-            worst, where = err, (p, base)
-    if worst > FIT_TOL * a_scale or slide > FIT_TOL * a_scale:
-        raise MjcfError(
-            f"{robot.path.name}: the angular momentum is not that of a planar tree of rigid "
-            f"bodies: a and the b_j fitted on (1, cos, sin) per hinge and (1, x, x^2) per slide "
-            f"miss MuJoCo's mj_angmomMat by {max(worst, slide):.3g} kg m^2 (allowed "
-            f"{FIT_TOL:g} x {a_scale:.3g}) at {robot.actuated} = {where[0] if where else '?'}",
-            fields=("mjcf.path",),
-        )
+    _check_fit(probe, robot, axes, scale, a_scale, lambda p: mmap.values(np.array(p)), "a, b_j")
     return mmap
 
 
