@@ -302,7 +302,8 @@ def test_check_prints_the_diagnosis_of_every_bundled_config(name, capsys):
     assert main(["check", name, "--no-predict"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "H(q0) = " in out and "P2 margin det(R1)/H" in out and "# valid" in out
-    if name != "chained_form":
+    # D and the first stage-1 input are VCC's (two joints); more joints run the global legs only
+    if name != "chained_form" and len(load_config(name).coordinates) == 3:
         assert "D(q0) = " in out and "mujoco.u_max" in out
     if name.startswith("hopping"):
         assert "design condition h1 > h2" in out and ": holds" in out

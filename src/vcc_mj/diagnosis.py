@@ -158,7 +158,8 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
     if cfg.system == "hopping_robot":
         h1, h2 = s.h1_h2(0.0)
         d.h1, d.h2 = float(h1), float(h2)
-    if not at_target and abs(H0) > cfg.schedule["H_tol"]:
+    stage1 = len(s.inputs) == 2  # VCC's two-input law; more joints run the global legs only
+    if stage1 and not at_target and abs(H0) > cfg.schedule["H_tol"]:
         with np.errstate(all="ignore"):
             u, _ = ctl.input(q0, 1)
         d.u_start = {n: float(v) for n, v in zip(s.inputs, np.asarray(u, float), strict=True)}

@@ -183,7 +183,9 @@ class RobotScene:
         q = np.asarray(self.cfg.q0(), float)
         R = []
         for dtheta in (0.0, 1e-3):
-            self.pose(self.data, q + np.array([0.0, 0.0, dtheta]))
+            turned = q.copy()
+            turned[-1] += dtheta  # theta, the last coordinate
+            self.pose(self.data, turned)
             R.append(self.data.xmat[self.root].reshape(3, 3).copy())
         w = _rotation_vector(R[0], R[1])
         n = float(np.linalg.norm(w))

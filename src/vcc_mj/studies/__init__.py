@@ -29,6 +29,7 @@ STUDIES: dict[str, str] = {
     "gains": "gains",
     "switch_time": "switch_time",
     "any_robot_map": "any_robot_map",
+    "n_joints": "n_joints",
     "envs_success": "envs_success",
     "plot_roa": "plot_roa",
 }
