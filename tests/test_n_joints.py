@@ -171,3 +171,18 @@ def test_twenty_mujoco_pairs_converge(cfg):
         assert r.met(), r
         assert r.theta_error <= 1e-4 and r.joint_error <= 1e-4
 
+
+def test_env_spaces_are_the_robots():
+    """The Gymnasium environment's spaces come from the robot: three set points and an
+    observation of 3 x 4 values (q, q_dot, q_r); zero set points keep the posture."""
+    from vcc_mj.envs.env import VCCEnv
+
+    env = VCCEnv(CONFIG, time_limit=0.05)
+    assert env.action_space.shape == (3,) and env.observation_space.shape == (12,)
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (12,) and info["joint_errors"].shape == (3,)
+    for _ in range(3):
+        obs2, _, terminated, _, _ = env.step(np.zeros(3))
+    assert not terminated
+    np.testing.assert_allclose(obs2[:4], obs[:4], atol=1e-9)
+    env.close()

@@ -3,17 +3,18 @@
 The episode's robot is the config's MuJoCo model (:func:`vcc_mj.simulation.mujoco_plant`:
 the one path from parameters to a model and a plant, :class:`vcc_mj.sim.plants.mujoco.MujocoPlant`
 on one ``MjData``), with its read-outs of q, q_dot and the angular momentum about the centre of
-mass. An action is the two velocity-servo set points for one control period
-(``1 / mujoco.control_rate``); the plant clamps them to the ctrlrange ``mujoco.u_max``, as the
-closed loop does.
+mass. An action is the velocity-servo set points of the m actuated joints for one control
+period (``1 / mujoco.control_rate``); the plant clamps them to the ctrlrange ``mujoco.u_max``,
+as the closed loop does. The sizes are the robot's: n = m + 1 coordinates (the paper's robots:
+m = 2; a ``system: mjcf`` robot may have more joints).
 
-Observation (a flat ``Box`` of 9 float64)::
+Observation (a flat ``Box`` of 3 n float64; 9 for the paper's robots)::
 
-    [q1, q2, theta, q1_dot, q2_dot, theta_dot, q1_r, q2_r, theta_r]
+    [q_1 .. q_m, theta, q_1_dot .. q_m_dot, theta_dot, q_1r .. q_mr, theta_r]
 
 in the config's coordinate order (space robot: psi1, psi2, theta [rad]; hopping robot: l [m],
 psi, theta [rad]), speeds in [rad/s, m/s]; theta is MuJoCo's hinge angle (not wrapped), the
-target the episode's. The reward of a step is ``-dt * (|e_theta| + |e_1| + |e_2|)`` (e = q - q_r,
+target the episode's. The reward of a step is ``-dt * (|e_theta| + sum_j |e_j|)`` (e = q - q_r,
 angles wrapped to (-pi, pi]) plus ``success_bonus`` on the step that reaches the config's
 tolerance (``tolerance.theta`` and ``tolerance.joints``); that step terminates the episode
 (``info["is_success"] = True``). A MuJoCo warning (an unstable simulation) terminates it too,
@@ -41,7 +42,7 @@ MAX_DRAWS = 100
 
 
 def _as_coordinates(value: Any, coordinates: tuple[str, ...], what: str) -> np.ndarray:
-    """A posture given as a mapping by coordinate name or as a sequence of 3 numbers."""
+    """A posture given as a mapping by coordinate name or as a sequence of n numbers."""
     if isinstance(value, Mapping):
         unknown = set(value) - set(coordinates)
         if unknown:
@@ -54,9 +55,10 @@ def _as_coordinates(value: Any, coordinates: tuple[str, ...], what: str) -> np.n
             raise ValueError(f"reset options {what}: missing coordinates {missing}")
         value = [value[c] for c in coordinates]
     arr = np.asarray(value, float)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+    n = len(coordinates)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
         raise ValueError(
-            f"reset options {what} = {value!r}: give 3 finite numbers ({', '.join(coordinates)})"
+            f"reset options {what} = {value!r}: give {n} finite numbers ({', '.join(coordinates)})"
         )
     return arr
 
@@ -79,7 +81,8 @@ class VCCEnv(gym.Env):
         episode length [s] before truncation; None: ``simulation.T``.
     start_spread, target_spread
         half widths [rad or m] of the uniform draws of the start and the target around the
-        config's ``initial`` and ``target``, one per coordinate (0: always the config's).
+        config's ``initial`` and ``target``, one per coordinate or one for all (0: always the
+        config's).
     plant_spread
         relative half width of uniform draws of the simulated robot's parameters around the
         config's (domain randomisation; 0.1: each parameter within +-10 %); the controller's
@@ -110,8 +113,8 @@ class VCCEnv(gym.Env):
         overrides: Sequence[str] = (),
         control_rate: float | None = 100.0,
         time_limit: float | None = None,
-        start_spread: Sequence[float] = (0.0, 0.0, 0.0),
-        target_spread: Sequence[float] = (0.0, 0.0, 0.0),
+        start_spread: Sequence[float] | float = 0.0,
+        target_spread: Sequence[float] | float = 0.0,
         plant_spread: float = 0.0,
         success_bonus: float = 1.0,
         render_mode: str | None = None,
@@ -133,6 +136,9 @@ class VCCEnv(gym.Env):
             raise ValueError(f"render_mode = {render_mode!r}: allowed None or 'rgb_array'")
         self.config = cfg
         self.coordinates: tuple[str, ...] = cfg.coordinates
+        #: sizes from the robot: coordinates (joints, then theta) and inputs (the joints)
+        self.n_q = len(self.coordinates)
+        self.n_u = self.n_q - 1
         self.timing = mujoco_timing(cfg)
         self.dt = float(self.timing.dt_ctrl)  # [s] one step
         self.time_limit = float(cfg.simulation["T"] if time_limit is None else time_limit)
@@ -149,8 +155,8 @@ class VCCEnv(gym.Env):
         self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
-        self.action_space = spaces.Box(-self.u_max, self.u_max, (2,), np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (9,), np.float64)
+        self.action_space = spaces.Box(-self.u_max, self.u_max, (self.n_u,), np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (3 * self.n_q,), np.float64)
         #: number of resets so far (a new episode: :class:`VCCPolicy` starts its schedule again)
         self.episode = 0
         self._plant: MujocoPlant | None = None
@@ -161,12 +167,12 @@ class VCCEnv(gym.Env):
         self.plant_config = cfg
         self.q_target = np.asarray(cfg.qr(), float)
 
-    @staticmethod
-    def _spread(value: Sequence[float], name: str) -> np.ndarray:
-        arr = np.broadcast_to(np.asarray(value, float), (3,)).copy()
-        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-            raise ValueError(f"{name} = {value!r}: allowed 3 finite half widths >= 0")
-        return arr
+    def _spread(self, value: Sequence[float] | float, name: str) -> np.ndarray:
+        n = self.n_q
+        arr = np.asarray(value, float)
+        if arr.shape not in ((), (n,)) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise ValueError(f"{name} = {value!r}: allowed 1 or {n} finite half widths >= 0")
+        return np.broadcast_to(arr, (n,)).copy()
 
     # ---- episode ---------------------------------------------------------------------------
     def _episode_raw(
@@ -201,12 +207,12 @@ class VCCEnv(gym.Env):
             q0 = (
                 _as_coordinates(options["initial"], self.coordinates, "initial")
                 if fixed_q0
-                else np.asarray(cfg.q0(), float) + rng.uniform(-1, 1, 3) * self.start_spread
+                else np.asarray(cfg.q0(), float) + rng.uniform(-1, 1, self.n_q) * self.start_spread
             )
             qr = (
                 _as_coordinates(options["target"], self.coordinates, "target")
                 if fixed_qr
-                else np.asarray(cfg.qr(), float) + rng.uniform(-1, 1, 3) * self.target_spread
+                else np.asarray(cfg.qr(), float) + rng.uniform(-1, 1, self.n_q) * self.target_spread
             )
             if options.get("plant_params") is not None:
                 pp = {**cfg.plant["params"], **dict(options["plant_params"])}
@@ -246,7 +252,7 @@ class VCCEnv(gym.Env):
                 self._scene.close()
                 self._scene = None
         q0 = np.asarray(ep.q0(), float)[None]
-        self._plant.reset_to(q0, np.zeros((1, 2)), np.array([ep.angular_momentum]))
+        self._plant.reset_to(q0, np.zeros((1, self.n_u)), np.array([ep.angular_momentum]))
         self._fit_camera = True
         obs = self._obs()
         return obs, self._info(obs, success=False)
@@ -258,12 +264,12 @@ class VCCEnv(gym.Env):
 
     def _info(self, obs: np.ndarray, *, success: bool) -> dict[str, Any]:
         assert self._plant is not None
-        e = self._system.errors(obs[:3])
+        e = self._system.errors(obs[: self.n_q])
         return {
             "is_success": bool(success),
             "time": self.time,
             "theta_error": float(e[-1]),
-            "joint_errors": e[:2].copy(),
+            "joint_errors": e[:-1].copy(),
             "angular_momentum": float(self._plant.angular_momentum()[0]),
         }
 
@@ -275,15 +281,15 @@ class VCCEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._plant is None:
             raise RuntimeError("call reset() before step()")
-        u = np.asarray(action, float).reshape(1, 2)
+        u = np.asarray(action, float).reshape(1, self.n_u)
         if not np.all(np.isfinite(u)):
             raise ValueError(f"action {action!r}: joint speed set points must be finite")
         self._plant.set_points(u)
         warned = self._plant.advance(self._ids)
         obs = self._obs()
-        e = np.abs(self._system.errors(obs[:3]))
+        e = np.abs(self._system.errors(obs[: self.n_q]))
         tol = self.tolerance
-        success = bool(e[-1] <= tol["theta"] and np.all(e[:2] <= tol["joints"]))
+        success = bool(e[-1] <= tol["theta"] and np.all(e[:-1] <= tol["joints"]))
         failed = bool(warned) or not np.all(np.isfinite(obs))
         reward = -self.dt * float(e.sum()) if math.isfinite(float(e.sum())) else -1.0
         if success and not failed:
@@ -313,9 +319,7 @@ class VCCEnv(gym.Env):
         if self._fit_camera:
             # every orientation of the start and the target posture fits: the body turns
             turns = [
-                (p[0], p[1], p[2] + k * math.pi / 4)
-                for p in (q[0], self.q_target)
-                for k in range(8)
+                (*p[:-1], p[-1] + k * math.pi / 4) for p in (q[0], self.q_target) for k in range(8)
             ]
             self._scene.fit(turns)
             self._fit_camera = False
