@@ -18,6 +18,7 @@ from . import robots
 from .config import Config
 from .core.baselines import BaselineSpec, make_baseline
 from .core.control import Gains, VCCController
+from .core.reorient import JointController
 from .core.schedule_factory import make_schedule
 from .core.schedules import Schedule, ScheduleSpec
 from .core.systems.base import ReducedSystem, per_run
@@ -102,7 +103,7 @@ def batch_size(
     gains: Mapping[str, ArrayLike] | None,
     schedules: Sequence[Mapping[str, Any]] | None = None,
 ) -> int:
-    """B from whichever of q0 (B, 3), params or gains ((B,) arrays), schedules is given."""
+    """B from whichever of q0 (B, n_q), params or gains ((B,) arrays), schedules is given."""
     sizes = set()
     if q0 is not None:
         sizes.add(np.atleast_2d(np.asarray(q0, float)).shape[0])
@@ -133,7 +134,7 @@ def make_runs(
     cfg
         the scenario.
     q0
-        initial states (B, 3); None: the config's.
+        initial states (B, n_q); None: the config's.
     params, gains
         per-run values of some parameters / gains, each a scalar or shape (B,).
     schedules
@@ -145,7 +146,7 @@ def make_runs(
     B = batch_size(q0, params, gains, schedules)
     T = float(cfg.simulation["T"] if T is None else T)
     q0 = np.asarray(cfg.q0(), float) if q0 is None else np.asarray(q0, float)
-    q0 = np.array(np.broadcast_to(q0, (B, 3)), float)
+    q0 = np.array(np.broadcast_to(q0, (B, q0.shape[-1])), float)
     p_var, g_var = per_run(params, B), per_run(gains, B)
     sch_runs = (
         [cfg.schedule] * B if schedules is None else [{**cfg.schedule, **o} for o in schedules]
@@ -170,22 +171,39 @@ def make_runs(
         return _baseline_runs(cfg, q0, p_var, u_limit, T, L0)
     system = make_system(cfg, p_var)
     g_all = {**cfg.gains, **g_var}
-    controller = VCCController(system, Gains.from_dict(g_all), u_limit=u_limit)
+    law = _law(cfg, system, sch_runs)
+    controller = law(system, Gains.from_dict(g_all), u_limit=u_limit)
     varied = bool(p_var or g_var)
     if varied:  # one scalar controller per run: the schedules read single states
         controllers = []
         for i in range(B):
             pi = {k: float(v[i]) for k, v in p_var.items()}
             gi = {k: float(np.broadcast_to(v, (B,))[i]) for k, v in g_all.items()}
-            controllers.append(
-                VCCController(make_system(cfg, pi), Gains.from_dict(gi), u_limit=u_limit)
-            )
+            controllers.append(law(make_system(cfg, pi), Gains.from_dict(gi), u_limit=u_limit))
     else:
         controllers = [controller] * B
     runs_schedules = [
         make_schedule(schedule_spec(o), T, c) for o, c in zip(sch_runs, controllers, strict=True)
     ]
     return Runs(controller, controllers, runs_schedules, q0, T, varied, L0)
+
+
+def _law(cfg: Config, system: ReducedSystem, sch_runs: list[Mapping[str, Any]]) -> Any:
+    """The controller class of a system: VCC for two inputs (the paper's law, n = 3, m = 2);
+    for more actuated joints the global schedule's joint law, the only schedule they run."""
+    m = len(system.inputs)
+    if m == 2:
+        return VCCController
+    kinds = sorted({str(o.get("kind")) for o in sch_runs})
+    if kinds != ["global"]:
+        raise ConfigError(
+            f"schedule.kind = {', '.join(kinds)}: {cfg.system} has {m} actuated joints "
+            f"({', '.join(system.coordinates[:-1])}); VCC's stages 1 and 2 are the paper's "
+            "two-input law, so a robot with more joints runs schedule.kind: global (joint legs "
+            "planned on its model)",
+            fields=("schedule.kind",),
+        )
+    return JointController
 
 
 def baseline_spec(cfg: Config) -> BaselineSpec:
