@@ -18,7 +18,7 @@ from vcc_mj.core.control import Gains
 from vcc_mj.core.reorient import ROOT_TOL, JointController, path_rotation, plan_path
 from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.errors import ConfigError
-from vcc_mj.multibody.mjcf import _compile, _load_spec, robot_of
+from vcc_mj.multibody.mjcf import compile_spec, load_spec, robot_of
 from vcc_mj.multibody.reduce import joint_momentum_map, momentum_map
 from vcc_mj.scenario import make_runs, make_system
 from vcc_mj.simulation import simulate_reduced
@@ -55,7 +55,7 @@ def test_momentum_map_of_three_joints_is_mujocos(cfg, system):
     (and base poses) off the fit's grid: the basis is exact for a planar rigid tree, so to
     rounding (1e-12 of max a), far below the fit's own refusal bound 1e-9."""
     robot = robot_of(cfg)
-    model = _compile(_load_spec(robot.path), robot.path)
+    model = compile_spec(load_spec(robot.path), robot.path)
     data = mujoco.MjData(model)
     assert system.map.coef.shape == (4, 3, 3, 3)
     rng = np.random.default_rng(3)
@@ -78,7 +78,7 @@ def test_generic_fit_reproduces_the_two_joint_fit():
     capsule robot gives the two-joint fit's a, b, c coefficients to rounding (1e-13 kg m^2)."""
     c2 = load_config("capsule_space_robot")
     robot = robot_of(c2)
-    model = _compile(_load_spec(robot.path), robot.path)
+    model = compile_spec(load_spec(robot.path), robot.path)
     two = momentum_map(model, robot)
     n = joint_momentum_map(model, robot)
     np.testing.assert_allclose(n.coef, two.coef, rtol=0, atol=1e-13)
