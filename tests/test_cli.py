@@ -157,7 +157,7 @@ def test_check_accepts_a_metrics_json(tmp_path, capsys):
     out = tmp_path / "a"
     main(["run", "chained_form", "--out", str(out), "--no-figures"])
     capsys.readouterr()
-    assert main(["check", str(out / "metrics.json")]) == EXIT_OK
+    assert main(["check", str(out / "metrics.json"), "--no-predict"]) == EXIT_OK
     assert "# valid; config hash" in capsys.readouterr().out
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import vcc_mj.plotting as plotting
-from vcc_mj.cli import EXIT_OK, EXIT_USAGE, main
+from vcc_mj.cli import EXIT_NOT_CONVERGED, EXIT_OK, EXIT_USAGE, main
 from vcc_mj.config import bundled_config_names, load_config, read_raw_config
 from vcc_mj.result import SimulationResult, read_trajectory_csv
 from vcc_mj.runner import simulate
@@ -301,7 +301,11 @@ def test_robot_files_say_they_need_their_scene(robot):
 def test_check_prints_the_diagnosis_of_every_bundled_config(name, capsys):
     assert main(["check", name, "--no-predict"]) == EXIT_OK
     out = capsys.readouterr().out
-    assert "H(q0) = " in out and "P2 margin det(R1)/H" in out and "# valid" in out
+    assert "# valid" in out
+    if load_config(name).schedule["kind"] == "global":  # joint legs only: no stage 1 to diagnose
+        assert "no stage 1" in out and "P2 margin" not in out
+        return
+    assert "H(q0) = " in out and "P2 margin det(R1)/H" in out
     if name != "chained_form":
         assert "D(q0) = " in out and "mujoco.u_max" in out
     if name.startswith("hopping"):
@@ -309,9 +313,11 @@ def test_check_prints_the_diagnosis_of_every_bundled_config(name, capsys):
 
 
 def test_check_predicts_the_peak_joint_speed_against_u_max(capsys):
-    assert main(["check", "space_robot", "--set", "mujoco.u_max=20"]) == EXIT_OK
+    # the paper's fixed Ts ends 3.8e-3 rad off: the prediction does not converge (exit 3)
+    assert main(["check", "space_robot", "--set", "mujoco.u_max=20"]) == EXIT_NOT_CONVERGED
     io_ = capsys.readouterr()
-    assert "predicted by the reduced model: peak |psi1_dot| = 1.88, |psi2_dot| = 65.7" in io_.out
+    line = "predicted by the reduced model (schedule.kind: fixed): peak |psi1_dot| = 1.88, "
+    assert line + "|psi2_dot| = 65.7" in io_.out
     assert "warning: peak joint speed > mujoco.u_max" in io_.err
     assert "warning: first joint speed > mujoco.u_max" in io_.err
 

@@ -11,6 +11,11 @@ Exit codes:
 * 2 a user mistake (bad config or override, bad option, existing output folder, unwritable
   path), told in one paragraph without a traceback (``--debug`` shows it);
 * 130 interrupted (Ctrl-C or SIGTERM; the partial results are saved).
+
+``vcc-mj check`` exits with the code ``vcc-mj run`` would on the reduced model, which it runs
+once to predict the outcome: 0 the prediction converged, 3 it did not converge, 1 it failed (a
+warning says why, and names the bundled config that reaches the target where there is one);
+2 an invalid config. With ``--no-predict``: 0 for a valid config.
 """
 
 from __future__ import annotations
@@ -96,7 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Validate a config and print the VCC diagnosis at its start: H(q0), D(q0), "
         "the side of the singular curves and the P2 margin, the design condition h1 > h2 "
         "(hopping robot), the first and the predicted peak joint speeds against mujoco.u_max. "
-        "Warnings name the condition and exit 0.",
+        "Warnings name the condition. Exit status: 0 the reduced model's prediction "
+        "converged (or --no-predict and the config is valid), 3 the prediction did not "
+        "converge, 1 it failed (the warning names a bundled config that handles the start, "
+        "where one does), 2 the config is invalid.",
     )
     c.add_argument("config")
     c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -383,6 +391,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
         print(f"singular curves: {singular_map_figure(make_system(cfg), args.plot, q0=cfg.q0())}")
     print(f"# valid; config hash {cfg.hash()[:16]}")
+    if d.predicted_to_converge is False:
+        return EXIT_FAILED if d.prediction["status"] == "failed" else EXIT_NOT_CONVERGED
     return EXIT_OK
 
 

@@ -68,6 +68,20 @@ class Diagnosis:
     u_max: float | None = None
     prediction: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    #: the schedule passes through stage 1 (every kind but ``global``, whose joint legs have no
+    #: stage 1: no P1 constraint to satisfy, no D = 0 curve on its path)
+    stage1: bool = True
+    schedule_kind: str = ""
+    #: a bundled config that reaches this target from this start where ``cfg``'s schedule
+    #: does not: {"name", "command", "status", "theta_error", "final_time"}
+    alternative: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def predicted_to_converge(self) -> bool | None:
+        """Whether the reduced model's run reached its target; None without a prediction."""
+        if not self.prediction:
+            return None
+        return self.prediction.get("status") == "converged"
 
     def lines(self) -> list[str]:
         """The diagnosis as printed by ``vcc-mj check`` (warnings last)."""
@@ -78,8 +92,18 @@ class Diagnosis:
             f"  start   q0 = ({state})",
             f"  target  qr = ({target})"
             + ("  [the start is within tolerance]" if self.at_target else ""),
-            f"  H(q0) = {self.H0:.4g} (control constraint; stage 1 needs H(q0) != 0, P1)",
         ]
+        if not self.stage1:
+            out.append(
+                f"  schedule.kind: {self.schedule_kind}: joint legs only, no stage 1, so neither "
+                "the P1 constraint H(q0) != 0 nor the P2 singular curves (D = 0) apply"
+            )
+            out += self._prediction_lines()
+            out += [f"warning: {w}" for w in self.warnings]
+            return out
+        out.append(
+            f"  H(q0) = {self.H0:.4g} (control constraint; stage 1 needs H(q0) != 0, P1)"
+        )
         if math.isfinite(self.D0):
             out.append(f"  D(q0) = {self.D0:.4g}")
         side = (
@@ -103,17 +127,22 @@ class Diagnosis:
             speeds = ", ".join(f"|{k}| = {abs(v):.3g}" for k, v in self.u_start.items())
             limit = f" (mujoco.u_max = {self.u_max:g})" if self.u_max is not None else ""
             out.append(f"  first input u(q0): {speeds}{limit}")
-        if self.u_peak:
-            speeds = ", ".join(f"|{k}| = {v:.3g}" for k, v in self.u_peak.items())
-            p = self.prediction
-            limit = f" vs mujoco.u_max = {self.u_max:g}" if self.u_max is not None else ""
-            out.append(
-                f"  predicted by the reduced model: peak {speeds}{limit}; {p.get('status')}, "
-                f"|{self.coordinates[-1]} error| = "
-                f"{p.get('theta_error', math.nan):.3g} at t = {p.get('final_time', math.nan):g} s"
-            )
+        out += self._prediction_lines()
         out += [f"warning: {w}" for w in self.warnings]
         return out
+
+    def _prediction_lines(self) -> list[str]:
+        if not self.u_peak:
+            return []
+        speeds = ", ".join(f"|{k}| = {v:.3g}" for k, v in self.u_peak.items())
+        p = self.prediction
+        limit = f" vs mujoco.u_max = {self.u_max:g}" if self.u_max is not None else ""
+        reason = f" ({p['reason']})" if p.get("reason") else ""
+        return [
+            f"  predicted by the reduced model (schedule.kind: {self.schedule_kind}): peak "
+            f"{speeds}{limit}; {p.get('status')}{reason}, |{self.coordinates[-1]} error| = "
+            f"{p.get('theta_error', math.nan):.3g} at t = {p.get('final_time', math.nan):.4g} s"
+        ]
 
 
 def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
@@ -139,6 +168,7 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
     thr = float(cfg.simulation["singular_threshold"])
     at_target = starts_at_target(s, q0, cfg.tolerance)
     u_max = None if cfg.system == "chained_form" else float(cfg.mujoco["u_max"])
+    kind = str(cfg.schedule["kind"])
     d = Diagnosis(
         scenario=cfg.scenario,
         system=cfg.system,
@@ -154,11 +184,13 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
         normalised_margin=mu,
         singular_threshold=thr,
         u_max=u_max,
+        stage1=kind != "global",
+        schedule_kind=kind,
     )
     if cfg.system == "hopping_robot":
         h1, h2 = s.h1_h2(0.0)
         d.h1, d.h2 = float(h1), float(h2)
-    if not at_target and abs(H0) > cfg.schedule["H_tol"]:
+    if d.stage1 and not at_target and abs(H0) > cfg.schedule["H_tol"]:
         with np.errstate(all="ignore"):
             u, _ = ctl.input(q0, 1)
         d.u_start = {n: float(v) for n, v in zip(s.inputs, np.asarray(u, float), strict=True)}
@@ -169,7 +201,9 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
         res = simulate(cfg, "reduced")
         m = res.metrics()
         d.u_peak = dict(m["peak_input"])
-        d.prediction = {k: m[k] for k in ("status", "reason", "theta_error", "final_time")}
+        d.prediction = {
+            k: m[k] for k in ("status", "reason", "message", "theta_error", "final_time")
+        }
         if u_max is not None:
             over = {k: v for k, v in d.u_peak.items() if v > u_max}
             if over:
@@ -179,13 +213,75 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
                     f"beyond mujoco.u_max = {u_max:g}; on MuJoCo the servos saturate and the run "
                     "leaves the reduced model's path (raise mujoco.u_max or set schedule.u_limit)"
                 )
+        if not d.predicted_to_converge:
+            d.alternative = _alternative(cfg)
+            d.warnings.append(_prediction_warning(d))
     return d
+
+
+def _prediction_warning(d: Diagnosis) -> str:
+    p = d.prediction
+    text = (
+        f"the reduced model predicts that this run does not reach its target: {p['status']} "
+        f"({p['reason']}) at t = {p['final_time']:.4g} s: {str(p['message']).rstrip('.')}"
+    )
+    alt = d.alternative
+    if alt.get("status") == "converged":
+        text += (
+            f". The bundled {alt['name']} (schedule.kind: global, docs/global.md) reaches it on "
+            f"the reduced model (|{d.coordinates[-1]} error| = {alt['theta_error']:.3g} at "
+            f"t = {alt['final_time']:.4g} s): {alt['command']}"
+        )
+    return text
+
+
+def _plain(v: Any) -> str:
+    """A config value as a short ``--set`` literal (1.1, not 1.1000000000000001)."""
+    if isinstance(v, float):
+        return f"{v:g}" if float(f"{v:g}") == v else repr(v)
+    return str(v)
+
+
+def _alternative(cfg: Config) -> dict[str, Any]:
+    """The bundled ``schedule.kind: global`` config of ``cfg``'s system given ``cfg``'s start,
+    target and parameters, with its reduced-model outcome; {} if there is none or ``cfg`` is
+    one already."""
+    from .config import bundled_config_names, load_config
+    from .errors import ConfigError
+    from .runner import simulate
+
+    if cfg.schedule["kind"] == "global":
+        return {}
+    names = [n for n in bundled_config_names() if n == f"{cfg.system}_global"]
+    if not names:
+        return {}
+    base = load_config(names[0])
+    sets = []
+    for section in ("params", "initial", "target"):
+        mine, theirs = cfg.raw.get(section) or {}, base.raw.get(section) or {}
+        for key, v in mine.items():
+            if theirs.get(key) != v:
+                sets.append(f"{section}.{key}={_plain(v)}")
+    for key, v in (cfg.plant.get("params") or {}).items():
+        sets.append(f"plant.params.{key}={_plain(v)}")
+    try:
+        alt = base.with_overrides(sets)
+    except ConfigError:  # e.g. a field that the global config has no use for
+        return {}
+    m = simulate(alt, "reduced").metrics()
+    return {
+        "name": names[0],
+        "command": " ".join(["vcc-mj run", names[0], *(f"--set {s}" for s in sets)]),
+        **{k: m[k] for k in ("status", "theta_error", "final_time")},
+    }
 
 
 def design_warnings(d: Diagnosis) -> list[str]:
     """The conditions of the paper that the start or the design violate (cheap: no run)."""
     out = []
-    if not d.at_target and not d.same_side:
+    if not d.stage1:  # the paper's P1 and P2 are conditions of stage 1
+        pass
+    elif not d.at_target and not d.same_side:
         out.append(
             f"start across a singular curve (P2): det(R1)/H is {d.margin_start:.3g} at q0 and "
             f"{d.margin_target:.3g} at the target, of opposite signs, so a D = 0 curve lies "
@@ -198,7 +294,7 @@ def design_warnings(d: Diagnosis) -> list[str]:
                 f"start on a singular curve (P2): normalised margin {d.normalised_margin:.3g} < "
                 f"simulation.singular_threshold = {d.singular_threshold:g}"
             )
-    if math.isfinite(d.h1) and not d.h1 > d.h2:
+    if d.stage1 and math.isfinite(d.h1) and not d.h1 > d.h2:
         out.append(
             f"design condition h1 > h2 (eq. 47) fails: h1 = {d.h1:.4g} <= h2 = {d.h2:.4g} at "
             "l = 0, so h1 + h2 cos(psi) vanishes for some psi and singular curves reach the "
