@@ -101,9 +101,7 @@ class Diagnosis:
             out += self._prediction_lines()
             out += [f"warning: {w}" for w in self.warnings]
             return out
-        out.append(
-            f"  H(q0) = {self.H0:.4g} (control constraint; stage 1 needs H(q0) != 0, P1)"
-        )
+        out.append(f"  H(q0) = {self.H0:.4g} (control constraint; stage 1 needs H(q0) != 0, P1)")
         if math.isfinite(self.D0):
             out.append(f"  D(q0) = {self.D0:.4g}")
         side = (
