@@ -3,7 +3,10 @@ figures, the files and the errors they meet after the first runs."""
 
 from __future__ import annotations
 
-from vcc_mj.cli import EXIT_FAILED, EXIT_OK, main
+import pytest
+
+from vcc_mj.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
+from vcc_mj.errors import ConfigError
 
 #: a start the cycles schedule's stage 1 carries onto a D = 0 curve (singular_P2 at t = 0.21 s)
 #: and the global schedule turns to its target (|theta error| ~1e-7 on the reduced model)
@@ -40,3 +43,27 @@ def test_global_schedule_gets_no_stage1_diagnosis(tmp_path, capsys):
     argv = ["run", "space_robot_global", *_sets(ACROSS), "--out", str(tmp_path / "g")]
     assert main([*argv, "--no-figures"]) == EXIT_OK
     assert "singular" not in capsys.readouterr().err
+
+
+# ---- the Python API speaks Python --------------------------------------------------------------
+def test_api_errors_name_the_argument_and_the_cli_names_the_flag(capsys):
+    import vcc_mj
+
+    with pytest.raises(ConfigError) as exc:
+        vcc_mj.load("space_robot", {"gains.lamda2": 8})
+    assert str(exc.value).startswith("overrides['gains.lamda2']: gains.lamda2: unknown key")
+    assert "--set" not in str(exc.value) and "did you mean 'lambda2'" in str(exc.value)
+    with pytest.raises(ConfigError, match=r"^overrides\[0\] = 'gains.lambda2=1': "):
+        vcc_mj.load("space_robot", ["gains.lambda2=1"])
+    cfg = vcc_mj.load("space_robot")
+    with pytest.raises(ConfigError, match=r"^overrides\['gains.lambda2'\]: gains.lambda2 = 1 "):
+        vcc_mj.override(cfg, {"gains.lambda2": 1})
+    with pytest.raises(ConfigError, match=r"^model='mujuco': choose one of reduced, mujoco$"):
+        vcc_mj.simulate(cfg, "mujuco")
+    with pytest.raises(ConfigError, match=r"^model='mujoco': .* use model='reduced'"):
+        vcc_mj.run(vcc_mj.load("chained_form"), "mujoco")
+    # the command line keeps its own words
+    assert main(["check", "space_robot", "--set", "gains.lamda2=8"]) == EXIT_USAGE
+    assert "error: --set gains.lamda2=8: gains.lamda2: unknown key" in capsys.readouterr().err
+    assert main(["run", "chained_form", "--model", "mujoco"]) == EXIT_USAGE
+    assert "error: --model mujoco: the chained form" in capsys.readouterr().err

@@ -9,7 +9,8 @@ the tests).
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,15 +39,49 @@ def scenarios() -> list[str]:
     return bundled_config_names()
 
 
-def _override_items(overrides: Mapping[str, Any] | Sequence[str] | None) -> list[str]:
+def _override_items(
+    overrides: Mapping[str, Any] | Sequence[str] | None,
+) -> tuple[list[str], list[str]]:
+    """The overrides as ``--set`` strings, and how a Python caller names each one."""
     if overrides is None:
-        return []
+        return [], []
     if isinstance(overrides, str):
-        return [overrides]
+        return [overrides], [f"overrides={overrides!r}"]
     if isinstance(overrides, Mapping):
         # JSON is YAML: numbers stay numbers, "-0.6*pi" stays an expression, {..} a mapping
-        return [f"{key}={json.dumps(value)}" for key, value in overrides.items()]
-    return [str(item) for item in overrides]
+        items = [f"{key}={json.dumps(value)}" for key, value in overrides.items()]
+        return items, [f"overrides[{key!r}]" for key in overrides]
+    items = [str(item) for item in overrides]
+    return items, [f"overrides[{i}] = {item!r}" for i, item in enumerate(items)]
+
+
+@contextmanager
+def _python_words(items: list[str], names: list[str]) -> Iterator[None]:
+    """A config error about an override names it as the Python caller gave it
+    (``overrides['gains.lamda2']``), not as the ``--set`` flag the config reader names."""
+    from .config import override_is_about
+    from .errors import ConfigError
+
+    try:
+        yield
+    except ConfigError as exc:
+        msg = str(exc)
+        for item, name in zip(items, names, strict=True):
+            msg = msg.replace(f"--set {item!r}", name).replace(f"--set {item}", name)
+        if msg == str(exc):  # Config.with_overrides names no override: name those it is about
+            about = [
+                name
+                for item, name in zip(items, names, strict=True)
+                if override_is_about(item, exc.fields)
+            ]
+            if not about:
+                raise
+            msg = f"{' '.join(about)}: {msg}"
+        raise type(exc)(msg, fields=exc.fields) from None
+
+
+def _python_model(model: str) -> str:
+    return f"model={model!r}"
 
 
 def load(source: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None = None) -> Config:
@@ -75,7 +110,9 @@ def load(source: str | Path, overrides: Mapping[str, Any] | Sequence[str] | None
     """
     from .config import load_config
 
-    return load_config(source, _override_items(overrides))
+    items, names = _override_items(overrides)
+    with _python_words(items, names):
+        return load_config(source, items)
 
 
 def override(cfg: Config, overrides: Mapping[str, Any] | Sequence[str]) -> Config:
@@ -93,7 +130,9 @@ def override(cfg: Config, overrides: Mapping[str, Any] | Sequence[str]) -> Confi
     Config
         a new scenario; ``cfg`` is unchanged.
     """
-    return cfg.with_overrides(_override_items(overrides))
+    items, names = _override_items(overrides)
+    with _python_words(items, names):
+        return cfg.with_overrides(items)
 
 
 def simulate(
@@ -119,8 +158,10 @@ def simulate(
         ``failed``, ``interrupted``) with ``reason`` and ``message``; ``metrics()`` is the
         summary that metrics.json holds, ``units()`` the unit of every column.
     """
+    from .runner import check_model
     from .runner import simulate as _simulate
 
+    check_model(cfg, model, argument=_python_model)
     return _simulate(cfg, model, progress=progress)
 
 
@@ -185,8 +226,10 @@ def run(
     RunOutput
         ``result`` (the :class:`SimulationResult`), ``metrics``, ``out_dir``, ``files``.
     """
+    from .runner import check_model
     from .runner import run as _run
 
+    check_model(cfg, model, argument=_python_model)
     return _run(cfg, model, out, force=force, figures=figures, progress=progress)
 
 

@@ -1189,16 +1189,16 @@ def read_raw_config(path: str | Path) -> tuple[dict[str, Any] | Any, Path, dict[
     return doc, p, None
 
 
+def override_is_about(item: str, fields: Iterable[str]) -> bool:
+    """Whether the override ``KEY=VALUE`` is, holds or lies inside one of the config
+    ``fields`` (dotted names) that an error is about."""
+    key = item.partition("=")[0].strip()
+    return any(key == f or f.startswith(key + ".") or key.startswith(f + ".") for f in fields)
+
+
 def _culprits(exc: ConfigError, overrides: list[str]) -> list[str]:
-    """The overrides an error is about: those whose key is, contains or is inside a field."""
-    out = []
-    for item in overrides:
-        key = item.partition("=")[0].strip()
-        for f in exc.fields:
-            if key == f or f.startswith(key + ".") or key.startswith(f + "."):
-                out.append(item)
-                break
-    return out or overrides
+    """The overrides an error is about (all of them if it names none)."""
+    return [item for item in overrides if override_is_about(item, exc.fields)] or overrides
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:

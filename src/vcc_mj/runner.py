@@ -31,14 +31,26 @@ from .result import SimulationResult
 from .sim.kinds import MODELS
 
 
-def check_model(cfg: Config, model: str) -> None:
-    """Refuse a model the config cannot run on, before any folder is made."""
+def cli_model_argument(model: str) -> str:
+    """How the command line names a model in its messages: ``--model mujoco``, ``--model
+    'mujuco'`` (an unknown name quoted)."""
+    return f"--model {model}" if model in MODELS else f"--model {model!r}"
+
+
+def check_model(
+    cfg: Config, model: str, *, argument: Callable[[str], str] = cli_model_argument
+) -> None:
+    """Refuse a model the config cannot run on, before any folder is made.
+
+    ``argument`` names the model as the caller's user gave it (``--model mujoco`` on the
+    command line, ``model='mujoco'`` in Python)."""
     if model not in MODELS:
-        raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
+        raise ConfigError(f"{argument(model)}: choose one of {', '.join(MODELS)}")
     if model == "mujoco" and cfg.system == "chained_form":
         raise ConfigError(
-            "--model mujoco: the chained form is a kinematic test system with no multibody "
-            "model; use --model reduced, or a hopping_robot / space_robot config"
+            f"{argument(model)}: the chained form is a kinematic test system with no "
+            f"multibody model; use {argument('reduced')}, or a hopping_robot / space_robot "
+            "config"
         )
 
 
