@@ -3,10 +3,15 @@ figures, the files and the errors they meet after the first runs."""
 
 from __future__ import annotations
 
-import pytest
+import re
+from pathlib import Path
 
-from vcc_mj.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main
-from vcc_mj.errors import ConfigError
+import pytest
+import yaml
+
+from vcc_mj.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, main
+from vcc_mj.config import load_config
+from vcc_mj.errors import ConfigError, Terminated
 
 #: a start the cycles schedule's stage 1 carries onto a D = 0 curve (singular_P2 at t = 0.21 s)
 #: and the global schedule turns to its target (|theta error| ~1e-7 on the reduced model)
@@ -67,3 +72,92 @@ def test_api_errors_name_the_argument_and_the_cli_names_the_flag(capsys):
     assert "error: --set gains.lamda2=8: gains.lamda2: unknown key" in capsys.readouterr().err
     assert main(["run", "chained_form", "--model", "mujoco"]) == EXIT_USAGE
     assert "error: --model mujoco: the chained form" in capsys.readouterr().err
+
+
+# ---- sweeps and single runs: what their messages and maps say ------------------------------------
+def _two_key_spec(tmp_path, base: str) -> Path:
+    spec = {
+        "base": base,
+        "model": "reduced",
+        "overrides": ["simulation.T=0.2", "schedule.Ts=0.1"],
+        "grid": {"initial.psi1": [-2.0, -1.9], "initial.psi2": [0.7, 0.8]},
+        "chunk_size": 1,
+    }
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_sweep_map_title_fits_and_names_grey_only_when_there_is_grey(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    from vcc_mj.sweep import load_spec, run_sweep
+
+    saved: list[Figure] = []
+    real = Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        saved.append(fig)
+        return real(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    base = tmp_path / "deep" / "folder" / "my_robot.yaml"
+    base.parent.mkdir(parents=True)
+    base.write_text(yaml.safe_dump(load_config("space_robot").to_dict()))
+    spec = load_spec(str(_two_key_spec(tmp_path, str(base))))
+    res = run_sweep(spec, tmp_path / "o", scheduler="inprocess", progress=False)
+    assert res.summary["counts"]["failed"] == 0  # nothing stopped early: nothing grey
+    fig = saved[-1]
+    title = fig.axes[0].get_title()
+    assert title.startswith("my_robot [reduced]") and "grey" not in title
+    fig.canvas.draw()
+    box = fig.axes[0].title.get_window_extent()
+    width = fig.bbox.width
+    assert box.x0 >= 0 and box.x1 <= width, (box, width)  # not clipped at either side
+
+
+def test_sweep_spec_key_typo_gets_a_did_you_mean():
+    from vcc_mj.sweep import parse_spec
+
+    with pytest.raises(ConfigError, match=r"'gird': unknown key \(did you mean 'grid'\?\)"):
+        parse_spec({"base": "space_robot", "model": "reduced", "gird": {}})
+
+
+def test_an_interrupted_sweep_says_how_to_resume(tmp_path, monkeypatch, capsys):
+    import vcc_mj.sweep as sweep
+
+    real = sweep.run_sweep
+
+    def stopped(*args, **kwargs):
+        def stop(index: int, done: int) -> None:
+            if done == 2:
+                raise Terminated()
+
+        return real(*args, on_chunk=stop, **kwargs)
+
+    monkeypatch.setattr(sweep, "run_sweep", stopped)
+    spec, out = _two_key_spec(tmp_path, "space_robot"), tmp_path / "o"
+    argv = ["sweep", str(spec), "--out", str(out), "--scheduler", "inprocess", "--no-progress"]
+    assert main(argv) == EXIT_INTERRUPTED
+    err = capsys.readouterr().err
+    assert "2 of 4 runs (2 of 4 chunks) are saved" in err
+    assert f"vcc-mj sweep {spec} --out {out} --resume --scheduler inprocess" in err
+    monkeypatch.setattr(sweep, "run_sweep", real)
+    assert main([*argv, "--resume"]) == EXIT_OK
+
+
+@pytest.mark.parametrize("model", ["reduced", "mujoco"])
+def test_an_interrupted_run_ends_its_trajectory_at_the_instant_its_message_names(model):
+    from vcc_mj.runner import simulate
+
+    cfg = load_config("space_robot_robust", ["simulation.output_dt=0.05"])
+
+    def stop(t: float) -> None:
+        if t > 1.01:
+            raise KeyboardInterrupt
+
+    m = simulate(cfg, model, progress=stop).metrics()
+    assert m["status"] == "interrupted"
+    said = float(re.search(r"at t = ([0-9.]+) s", m["message"]).group(1))
+    assert said == pytest.approx(m["final_time"], abs=1e-5)  # the message prints 6 digits
+    assert m["final_time"] % 0.05 > 1e-9  # between two output samples: the interruption's own

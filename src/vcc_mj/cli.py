@@ -460,15 +460,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
         out = Path("sweeps") / f"{Path(args.spec).stem}-{stamp}"
     command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
-    res = run_sweep(
-        spec,
-        out,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        resume=args.resume,
-        progress=not args.no_progress,
-        command=command,
-    )
+    try:
+        res = run_sweep(
+            spec,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.no_progress,
+            command=command,
+        )
+    except KeyboardInterrupt as exc:
+        from .errors import interruption_name
+
+        print(f"vcc-mj: {_sweep_interrupted(args, out, interruption_name(exc))}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     s = res.summary
     counts = ", ".join(f"{v} {k}" for k, v in s["counts"].items() if v)
     print(
@@ -476,6 +482,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"computed, {len(res.resumed)} kept; wall {s['wall_time_s']:.1f} s -> {res.out_dir}"
     )
     return EXIT_OK
+
+
+def _sweep_interrupted(args: argparse.Namespace, out: object, by: str) -> str:
+    """What an interrupted sweep kept, and the command that goes on from there."""
+    import json
+    import shlex
+    from pathlib import Path
+
+    try:
+        s = json.loads((Path(str(out)) / "summary.json").read_text())
+        kept = (
+            f"{s['runs_done']} of {s['runs']} runs ({s['chunks_done']} of {s['chunks']} "
+            "chunks) are saved"
+        )
+    except (OSError, ValueError, KeyError):
+        kept = "the chunks finished so far are saved"
+    again = ["vcc-mj", "sweep", args.spec, "--out", str(out), "--resume"]
+    if args.scheduler != "local":
+        again += ["--scheduler", args.scheduler]
+    if args.workers is not None:
+        again += ["--workers", str(args.workers)]
+    return (
+        f"sweep interrupted by {by}: {kept} in {out}; to compute only the rest: {shlex.join(again)}"
+    )
 
 
 def _cmd_study(args: argparse.Namespace) -> int:

@@ -116,6 +116,7 @@ def _close(
     done_at_start: np.ndarray | None = sup.at_target_start.copy()
     if not any_true(done_at_start):
         done_at_start = None
+    u: np.ndarray | None = None  # the last inputs applied
     try:
         while True:
             t, q = plant.state()
@@ -163,6 +164,10 @@ def _close(
             plant.step(sup)
     except KeyboardInterrupt as exc:  # Ctrl-C / SIGTERM: keep what was simulated
         t, _ = plant.state()
+        idx = sup.active_indices()
+        if recorder is not None and u is not None and len(idx):
+            # the trajectory's last sample is the instant the message names
+            recorder.sample(sup, plant, idx, u, np.ones(len(idx), bool))
         sup.interrupt(t, interruption_name(exc))
     sup.conclude(plant.state()[1])
 

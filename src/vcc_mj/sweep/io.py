@@ -212,11 +212,14 @@ def write_map(path: Path, spec: SweepSpec, columns: dict[str, list[Any]]) -> Pat
     counts = Counter(columns["status"])
     ax.set_xlabel(kx)
     ax.set_ylabel(ky)
+    # the config's name, not its path: a long path is wider than the figure and is clipped
+    base = Path(spec.base).stem if spec.base.endswith((".yaml", ".yml", ".json")) else spec.base
     ax.set_title(
-        f"{spec.base} [{spec.model}]: "
+        f"{base} [{spec.model}]\n"
         + ", ".join(f"{counts.get(str(s), 0)} {s}" for s in Status if counts.get(str(s)))
-        + " (grey: stopped early)",
+        + (" (grey: stopped early)" if (~ok).any() else ""),
         fontsize=9,
+        wrap=True,
     )
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120)

@@ -240,7 +240,8 @@ def parse_spec(doc: Any, source: str = "spec") -> SweepSpec:
     for key in doc:
         if key not in SPEC_KEYS:
             raise ConfigError(
-                f"{source}: {key!r}: unknown key; allowed keys: {', '.join(SPEC_KEYS)}",
+                f"{source}: {key!r}: unknown key{_did_you_mean(str(key), SPEC_KEYS)}; allowed "
+                f"keys: {', '.join(SPEC_KEYS)}",
                 fields=[str(key)],
             )
     base = doc.get("base")
