@@ -135,7 +135,7 @@ def test_a_key_the_schedule_ignores_is_warned_with_its_name(
     main([*argv, "--set", "simulation.T=0.3", "--set", "schedule.Ts=0.1", "--no-figures"])
     err = capsys.readouterr().err
     assert f"warning: schedule.{key} = " in err and f"ignored by schedule.kind: {kind}" in err
-    assert main(["check", scenario, "--set", f"schedule.{key}={value}"]) == EXIT_OK
+    assert main(["check", scenario, "--set", f"schedule.{key}={value}", "--no-predict"]) == EXIT_OK
     assert f"schedule.{key}" in capsys.readouterr().err
 
 

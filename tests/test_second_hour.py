@@ -161,3 +161,67 @@ def test_an_interrupted_run_ends_its_trajectory_at_the_instant_its_message_names
     said = float(re.search(r"at t = ([0-9.]+) s", m["message"]).group(1))
     assert said == pytest.approx(m["final_time"], abs=1e-5)  # the message prints 6 digits
     assert m["final_time"] % 0.05 > 1e-9  # between two output samples: the interruption's own
+
+
+# ---- a config to start from ----------------------------------------------------------------
+def test_every_missing_required_field_is_reported_at_once(tmp_path, capsys):
+    path = tmp_path / "minimal.yaml"
+    path.write_text(
+        "system: mjcf\n"
+        "mjcf:\n"
+        "  path: assets/robots/capsule_space_robot/scene.xml\n"
+        "  base: [base_x, base_y, yaw]\n"
+        "  actuated: [shoulder1, shoulder2]\n"
+        "initial: {shoulder1: 0.6*pi, shoulder2: 0.0, theta: -0.1*pi}\n"
+        "target: {shoulder1: 0.5*pi, shoulder2: -0.5*pi, theta: 0.0}\n"
+    )
+    assert main(["check", str(path)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "5 required fields are missing" in err and len(err.strip().splitlines()) == 1
+    for name in ("gains.lambda1", "gains.lambda2", "gains.lambda3", "simulation.T", "schedule.Ts"):
+        assert name in err, name
+    assert "vcc-mj init" in err
+
+
+def _init_and_edit(tmp_path, capsys) -> Path:
+    """`vcc-mj init` for the capsule robot's MJCF, then the two EDIT lines: start and target."""
+    out = tmp_path / "mine.yaml"
+    mjcf = "assets/robots/capsule_space_robot/scene.xml"
+    assert main(["init", "mine", "--robot", "mjcf", "--mjcf", mjcf, "--out", str(out)]) == 0
+    assert "edit its initial: and target:" in capsys.readouterr().out
+    lines = out.read_text().splitlines()
+    edits = [i for i, line in enumerate(lines) if "# EDIT" in line]
+    assert [lines[i].split(":")[0] for i in edits] == ["initial", "target"]
+    lines[edits[0]] = "initial: {shoulder1: 0.6*pi, shoulder2: 0.0, theta: -0.1*pi}"
+    lines[edits[1]] = "target: {shoulder1: 0.5*pi, shoulder2: -0.5*pi, theta: 2.0}"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+def test_init_writes_a_config_that_runs_after_editing_two_lines(tmp_path, capsys):
+    path = _init_and_edit(tmp_path, capsys)
+    assert main(["check", str(path)]) == EXIT_OK  # the reduced model's prediction converges
+    argv = ["run", str(path), "--out", str(tmp_path / "r"), "--no-figures"]
+    assert main(argv) == EXIT_OK
+    assert "mine [reduced]: converged" in capsys.readouterr().out
+    # an existing file is kept; the paper's robots get their bundled global config
+    assert main(["init", "mine", "--robot", "mjcf", "--mjcf", "x.xml", "--out", str(path)]) == 2
+    assert "the file exists" in capsys.readouterr().err
+    assert main(["init", "hop", "--robot", "hopping_robot", "--out", str(tmp_path / "h.yaml")]) == 0
+    assert load_config(tmp_path / "h.yaml").scenario == "hop"
+
+
+@pytest.mark.slow
+def test_init_edit_two_lines_run_on_mujoco(tmp_path, capsys):
+    """The same on the MuJoCo plant (30 s simulated at 2e-5 s: ~20 s of wall time)."""
+    path = _init_and_edit(tmp_path, capsys)
+    argv = ["run", str(path), "--model", "mujoco", "--out", str(tmp_path / "m"), "--no-figures"]
+    assert main(argv) == EXIT_OK  # measured: |theta error| 1.4e-5 rad (tolerance 1e-4)
+
+
+def test_the_template_in_docs_is_the_one_init_writes():
+    from vcc_mj.template import config_template
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "any_robot.md").read_text()
+    text = config_template("my_robot", "mjcf", "assets/robots/capsule_space_robot/scene.xml")
+    assert f"```yaml\n{text}```" in doc

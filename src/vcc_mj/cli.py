@@ -1,4 +1,5 @@
 """Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``,
+``vcc-mj init``,
 ``vcc-mj export-mjcf``, ``vcc-mj sweep``, ``vcc-mj study``, ``vcc-mj view``.
 
 Exit codes:
@@ -125,6 +126,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     sub.add_parser("list", help="list the bundled scenarios")
+    i = sub.add_parser(
+        "init",
+        help="write a commented config NAME.yaml to start from",
+        description="Write NAME.yaml, a commented config with every required field: for the "
+        "paper's robots the bundled <robot>_global config (any start to any target), for "
+        "--robot mjcf the robot of --mjcf FILE with its base and actuated joints filled in. "
+        "Edit its initial: and target: lines, then vcc-mj run NAME.yaml.",
+    )
+    i.add_argument("name", help="the scenario's name; the file is NAME.yaml unless --out")
+    i.add_argument(
+        "--robot",
+        default=None,
+        choices=("space_robot", "hopping_robot", "mjcf"),
+        help="the robot (default: space_robot; mjcf with --mjcf)",
+    )
+    i.add_argument("--mjcf", default=None, metavar="FILE", help="the robot's MJCF (or its scene)")
+    i.add_argument("--out", default=None, help="the YAML file (default: NAME.yaml)")
+    i.add_argument("--force", action="store_true", help="replace an existing file")
+    i.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
     _add_export_mjcf_parser(sub)
 
     rp = sub.add_parser("reproduce", help="run every paper scenario and regenerate the report")
@@ -396,6 +418,24 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_init(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .io import write_text
+    from .template import config_template
+
+    robot = args.robot or ("mjcf" if args.mjcf is not None else "space_robot")
+    path = Path(args.out if args.out is not None else f"{args.name}.yaml")
+    if path.exists() and not args.force:
+        raise ConfigError(f"{str(path)!r}: the file exists; pass --force to replace it")
+    write_text(path, config_template(args.name, robot, args.mjcf))
+    print(
+        f"{path}: a {robot} config; edit its initial: and target:, then vcc-mj check {path} && "
+        f"vcc-mj run {path}" + (" --model mujoco" if robot == "mjcf" else "")
+    )
+    return EXIT_OK
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from .config import bundled_config_names, load_config
 
@@ -555,6 +595,7 @@ COMMANDS = {
     "run": _cmd_run,
     "check": _cmd_check,
     "list": _cmd_list,
+    "init": _cmd_init,
     "reproduce": _cmd_reproduce,
     "export-mjcf": _cmd_export_mjcf,
     "sweep": _cmd_sweep,

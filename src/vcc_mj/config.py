@@ -716,6 +716,7 @@ def validate(raw: Any) -> Config:
             fields=["system"],
         )
     system = Choice(SYSTEMS).check(raw.get("system"), "system")
+    _refuse_missing_fields(raw, system)
     out: dict[str, Any] = {"system": system}
     out["scenario"] = Text(name=True).check(raw.get("scenario", system), "scenario")
     if "description" in raw:
@@ -773,6 +774,53 @@ def validate(raw: Any) -> Config:
 
     _check_consistency(out)
     return Config(out, notes=tuple(notes))
+
+
+def _refuse_missing_fields(raw: Mapping[str, Any], system: str) -> None:
+    """Two or more required fields absent: one error naming them all (one alone gets the
+    section's own message), so that a config is completed in one edit."""
+    missing: list[str] = []
+
+    def absent(section: str, spec: Mapping[str, Any]) -> None:
+        sec = raw.get(section)
+        if sec is not None and not isinstance(sec, Mapping):
+            return  # the section's own check says what it should be
+        sec = sec or {}
+        for key, f in spec.items():
+            if getattr(f, "required", False) and key not in sec:
+                unit = f" (allowed {f.describe()})" if isinstance(f, Num) else ""
+                missing.append(f"{section}.{key}{unit}")
+
+    coords: tuple[str, ...] = COORDINATES.get(system, ())
+    if system == "mjcf":
+        sec = raw.get("mjcf")
+        if sec is None:
+            missing.append("mjcf (a mapping {path, base, actuated})")
+        elif isinstance(sec, Mapping):
+            missing += [f"mjcf.{k}" for k in ("path", "base", "actuated") if k not in sec]
+        # its coordinates are the file's joints: checked against the file, which names them
+        missing += [
+            f"{s} (the start and the target: {{<joint>: ..., theta: ...}})"
+            for s in ("initial", "target")
+            if s not in raw
+        ]
+    else:
+        absent("params", _param_spec(system))
+        for section in ("initial", "target"):
+            absent(section, {c: Num("rad or m") for c in coords})
+    absent("gains", GAIN_SPEC)
+    sch = raw.get("schedule")
+    kind = sch.get("kind", "fixed") if isinstance(sch, Mapping) else "fixed"
+    if kind == "fixed" and (sch is None or (isinstance(sch, Mapping) and "Ts" not in sch)):
+        missing.append(f"schedule.Ts (allowed {SCHEDULE_SPEC['Ts'].describe()}; kind: fixed)")
+    for section, spec in (("simulation", SIMULATION_SPEC), ("mujoco", MUJOCO_SPEC)):
+        absent(section, spec)
+    if len(missing) >= 2:
+        raise ConfigError(
+            f"{len(missing)} required fields are missing: {'; '.join(missing)} (vcc-mj init "
+            "NAME writes a config with every required field)",
+            fields=[m.split(" ")[0] for m in missing],
+        )
 
 
 def _check_mjcf(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Num]]:
