@@ -24,7 +24,7 @@ def _sets(items: list[str]) -> list[str]:
     return [a for item in items for a in ("--set", item)]
 
 
-# ---- check: the prediction of the schedule the config names -------------------------------------
+# ---- check: the prediction of the schedule the config names --------------------------------------
 def test_check_says_when_the_prediction_fails_and_names_the_config_that_handles_it(capsys):
     code = main(["check", "space_robot_robust", *_sets(FAR)])
     out, err = capsys.readouterr()
@@ -50,7 +50,7 @@ def test_global_schedule_gets_no_stage1_diagnosis(tmp_path, capsys):
     assert "singular" not in capsys.readouterr().err
 
 
-# ---- the Python API speaks Python --------------------------------------------------------------
+# ---- the Python API speaks Python ----------------------------------------------------------------
 def test_api_errors_name_the_argument_and_the_cli_names_the_flag(capsys):
     import vcc_mj
 
@@ -163,7 +163,7 @@ def test_an_interrupted_run_ends_its_trajectory_at_the_instant_its_message_names
     assert m["final_time"] % 0.05 > 1e-9  # between two output samples: the interruption's own
 
 
-# ---- a config to start from ----------------------------------------------------------------
+# ---- a config to start from ----------------------------------------------------------------------
 def test_every_missing_required_field_is_reported_at_once(tmp_path, capsys):
     path = tmp_path / "minimal.yaml"
     path.write_text(
@@ -225,3 +225,31 @@ def test_the_template_in_docs_is_the_one_init_writes():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "any_robot.md").read_text()
     text = config_template("my_robot", "mjcf", "assets/robots/capsule_space_robot/scene.xml")
     assert f"```yaml\n{text}```" in doc
+
+
+# ---- plot_roa on any sweep -----------------------------------------------------------------------
+def test_plot_roa_draws_a_sweep_of_a_users_own_robot(tmp_path, capsys):
+    spec = {
+        "base": "capsule_space_robot",
+        "model": "reduced",
+        "overrides": ["simulation.T=0.5", "schedule.Ts_max=0.4"],
+        "grid": {"initial.shoulder1": [1.6, 1.9, 2.2], "initial.shoulder2": [-0.3, 0.3]},
+    }
+    path = tmp_path / "mine.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "sw"
+    argv = ["sweep", str(path), "--out", str(out), "--scheduler", "inprocess", "--no-progress"]
+    assert main(argv) == EXIT_OK
+    png = tmp_path / "roa.png"
+    assert main(["study", "plot_roa", str(out / "results.csv"), "--out", str(png)]) == EXIT_OK
+    assert png.stat().st_size > 10_000
+    # a sweep over one key: it says which keys it needs
+    spec["grid"] = {"initial.shoulder1": [1.6, 1.9]}
+    path.write_text(yaml.safe_dump(spec))
+    one = tmp_path / "one"
+    argv = ["sweep", str(path), "--out", str(one), "--scheduler", "inprocess", "--no-progress"]
+    assert main(argv) == EXIT_OK
+    capsys.readouterr()
+    assert main(["study", "plot_roa", str(one / "results.csv")]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "two swept keys" in err and "initial.shoulder1" in err and "--keys" in err
