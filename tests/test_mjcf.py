@@ -320,7 +320,7 @@ UNSUITABLE = {
         FREE_BASE,
         SCENE_XML,
         {},
-        ["'base_x'", "does not have", "its joints: theta, psi1, psi2"],
+        ["mjcf.base = ['base_x'", "base is a free joint", "spatial", 'axis="0 0 1"'],
     ),
     "misnamed joint": (
         SPACE_XML,

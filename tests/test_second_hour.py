@@ -3,6 +3,7 @@ figures, the files and the errors they meet after the first runs."""
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -253,3 +254,62 @@ def test_plot_roa_draws_a_sweep_of_a_users_own_robot(tmp_path, capsys):
     assert main(["study", "plot_roa", str(one / "results.csv")]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert "two swept keys" in err and "initial.shoulder1" in err and "--keys" in err
+
+
+# ---- errors that point at the cause ------------------------------------------------------------
+FREE_BASE = """<mujoco>
+  <option gravity="0 0 0"/>
+  <worldbody>
+    <body name="base">
+      <freejoint/>
+      <geom type="box" size="0.2 0.2 0.05" mass="5"/>
+      <body name="arm1" pos="0.2 0 0">
+        <joint name="j1" type="hinge" axis="0 0 1"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1"/>
+      </body>
+      <body name="arm2" pos="-0.2 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1"/>
+        <geom type="capsule" fromto="0 0 0 -0.3 0 0" size="0.02" mass="1"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_free_joint_base_is_named_as_such(tmp_path, capsys):
+    (tmp_path / "free.xml").write_text(FREE_BASE)
+    cfg = tmp_path / "free.yaml"
+    cfg.write_text(
+        f"system: mjcf\nmjcf: {{path: {tmp_path / 'free.xml'}, base: [bx, by, yaw], "
+        "actuated: [j1, j2]}\ninitial: {j1: 0.5, j2: 0.0, theta: 0.0}\n"
+        "target: {j1: 0.0, j2: 0.0, theta: 0.0}\ngains: {lambda1: 10, lambda2: 20, lambda3: 6}\n"
+        "schedule: {kind: fixed, Ts: 1}\nsimulation: {T: 2}\n"
+    )
+    assert main(["check", str(cfg)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "the file's base is a free joint (body 'base': spatial" in err
+    assert 'type="slide" axis="1 0 0"' in err and "did you mean" not in err
+    argv = ["init", "x", "--robot", "mjcf", "--mjcf", str(tmp_path / "free.xml")]
+    assert main([*argv, "--out", str(tmp_path / "x.yaml")]) == EXIT_USAGE
+    assert "the base is a free joint" in capsys.readouterr().err
+
+
+def test_an_unclosed_brace_is_reported_on_its_own_line(tmp_path, capsys):
+    lines = load_config("space_robot").to_dict()
+    text = "\n".join(
+        [
+            "system: space_robot",
+            f"params: {json.dumps(lines['params'])}",
+            "gains: {lambda1: 10, lambda2: 20, lambda3: 6}",
+            "schedule: {kind: fixed, Ts: 1}",
+            "simulation: {T: 2}",
+            "scenario: s",
+            "initial: {psi1: 1.0, psi2: 0.3, theta: 0.0",  # line 7: the '}' is missing
+            "target: {psi1: -1.4, psi2: 1.4, theta: 0.0}",
+        ]
+    )
+    (tmp_path / "c.yaml").write_text(text + "\n")
+    assert main(["check", str(tmp_path / "c.yaml")]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "not valid YAML: line 7, column 10: the '{' opened here is not closed" in err

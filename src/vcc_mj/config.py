@@ -1156,11 +1156,27 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+#: PyYAML's context of a problem inside a bracket or a quote, and what opened it
+_UNCLOSED = {
+    "while parsing a flow mapping": "the '{'",
+    "while parsing a flow sequence": "the '['",
+    "while scanning a quoted scalar": "the quote",
+}
+
+
 def _yaml_problem(exc: yaml.YAMLError) -> str:
     """One line: where (line, column) and what, without PyYAML's "<unicode string>"."""
     mark = getattr(exc, "problem_mark", None)
     problem = getattr(exc, "problem", None) or str(exc)
     context = getattr(exc, "context", None)
+    opened = getattr(exc, "context_mark", None)
+    if opened is not None and mark is not None and context in _UNCLOSED:
+        # a bracket or quote left open is reported where the parser gave up, often lines
+        # later: point at the line that opened it
+        return (
+            f"line {opened.line + 1}, column {opened.column + 1}: {_UNCLOSED[context]} opened "
+            f"here is not closed ({problem} at line {mark.line + 1}, column {mark.column + 1})"
+        )
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
     text = f"{where}{context + ', ' if context else ''}{problem}"
     return " ".join(text.replace('"<unicode string>"', "the file").split())

@@ -162,8 +162,20 @@ def _joint_ids(model: mujoco.MjModel, path: Path, names: Any, key: str, n: int) 
             f"mjcf.{key} = {names!r}: expected a list of {n} joint names", fields=(f"mjcf.{key}",)
         )
     joints = [_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    free = [j for j in range(model.njnt) if _kind(model, j) == "free"]
     ids = []
     for name in names:
+        if key == "base" and free and (not isinstance(name, str) or name not in joints):
+            body = _name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.jnt_bodyid[free[0]]))
+            raise _fail(
+                path,
+                f"mjcf.base = {list(names)}: the file's base is a free joint (body {body!r}: "
+                "spatial, 6 degrees of freedom), not a planar base; a planar robot's base is "
+                'three joints of that body: <joint type="slide" axis="1 0 0"/>, <joint '
+                'type="slide" axis="0 1 0"/> and <joint type="hinge" axis="0 0 1"/> in place of '
+                "the <freejoint/>, named in mjcf.base",
+                "mjcf.base",
+            )
         if not isinstance(name, str) or name not in joints:
             raise _fail(
                 path,
