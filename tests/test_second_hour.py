@@ -313,3 +313,85 @@ def test_an_unclosed_brace_is_reported_on_its_own_line(tmp_path, capsys):
     assert main(["check", str(tmp_path / "c.yaml")]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert "not valid YAML: line 7, column 10: the '{' opened here is not closed" in err
+
+
+# ---- provenance: the MJCF files and the commit ---------------------------------------------------
+def _robot_copy(tmp_path) -> Path:
+    """The capsule robot's files and config in tmp_path (a robot the user may edit)."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[1]
+    shutil.copytree(root / "assets" / "robots" / "capsule_space_robot", tmp_path / "robot")
+    raw = yaml.safe_load((root / "configs" / "capsule_space_robot.yaml").read_text())
+    raw["mjcf"]["path"] = str(tmp_path / "robot" / "scene.xml")
+    raw["simulation"]["T"] = 0.2
+    path = tmp_path / "mine.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_an_edited_mjcf_changes_the_config_hash_and_the_rerun_says_so(tmp_path, capsys):
+    cfg_path = _robot_copy(tmp_path)
+    assert main(["run", str(cfg_path), "--out", str(tmp_path / "a"), "--no-figures"]) == 3
+    first = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    files = first["provenance"]["mjcf_files"]
+    assert sorted(files) == ["capsule_space_robot.xml", "scene.xml"]  # the include too
+    assert all(len(v) == 64 for v in files.values())
+    # the payload 0.5 kg heavier: same config text, another robot
+    robot = tmp_path / "robot" / "capsule_space_robot.xml"
+    text = robot.read_text()
+    assert text.count('size="0.07 0.05 0.04" mass="2"') == 1
+    robot.write_text(
+        text.replace('size="0.07 0.05 0.04" mass="2"', 'size="0.07 0.05 0.04" mass="2.5"')
+    )
+    capsys.readouterr()
+    argv = ["run", str(tmp_path / "a" / "metrics.json"), "--out", str(tmp_path / "b")]
+    main([*argv, "--no-figures"])
+    err = capsys.readouterr().err
+    assert "MJCF files changed since that run: capsule_space_robot.xml (content differs)" in err
+    second = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    assert second["config"] == first["config"]
+    assert second["config_hash"] != first["config_hash"]
+    assert second["provenance"]["mjcf_files"]["scene.xml"] == files["scene.xml"]
+
+
+def test_the_commit_a_package_was_built_from_is_recorded(tmp_path):
+    import subprocess
+
+    from vcc_mj.provenance import build_commit, provenance, write_build_info
+
+    root = Path(__file__).resolve().parents[1]
+    head = subprocess.run(
+        ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True
+    ).stdout.strip()
+    if not head:
+        pytest.skip("not a git checkout")
+    pkg = tmp_path / "site" / "vcc_mj"
+    info = write_build_info(root, pkg)
+    assert info["git_commit"].startswith(head)
+    assert build_commit(pkg) == (info["git_commit"], "build")
+    # built where there is no git checkout: null, and why
+    outside = tmp_path / "sdist"
+    outside.mkdir()
+    write_build_info(outside, pkg)
+    commit, why = build_commit(pkg)
+    assert commit is None and "outside a git checkout" in why
+    assert build_commit(tmp_path / "nothing")[0] is None
+    prov = provenance([])
+    assert prov["git_commit_source"] in ("checkout", "build") or prov["git_commit"] is None
+
+
+@pytest.mark.slow
+def test_a_built_wheel_carries_its_commit(tmp_path):
+    """`pip wheel .` (setup.py's build_py) writes vcc_mj/build_info.json into the wheel."""
+    import subprocess
+    import sys
+    import zipfile
+
+    root = Path(__file__).resolve().parents[1]
+    cmd = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path), str(root)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    (wheel,) = tmp_path.glob("*.whl")
+    info = json.loads(zipfile.ZipFile(wheel).read("vcc_mj/build_info.json"))
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True)
+    assert info["git_commit"].startswith(head.stdout.strip())

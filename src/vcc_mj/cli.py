@@ -334,7 +334,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     model = args.model or (str(saved.get("model", "reduced")) if saved else "reduced")
     if saved is not None:
         msg = f"rerunning the config saved in {path} on the {model} model"
-        if not args.overrides and saved.get("config_hash") not in (None, cfg.hash()):
+        changed = _changed_mjcf_files(saved, cfg)
+        if changed:
+            msg += (
+                f" (note: the robot's MJCF files changed since that run: {', '.join(changed)}; "
+                "the rerun uses them as they are now, under another config_hash)"
+            )
+        elif not args.overrides and saved.get("config_hash") not in (None, cfg.hash()):
             msg += (
                 " (note: its config_hash differs from the re-validated config's, probably "
                 "because newer versions add fields with defaults)"
@@ -387,6 +393,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if m["status"] == "interrupted" or m["reason"] == "interrupted":
         return EXIT_INTERRUPTED
     return EXIT_FAILED
+
+
+def _changed_mjcf_files(saved: dict, cfg) -> list[str]:
+    """The MJCF files of a saved ``system: mjcf`` run whose content differs now (or that are
+    gone or new), by path relative to the MJCF's folder."""
+    from pathlib import PurePath
+
+    from .runner import mjcf_files
+
+    now = mjcf_files(cfg)
+    then = (saved.get("provenance") or {}).get("mjcf_files") or saved.get("mjcf_files")
+    if now is None or not isinstance(then, dict):
+        return []
+    if any(PurePath(k).is_absolute() for k in then):  # written with absolute paths: by name
+        now = {PurePath(k).name: v for k, v in now.items()}
+        then = {PurePath(k).name: v for k, v in then.items()}
+    out = [f"{k} (content differs)" for k in now if k in then and now[k] != then[k]]
+    out += [f"{k} (new)" for k in now if k not in then]
+    out += [f"{k} (gone)" for k in then if k not in now]
+    return out
 
 
 def _cmd_check(args: argparse.Namespace) -> int:

@@ -641,8 +641,15 @@ class Config:
         return copy.deepcopy(self.raw)
 
     def hash(self) -> str:
-        """SHA-256 of the resolved config (canonical JSON), to tell results apart."""
-        blob = json.dumps(self.raw, sort_keys=True, separators=(",", ":")).encode()
+        """SHA-256 of the resolved config (canonical JSON), to tell results apart; for a
+        ``system: mjcf`` robot, of the config and the content of its MJCF files (the physics
+        is theirs: an edited file is another config)."""
+        doc: Any = self.raw
+        if self.system == "mjcf":
+            from .multibody.mjcf import file_digests
+
+            doc = {"config": self.raw, "mjcf_files": file_digests(self)}
+        blob = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()
 
     def with_overrides(self, overrides: Iterable[str]) -> Config:

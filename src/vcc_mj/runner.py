@@ -133,8 +133,17 @@ def metrics_document(
     doc = result.metrics()
     doc["config"] = cfg.to_dict()
     doc["config_hash"] = cfg.hash()
-    doc["provenance"] = provenance(command)
+    doc["provenance"] = provenance(command, mjcf_files=mjcf_files(cfg))
     return doc
+
+
+def mjcf_files(cfg: Config) -> dict[str, str] | None:
+    """The SHA-256 of a ``system: mjcf`` robot's files (None for the other systems)."""
+    if cfg.system != "mjcf":
+        return None
+    from .multibody.mjcf import file_digests
+
+    return file_digests(cfg)
 
 
 def write_outputs(

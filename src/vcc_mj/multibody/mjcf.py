@@ -534,11 +534,12 @@ def robot_of(cfg: Any) -> MjcfRobot:
 
 
 def file_digests(cfg: Any) -> dict[str, str]:
-    """SHA-256 of every MJCF file of a ``system: mjcf`` config's robot folder, by path."""
-    import hashlib
+    """SHA-256 of the MJCF file of a ``system: mjcf`` config, of every file it includes and of
+    every asset file it names, by path relative to its folder
+    (:func:`vcc_mj.provenance.mjcf_digests`)."""
+    from ..provenance import mjcf_digests
 
-    robot = robot_of(cfg)
-    return {name: hashlib.sha256(Path(name).read_bytes()).hexdigest() for name, _, _ in robot.stamp}
+    return mjcf_digests(resolve_path(cfg.raw["mjcf"]["path"]))
 
 
 # ---- the plant ----------------------------------------------------------------------------
