@@ -395,3 +395,47 @@ def test_a_built_wheel_carries_its_commit(tmp_path):
     info = json.loads(zipfile.ZipFile(wheel).read("vcc_mj/build_info.json"))
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True)
     assert info["git_commit"].startswith(head.stdout.strip())
+
+
+# ---- a run that stops making progress ------------------------------------------------------------
+#: the start of the robust config that its first VCC cycle leaves 1.88 rad off (stage 1 cut at
+#: a full turn of psi2 by the anti-windup), on a plant 10 % off the model
+GIVES_UP = [
+    "initial.psi1=-2.5",
+    "initial.psi2=0.3",
+    "initial.theta=0",
+    "target.theta=2.5",
+    "plant.params.m1=3.3",
+    "plant.params.J=0.9",
+]
+
+
+def test_a_schedule_that_could_try_again_does_and_says_why_it_stops():
+    from vcc_mj.runner import simulate
+
+    m = simulate(load_config("space_robot_robust", GIVES_UP), "reduced").metrics()
+    # the first cycle leaves 1.88 rad; no loop within loop_max_travel = 30 rad removes all of
+    # it, so a loop of 30 rad removes part (0.93 rad) instead of the run holding for 20 s
+    assert len(m["switch_times"]) > 1 and m["theta_error"] < 1.0
+    assert m["reason"] == "no_time_left" and m["reason"] != "run_ended"
+    said = re.search(
+        r"at t = ([0-9.]+) s \(\|theta - theta_r\| = ([0-9.]+) rad then\)", m["message"]
+    )
+    assert said and 15.0 < float(said.group(1)) < 25.0 and float(said.group(2)) < 1.0
+
+
+def test_a_run_that_gives_up_early_is_stalled_with_the_time_and_the_error():
+    from vcc_mj.runner import simulate
+    from vcc_mj.sim.status import Reason
+
+    # loops shorter than the planner's grid step: none can reduce the error
+    cfg = load_config("space_robot_robust", [*GIVES_UP, "schedule.loop_max_travel=0.001"])
+    m = simulate(cfg, "reduced").metrics()
+    assert m["status"] == "not_converged" and m["reason"] == Reason.STALLED == "stalled"
+    t, err = re.search(
+        r"stalled at t = ([0-9.]+) s with \|theta - theta_r\| = ([0-9.]+) rad", m["message"]
+    ).groups()
+    assert 3.0 < float(t) < 6.0 and abs(float(err) - m["theta_error"]) < 0.01  # it held that
+    assert "no loop of the joints fits" in m["message"] and "schedule.kind: global" in m["message"]
+    # the batch integrator's step collapse is a reason of its own
+    assert Reason.STEP_COLLAPSED == "step_collapsed" and Reason.STEP_COLLAPSED != Reason.STALLED

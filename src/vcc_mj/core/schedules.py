@@ -407,15 +407,12 @@ def _line(q: np.ndarray, axis: int, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def loop_travel(system: ReducedSystem, q: np.ndarray, max_travel: float) -> float | None:
-    """The N travel d of a loop's remaining legs from its corner q (H = h after the H leg) that
-    brings the reduced model's body angle to its target, or None.
-
-    The legs: N from N(q) to N(q) + d at H = h, H from h to 0 at that N, N back to N0 at H = 0.
-    Their body-angle change is the integral of the model's B[2, :] along them (the holonomy of
-    the loop: the body turns by the curvature of the connection times the enclosed area); d is
-    its root of smallest |d| within ``max_travel``.
-    """
+def loop_residuals(
+    system: ReducedSystem, q: np.ndarray, max_travel: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(d, r): N travels d on a grid over [-max_travel, max_travel] of a loop's remaining legs
+    from its corner q, and the reduced model's body-angle error r [rad] each leaves
+    (:func:`loop_travel`)."""
     q = np.asarray(q, float)
     iH = system.coordinates.index(system.constrained)
     iN = system.coordinates.index(system.zero_dynamics)
@@ -450,11 +447,34 @@ def loop_travel(system: ReducedSystem, q: np.ndarray, max_travel: float) -> floa
     I3 = 0.5 * (h1 - h0) * np.sum(system.B(pts)[..., 2, iH] * wts, axis=-1)
     theta = q[-1] + I2 + I3 + I4
     r = np.asarray(body_angle_error(system, theta[..., None]), float)
+    return d, r
+
+
+def loop_travel(
+    system: ReducedSystem, q: np.ndarray, max_travel: float, *, partial: bool = False
+) -> float | None:
+    """The N travel d of a loop's remaining legs from its corner q (H = h after the H leg) that
+    brings the reduced model's body angle to its target, or None.
+
+    The legs: N from N(q) to N(q) + d at H = h, H from h to 0 at that N, N back to N0 at H = 0.
+    Their body-angle change is the integral of the model's B[2, :] along them (the holonomy of
+    the loop: the body turns by the curvature of the connection times the enclosed area); d is
+    its root of smallest |d| within ``max_travel``. With ``partial``, a loop that needs more
+    travel than that gets the travel of ``max_travel`` (the end of the grid) that leaves the
+    smaller body-angle error, if smaller than the error now: it removes part of the error, and
+    another loop the rest.
+    """
+    d, r = loop_residuals(system, q, max_travel)
+    step = LOOP_PLAN_STEP
     # roots: sign changes of r away from its wrap at +-pi
     cross = (np.sign(r[1:]) != np.sign(r[:-1])) & (np.abs(r[1:] - r[:-1]) < 1.0)
     idx = np.flatnonzero(cross)
     if not len(idx):
-        return None
+        if not partial:
+            return None
+        here = abs(float(r[np.argmin(np.abs(d))]))
+        end = 0 if abs(r[0]) < abs(r[-1]) else -1
+        return float(d[end]) if abs(float(r[end])) < here else None
     roots = d[idx] - r[idx] * step / (r[idx + 1] - r[idx])
     return float(roots[np.argmin(np.abs(roots))])
 
@@ -479,11 +499,18 @@ def model_corner(system: ReducedSystem, q_start: np.ndarray, H_corner: float) ->
 
 
 def loop_plan(
-    controller: VCCController, q: np.ndarray, size: float, max_travel: float
+    controller: VCCController,
+    q: np.ndarray,
+    size: float,
+    max_travel: float,
+    *,
+    partial: bool = False,
 ) -> tuple[float, float] | None:
     """(h, d) of a loop from q (the joints at their target, the body angle off): H leg to
     H = h = +-size, N leg of travel d at H = h, H leg back, N leg back; the sign of h whose loop
     needs the shorter travel and keeps stage 1 off the P2 singular curves (None: neither).
+    ``partial``: a loop of travel ``max_travel`` that removes part of the error where no loop
+    within it removes all (:func:`loop_travel`); of the two signs the one that leaves less.
     """
     s = controller.system
     q = np.asarray(q, float)
@@ -491,12 +518,13 @@ def loop_plan(
     bounds = COORDINATE_LOWER_BOUNDS.get(s.name, {})
     m_target = abs(reference_margin(controller))
     best: tuple[float, float] | None = None
+    best_left = math.inf
     for sign in (-1.0, 1.0):
         h = sign * size
         corner = model_corner(s, q, h)
         if any(corner[s.coordinates.index(c)] < lo for c, lo in bounds.items()):
             continue
-        d = loop_travel(s, corner, max_travel)
+        d = loop_travel(s, corner, max_travel, partial=partial)
         if d is None:
             continue
         path = _line(corner, iN, corner[iN] + np.linspace(0.0, d, 200))
@@ -505,7 +533,12 @@ def loop_plan(
         scale = max(abs(float(m[0])), m_target)
         if not (np.all(np.isfinite(m)) and np.min(np.sign(m[0]) * m / scale) >= LOOP_P2_MARGIN):
             continue
-        if best is None or abs(d) < abs(best[1]):
+        if partial:  # both travel max_travel: the one that leaves the smaller error
+            grid, r = loop_residuals(s, corner, max_travel)
+            left = abs(float(r[np.argmin(np.abs(grid - d))]))
+            if best is None or left < best_left:
+                best, best_left = (h, d), left
+        elif best is None or abs(d) < abs(best[1]):
             best = (h, d)
     return best
 
@@ -728,6 +761,11 @@ class CyclesSchedule(EventSchedule):
             err = abs(float(body_angle_error(self.controller.system, q)))
             size = min(size, self.loop_shrink * math.sqrt(err))
         plan = loop_plan(self.controller, q, size, self.loop_max_travel)
+        # an error larger than one loop within loop_max_travel removes: a loop of that travel
+        # removes part of it, the next loops the rest
+        partial = plan is None
+        if partial:
+            plan = loop_plan(self.controller, q, size, self.loop_max_travel, partial=True)
         if plan is None:
             return None
         h, d = plan
@@ -735,6 +773,8 @@ class CyclesSchedule(EventSchedule):
         self.cycles += 1
         self._leg = 1
         self._loop = {"h": h, "planned_travel": d, "q_start": np.array(q, float)}
+        if partial:
+            self._loop["partial"] = True
         t_end = t + DEPART_MAX_TIME_CONSTANTS / float(self.controller.gains.lambda1)
         t_end += abs(h) / float(self.controller.u_limit or 1.0)
         return Segment(
@@ -789,7 +829,8 @@ class CyclesSchedule(EventSchedule):
         s = self.controller.system
         if self._leg == 1:  # at the corner: plan the N leg on the model's corner
             corner = model_corner(s, self._loop["q_start"], float(s.H(q)))
-            d = loop_travel(s, corner, self.loop_max_travel)
+            partial = bool(self._loop.get("partial", False))
+            d = loop_travel(s, corner, self.loop_max_travel, partial=partial)
             if d is None or abs(d) < 1e-9:
                 self._loop["travel"] = None
                 return self._loop_H_back(t)

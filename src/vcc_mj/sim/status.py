@@ -45,6 +45,10 @@ class Reason(StrEnum):
     NO_TIME_LEFT = "no_time_left"
     #: the robot carries angular momentum: no posture can be held (the body keeps turning)
     ANGULAR_MOMENTUM = "angular_momentum"
+    #: the schedule stopped making progress before the end of the run: from some instant on
+    #: it held a posture off the target without another try (the message says when, with
+    #: the error then, and why it did not try again)
+    STALLED = "stalled"
     # ---- failed
     #: stage 1 reached a singularity of R1 before convergence (the paper's P2, D = 0)
     SINGULAR_P2 = "singular_P2"
@@ -57,7 +61,7 @@ class Reason(StrEnum):
     #: the joints moved faster than the clamped servos allow: numerical instability
     UNSTABLE = "unstable"
     #: the batch integrator's step fell below its minimum, or the step budget ran out
-    STALLED = "stalled"
+    STEP_COLLAPSED = "step_collapsed"
     #: the input grew beyond the batch's cap (e.g. lambda2 < lambda1, P1)
     DIVERGED = "diverged"
     #: Ctrl-C or SIGTERM

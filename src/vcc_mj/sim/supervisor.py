@@ -366,14 +366,21 @@ class Supervisor:
             )
         sched = self.schedules[i]
         if isinstance(sched, CyclesSchedule) and sched.log and not sched.log[-1]["another_cycle"]:
+            last = sched.log[-1]
             if sched.cycles >= sched.max_cycles:
                 return Reason.CYCLES_EXHAUSTED, (
                     f"the schedule ran its schedule.max_cycles = {sched.max_cycles} cycles"
                 )
-            if not sched.log[-1]["time_left"]:
+            if not last["time_left"]:
+                took = last["t"] - sched.log[-2]["t"] if len(sched.log) > 1 else last["t"]
                 return Reason.NO_TIME_LEFT, (
-                    "another VCC cycle would not have fitted in the time left (simulation.T)"
+                    f"at t = {last['t']:.4g} s (|{self.coordinates[-1]} - "
+                    f"{self.coordinates[-1]}_r| = {abs(last['theta_error']):.3g} rad then) another "
+                    f"VCC cycle, the last of which took {took:.3g} s, would not have fitted in "
+                    f"the {self.T - last['t']:.3g} s left of simulation.T = {self.T:g} s"
                 )
+            if abs(last["theta_error"]) > sched.theta_tol:
+                return Reason.STALLED, self._stalled(sched, last)
         if isinstance(sched, FixedSchedule) and np.isfinite(self.switch_time[i]):
             return Reason.RUN_ENDED, (
                 f"the fixed switch at t = {self.switch_time[i]:.4g} s (schedule.Ts) left "
@@ -383,6 +390,30 @@ class Supervisor:
             )
         return Reason.RUN_ENDED, (
             f"the run ended at simulation.T = {self.T:g} s before the target was reached"
+        )
+
+    def _stalled(self, sched: CyclesSchedule, last: dict[str, Any]) -> str:
+        """Why a cycles (or global) schedule stopped trying while the body angle was off."""
+        if last.get("no_loop"):
+            why = (
+                "no loop of the joints fits: on both sides of the target the loop's N leg "
+                "would bring stage 1 near a P2 singular curve, or it would not reduce the "
+                f"error within schedule.loop_max_travel = {sched.loop_max_travel:g}"
+            )
+        elif "plan" in last:  # the global schedule's planned legs
+            why = (
+                f"the planner found no plan of joint legs within schedule.max_turns = "
+                f"{getattr(sched, 'max_turns', math.nan)} that reduces the error"
+            )
+        else:
+            why = "the schedule found no further cycle to run"
+        if "plan" not in last:
+            why += "; schedule.kind: global (docs/global.md) plans any start to any target"
+        return (
+            f"the run stalled at t = {last['t']:.4g} s with |{self.coordinates[-1]} - "
+            f"{self.coordinates[-1]}_r| = {abs(last['theta_error']):.3g} rad and held that "
+            f"posture for the remaining {self.T - last['t']:.3g} s of simulation.T = "
+            f"{self.T:g} s: {why}"
         )
 
     def fail(self, idx: np.ndarray | list[int], trips: list[Trip]) -> None:

@@ -145,7 +145,7 @@ class RK4Plant:
             f"{why}; state {format_state(sup.coordinates, self.q[i])}"
         )
         return Trip(
-            Reason.STALLED,
+            Reason.STEP_COLLAPSED,
             msg,
             float(self.t[i]),
             self.q[i].copy(),
