@@ -4,6 +4,7 @@ figures, the files and the errors they meet after the first runs."""
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -23,6 +24,22 @@ ACROSS = ["initial.psi1=0.3*pi", "initial.psi2=0.5*pi"]
 
 def _sets(items: list[str]) -> list[str]:
     return [a for item in items for a in ("--set", item)]
+
+
+def _figure_of(monkeypatch, draw):
+    """The matplotlib figure ``draw()`` saves."""
+    from matplotlib.figure import Figure
+
+    saved: list[Figure] = []
+    real = Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        saved.append(fig)
+        return real(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    draw()
+    return saved[-1]
 
 
 # ---- check: the prediction of the schedule the config names --------------------------------------
@@ -90,25 +107,19 @@ def _two_key_spec(tmp_path, base: str) -> Path:
 
 
 def test_sweep_map_title_fits_and_names_grey_only_when_there_is_grey(tmp_path, monkeypatch):
-    from matplotlib.figure import Figure
-
     from vcc_mj.sweep import load_spec, run_sweep
 
-    saved: list[Figure] = []
-    real = Figure.savefig
-
-    def keep(fig, *args, **kwargs):
-        saved.append(fig)
-        return real(fig, *args, **kwargs)
-
-    monkeypatch.setattr(Figure, "savefig", keep)
     base = tmp_path / "deep" / "folder" / "my_robot.yaml"
     base.parent.mkdir(parents=True)
     base.write_text(yaml.safe_dump(load_config("space_robot").to_dict()))
     spec = load_spec(str(_two_key_spec(tmp_path, str(base))))
-    res = run_sweep(spec, tmp_path / "o", scheduler="inprocess", progress=False)
-    assert res.summary["counts"]["failed"] == 0  # nothing stopped early: nothing grey
-    fig = saved[-1]
+    out: list = []
+
+    def sweep() -> None:
+        out.append(run_sweep(spec, tmp_path / "o", scheduler="inprocess", progress=False))
+
+    fig = _figure_of(monkeypatch, sweep)
+    assert out[0].summary["counts"]["failed"] == 0  # nothing stopped early: nothing grey
     title = fig.axes[0].get_title()
     assert title.startswith("my_robot [reduced]") and "grey" not in title
     fig.canvas.draw()
@@ -256,7 +267,7 @@ def test_plot_roa_draws_a_sweep_of_a_users_own_robot(tmp_path, capsys):
     assert "two swept keys" in err and "initial.shoulder1" in err and "--keys" in err
 
 
-# ---- errors that point at the cause ------------------------------------------------------------
+# ---- errors that point at the cause --------------------------------------------------------------
 FREE_BASE = """<mujoco>
   <option gravity="0 0 0"/>
   <worldbody>
@@ -439,3 +450,48 @@ def test_a_run_that_gives_up_early_is_stalled_with_the_time_and_the_error():
     assert "no loop of the joints fits" in m["message"] and "schedule.kind: global" in m["message"]
     # the batch integrator's step collapse is a reason of its own
     assert Reason.STEP_COLLAPSED == "step_collapsed" and Reason.STEP_COLLAPSED != Reason.STALLED
+
+
+# ---- response.png: the targets the run aims for --------------------------------------------------
+def _target_line(ax) -> float:
+    (line,) = [ln for ln in ax.get_lines() if str(ln.get_label()).startswith("target")]
+    return float(line.get_ydata()[0])
+
+
+def test_response_draws_each_target_at_the_equivalent_the_run_reaches(tmp_path, monkeypatch):
+    from vcc_mj.plotting import response_figure
+    from vcc_mj.runner import simulate
+
+    cfg = load_config("space_robot_global", ["initial.psi1=1.1", "initial.psi2=-2.3"])
+    res = simulate(cfg.with_overrides(["target.theta=2.5"]), "reduced")
+    assert res.status == "converged"
+    fig = _figure_of(monkeypatch, lambda: response_figure(res, tmp_path / "r.png"))
+    top = fig.axes[:3]
+    for i, ax in enumerate(top):  # every coordinate ends on its target line (within tolerance)
+        assert abs(_target_line(ax) - res.q[-1, i]) <= 1e-4, (i, _target_line(ax), res.q[-1, i])
+    # psi2 ends 3 turns and theta 1 turn below the targets as given, and the figure says so
+    assert res.q_target[1] - _target_line(top[1]) == pytest.approx(6 * math.pi, abs=1e-9)
+    assert res.q_target[2] - _target_line(top[2]) == pytest.approx(2 * math.pi, abs=1e-9)
+    texts = [t.get_text() for ax in top for t in ax.texts]
+    assert any("-3 × 2π" in t for t in texts) and any("-1 × 2π" in t for t in texts)
+    # no stage 1: no |F - F0| panel, the errors to the target instead
+    labels = [ln.get_label() for ln in fig.axes[5].get_lines()]
+    assert not any("F - F0" in lb for lb in labels) and "|theta - theta_r| (reduced)" in labels
+
+
+def test_an_mjcf_robot_figure_has_units_and_its_file_name(tmp_path, monkeypatch, capsys):
+    path = _init_and_edit(tmp_path, capsys)  # a config without a scenario: line
+    text = path.read_text().replace("scenario: mine\n", "")
+    (tmp_path / "my_arm.yaml").write_text(text)
+    cfg = load_config(tmp_path / "my_arm.yaml", ["simulation.T=0.5"])
+    assert cfg.scenario == "my_arm"
+
+    from vcc_mj.plotting import response_figure
+    from vcc_mj.runner import simulate
+
+    res = simulate(cfg, "reduced")
+    fig = _figure_of(monkeypatch, lambda: response_figure(res, tmp_path / "r.png"))
+    ylabels = [ax.get_ylabel() for ax in fig.axes]
+    assert ylabels[:2] == ["shoulder1 [rad]", "shoulder2 [rad]"]
+    assert ylabels[3:5] == ["shoulder1_dot [rad/s]", "shoulder2_dot [rad/s]"]
+    assert fig.get_suptitle().startswith("my_arm")

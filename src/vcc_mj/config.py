@@ -1281,6 +1281,10 @@ def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
     """
     raw, p, metrics = read_raw_config(path)
     overrides = list(overrides)
+    if isinstance(raw, Mapping) and "scenario" not in raw and metrics is None:
+        # a file without a scenario: named after the file (mine.yaml -> mine), not its system
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", p.stem).lstrip("_.-")
+        raw = {"scenario": name or "scenario", **raw}
     try:
         base = validate(raw)  # errors here are errors of the file
     except ConfigError as exc:

@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .core.angles import wrap_angle, wraps
 from .core.control import Gains, VCCController
 from .core.systems.base import ReducedSystem
 from .io import atomic_write
@@ -99,14 +100,28 @@ def response_figure(
     """
     runs = [results] if isinstance(results, SimulationResult) else list(results)
     ref = runs[0]
+    units = ref.units()
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True, constrained_layout=True)
     for i, c in enumerate(ref.coordinates):
         ax = axes[0, i]
         for res in runs:
             ax.plot(res.t, res.coord(c), label=res.model, **_style(res.model, _COLORS[i]))
-        ax.axhline(ref.q_target[i], color="0.3", ls="--", lw=0.9, label="target")
+        target, turns = aimed_target(ref, i)
+        mark = f" ({turns:+d} turn{'s' if abs(turns) != 1 else ''})" if turns else ""
+        ax.axhline(target, color="0.3", ls="--", lw=0.9, label=f"target{mark}")
+        if turns:  # the equivalent the run aims for, and the whole turns to the target as given
+            ax.annotate(
+                f"{c}$_r$ {turns:+d} × 2π",
+                (1.0, target),
+                xycoords=("axes fraction", "data"),
+                xytext=(-4, 3),
+                textcoords="offset points",
+                ha="right",
+                fontsize=7,
+                color="0.3",
+            )
         _mark_switches(ax, ref)
-        ax.set_ylabel(LABELS.get(c, c))
+        ax.set_ylabel(_label(c, units))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8, loc="best")
     for j, name in enumerate(ref.inputs):
@@ -114,25 +129,61 @@ def response_figure(
         for res in runs:
             ax.plot(res.t, res.u[:, j], label=res.model, **_style(res.model, _COLORS[3 + j]))
         _mark_switches(ax, ref)
-        ax.set_ylabel(LABELS.get(name, name))
+        ax.set_ylabel(_label(name, units))
         ax.set_xlabel("time $t$ [s]")
         ax.grid(alpha=0.3)
     ax = axes[1, 2]
     shown: list[np.ndarray] = []
+    # F - F0 is stage 1's quantity (eqs. 20-21); a run without stage 1 (schedule.kind: global)
+    # shows the distance of each coordinate to the target it aims for instead
+    with_stage1 = bool(np.any(np.asarray(ref.stage) == 1))
     for res in runs:
         st = _STYLES[res.model]
-        for values, color, name in ((res.H, "C7", "|H|"), (res.F - res.F0, "C8", "|F - F0|")):
+        if with_stage1:
+            curves = ((res.H, "C7", "|H|"), (res.F - res.F0, "C8", "|F - F0|"))
+        else:
+            curves = tuple(
+                (res.q[:, i] - aimed_target(res, i)[0], _COLORS[i], f"|{c} - {c}_r|")
+                for i, c in enumerate(res.coordinates)
+            )
+        for values, color, name in curves:
             mag = _positive(values)
             shown.append(mag)
             ax.semilogy(res.t, mag, color=color, label=f"{name} ({res.model})", **st)
     _mark_switches(ax, ref)
-    ax.set_ylabel("constraint and first-integral error")
+    ax.set_ylabel("constraint and first-integral error" if with_stage1 else "error to the target")
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylim(*_log_limits(np.concatenate(shown)))
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3, which="both")
     fig.suptitle(title or f"{ref.scenario}: VCC response")
     return _save(fig, path)
+
+
+def _label(name: str, units: dict[str, str]) -> str:
+    """An axis label with its unit: the paper's symbol where it has one, else the name."""
+    if name in LABELS:
+        return LABELS[name]
+    unit = units.get(name, "")
+    return f"{name} [{unit}]" if unit else name
+
+
+def aimed_target(res: SimulationResult, i: int) -> tuple[float, int]:
+    """(value, whole turns): coordinate i's target as the run aims for it, and how many whole
+    turns that is from the target as given.
+
+    An angle whose error is wrapped (every angle but those of ``target.whole_turns``) reaches
+    its target at any equivalent q_r + 2 pi k: the run is judged at the one nearest its end.
+    """
+    c = res.coordinates[i]
+    target = float(res.q_target[i])
+    if not wraps(c, res.angles, res.whole_turns) or not len(res.q):
+        return target, 0
+    end = float(res.q[-1, i])
+    if not np.isfinite(end):
+        return target, 0
+    turns = round((end - target - float(wrap_angle(end - target))) / (2 * np.pi))
+    return target + 2 * np.pi * turns, int(turns)
 
 
 def overlay_figure(results: Sequence[SimulationResult], path: str | Path) -> Path:

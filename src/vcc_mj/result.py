@@ -208,7 +208,11 @@ class SimulationResult:
 
     def units(self) -> dict[str, str]:
         """Unit of each column of :meth:`columns` ("" for a dimensionless one)."""
-        sig = _SIGNAL_UNITS.get(self.system, {})
+        sig = dict(_SIGNAL_UNITS.get(self.system, {}))
+        if self.system == "mjcf":  # the file's joints: hinges (angles) and slides [m]
+            sig |= {c: "m" for c in self.coordinates if c not in self.angles}
+            a1, a2 = self.coordinates[:2]
+            sig |= {"H": sig.get(a1, "rad"), "N": sig.get(a2, "rad"), "F": "rad"}
 
         def of(c: str) -> str:
             return "rad" if c in self.angles else sig.get(c, "")
