@@ -8,8 +8,10 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from scipy.ndimage import binary_dilation, binary_erosion
 
 from vcc_mj.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, main
 from vcc_mj.config import load_config
@@ -495,3 +497,97 @@ def test_an_mjcf_robot_figure_has_units_and_its_file_name(tmp_path, monkeypatch,
     assert ylabels[:2] == ["shoulder1 [rad]", "shoulder2 [rad]"]
     assert ylabels[3:5] == ["shoulder1_dot [rad/s]", "shoulder2_dot [rad/s]"]
     assert fig.get_suptitle().startswith("my_arm")
+
+
+# ---- the video: stage names and the ghost --------------------------------------------------------
+def test_overlay_names_the_stages_the_schedule_has():
+    from vcc_mj.video import stage_label
+
+    space = ("psi1", "psi2", "theta")
+    at_rest, psi1_moves = np.zeros(2), np.array([4.9, 0.0])
+    # the global schedule: planned legs named by the joint that moves, rest at the target
+    assert stage_label(space, "global", 0, psi1_moves, 1.0, False) == "planned leg: ψ1 moves"
+    assert stage_label(space, "global", 0, at_rest, 0.0, True) == "at rest at the target"
+    assert "departure" not in stage_label(space, "global", 0, np.array([0.0, -3.0]), 0.0, False)
+    # the paper's stages, and a loop's H leg back to the constraint
+    assert stage_label(space, "cycles", 0, psi1_moves, 0.3, False) == "departure: ψ1 leaves ψ1r"
+    assert stage_label(space, "cycles", 0, psi1_moves, -0.3, False) == "loop: ψ1 → ψ1r"
+    assert stage_label(space, "cycles", 2, np.array([0.0, 1.0]), 0.0, False) == "stage 2: ψ2 → ψ2r"
+    # an MJCF robot's joints by their own names
+    mine = ("shoulder1", "shoulder2", "theta")
+    label = stage_label(mine, "cycles", 0, psi1_moves, 0.3, False)
+    assert label == "departure: shoulder1 leaves shoulder1_r"
+
+
+def _converged_global_run():
+    from vcc_mj.runner import simulate
+
+    cfg = load_config(
+        "space_robot_global", ["initial.psi1=1.1", "initial.psi2=-2.3", "target.theta=2.5"]
+    )
+    res = simulate(cfg, "reduced")
+    assert res.status == "converged"  # psi2 3 turns, theta 1 turn from the targets as given
+    return cfg, res
+
+
+def test_the_ghost_covers_the_robot_at_a_converged_final_frame():
+    """Geometry: every ghost geom, projected through the camera, lands on its robot geom with the
+    same apparent size (the ghost sits behind the robot, pushed back along the camera's rays)."""
+    pytest.importorskip("imageio.v2")
+    from vcc_mj.render import RenderUnavailable, RobotScene
+
+    cfg, res = _converged_global_run()
+    try:
+        scene = RobotScene(cfg, 320, 240)
+    except RenderUnavailable as exc:
+        pytest.skip(str(exc))
+    with scene:
+        scene.fit([res.q[0], res.q[-1], res.q_target])
+        scene.render(res.q[-1])
+        n_robot = scene.renderer.scene.ngeom
+        scene.render(res.q[-1], res.q_target)
+        geoms = [scene.renderer.scene.geoms[i] for i in range(scene.renderer.scene.ngeom)]
+        cam = scene.renderer.scene.camera[0]
+        eye, fwd, up = (np.array(v, float) for v in (cam.pos, cam.forward, cam.up))
+        right = np.cross(fwd, up)
+
+        def screen(g) -> tuple[np.ndarray, float]:
+            v = np.asarray(g.pos, float) - eye
+            depth = float(v @ fwd)
+            return np.array([v @ right, v @ up]) / depth, float(np.max(g.size)) / depth
+
+        robot = {int(g.objid): g for g in geoms[:n_robot] if int(g.objid) in scene._limb_geoms
+                 or int(g.objid) in set(scene._robot_geoms.tolist())}  # fmt: skip
+        ghost = geoms[n_robot:]
+        assert len(ghost) == len(robot) >= 5
+        view = scene._view_height / float(scene.camera.distance)  # the view's size on screen
+        for g in ghost:
+            r = robot[int(g.objid)]
+            (xy_g, s_g), (xy_r, s_r) = screen(g), screen(r)
+            # the run ends 5.8e-6 rad from the target (reduced model): ~1e-6 of the view
+            assert np.max(np.abs(xy_g - xy_r)) <= 1e-5 * view, (g.objid, xy_g, xy_r)
+            assert abs(s_g - s_r) <= 1e-6 * s_r  # the same apparent size
+            assert float((np.asarray(g.pos) - eye) @ fwd) > float((np.asarray(r.pos) - eye) @ fwd)
+
+
+def test_the_ghost_is_hidden_behind_a_robot_at_its_target(tmp_path):
+    """Pixels: at the converged final frame the frames with and without the ghost differ only on
+    the robot's anti-aliased rims (3 px): the ghost is drawn where the robot is, behind it."""
+    pytest.importorskip("imageio.v2")
+    from vcc_mj.render import RenderUnavailable
+    from vcc_mj.video import VideoSettings, render_frames
+
+    cfg, res = _converged_global_run()
+    settings = VideoSettings.from_config(cfg)
+    t = np.array([res.t[-1]])
+    try:
+        with_ghost = next(render_frames(cfg, res, settings, times=t, overlay=False))
+    except RenderUnavailable as exc:
+        pytest.skip(str(exc))
+    without = next(render_frames(cfg, res, settings, times=t, overlay=False, ghost=False))
+    differs = np.abs(with_ghost.astype(int) - without.astype(int)).max(axis=2) > 20
+    # the robot's pixels: coloured, where the backdrop is grey (r = g = b)
+    robot = np.ptp(without.astype(int), axis=2) > 30
+    rim = binary_dilation(robot, iterations=3) & ~binary_erosion(robot, iterations=3)
+    # before, the ghost's arms showed beside the robot's: 2,786 pixels outside that rim
+    assert differs.any() and not (differs & ~rim).any(), int((differs & ~rim).sum())

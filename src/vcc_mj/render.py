@@ -387,7 +387,9 @@ class RobotScene:
         self._add_marks(scene, path_done)
         if q_ghost is not None:
             self.pose(self.ghost_data, q_ghost)
-            shift = c - self.com(self.ghost_data) - self.ghost_offset * self.normal
+            shift = c - self.com(self.ghost_data)  # the ghost's CG on the robot's
+            eye = np.array(scene.camera[0].pos, float)
+            lift = self.limb_lift * self.normal
             n0 = scene.ngeom
             mj.mjv_addGeoms(
                 self.model,
@@ -397,15 +399,33 @@ class RobotScene:
                 int(mj.mjtCatBit.mjCAT_DYNAMIC),
                 scene,
             )
+            geom = mj.mjtObj.mjOBJ_GEOM
             for i in range(n0, scene.ngeom):
                 g = scene.geoms[i]
-                g.pos[:] = g.pos + shift
+                # where the robot's geom would be drawn in the target posture (limbs lifted as
+                # the robot's are), then pushed back along the camera's ray through it by
+                # ghost_offset and grown by as much: the ghost sits behind the robot (no depth
+                # fight where they coincide) yet covers exactly the pixels the robot covers in
+                # that posture (a depth offset alone shrinks it towards the image centre)
+                p = np.asarray(g.pos, float) + shift
+                if g.objtype == geom and g.objid in self._limb_geoms:
+                    p = p + lift
+                k = self.ghost_scale(p, eye)
+                g.pos[:] = eye + k * (p - eye)
+                g.size[:] = k * np.asarray(g.size, float)
                 g.rgba[:] = GHOST_RGBA
                 g.matid = -1
                 g.transparent = 1
                 g.castshadow = 0
                 g.reflectance = 0.0
         return self.renderer.render().copy()
+
+    def ghost_scale(self, p: np.ndarray, eye: np.ndarray) -> float:
+        """The factor k that moves point p along the ray from the camera's ``eye`` to
+        ghost_offset behind it (along the plane's normal): eye + k (p - eye) projects onto the
+        pixel of p, and a geom scaled by k keeps its apparent size there."""
+        depth = float((eye - p) @ self.normal)  # along the view axis, which is the normal
+        return (depth + self.ghost_offset) / depth if depth > 0 else 1.0
 
     def _lift_limbs(self, scene: Any) -> None:
         geom = self._mj.mjtObj.mjOBJ_GEOM

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .config import VIDEO_SPEC, Config
+from .core.angles import wraps
 from .io import atomic_path
 from .render import RenderUnavailable, RobotScene
 from .result import SimulationResult
@@ -95,12 +96,14 @@ def frame_count(duration: float, fps: int, speed: float = 1.0) -> int:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Samples:
-    """The trajectory at the frame times: q (n, 3), stage (n,), centre of mass (n, 3) or None."""
+    """The trajectory at the frame times: q (n, 3), stage (n,), centre of mass (n, 3) or None,
+    and the inputs u (n, 2) in force (those of the sample at or before each time)."""
 
     t: np.ndarray
     q: np.ndarray
     stage: np.ndarray
     com: np.ndarray | None
+    u: np.ndarray | None = None
 
 
 def sample_trajectory(result: SimulationResult, times: np.ndarray) -> Samples:
@@ -115,13 +118,14 @@ def sample_trajectory(result: SimulationResult, times: np.ndarray) -> Samples:
     q = np.column_stack([np.interp(times, t, result.q[:, i]) for i in range(result.q.shape[1])])
     idx = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
     stage = np.asarray(result.stage)[idx].astype(int)
+    u = np.asarray(result.u, float)[idx]
     com = None
     if "com_x" in result.extra and "com_y" in result.extra:
         cx = np.interp(times, t, result.extra["com_x"])
         cy = np.interp(times, t, result.extra["com_y"])
         cz = np.interp(times, t, result.extra["com_z"]) if "com_z" in result.extra else 0 * cx
         com = np.column_stack([cx, cy, cz])
-    return Samples(times, q, stage, com)
+    return Samples(times, q, stage, com, u)
 
 
 # --------------------------------------------------------------------------------------------
@@ -209,14 +213,50 @@ def _font(size: int) -> Any:
 _PRETTY = {"psi": "\u03c8", "psi1": "\u03c81", "psi2": "\u03c82", "theta": "\u03b8"}
 
 
+def _names(c: str) -> tuple[str, str]:
+    """A coordinate and its target as the overlay writes them: the paper's symbols (psi1, psi1r)
+    where it has them, else the joint's own name (shoulder, shoulder_r)."""
+    return (_PRETTY[c], f"{_PRETTY[c]}r") if c in _PRETTY else (c, f"{c}_r")
+
+
 def stage_labels(coordinates: tuple[str, ...]) -> dict[int, str]:
     """What each VCC stage drives, in the system's coordinates (paper notation)."""
-    c0, c1 = (_PRETTY.get(c, c) for c in coordinates[:2])
+    (c0, r0), (c1, r1) = (_names(c) for c in coordinates[:2])
     return {
-        0: f"departure: {c0} leaves {c0}r",
-        1: f"stage 1: {c0} \u2192 {c0}r, F \u2192 F\u2080",
-        2: f"stage 2: {c1} \u2192 {c1}r",
+        0: f"departure: {c0} leaves {r0}",
+        1: f"stage 1: {c0} \u2192 {r0}, F \u2192 F\u2080",
+        2: f"stage 2: {c1} \u2192 {r1}",
     }
+
+
+#: below this joint speed [rad/s or m/s] a joint counts as at rest in the overlay's label
+AT_REST_SPEED = 1e-4
+
+
+def stage_label(
+    coordinates: tuple[str, ...],
+    schedule_kind: str,
+    stage: int,
+    u: np.ndarray,
+    H: float,
+    at_target: bool,
+) -> str:
+    """The overlay's line for one frame: what the schedule does with the joints now.
+
+    Stages 0, 1, 2 are the paper's (a departure moves H away from 0, a loop's H leg back to 0);
+    ``schedule.kind: global`` has no stage 1: its stage 0 segments are planned joint legs, named
+    by the joint that moves. A robot at rest within tolerance of its target says so.
+    """
+    (c0, r0), (c1, _) = (_names(c) for c in coordinates[:2])
+    moving = [abs(float(v)) > AT_REST_SPEED for v in np.asarray(u, float)[:2]]
+    if not any(moving):
+        return "at rest at the target" if at_target else "at rest"
+    if schedule_kind == "global":
+        legs = " and ".join(n for n, m in zip((c0, c1), moving, strict=True) if m)
+        return f"planned leg: {legs} {'move' if all(moving) else 'moves'}"
+    if stage == 0 and float(H) * float(u[0]) < 0:  # H back towards 0 (a loop's third leg)
+        return f"loop: {c0} \u2192 {r0}"
+    return stage_labels(coordinates)[stage] if stage in (0, 1, 2) else f"stage {stage}"
 
 
 class Overlay:
@@ -329,9 +369,16 @@ class Overlay:
         return 0.5 * (y0 + y1) - 0.5 * (y1 - y0) * 0.9 * e_deg / self.emax
 
     def apply(
-        self, frame: np.ndarray, t: float, stage: int, theta: float, theta_r: float
+        self,
+        frame: np.ndarray,
+        t: float,
+        stage: int,
+        theta: float,
+        theta_r: float,
+        label: str | None = None,
     ) -> np.ndarray:
-        """The frame (h, w, 3) uint8 with the overlay at simulated time t."""
+        """The frame (h, w, 3) uint8 with the overlay at simulated time t; ``label`` says what
+        the schedule does (:func:`stage_label`; None: the stage's name)."""
         from PIL import Image, ImageDraw
 
         layer = self.base.copy()
@@ -339,7 +386,8 @@ class Overlay:
         line, x, y = self.line, self.text_x, self.bar_top + self.pad
         err = (theta - theta_r + math.pi) % (2 * math.pi) - math.pi
         d.text((x, y + line), f"t = {t:.2f} s", font=self.font, fill=self.INK)
-        label = self.labels.get(stage, f"stage {stage}")
+        if label is None:
+            label = self.labels.get(stage, f"stage {stage}")
         d.text((x, y + 2 * line), label, font=self.font, fill=self.INK)
         d.text((x, y + 3 * line), f"\u03b8 \u2212 \u03b8r = {math.degrees(err):+.2f}\u00b0",
                font=self.font, fill=self.INK)  # fmt: skip
@@ -418,6 +466,12 @@ def render_frames(
         times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
     smp = sample_trajectory(result, times)
     q_target = np.asarray(result.q_target, float)
+    kind = str(cfg.schedule["kind"])
+    tol = np.array([cfg.tolerance["joints"]] * (len(q_target) - 1) + [cfg.tolerance["theta"]])
+    off = smp.q - q_target
+    wrapped = [wraps(c, result.angles, result.whole_turns) for c in result.coordinates]
+    off = np.where(wrapped, (off + math.pi) % (2 * math.pi) - math.pi, off)
+    at_target = np.all(np.abs(off) <= tol, axis=1)
     ov = None
     if overlay:
         err = result.q[:, -1] - q_target[-1]
@@ -452,7 +506,16 @@ def render_frames(
                 done = int(np.searchsorted(flight.dot_times, smp.t[k] + 1e-9, side="right"))
             img = scene.render(smp.q[k], q_target if ghost else None, com=com, path_done=done)
             if ov is not None:
-                img = ov.apply(img, float(smp.t[k]), int(smp.stage[k]), smp.q[k, -1], q_target[-1])
+                label = stage_label(
+                    tuple(result.coordinates),
+                    kind,
+                    int(smp.stage[k]),
+                    smp.u[k],
+                    float(smp.q[k, 0] - q_target[0]),
+                    bool(at_target[k]),
+                )
+                th = smp.q[k, -1]
+                img = ov.apply(img, float(smp.t[k]), int(smp.stage[k]), th, q_target[-1], label)
             yield img
 
 
