@@ -25,11 +25,9 @@ _PACKAGE_DIR = Path(__file__).resolve().parent
 BUILD_INFO = "build_info.json"
 
 
-def _git(*args: str) -> str | None:
+def _git(*args: str, cwd: Path = _PACKAGE_DIR) -> str | None:
     try:
-        out = subprocess.run(
-            ["git", *args], cwd=_PACKAGE_DIR, capture_output=True, text=True, timeout=5
-        )
+        out = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() if out.returncode == 0 else None
@@ -78,19 +76,9 @@ def build_commit(package_dir: Path = _PACKAGE_DIR) -> tuple[str | None, str]:
 def write_build_info(source_root: Path, package_dir: Path) -> dict[str, Any]:
     """Record the commit of the checkout ``source_root`` in ``package_dir/build_info.json``
     (setup.py's build step calls it on the built package)."""
-
-    def git(*args: str) -> str | None:
-        try:
-            out = subprocess.run(
-                ["git", *args], cwd=source_root, capture_output=True, text=True, timeout=10
-            )
-        except (OSError, subprocess.SubprocessError):
-            return None
-        return out.stdout.strip() if out.returncode == 0 else None
-
-    head = git("rev-parse", "HEAD")
+    head = _git("rev-parse", "HEAD", cwd=source_root)
     if head:
-        dirty = git("status", "--porcelain", "--untracked-files=no")
+        dirty = _git("status", "--porcelain", "--untracked-files=no", cwd=source_root)
         info = {"git_commit": head + ("-dirty" if dirty else ""), "reason": None}
     else:
         info = {"git_commit": None, "reason": "built outside a git checkout (e.g. from an sdist)"}
