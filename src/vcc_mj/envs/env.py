@@ -270,6 +270,14 @@ class VCCEnv(gym.Env):
             "angular_momentum": float(self._plant.angular_momentum()[0]),
         }
 
+    def base_share(self) -> float:
+        """J_eff |theta_dot| now [kg m^2/s]: the angular momentum the base body alone carries
+        about the centre of mass, the scale of ``info["angular_momentum"]`` (the denominator of
+        the relative momentum drift of ``vcc-mj run``)."""
+        if self._plant is None:
+            raise RuntimeError("call reset() before base_share()")
+        return float(self._plant.base_share()[0])
+
     @property
     def time(self) -> float:
         """Simulated time of the episode [s]."""
