@@ -1,4 +1,5 @@
 """Command line: ``vcc-mj run CONFIG``, ``vcc-mj reproduce``, ``vcc-mj list``, ``vcc-mj check``,
+``vcc-mj init``,
 ``vcc-mj export-mjcf``, ``vcc-mj sweep``, ``vcc-mj study``, ``vcc-mj view``.
 
 Exit codes:
@@ -11,6 +12,11 @@ Exit codes:
 * 2 a user mistake (bad config or override, bad option, existing output folder, unwritable
   path), told in one paragraph without a traceback (``--debug`` shows it);
 * 130 interrupted (Ctrl-C or SIGTERM; the partial results are saved).
+
+``vcc-mj check`` exits with the code ``vcc-mj run`` would on the reduced model, which it runs
+once to predict the outcome: 0 the prediction converged, 3 it did not converge, 1 it failed (a
+warning says why, and names the bundled config that reaches the target where there is one);
+2 an invalid config. With ``--no-predict``: 0 for a valid config.
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ import time
 import traceback
 from collections.abc import Iterator, Sequence
 
-from . import __version__
+from . import __version__, robots
 from .errors import ConfigError, Terminated
 from .gl_backend import select_gl_backend
 
@@ -97,7 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Validate a config and print the VCC diagnosis at its start: H(q0), D(q0), "
         "the side of the singular curves and the P2 margin, the design condition h1 > h2 "
         "(hopping robot), the first and the predicted peak joint speeds against mujoco.u_max. "
-        "Warnings name the condition and exit 0.",
+        "Warnings name the condition. Exit status: 0 the reduced model's prediction "
+        "converged (or --no-predict and the config is valid), 3 the prediction did not "
+        "converge, 1 it failed (the warning names a bundled config that handles the start, "
+        "where one does), 2 the config is invalid.",
     )
     c.add_argument("config")
     c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -118,6 +127,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     sub.add_parser("list", help="list the bundled scenarios")
+    i = sub.add_parser(
+        "init",
+        help="write a commented config NAME.yaml to start from",
+        description="Write NAME.yaml, a commented config with every required field: for the "
+        "paper's robots the bundled <robot>_global config (any start to any target), for "
+        "--robot mjcf the robot of --mjcf FILE with its base and actuated joints filled in. "
+        "Edit its initial: and target: lines, then vcc-mj run NAME.yaml.",
+    )
+    i.add_argument("name", help="the scenario's name; the file is NAME.yaml unless --out")
+    i.add_argument(
+        "--robot",
+        default=None,
+        choices=("space_robot", "hopping_robot", "mjcf"),
+        help="the robot (default: space_robot; mjcf with --mjcf)",
+    )
+    i.add_argument("--mjcf", default=None, metavar="FILE", help="the robot's MJCF (or its scene)")
+    i.add_argument("--out", default=None, help="the YAML file (default: NAME.yaml)")
+    i.add_argument("--force", action="store_true", help="replace an existing file")
+    i.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
     _add_export_mjcf_parser(sub)
 
     rp = sub.add_parser("reproduce", help="run every paper scenario and regenerate the report")
@@ -306,7 +336,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     model = args.model or (str(saved.get("model", "reduced")) if saved else "reduced")
     if saved is not None:
         msg = f"rerunning the config saved in {path} on the {model} model"
-        if not args.overrides and saved.get("config_hash") not in (None, cfg.hash()):
+        changed = _changed_mjcf_files(saved, cfg)
+        if changed:
+            msg += (
+                f" (note: the robot's MJCF files changed since that run: {', '.join(changed)}; "
+                "the rerun uses them as they are now, under another config_hash)"
+            )
+        elif not args.overrides and saved.get("config_hash") not in (None, cfg.hash()):
             msg += (
                 " (note: its config_hash differs from the re-validated config's, probably "
                 "because newer versions add fields with defaults)"
@@ -361,6 +397,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_FAILED
 
 
+def _changed_mjcf_files(saved: dict, cfg) -> list[str]:
+    """The MJCF files of a saved ``system: mjcf`` run whose content differs now (or that are
+    gone or new), by path relative to the MJCF's folder."""
+    from pathlib import PurePath
+
+    from .runner import mjcf_files
+
+    now = mjcf_files(cfg)
+    then = (saved.get("provenance") or {}).get("mjcf_files") or saved.get("mjcf_files")
+    if now is None or not isinstance(then, dict):
+        return []
+    if any(PurePath(k).is_absolute() for k in then):  # written with absolute paths: by name
+        now = {PurePath(k).name: v for k, v in now.items()}
+        then = {PurePath(k).name: v for k, v in then.items()}
+    out = [f"{k} (content differs)" for k in now if k in then and now[k] != then[k]]
+    out += [f"{k} (new)" for k in now if k not in then]
+    out += [f"{k} (gone)" for k in then if k not in now]
+    return out
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     import yaml
 
@@ -378,9 +434,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for w in d.warnings:
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     if args.plot:
-        from . import robots
-
-        robot = robots.get(cfg.system)
+            robot = robots.get(cfg.system)
         if not robot.singular_curves:
             raise ConfigError(f"--plot: {robot.title} has no singular curves (no D) to draw")
         from .plotting import singular_map_figure
@@ -388,6 +442,26 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
         print(f"singular curves: {singular_map_figure(make_system(cfg), args.plot, q0=cfg.q0())}")
     print(f"# valid; config hash {cfg.hash()[:16]}")
+    if d.predicted_to_converge is False:
+        return EXIT_FAILED if d.prediction["status"] == "failed" else EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
+def _cmd_init(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .io import write_text
+    from .template import config_template
+
+    robot = args.robot or ("mjcf" if args.mjcf is not None else "space_robot")
+    path = Path(args.out if args.out is not None else f"{args.name}.yaml")
+    if path.exists() and not args.force:
+        raise ConfigError(f"{str(path)!r}: the file exists; pass --force to replace it")
+    write_text(path, config_template(args.name, robot, args.mjcf))
+    print(
+        f"{path}: a {robot} config; edit its initial: and target:, then vcc-mj check {path} && "
+        f"vcc-mj run {path}" + (" --model mujoco" if robots.get(robot).from_mjcf else "")
+    )
     return EXIT_OK
 
 
@@ -455,15 +529,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
         out = Path("sweeps") / f"{Path(args.spec).stem}-{stamp}"
     command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
-    res = run_sweep(
-        spec,
-        out,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        resume=args.resume,
-        progress=not args.no_progress,
-        command=command,
-    )
+    try:
+        res = run_sweep(
+            spec,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.no_progress,
+            command=command,
+        )
+    except KeyboardInterrupt as exc:
+        from .errors import interruption_name
+
+        print(f"vcc-mj: {_sweep_interrupted(args, out, interruption_name(exc))}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     s = res.summary
     counts = ", ".join(f"{v} {k}" for k, v in s["counts"].items() if v)
     print(
@@ -471,6 +551,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"computed, {len(res.resumed)} kept; wall {s['wall_time_s']:.1f} s -> {res.out_dir}"
     )
     return EXIT_OK
+
+
+def _sweep_interrupted(args: argparse.Namespace, out: object, by: str) -> str:
+    """What an interrupted sweep kept, and the command that goes on from there."""
+    import json
+    import shlex
+    from pathlib import Path
+
+    try:
+        s = json.loads((Path(str(out)) / "summary.json").read_text())
+        kept = (
+            f"{s['runs_done']} of {s['runs']} runs ({s['chunks_done']} of {s['chunks']} "
+            "chunks) are saved"
+        )
+    except (OSError, ValueError, KeyError):
+        kept = "the chunks finished so far are saved"
+    again = ["vcc-mj", "sweep", args.spec, "--out", str(out), "--resume"]
+    if args.scheduler != "local":
+        again += ["--scheduler", args.scheduler]
+    if args.workers is not None:
+        again += ["--workers", str(args.workers)]
+    return (
+        f"sweep interrupted by {by}: {kept} in {out}; to compute only the rest: {shlex.join(again)}"
+    )
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
@@ -522,6 +626,7 @@ COMMANDS = {
     "run": _cmd_run,
     "check": _cmd_check,
     "list": _cmd_list,
+    "init": _cmd_init,
     "reproduce": _cmd_reproduce,
     "export-mjcf": _cmd_export_mjcf,
     "sweep": _cmd_sweep,

@@ -593,8 +593,15 @@ class Config:
         return copy.deepcopy(self.raw)
 
     def hash(self) -> str:
-        """SHA-256 of the resolved config (canonical JSON), to tell results apart."""
-        blob = json.dumps(self.raw, sort_keys=True, separators=(",", ":")).encode()
+        """SHA-256 of the resolved config (canonical JSON), to tell results apart; for a
+        ``system: mjcf`` robot, of the config and the content of its MJCF files (the physics
+        is theirs: an edited file is another config)."""
+        doc: Any = self.raw
+        if robots.get(self.system).from_mjcf:
+            from .multibody.mjcf import file_digests
+
+            doc = {"config": self.raw, "mjcf_files": file_digests(self)}
+        blob = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()
 
     def with_overrides(self, overrides: Iterable[str]) -> Config:
@@ -649,6 +656,7 @@ def validate(raw: Any) -> Config:
         )
     system = Choice(robots.names()).check(raw.get("system"), "system")
     robot = robots.get(system)
+    _refuse_missing_fields(raw, robot)
     out: dict[str, Any] = {"system": system}
     out["scenario"] = Text(name=True).check(raw.get("scenario", system), "scenario")
     if "description" in raw:
@@ -707,6 +715,52 @@ def validate(raw: Any) -> Config:
 
     _check_consistency(out)
     return Config(out, notes=tuple(notes))
+
+
+def _refuse_missing_fields(raw: Mapping[str, Any], robot: robots.Robot) -> None:
+    """Two or more required fields absent: one error naming them all (one alone gets the
+    section's own message), so that a config is completed in one edit."""
+    missing: list[str] = []
+
+    def absent(section: str, spec: Mapping[str, Any]) -> None:
+        sec = raw.get(section)
+        if sec is not None and not isinstance(sec, Mapping):
+            return  # the section's own check says what it should be
+        sec = sec or {}
+        for key, f in spec.items():
+            if getattr(f, "required", False) and key not in sec:
+                unit = f" (allowed {f.describe()})" if isinstance(f, Num) else ""
+                missing.append(f"{section}.{key}{unit}")
+
+    if robot.from_mjcf:
+        sec = raw.get("mjcf")
+        if sec is None:
+            missing.append("mjcf (a mapping {path, base, actuated})")
+        elif isinstance(sec, Mapping):
+            missing += [f"mjcf.{k}" for k in ("path", "base", "actuated") if k not in sec]
+        # its coordinates are the file's joints: checked against the file, which names them
+        missing += [
+            f"{s} (the start and the target: {{<joint>: ..., theta: ...}})"
+            for s in ("initial", "target")
+            if s not in raw
+        ]
+    else:
+        absent("params", _param_spec(robot.name))
+        for section in ("initial", "target"):
+            absent(section, _coordinate_spec(robot.name))
+    absent("gains", GAIN_SPEC)
+    sch = raw.get("schedule")
+    kind = sch.get("kind", "fixed") if isinstance(sch, Mapping) else "fixed"
+    if kind == "fixed" and (sch is None or (isinstance(sch, Mapping) and "Ts" not in sch)):
+        missing.append(f"schedule.Ts (allowed {SCHEDULE_SPEC['Ts'].describe()}; kind: fixed)")
+    for section, spec in (("simulation", SIMULATION_SPEC), ("mujoco", MUJOCO_SPEC)):
+        absent(section, spec)
+    if len(missing) >= 2:
+        raise ConfigError(
+            f"{len(missing)} required fields are missing: {'; '.join(missing)} (vcc-mj init "
+            "NAME writes a config with every required field)",
+            fields=[m.split(" ")[0] for m in missing],
+        )
 
 
 def _check_mjcf(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Num]]:
@@ -1044,11 +1098,27 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+#: PyYAML's context of a problem inside a bracket or a quote, and what opened it
+_UNCLOSED = {
+    "while parsing a flow mapping": "the '{'",
+    "while parsing a flow sequence": "the '['",
+    "while scanning a quoted scalar": "the quote",
+}
+
+
 def _yaml_problem(exc: yaml.YAMLError) -> str:
     """One line: where (line, column) and what, without PyYAML's "<unicode string>"."""
     mark = getattr(exc, "problem_mark", None)
     problem = getattr(exc, "problem", None) or str(exc)
     context = getattr(exc, "context", None)
+    opened = getattr(exc, "context_mark", None)
+    if opened is not None and mark is not None and context in _UNCLOSED:
+        # a bracket or quote left open is reported where the parser gave up, often lines
+        # later: point at the line that opened it
+        return (
+            f"line {opened.line + 1}, column {opened.column + 1}: {_UNCLOSED[context]} opened "
+            f"here is not closed ({problem} at line {mark.line + 1}, column {mark.column + 1})"
+        )
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
     text = f"{where}{context + ', ' if context else ''}{problem}"
     return " ".join(text.replace('"<unicode string>"', "the file").split())
@@ -1125,16 +1195,16 @@ def read_raw_config(path: str | Path) -> tuple[dict[str, Any] | Any, Path, dict[
     return doc, p, None
 
 
+def override_is_about(item: str, fields: Iterable[str]) -> bool:
+    """Whether the override ``KEY=VALUE`` is, holds or lies inside one of the config
+    ``fields`` (dotted names) that an error is about."""
+    key = item.partition("=")[0].strip()
+    return any(key == f or f.startswith(key + ".") or key.startswith(f + ".") for f in fields)
+
+
 def _culprits(exc: ConfigError, overrides: list[str]) -> list[str]:
-    """The overrides an error is about: those whose key is, contains or is inside a field."""
-    out = []
-    for item in overrides:
-        key = item.partition("=")[0].strip()
-        for f in exc.fields:
-            if key == f or f.startswith(key + ".") or key.startswith(f + "."):
-                out.append(item)
-                break
-    return out or overrides
+    """The overrides an error is about (all of them if it names none)."""
+    return [item for item in overrides if override_is_about(item, exc.fields)] or overrides
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
@@ -1146,6 +1216,10 @@ def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
     """
     raw, p, metrics = read_raw_config(path)
     overrides = list(overrides)
+    if isinstance(raw, Mapping) and "scenario" not in raw and metrics is None:
+        # a file without a scenario: named after the file (mine.yaml -> mine), not its system
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", p.stem).lstrip("_.-")
+        raw = {"scenario": name or "scenario", **raw}
     try:
         base = validate(raw)  # errors here are errors of the file
     except ConfigError as exc:

@@ -210,7 +210,11 @@ class SimulationResult:
     def units(self) -> dict[str, str]:
         """Unit of each column of :meth:`columns` ("" for a dimensionless one)."""
         robot = robots.REGISTRY.get(self.system)  # units of H, F, N, non-angle coordinates
-        sig = robot.signal_units if robot is not None else {}
+        sig = dict(robot.signal_units) if robot is not None else {}
+        if robot is not None and robot.from_mjcf:  # the file's hinges (angles), slides [m]
+            sig |= {c: "m" for c in self.coordinates if c not in self.angles}
+            a1, a2 = self.coordinates[:2]
+            sig |= {"H": sig.get(a1, "rad"), "N": sig.get(a2, "rad"), "F": "rad"}
 
         def of(c: str) -> str:
             return "rad" if c in self.angles else sig.get(c, "")

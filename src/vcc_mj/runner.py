@@ -32,14 +32,25 @@ from .result import SimulationResult
 from .sim.kinds import MODELS
 
 
-def check_model(cfg: Config, model: str) -> None:
-    """Refuse a model the config cannot run on, before any folder is made."""
+def cli_model_argument(model: str) -> str:
+    """How the command line names a model in its messages: ``--model mujoco``, ``--model
+    'mujuco'`` (an unknown name quoted)."""
+    return f"--model {model}" if model in MODELS else f"--model {model!r}"
+
+
+def check_model(
+    cfg: Config, model: str, *, argument: Callable[[str], str] = cli_model_argument
+) -> None:
+    """Refuse a model the config cannot run on, before any folder is made.
+
+    ``argument`` names the model as the caller's user gave it (``--model mujoco`` on the
+    command line, ``model='mujoco'`` in Python)."""
     if model not in MODELS:
-        raise ConfigError(f"--model {model!r}: choose one of {', '.join(MODELS)}")
+        raise ConfigError(f"{argument(model)}: choose one of {', '.join(MODELS)}")
     robot = robots.get(cfg.system)
     if model == "mujoco" and not robot.has_multibody:
         raise ConfigError(
-            f"--model mujoco: {robot.no_multibody()}; use --model reduced, or a "
+            f"{argument(model)}: {robot.no_multibody()}; use {argument('reduced')}, or a "
             f"{robots.with_multibody()} config"
         )
 
@@ -123,8 +134,17 @@ def metrics_document(
     doc = result.metrics()
     doc["config"] = cfg.to_dict()
     doc["config_hash"] = cfg.hash()
-    doc["provenance"] = provenance(command)
+    doc["provenance"] = provenance(command, mjcf_files=mjcf_files(cfg))
     return doc
+
+
+def mjcf_files(cfg: Config) -> dict[str, str] | None:
+    """The SHA-256 of a ``system: mjcf`` robot's files (None for the other systems)."""
+    if cfg.system != "mjcf":
+        return None
+    from .multibody.mjcf import file_digests
+
+    return file_digests(cfg)
 
 
 def write_outputs(
