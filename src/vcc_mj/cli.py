@@ -233,7 +233,6 @@ def _add_view_parser(sub: argparse._SubParsersAction) -> None:
 def _cmd_export_mjcf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from . import robots
     from .api import export_mjcf
     from .config import load_config
 
@@ -434,7 +433,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for w in d.warnings:
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     if args.plot:
-            robot = robots.get(cfg.system)
+        robot = robots.get(cfg.system)
         if not robot.singular_curves:
             raise ConfigError(f"--plot: {robot.title} has no singular curves (no D) to draw")
         from .plotting import singular_map_figure
@@ -602,7 +601,6 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from . import robots
     from .config import load_config
     from .viewer import DisplayUnavailable, no_display_message, view
 
