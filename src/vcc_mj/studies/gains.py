@@ -7,8 +7,9 @@ of stage 2): P1 says that for lambda2 < lambda1 the stage-1 input grows like
 exp((lambda1 - lambda2) t) as H -> 0 (eqs. 28, 46), for lambda2 > lambda1 it stays bounded. The
 config refuses lambda2 <= lambda1; the study sets the gains per run and maps both sides.
 
-Writes gains.png, gains.csv, gains.json into ``--out`` (default in a checkout: docs/studies/,
-the gains section of docs/studies.md quotes them).
+Writes gains.png and gains.json into ``--out`` (default in a checkout: docs/studies/, the gains
+section of docs/studies.md quotes them) and the per-run gains.csv into ``--work`` (default in a
+checkout: results/gains/).
 
 Usage::
 
@@ -28,7 +29,16 @@ import numpy as np
 from ..config import load_config
 from ..sim.status import Reason
 from ..simulation import simulate_batch_reduced
-from .common import DEFAULT_OUT, THETA_TOL, docs_path, parser, pct, save_study, with_progress
+from .common import (
+    DEFAULT_OUT,
+    THETA_TOL,
+    docs_path,
+    parser,
+    pct,
+    save_study,
+    with_progress,
+    work_path,
+)
 
 #: a run whose input exceeds this is stopped as diverged [rad/s or m/s]
 U_CAP = 1e3
@@ -41,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--n", type=int, default=32, help="grid points per axis")
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
+    work = work_path(args.work, "gains", args.out)
     n = 6 if args.quick else args.n
     t0 = time.perf_counter()
     summary: dict = {"grid": n, "theta_tol": THETA_TOL}
@@ -104,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         rows["N_excursion"] += list(res.N_excursion)
         rows["H_switch"] += list(res.H_switch)
         rows["F_switch"] += list(res.F_switch)
-    save_study(out, "gains", rows, summary, lambda path: plot(path, maps), t0)
+    save_study(out, work, "gains", rows, summary, lambda path: plot(path, maps), t0)
     return 0
 
 

@@ -9,15 +9,18 @@ its joint travel. Schedules: ``global`` (configs/<robot>_global.yaml), ``paper``
 (configs/<robot>.yaml) and ``converged`` (configs/<robot>_converged.yaml). An n x n grid is the
 60 x 60 grid or an evenly spaced subgrid of it (n divides 60).
 
-One CSV per (robot, schedule, model, n, delta) in ``--out`` (default in a checkout:
-docs/global/; an interrupted study keeps the finished ones and skips them when run again);
-``--doc`` reads them all, draws the figures and writes the page ``--page`` (default in a
-checkout: docs/global.md) with every number.
+One CSV per (robot, schedule, model, n, delta) in the work folder ``--work`` (default in a
+checkout: results/global/, not versioned; an interrupted study keeps the finished ones and skips
+them when run again); ``--doc`` reads them all, draws the figures into ``--out`` (default in a
+checkout: docs/global/), writes there the page's summary (summary.json: every number the page
+shows) and renders the page ``--page`` (default in a checkout: docs/global.md) from it;
+``--page-only`` renders the page from that summary alone, running nothing.
 
 ``--mismatch`` runs both global configs on plants whose parameters are each off by +-5 % (random
-signs, seeded draws) on the reduced model and in MuJoCo (docs/global/mismatch.csv);
-``--whole-turns`` the ``target.whole_turns`` examples (docs/global/whole_turns.json); ``--hop``
-the hop's trade-off curve, its MuJoCo run and a frame of its video.
+signs, seeded draws) on the reduced model and in MuJoCo (mismatch.csv in the work folder);
+``--whole-turns`` the ``target.whole_turns`` examples (whole_turns.json there); ``--hop``
+the hop's trade-off curve, its MuJoCo run (there) and its figure and a frame of its video
+(in ``--out``).
 
 Usage::
 
@@ -26,6 +29,7 @@ Usage::
     vcc-mj study global --mismatch --draws 5
     vcc-mj study global --whole-turns
     vcc-mj study global --doc
+    vcc-mj study global --page-only
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ import os
 import re
 import time
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -52,16 +57,29 @@ from ..errors import ConfigError
 from ..progress import iter_bar
 from ..scenario import build, make_system
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced, simulate_reduced
-from .common import argument_parser, cell_centres, docs_path, with_progress, write_csv
+from .common import (
+    add_page_only,
+    add_work,
+    argument_parser,
+    cell_centres,
+    docs_path,
+    page_from_summary,
+    with_progress,
+    work_path,
+    write_csv,
+)
 
-#: the default --out and --page, inside a checkout
+#: the default --out (figures, the page's summary) and --page, inside a checkout
 OUT = "docs/global"
 DOC = "docs/global.md"
+#: the page's summary, in --out: every number the page shows, from which it is rendered
+SUMMARY = "summary.json"
 DELTAS = {"-pi": -math.pi, "-pi/2": -math.pi / 2, "-pi/4": -math.pi / 4}
 DELTAS |= {"pi/4": math.pi / 4, "pi/2": math.pi / 2, "pi": math.pi}
 FULL = 60
-#: failing runs per target kept with their reasons in summary.json
-FAILURES_KEPT = 50
+#: failing runs of a global-schedule study listed on the page with their reasons (the others
+#: are counted; every run is in the CSVs)
+FAILURES_LISTED = 40
 TOL = 1e-4  # [rad, m] every joint and theta
 T_MAX = 30.0  # [s]
 SPEED_MAX = 5.0  # [rad/s, m/s]
@@ -162,17 +180,26 @@ def run_batch(out: Path, robot: str, schedule: str, model: str, n: int, nthread:
 
 
 # ---- the document ------------------------------------------------------------------------------
-def read(path: Path) -> dict[str, np.ndarray]:
+def cells(path: Path) -> dict[str, list[str]]:
+    """A CSV's columns, each cell as written."""
     with path.open() as f:
         rows = list(csv.DictReader(f))
+    return {k: [r[k] for r in rows] for k in rows[0]}
+
+
+def typed(columns: dict[str, list[str]]) -> dict[str, np.ndarray]:
+    """The columns of :func:`cells` as arrays: numbers where every cell is one, else strings."""
     out = {}
-    for k in rows[0]:
-        v = [r[k] for r in rows]
+    for k, v in columns.items():
         try:
             out[k] = np.array(v, float)
         except ValueError:
             out[k] = np.array(v)
     return out
+
+
+def read(path: Path) -> dict[str, np.ndarray]:
+    return typed(cells(path))
 
 
 def meets(d: dict[str, np.ndarray], model: str) -> np.ndarray:
@@ -200,7 +227,8 @@ def why(d: dict[str, np.ndarray], i: int, model: str) -> str:
 
 
 def summarise(out: Path, robot: str, schedule: str, model: str, n: int) -> dict | None:
-    per = {}
+    per: dict[str, dict] = {}
+    listed = 0
     for key in DELTAS:
         p = csv_path(out, robot, schedule, model, n, key)
         if not p.exists():
@@ -222,14 +250,17 @@ def summarise(out: Path, robot: str, schedule: str, model: str, n: int) -> dict 
             else math.nan,
             "wall_s_per_run": float(d["wall_s_per_run"][0]),
             "statuses": {s: int(np.sum(d["status"] == s)) for s in sorted(set(d["status"]))},
-            # the first FAILURES_KEPT with their reasons (the page lists at most 40; every
-            # run is in the CSV): the paper's schedule fails thousands of 60 x 60 starts
+            # the page lists the first FAILURES_LISTED of a global-schedule study with their
+            # reasons (the paper's schedule fails thousands of 60 x 60 starts: counted only)
             "failed": int(np.sum(~ok)),
             "failures": [
                 {"q0": [float(d["q1_0"][i]), float(d["q2_0"][i])], "why": why(d, i, model)}
-                for i in np.flatnonzero(~ok)[:FAILURES_KEPT]
-            ],
+                for i in np.flatnonzero(~ok)[: FAILURES_LISTED - listed]
+            ]
+            if schedule == "global"
+            else [],
         }
+        listed += len(per[key]["failures"])
     runs = sum(v["runs"] for v in per.values())
     met = sum(v["met"] for v in per.values())
     return {"runs": runs, "met": met, "pct": 100.0 * met / runs, "per_target": per}
@@ -437,10 +468,10 @@ def mismatch_plans(out: Path, draws: int) -> None:
     (out / MISMATCH_LOG).write_text(json.dumps(logs, indent=1))
 
 
-def mismatch_text(out: Path) -> str:
-    if not (out / MISMATCH_CSV).exists():
+def mismatch_text(d: dict[str, np.ndarray] | None, plans: dict | None) -> str:
+    """The mismatch section from the columns of MISMATCH_CSV and the plans of MISMATCH_LOG."""
+    if d is None:
         return "(not run: `vcc-mj study global --mismatch`)"
-    d = read(out / MISMATCH_CSV)
     lines = [
         "| robot | model | target | max_cycles | runs | how they ended | theta error median / "
         "max [rad] | plans max | time to converge max [s] |",
@@ -474,9 +505,9 @@ def mismatch_text(out: Path) -> str:
     plants = sorted(set(zip(d["robot"], d["draw"], d["plant"], strict=True)))
     listed = "\n".join(f"- {r} draw {int(i)}: {p}" for r, i, p in plants)
     why = ""
-    if (out / MISMATCH_LOG).exists():
+    if plans is not None:
         parts = []
-        for robot, errors in json.loads((out / MISMATCH_LOG).read_text()).items():
+        for robot, errors in plans.items():
             first = [e[0] for e in errors if e]
             ratios = [b / a for e in errors for a, b in itertools.pairwise(e) if a > 0]
             plans = [len(e) for e in errors]
@@ -493,7 +524,9 @@ def mismatch_text(out: Path) -> str:
             "measured theta and misses by a fraction of what it corrects, so the error falls "
             "geometrically, plan after plan, until it is below `schedule.theta_tol`."
             " Measured with `max_cycles` 10 and theta_r = theta_0 + pi on the reduced model "
-            f"(docs/global/{MISMATCH_LOG}): " + "; ".join(parts) + ". A run whose error "
+            "(`mismatch_plans` in docs/global/summary.json): "
+            + "; ".join(parts)
+            + ". A run whose error "
             "has not fallen below the tolerance after `schedule.max_cycles` plans ends "
             "`not_converged` with the reason `cycles_exhausted` (and `no_time_left` if the next "
             "plan would not fit in `simulation.T`); here " + "; ".join(used_up) + "."
@@ -510,7 +543,7 @@ def mismatch_text(out: Path) -> str:
 
 # ---- target.whole_turns -------------------------------------------------------------------------
 WHOLE_TURNS_JSON = "whole_turns.json"  # in --out
-HOP_TURN = ["target.theta=pi/2+2*pi"]  # the issue's example: the paper's target and a turn
+HOP_TURN = ["target.theta=pi/2+2*pi"]  # the paper's target and a whole turn more
 SPACE_TURN = ["target.theta=2*pi"]
 #: (config, overrides, models): without the key, theta only, everything literal
 WHOLE_TURNS_CASES = [
@@ -571,15 +604,15 @@ def whole_turns_study(out: Path) -> None:
             (out / WHOLE_TURNS_JSON).write_text(json.dumps(rows, indent=1))
 
 
-def whole_turns_text(out: Path) -> str:
-    if not (out / WHOLE_TURNS_JSON).exists():
+def whole_turns_text(rows: list[dict] | None) -> str:
+    if rows is None:
         return "(not run: `vcc-mj study global --whole-turns`)"
     lines = [
         "| config | theta_r | other keys | model | status | theta(T) [rad] | error as judged "
         "[rad] | net winding: theta, joints [turns] | joint travel [rad, m] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in json.loads((out / WHOLE_TURNS_JSON).read_text()):
+    for r in rows:
         st = r["status"] + (f" ({r['reason']})" if r["reason"] else "")
         w = r["winding"]
         joints = ", ".join(f"{c} {v:+.3f}" for c, v in w.items() if c != "theta")
@@ -594,10 +627,11 @@ def whole_turns_text(out: Path) -> str:
 HOP_LIMITS = (3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0)  # [m/s, rad/s]
 
 
-def hop_tradeoff(out: Path) -> None:
+def hop_tradeoff(out: Path, figures: Path) -> None:
     """Shortest flight against the joint-speed bound (configs/hopping_robot_hop.yaml, reduced
     model, DOP853): the first time after which theta and the joints stay within 1e-3; and the
-    config itself in MuJoCo with gravity."""
+    config itself in MuJoCo with gravity. The numbers go to ``out``, the figure and the video's
+    last frame to ``figures``."""
     rows: dict[str, list] = {"u_limit": [], "t_land": [], "status": []}
     for u in iter_bar(HOP_LIMITS, "hop: u_limit", unit="run"):
         cfg = load_config(
@@ -635,7 +669,7 @@ def hop_tradeoff(out: Path) -> None:
     from ..video import RenderUnavailable, VideoSkipped, save_poster_frame
 
     try:  # the video's last frame: the whole path of the centre of mass, the ground line
-        save_poster_frame(cfg, res, out / "hop_video.png", t=float(res.t[-1]))
+        save_poster_frame(cfg, res, figures / "hop_video.png", t=float(res.t[-1]))
     except (RenderUnavailable, VideoSkipped) as exc:
         print(f"no frame of the video: {exc}")
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
@@ -656,7 +690,8 @@ def hop_tradeoff(out: Path) -> None:
     bx.set_title(f"MuJoCo, gravity on: theta error at touchdown {hop['theta_error']:.2g} rad")
     bx.legend(loc="lower center", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "hop.png", dpi=90)
+    figures.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figures / "hop.png", dpi=90)
     plt.close(fig)
 
 
@@ -668,7 +703,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--n", type=int, default=FULL)
     p.add_argument("--nthread", type=int, default=1)
     p.add_argument("--hop", action="store_true", help="the hop: trade-off curve and MuJoCo run")
-    p.add_argument("--doc", action="store_true", help="figures and the page from the CSVs")
+    p.add_argument("--doc", action="store_true", help="figures, summary and page from the CSVs")
+    add_page_only(p)
     p.add_argument("--mismatch", action="store_true", help="the global configs on +-5 %% plants")
     p.add_argument("--draws", type=int, default=5, help="plants per robot of --mismatch")
     p.add_argument("--whole-turns", action="store_true", help="the target.whole_turns examples")
@@ -676,8 +712,9 @@ def main(argv: list[str] | None = None) -> int:
         "--out",
         type=Path,
         default=None,
-        help=f"folder of the CSVs and figures (default in a checkout: {OUT})",
+        help=f"folder of the figures and the page's summary (default in a checkout: {OUT})",
     )
+    add_work(p, "global")
     p.add_argument(
         "--page",
         type=Path,
@@ -685,27 +722,31 @@ def main(argv: list[str] | None = None) -> int:
         help=f"the page --doc writes (default in a checkout: {DOC})",
     )
     args = p.parse_args(argv)
-    if args.robot is None and not (args.doc or args.hop or args.mismatch or args.whole_turns):
-        p.error("--robot is required unless --doc, --hop, --mismatch or --whole-turns")
+    runs = args.hop or args.mismatch or args.whole_turns
+    if args.robot is None and not (args.doc or args.page_only or runs):
+        p.error("--robot is required unless --doc, --page-only, --hop, --mismatch or --whole-turns")
     if args.n < 1 or FULL % args.n:
         p.error(f"--n {args.n}: must divide {FULL}")
     out = docs_path(args.out, OUT, "--out")
-    if args.doc:
-        write_doc(out, docs_path(args.page, DOC, "--page"))
+    if args.page_only:
+        page = docs_path(args.page, DOC, "--page")
+        page_from_summary(out / SUMMARY, lambda sm: render(sm, out, page))
         return 0
+    work = work_path(args.work, "global", args.out)
+    if args.doc:
+        write_doc(work, out, docs_path(args.page, DOC, "--page"))
+        return 0
+    work.mkdir(parents=True, exist_ok=True)
     if args.mismatch:
-        out.mkdir(parents=True, exist_ok=True)
-        mismatch_study(out, args.draws)
+        mismatch_study(work, args.draws)
         return 0
     if args.whole_turns:
-        out.mkdir(parents=True, exist_ok=True)
-        whole_turns_study(out)
+        whole_turns_study(work)
         return 0
     if args.hop:
-        out.mkdir(parents=True, exist_ok=True)
-        hop_tradeoff(out)
+        hop_tradeoff(work, out)
         return 0
-    run_batch(out, args.robot, args.schedule, args.model, args.n, args.nthread)
+    run_batch(work, args.robot, args.schedule, args.model, args.n, args.nthread)
     return 0
 
 
@@ -765,7 +806,7 @@ def detail(summaries: dict) -> list[str]:
     return lines
 
 
-def failures(summaries: dict, limit: int = 40) -> list[str]:
+def failures(summaries: dict, limit: int) -> list[str]:
     lines = []
     for (robot, schedule, model, n), sm in summaries.items():
         if schedule != "global":
@@ -785,35 +826,64 @@ def failures(summaries: dict, limit: int = 40) -> list[str]:
     return lines
 
 
-def write_doc(out: Path, page: Path) -> None:
+def map_name(robot: str, model: str, n: int) -> str:
+    """The figure of :func:`draw_maps`, in --out."""
+    return f"{robot}_{model}_n{n}.png"
+
+
+def write_doc(work: Path, out: Path, page: Path) -> None:
+    """From the work folder's results: the figures and the page's summary into ``out``, and
+    the page rendered from that summary (:func:`render`)."""
     out.mkdir(parents=True, exist_ok=True)
-    keys = found(out)
-    summaries = {k: summarise(out, *k) for k in keys}
-    (out / "summary.json").write_text(
-        json.dumps({"_".join(map(str, k)): v for k, v in summaries.items()}, indent=1)
-    )
-    maps = []
-    for robot, schedule, model, n in keys:
+    studies = []
+    for robot, schedule, model, n in found(work):
+        studies.append(
+            {"robot": robot, "schedule": schedule, "model": model, "n": n}
+            | summarise(work, robot, schedule, model, n)
+        )
         if schedule == "global":
-            png = out / f"{robot}_{model}_n{n}.png"
-            draw_maps(out, robot, model, n, png)
-            maps.append((robot, model, n, png.name))
-    paths = draw_paths(out / "paths.png")
-    hop_json, hop_csv = out / "hop_mujoco.json", out / "hop_tradeoff.csv"
-    hop = json.loads(hop_json.read_text()) if hop_json.exists() else None
-    trade = read(hop_csv) if hop_csv.exists() else None
+            draw_maps(work, robot, model, n, out / map_name(robot, model, n))
+
+    def load(name: str) -> Any:
+        path = work / name
+        if not path.exists():
+            return None
+        return cells(path) if path.suffix == ".csv" else json.loads(path.read_text())
+
+    summary = {
+        "studies": studies,
+        "paths": draw_paths(out / "paths.png"),
+        "hop": load("hop_mujoco.json"),
+        "hop_tradeoff": load("hop_tradeoff.csv"),
+        "whole_turns": load(WHOLE_TURNS_JSON),
+        "mismatch": load(MISMATCH_CSV),
+        "mismatch_plans": load(MISMATCH_LOG),
+    }
+    page_from_summary(out / SUMMARY, lambda sm: render(sm, out, page), summary)
+
+
+def render(summary: dict, out: Path, page: Path) -> None:
+    """Write the page from its summary (:func:`write_doc`), its figures' links relative to it."""
+    summaries = {(s["robot"], s["schedule"], s["model"], s["n"]): s for s in summary["studies"]}
+    maps = [(r, m, n) for (r, schedule, m, n) in summaries if schedule == "global"]
+    trade = summary["hop_tradeoff"]
+    mismatch = summary["mismatch"]
     text = DOC_TEMPLATE.format(
         table="\n".join(table(summaries)),
         detail="\n".join(detail(summaries)),
-        failures="\n".join(failures(summaries)) or "- (no global study on disk)",
-        maps="\n\n".join(f"![{r} robot, {m}, {n} x {n}](global/{f})" for r, m, n, f in maps),
+        failures="\n".join(failures(summaries, FAILURES_LISTED)) or "- (no global study on disk)",
+        maps="\n\n".join(
+            f"![{r} robot, {m}, {n} x {n}](global/{map_name(r, m, n)})" for r, m, n in maps
+        ),
         paths="\n".join(
             f"| {k} | {v['family']} | {v['legs']} | {v['status']} | {v['theta_error']:.2g} |"
-            for k, v in paths.items()
+            for k, v in summary["paths"].items()
         ),
-        hop=hop_text(hop, trade),
-        whole_turns=whole_turns_text(out),
-        mismatch=mismatch_text(out),
+        hop=hop_text(summary["hop"], None if trade is None else typed(trade)),
+        whole_turns=whole_turns_text(summary["whole_turns"]),
+        mismatch=mismatch_text(
+            None if mismatch is None else typed(mismatch), summary["mismatch_plans"]
+        ),
     )
     # the figures' links, written as global/<file>, relative to the page wherever both are
     figures = Path(os.path.relpath(out.resolve(), page.resolve().parent)).as_posix()
@@ -859,8 +929,10 @@ def hop_text(hop: dict | None, trade: dict | None) -> str:
 
 DOC_TEMPLATE = """# Turn from any posture to any posture
 
-*Written by `vcc-mj study global --doc` from the CSVs in `docs/global/`; every number
-below is computed there. Configs: `configs/space_robot_global.yaml`,
+*Written by `vcc-mj study global --doc` from the per-run CSVs of its work folder
+(`results/global/`, not versioned); every number below is computed there and kept in
+`docs/global/summary.json`, from which `vcc-mj study global --page-only` rewrites this page.
+Configs: `configs/space_robot_global.yaml`,
 `configs/hopping_robot_global.yaml`, `configs/hopping_robot_hop.yaml`.*
 
 ## Why VCC's stage 1 is not enough
@@ -981,17 +1053,14 @@ targets from the subgrid in their row with their own configs (their own T: 4 s a
 
 {table}
 
-**Grid sizes actually run.** The issue asks for the 60 x 60 grid on the reduced model and a
-20 x 20 subgrid in MuJoCo. The machine this was written on was shared (load average 12-17 on
-2 cores); at the measured CPU cost per run (last column below) the full grids did not fit in
-the time, so the tables hold the subgrids that did (the size is in each row; the MuJoCo
-subgrids of different n hold different starts). Rerun with `--n 60` (reduced) and `--model
-mujoco --n 20` to fill them in; the study skips what is done. The last column is wall time on
-that shared machine, not CPU time. theta_r - theta_0 = -pi and pi are the same posture (targets
-are orientations), so their rows agree. Peak joint speeds are the measured maxima: MuJoCo's
-servos overshoot the bound u_limit = 4.9 by about 0.1 %; the paper's schedule has no bound, and
-its failed runs are the P2 guard stopping stage 1 at a D = 0 curve (status failed) or its fixed
-switch leaving an error (not_converged).
+**Grid sizes.** The reduced model runs the whole 60 x 60 grid, MuJoCo the 20 x 20 subgrid;
+the smaller subgrids of shorter runs are kept (the size is in each row; the MuJoCo subgrids of
+different n hold different starts). The last column is wall time on the shared machine the
+runs were made on (load average 12-17 on 2 cores), not CPU time. theta_r - theta_0 = -pi and pi
+are the same posture (targets are orientations), so their rows agree. Peak joint speeds are the
+measured maxima: MuJoCo's servos overshoot the bound u_limit = 4.9 by about 0.1 %; the paper's
+schedule has no bound, and its failed runs are the P2 guard stopping stage 1 at a D = 0 curve
+(status failed) or its fixed switch leaving an error (not_converged).
 
 {detail}
 
@@ -1029,7 +1098,6 @@ Measured by `vcc-mj study global --mismatch --draws 5` (reduced model: batch RK4
 
 ## What is not here
 
-- The full 60 x 60 reduced maps and the 20 x 20 MuJoCo subgrid (see "Grid sizes actually run").
 - Whole turns of a joint at a chosen number of turns other than its literal target
   (`whole_turns` takes the target as written; q_r + 2 pi k is written as such).
 - Robots whose H and N are not their first two coordinates (the MJCF robots of

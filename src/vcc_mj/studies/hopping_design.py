@@ -15,8 +15,9 @@ the paper's, read as (theta, psi, l) like configs/hopping_robot.yaml):
   schedule itself (kind cycles; vcc_mj.simulation.simulate_batch_mujoco, per-run body masses
   and positions in one mujoco.batch).
 
-Writes hopping_design.png, hopping_design.csv, hopping_design.json into ``--out`` (default in
-a checkout: docs/studies/, the hopping design section of docs/studies.md quotes them).
+Writes hopping_design.png and hopping_design.json into ``--out`` (default in a checkout:
+docs/studies/, the hopping design section of docs/studies.md quotes them) and the per-run
+hopping_design.csv into ``--work`` (default in a checkout: results/hopping_design/).
 
 Usage::
 
@@ -37,7 +38,16 @@ from ..config import load_config
 from ..core.systems import HoppingRobot
 from ..sim.status import Reason
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
-from .common import DEFAULT_OUT, THETA_TOL, docs_path, parser, pct, save_study, with_progress
+from .common import (
+    DEFAULT_OUT,
+    THETA_TOL,
+    docs_path,
+    parser,
+    pct,
+    save_study,
+    with_progress,
+    work_path,
+)
 
 #: (name of the second parameter, its range); r always spans RANGE_R
 PAIRS = (("m1", (0.05, 4.0)), ("J", (0.05, 4.0)))
@@ -173,6 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
+    work = work_path(args.work, "hopping_design", args.out)
     n = 8 if args.quick else args.n
     n_mj = min(args.mujoco_n, 3) if args.quick else args.mujoco_n
     paper = load_config("hopping_robot")
@@ -210,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         for k in list(rows)[3:]:
             rows[k] += list(d[k])
     draw = lambda path: plot(path, results, n, paper)  # noqa: E731
-    save_study(out, "hopping_design", rows, summary, draw, t0)
+    save_study(out, work, "hopping_design", rows, summary, draw, t0)
     return 0
 
 

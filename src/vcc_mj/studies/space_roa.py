@@ -10,8 +10,9 @@ singular curve of Fig. 5 (the P2 guard of vcc_mj.sim.supervisor stopped it), for
   against the issue's criteria (theta and joints within 1e-4, relative momentum drift <= 1e-5,
   no joint faster than mujoco.u_max).
 
-Writes space_roa.png, space_roa.csv and space_roa.json into ``--out`` (default in a checkout:
-docs/studies/; the numbers of docs/studies.md). Per
+Writes space_roa.png and space_roa.json into ``--out`` (default in a checkout: docs/studies/;
+the numbers of docs/studies.md) and the per-run space_roa.csv into ``--work`` (default in a
+checkout: results/space_roa/; ``--replot`` redraws the PNG from it). Per
 panel the CSV has ``<panel>_status`` (how the run ended, ``BatchResult.status_names``: e.g.
 ``singular_P2``; empty where the panel did not run the point) and ``<panel>_ok`` (1: the run
 reached its end, 0: it was stopped early; NaN: not run).
@@ -46,6 +47,7 @@ from .common import (
     pct,
     save_study,
     with_progress,
+    work_path,
 )
 
 PAPER_TOL = 1e-2  # the paper's schedule "turns" a point when it ends within this [rad]
@@ -80,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--replot", action="store_true", help="only redraw the PNG from the CSV")
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
+    work = work_path(args.work, "space_roa", args.out)
     if args.replot:
-        x, maps = maps_from_csv(out / "space_roa.csv")
+        x, maps = maps_from_csv(work / "space_roa.csv")
         plot(out / "space_roa.png", x, maps, load_config("space_robot"))
         return 0
     n = 12 if args.quick else args.n
@@ -158,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
             crit = np.full(n * n, np.nan)
             crit[turned] = met
             cols["mujoco_converged_criteria_met"] = crit
-    save_study(out, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
+    save_study(out, work, "space_roa", cols, summary, lambda path: plot(path, x, maps, paper), t0)
     return 0
 
 

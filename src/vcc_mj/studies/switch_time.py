@@ -7,8 +7,9 @@ batched over the schedules. The paper leaves Ts to "an appropriate time": too sh
 F - F0 are not yet small when stage 2 starts (settling error), too long and the zero dynamics N
 has integrated far (excursion) and stage 2 must bring it back (speed).
 
-Writes switch_time.png, switch_time.csv, switch_time.json into ``--out`` (default in a
-checkout: docs/studies/, the switch-time section of docs/studies.md quotes them).
+Writes switch_time.png and switch_time.json into ``--out`` (default in a checkout:
+docs/studies/, the switch-time section of docs/studies.md quotes them) and the per-run
+switch_time.csv into ``--work`` (default in a checkout: results/switch_time/).
 
 Usage::
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from ..config import load_config
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
-from .common import DEFAULT_OUT, docs_path, parser, save_study, with_progress
+from .common import DEFAULT_OUT, docs_path, parser, save_study, with_progress, work_path
 
 #: robot -> (shortest Ts, longest Ts, settling time after the longest) [s]
 ROBOTS = {"hopping_robot": (0.05, 12.0, 6.0), "space_robot": (0.05, 5.0, 4.0)}
@@ -39,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--models", default="reduced,mujoco", help="comma-separated: reduced,mujoco")
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
+    work = work_path(args.work, "switch_time", args.out)
     n = 5 if args.quick else args.n
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     t0 = time.perf_counter()
@@ -114,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
             rows["F_switch"] += list(res.F_switch)
             rows["status"] += list(names)
             rows["relative_momentum_drift"] += list(drift)
-    save_study(out, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
+    save_study(out, work, "switch_time", rows, summary, lambda path: plot(path, curves), t0)
     return 0
 
 
