@@ -226,27 +226,6 @@ def test_study_writes_its_figure_table_and_summary(tmp_path, name, args, rows):
         assert (out / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
 
 
-@pytest.mark.slow
-def test_the_robustness_page_is_what_the_study_writes_from_its_files(tmp_path):
-    """docs/robustness_study.md is regenerated, not edited: the study's --report-only, on a copy
-    of docs/studies/robustness/, writes the committed page byte for byte."""
-    out = tmp_path / "studies" / "robustness"
-    shutil.copytree(ROOT / "docs" / "studies" / "robustness", out)
-    page = tmp_path / "robustness_study.md"
-    proc = _study(
-        "robustness",
-        "--report-only",
-        "--out",
-        str(out),
-        "--doc",
-        str(page),
-        cwd=tmp_path,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert page.read_text() == (ROOT / "docs" / "robustness_study.md").read_text()
-
-
 def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeypatch):
     """Hours of MuJoCo runs at 200 draws: each part (50 draws of one config and level) is on disk
     as soon as it is done, and a second call computes none of them again -- it returns the
@@ -284,7 +263,7 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
 
     monkeypatch.setattr(rb, "run_batch", run_batch)
     monkeypatch.setattr(rb, "rows_of", rows_of)
-    args = argparse.Namespace(out=tmp_path, draws=200, mj_draws=120)
+    args = argparse.Namespace(work=tmp_path, draws=200, mj_draws=120)
     first = rb.study_mismatch(args, "mujoco")
     n_calls = len(calls)
     # 2 robots x 3 configs: 1 run at 0 %, 120 draws in parts of 50, 50, 20 at four levels
@@ -317,7 +296,7 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     accepted["factor_M"] = [1.0] * 200
     (other / "acceptance.json").write_text(json.dumps({"rows": accepted}))
     calls.clear()
-    rows = rb.study_mismatch(argparse.Namespace(out=other, draws=200, mj_draws=120), "mujoco")
+    rows = rb.study_mismatch(argparse.Namespace(work=other, draws=200, mj_draws=120), "mujoco")
     assert len(calls) == n_calls - 3  # its three parts at 10 % were not run
     assert len(list((other / "mismatch_mujoco.parts").glob("*.json"))) == n_calls
     sel = [
@@ -332,7 +311,7 @@ def test_the_mujoco_mismatch_study_resumes_from_its_part_files(tmp_path, monkeyp
     fresh.mkdir()
     Fake.status = "interrupted"
     with pytest.raises(KeyboardInterrupt):
-        rb.study_mismatch(argparse.Namespace(out=fresh, draws=200, mj_draws=120), "mujoco")
+        rb.study_mismatch(argparse.Namespace(work=fresh, draws=200, mj_draws=120), "mujoco")
     assert not list(fresh.glob("mismatch_mujoco.parts/*.json"))
 
 

@@ -1,4 +1,4 @@
-"""Robustness studies (issue #11): VCC on plants that are not the controller's model.
+"""Robustness studies: VCC on plants that are not the controller's model.
 
 Batch runs of the paper, converged and robust configs of both robots, measuring the final state
 against ``tolerance`` (1e-3 rad, joints 1e-3) and the status each run reports:
@@ -6,23 +6,28 @@ against ``tolerance`` (1e-3 rad, joints 1e-3) and the status each run reports:
 * ``mismatch``: every physical parameter of the plant drawn uniformly within +-p of the model's
   (seed 11, one draw per run, the same draws for every config), p in 0, 2, 5, 10, 20 %; the
   reduced model (vectorised RK4) with ``--draws`` draws and MuJoCo with ``--mj-draws`` (the
-  robust space config at 10 % always with ``--draws``: the issue's acceptance test);
+  robust space config at 10 % always with ``--draws``: the acceptance test, which asks >= 95 %
+  of its runs to converge);
 * ``noise``, ``control_rate``, ``servo_gain``, ``joint_damping``, ``angular_momentum``: one
   key at a time on the robust space config in MuJoCo, paper start (noise: ``--mj-draws`` seeds);
 * ``agreement``: reduced model against MuJoCo over an n x n grid of the space robot's starts
   (converged config, u_limit 5 rad/s): |theta_mujoco - theta_reduced| at the end.
 
-Each study is written to ``OUT/<study>.json`` and ``.csv`` as soon as it is done (``--out``,
-default in a checkout: docs/studies/robustness/), and a later call skips the studies already
-there (``--force`` recomputes): an interrupted call loses nothing it wrote. Then the figures and
-the page ``--doc`` (default in a checkout: docs/robustness_study.md) are made from those files,
-so every number in that page comes from the runs that wrote them. MuJoCo runs stop stepping
-once they hold their final stage within tolerance (``stop_when_converged``), whose state is then
-the final one (stage 2 holds the joints and, without momentum, the body).
+Each study is written to ``WORK/<study>.json`` and ``.csv`` as soon as it is done (``--work``,
+default in a checkout: results/robustness/, not versioned), and a later call skips the studies
+already there (``--force`` recomputes): an interrupted call loses nothing it wrote. Then the
+figures and the page's summary (summary.json: every number the page shows) are made from those
+files into ``--out`` (default in a checkout: docs/studies/robustness/), and the page ``--doc``
+(default in a checkout: docs/robustness_study.md) is rendered from that summary, so every number
+in the page comes from the runs that wrote them; ``--report-only`` does only this, and
+``--page-only`` only renders the page from the summary (no study file needed). MuJoCo runs stop
+stepping once they hold their final stage within tolerance (``stop_when_converged``), whose state
+is then the final one (stage 2 holds the joints and, without momentum, the body).
 
 Usage::
 
     vcc-mj study robustness [--draws 200] [--mj-draws 50] [--grid 12] [--only NAME]
+    vcc-mj study robustness --page-only
 """
 
 from __future__ import annotations
@@ -48,17 +53,23 @@ from ..progress import iter_bar
 from ..sim.results import BatchResult
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
 from .common import (
+    add_page_only,
+    add_work,
     argument_parser,
     cell_centres,
     docs_path,
+    page_from_summary,
     with_progress,
+    work_path,
     write_csv,
     write_summary,
 )
 
-#: the default --out and --doc, inside a checkout
+#: the default --out (figures, the page's summary) and --doc, inside a checkout
 OUT = "docs/studies/robustness"
 DOC = "docs/robustness_study.md"
+#: the page's summary, in --out: every number the page shows, from which it is rendered
+SUMMARY = "summary.json"
 
 #: physical parameters of each robot, in the order the draws are made
 PARAMS = {
@@ -71,7 +82,7 @@ CONFIGS = {
 }
 LEVELS = (0.0, 0.02, 0.05, 0.10, 0.20)
 SEED = 11
-#: the issue's acceptance test: this config in MuJoCo at this mismatch level
+#: the acceptance test (>= 95 % of its runs converge): this config in MuJoCo at this level
 ACCEPTANCE = ("space_robot_robust", 0.10)
 
 
@@ -134,7 +145,7 @@ PART_DRAWS = 50
 
 def study_mismatch(args: argparse.Namespace, model: str) -> dict[str, list]:
     rows: dict[str, list] = {}
-    parts = args.out / f"mismatch_{model}.parts" if model == "mujoco" else None
+    parts = args.work / f"mismatch_{model}.parts" if model == "mujoco" else None
     # the robust configs first, the paper's next, the converged ones (the dearest: on a plant
     # off the model they run to T) last: an interrupted MuJoCo study has the telling ones
     for kind in (2, 0, 1):
@@ -254,7 +265,8 @@ def study_agreement(args: argparse.Namespace) -> dict[str, list]:
 
 
 def study_acceptance(args: argparse.Namespace) -> dict[str, list]:
-    """The issue's test: the robust space config in MuJoCo, 10 % mismatch, ``--draws`` draws."""
+    """The acceptance test: the robust space config in MuJoCo, 10 % mismatch, ``--draws``
+    draws."""
     name, level = ACCEPTANCE
     robot = "space_robot"
     f = factors(robot, level, args.draws)
@@ -328,8 +340,114 @@ def fmt(v: float) -> str:
     return "-" if not np.isfinite(v) else f"{v:.2g}"
 
 
-def mismatch_section(lines: list[str], out: Path, study: str) -> None:
-    r = load(out, study)
+# ---- the page's summary: every number the page shows, from the study files -----------------
+def mismatch_summary(work: Path, study: str) -> dict[str, Any]:
+    """Per robot, config and level: converged runs, runs, median and 95th percentile of
+    |theta - theta_r| [rad] (None: no run)."""
+    r = load(work, study)
+    cells: dict[str, dict[str, list]] = {}
+    for robot, names in CONFIGS.items():
+        for name in names:
+            row = []
+            for lv in LEVELS:
+                m = (r["robot"] == robot) & (r["config"] == name)
+                m &= np.isclose(r["level"].astype(float), lv)
+                e = r["theta_error"][m].astype(float)
+                c = int(np.sum(r["status"][m] == "converged"))
+                row.append(
+                    [c, len(e), float(np.median(e)), float(np.percentile(e, 95))]
+                    if len(e)
+                    else None
+                )
+            cells.setdefault(robot, {})[name] = row
+    paths = sorted((work / f"{study}.parts").glob("*.json"))
+    parts = sum(part_rows(path) is not None for path in paths)
+    return {"cells": cells, "parts": parts, "honest": honest(r), "runs": len(r["status"])}
+
+
+def acceptance_summary(work: Path) -> dict[str, Any]:
+    r = load(work, "acceptance")
+    e = r["theta_error"].astype(float)
+    conv = r["status"] == "converged"
+    t = r["converged_time"].astype(float)
+    return {
+        "converged": int(conv.sum()),
+        "runs": len(e),
+        "pct": float(100 * conv.mean()),
+        "reasons": {k: int(np.sum(r["reason"] == k)) for k in sorted(set(r["reason"]) - {""})},
+        "theta_error": [float(np.median(e)), float(np.percentile(e, 95)), float(np.max(e))],
+        "converged_time": [
+            float(np.nanmedian(t)),
+            float(np.nanpercentile(t, 90)),
+            float(np.nanmax(t)),
+        ],
+        "peak_joint_speed": float(np.max(r["peak_joint_speed"].astype(float))),
+        "drift": float(np.max(r["relative_momentum_drift"].astype(float))),
+        "honest": honest(r),
+    }
+
+
+def single_key_summary(work: Path, study: str) -> dict[str, Any]:
+    r = load(work, study)
+    rows = []
+    for v in sorted(set(r["value"].astype(float))):
+        m = np.isclose(r["value"].astype(float), v)
+        rows.append(
+            {
+                "value": v,
+                "runs": int(m.sum()),
+                "converged": int(np.sum(r["status"][m] == "converged")),
+                "reasons": sorted(set(r["reason"][m]) - {""}),
+                "theta_error": float(np.max(r["theta_error"][m].astype(float))),
+                "joint_error": float(np.max(r["joint_error"][m].astype(float))),
+                "peak_joint_speed": float(np.max(r["peak_joint_speed"][m].astype(float))),
+            }
+        )
+    return {"values": rows, "honest": honest(r)}
+
+
+def agreement_summary(work: Path) -> dict[str, Any]:
+    r = load(work, "agreement")
+    d = r["theta_mujoco_minus_reduced"].astype(float)
+    both = (r["status"] == "converged") & (r["reduced_status"] == "converged")
+    return {
+        "n": math.isqrt(len(d)),
+        "runs": len(d),
+        "same_status": int(np.sum(r["status"] == r["reduced_status"])),
+        "both_converged": int(both.sum()),
+        "within": int(np.sum(d <= 5e-3)),
+        "within_pct": float(100 * np.mean(d <= 5e-3)),
+        "median": float(np.median(d)),
+        "max": float(np.max(d)),
+        "max_both": float(np.max(d[both])) if both.any() else None,
+    }
+
+
+def summarise(work: Path) -> dict[str, Any]:
+    """The page's summary: per study on disk its wall time, date and section's numbers."""
+    studies: dict[str, Any] = {}
+    for study in STUDIES:
+        if not (work / f"{study}.json").exists():
+            continue
+        doc = json.loads((work / f"{study}.json").read_text())
+        if study in ("mismatch", "mismatch_mujoco"):
+            numbers = mismatch_summary(work, study)
+        elif study == "acceptance":
+            numbers = acceptance_summary(work)
+        elif study == "agreement":
+            numbers = agreement_summary(work)
+        else:
+            numbers = single_key_summary(work, study)
+        studies[study] = {
+            "wall_time_s": doc["wall_time_s"],
+            "date": doc["machine"]["date"],
+            **numbers,
+        }
+    return {"studies": studies}
+
+
+# ---- the page, from the summary ------------------------------------------------------------
+def mismatch_section(lines: list[str], study: str, sm: dict[str, Any]) -> None:
     model = "reduced" if study == "mismatch" else "mujoco"
     lines += [
         f"## Model mismatch, {model}",
@@ -340,11 +458,10 @@ def mismatch_section(lines: list[str], out: Path, study: str) -> None:
         "model itself, one run).",
         "",
     ]
-    paths = sorted((out / f"{study}.parts").glob("*.json"))
-    parts = [part for part in map(part_rows, paths) if part is not None]
-    if model == "mujoco" and parts:
+    if model == "mujoco" and sm["parts"]:
         lines += [
-            f"The cells its part files cover ({len(parts)} files in `{study}.parts/`, up to "
+            f"The cells its part files cover ({sm['parts']} files in `{study}.parts/` of the "
+            f"work folder, up to "
             f"{PART_DRAWS} draws each, written as each is done: the study takes hours on two "
             "cores and resumes from them) hold the draws done so far; the other cells are "
             "from its last complete call (-: none yet with the config as it is now).",
@@ -358,51 +475,38 @@ def mismatch_section(lines: list[str], out: Path, study: str) -> None:
             "|---|" + "---:|" * len(LEVELS),
         ]
         for name in names:
-            cells = []
-            for lv in LEVELS:
-                m = (r["robot"] == robot) & (r["config"] == name)
-                m &= np.isclose(r["level"].astype(float), lv)
-                e = r["theta_error"][m].astype(float)
-                c = int(np.sum(r["status"][m] == "converged"))
-                if not len(e):
-                    cells.append("-")
-                    continue
-                cells.append(f"{c}/{len(e)}; {fmt(np.median(e))}, {fmt(np.percentile(e, 95))}")
+            cells = [
+                "-" if c is None else f"{c[0]}/{c[1]}; {fmt(c[2])}, {fmt(c[3])}"
+                for c in sm["cells"][robot][name]
+            ]
             lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
         lines.append("")
     lines += [
         f"![final error against mismatch, {model}](studies/robustness/{study}.png)",
         "",
-        f"Runs reporting `converged` above tolerance: {honest(r)} of {len(r['status'])}.",
+        f"Runs reporting `converged` above tolerance: {sm['honest']} of {sm['runs']}.",
         "",
     ]
 
 
-def acceptance_section(lines: list[str], out: Path) -> None:
-    r = load(out, "acceptance")
-    e = r["theta_error"].astype(float)
-    conv = r["status"] == "converged"
-    reasons = {k: int(np.sum(r["reason"] == k)) for k in sorted(set(r["reason"]) - {""})}
-    t = r["converged_time"].astype(float)
+def acceptance_section(lines: list[str], sm: dict[str, Any]) -> None:
+    e, t = sm["theta_error"], sm["converged_time"]
     lines += [
         "## Acceptance: robust space config, MuJoCo, +-10 % on every parameter",
         "",
-        f"* converged within 1e-3 (theta and joints): **{int(conv.sum())} of {len(e)}** "
-        f"({100 * conv.mean():.1f} %; the issue asks >= 95 %); others: {reasons or 'none'}",
-        f"* |theta - theta_r| [rad]: median {fmt(np.median(e))}, 95 % {fmt(np.percentile(e, 95))}"
-        f", max {fmt(np.max(e))}",
-        f"* converged at [s]: median {fmt(np.nanmedian(t))}, 90 % {fmt(np.nanpercentile(t, 90))}, "
-        f"max {fmt(np.nanmax(t))}; peak joint speed "
-        f"{np.max(r['peak_joint_speed'].astype(float)):.3f} rad/s (u_limit 5)",
-        f"* relative momentum drift: max {fmt(np.max(r['relative_momentum_drift'].astype(float)))}",
-        f"* runs reporting `converged` above tolerance: {honest(r)}",
+        f"* converged within 1e-3 (theta and joints): **{sm['converged']} of {sm['runs']}** "
+        f"({sm['pct']:.1f} %; the criterion: >= 95 %); others: {sm['reasons'] or 'none'}",
+        f"* |theta - theta_r| [rad]: median {fmt(e[0])}, 95 % {fmt(e[1])}, max {fmt(e[2])}",
+        f"* converged at [s]: median {fmt(t[0])}, 90 % {fmt(t[1])}, max {fmt(t[2])}; peak joint "
+        f"speed {sm['peak_joint_speed']:.3f} rad/s (u_limit 5)",
+        f"* relative momentum drift: max {fmt(sm['drift'])}",
+        f"* runs reporting `converged` above tolerance: {sm['honest']}",
         "",
     ]
 
 
-def single_key_section(lines: list[str], out: Path, study: str) -> None:
+def single_key_section(lines: list[str], study: str, sm: dict[str, Any]) -> None:
     key, _ = SINGLE_KEY[study]
-    r = load(out, study)
     lines += [
         f"## `{key}` (robust space config, MuJoCo, paper start)",
         "",
@@ -410,45 +514,41 @@ def single_key_section(lines: list[str], out: Path, study: str) -> None:
         "| peak joint speed [rad/s] |",
         "|---:|---:|---:|---|---:|---:|---:|",
     ]
-    for v in sorted(set(r["value"].astype(float))):
-        m = np.isclose(r["value"].astype(float), v)
-        reasons = sorted(set(r["reason"][m]) - {""})
+    for v in sm["values"]:
         lines.append(
-            f"| {v:g} | {int(m.sum())} | {int(np.sum(r['status'][m] == 'converged'))} | "
-            f"{', '.join(reasons) or '-'} | {fmt(np.max(r['theta_error'][m].astype(float)))} | "
-            f"{fmt(np.max(r['joint_error'][m].astype(float)))} | "
-            f"{np.max(r['peak_joint_speed'][m].astype(float)):.3f} |"
+            f"| {v['value']:g} | {v['runs']} | {v['converged']} | "
+            f"{', '.join(v['reasons']) or '-'} | {fmt(v['theta_error'])} | "
+            f"{fmt(v['joint_error'])} | {v['peak_joint_speed']:.3f} |"
         )
-    lines += ["", f"Runs reporting `converged` above tolerance: {honest(r)}.", ""]
+    lines += ["", f"Runs reporting `converged` above tolerance: {sm['honest']}.", ""]
 
 
-def agreement_section(lines: list[str], out: Path) -> None:
-    r = load(out, "agreement")
-    d = r["theta_mujoco_minus_reduced"].astype(float)
-    both = (r["status"] == "converged") & (r["reduced_status"] == "converged")
-    same = r["status"] == r["reduced_status"]
-    n = math.isqrt(len(d))
+def agreement_section(lines: list[str], sm: dict[str, Any]) -> None:
+    n, runs = sm["n"], sm["runs"]
+    both = "-" if sm["max_both"] is None else fmt(sm["max_both"])
     lines += [
         f"## Reduced model against MuJoCo over {n} x {n} starts",
         "",
         "`space_robot_converged` (u_limit 5 rad/s) from each (psi1, psi2) start, paper theta0 and "
         "target: final theta of MuJoCo against the reduced model (vectorised RK4 at dt 1e-3 s).",
         "",
-        f"* same status: {int(same.sum())} of {len(d)}; both converged: {int(both.sum())}",
-        f"* |theta_mujoco - theta_reduced| <= 5e-3 rad: {int(np.sum(d <= 5e-3))} of {len(d)} "
-        f"({100 * np.mean(d <= 5e-3):.1f} %); median {fmt(np.median(d))}, max {fmt(np.max(d))}",
-        f"* on the starts where both converged: max {fmt(np.max(d[both])) if both.any() else '-'}",
+        f"* same status: {sm['same_status']} of {runs}; both converged: {sm['both_converged']}",
+        f"* |theta_mujoco - theta_reduced| <= 5e-3 rad: {sm['within']} of {runs} "
+        f"({sm['within_pct']:.1f} %); median {fmt(sm['median'])}, max {fmt(sm['max'])}",
+        f"* on the starts where both converged: max {both}",
         "",
         "![agreement map](studies/robustness/agreement.png)",
         "",
     ]
 
 
-def figures(out: Path) -> None:
+def figures(work: Path, out: Path) -> None:
+    """The figures of the page, from the study files in ``work``, into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
     for study in ("mismatch", "mismatch_mujoco"):
-        if not (out / f"{study}.json").exists():
+        if not (work / f"{study}.json").exists():
             continue
-        r = load(out, study)
+        r = load(work, study)
         fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
         for ax, robot in zip(axes, CONFIGS, strict=True):
             for name in CONFIGS[robot]:
@@ -470,8 +570,8 @@ def figures(out: Path) -> None:
         fig.tight_layout()
         fig.savefig(out / f"{study}.png", dpi=110)
         plt.close(fig)
-    if (out / "agreement.json").exists():
-        r = load(out, "agreement")
+    if (work / "agreement.json").exists():
+        r = load(work, "agreement")
         d = r["theta_mujoco_minus_reduced"].astype(float)
         n = math.isqrt(len(d))
         fig, ax = plt.subplots(figsize=(5.5, 4.5))
@@ -489,31 +589,40 @@ def figures(out: Path) -> None:
         plt.close(fig)
 
 
-def report(out: Path, doc_path: Path) -> None:
-    figures(out)
+def report(work: Path, out: Path, doc_path: Path) -> None:
+    """From the study files in ``work``: the figures and the page's summary into ``out``, and
+    the page rendered from that summary."""
+    figures(work, out)
+    page_from_summary(out / SUMMARY, lambda sm: render(sm, out, doc_path), summarise(work))
+
+
+def render(summary: dict[str, Any], out: Path, doc_path: Path) -> None:
+    """Write the page ``doc_path`` from its summary (:func:`summarise`), its links to the
+    figures in ``out`` relative to it."""
     lines = [
         "# Robustness studies",
         "",
-        "Generated by `vcc-mj study robustness` from the runs in "
-        "`docs/studies/robustness/*.json` (the design these numbers test: docs/robustness.md). "
-        "MuJoCo at each config's own physics (RK4, 5e-5 s).",
+        "Generated by `vcc-mj study robustness` from its runs (kept in `results/robustness/`, "
+        "not versioned); the numbers below are in `docs/studies/robustness/summary.json`, from "
+        "which `vcc-mj study robustness --page-only` rewrites this page (the design these "
+        "numbers test: docs/robustness.md). MuJoCo at each config's own physics (RK4, 5e-5 s).",
         "",
     ]
     meta = []
     for study in STUDIES:
-        if not (out / f"{study}.json").exists():
+        sm = summary["studies"].get(study)
+        if sm is None:
             lines += [f"## {study}", "", "Not computed yet.", ""]
             continue
-        doc = json.loads((out / f"{study}.json").read_text())
-        meta.append(f"`{study}` {doc['wall_time_s']:.0f} s ({doc['machine']['date']})")
+        meta.append(f"`{study}` {sm['wall_time_s']:.0f} s ({sm['date']})")
         if study in ("mismatch", "mismatch_mujoco"):
-            mismatch_section(lines, out, study)
+            mismatch_section(lines, study, sm)
         elif study == "acceptance":
-            acceptance_section(lines, out)
+            acceptance_section(lines, sm)
         elif study == "agreement":
-            agreement_section(lines, out)
+            agreement_section(lines, sm)
         else:
-            single_key_section(lines, out, study)
+            single_key_section(lines, study, sm)
     lines += ["Wall times on a shared 2-core machine: " + ", ".join(meta) + ".", ""]
     # the figures' links, written as studies/robustness/<file>, relative to the page
     links = Path(os.path.relpath(out.resolve(), doc_path.resolve().parent)).as_posix()
@@ -529,35 +638,45 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--grid", type=int, default=12, help="agreement grid n x n")
     p.add_argument("--only", choices=STUDIES, action="append", help="these studies only")
     p.add_argument("--force", action="store_true", help="recompute studies already written")
-    p.add_argument("--report-only", action="store_true", help="only the figures and the page")
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="only the figures, the summary and the page, from the study files in --work",
+    )
+    add_page_only(p)
     p.add_argument(
         "--out",
         type=Path,
         default=None,
-        help=f"folder of the study files (default in a checkout: {OUT})",
+        help=f"folder of the figures and the page's summary (default in a checkout: {OUT})",
     )
+    add_work(p, "robustness")
     p.add_argument(
         "--doc", type=Path, default=None, help=f"the page written (default in a checkout: {DOC})"
     )
     args = p.parse_args(argv)
-    out = args.out = docs_path(args.out, OUT, "--out")
+    out = docs_path(args.out, OUT, "--out")
     doc = docs_path(args.doc, DOC, "--doc")
-    out.mkdir(parents=True, exist_ok=True)
+    if args.page_only:
+        page_from_summary(out / SUMMARY, lambda sm: render(sm, out, doc))
+        return 0
+    work = args.work = work_path(args.work, "robustness", args.out)
+    work.mkdir(parents=True, exist_ok=True)
     if not args.report_only:
         for study in iter_bar(args.only or STUDIES, "robustness studies", unit="study"):
-            path = out / f"{study}.json"
+            path = work / f"{study}.json"
             if path.exists() and not args.force:
                 print(f"{study}: kept {path}")
                 continue
             t = time.perf_counter()
             print(f"{study} ...", flush=True)
             rows = compute(study, args)
-            write_csv(out / f"{study}.csv", rows)
+            write_csv(work / f"{study}.csv", rows)
             summary = {"wall_time_s": time.perf_counter() - t, "rows": rows}
             if study == "mismatch_mujoco":  # the configs it ran, which the page checks
                 summary["config_hashes"] = {n: _config_hash(n) for n in set(rows["config"])}
             write_summary(path, summary)
-    report(out, doc)
+    report(work, out, doc)
     return 0
 
 
