@@ -179,16 +179,19 @@ def write_csv(path: Path, columns: Mapping[str, Sequence[Any] | np.ndarray]) -> 
     return atomic_write(path, writer)
 
 
-def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
-    """The numbers docs/studies.md quotes, with the machine they were measured on."""
-    doc = dict(summary)
-    doc["machine"] = {
+def machine() -> dict[str, Any]:
+    """The machine a study runs on, and when: CPUs, platform, load average, date."""
+    return {
         "nproc": os.cpu_count(),
         "platform": platform.platform(),
         "load_average": list(os.getloadavg()),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-    return write_json(path, doc)
+
+
+def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
+    """The numbers docs/studies.md quotes, with the machine they were measured on."""
+    return write_json(path, {**summary, "machine": machine()})
 
 
 def save_study(

@@ -3,12 +3,15 @@
 For each registered environment (``vcc_mj.envs.ENVS``) and each seed 0..N-1: ``env.reset(seed)``
 (a start and a target drawn as the environment draws them), then ``VCCPolicy`` until the episode
 terminates (success: every coordinate within the config's tolerance; or a MuJoCo warning) or is
-truncated at the time limit. Writes success.csv (one row per episode) and success.json (the
-summary) into ``--out`` (default in a checkout: docs/envs/) and the measured block of the page
-``--doc`` (default in a checkout: docs/envs.md). Needs the rl extra (gymnasium).
+truncated at the time limit. Writes success.json (the summary the page shows) into ``--out``
+(default in a checkout: docs/envs/), success.csv (one row per episode) into ``--work`` (default
+in a checkout: results/envs_success/, not versioned) and the measured block of the page ``--doc``
+(default in a checkout: docs/envs.md), rendered from success.json; ``--page-only`` rewrites the
+block from that file alone. Needs the rl extra (gymnasium).
 
     vcc-mj study envs_success            # 100 seeds per environment (~25 min, loaded 2 cores)
     vcc-mj study envs_success --seeds 3 --out /tmp/envs --doc /tmp/envs.md   # smoke test
+    vcc-mj study envs_success --page-only
 """
 
 from __future__ import annotations
@@ -26,7 +29,16 @@ from .. import __version__, envs
 from ..errors import ConfigError
 from ..progress import iter_bar
 from ..provenance import git_commit
-from .common import argument_parser, docs_path, write_csv, write_summary
+from .common import (
+    add_page_only,
+    add_work,
+    argument_parser,
+    docs_path,
+    machine,
+    page_from_summary,
+    work_path,
+    write_csv,
+)
 
 BEGIN, END = "<!-- BEGIN measured by vcc-mj study envs_success -->", "<!-- END measured -->"
 
@@ -87,19 +99,21 @@ def summary_line(env_id: str, rows: list[dict], wall: float) -> dict:
     }
 
 
-def markdown(summaries: list[dict], seeds: int, commit: str | None) -> str:
+def markdown(summary: dict) -> str:
+    """The measured block of the page, from the summary (success.json)."""
+    seeds, commit, v = summary["seeds"], summary["commit"], summary["versions"]
     lines = [
         BEGIN,
         "",
         f"VCCPolicy from `env.reset(seed=s)`, s = 0..{seeds - 1}, each environment with its "
         "registered defaults "
-        f"(vcc-mj {__version__} at commit {(commit or 'unknown')[:10]}, gymnasium "
-        f"{gym.__version__}, MuJoCo {mujoco.__version__}, {platform.machine()}):",
+        f"(vcc-mj {v['vcc_mj']} at commit {(commit or 'unknown')[:10]}, gymnasium "
+        f"{v['gymnasium']}, MuJoCo {v['mujoco']}, {v['machine']}):",
         "",
         "| environment | success | time to success: median / max [s] | not successful | wall [s] |",
         "|---|---|---|---|---|",
     ]
-    for s in summaries:
+    for s in summary["environments"]:
         fails = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "none"
         lines.append(
             f"| `{s['env']}` | **{s['successes']} / {s['episodes']}** "
@@ -108,8 +122,8 @@ def markdown(summaries: list[dict], seeds: int, commit: str | None) -> str:
         )
     lines += [
         "",
-        "Per episode (seed, start, target, outcome, time, errors): `docs/envs/success.csv`; "
-        "summary: `docs/envs/success.json`.",
+        "Per episode (seed, start, target, outcome, time, errors): "
+        "`results/envs_success/success.csv` (not versioned); summary: `docs/envs/success.json`.",
         "",
         END,
     ]
@@ -117,6 +131,9 @@ def markdown(summaries: list[dict], seeds: int, commit: str | None) -> str:
 
 
 def write_doc(doc: Path, block: str) -> None:
+    if not doc.exists():
+        doc.write_text(block + "\n")
+        return
     text = doc.read_text()
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     if not pattern.search(text):
@@ -128,8 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argument_parser("envs_success", __doc__)
     p.add_argument("--seeds", type=int, default=100, help="episodes per environment")
     p.add_argument(
-        "--out", type=Path, default=None, help="CSV/JSON folder (default in a checkout: docs/envs)"
+        "--out", type=Path, default=None, help="JSON folder (default in a checkout: docs/envs)"
     )
+    add_work(p, "envs_success")
+    add_page_only(p)
     p.add_argument(
         "--doc",
         type=Path,
@@ -139,6 +158,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     args.out = docs_path(args.out, "docs/envs", "--out")
     args.doc = docs_path(args.doc, "docs/envs.md", "--doc")
+    summary_path = args.out / "success.json"
+    if args.page_only:
+        page_from_summary(summary_path, lambda sm: write_doc(args.doc, markdown(sm)))
+        return 0
+    work = work_path(args.work, "envs_success", args.out)
     commit = git_commit()  # before this script's own outputs make the tree dirty
     summaries, all_rows = [], []
     for env_id in envs.ENVS:
@@ -151,13 +175,20 @@ def main(argv: list[str] | None = None) -> int:
         summaries.append(s)
         all_rows += [{"env": env_id, **r} for r in rows]
     columns = {k: [r[k] for r in all_rows] for k in all_rows[0]}
-    write_csv(args.out / "success.csv", columns)
-    summary = {"seeds": args.seeds, "commit": commit, "environments": summaries}
-    write_summary(args.out / "success.json", summary)
-    if args.doc.exists():
-        write_doc(args.doc, markdown(summaries, args.seeds, commit))
-    else:
-        args.doc.write_text(markdown(summaries, args.seeds, commit) + "\n")
+    write_csv(work / "success.csv", columns)
+    summary = {
+        "seeds": args.seeds,
+        "commit": commit,
+        "versions": {
+            "vcc_mj": __version__,
+            "gymnasium": gym.__version__,
+            "mujoco": mujoco.__version__,
+            "machine": platform.machine(),
+        },
+        "environments": summaries,
+        "machine": machine(),
+    }
+    page_from_summary(summary_path, lambda sm: write_doc(args.doc, markdown(sm)), summary)
     return 0
 
 
