@@ -21,13 +21,14 @@ Usage::
     nice vcc-mj study compare [--n 4] [--draws 8] [--T 30] [--quick] [--doc PAGE --out DIR]
 
 The page (``--doc``, default in a checkout: docs/comparison.md) and its folder of figures and
-comparison.json (``--out``, default in a checkout: docs/comparison/).
+comparison.json (``--out``, default in a checkout: docs/comparison/), the numbers from which the
+page is rendered; ``--page-only`` rewrites the page from that file alone.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
-import platform
 import time
 from pathlib import Path
 from typing import Any
@@ -39,12 +40,21 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..config import load_config
-from ..io import atomic_path, write_json, write_text
+from ..io import atomic_path, write_text
 from ..scenario import make_system
 from ..sim.effort import EffortRecorder
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
-from .common import argument_parser, docs_path, with_progress
+from .common import (
+    add_page_only,
+    argument_parser,
+    docs_path,
+    machine,
+    page_from_summary,
+    with_progress,
+)
 
+#: the page's numbers, in --out: the page is rendered from this file
+SUMMARY = "comparison.json"
 #: RK4 step of the reduced batches [s] (at u_limit = 5 the plant's max_dq = 0.02 allows 4 ms)
 DT = 4e-3
 #: the mismatch draws of tests/test_robust.py and docs/robustness.md
@@ -327,11 +337,29 @@ def main(argv: list[str] | None = None) -> int:
         help="folder of the figures and comparison.json (default in a checkout: docs/comparison)",
     )
     p.add_argument("--quick", action="store_true", help="tiny sets (smoke test)")
+    add_page_only(p)
     args = p.parse_args(argv)
     args.doc = docs_path(args.doc, "docs/comparison.md", "--doc")
     args.out = docs_path(args.out, "docs/comparison", "--out")
+
+    def page(doc: dict[str, Any]) -> None:
+        # the links, written as comparison/<file>, relative to the page wherever both are
+        figures = Path(os.path.relpath(args.out.resolve(), args.doc.resolve().parent)).as_posix()
+        write_text(args.doc, render(doc).replace("](comparison/", f"]({figures}/"))
+
+    if args.page_only:
+        page_from_summary(args.out / SUMMARY, page)
+        return 0
     if args.quick:
         args.n, args.draws, args.T, args.T_paper = 2, 2, 12.0, 8.0
+    doc = measure(args)
+    page_from_summary(args.out / SUMMARY, page, doc)
+    print(f"wrote {args.doc} and {args.out} in {doc['wall_time_s']:.0f} s")
+    return 0
+
+
+def measure(args: argparse.Namespace) -> dict[str, Any]:
+    """Every run of the comparison: the page's numbers (comparison.json) and its figures."""
     t0, cpu0 = time.perf_counter(), time.process_time()
     args.out.mkdir(parents=True, exist_ok=True)
     doc: dict[str, Any] = {
@@ -341,13 +369,65 @@ def main(argv: list[str] | None = None) -> int:
         "draws": args.draws,
         "dt_reduced": DT,
     }
+    for robot, ctrls in CONTROLLERS.items():
+        model = "reduced" if robot == "chained_form" else "mujoco"
+        doc[robot] = {}
+        # 1. the paper's start, whole run kept
+        paper, traj = {}, {}
+        for label, name, ov in ctrls:
+            cfg = config(label, name, ov, args.T_paper)
+            rows, rec = run_batch(cfg, model, keep=True, stop=False)
+            paper[label] = summarise(rows)
+            traj[label] = rec.trajectory(0)
+            print(f"{robot} paper start {label}: {paper[label]['statuses']}", flush=True)
+        base_cfg = config(*ctrls[0], args.T_paper)
+        plot_theta(args.out / f"theta_{robot}.png", robot, traj, base_cfg.qr())
+        plot_joints(args.out / f"joints_{robot}.png", robot, traj, base_cfg)
+        doc[robot]["paper_start"] = paper
+        # 2. the start grid
+        grid = {}
+        for label, name, ov in ctrls:
+            cfg = config(label, name, ov, args.T)
+            q0 = grid_starts(robot, args.n, cfg.q0()[2])
+            rows, _ = run_batch(cfg, "reduced", q0=q0)
+            grid[label] = summarise(rows)
+            print(f"{robot} grid {label}: {grid[label]['statuses']}", flush=True)
+        doc[robot]["grid"] = grid
+        doc[robot]["grid_on_H0"] = starts_on_H0(robot, args.n, base_cfg)
+        # 3. plant mismatch
+        if robot in PARAMS:
+            mis = {}
+            for label, name, ov in ctrls:
+                cfg = config(label, name, ov, args.T)
+                rows, _ = run_batch(
+                    cfg, "reduced", plant_params=mismatch_draws(robot, cfg, args.draws)
+                )
+                mis[label] = summarise(rows)
+                print(f"{robot} mismatch {label}: {mis[label]['statuses']}", flush=True)
+            doc[robot]["mismatch"] = mis
+    doc["wall_time_s"] = time.perf_counter() - t0
+    doc["cpu_time_s"] = time.process_time() - cpu0
+    doc["machine"] = machine()
+    return doc
+
+
+def starts_on_H0(robot: str, n: int, cfg) -> int:
+    """How many of the n x n grid starts lie on the control constraint H = 0."""
+    q0 = grid_starts(robot, n, cfg.q0()[2])
+    return int(np.sum(np.asarray(make_system(cfg).H(q0)) == 0.0))
+
+
+def render(doc: dict[str, Any]) -> str:
+    """The page, from comparison.json (:func:`measure`)."""
+    T, T_paper, n, draws = doc["T"], doc["T_paper"], doc["n"], doc["draws"]
     md = [
         "# VCC against the controllers of the literature, side by side",
         "",
         "Generated by `vcc-mj study compare` "
-        f"(`--n {args.n} --draws {args.draws} --T {args.T:g} --T-paper {args.T_paper:g}`); every "
+        f"(`--n {n} --draws {draws} --T {T:g} --T-paper {T_paper:g}`); every "
         "number below is from "
-        "that run (also in [comparison/comparison.json](comparison/comparison.json)).",
+        "that run (also in [comparison/comparison.json](comparison/comparison.json), from which "
+        "`vcc-mj study compare --page-only` rewrites this page).",
         "",
         "Every controller runs through the same closed loop (`vcc_mj.sim.loop`, the one "
         "`Supervisor`, the same plants), from the same start to the same target, under the same "
@@ -375,22 +455,10 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
     must: list[str] = []
-    for robot, ctrls in CONTROLLERS.items():
+    for robot in CONTROLLERS:
         model = "reduced" if robot == "chained_form" else "mujoco"
-        doc[robot] = {}
         md += [f"## {robot.replace('_', ' ')}", ""]
-        # 1. the paper's start, whole run kept
-        paper, traj = {}, {}
-        for label, name, ov in ctrls:
-            cfg = config(label, name, ov, args.T_paper)
-            rows, rec = run_batch(cfg, model, keep=True, stop=False)
-            paper[label] = summarise(rows)
-            traj[label] = rec.trajectory(0)
-            print(f"{robot} paper start {label}: {paper[label]['statuses']}", flush=True)
-        base_cfg = config(*ctrls[0], args.T_paper)
-        plot_theta(args.out / f"theta_{robot}.png", robot, traj, base_cfg.qr())
-        plot_joints(args.out / f"joints_{robot}.png", robot, traj, base_cfg)
-        doc[robot]["paper_start"] = paper
+        paper = doc[robot]["paper_start"]
         if model == "mujoco":
             for label, sm in paper.items():
                 if label.startswith("vcc"):
@@ -398,12 +466,12 @@ def main(argv: list[str] | None = None) -> int:
                 ok = sm["converged"] == 1 and sm["theta_error_max"] <= 1e-3
                 must.append(
                     f"- {robot.replace('_', ' ')}, {label}: {next(iter(sm['statuses']))}, final "
-                    f"abs(θ − θr) = {fmt(sm['theta_error_max'])} rad after {args.T_paper:g} s "
+                    f"abs(θ − θr) = {fmt(sm['theta_error_max'])} rad after {T_paper:g} s "
                     f"(MuJoCo) -- {'within' if ok else 'NOT within'} 1e-3."
                 )
         md += [
             f"### The paper's start ({'reduced model' if model == 'reduced' else 'MuJoCo'}, "
-            f"simulation.T = {args.T_paper:g} s, the whole run)",
+            f"simulation.T = {T_paper:g} s, the whole run)",
             "",
             *table(paper, single=True),
             "",
@@ -413,20 +481,10 @@ def main(argv: list[str] | None = None) -> int:
             f"![joint paths](comparison/joints_{robot}.png)",
             "",
         ]
-        # 2. the start grid
-        grid = {}
-        for label, name, ov in ctrls:
-            cfg = config(label, name, ov, args.T)
-            q0 = grid_starts(robot, args.n, cfg.q0()[2])
-            rows, _ = run_batch(cfg, "reduced", q0=q0)
-            grid[label] = summarise(rows)
-            print(f"{robot} grid {label}: {grid[label]['statuses']}", flush=True)
-        doc[robot]["grid"] = grid
-        q0 = grid_starts(robot, args.n, base_cfg.q0()[2])
-        on_H0 = int(np.sum(np.asarray(make_system(base_cfg).H(q0)) == 0.0))
+        grid, on_H0 = doc[robot]["grid"], doc[robot]["grid_on_H0"]
         note = (
             [
-                f"{on_H0} of the {len(q0)} starts lie on the control constraint H = 0, where "
+                f"{on_H0} of the {n * n} starts lie on the control constraint H = 0, where "
                 "VCC's stage 1 is singular (R1 has a zero row): the supervisor stops them at "
                 "t = 0 (`failed (singular_P2)`); `schedule.depart: true` would leave H = 0 first.",
                 "",
@@ -435,8 +493,8 @@ def main(argv: list[str] | None = None) -> int:
             else []
         )
         md += [
-            f"### A {args.n} x {args.n} start grid (reduced model, RK4 {DT:g} s, "
-            f"simulation.T = {args.T:g} s)",
+            f"### A {n} x {n} start grid (reduced model, RK4 {doc['dt_reduced']:g} s, "
+            f"simulation.T = {T:g} s)",
             "",
             "Medians over the runs that converged; a run stops once it holds its target "
             "within tolerance (so a converged run's final error is the error at that instant).",
@@ -447,36 +505,17 @@ def main(argv: list[str] | None = None) -> int:
             *verdicts(grid),
             "",
         ]
-        # 3. plant mismatch
-        if robot in PARAMS:
-            mis = {}
-            for label, name, ov in ctrls:
-                cfg = config(label, name, ov, args.T)
-                rows, _ = run_batch(
-                    cfg, "reduced", plant_params=mismatch_draws(robot, cfg, args.draws)
-                )
-                mis[label] = summarise(rows)
-                print(f"{robot} mismatch {label}: {mis[label]['statuses']}", flush=True)
-            doc[robot]["mismatch"] = mis
+        if "mismatch" in doc[robot]:
+            mis = doc[robot]["mismatch"]
             md += [
-                f"### {args.draws} plants 10 % off the model (reduced model, the paper's start, "
-                f"simulation.T = {args.T:g} s)",
+                f"### {draws} plants 10 % off the model (reduced model, the paper's start, "
+                f"simulation.T = {T:g} s)",
                 "",
                 *table(mis, single=False),
                 "",
                 *verdicts(mis),
                 "",
             ]
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - cpu0
-    doc["wall_time_s"] = wall
-    doc["cpu_time_s"] = cpu
-    doc["machine"] = {
-        "nproc": os.cpu_count(),
-        "platform": platform.platform(),
-        "load_average": list(os.getloadavg()),
-        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
-    }
     md += [
         "## What the methods say about these numbers",
         "",
@@ -505,18 +544,14 @@ def main(argv: list[str] | None = None) -> int:
         *must,
         "",
     ]
+    m = doc["machine"]
     md += [
-        f"Wall time of the whole comparison: {wall:.0f} s on {os.cpu_count()} cores "
-        f"(load average {os.getloadavg()[0]:.1f}), of which this process computed {cpu:.0f} s "
-        "(CPU time).",
+        f"Wall time of the whole comparison: {doc['wall_time_s']:.0f} s on {m['nproc']} cores "
+        f"(load average {m['load_average'][0]:.1f}), of which this process computed "
+        f"{doc['cpu_time_s']:.0f} s (CPU time).",
         "",
     ]
-    write_json(args.out / "comparison.json", doc)
-    # the links, written as comparison/<file>, relative to the page wherever both are
-    figures = Path(os.path.relpath(args.out.resolve(), args.doc.resolve().parent)).as_posix()
-    write_text(args.doc, "\n".join(md).replace("](comparison/", f"]({figures}/"))
-    print(f"wrote {args.doc} and {args.out} in {wall:.0f} s")
-    return 0
+    return "\n".join(md)
 
 
 if __name__ == "__main__":
