@@ -41,11 +41,13 @@ from ..io import atomic_write, write_section
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
 from .common import (
     DEFAULT_OUT,
+    add_page_only,
     argument_parser,
     arm_angle_grid,
     docs_path,
+    machine,
+    page_from_summary,
     with_progress,
-    write_summary,
 )
 from .hopping_design import PAIRS, mujoco_check
 
@@ -148,17 +150,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--report-only",
         action="store_true",
-        help="rewrite the pages from servo_fidelity.json (no simulation)",
+        help="the same as --page-only: rewrite the pages from servo_fidelity.json",
     )
+    add_page_only(p)
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
     doc = docs_path(args.doc, "docs/servo_fidelity.md", "--doc")
     physics = docs_path(args.physics, "docs/physics.md", "--physics")
-    if args.report_only:
-        src = out / "servo_fidelity.json"
-        if not src.exists():
-            raise SystemExit(f"--report-only: {src} does not exist (run the study first)")
-        return report(json.loads(src.read_text()), doc, physics)
+    summary = out / "servo_fidelity.json"
+    if args.report_only or args.page_only:
+        return page_from_summary(summary, lambda data: report(data, doc, physics))
     t0 = time.perf_counter()
     base = ["mujoco.u_max=1000"]
     cfg = load_config("space_robot", base)
@@ -222,8 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         "kept_from_earlier_call": kept,
         "wall_time_s": time.perf_counter() - t0,
     }
-    write_summary(out / "servo_fidelity.json", data)
-    return report(data, doc, physics)
+    data["machine"] = machine()
+    return page_from_summary(summary, lambda data: report(data, doc, physics), data)
 
 
 def _earlier(path: Path, q0: np.ndarray, args: argparse.Namespace) -> dict:
