@@ -50,8 +50,8 @@ from vcc_mj.simulation import mujoco_plant, mujoco_timing, simulate_mujoco
 
 ROBOTS = ("hopping_robot", "space_robot")
 #: the same scenarios with another servo (a row each): the plain velocity servo the configs had
-#: before issue 11's servo fidelity (no feed-forward, no integral part; the configs' default is
-#: now the PI servo with the feed-forward, docs/physics.md)
+#: before the servo-fidelity study (no feed-forward, no integral part; the configs' default is
+#: the PI servo with the feed-forward, docs/physics.md)
 VARIANTS = (("space_robot", ("mujoco.feedforward=none", "mujoco.ki=0")),)
 
 #: calls per timing of one part of a control instant
@@ -394,7 +394,7 @@ def bench_sweep(
             "",
             f"The last row is the floor under any controller on these {workers} cores: MuJoCo's "
             f"stepping alone of the runs' simulated time at this physics setting "
-            f"({sim_s / bare_rate:.0f} s against issue 14's 120 s target).",
+            f"({sim_s / bare_rate:.0f} s against the sweep's 120 s target).",
             "",
             *(
                 []
@@ -456,8 +456,8 @@ is a ratio measured in one run, never a timed unit test).
   physics, controller, schedule, momentum and centre of mass at every control instant, logging).
 * **ratio**: closed-loop wall time per physics step divided by a bare `mj_step` on the same model
   in the same process (the `nstep` loop in C from the same start state), timed before and after
-  the closed loop. Issue 14's target is ratio <= 1.2 (the controller and the logging cost at
-  most a fifth of the physics); the one before it was 2.
+  the closed loop. The target is a ratio <= 1.2 (the controller and the logging cost at most a
+  fifth of the physics).
 * **where a control instant goes**: each part of one instant of the same run (B = 1, on
   MjData), timed on its own at the start state (stage 1) over many calls: the physics
   (`substeps` bare `mj_step`); the supervisor (`vcc_mj.sim.supervisor.Supervisor`): `update`
@@ -500,7 +500,7 @@ def reading(rows: list[dict]) -> str:
         "points and feed-forward evaluate one run on plain Python floats (the same formulas as "
         "the batch code, held equal by tests/test_fast_path.py and tests/test_feedforward.py); "
         "the VCC input is measured at the start, in stage 1, whose first integral is the "
-        f"dearest part. In this run the VCC input took {span(ctl, '.1f')} us (issue 14: <= 10 "
+        f"dearest part. In this run the VCC input took {span(ctl, '.1f')} us (target: <= 10 "
         f"us), and the whole Python side of an instant {span(python)} us against "
         f"{span(physics)} us of physics: {span(parts)} us in the parts timed in a tight loop of "
         f"their own, {span(after)} us in the same parts each timed as the first call after a "
@@ -534,8 +534,8 @@ def reading(rows: list[dict]) -> str:
             v["instant_us"] - v["physics_us"]
         )
         text += (
-            f" The row {v['robot']} is the plain velocity servo the configs had before issue "
-            "11's servo fidelity: the configs' feed-forward (computed in `MujocoPlant.apply` at "
+            f" The row {v['robot']} is the plain velocity servo the configs had before the "
+            "servo-fidelity study: the configs' feed-forward (computed in `MujocoPlant.apply` at "
             f"every instant) costs {base['plant_io_us'] - v['plant_io_us']:.1f} us more in "
             f"state + apply timed on its own ({python_more:+.1f} us in the loop's Python side), "
             f"the PI servo's integral part {base['physics_us'] - v['physics_us']:+.1f} us in "

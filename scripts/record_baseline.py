@@ -2,8 +2,8 @@
 tests/data/baseline_metrics.json: the numbers tests/test_baseline.py holds later code to.
 
 Run it only on a commit whose behaviour is the reference (it was run on b3dc78a, before the
-closed-loop refactor of the architecture issue); rerunning it on later code would make the pin
-test unable to fail.
+closed loop was rebuilt around one Supervisor and one set of plants); rerunning it on later code
+would make the pin test unable to fail.
 
 A deliberate change of a scenario's behaviour (a config's new default servo, say) re-records only
 the entries it changes::

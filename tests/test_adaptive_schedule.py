@@ -226,8 +226,9 @@ def test_converged_configs_on_the_reduced_model(name):
 
 @pytest.mark.parametrize("name", CONVERGED)
 def test_converged_configs_in_mujoco(name):
-    """The issue's requirement, on the multibody model: theta and the joints within 1e-4 of the
-    target, relative momentum drift <= 1e-5, within 20 s, no joint faster than mujoco.u_max."""
+    """The converged configs' requirement, on the multibody model: theta and the joints within
+    1e-4 of the target, relative momentum drift <= 1e-5, within 20 s, no joint faster than
+    mujoco.u_max."""
     cfg = load_config(name)
     res = bundled_run(name, "mujoco")  # shared with tests/test_baseline.py
     m = res.metrics()

@@ -200,7 +200,7 @@ def test_a_baseline_single_mujoco_run_and_a_batch_of_two_agree():
 @pytest.mark.parametrize("kind", ["sinusoids", "holonomy_loops"])
 @pytest.mark.parametrize("name", ["hopping_robot_converged", "space_robot_converged"])
 def test_baselines_reach_the_target_from_the_papers_start_in_mujoco(name, kind):
-    """The issue's must-show: from the paper's start, MuJoCo, simulation.T = 40 s, the body
+    """What the baselines must show: from the paper's start, MuJoCo, simulation.T = 40 s, the body
     angle ends within 1e-3 rad, every joint within 1e-3, the joints within 1 % of u_limit."""
     cfg = load_config(name, [f"controller.kind={kind}", "simulation.T=40"])
     res = simulate_batch_mujoco(cfg, q0=np.array([cfg.q0()]))

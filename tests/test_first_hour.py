@@ -1,4 +1,4 @@
-"""A new user's first hour with `vcc-mj run` (issue 17): what it prints, refuses and writes."""
+"""A new user's first hour with `vcc-mj run`: what it prints, refuses and writes."""
 
 from __future__ import annotations
 

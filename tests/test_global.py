@@ -209,7 +209,7 @@ def test_takeoff_is_a_parabola_with_no_angular_momentum():
 
 @pytest.mark.slow
 def test_the_hop_lands_in_its_posture_in_mujoco():
-    """Item 3: gravity on, 1 s flight from the paper's start: |theta - theta_r| <= 1e-3 at
+    """The hop: gravity on, 1 s flight from the paper's start: |theta - theta_r| <= 1e-3 at
     touchdown, relative momentum drift <= 1e-5, centre of mass back at its take-off height."""
     from vcc_mj.simulation import simulate_mujoco
 

@@ -251,7 +251,8 @@ def test_capsule_robot_has_distributed_mass_and_off_centre_joints():
 
 @pytest.mark.slow
 def test_capsule_robot_converges_in_mujoco():
-    """The issue's bar: |theta - theta_r| <= 1e-4 in MuJoCo, relative momentum drift <= 1e-5."""
+    """A robot of one's own meets the paper robots' bar: |theta - theta_r| <= 1e-4 in MuJoCo,
+    relative momentum drift <= 1e-5."""
     cfg = validate(yaml.safe_load(_capsule_config_text()))
     res = simulate_mujoco(cfg)
     assert res.status == "converged", res.message

@@ -1,4 +1,4 @@
-"""VCC closed on MuJoCo's velocity servos for the paper scenarios (issue 3, tests b, c, d).
+"""VCC closed on MuJoCo's velocity servos for the paper scenarios: what the tests check.
 
 (b) along the run, MuJoCo conserves the angular momentum about the centre of mass (relative drift
     <= 1e-5) and the centre of mass stays put (< 1e-6 m);

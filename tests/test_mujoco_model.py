@@ -1,4 +1,4 @@
-"""The MJCF models are the paper's robots, built from the config (issue 3, tests a, d, e).
+"""The MJCF models are the paper's robots, built from the config: what the tests check.
 
 (a) MuJoCo's angular momentum about the centre of mass equals the reduced model's A(q) q_dot / m0
     at random states and velocities, for the paper's and for random parameters;

@@ -487,7 +487,7 @@ CONTROLLER_SPEC = {
     "theta_tol": Num("rad", gt=0, le=1.0, required=False, default=1e-4),
 }
 
-#: what counts as reaching the target (issue: "says when it has not converged")
+#: what counts as reaching the target: a run that ends outside it says it has not converged
 TOLERANCE_SPEC = {
     "theta": Num("rad", gt=0, le=math.pi, required=False, default=1e-3),
     "joints": Num("rad or m", gt=0, le=1e3, required=False, default=1e-3),

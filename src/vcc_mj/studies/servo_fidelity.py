@@ -67,8 +67,9 @@ SERVOS = {
         "mujoco.ki=3e5",
     ],
 }
-#: the issue's criteria: |theta_mujoco - theta_reduced| [rad] on the fast starts, and the share
-#: of the hopping designs where MuJoCo and the reduced model agree on convergence [%]
+#: the servo's acceptance criteria: |theta_mujoco - theta_reduced| [rad] on the fast starts,
+#: and the share of the hopping designs where MuJoCo and the reduced model agree on
+#: convergence [%]
 AGREE = 5e-3
 AGREE_MAPS = 95.0
 #: hopping servo settings compared on the design maps (configs/hopping_robot_converged.yaml:
@@ -447,7 +448,7 @@ def physics_section(rows: dict[str, dict], hopping: dict[str, dict]) -> str:
         "about du M_eff / kv. On the fast starts, whose steps at Ts are hundreds of rad/s, "
         "that lag is most of what the plain servo misses: the feed-forward alone changes "
         "little there, and the integral part, which recovers the lag by passing the new set "
-        "point for a moment, closes it. The issue's criteria: on the fast starts (nothing "
+        "point for a moment, closes it. The acceptance criteria: on the fast starts (nothing "
         f"saturating) |theta_mujoco - theta_reduced| <= {AGREE:g} rad on every start; on the "
         f"hopping design maps agreement on convergence on >= {AGREE_MAPS:g} % of the designs.",
         "",

@@ -7,8 +7,8 @@ singular curve of Fig. 5 (the P2 guard of vcc_mj.sim.supervisor stopped it), for
 * the paper's schedule (configs/space_robot.yaml: Ts = 0.5 s, T = 4 s), reduced model and MuJoCo;
 * the converged schedule (configs/space_robot_converged.yaml), reduced model on the whole grid
   and MuJoCo on the points the paper's schedule turns to within 1e-2 rad in MuJoCo, checked
-  against the issue's criteria (theta and joints within 1e-4, relative momentum drift <= 1e-5,
-  no joint faster than mujoco.u_max).
+  against the converged schedule's criteria (theta and joints within 1e-4, relative momentum
+  drift <= 1e-5, no joint faster than mujoco.u_max).
 
 Writes space_roa.png and space_roa.json into ``--out`` (default in a checkout: docs/studies/;
 the numbers of docs/studies.md) and the per-run space_roa.csv into ``--work`` (default in a

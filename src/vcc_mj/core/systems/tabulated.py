@@ -37,7 +37,8 @@ from .base import ReducedSystem, coords, full_like, scalar
 
 HINGE, SLIDE = "hinge", "slide"
 
-#: Largest error of the tabulated G between its nodes [rad] (the issue asks for 1e-9).
+#: Largest error of the tabulated G between its nodes [rad]: well below the 1e-9 rad that the
+#: body angle of the reduced model must be accurate to.
 F_TOL = 1e-11
 #: Gauss-Legendre nodes per interval of the table (exact for polynomials of degree 15).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
