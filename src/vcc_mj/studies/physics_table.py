@@ -10,8 +10,10 @@ Usage::
 
     vcc-mj study physics_table [--out docs/physics.md] [--figures docs/figures] [--jobs 2] [--quick]
 
-``--out`` (the page) and ``--figures`` (its overlay figures) default, in a checkout, to
-docs/physics.md and docs/figures/.
+``--out`` (the page) and ``--figures`` (its overlay figures and the page's numbers,
+physics_table.json) default, in a checkout, to docs/physics.md and docs/figures/;
+``--page-only`` rewrites the page from physics_table.json alone (keeping the other studies'
+sections).
 
 Takes about 3 minutes on 2 cores (``--quick``: a smaller grid, for a smoke test).
 """
@@ -33,12 +35,29 @@ from ..plotting import overlay_figure
 from ..progress import iter_bar
 from ..result import wrap_angle
 from ..simulation import simulate_mujoco, simulate_reduced
-from .common import argument_parser, docs_path
+from .common import add_page_only, argument_parser, docs_path, machine, page_from_summary
 
 ROBOTS = ("hopping_robot", "space_robot")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 TIMESTEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
 KVS = (200.0, 500.0, 1000.0, 2000.0)
+#: the page's numbers, in --figures: the page is rendered from this file
+SUMMARY_NAME = "physics_table.json"
+#: what the page shows of each run of the grid
+ROW_KEYS = (
+    "overrides",
+    "integrator",
+    "timestep",
+    "kv",
+    "point_inertia",
+    "status",
+    "reason",
+    "drift",
+    "com_drift",
+    "theta_final",
+    "theta_error",
+    "wall",
+)
 POINT_INERTIAS = (1e-9, 1e-7, 1e-5)
 #: the section of docs/physics.md that `vcc-mj study physics_defaults` writes
 KEEP_BEGIN, KEEP_END = "<!-- begin physics-defaults -->", "<!-- end physics-defaults -->"
@@ -98,9 +117,27 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="small grid (smoke test)")
+    add_page_only(ap)
     args = ap.parse_args(argv)
     args.out = str(docs_path(args.out, "docs/physics.md", "--out"))
     args.figures = str(docs_path(args.figures, "docs/figures", "--figures"))
+    summary = Path(args.figures) / SUMMARY_NAME
+
+    def page(sm: dict) -> None:
+        text = render(sm)
+        old = Path(args.out).read_text() if Path(args.out).exists() else ""
+        write_text(args.out, keep_sections(text, old))
+
+    if args.page_only:
+        page_from_summary(summary, page)
+        return 0
+    page_from_summary(summary, page, measure(args))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def measure(args) -> dict:
+    """Every run of the table, the overlay figures, and the page's numbers."""
     integrators = ("implicitfast", "RK4") if args.quick else INTEGRATORS
     timesteps = (1e-3, 1e-4) if args.quick else TIMESTEPS
     kvs = (200.0, 2000.0) if args.quick else KVS
@@ -130,22 +167,53 @@ def main(argv: list[str] | None = None) -> int:
     elapsed = time.perf_counter() - t0
 
     fig_dir = Path(args.figures)
-    figs = {}
-    for n in ROBOTS:
-        figs[n] = overlay_figure(
-            [reduced[n], configured[n]["result"]], fig_dir / f"mujoco_vs_reduced_{n}.png"
-        )
-
-    lines = [TEXT_HEAD]
+    robots = {}
     for n in ROBOTS:
         red = reduced[n]
-        th_red = float(red.q[-1, 2])
+        fig = overlay_figure([red, configured[n]["result"]], fig_dir / f"mujoco_vs_reduced_{n}.png")
+        res = configured[n].pop("result")
+        keep = np.r_[True, np.diff(red.t) > 0]
+        along = []
+        for i, name in enumerate(res.coordinates):
+            d = res.q[:, i] - np.interp(res.t, red.t[keep], red.q[keep, i])
+            k = int(np.argmax(np.abs(d)))
+            along.append(
+                {"coordinate": name, "max": abs(d[k]), "t": float(res.t[k]), "final": d[-1]}
+            )
         cfg = load_config(n)
-        mj = cfg.mujoco
+        robots[n] = {
+            "theta_final_reduced": float(red.q[-1, 2]),
+            "theta_error_reduced": red.metrics()["theta_error"],
+            "rtol": cfg.simulation["rtol"],
+            "mujoco": {k: cfg.mujoco[k] for k in ("control_rate", "u_max", "point_inertia")},
+            "rows": [{k: r[k] for k in ROW_KEYS} for r in rows if r["robot"] == n],
+            "configured": configured[n],
+            "overlay": os.path.relpath(fig, Path(args.out).parent),
+            "along": along,
+        }
+    return {
+        "robots": robots,
+        "elapsed_s": elapsed,
+        "jobs": args.jobs,
+        "versions": {
+            "mujoco": mujoco.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "machine": machine(),
+    }
+
+
+def render(sm: dict) -> str:
+    """The page (without the other studies' sections), from its summary (:func:`measure`)."""
+    lines = [TEXT_HEAD]
+    for n, rb in sm["robots"].items():
+        th_red = rb["theta_final_reduced"]
+        mj = rb["mujoco"]
         lines.append(f"\n### {n}\n")
         lines.append(
-            f"Reduced model (DOP853, rtol {cfg.simulation['rtol']:g}): final "
-            f"|theta - theta_r| = {red.metrics()['theta_error']:.4e} rad. Control rate "
+            f"Reduced model (DOP853, rtol {rb['rtol']:g}): final "
+            f"|theta - theta_r| = {rb['theta_error_reduced']:.4e} rad. Control rate "
             f"{mj['control_rate']:g} Hz, u_max {mj['u_max']:g}, point inertia "
             f"{mj['point_inertia']:g} kg m^2 in every row.\n"
         )
@@ -155,8 +223,8 @@ def main(argv: list[str] | None = None) -> int:
             "abs(theta_mj - theta_red) [rad] | wall [s] |"
         )
         lines.append("|---|---|---|---|---|---|---|---|---|")
-        for r in rows:
-            if r["robot"] != n or "mujoco.point_inertia" in r["overrides"][0]:
+        for r in rb["rows"]:
+            if "mujoco.point_inertia" in r["overrides"][0]:
                 continue
             ok = r["status"] not in ("failed", "interrupted")  # the run reached its end
             dth = abs(float(wrap_angle(r["theta_final"] - th_red))) if ok else float("nan")
@@ -166,50 +234,44 @@ def main(argv: list[str] | None = None) -> int:
                 f"{_fmt(r['com_drift']) if ok else '-'} | "
                 f"{_fmt(r['theta_error']) if ok else '-'} | {_fmt(dth)} | {r['wall']:.2f} |"
             )
-        c = configured[n]
+        c = rb["configured"]
         lines.append(
             f"\nConfigured run ({c['integrator']}, {c['timestep']:g} s, kv {c['kv']:g}, ki "
             f"{c['ki']:g}, feed-forward {c['feedforward']}): drift "
             f"{_fmt(c['drift'])}, com drift {_fmt(c['com_drift'])} m, abs(theta - theta_r) "
             f"{c['theta_error']:.4e} rad, abs(theta_mj - theta_red) "
             f"{abs(float(wrap_angle(c['theta_final'] - th_red))):.2e} rad; overlay: "
-            f"`{os.path.relpath(figs[n], Path(args.out).parent)}`.\n"
+            f"`{rb['overlay']}`.\n"
         )
-        res = c["result"]
-        keep = np.r_[True, np.diff(red.t) > 0]
         lines.append(
             "Largest difference along the configured run (MuJoCo minus reduced, on "
             "MuJoCo's output grid):\n"
         )
         lines.append("| coordinate | max abs difference | at t [s] | final difference |")
         lines.append("|---|---|---|---|")
-        for i, name in enumerate(res.coordinates):
-            d = res.q[:, i] - np.interp(res.t, red.t[keep], red.q[keep, i])
-            k = int(np.argmax(np.abs(d)))
-            lines.append(f"| {name} | {abs(d[k]):.2e} | {res.t[k]:.3f} | {d[-1]:+.2e} |")
+        for a in rb["along"]:
+            lines.append(
+                f"| {a['coordinate']} | {a['max']:.2e} | {a['t']:.3f} | {a['final']:+.2e} |"
+            )
         lines.append("")
         lines.append("Point-mass rotational inertia (configured integrator, timestep and kv):\n")
         lines.append("| point_inertia [kg m^2] | theta final [rad] | change from 1e-9 [rad] |")
         lines.append("|---|---|---|")
-        pr = [r for r in rows if r["robot"] == n and "mujoco.point_inertia" in r["overrides"][0]]
+        pr = [r for r in rb["rows"] if "mujoco.point_inertia" in r["overrides"][0]]
         base = next(r["theta_final"] for r in pr if r["point_inertia"] == POINT_INERTIAS[0])
         for r in pr:
             lines.append(
                 f"| {r['point_inertia']:g} | {r['theta_final']:.12f} | "
                 f"{r['theta_final'] - base:+.2e} |"
             )
+    v = sm["versions"]
     lines.append(
-        f"\nGenerated by `vcc-mj study physics_table` in {elapsed:.0f} s with {args.jobs} "
-        f"processes; MuJoCo {mujoco.__version__}, numpy {np.__version__}, Python "
-        f"{platform.python_version()}.\n"
+        f"\nGenerated by `vcc-mj study physics_table` in {sm['elapsed_s']:.0f} s with "
+        f"{sm['jobs']} processes; MuJoCo {v['mujoco']}, numpy {v['numpy']}, Python "
+        f"{v['python']}.\n"
     )
     lines.append(TEXT_TAIL)
-    text = "\n".join(lines)
-    old = Path(args.out).read_text() if Path(args.out).exists() else ""
-    text = keep_sections(text, old)
-    write_text(args.out, text)
-    print("\n".join(lines))
-    return 0
+    return "\n".join(lines)
 
 
 TEXT_HEAD = """# Physics of the MuJoCo models
@@ -382,16 +444,17 @@ Two requirements pull against each other:
 
 Euler, implicit and implicitfast are first order in the momentum: even at 0.05 ms, the smallest
 step tried, they leave 3e-4 (hopping) and 1.4e-3 (space) of the base body's momentum and move
-the centre of mass by 1.4 mm and 56 mm. At 1 ms the trap of the issue is there: implicitfast with
-kv = 2000 leaves 6e-3 (hopping) and 9.7e-2 (space) of it, the space robot's centre of mass
-wanders 3.9 m, and its theta ends 1.08 rad from the target where the reduced model ends 3.8e-3
-rad from it. RK4 is fourth order and holds the drift to 1e-11..1e-4 where it is stable.
-The settings were chosen from the RK4 rows as the cheapest that meet both test requirements with
-a margin of about 2 or more: drift <= 1e-5 and com drift < 1e-6 m (test b), theta within 1e-3 rad
-of the reduced model (test c): **RK4, 0.05 ms; kv = 1000 for the hopping robot, kv = 500 for the
-space robot**, whose arms are lighter and whose start (psi2_dot = 65.7 rad/s braking at several
-hundred rad/s^2) makes the transients larger; the space robot's u_max is 100 rad/s (the paper's
-start needs 65.7; with the earlier 20 the first 65 ms saturate). At 0.1 ms the same gains give a
+the centre of mass by 1.4 mm and 56 mm. At 1 ms a coarse first-order step fails outright:
+implicitfast with kv = 2000 leaves 6e-3 (hopping) and 9.7e-2 (space) of it, the space robot's
+centre of mass wanders 3.9 m, and its theta ends 1.08 rad from the target where the reduced
+model ends 3.8e-3 rad from it. RK4 is fourth order and holds the drift to 1e-11..1e-4 where it
+is stable. The settings were chosen from the RK4 rows as the cheapest that meet both
+requirements of tests/test_mujoco_closed_loop.py with a margin of about 2 or more: drift <= 1e-5
+and com drift < 1e-6 m, theta within 1e-3 rad of the reduced model: **RK4, 0.05 ms; kv = 1000
+for the hopping robot, kv = 500 for the space robot**, whose arms are lighter and whose start
+(psi2_dot = 65.7 rad/s braking at several hundred rad/s^2) makes the transients larger; the
+space robot's u_max is 100 rad/s (the paper's start needs 65.7; with u_max = 20 the first 65 ms
+saturate). At 0.1 ms the same gains give a
 com drift of 9e-7 m (hopping) and 2e-6 m (space, kv = 500): too close to or over 1e-6 m.
 
 The tables below are the full grid (control rate 1 kHz, paper scenarios; wall times are for one
