@@ -153,10 +153,12 @@ def _add_study_parser(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser(
         "study",
         help="run one of the studies that write the pages of docs/ (vcc-mj study --list)",
-        description="Run a study (vcc_mj.studies): a long measurement that writes its CSV, JSON, "
-        "figures and doc page. The options after NAME are the study's own (vcc-mj study NAME "
-        "--help). Inside a vcc-mj checkout a study writes its docs/ page by default; elsewhere "
-        "give the output paths (--out, --doc, ...).",
+        description="Run a study (vcc_mj.studies): a long measurement that writes its raw "
+        "per-run results (results/NAME/ in a checkout, not versioned), its figures, the summary "
+        "its doc page is rendered from, and the page. The options after NAME are the study's "
+        "own (vcc-mj study NAME --help; --page-only rewrites a page from its summary). Inside a "
+        "vcc-mj checkout a study writes its docs/ page by default; elsewhere give the output "
+        "paths (--out, --doc, --work, ...).",
     )
     s.add_argument("--list", action="store_true", help="list the studies with what each measures")
     s.add_argument("name", nargs="?", default=None, help="the study (vcc-mj study --list)")

@@ -4,7 +4,10 @@ Each study is a module with ``main(argv) -> int`` and its own options, run as
 ``vcc-mj study NAME [options]`` (``vcc-mj study --list``; ``vcc-mj study NAME --help``). The
 module's docstring says what it measures and which page it writes; its first line is the
 one-line description ``--list`` prints. Run inside a checkout a study writes its docs/ page by
-default; elsewhere it needs the output paths (``--out``, ``--doc``, ``--write``).
+default, with its figures and the compact summary the page is rendered from, and its raw
+per-run results into results/<study>/ (not versioned); ``--page-only`` rewrites a page from its
+committed summary alone (:mod:`vcc_mj.studies.common`). Elsewhere a study needs the output
+paths (``--out``, ``--doc``, ``--write``, ``--work``).
 """
 
 from __future__ import annotations
