@@ -89,6 +89,7 @@ WRITES_DOCS = {
     "compare": [],
     "servo_fidelity": [],
     "physics_table": [],
+    "physics_defaults": [],
     "space_roa": [],
     "hopping_design": [],
     "gains": [],

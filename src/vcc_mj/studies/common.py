@@ -132,7 +132,7 @@ def page_from_summary(
     if summary is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         safe = json_safe(summary)
-        # one space of indent: a line per value (readable diffs), a third smaller than 2
+        # one space of indent: a line per value (readable diffs), a sixth smaller than two
         atomic_write(path, lambda f: json.dump(safe, f, indent=1, allow_nan=False))
     return render(read_summary(path))
 

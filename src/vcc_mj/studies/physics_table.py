@@ -20,6 +20,7 @@ Takes about 3 minutes on 2 cores (``--quick``: a smaller grid, for a smoke test)
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import time
@@ -136,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def measure(args) -> dict:
+def measure(args: argparse.Namespace) -> dict:
     """Every run of the table, the overlay figures, and the page's numbers."""
     integrators = ("implicitfast", "RK4") if args.quick else INTEGRATORS
     timesteps = (1e-3, 1e-4) if args.quick else TIMESTEPS
