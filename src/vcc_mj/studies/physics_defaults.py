@@ -1,8 +1,10 @@
 """Physics defaults: the cheapest MuJoCo setting at the studies' fidelity (docs/physics.md).
 
 The cheapest integrator / timestep / servo gain / control rate whose runs stay within the
-fidelity the studies need; prints a section and writes it into the page ``--write`` (the
-"physics-defaults" section of docs/physics.md) when given.
+fidelity the studies need; writes the section's numbers to physics_defaults.json in ``--out``
+(default in a checkout: docs/studies/), prints the section rendered from them and writes it
+into the page ``--write`` (the "physics-defaults" section of docs/physics.md) when given;
+``--page-only --write PAGE`` rewrites the section from physics_defaults.json alone.
 
 For the paper scenarios of both robots (configs/space_robot.yaml, configs/hopping_robot.yaml:
 the full grid), every other bundled robot scenario (``*_converged``, ``*_robust``,
@@ -49,9 +51,17 @@ import mujoco
 import numpy as np
 
 from ..config import load_config
+from ..errors import ConfigError
 from ..io import write_section
 from ..sweep import parse_spec, run_sweep
-from .common import argument_parser
+from .common import (
+    DEFAULT_OUT,
+    add_page_only,
+    argument_parser,
+    docs_path,
+    machine,
+    page_from_summary,
+)
 
 INTEGRATORS = ("RK4", "implicitfast", "Euler")
 #: 1/15 ms: 15 steps per 1 ms control period, between 0.05 and 0.1 ms
@@ -94,6 +104,8 @@ GLOBAL_SAMPLE = {
     },
 }
 GLOBAL_T = 12.0
+#: the section's numbers, in --out: the section is rendered from this file
+SUMMARY_NAME = "physics_defaults.json"
 #: the sweep whose setting is chosen here, and every ROA_EVERY-th value of each of its grid's
 #: axes from ROA_FIRST (5 x 5 of its 60 x 60 starts, spread over [-pi, pi)^2)
 ROA_SPEC = "space_roa"
@@ -280,16 +292,46 @@ def _fmt(v: float) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.2e}"
 
 
-def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, quick: bool) -> str:
+def summary(
+    rows: list[dict], choice: dict | None, elapsed: float, workers: int, quick: bool
+) -> dict:
+    """The section's numbers: the rows and the choice, with what the section quotes of the
+    configs (their physics) and of specs/space_roa.yaml, and the versions."""
+    from ..sweep.spec import load_spec
+
+    spec = load_spec("space_roa")
+    keys = ("integrator", "timestep", "kv", "control_rate")
+    configs = {r["config"]: {k: load_config(r["config"]).mujoco[k] for k in keys} for r in rows}
+    spec_cfg = load_config(spec.base, list(spec.overrides)).mujoco
+    return {
+        "rows": rows,
+        "choice": choice,
+        "elapsed_s": elapsed,
+        "workers": workers,
+        "quick": quick,
+        "configs": configs,
+        "spec": {k: spec_cfg[k] for k in keys} | {"base_kv": load_config(spec.base).mujoco["kv"]},
+        "versions": {
+            "mujoco": mujoco.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "machine": machine(),
+    }
+
+
+def report(sm: dict) -> str:
+    """The section, from its summary (:func:`summary`)."""
+    rows, choice, quick, v = sm["rows"], sm["choice"], sm["quick"], sm["versions"]
     L = [
         "## Cheaper physics at equal fidelity (measured)",
         "",
         "Written by `vcc-mj study physics_defaults --write docs/physics.md`"
         + (" (**--quick: a smoke test, not the measurement**)" if quick else "")
         + f": {sum(r['work_s'] for r in rows) / 60:.0f} worker-minutes of simulation on a Dask "
-        f"LocalCluster of {workers} workers (this report written {elapsed:.0f} s after its "
-        "start; a --work folder of an earlier call keeps its chunks); MuJoCo "
-        f"{mujoco.__version__}, numpy {np.__version__}, Python {platform.python_version()}. "
+        f"LocalCluster of {sm['workers']} workers (this report written {sm['elapsed_s']:.0f} s "
+        "after its start; a --work folder of an earlier call keeps its chunks); MuJoCo "
+        f"{v['mujoco']}, numpy {v['numpy']}, Python {v['python']}. "
         "Each setting is one chunk of a `vcc-mj sweep` (its starts in one batch); each run is "
         "compared with the run of the same start at the reference: RK4 at 0.025 ms with the "
         "config's kv and control rate (the scenario's own physics, finely integrated). A setting "
@@ -301,7 +343,7 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     ]
     for name in dict.fromkeys(r["scenario"] for r in rows):
         sub = [r for r in rows if r["scenario"] == name]
-        cfg = load_config(sub[0]["config"])
+        mj = sm["configs"][sub[0]["config"]]
         L.append(f"### {name}")
         L.append("")
         if name == ROA_LABEL:
@@ -313,9 +355,9 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
             L.append("")
         L.append(
             f"{sub[0]['runs']} start(s) per setting; config {sub[0]['config']}: "
-            f"{cfg.mujoco['integrator']}, "
-            f"{cfg.mujoco['timestep']:g} s, kv {cfg.mujoco['kv']:g}, "
-            f"{cfg.mujoco['control_rate']:g} Hz; runs of T = {sub[0]['T']:g} s."
+            f"{mj['integrator']}, "
+            f"{mj['timestep']:g} s, kv {mj['kv']:g}, "
+            f"{mj['control_rate']:g} Hz; runs of T = {sub[0]['T']:g} s."
         )
         L.append("")
         L.append(
@@ -338,7 +380,7 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
     L.append("| scenario | cheapest passing timestep [ms] | first-order integrators: least drift |")
     L.append("|---|---|---|")
     for name in dict.fromkeys(r["scenario"] for r in rows):
-        cfg = load_config(next(r["config"] for r in rows if r["scenario"] == name))
+        mj = sm["configs"][next(r["config"] for r in rows if r["scenario"] == name)]
         ok = [
             r["timestep"]
             for r in rows
@@ -346,7 +388,7 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
             and r["passes"]
             and r["integrator"] == "RK4"
             and r["kv_factor"] == 1.0
-            and r["control_rate"] == cfg.mujoco["control_rate"]
+            and r["control_rate"] == mj["control_rate"]
         ]
         first = [
             r["drift"]
@@ -381,11 +423,11 @@ def report(rows: list[dict], choice: dict | None, elapsed: float, workers: int, 
             f"bundled scenarios: {choice['others']}."
         )
     L.append("")
-    L.append(_closing(choice))
+    L.append(_closing(choice, sm["spec"]))
     return "\n".join(L)
 
 
-def _closing(choice: dict | None) -> str:
+def _closing(choice: dict | None, spec: dict) -> str:
     """What the choice means for the bundled configs and the sweep specs."""
     keep = (
         "The bundled configs keep RK4 at 0.05 ms (tests/test_baseline.py pins their numbers to "
@@ -417,26 +459,22 @@ def _closing(choice: dict | None) -> str:
             + "A coarser step or a softer servo is a different physics on those starts: the "
             "tables give its theta error against the reference, for a user who accepts it. "
         )
-    return text + _spec_agrees(choice)
+    return text + _spec_agrees(choice, spec)
 
 
-def _spec_agrees(choice: dict | None) -> str:
-    """Whether specs/space_roa.yaml runs the setting chosen here (its overrides, read)."""
-    from ..sweep.spec import load_spec
-
-    spec = load_spec("space_roa")
-    cfg = load_config(spec.base, list(spec.overrides))
-    mj, base = cfg.mujoco, load_config(spec.base).mujoco
+def _spec_agrees(choice: dict | None, mj: dict) -> str:
+    """Whether specs/space_roa.yaml runs the setting chosen here (``mj``: its physics, read
+    from its overrides, and its base config's kv)."""
     used = (
         f"`specs/space_roa.yaml` runs {mj['integrator']} at {mj['timestep'] * 1e3:g} ms, kv "
-        f"{mj['kv']:g} (x {mj['kv'] / base['kv']:g}), {mj['control_rate']:g} Hz"
+        f"{mj['kv']:g} (x {mj['kv'] / mj['base_kv']:g}), {mj['control_rate']:g} Hz"
     )
     if choice is None:
         return used + "."
     same = (
         mj["integrator"] == choice["integrator"]
         and math.isclose(mj["timestep"], choice["timestep"])
-        and math.isclose(mj["kv"] / base["kv"], choice["kv_factor"])
+        and math.isclose(mj["kv"] / mj["base_kv"], choice["kv_factor"])
         and math.isclose(mj["control_rate"], choice["control_rate"])
     )
     return used + (": the setting chosen above." if same else ": NOT the setting chosen above.")
@@ -448,7 +486,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="two timesteps, T = 0.6 s: smoke test")
     ap.add_argument("--work", type=Path, default=None, help="keep the sweeps' folders here")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"folder of the section's numbers, {SUMMARY_NAME} (default in a checkout: "
+        f"{DEFAULT_OUT})",
+    )
+    add_page_only(ap)
     args = ap.parse_args(argv)
+    numbers = docs_path(args.out, DEFAULT_OUT, "--out") / SUMMARY_NAME
+
+    def page(sm: dict) -> None:
+        text = report(sm)
+        print(text)
+        if args.write:
+            write_section(args.write, "physics-defaults", text)
+            print(f"wrote {args.write}")
+
+    if args.page_only:
+        if not args.write:
+            raise ConfigError("--page-only: give the page, --write PAGE")
+        page_from_summary(numbers, page)
+        return 0
     from dask.distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
@@ -523,11 +583,8 @@ def main(argv: list[str] | None = None) -> int:
             "others": "; ".join(others) or "not measured",
             "others_pass": bool(others) and others_pass,
         }
-    text = report(rows, choice, time.perf_counter() - t0, args.workers, args.quick)
-    print(text)
-    if args.write:
-        write_section(args.write, "physics-defaults", text)
-        print(f"wrote {args.write}")
+    sm = summary(rows, choice, time.perf_counter() - t0, args.workers, args.quick)
+    page_from_summary(numbers, page, sm)
     return 0
 
 
