@@ -41,11 +41,13 @@ from ..io import atomic_write, write_section
 from ..simulation import simulate_batch_mujoco, simulate_batch_reduced
 from .common import (
     DEFAULT_OUT,
+    add_page_only,
     argument_parser,
     arm_angle_grid,
     docs_path,
+    machine,
+    page_from_summary,
     with_progress,
-    write_summary,
 )
 from .hopping_design import PAIRS, mujoco_check
 
@@ -65,8 +67,9 @@ SERVOS = {
         "mujoco.ki=3e5",
     ],
 }
-#: the issue's criteria: |theta_mujoco - theta_reduced| [rad] on the fast starts, and the share
-#: of the hopping designs where MuJoCo and the reduced model agree on convergence [%]
+#: the servo's acceptance criteria: |theta_mujoco - theta_reduced| [rad] on the fast starts,
+#: and the share of the hopping designs where MuJoCo and the reduced model agree on
+#: convergence [%]
 AGREE = 5e-3
 AGREE_MAPS = 95.0
 #: hopping servo settings compared on the design maps (configs/hopping_robot_converged.yaml:
@@ -148,17 +151,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--report-only",
         action="store_true",
-        help="rewrite the pages from servo_fidelity.json (no simulation)",
+        help="the same as --page-only: rewrite the pages from servo_fidelity.json",
     )
+    add_page_only(p)
     args = p.parse_args(argv)
     out = docs_path(args.out, DEFAULT_OUT, "--out")
     doc = docs_path(args.doc, "docs/servo_fidelity.md", "--doc")
     physics = docs_path(args.physics, "docs/physics.md", "--physics")
-    if args.report_only:
-        src = out / "servo_fidelity.json"
-        if not src.exists():
-            raise SystemExit(f"--report-only: {src} does not exist (run the study first)")
-        return report(json.loads(src.read_text()), doc, physics)
+    summary = out / "servo_fidelity.json"
+    if args.report_only or args.page_only:
+        return page_from_summary(summary, lambda data: report(data, doc, physics))
     t0 = time.perf_counter()
     base = ["mujoco.u_max=1000"]
     cfg = load_config("space_robot", base)
@@ -222,8 +224,8 @@ def main(argv: list[str] | None = None) -> int:
         "kept_from_earlier_call": kept,
         "wall_time_s": time.perf_counter() - t0,
     }
-    write_summary(out / "servo_fidelity.json", data)
-    return report(data, doc, physics)
+    data["machine"] = machine()
+    return page_from_summary(summary, lambda data: report(data, doc, physics), data)
 
 
 def _earlier(path: Path, q0: np.ndarray, args: argparse.Namespace) -> dict:
@@ -446,7 +448,7 @@ def physics_section(rows: dict[str, dict], hopping: dict[str, dict]) -> str:
         "about du M_eff / kv. On the fast starts, whose steps at Ts are hundreds of rad/s, "
         "that lag is most of what the plain servo misses: the feed-forward alone changes "
         "little there, and the integral part, which recovers the lag by passing the new set "
-        "point for a moment, closes it. The issue's criteria: on the fast starts (nothing "
+        "point for a moment, closes it. The acceptance criteria: on the fast starts (nothing "
         f"saturating) |theta_mujoco - theta_reduced| <= {AGREE:g} rad on every start; on the "
         f"hopping design maps agreement on convergence on >= {AGREE_MAPS:g} % of the designs.",
         "",
