@@ -140,7 +140,7 @@ def metrics_document(
 
 def mjcf_files(cfg: Config) -> dict[str, str] | None:
     """The SHA-256 of a ``system: mjcf`` robot's files (None for the other systems)."""
-    if cfg.system != "mjcf":
+    if not robots.get(cfg.system).from_mjcf:
         return None
     from .multibody.mjcf import file_digests
 
