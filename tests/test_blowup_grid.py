@@ -46,6 +46,7 @@ FAILED_REASONS = {
     Reason.MUJOCO_WARNING,
     Reason.UNSTABLE,
     Reason.STALLED,
+    Reason.STEP_COLLAPSED,
     Reason.DIVERGED,
 }
 NOT_CONVERGED_REASONS = {Reason.RUN_ENDED, Reason.STAGE_TIMED_OUT}
@@ -181,7 +182,7 @@ def _batch_grid(plant: str, simulate, cfg, **kwargs) -> collections.Counter:
 @pytest.mark.parametrize("u_cap", [1e6, None], ids=["u_cap", "no_u_cap"])
 def test_rk4_batch_ends_every_start_near_the_curve_with_a_status(u_cap):
     """With the batch's input cap (``diverged``) and without it (the step shrinks to
-    ``min_dt``: ``stalled``)."""
+    ``min_dt``: ``step_collapsed``)."""
     cfg = load_config("space_robot", _length(T_REDUCED))
     counts = _batch_grid(f"RK4 batch (u_cap = {u_cap})", simulate_batch_reduced, cfg, u_cap=u_cap)
     assert sum(counts.values()) == len(THRESHOLDS) * len(STARTS)

@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import ConfigError, did_you_mean
 from ..robots.base import assets_root
 from .servo import INTEGRATORS, set_servo
+from .source import ModelSource
 
 #: the key of the base hinge among the coordinates, whatever the joint's name
 THETA = "theta"
@@ -528,13 +529,13 @@ def _stamp(path: Path) -> tuple:
     return tuple(out)
 
 
-def robot_of(cfg: Any) -> MjcfRobot:
+def robot_of(cfg: ModelSource) -> MjcfRobot:
     """The checked robot of a ``system: mjcf`` config."""
     m = cfg.raw["mjcf"]
     return inspect_mjcf(m["path"], m["base"], m["actuated"])
 
 
-def file_digests(cfg: Any) -> dict[str, str]:
+def file_digests(cfg: ModelSource) -> dict[str, str]:
     """SHA-256 of the MJCF file of a ``system: mjcf`` config, of every file it includes and of
     every asset file it names, by path relative to its folder
     (:func:`vcc_mj.provenance.mjcf_digests`)."""
@@ -544,7 +545,7 @@ def file_digests(cfg: Any) -> dict[str, str]:
 
 
 # ---- the plant ----------------------------------------------------------------------------
-def build_spec(cfg: Any) -> mujoco.MjSpec:
+def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
     """The plant of a ``system: mjcf`` config: the file with the config's numerical settings.
 
     Timestep and integrator from ``mujoco:``; every actuated joint's velocity servo (the file's,
@@ -583,7 +584,7 @@ def build_spec(cfg: Any) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(cfg: Any) -> mujoco.MjModel:
+def build_model(cfg: ModelSource) -> mujoco.MjModel:
     """Compiled plant of a ``system: mjcf`` config (:func:`build_spec`)."""
     robot = robot_of(cfg)
     return compile_spec(build_spec(cfg), robot.path)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -30,9 +29,7 @@ from .mjcf import build_spec as build_mjcf_spec
 from .mjcf import robot_of
 from .params import apply_fields, check_system, multibody_of, physical_fields, visual_fields
 from .servo import INTEGRAL_SUFFIX, INTEGRATORS, set_servo
-
-if TYPE_CHECKING:  # the config is only read here, never imported: it imports this package
-    from ..config import Config
+from .source import ModelSource
 
 
 def mjcf_dir() -> Path:
@@ -55,7 +52,7 @@ def scene_path(system: str) -> Path:
     return robots.get(check_system(system)).scene_path()
 
 
-def build_spec(cfg: Config) -> mujoco.MjSpec:
+def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
     """The MJCF scene of ``cfg.system`` with the config's parameters and numerical settings.
 
     Parameters
@@ -103,7 +100,7 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(cfg: Config) -> mujoco.MjModel:
+def build_model(cfg: ModelSource) -> mujoco.MjModel:
     """Compiled :class:`mujoco.MjModel` of the config's robot (see :func:`build_spec`), its
     constraint stage off where the model has nothing for it (:func:`skip_empty_constraints`)."""
     return skip_empty_constraints(build_spec(cfg).compile())
@@ -141,7 +138,7 @@ def _integral_ids(model: mujoco.MjModel, inputs: tuple[str, ...]) -> np.ndarray:
     return np.array([i for i in ids if i >= 0], np.intp)
 
 
-def mjcf_text(cfg: Config) -> str:
+def mjcf_text(cfg: ModelSource) -> str:
     """The MJCF of the model :func:`build_model` compiles, in one file (the scene with its robot
     included); MuJoCo's writer keeps 6 significant digits of each number."""
     spec = build_spec(cfg)
@@ -183,7 +180,7 @@ class RobotHandles:
     integral_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
 
     @classmethod
-    def for_config(cls, model: mujoco.MjModel, cfg: Config) -> RobotHandles:
+    def for_config(cls, model: mujoco.MjModel, cfg: ModelSource) -> RobotHandles:
         """The handles of a config's model: by the paper robots' names, or for ``system:
         mjcf`` by the joints the config names (:meth:`from_names`)."""
         if not robots.get(cfg.system).from_mjcf:

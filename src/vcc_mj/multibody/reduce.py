@@ -27,6 +27,7 @@ import numpy as np
 from ..core.systems.joints import JointMomentumMap, JointsSystem, basis
 from ..core.systems.tabulated import HINGE, MomentumMap, TabulatedSystem
 from .mjcf import MjcfError, MjcfRobot, compile_spec, load_spec, robot_of
+from .source import ModelSource
 
 #: Largest residual of the fitted a, b, c at postures off the fit's grid, relative to max |a|.
 FIT_TOL = 1e-9
@@ -187,12 +188,12 @@ def _map_of(robot: MjcfRobot) -> MomentumMap | JointMomentumMap:
     return joint_momentum_map(model, robot)
 
 
-def mjcf_momentum_map(cfg: Any) -> MomentumMap | JointMomentumMap:
+def mjcf_momentum_map(cfg: ModelSource) -> MomentumMap | JointMomentumMap:
     """The momentum map of a ``system: mjcf`` config's file (cached per file version)."""
     return _map_of(robot_of(cfg))
 
 
-def mjcf_system(cfg: Any, qr: Any = None) -> TabulatedSystem | JointsSystem:
+def mjcf_system(cfg: ModelSource, qr: Any = None) -> TabulatedSystem | JointsSystem:
     """The reduced model of a ``system: mjcf`` config, designed for its target (or ``qr``):
     with two actuated joints VCC's (:class:`TabulatedSystem`), with more the global
     schedule's (:class:`JointsSystem`)."""
