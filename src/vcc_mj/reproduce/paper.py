@@ -1,40 +1,20 @@
-"""``vcc-mj reproduce``: every paper scenario on both models, every figure, the report.
-
-The report (docs/reproduction.md by default) is regenerated from the numbers of this run. Each
-claim of the paper is carried by a :class:`Claim`: the paper's statement, the measured numbers,
-one or more explicit :class:`Criterion` and the value each criterion is applied to. Its verdict
-is never written by hand: :func:`verdict_of` computes it from those checks (yes: every criterion
-holds; partly: some do; no: none does).
-
-The work is split in two so that the verdicts can be tested without simulating:
-
-* :func:`measure` runs what is needed beyond the scenario runs (a swapped-gain integration, two
-  longer runs) and returns plain numbers, ``{claim key: {name: value}}``;
-* :func:`claims_from_measurements` is pure: numbers in, claims (and so verdicts) out.
-"""
+"""The paper's claims and their measurements: numbers in, :class:`~.claims.Claim` out
+(:func:`claims_from_measurements` is pure), and the runs and integrations that give the numbers
+(:func:`measure`)."""
 
 from __future__ import annotations
 
 import math
-import operator
-import os
-import platform
-import shutil
-import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from enum import StrEnum
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .io import refuse_nonempty_folder
-from .sim.kinds import MODELS
+from .claims import Check, Claim, Criterion
 
 if TYPE_CHECKING:
-    from .config import Config
-    from .result import SimulationResult
+    from ..config import Config
+    from ..result import SimulationResult
 
 #: (scenario, models it runs on)
 SCENARIOS: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -43,8 +23,6 @@ SCENARIOS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("hopping_robot_literal", ("reduced",)),
     ("space_robot", ("reduced", "mujoco")),
 )
-README_IMAGES = Path("docs") / "img"
-#: the models ``--models`` may name; the claims are measured on the reduced runs, so it is required
 
 #: The only settling precision the paper states ("a settling error of less than 1e-4", Fig. 1):
 #: the tolerance of every "converges to q_r" criterion at the end of a finite run.
@@ -62,132 +40,8 @@ MOMENTUM_DRIFT_TOL = 1e-6
 _STAGE_1 = 1
 
 
-# ---------------------------------------------------------------------------------------------
-# claims, criteria, verdicts: pure
-class Verdict(StrEnum):
-    """Whether a claim reproduces: computed by :func:`verdict_of`, never written by hand."""
-
-    YES = "yes"
-    PARTLY = "partly"
-    NO = "no"
-    #: the reproduction was interrupted before this claim was measured: no finding either way
-    INTERRUPTED = "interrupted"
-
-
-_OPS: dict[str, Callable[[float, float], bool]] = {
-    "<": operator.lt,
-    "<=": operator.le,
-    ">": operator.gt,
-    ">=": operator.ge,
-}
-
-
-@dataclass(frozen=True)
-class Criterion:
-    """``quantity op bound``, e.g. ``Criterion("|θ − θr| at T [rad]", "<", 1e-4)``.
-
-    A NaN value (a quantity the run could not measure) never satisfies a criterion.
-    """
-
-    quantity: str
-    op: str
-    bound: float
-
-    def __post_init__(self) -> None:
-        if self.op not in _OPS:
-            raise ValueError(f"op must be one of {', '.join(_OPS)}, got {self.op!r}")
-
-    def holds(self, value: float) -> bool:
-        value = float(value)
-        return not math.isnan(value) and bool(_OPS[self.op](value, float(self.bound)))
-
-    def text(self) -> str:
-        return f"{self.quantity} {self.op} {_num(self.bound)}"
-
-
-@dataclass(frozen=True)
-class Check:
-    """A criterion and the measured value it is applied to."""
-
-    criterion: Criterion
-    value: float
-
-    @property
-    def holds(self) -> bool:
-        return self.criterion.holds(self.value)
-
-    def text(self) -> str:
-        c = self.criterion
-        mark = "✓" if self.holds else "✗"
-        return f"{c.quantity} = {_num(self.value)} {c.op} {_num(c.bound)} {mark}"
-
-    def to_dict(self) -> dict[str, Any]:
-        c = self.criterion
-        return {
-            "quantity": c.quantity,
-            "op": c.op,
-            "bound": c.bound,
-            "value": self.value,
-            "holds": self.holds,
-        }
-
-
-def verdict_of(checks: Sequence[Check]) -> Verdict:
-    """YES if every check holds, NO if none does, PARTLY otherwise."""
-    if not checks:
-        raise ValueError("a claim needs at least one criterion to have a verdict")
-    n = sum(c.holds for c in checks)
-    if n == len(checks):
-        return Verdict.YES
-    return Verdict.NO if n == 0 else Verdict.PARTLY
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One line of the reproduction table. It has no verdict field: see :attr:`verdict`."""
-
-    key: str
-    topic: str
-    paper: str
-    measured: str
-    checks: tuple[Check, ...]
-    why: str = ""
-    #: why the claim was not measured (an interruption); then the verdict is INTERRUPTED
-    interrupted: str = ""
-
-    @property
-    def verdict(self) -> Verdict:
-        if self.interrupted:
-            return Verdict.INTERRUPTED
-        return verdict_of(self.checks)
-
-    def criterion_text(self) -> str:
-        return "; ".join(c.text() for c in self.checks)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "key": self.key,
-            "topic": self.topic,
-            "paper": self.paper,
-            "measured": self.measured,
-            "criteria": [c.to_dict() for c in self.checks],
-            "verdict": self.verdict.value,
-            "why": self.why,
-        }
-
-
-def _num(x: float) -> str:
-    """3 significant digits; powers of ten as 1e-4 rather than 0.0001 or 1e-04."""
-    x = float(x)
-    if x == 0 or not math.isfinite(x) or 1e-2 <= abs(x) < 1e4:
-        return f"{x:.3g}"
-    mantissa, exponent = f"{x:.2e}".split("e")
-    mantissa = mantissa.rstrip("0").rstrip(".")
-    return f"{mantissa}e{int(exponent)}"
-
-
 #: coordinate names as the report writes them
-_SYMBOL = {"psi": "ψ", "theta": "θ", "psi1": "ψ1", "psi2": "ψ2"}
+SYMBOL = {"psi": "ψ", "theta": "θ", "psi1": "ψ1", "psi2": "ψ2"}
 
 
 def _f(x: Any) -> float:
@@ -209,7 +63,7 @@ def _joints_and_body(m: Mapping[str, Any]) -> tuple[dict[str, float], float]:
 
 def _convergence_checks(m: Mapping[str, Any]) -> tuple[Check, Check]:
     joints, body = _joints_and_body(m)
-    sym = [_SYMBOL.get(k, k) for k in (*joints, m["body_angle"])]
+    sym = [SYMBOL.get(k, k) for k in (*joints, m["body_angle"])]
     names = ", ".join(f"|{c} − {c}r|" for c in sym[:-1])
     return (
         Check(
@@ -488,8 +342,8 @@ def claims_from_measurements(measurements: Mapping[str, Mapping[str, Any]]) -> l
 
 # ---------------------------------------------------------------------------------------------
 # measurements: from the runs (and a few more integrations)
-def _system(cfg: Config):
-    from .scenario import make_system
+def system_of(cfg: Config):
+    from ..scenario import make_system
 
     return make_system(cfg)
 
@@ -521,7 +375,7 @@ class ReproductionInterrupted(KeyboardInterrupt):
         self.message = message
 
 
-def _stop_if_interrupted(res: SimulationResult, what: str) -> None:
+def stop_if_interrupted(res: SimulationResult, what: str) -> None:
     # the closed loop turns Ctrl-C / SIGTERM into a run with status "interrupted" and returns;
     # the reproduction must stop there instead of judging the partial run as a finding
     if res.status == "interrupted":
@@ -529,11 +383,11 @@ def _stop_if_interrupted(res: SimulationResult, what: str) -> None:
 
 
 def _run_reduced(name: str, overrides: Sequence[str] = ()) -> SimulationResult:
-    from .config import load_config
-    from .runner import simulate
+    from ..config import load_config
+    from ..runner import simulate
 
     res = simulate(load_config(name, list(overrides)), "reduced")
-    _stop_if_interrupted(res, f"{name} [reduced] {' '.join(overrides)}".strip())
+    stop_if_interrupted(res, f"{name} [reduced] {' '.join(overrides)}".strip())
     return res
 
 
@@ -547,9 +401,9 @@ def measure_chained(res: SimulationResult, cfg: Config) -> dict[str, dict[str, A
     eq28 = -g["lambda2"] * np.exp(-(g["lambda2"] - g["lambda1"]) * t1) * (res.F[0] - res.F0)
     eq28 = eq28 / res.H[0]
     # P1 with the gains swapped (lambda2 < lambda1): stage 1 alone, from the same start
-    from .core.control import Gains, VCCController
+    from ..core.control import Gains, VCCController
 
-    s = _system(cfg)
+    s = system_of(cfg)
     swapped = Gains(g["lambda2"], g["lambda1"], g["lambda3"])
     ctl = VCCController(s, swapped)
     q0 = np.asarray(cfg.q0(), float)
@@ -593,7 +447,7 @@ def measure_chained(res: SimulationResult, cfg: Config) -> dict[str, dict[str, A
 def measure_hopping(
     res: SimulationResult, cfg: Config, literal: SimulationResult
 ) -> dict[str, dict[str, Any]]:
-    s = _system(cfg)
+    s = system_of(cfg)
     k = _stage1_end(res)
     l_probe = 0.5
     # eq. (43) as printed against D = a c_hat - a_hat c from a and c of eq. (34), over psi, as
@@ -653,7 +507,7 @@ def measure_hopping(
 
 
 def measure_space(res: SimulationResult, cfg: Config) -> dict[str, dict[str, Any]]:
-    s = _system(cfg)
+    s = system_of(cfg)
     k = _stage1_end(res)
     q0 = np.asarray(cfg.q0(), float)
     # D next to the target, on the side of psi1r the start is on (psi1 approaches psi1r
@@ -710,7 +564,7 @@ def measure(
     ``into`` receives each system's numbers as soon as they are measured, so that an
     interruption (:class:`ReproductionInterrupted`) keeps the claims measured before it.
     """
-    from .config import load_config
+    from ..config import load_config
 
     m = {} if into is None else into
     m |= measure_chained(results["chained_form"]["reduced"], load_config("chained_form"))
@@ -722,373 +576,3 @@ def measure(
     m |= measure_space(results["space_robot"]["reduced"], load_config("space_robot"))
     m |= measure_mujoco(results)
     return m
-
-
-# ---------------------------------------------------------------------------------------------
-# the report
-def _progress(iterable: Sequence[Any], desc: str) -> Any:
-    from .progress import iter_bar
-
-    return iter_bar(iterable, desc, total=len(iterable), unit="run")
-
-
-def _time_bar(desc: str, T: float, *, enabled: bool):
-    """A progress bar over simulated time; yields the callback ``tick(t)`` (or None)."""
-    from .progress import time_bar
-
-    return time_bar(desc, T, enabled=enabled)
-
-
-def _cell(text: str) -> str:
-    """Markdown table cell: a literal | would end the cell."""
-    return text.replace("|", "\\|")
-
-
-def claims_table(claims: Sequence[Claim]) -> list[str]:
-    """The markdown table of the claims: header, rule and one row per claim."""
-    lines = [
-        "| # | Claim | Paper | Measured | Criterion | Reproduces |",
-        "|---|---|---|---|---|---|",
-    ]
-    for i, c in enumerate(claims, 1):
-        cells = [_cell(x) for x in (c.topic, c.paper, c.measured, c.criterion_text())]
-        lines.append(f"| {i} | {' | '.join(cells)} | **{c.verdict.value}** |")
-    return lines
-
-
-def machine_text() -> str:
-    """Where the reproduction ran, beside its wall time (a fresh CI machine may be 3x slower)."""
-    import mujoco
-
-    try:
-        load = f", load average {os.getloadavg()[0]:.1f}"
-    except OSError:  # not on every platform
-        load = ""
-    return (
-        f"{os.cpu_count()} CPUs{load}, {platform.machine()}, Python "
-        f"{platform.python_version()}, MuJoCo {mujoco.__version__}"
-    )
-
-
-def render_report(
-    claims: list[Claim],
-    runs: dict[str, dict[str, dict]],
-    wall: float,
-    *,
-    interrupted: str = "",
-    machine: str = "",
-) -> str:
-    from . import __version__
-
-    where = f" on {machine}" if machine else ""
-    lines = [
-        "# Reproduction report",
-        "",
-        "Generated by `vcc-mj reproduce` (vcc-mj "
-        f"{__version__}) in {wall:.0f} s of wall time{where}; every number below, that time "
-        "included, comes from that run. Paper: "
-        "*Variable Constraint Control of Underactuated Free Flying Robots — Mechanical Design and "
-        "Convergence*. Figures are in the run's output folder; the README shows the headline ones.",
-        "",
-    ]
-    if interrupted:
-        lines += [
-            f"**Incomplete: the reproduction was {interrupted}.** Claims it had not measured "
-            "have the verdict **interrupted**: not a finding either way. Rerun `vcc-mj "
-            "reproduce` for the full report.",
-            "",
-        ]
-    lines += [
-        "## Claims",
-        "",
-        "Each claim is judged by the criteria in its row, applied to the measured values shown "
-        "there (✓ holds, ✗ does not): it reproduces (**yes**) if every criterion holds, "
-        "**partly** if some do, **no** if none does. “Converges” is judged at the end of the "
-        f"finite run with the paper's own settling precision, {_num(SETTLING_TOL)}.",
-        "",
-        *claims_table(claims),
-        "",
-        "## Why, claim by claim",
-        "",
-    ]
-    for i, c in enumerate(claims, 1):
-        if c.why:
-            lines.append(f"{i}. **{c.topic}.** {c.why}")
-    lines += [
-        "",
-        "## Runs",
-        "",
-        "| scenario | model | status | body-angle error | final errors | peak inputs | wall [s] |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for name, by_model in runs.items():
-        for model, m in by_model.items():
-            fe = ", ".join(f"{k} {v:+.1e}" for k, v in m["final_error"].items())
-            pk = ", ".join(f"{k} {v:.3g}" for k, v in m["peak_input"].items())
-            lines.append(
-                f"| {name} | {model} | {m['status']} | {_cell(_body_error_text(m))} | {fe} | "
-                f"{pk} | {m['wall_time_s']:.2f} |"
-            )
-    lines += [
-        "",
-        "## Reading of the hopping robot's vectors",
-        "",
-        "The paper prints q(0) = (π/6, 2, π/3)ᵀ and q_r = (π/2, 0, 0)ᵀ for q = (l, ψ, θ)ᵀ, and "
-        "says l_r = 0. Read literally the target would be l_r = π/2, contradicting the text, and "
-        "the first waist speed is about −70 rad/s. Read in the order (θ, ψ, l) the vectors give "
-        "θ(0) = π/6, ψ(0) = 2, l(0) = π/3 and θ_r = π/2, ψ_r = 0, l_r = 0, consistent with the "
-        "text. `configs/hopping_robot.yaml` uses that reading; "
-        "`configs/hopping_robot_literal.yaml` keeps the other.",
-        "",
-        "## Method",
-        "",
-        "Reduced models are integrated with scipy's DOP853 at rtol = 1e-10, atol = 1e-12; halving "
-        "or dividing the tolerances by ten changes no final coordinate by more than 1e-8 "
-        "(tests/test_paper_scenarios.py). The multibody runs use the MJCF models in assets/robots "
-        "with the configs' parameters applied through MjSpec; see docs/physics.md for the choice "
-        "of integrator, timestep and servo gain.",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def check_reproduce_options(
-    out: str | Path,
-    models: Sequence[str],
-    *,
-    force: bool = False,
-    update_docs: bool = False,
-) -> None:
-    """Refuse bad options before anything runs (:class:`~vcc_mj.errors.ConfigError`)."""
-    from .errors import ConfigError
-
-    unknown = [m for m in models if m not in MODELS]
-    if unknown or not models:
-        raise ConfigError(
-            f"--models {','.join(models)!r}: unknown model {(unknown or [''])[0]!r}; allowed: "
-            f"{', '.join(MODELS)} (comma-separated)"
-        )
-    if "reduced" not in models:
-        raise ConfigError(
-            f"--models {','.join(models)!r}: the claims are measured on the reduced runs, so "
-            "the list must contain reduced (allowed: reduced, or reduced,mujoco)"
-        )
-    out = Path(out)
-    refuse_nonempty_folder(out, force, "give another --out")
-    if update_docs and not is_checkout(Path.cwd()):
-        raise ConfigError(
-            f"--update-docs rewrites docs/reproduction.md and docs/img/ of a vcc-mj checkout: "
-            f"run it from the repository's top folder (this folder, {str(Path.cwd())!r}, has no "
-            "pyproject.toml of vcc-mj with a docs/ folder)"
-        )
-
-
-def is_checkout(root: Path) -> bool:
-    """Whether ``root`` is the top folder of a vcc-mj checkout (its pyproject.toml and docs/):
-    only there may a command write the tracked docs (``reproduce --update-docs``, the studies'
-    default outputs)."""
-    pyproject = root / "pyproject.toml"
-    try:
-        text = pyproject.read_text()
-    except OSError:
-        return False
-    return (root / "docs").is_dir() and 'name = "vcc-mj"' in text
-
-
-#: figures of a reproduction the README shows (copied to docs/img/ by --update-docs)
-_README_FIGURES = (
-    "fig3",
-    "fig6",
-    "fig7",
-    "strip_hopping_robot",
-    "strip_space_robot",
-    "gif_hopping_robot",
-    "gif_space_robot",
-)
-
-
-def reproduce(
-    out: str | Path = "reproduction",
-    *,
-    models: Sequence[str] = ("reduced", "mujoco"),
-    video: bool = True,
-    report: str | Path | None = None,
-    run_figures: bool = True,
-    force: bool = False,
-    update_docs: bool = False,
-) -> int:
-    """Run every paper scenario, write figures, videos and the report; print a summary.
-
-    Parameters
-    ----------
-    out
-        output folder: every run, the figures, ``reproduction.md`` and ``summary.json``. A
-        non-empty folder is refused unless ``force``.
-    models
-        ``("reduced",)`` or ``("reduced", "mujoco")``.
-    video
-        render the MuJoCo runs' videos and the README stills.
-    report
-        also write the report to this path.
-    run_figures
-        draw each run's response figure in its folder (the report's figures are always drawn).
-    update_docs
-        rewrite the checkout's tracked docs/reproduction.md and docs/img/ (only when asked:
-        the current folder must be the repository).
-
-    Returns
-    -------
-    int
-        the process exit code: 0 when every run completed, 1 if one failed, 130 if the
-        reproduction was interrupted (Ctrl-C, SIGTERM): it stops at once, and the claims it had
-        not measured have the verdict ``interrupted``, never ``no``.
-    """
-    from .config import load_config
-    from .errors import interruption_name
-    from .io import write_json, write_text
-    from .plotting import overlay_figure, response_figure, singular_curve_figure
-    from .runner import run
-
-    models = tuple(models)
-    check_reproduce_options(out, models, force=force, update_docs=update_docs)
-    t0 = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    results: dict[str, dict[str, SimulationResult]] = {}
-    metrics: dict[str, dict[str, dict]] = {}
-    outputs: dict[tuple[str, str], Any] = {}
-    files: dict[str, Path] = {}
-    notes: list[str] = []
-    measurements: dict[str, dict[str, Any]] = {}
-    interrupted = ""
-    jobs = [(n, m) for n, ms in SCENARIOS for m in ms if m in models]
-    try:
-        for name, model in _progress(jobs, "scenarios"):
-            cfg = load_config(name)
-            T = cfg.simulation["T"]
-            with _time_bar(f"{name} [{model}]", T, enabled=model == "mujoco") as tick:
-                ro = run(
-                    cfg, model, out / name / model, force=force, figures=run_figures, progress=tick
-                )
-            results.setdefault(name, {})[model] = ro.result
-            metrics.setdefault(name, {})[model] = ro.metrics
-            outputs[(name, model)] = ro
-            _stop_if_interrupted(ro.result, f"{name} [{model}]")
-
-        figs = out / "figures"
-        files["fig1"] = response_figure(
-            results["chained_form"]["reduced"],
-            figs / "fig1_chained_form.png",
-            title="Fig. 1: chained form",
-        )
-        files["fig3"] = overlay_figure(
-            list(results["hopping_robot"].values()), figs / "fig3_hopping_robot.png"
-        )
-        files["fig6"] = overlay_figure(
-            list(results["space_robot"].values()), figs / "fig6_space_robot.png"
-        )
-        space_cfg = load_config("space_robot")
-        files["fig5"] = singular_curve_figure(
-            _system(space_cfg), figs / "fig5_singular_curves.png", q0=space_cfg.q0()
-        )
-        files["fig7"] = singular_curve_figure(
-            _system(space_cfg),
-            figs / "fig7_space_trajectory.png",
-            q0=space_cfg.q0(),
-            trajectories=list(results["space_robot"].values()),
-        )
-
-        if video and "mujoco" in models:
-            from .video import render_result_video, save_frame_strip, write_gif
-
-            for name in _progress(["hopping_robot", "space_robot"], "videos"):
-                ro = outputs.get((name, "mujoco"))
-                if ro is None:
-                    continue
-                cfg = load_config(name)
-                notes.append(f"{name}: {render_result_video(cfg, ro)}")
-                try:  # stills for the README; a missing GL backend must not lose the report
-                    files[f"strip_{name}"] = save_frame_strip(
-                        cfg, ro.result, figs / f"{name}_strip.png"
-                    )
-                    # the hopping robot's motion is over in ~2 s: play its GIF twice as fast
-                    files[f"gif_{name}"] = write_gif(
-                        cfg,
-                        ro.result,
-                        figs / f"{name}.gif",
-                        speed=2.0 if "hopping" in name else 1.0,
-                    )[0]
-                except Exception as exc:
-                    notes.append(f"{name}: README stills skipped ({exc})")
-
-        measure(results, into=measurements)
-    except ReproductionInterrupted as exc:
-        interrupted = f"interrupted ({exc.message})"
-    except KeyboardInterrupt as exc:
-        interrupted = f"interrupted by {interruption_name(exc)}"
-
-    claims = claims_from_measurements(measurements)
-    if interrupted:
-        done = {c.key for c in claims}
-        claims += [
-            interrupted_claim(k, interrupted) for k in expected_claim_keys(models) if k not in done
-        ]
-    wall = time.perf_counter() - t0
-    text = render_report(claims, metrics, wall, interrupted=interrupted, machine=machine_text())
-    written = [write_text(out / "reproduction.md", text)]
-    write_json(
-        out / "summary.json",
-        {
-            "complete": not interrupted,
-            "interrupted": interrupted or None,
-            "wall_time_s": wall,
-            "measurements": measurements,
-            "claims": [c.to_dict() for c in claims],
-            "runs": metrics,
-        },
-    )
-    if not interrupted:  # a partial report never replaces a complete one outside --out
-        if report is not None:
-            written.append(write_text(Path(report), text))
-        if update_docs:
-            written.append(write_text(Path("docs") / "reproduction.md", text))
-            README_IMAGES.mkdir(parents=True, exist_ok=True)
-            for key in _README_FIGURES:
-                if key in files and Path(files[key]).exists():
-                    shutil.copyfile(files[key], README_IMAGES / Path(files[key]).name)
-
-    _print_summary(metrics, claims, notes, wall, written, interrupted)
-    if interrupted:
-        return 130
-    # the paper's scenarios are expected not to converge (that is a finding); a failed run
-    # means the report is incomplete
-    done = ("converged", "not_converged")
-    failed = [(n, m) for n, ms in metrics.items() for m, d in ms.items() if d["status"] not in done]
-    return 1 if failed else 0
-
-
-def _body_error_text(m: Mapping[str, Any]) -> str:
-    """|θ − θr| = 3.79e-03 rad, or |q3 − q3r| = 1.50e-03 for the chained form (no θ there)."""
-    body = list(m["final_state"])[-1]
-    sym = _SYMBOL.get(body, body)
-    unit = " rad" if body == "theta" else ""
-    return f"|{sym} − {sym}r| = {m['theta_error']:.2e}{unit}"
-
-
-def _print_summary(metrics, claims, notes, wall, written, interrupted="") -> None:
-    print(
-        f"\n{'scenario':24s} {'model':8s} {'status':13s} {'body-angle error':>24s} {'wall [s]':>9s}"
-    )
-    for name, by_model in metrics.items():
-        for model, m in by_model.items():
-            print(
-                f"{name:24s} {model:8s} {m['status']:13s} {_body_error_text(m):>24s} "
-                f"{m['wall_time_s']:9.2f}"
-            )
-    print(f"\n{'claim':70s} reproduces")
-    for c in claims:
-        print(f"{c.topic[:70]:70s} {c.verdict.value}")
-    for n in notes:
-        print(n)
-    state = f"incomplete, {interrupted}; " if interrupted else ""
-    print(f"\nreport: {', '.join(str(p) for p in written)} ({state}{wall:.0f} s)")
