@@ -87,12 +87,7 @@ def test_the_page_is_what_the_study_renders_from_its_committed_summary(name, doc
 
 def test_every_study_that_writes_a_page_renders_it_from_a_summary():
     """The list above is every study with a --page-only (no page left without one)."""
-    have = {
-        name
-        for name in studies.STUDIES
-        if "--page-only"
-        in Path(studies.__file__).with_name(f"{studies.STUDIES[name]}.py").read_text()
-    }
+    have = {name for name in studies.STUDIES if "--page-only" in studies.module_source(name)}
     assert have == set(PAGES)
 
 

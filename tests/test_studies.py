@@ -40,7 +40,9 @@ def test_list_names_every_study_with_a_description(capsys):
         assert line.split(None, 1)[1] == studies.describe(name)
         assert len(studies.describe(name)) > 30, name
     # every module of the package is on the list: a new study cannot be left out of it
-    modules = {p.stem for p in Path(studies.__file__).parent.glob("*.py")} - {"__init__", "common"}
+    folder = Path(studies.__file__).parent
+    modules = {p.stem for p in folder.glob("*.py")} - {"__init__", "common"}
+    modules |= {p.parent.name for p in folder.glob("*/__init__.py")}  # studies that are packages
     assert modules == set(studies.STUDIES.values())
 
 
@@ -155,7 +157,8 @@ def test_a_wheel_holds_the_studies_and_the_specs(tmp_path):
     (wheel,) = (tmp_path / "dist").glob("vcc_mj-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     for module in [*studies.STUDIES.values(), "common", "__init__"]:
-        assert f"vcc_mj/studies/{module}.py" in names
+        assert {f"vcc_mj/studies/{module}.py", f"vcc_mj/studies/{module}/__init__.py"} & names
+    assert "vcc_mj/studies/global_maps/page.md" in names  # the page template, package data
     for spec in (ROOT / "specs").glob("*.yaml"):
         assert f"vcc_mj/assets_specs/{spec.name}" in names
     assert not any(n.startswith("scripts/") for n in names)

@@ -43,9 +43,19 @@ _EXTRAS = {"gymnasium": "rl"}
 
 def describe(name: str) -> str:
     """The first line of the study's module docstring (read without importing the module)."""
-    source = resources.files(__name__).joinpath(f"{_module_name(name)}.py").read_text()
+    source = module_source(name)
     doc = ast.get_docstring(ast.parse(source)) or ""
     return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+def module_source(name: str) -> str:
+    """The source of the study's module: ``<module>.py``, or ``<module>/__init__.py`` for a
+    study that is a package."""
+    root = resources.files(__name__)
+    single = root.joinpath(f"{_module_name(name)}.py")
+    if single.is_file():
+        return single.read_text()
+    return root.joinpath(_module_name(name), "__init__.py").read_text()
 
 
 def _module_name(name: str) -> str:
@@ -85,4 +95,4 @@ def run(name: str, argv: Sequence[str] | None = None) -> int:
     return load(name)(list(argv or ()))
 
 
-__all__ = ["STUDIES", "describe", "load", "run"]
+__all__ = ["STUDIES", "describe", "load", "module_source", "run"]
