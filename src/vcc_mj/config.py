@@ -28,6 +28,7 @@ import yaml
 
 from . import robots
 from .errors import ConfigError, did_you_mean
+from .sections import Sections
 from .sim.kinds import FEEDFORWARD
 
 SCHEDULES = ("fixed", "event", "cycles", "global")
@@ -494,6 +495,12 @@ class Config:
 
     raw: dict[str, Any]
     notes: tuple[str, ...] = dataclasses.field(default=(), compare=False)
+
+    @functools.cached_property
+    def sections(self) -> Sections:
+        """The typed sections (simulation, mujoco, tolerance, plant, sensors, flight), made once
+        from the validated mapping: what the layers below the config read."""
+        return Sections.of(self.raw)
 
     @property
     def scenario(self) -> str:

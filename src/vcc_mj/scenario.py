@@ -84,11 +84,11 @@ def guard_limits(cfg: Config, model: str, *, u_cap: float | None = None) -> Guar
     (``mujoco.u_max``) would saturate. On MuJoCo the actuated joints may not move faster than
     ``JUMP_FACTOR * mujoco.u_max`` between two checks.
     """
-    sch, sim = cfg.schedule, cfg.simulation
-    u_max = float(cfg.mujoco["u_max"]) if robots.get(cfg.system).has_multibody else None
-    jump = JUMP_FACTOR * float(cfg.mujoco["u_max"]) if model == "mujoco" else None
+    sch, sim, mj = cfg.schedule, cfg.sections.simulation, cfg.sections.mujoco
+    u_max = mj.u_max if robots.get(cfg.system).has_multibody else None
+    jump = JUMP_FACTOR * mj.u_max if model == "mujoco" else None
     return GuardLimits(
-        singular_threshold=float(sim["singular_threshold"]),
+        singular_threshold=sim.singular_threshold,
         H_tol=float(sch["H_tol"]),
         F_tol=float(sch["F_tol"]),
         u_max=u_max,
@@ -144,7 +144,7 @@ def make_runs(
         length of the runs [s] (default ``simulation.T``).
     """
     B = batch_size(q0, params, gains, schedules)
-    T = float(cfg.simulation["T"] if T is None else T)
+    T = cfg.sections.simulation.T if T is None else float(T)
     q0 = np.asarray(cfg.q0(), float) if q0 is None else np.asarray(q0, float)
     q0 = np.array(np.broadcast_to(q0, (B, q0.shape[-1])), float)
     p_var, g_var = per_run(params, B), per_run(gains, B)

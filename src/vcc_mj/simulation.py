@@ -68,9 +68,10 @@ def _starts(
 
 
 def _refuse_noise(cfg: Config, model: str) -> None:
-    if cfg.sensors["noise_std"] > 0:
+    noise = cfg.sections.sensors.noise_std
+    if noise > 0:
         raise ConfigError(
-            f"sensors.noise_std = {cfg.sensors['noise_std']:g} on the {model} model: the reduced "
+            f"sensors.noise_std = {noise:g} on the {model} model: the reduced "
             "model's controller acts in continuous time, where noisy readings have no meaning; "
             "use --model mujoco (a controller sampled at mujoco.control_rate) or noise_std = 0",
             fields=("sensors.noise_std",),
@@ -89,16 +90,14 @@ def _mjcf_info(cfg: Config) -> dict[str, Any]:
 
 def sensor(cfg: Config, B: int) -> GaussianSensor | None:
     """The readings the controller gets: the state plus ``sensors.noise_std`` Gaussian noise."""
-    sens = cfg.sensors
-    return GaussianSensor(sens["noise_std"], sens["seed"]) if sens["noise_std"] > 0 else None
+    sens = cfg.sections.sensors
+    return GaussianSensor(sens.noise_std, sens.seed) if sens.noise_std > 0 else None
 
 
 def supervisor(cfg: Config, runs: Runs, model: str, *, u_cap: float | None = None) -> Supervisor:
     """The supervisor of ``runs`` with the config's guard limits and tolerances."""
-    tol = cfg.tolerance
-    return Supervisor(
-        runs, guard_limits(cfg, model, u_cap=u_cap), Tolerance(tol["theta"], tol["joints"])
-    )
+    tol = cfg.sections.tolerance
+    return Supervisor(runs, guard_limits(cfg, model, u_cap=u_cap), Tolerance(tol.theta, tol.joints))
 
 
 @dataclass
@@ -124,13 +123,13 @@ def assemble_reduced(
 ) -> Assembly:
     """One run on the reduced model's reference integrator (DOP853 at the config's ``rtol``,
     ``atol`` unless given), from the plant's parameters and angular momentum."""
-    sim = cfg.simulation
+    sim = cfg.sections.simulation
     runs = make_runs(cfg)
     plant = ReferencePlant(
         plant_system(cfg),
         runs.T,
-        rtol=sim["rtol"] if rtol is None else rtol,
-        atol=sim["atol"] if atol is None else atol,
+        rtol=sim.rtol if rtol is None else rtol,
+        atol=sim.atol if atol is None else atol,
         L0=cfg.angular_momentum,
     )
     return Assembly(runs, supervisor(cfg, runs, "reduced"), plant)
@@ -174,13 +173,13 @@ def simulate_reduced(
         servos ``mujoco.u_max``, counted at the accepted steps).
     """
     wall = time.perf_counter()
-    sim = cfg.simulation
-    rtol = sim["rtol"] if rtol is None else rtol
-    atol = sim["atol"] if atol is None else atol
+    sim = cfg.sections.simulation
+    rtol = sim.rtol if rtol is None else rtol
+    atol = sim.atol if atol is None else atol
     _refuse_noise(cfg, "reduced")
     runs, sup, plant, _ = _parts(assemble_reduced(cfg, rtol=rtol, atol=atol))
     run(plant, sup, progress=progress, progress_every=progress_every)
-    ts, qs, us, stages = plant.trajectory(sup, sim["output_dt"])
+    ts, qs, us, stages = plant.trajectory(sup, sim.output_dt)
     info: dict[str, Any] = {
         "rtol": rtol,
         "atol": atol,
@@ -297,18 +296,18 @@ def mujoco_timing(cfg: Config, T: float | None = None):
     physics steps."""
     from .sim.plants.mujoco import Timing
 
-    mj = cfg.mujoco
-    ratio = 1.0 / (mj["control_rate"] * mj["timestep"])
+    mj = cfg.sections.mujoco
+    ratio = 1.0 / (mj.control_rate * mj.timestep)
     n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-6 * ratio:
         raise ConfigError(
-            f"mujoco.control_rate = {mj['control_rate']:g} Hz and mujoco.timestep = "
-            f"{mj['timestep']:g} s: the control period 1/control_rate must be a whole number of "
+            f"mujoco.control_rate = {mj.control_rate:g} Hz and mujoco.timestep = "
+            f"{mj.timestep:g} s: the control period 1/control_rate must be a whole number of "
             f"physics steps (now {ratio:.6g}); allowed e.g. control_rate = "
-            f"{1 / (max(n, 1) * mj['timestep']):g} Hz"
+            f"{1 / (max(n, 1) * mj.timestep):g} Hz"
         )
-    dt_ctrl = n * mj["timestep"]
-    T = float(cfg.simulation["T"] if T is None else T)
+    dt_ctrl = n * mj.timestep
+    T = cfg.sections.simulation.T if T is None else float(T)
     return Timing(substeps=n, dt_ctrl=dt_ctrl, n_ctrl=max(1, round(T / dt_ctrl)))
 
 
@@ -380,32 +379,32 @@ def mujoco_plant(
 
         batch = Batch(model, B, nthread=nthread)
         if params:
-            pi = cfg.mujoco["point_inertia"]
+            pi = cfg.sections.mujoco.point_inertia
             apply_batch_params(batch, cfg.system, params, cfg.plant_params, pi)
     vx, v0 = cfg.takeoff_velocity  # a hop: lands flight.duration s later
-    u_max = float(cfg.mujoco["u_max"])
+    mj = cfg.sections.mujoco
     return MujocoPlant(
         model,
         h,
         max(B, 1),
         timing,
-        u_max=u_max,
+        u_max=mj.u_max,
         batch=batch,
         takeoff_speed=v0,
         forward_speed=vx,
-        feedforward=str(cfg.mujoco["feedforward"]),
+        feedforward=mj.feedforward,
     )
 
 
 def _mujoco_info(cfg: Config, plant: Any) -> dict[str, Any]:
-    mj = cfg.mujoco
+    mj = cfg.sections.mujoco
     return {
-        "integrator": mj["integrator"],
-        "timestep": mj["timestep"],
-        "kv": mj["kv"],
-        "u_max": mj["u_max"],
-        "point_inertia": mj["point_inertia"],
-        "control_rate": mj["control_rate"],
+        "integrator": mj.integrator,
+        "timestep": mj.timestep,
+        "kv": mj.kv,
+        "u_max": mj.u_max,
+        "point_inertia": mj.point_inertia,
+        "control_rate": mj.control_rate,
         "substeps": plant.timing.substeps,
     }
 
@@ -435,7 +434,7 @@ def simulate_mujoco(
     """
     wall = time.perf_counter()
     runs, sup, plant, timing = _parts(assemble_mujoco(cfg))
-    rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
+    rec = _MujocoRecorder(max(1, round(cfg.sections.simulation.output_dt / timing.dt_ctrl)))
     run(
         plant,
         sup,

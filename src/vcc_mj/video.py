@@ -173,10 +173,10 @@ def flight_view(cfg: Config, result: SimulationResult, scene: RobotScene) -> Fli
     its gravity) and ``flight.forward_speed`` vx along x: height v0 t - g t^2 / 2 (apex
     v0^2 / (2 g) at duration / 2) over the distance vx t.
     """
-    flight = cfg.flight
+    flight = cfg.sections.flight
     if flight is None:
         return None
-    g, duration = float(flight["gravity"]), float(flight["duration"])
+    g, duration = flight.gravity, flight.duration
     vx, v0 = cfg.takeoff_velocity
     grav = np.asarray(scene.model.opt.gravity, float)
     up = -grav / np.linalg.norm(grav) if np.linalg.norm(grav) > 0 else np.array([0.0, 1.0, 0.0])
@@ -468,7 +468,8 @@ def render_frames(
     smp = sample_trajectory(result, times)
     q_target = np.asarray(result.q_target, float)
     kind = str(cfg.schedule["kind"])
-    tol = np.array([cfg.tolerance["joints"]] * (len(q_target) - 1) + [cfg.tolerance["theta"]])
+    t = cfg.sections.tolerance
+    tol = np.array([t.joints] * (len(q_target) - 1) + [t.theta])
     off = smp.q - q_target
     wrapped = [wraps(c, result.angles, result.whole_turns) for c in result.coordinates]
     off = np.where(wrapped, (off + math.pi) % (2 * math.pi) - math.pi, off)

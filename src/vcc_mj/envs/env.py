@@ -144,7 +144,7 @@ class VCCEnv(gym.Env):
         self.n_u = self.n_q - 1
         self.timing = mujoco_timing(cfg)
         self.dt = float(self.timing.dt_ctrl)  # [s] one step
-        self.time_limit = float(cfg.simulation["T"] if time_limit is None else time_limit)
+        self.time_limit = cfg.sections.simulation.T if time_limit is None else float(time_limit)
         if not self.time_limit >= self.dt:
             raise ValueError(f"time_limit = {time_limit!r} s: allowed >= one step ({self.dt} s)")
         self.start_spread = self._spread(start_spread, "start_spread")
@@ -155,8 +155,9 @@ class VCCEnv(gym.Env):
         self.success_bonus = float(success_bonus)
         self.tolerance = cfg.tolerance
         #: success is the supervisor's "at the target" (:meth:`Tolerance.within`)
-        self._at_target = Tolerance(cfg.tolerance["theta"], cfg.tolerance["joints"])
-        self.u_max = float(cfg.mujoco["u_max"])
+        tol = cfg.sections.tolerance
+        self._at_target = Tolerance(tol.theta, tol.joints)
+        self.u_max = cfg.sections.mujoco.u_max
         self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}

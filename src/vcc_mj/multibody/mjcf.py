@@ -555,11 +555,11 @@ def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
     ``angmom`` sensor if the file has none. Masses, inertias and geometry are the file's.
     """
     robot = robot_of(cfg)
-    mj = cfg.mujoco
+    mj, plant = cfg.sections.mujoco, cfg.sections.plant
     spec = load_spec(robot.path)
     spec.modelname = cfg.scenario
-    spec.option.timestep = float(mj["timestep"])
-    spec.option.integrator = INTEGRATORS[mj["integrator"]]
+    spec.option.timestep = mj.timestep
+    spec.option.integrator = INTEGRATORS[mj.integrator]
     for i, joint in enumerate(robot.actuated):
         if robot.actuators[i] is None:
             act = spec.add_actuator(name=robot.actuator_name(i), target=joint)
@@ -570,10 +570,10 @@ def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
         # the plant faults add to the file's own joint properties
         j = spec.joint(joint)
         damping = np.array(j.damping, float).reshape(-1)
-        damping[0] += float(cfg.plant["joint_damping"])
+        damping[0] += plant.joint_damping
         j.damping = damping
-        j.armature = float(j.armature) + float(cfg.plant["armature"])
-        j.frictionloss = float(j.frictionloss) + float(cfg.plant["friction"])
+        j.armature = float(j.armature) + plant.armature
+        j.frictionloss = float(j.frictionloss) + plant.friction
     if not robot.has_angmom:
         spec.add_sensor(
             name="angmom",

@@ -72,31 +72,31 @@ def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
         return build_mjcf_spec(cfg)
     system = check_system(cfg.system)
     names = multibody_of(system)
-    mj = cfg.mujoco
+    mj = cfg.sections.mujoco
     spec = mujoco.MjSpec.from_file(str(scene_path(system)))
     spec.modelname = cfg.scenario
-    spec.option.timestep = float(mj["timestep"])
-    spec.option.integrator = INTEGRATORS[mj["integrator"]]
+    spec.option.timestep = mj.timestep
+    spec.option.integrator = INTEGRATORS[mj.integrator]
     # in orbit no gravity; in a hop (flight:) gravity along -y, the plane's vertical. Uniform
     # gravity exerts no torque about the centre of mass: the posture still changes only through
     # the joints, and the centre of mass flies a parabola
-    flight = cfg.flight
-    g = 0.0 if flight is None else float(flight["gravity"])
+    flight = cfg.sections.flight
+    g = 0.0 if flight is None else flight.gravity
     spec.option.gravity = np.array([0.0, -g, 0.0])
     # the simulated robot: the controller's params unless plant.params says otherwise
-    fields = physical_fields(system, cfg.plant_params, mj["point_inertia"])
+    fields = physical_fields(system, cfg.plant_params, mj.point_inertia)
     visuals = visual_fields(system, fields, spec)  # scaled from the MJCF's own values
     apply_fields(spec, fields)
     apply_fields(spec, visuals)
     for name in names.actuators:
         set_servo(spec, spec.actuator(name), mj)
-    plant = cfg.plant
+    plant = cfg.sections.plant
     for name in robot.coordinate_names()[: robot.n_joints]:  # the actuated joints
         joint = spec.joint(name)
         # MjsJoint.damping is [linear, quadratic, cubic] in MuJoCo 4: viscous is the first
-        joint.damping = np.array([float(plant["joint_damping"]), 0.0, 0.0])
-        joint.armature = float(plant["armature"])
-        joint.frictionloss = float(plant["friction"])
+        joint.damping = np.array([plant.joint_damping, 0.0, 0.0])
+        joint.armature = plant.armature
+        joint.frictionloss = plant.friction
     return spec
 
 

@@ -9,6 +9,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from ..sections import MujocoSettings
+
 INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -21,16 +23,15 @@ INTEGRATORS = {
 INTEGRAL_SUFFIX = "_integral"
 
 
-def set_servo(spec: mujoco.MjSpec, act: Any, mj: dict[str, Any]) -> None:
+def set_servo(spec: mujoco.MjSpec, act: Any, mj: MujocoSettings) -> None:
     """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
     ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
     for the paper's robots and for ``system: mjcf``)."""
-    u_max = float(mj["u_max"])
-    act.set_to_velocity(kv=float(mj["kv"]))
+    act.set_to_velocity(kv=mj.kv)
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    act.ctrlrange = np.array([-u_max, u_max])
-    if float(mj["ki"]) > 0:
-        _add_integral_servo(spec, act, float(mj["ki"]), u_max)
+    act.ctrlrange = np.array([-mj.u_max, mj.u_max])
+    if mj.ki > 0:
+        _add_integral_servo(spec, act, mj.ki, mj.u_max)
 
 
 def _add_integral_servo(spec: mujoco.MjSpec, velocity: Any, ki: float, u_max: float) -> None:

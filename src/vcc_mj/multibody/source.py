@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Protocol
 
+from ..sections import Sections
+
 
 class ModelSource(Protocol):
     """A scenario as the multibody layer sees it (sections as validated mappings)."""
@@ -26,6 +28,10 @@ class ModelSource(Protocol):
     @property
     def raw(self) -> Mapping[str, Any]:
         """Every validated section (``mjcf``: path, base, actuated of a file's robot)."""
+
+    @property
+    def sections(self) -> Sections:
+        """The typed sections: MuJoCo's settings, the plant's joints, the flight."""
 
     @property
     def params(self) -> Mapping[str, float]:
