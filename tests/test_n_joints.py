@@ -134,6 +134,26 @@ def test_joint_controller_is_the_per_joint_departure_law(system):
     np.testing.assert_array_equal(batch[0], batch[1])
 
 
+def test_outside_a_leg_the_joint_controller_holds_the_target_joints(system):
+    """Once the plans are done (or for a run that starts at its target) the segment has no
+    joint references: every joint is driven to its target, u_j = -lambda_j (q_j - q_r,j)."""
+    ctl = JointController(system, Gains(20.0, 40.0, 10.0), u_limit=4.9)
+    qr = np.asarray(system.qr, float)
+    q = qr + np.array([0.01, -0.02, 0.005, 0.3])
+    u, det = ctl.command(q, Segment(Stage.STAGE2, 1.0))
+    np.testing.assert_allclose(u, [-20.0 * 0.01, 10.0 * 0.02, -10.0 * 0.005], rtol=1e-12)
+    assert det == 1.0
+
+
+def test_a_run_that_starts_at_its_target_converges_at_once(cfg):
+    """Start = target: converged at t = 0 on both models, no internal error."""
+    q = {c: 0.0 for c in cfg.coordinates}
+    c = with_pair(cfg, list(q.values()), list(q.values()))
+    res = simulate_reduced(c)
+    assert res.status == "converged", res.message
+    assert res.t[-1] == 0.0
+
+
 def test_other_schedules_are_refused_with_three_joints(cfg):
     """VCC's stage 1 is the two-input law: a three-joint robot on schedule.kind cycles is
     refused with a message naming schedule.kind."""

@@ -540,15 +540,14 @@ class JointController:
         self._lam = np.stack(np.broadcast_arrays(*(np.asarray(v, float) for v in lams)), axis=-1)
 
     def command(self, q: np.ndarray, segment: Segment) -> tuple[np.ndarray, np.ndarray]:
-        """u (..., n_joints) and det = 1 (...) at states q (..., n_joints + 1) in a stage-0
-        segment with ``joint_refs``."""
-        if segment.stage != Stage.DEPARTURE or segment.joint_refs is None:
-            raise ValueError(
-                f"JointController: stage {int(segment.stage)} without joint references; "
-                "only the global schedule's joint moves (stage 0) drive more than two joints"
-            )
+        """u (..., n_joints) and det = 1 (...) at states q (..., n_joints + 1): towards the
+        segment's ``joint_refs`` in a leg (stage 0), towards the target's joints in any other
+        segment (the hold once the plans are done, or a run that starts at its target)."""
         q = np.asarray(q, float)
-        refs = np.asarray(segment.joint_refs, float)
+        if segment.stage == Stage.DEPARTURE and segment.joint_refs is not None:
+            refs = np.asarray(segment.joint_refs, float)
+        else:
+            refs = np.asarray(self.system.qr, float)[..., : self._lam.shape[-1]]
         u = scale_to_limit(-self._lam * (q[..., : refs.shape[-1]] - refs), self.u_limit)
         det = np.ones(q.shape[:-1])
         return u, (np.float64(1.0) if det.ndim == 0 else det)
