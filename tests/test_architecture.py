@@ -91,7 +91,7 @@ def test_there_is_no_import_cycle():
     """Among vcc_mj's modules, counting imports inside functions too."""
     graph = _import_graph()
     assert "vcc_mj.sim.supervisor" in graph and graph["vcc_mj.simulation"]  # it read the tree
-    assert "vcc_mj.multibody.reduce" in graph["vcc_mj.config"]  # a function-level import
+    assert "vcc_mj.multibody.reduce" in graph["vcc_mj.config.validation"]  # a function-level import
     state: dict[str, int] = {}
 
     def visit(m: str, path: list[str]) -> None:
