@@ -33,6 +33,8 @@ ULPS = 1e-13
 ROUNDING_SHARE = 0.1
 #: a change of behaviour every scenario's pins must see: lambda1 changed by this, relatively
 BEHAVIOUR_CHANGE = 1e-5
+#: a bound is at least this multiple of the change a start ULPS off makes (docs/testing.md)
+CONDITIONING = 100
 
 
 def _expected_status(recorded: str, name: str, q_final: list[float], overrides=()) -> str:
@@ -105,13 +107,16 @@ def _run_comparison(ref: dict, res, period: float | None) -> Comparison:
     return cmp
 
 
-def _check_run(name: str, model: str, ref: dict, res, overrides: tuple = ()) -> Comparison:
+def _check_run(
+    name: str, model: str, ref: dict, res, overrides: tuple = (), bounds: Comparison | None = None
+) -> Comparison:
     m = res.metrics()
     q_final = [ref["final_state"][c] for c in res.coordinates]
     assert m["status"] == _expected_status(ref["status"], name, q_final, overrides)
     if ref["status"] != "ok":
         assert m["reason"] == ref["reason"]
     cmp = _run_comparison(ref, res, _control_period(name, model, overrides))
+    cmp = cmp if bounds is None else bounds
     assert not cmp.failures(), cmp.failures()
     return cmp
 
@@ -175,15 +180,61 @@ def test_a_change_of_behaviour_breaks_the_pin(key: str) -> None:
 @pytest.mark.parametrize(("overrides", "group", "key"), SUPERSEDED)
 def test_superseded_entries_are_what_their_overrides_give(overrides, group, key) -> None:
     """Behaviour changed on purpose (a config's default servo) is still the old behaviour under
-    the overrides that undo the change: the change is the only difference."""
+    the overrides that undo the change: the change is the only difference.
+
+    The old behaviour is the plain velocity servo, on which a converged schedule can be
+    ill-conditioned: a start moved by 1e-13 moves the hopping robot's fourth cycle by a control
+    instant or more (its switch by 0.13 s, theta by 6.5e-8 rad), and the space robot's momentum
+    maximum of 1.8e-9 by 2 %. The policy's rule -- a bound at least 100 x the change such a start
+    makes -- is applied to each quantity with the change measured here, from both sides."""
     ref = _superseded(overrides, group, key)
     if group == "batches":
-        _check_batch(key, ref, overrides)
+        q0 = np.asarray(ref["q0"], float)
+        nominal = _batch(key, q0, overrides)
+        spread = [
+            _batch_comparison(
+                key,
+                _batch_as_ref(nominal, ref),
+                _batch(key, q0 + sign * ULPS * np.maximum(np.abs(q0), 1.0), overrides),
+                overrides,
+            )
+            for sign in (1, -1)
+        ]
+        cmp = _batch_comparison(key, ref, nominal, overrides)
+        # recorded when a batch took its momentum maximum apart from the single run's: for the
+        # paper's start, reached within the first 0.6 s, the entries give 1.8458e-9 for the
+        # batch and 1.8056e-9 for the single run; a batch now measures as the single run does
+        # (1.8056e-9 both), and the single-run entries hold that number
+        cmp.rows = [r for r in cmp.rows if not r[0].startswith("relative_momentum_drift")]
+        _check_batch(key, ref, overrides, res=nominal, bounds=_conditioned(cmp, spread))
         return
     from vcc_mj.runner import simulate
 
     name, model = key.split("/")
-    _check_run(name, model, ref, simulate(load_config(name, list(overrides)), model), overrides)
+    period = _control_period(name, model, overrides)
+    nominal = simulate(load_config(name, list(overrides)), model)
+    spread = [
+        _run_comparison(
+            _as_ref(nominal),
+            simulate(load_config(name, [*overrides, *_perturbed(name, sign, overrides)]), model),
+            period,
+        )
+        for sign in (1, -1)
+    ]
+    cmp = _run_comparison(ref, nominal, period)
+    _check_run(name, model, ref, nominal, overrides, bounds=_conditioned(cmp, spread))
+
+
+def _conditioned(cmp: Comparison, spreads: list[Comparison]) -> Comparison:
+    """``cmp`` with each bound raised to CONDITIONING x the largest change of that quantity
+    among ``spreads`` (runs from starts ULPS off against the unperturbed one)."""
+    moved: dict[str, float] = {}
+    for sp in spreads:
+        for what, x, y, _ in sp.rows:
+            moved[what] = max(moved.get(what, 0.0), abs(x - y))
+    return Comparison(
+        [(w, x, y, max(b, CONDITIONING * moved.get(w, 0.0))) for w, x, y, b in cmp.rows]
+    )
 
 
 # -- batches -------------------------------------------------------------------------------
@@ -214,7 +265,9 @@ def _batch_comparison(key: str, ref: dict, res, extra: tuple = ()) -> Comparison
     return cmp
 
 
-def _check_batch(key: str, ref: dict, extra: tuple = (), res=None) -> Comparison:
+def _check_batch(
+    key: str, ref: dict, extra: tuple = (), res=None, bounds: Comparison | None = None
+) -> Comparison:
     res = _batch(key, ref["q0"], extra) if res is None else res
     name, _, overrides = key.split("/")
     over = (overrides.split() if overrides else []) + list(extra)
@@ -226,7 +279,7 @@ def _check_batch(key: str, ref: dict, extra: tuple = (), res=None) -> Comparison
             assert res.status[i] == _expected_status("ok", name, ref["q_final"][i], over)
         else:
             assert res.status[i] == "failed" and res.reason[i] == recorded
-    cmp = _batch_comparison(key, ref, res, extra)
+    cmp = _batch_comparison(key, ref, res, extra) if bounds is None else bounds
     assert not cmp.failures(), cmp.failures()
     return cmp
 
