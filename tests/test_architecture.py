@@ -135,3 +135,43 @@ def test_no_private_name_is_imported_across_modules():
             if private and target.startswith("vcc_mj"):
                 bad.append(f"{p.relative_to(SRC.parent)}:{line} imports {alias} from {target}")
     assert not bad, bad
+
+
+def _robot_names_compared(tree: ast.AST, names: set[str]) -> list[int]:
+    """Lines where a robot's name is compared (==, !=, in, not in a literal of names)."""
+    lines = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Compare):
+            continue
+        membership = all(isinstance(op, ast.In | ast.NotIn) for op in node.ops)
+        # '"mjcf" in raw' looks a section up; 'system in ("a", "b")' compares names
+        sides = node.comparators if membership else [node.left, *node.comparators]
+        literals = []
+        for s in sides:
+            if isinstance(s, ast.Constant):
+                literals.append(s.value)
+            elif isinstance(s, ast.Tuple | ast.List | ast.Set):
+                literals += [e.value for e in s.elts if isinstance(e, ast.Constant)]
+        if any(isinstance(v, str) and v in names for v in literals):
+            lines.append(node.lineno)
+    return lines
+
+
+def test_no_robot_name_is_compared_outside_the_robots_modules():
+    """What differs between robots is asked of the robot's module (robots.get(name)), never
+    decided by comparing its name: a new robot needs no edit elsewhere."""
+    from vcc_mj import robots
+
+    names = set(robots.names())
+    assert {"space_robot", "hopping_robot", "mjcf"} <= names  # the check reads the registry
+    bad = []
+    for path in SRC.rglob("*.py"):
+        if path.is_relative_to(SRC / "robots"):
+            continue
+        for line in _robot_names_compared(ast.parse(path.read_text()), names):
+            bad.append(f"{path.relative_to(SRC.parent)}:{line}")
+    assert not bad, bad
+    # and the check can fail: it finds the comparison of a name
+    assert _robot_names_compared(ast.parse('x = cfg.system == "space_robot"'), names) == [1]
+    lookup = 'x = s in ("mjcf", "a")\ny = "mjcf" in raw'
+    assert _robot_names_compared(ast.parse(lookup), names) == [1]
