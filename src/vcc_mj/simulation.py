@@ -37,6 +37,7 @@ from .result import SimulationResult
 from .scenario import batch_size, guard_limits, make_runs, plant_system
 from .sim.loop import GaussianSensor, Recorder, run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
+from .sim.rest import REST_TOL, Settling
 from .sim.results import BatchResult
 from .sim.supervisor import Runs, Supervisor, Tolerance
 
@@ -225,6 +226,8 @@ def simulate_batch_reduced(
     plant_params: Mapping[str, ArrayLike] | None = None,
     progress: Callable[[float], None] | None = None,
     recorder: Recorder | None = None,
+    rest_tol: float | None = REST_TOL,
+    compiled: bool | None = None,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its reduced model, vectorised RK4.
 
@@ -250,6 +253,15 @@ def simulate_batch_reduced(
     recorder
         sees every run at every step (:class:`vcc_mj.sim.loop.Recorder`), e.g. to integrate
         path length and input energy.
+    rest_tol
+        a run at rest in its final segment -- no coordinate can move by more than this
+        [rad or m] before T -- leaves the batch at its state (:mod:`vcc_mj.sim.rest`); None:
+        every run is stepped to T.
+    compiled
+        step the batch on the compiled RK4 (:mod:`vcc_mj.sim.plants.compiled`, the same
+        numbers at compiled speed): None where it covers the batch (``info["plant"]`` says
+        which plant ran and, if not the compiled one, why), False never, True or a
+        ConfigError.
     """
     wall = time.perf_counter()
     _refuse_noise(cfg, "reduced")
@@ -257,28 +269,27 @@ def simulate_batch_reduced(
     runs = make_runs(cfg, q0, params, gains, schedules)
     mismatch = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
     sup = supervisor(cfg, runs, "reduced", u_cap=u_cap)
-    plant = RK4Plant(
+    system = (
         plant_system(cfg, mismatch)
         if cfg.plant["params"] or plant_params
-        else runs.controller.system,
-        runs.B,
-        runs.T,
-        dt=dt,
-        max_dq=max_dq,
-        min_dt=min_dt,
-        max_steps=max_steps,
-        L0=runs.L0,
+        else runs.controller.system
     )
+    settling = Settling(runs.B, rest_tol)
+    plant = _reduced_plant(
+        compiled, runs, sup, system, recorder, stop_when_converged, settling, dt=dt,
+        max_dq=max_dq, min_dt=min_dt, max_steps=max_steps,
+    )  # fmt: skip
     run(
         plant,
         sup,
         recorder=recorder,
         stop_when_converged=stop_when_converged,
         progress=progress,
+        settling=settling,
     )
     wall = time.perf_counter() - wall
     t, q = plant.state()
-    sim_seconds = float(np.sum(t))
+    sim_seconds = float(np.sum(np.where(np.isnan(settling.rest_time), t, settling.rest_time)))
     info = {
         "model": "reduced",
         **plant.info(),
@@ -287,8 +298,43 @@ def simulate_batch_reduced(
         "simulated_seconds": sim_seconds,
         "runs_per_wall_second": runs.B / wall if wall > 0 else math.nan,
         "simulated_seconds_per_wall_second": sim_seconds / wall if wall > 0 else math.nan,
+        "left_at_rest": int(np.sum(np.isfinite(settling.rest_time))),
+        "plant": type(plant).__name__,
+        **({"not_compiled": plant.why_not} if hasattr(plant, "why_not") else {}),
     }
-    return BatchResult.from_supervisor(sup, q, t, info)
+    res = BatchResult.from_supervisor(sup, q, t, info)
+    res.rest_time = settling.rest_time
+    return res
+
+
+def _reduced_plant(
+    compiled: bool | None,
+    runs: Runs,
+    sup: Supervisor,
+    system: Any,
+    recorder: Recorder | None,
+    stop_when_converged: tuple[float, float] | None,
+    settling: Settling,
+    **steps: Any,
+) -> Any:
+    """The compiled plant where it covers the batch and is wanted, else RK4Plant (with the
+    reason in ``why_not``)."""
+    from .sim.plants import compiled as comp
+
+    why = (
+        "compiled = False"
+        if compiled is False
+        else comp.covers(runs, sup, system, recorder=recorder)
+    )
+    if why is None and stop_when_converged is not None:
+        why = "stop_when_converged stops runs at every step"
+    if why is None:
+        return comp.CompiledPlant(system, runs.B, runs.T, settling=settling, **steps)
+    if compiled:
+        raise ConfigError(f"the compiled reduced batch does not cover this batch: {why}")
+    plant = RK4Plant(system, runs.B, runs.T, L0=runs.L0, **steps)
+    plant.why_not = why
+    return plant
 
 
 # ---- MuJoCo --------------------------------------------------------------------------------------
@@ -500,6 +546,7 @@ def simulate_batch_mujoco(
     plant_params: Mapping[str, ArrayLike] | None = None,
     progress: Callable[[float], None] | None = None,
     recorder: Recorder | None = None,
+    rest_tol: float | None = REST_TOL,
 ) -> BatchResult:
     """B closed-loop runs of ``cfg`` on its MuJoCo model (``mujoco.batch``).
 
@@ -524,6 +571,10 @@ def simulate_batch_mujoco(
         called with the simulated time [s] of the slowest run still going (progress bars).
     recorder
         sees every run at every control instant (:class:`vcc_mj.sim.loop.Recorder`).
+    rest_tol
+        a run at rest in its final segment (commanded and measured joint and body rates that
+        move no coordinate by more than this [rad or m] before T) stops stepping
+        (:mod:`vcc_mj.sim.rest`); None: every run is stepped to T.
 
     Returns
     -------
@@ -540,6 +591,7 @@ def simulate_batch_mujoco(
     # a batch of one is stepped on mujoco.batch too: the batch API has one backend
     model_params = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
     plant = mujoco_plant(cfg, timing, B=runs.B, params=model_params, nthread=nthread)
+    settling = Settling(runs.B, rest_tol)
     run(
         plant,
         sup,
@@ -548,10 +600,12 @@ def simulate_batch_mujoco(
         sensor=sensor(cfg, runs.B),
         stop_when_converged=stop_when_converged,
         progress=progress,
+        settling=settling,
     )
     wall = time.perf_counter() - wall
     _, q = plant.state()
-    sim_seconds = float(np.sum(plant.t_final))
+    rested = np.isfinite(settling.rest_time)
+    sim_seconds = float(np.sum(np.where(rested, settling.rest_time, plant.t_final)))
     info: dict[str, Any] = {
         "model": "mujoco",
         "batch_size": runs.B,
@@ -562,8 +616,10 @@ def simulate_batch_mujoco(
         "simulated_seconds": sim_seconds,
         "runs_per_wall_second": runs.B / wall,
         "simulated_seconds_per_wall_second": sim_seconds / wall,
+        "left_at_rest": int(np.sum(rested)),
     }
     res = BatchResult.from_supervisor(sup, q, plant.t_final, info)
+    res.rest_time = settling.rest_time
     with np.errstate(all="ignore"):
         res.extra = {
             "relative_momentum_drift": np.where(

@@ -24,6 +24,7 @@ import numpy as np
 from ..core.stages import Segment
 from ..errors import interruption_name
 from .plants import Plant
+from .rest import Settling
 from .supervisor import Supervisor, Tolerance, any_true
 
 
@@ -70,6 +71,7 @@ def run(
     stop_when_converged: tuple[float, float] | None = None,
     progress: Callable[[float], None] | None = None,
     progress_every: float = 0.1,
+    settling: Settling | None = None,
 ) -> None:
     """Close the loop of ``plant`` under ``sup`` until every run has stopped.
 
@@ -92,12 +94,28 @@ def run(
         theta_tol and the joints within joint_tol stops (``sup.converged_time``).
     progress
         called with the simulated time [s] every ``progress_every`` seconds of it.
+    settling
+        records converged times and ends the runs at rest in their final segment
+        (:class:`vcc_mj.sim.rest.Settling`; the plant then needs ``rates`` and
+        ``skip_to_end``).
     """
     sup.start(0.0, sup.runs.q0)
     plant.reset(sup)
     # numpy's floating-point warnings are the guards' business (non-finite, P2), not the user's
     with np.errstate(all="ignore"):
-        _close(plant, sup, recorder, measure, sensor, stop_when_converged, progress, progress_every)
+        _close(
+            plant,
+            sup,
+            recorder,
+            measure,
+            sensor,
+            stop_when_converged,
+            progress,
+            progress_every,
+            settling,
+        )
+    if settling is not None:
+        settling.conclude(sup)
 
 
 def _close(
@@ -109,6 +127,7 @@ def _close(
     stop_when_converged: tuple[float, float] | None,
     progress: Callable[[float], None] | None,
     progress_every: float,
+    settling: Settling | None = None,
 ) -> None:
     next_progress = 0.0
     stop_tol = None if stop_when_converged is None else Tolerance(*stop_when_converged)
@@ -143,6 +162,14 @@ def _close(
                 sup.converged_time[done] = t[done]
                 sup.finish(done)
                 idx = sup.active_indices()
+            if settling is not None:  # runs at rest leave: their state now is their end state
+                done = settling.observe(plant, sup, t, plant.state()[1], u)
+                if len(done):
+                    if recorder is not None:
+                        recorder.sample(sup, plant, done, u, np.ones(len(done), bool))
+                    plant.skip_to_end(done)
+                    sup.finish(done)
+                    idx = sup.active_indices()
             # the runs that end here; only the active ones count, and the recorder is told
             # of those it samples (the active ones), so at_end[idx] = ends[idx]
             ends = plant.at_end()

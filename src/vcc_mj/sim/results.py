@@ -42,11 +42,15 @@ class BatchResult:
     cycles
         stage-1 starts (1 for the fixed and event schedules).
     converged_time
-        first time the run met the test of ``stop_when_converged`` (NaN: never).
+        the time from which the run held its final segment within tolerance to its end, or
+        the time ``stop_when_converged`` stopped it (NaN: it ended off target).
     saturation_count
         supervised instants with some |u_i| > u_max.
     joint_path
         travel of each actuated joint over the run, (B, n_q - 1) [rad or m].
+    rest_time
+        when the run left the batch at rest [s] (NaN: it was stepped to its end); its
+        ``t_final`` is still the run's end (:mod:`vcc_mj.sim.rest`).
     extra
         plant-specific arrays (MuJoCo: momentum drift, peak joint speed, ...).
     info
@@ -71,6 +75,8 @@ class BatchResult:
     converged_time: np.ndarray
     saturation_count: np.ndarray
     joint_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    #: when each run left the batch at rest [s] (NaN: stepped to its end; :mod:`vcc_mj.sim.rest`)
+    rest_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -154,6 +160,8 @@ class BatchResult:
             converged_time=self.converged_time,
             saturation_count=self.saturation_count,
         )
+        if len(self.rest_time) == len(self.t_final):
+            cols["rest_time"] = self.rest_time
         for j in range(self.joint_path.shape[1]):  # per actuated joint
             cols[f"joint_path{j + 1}"] = self.joint_path[:, j]
         cols.update(self.extra)

@@ -1035,6 +1035,13 @@ class Supervisor:
             return np.array([fn(qi[0])], float)
         return np.asarray(fn(qi))
 
+    def guard_arrays(self) -> dict[str, np.ndarray]:
+        """The per-run arrays the guards read and write besides the public ones (the P2
+        margin's side and scale, the joints at the last check, the events' last values): a
+        compiled plant that checks the uneventful instants itself
+        (:mod:`vcc_mj.sim.plants.compiled`) updates them in place."""
+        return {"side": self._side, "scale": self._scale, "path_q": self._path_q}
+
     def converged_mask(self, q: np.ndarray, idx: np.ndarray, tol: Tolerance) -> np.ndarray:
         """Runs of idx that hold the final stage with every coordinate within ``tol``."""
         final = self.holding[idx] | (self.t_end[idx] >= self.T - 1e-12)

@@ -77,6 +77,22 @@ class SpaceRobot(ReducedSystem):
         self._c2 = m2 * l2 * r * (M + 2 * m1)
         super().__init__(params, qr)
 
+    def kernel_constants(self) -> dict[str, float]:
+        """The constants every formula of the model reads (eq. 50's a, b, c, eq. 52's W and
+        its closed form), as floats by name: a compiled closed loop
+        (:mod:`vcc_mj.sim.plants.compiled`) evaluates the same formulas from them. Only for
+        scalar parameters (one robot)."""
+        g = self._G
+        out = {
+            k: float(getattr(self, "_" + k))
+            for k in ("a0", "a1", "a2", "a12", "b0", "b1", "bc12", "c0", "c2", "half_R")
+        }
+        out.update(W1=float(self.W1), R=float(self.R), W4=float(self.W4), phi=float(self.phi))
+        out.update(c_lin=float(g.c_lin), c_atan=float(g.c_atan), k=float(g.k), e=float(g.e))
+        out.update(e2=float(g.e2), alpha=float(g.alpha), gamma=float(g.gamma), eta=float(g.eta))
+        out["small"] = float(bool(g.small))
+        return out
+
     def _abc(self, x: tuple) -> tuple:
         p1, p2 = x[0], x[1]
         c1, c2, c12 = cos(p1), cos(p2), cos(p1 - p2)

@@ -521,6 +521,15 @@ class MujocoPlant:
         if integral:
             self.backend.ctrl[np.ix_(idx, self._integral_ids)] = ctrl
 
+    def rates(self, idx: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q_dot (len(idx), n_q) of runs idx from ``qvel`` (the rest test of
+        :class:`vcc_mj.sim.rest.Settling`)."""
+        return self.qdot()[idx]
+
+    def skip_to_end(self, idx: np.ndarray) -> None:
+        """Runs idx, at rest, end now at their state: their end time is the last instant's."""
+        self.t_final[idx] = self.timing.n_ctrl * self.timing.dt_ctrl
+
     def at_end(self) -> np.ndarray:
         return (self._every if self.k >= self.timing.n_ctrl else self._none).copy()
 

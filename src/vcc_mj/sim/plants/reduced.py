@@ -102,6 +102,16 @@ class RK4Plant:
     def at_end(self) -> np.ndarray:
         return self.t >= self.T - 1e-12
 
+    def rates(self, idx: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q_dot (len(idx), n_q) of runs idx under the inputs u (B, n_u) (the rest test of
+        :class:`vcc_mj.sim.rest.Settling`)."""
+        return self._f(None, self.q, u)[idx]  # type: ignore[arg-type]  # u given: no sup
+
+    def skip_to_end(self, idx: np.ndarray) -> None:
+        """Runs idx, at rest, end now at their state: their time is T."""
+        self.t = self.t.copy()
+        self.t[idx] = self.T
+
     def _f(self, sup: Supervisor, x: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         if u is None:
             u, _ = sup.inputs(x)

@@ -1,0 +1,111 @@
+"""The compiled reduced batch (vcc_mj.sim.plants.compiled) gives RK4Plant's numbers: the same
+rows -- statuses, reasons, final states, every metric -- on the fixed schedule with the
+departure first (the region-of-attraction grid, with its P2 trips and H(q0) = 0 starts) and on
+the event schedule; and batches it does not cover fall back to RK4Plant, saying why."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pins import BATCH_KINDS, Comparison, coordinate_kind
+
+from vcc_mj.config import load_config
+from vcc_mj.errors import ConfigError
+from vcc_mj.sim.plants import compiled
+from vcc_mj.simulation import simulate_batch_reduced
+
+pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba is not installed")
+
+FIELDS = ("q_final", "t_final", "peak_u", "switch_time", "H_switch", "F_switch", "N_switch")
+FIELDS += ("N_excursion", "min_margin", "joint_path", "converged_time", "rest_time")
+
+
+def _starts(cfg, n: int = 60, every: int = 7) -> np.ndarray:
+    """A sample of the 60 x 60 grid of specs/space_roa_reduced.yaml: every 7th cell (P2 trips,
+    runs to T) and the column psi1 = psi1_r, where H(q0) = 0 and the departure runs first."""
+    g = np.linspace(-np.pi + np.pi / n, np.pi - np.pi / n, n)
+    a, b = np.meshgrid(g, g, indexing="ij")
+    q0 = np.column_stack([a.ravel(), b.ravel()])[::every]
+    col = np.column_stack([np.full(n // 4, g[16]), g[::4]])  # g[16] = -0.45 pi = psi1_r
+    col = col if every < 100 else col[::4]
+    q0 = np.vstack([q0, col])
+    return np.column_stack([q0, np.full(len(q0), cfg.q0()[2])])
+
+
+def _check_equal(overrides: list[str], every: int) -> None:
+    """In one process the two paths evaluate the same formulas in the same order: measured
+    bit-for-bit equal; asserted at the pins' tolerances (libm's atan2 in the kernel may round
+    one unit differently from numpy's), statuses and reasons exactly."""
+    cfg = load_config("space_robot", overrides)
+    q0 = _starts(cfg, every=every)
+    fast = simulate_batch_reduced(cfg, q0=q0, dt=2e-3)
+    ref = simulate_batch_reduced(cfg, q0=q0, dt=2e-3, compiled=False)
+    assert fast.info["plant"] == "CompiledPlant" and ref.info["plant"] == "RK4Plant"
+    assert list(fast.status) == list(ref.status)
+    assert list(fast.reason) == list(ref.reason)
+    assert len(set(fast.reason_names())) >= 2  # the sample has trips and runs to the end
+    cmp = Comparison([])
+    for j, c in enumerate(cfg.coordinates):
+        cmp.add(f"q_final.{c}", coordinate_kind(c), fast.q_final[:, j], ref.q_final[:, j])
+    for k, kind in BATCH_KINDS.items():
+        if hasattr(fast, k):
+            cmp.add(k, kind, getattr(fast, k), getattr(ref, k))
+    assert not cmp.failures(), cmp.failures()
+    np.testing.assert_array_equal(fast.saturation_count, ref.saturation_count)
+    assert fast.info["steps"] == ref.info["steps"]
+    # every other number at the angles' tolerance (they were equal bit for bit on the machine
+    # that wrote this: numpy's and libm's atan2 agreed on every state)
+    for k in FIELDS:
+        cmp.add(k, coordinate_kind("psi1"), getattr(fast, k), getattr(ref, k))
+    assert not cmp.failures(), cmp.failures()
+
+
+def test_compiled_rows_equal_rk4plant_rows():
+    """The event schedule (its stage-1 event, the departure's event, P2 trips, stage 2):
+    every 300th cell of the grid and 4 departure starts on a shortened run (RK4Plant steps
+    in lockstep as often as its slowest run: ~9,000 steps of ~1 ms)."""
+    _check_equal(["schedule.kind=event", "schedule.depart=true", "simulation.T=2"], every=300)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("every", [300, 7], ids=["few", "grid_sample"])
+def test_compiled_rows_equal_rk4plant_rows_on_the_fixed_schedule(every):
+    """The grid's own schedule (fixed, departure first), the paper's T = 4 s: every 300th or
+    every 7th cell of the 60 x 60 grid (one of them runs out of its step budget)."""
+    _check_equal(["schedule.depart=true"], every=every)
+
+
+def test_trip_messages_are_the_supervisors():
+    """A P2 trip found by the compiled plant is the supervisor's: the same message."""
+    cfg = load_config("space_robot", ["simulation.T=1"])
+    q0 = np.array([[1.0, 0.0, cfg.q0()[2]], cfg.q0()])  # right of the singular curve (Fig. 5)
+    fast = simulate_batch_reduced(cfg, q0=q0, dt=2e-3)
+    ref = simulate_batch_reduced(cfg, q0=q0, dt=2e-3, compiled=False)
+    assert fast.reason[0] == ref.reason[0] == "singular_P2"
+    assert fast.t_final[0] == ref.t_final[0]
+
+
+def test_batches_it_does_not_cover_fall_back():
+    cfg = load_config("space_robot", ["simulation.T=0.2", "schedule.Ts=0.1"])
+    res = simulate_batch_reduced(cfg, params={"r": [0.15, 0.2]})
+    assert res.info["plant"] == "RK4Plant" and "vary" in res.info["not_compiled"]
+    hop = load_config("hopping_robot", ["simulation.T=0.2", "schedule.Ts=0.1"])
+    assert simulate_batch_reduced(hop).info["plant"] == "RK4Plant"
+    with pytest.raises(ConfigError, match="does not cover"):
+        simulate_batch_reduced(hop, compiled=True)
+    assert simulate_batch_reduced(cfg, compiled=False).info["not_compiled"] == "compiled = False"
+
+
+def test_global_schedule_rows_equal_rk4plant_rows():
+    """Planned joint legs (their event JointsReached, u_limit's slowing of the N row), the
+    plans made by the schedule at the instants the kernel hands back, runs leaving at rest:
+    no atan2 on this path (no stage 1), so the two paths agree bit for bit."""
+    cfg = load_config("space_robot_global", ["simulation.T=6"])
+    q0 = np.array([[-2.0, 2.0, cfg.q0()[2]], [2.0, 0.0, cfg.q0()[2]]])
+    fast = simulate_batch_reduced(cfg, q0=q0)
+    ref = simulate_batch_reduced(cfg, q0=q0, compiled=False)
+    assert fast.info["plant"] == "CompiledPlant"
+    assert list(fast.status) == list(ref.status) == ["converged"] * 2
+    assert np.all(np.isfinite(fast.rest_time))
+    for k in (*FIELDS, "cycles", "saturation_count"):
+        np.testing.assert_array_equal(getattr(fast, k), getattr(ref, k), err_msg=k)
