@@ -21,6 +21,8 @@ Usage::
     python scripts/bench.py [--repeat 3] [--T 1.0] [--write docs/performance.md]
 
 ``--T`` shortens the runs (a smoke test; the report is measured at the configs' T).
+``--throughput`` adds many reduced runs (scripts/bench_throughput.py): a batch against one run,
+the compiled batch of the region-of-attraction grid and its sweep.
 ``--write`` replaces only this script's section of the file (``scripts/bench_batch.py`` owns
 another one).
 """
@@ -300,6 +302,12 @@ def main() -> None:
     )
     ap.add_argument("--no-closed-loop", action="store_true", help="only the --sweep case")
     ap.add_argument(
+        "--throughput",
+        action="store_true",
+        help="also time many reduced runs: a batch against one run, the compiled batch of the "
+        "region-of-attraction grid and its sweep (scripts/bench_throughput.py)",
+    )
+    ap.add_argument(
         "--runs",
         type=int,
         default=None,
@@ -318,6 +326,14 @@ def main() -> None:
             text = PERFORMANCE_HEAD + "\n" + table + "\n" + reading(rows)
             write_section(path, "closed-loop", text, title=TITLE)
             print(f"wrote {path}")
+    if args.throughput:
+        from bench_throughput import bench_throughput
+
+        text = bench_throughput(args.workers, info)
+        print(text)
+        if args.write:
+            write_section(Path(args.write), "throughput", text, title=TITLE)
+            print(f"wrote {args.write}")
     if args.sweep:
         text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info, args.runs)
         print(text)

@@ -81,18 +81,20 @@ def test_a_run_carrying_angular_momentum_never_rests():
 
 @pytest.mark.slow
 def test_mujoco_rows_that_leave_at_rest_equal_rows_stepped_to_the_end():
-    """The same on MuJoCo (the measured joint and body rates, qvel, are the rates): the
-    event schedule's runs switch at ~4.6 s and come to rest in stage 2."""
+    """The same on MuJoCo, whose rates are every velocity (qvel): the event schedule's runs
+    switch at ~4.6 s and converge in stage 2 (converged_time ~8.4-9.2 s)."""
     cfg = load_config("space_robot_converged", ["schedule.kind=event", "simulation.T=13"])
     q0 = np.array([cfg.q0(), np.add(cfg.q0(), (0.2, 0.1, 0))])
     left = simulate_batch_mujoco(cfg, q0=q0, nthread=2)
     full = simulate_batch_mujoco(cfg, q0=q0, nthread=2, rest_tol=None)
     period = 1.0 / cfg.mujoco["control_rate"]
     _same_rows(left, full, cfg.coordinates, period)
-    assert np.isfinite(left.rest_time).any()
-    # MuJoCo's |L| keeps growing at rest (its integration error: measured 2.4e-4 of itself
-    # over the last 7 s), within the momentum pins' 2e-3 (BATCH_KINDS, compared above); the
-    # centre of mass stays
+    # the rest test reads every velocity, the base's translation too: with the joints' and
+    # body's rates alone a run left at ~11.7 s while its centre of mass went on drifting
+    # (2.6e-9 m by T, 2.4e-4 of the read-out, above the pins' 1e-5 of it); with them, these
+    # runs (the free base keeps MuJoCo's integration drift) are stepped to T
+    conv = left.status == "converged"
+    assert conv.all() and np.all(np.isfinite(left.converged_time))
     cmp = Comparison([])
     cmp.add("com_drift", Kind.COM, left.extra["com_drift"], full.extra["com_drift"])
     assert not cmp.failures(), cmp.failures()

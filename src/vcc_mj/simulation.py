@@ -572,8 +572,8 @@ def simulate_batch_mujoco(
     recorder
         sees every run at every control instant (:class:`vcc_mj.sim.loop.Recorder`).
     rest_tol
-        a run at rest in its final segment (commanded and measured joint and body rates that
-        move no coordinate by more than this [rad or m] before T) stops stepping
+        a run at rest in its final segment (inputs and every velocity, ``qvel``, that move
+        nothing by more than this [rad or m] before T) stops stepping
         (:mod:`vcc_mj.sim.rest`); None: every run is stepped to T.
 
     Returns

@@ -24,7 +24,11 @@ cannot be much smaller: a fixed-step integrator's state stops changing once |u| 
 a spacing of floating-point numbers at q (|u| ~ 4e-13 rad/s at |q| ~ 5 rad and h = 1 ms), while
 a coordinate near zero (the body angle at its target) still takes those steps, ~1e-11 rad over
 the 30 s of a run.
-A run carrying angular momentum keeps turning (its body rate is not zero): it never rests.
+A run carrying angular momentum keeps turning (its body rate is not zero): it never rests. The
+rates are the plant's (``plant.rates``): q_dot = B(q) u on the reduced model; on MuJoCo every
+velocity of ``qvel``, the free base's translation included, whose drift (MuJoCo's integration
+error of the momentum) the centre-of-mass read-out integrates -- the MuJoCo runs measured so far
+keep such a drift above the bound and are stepped to T.
 """
 
 from __future__ import annotations

@@ -103,6 +103,8 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         min_margin=res.min_margin,
         N_excursion=res.N_excursion,
         converged_time=res.converged_time,
+        # when the run left its batch at rest (NaN: stepped to its end; vcc_mj.sim.rest)
+        rest_time=res.rest_time if len(res.rest_time) == B else nan,
         wall_time_s=np.full(B, wall / B),
         chunk_wall_time_s=np.full(B, wall),
         # of which in MuJoCo's stepping (NaN: the reduced model)

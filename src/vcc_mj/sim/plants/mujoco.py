@@ -522,9 +522,10 @@ class MujocoPlant:
             self.backend.ctrl[np.ix_(idx, self._integral_ids)] = ctrl
 
     def rates(self, idx: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """q_dot (len(idx), n_q) of runs idx from ``qvel`` (the rest test of
-        :class:`vcc_mj.sim.rest.Settling`)."""
-        return self.qdot()[idx]
+        """Every velocity of runs idx, ``qvel`` (len(idx), nv): the joints, the body angle and
+        the base's translation, whose drift the centre-of-mass read-out integrates (the rest
+        test of :class:`vcc_mj.sim.rest.Settling`)."""
+        return self.backend.qvel[idx]
 
     def skip_to_end(self, idx: np.ndarray) -> None:
         """Runs idx, at rest, end now at their state: their end time is the last instant's."""
