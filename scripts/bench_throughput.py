@@ -225,7 +225,9 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         f"{setup / (r['n'] / 500):.0%} of the 7.2 s the target allows, and its workers ran "
         f"the chunks {tm['chunks_wall_s'] / r['compiled_wall']:.1f}x as long as one process "
         "did (the shared machine: other agents' processes on the same 2 cores). The 30,000 "
-        "per minute are not shown on this machine.",
+        "per minute are not shown on this machine. (The reduced rows of the batch section "
+        "above, `scripts/bench_batch.py`, were measured on the numpy batch before these "
+        "changes.)",
     ]
     return "\n".join(lines)
 

@@ -61,6 +61,8 @@ class Settling:
         self.converged_time = np.full(B, np.nan)
         #: when the run left the batch at rest [s] (NaN: it was stepped to its end)
         self.rest_time = np.full(B, np.nan)
+        self._key: tuple | None = None
+        self._final_idx = np.zeros(0, int)
 
     def observe(
         self, plant: Any, sup: Supervisor, t: np.ndarray, q: np.ndarray, u: np.ndarray
@@ -71,11 +73,7 @@ class Settling:
         idx = sup.active_indices()
         if not len(idx):
             return idx
-        final = sup.holding[idx] | (sup.t_end[idx] >= sup.T - 1e-12)
-        if not final.any():
-            return idx[:0]
-        f = idx[final]
-        f = f[[sup.segments[i].event is None or sup.holding[i] for i in f]]
+        f = self._final(sup, idx)
         if not len(f):
             return f
         within = sup.tolerance.within(sup.errors(q[f]))
@@ -94,6 +92,18 @@ class Settling:
         rest = c[row_max(rates) * left[cand] <= self.rest_tol]
         self.rest_time[rest] = t[rest]
         return rest
+
+    def _final(self, sup: Supervisor, idx: np.ndarray) -> np.ndarray:
+        """The runs of idx in their final segment (holding, or running to T without an event),
+        kept while the active runs, their segments and holds stay the same."""
+        key = (idx, int(sup.segment_count.sum()), int(sup.holding.sum()))
+        if self._key is not None and self._key[0] is key[0] and self._key[1:] == key[1:]:
+            return self._final_idx
+        final = sup.holding[idx] | (sup.t_end[idx] >= sup.T - 1e-12)
+        f = idx[final]
+        f = f[np.array([sup.segments[i].event is None or sup.holding[i] for i in f], bool)]
+        self._key, self._final_idx = key, f
+        return f
 
     def conclude(self, sup: Supervisor) -> None:
         """The converged times of runs that ended off target are NaN; the supervisor's
