@@ -38,24 +38,26 @@ def _grid(cfg, n: int, half: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    ("name", "overrides", "n"),
+    ("name", "overrides", "n", "compiled"),
     [
         # the paper's fixed switch: stage 2 decays to rest, off target (P3), and P2 trips
-        ("space_robot", ["simulation.T=8"], 2),
+        ("space_robot", ["simulation.T=8"], 2, None),
         # the event schedule (stage 1 to convergence): converged and at rest
-        ("space_robot_converged", ["schedule.kind=event", "simulation.T=13"], 1),
+        ("space_robot_converged", ["schedule.kind=event", "simulation.T=13"], 1, None),
         # planned joint legs (schedule.kind: global) on a shortened run
-        ("space_robot_global", ["simulation.T=6"], 2),
+        ("space_robot_global", ["simulation.T=6"], 2, None),
+        # the same on numpy's RK4Plant, which then steps only the rows of the runs going on
+        ("space_robot_global", ["simulation.T=6"], 2, False),
     ],
-    ids=["fixed", "event", "global"],
+    ids=["fixed", "event", "global", "global_numpy"],
 )
-def test_rows_that_leave_at_rest_equal_rows_stepped_to_the_end(name, overrides, n):
+def test_rows_that_leave_at_rest_equal_rows_stepped_to_the_end(name, overrides, n, compiled):
     cfg = load_config(name, overrides)
     q0 = _grid(cfg, n, 0.3) if n > 1 else np.array([cfg.q0(), np.add(cfg.q0(), (0.2, 0.1, 0))])
     # 4 ms steps (max_dq = 0.02 shortens them where the joints are fast): the test is of
     # leaving, not of the integrator
-    left = simulate_batch_reduced(cfg, q0=q0, dt=4e-3)
-    full = simulate_batch_reduced(cfg, q0=q0, dt=4e-3, rest_tol=None)
+    left = simulate_batch_reduced(cfg, q0=q0, dt=4e-3, compiled=compiled)
+    full = simulate_batch_reduced(cfg, q0=q0, dt=4e-3, rest_tol=None, compiled=compiled)
     _same_rows(left, full, cfg.coordinates)
     T = cfg.simulation["T"]
     rested = np.isfinite(left.rest_time)

@@ -123,11 +123,21 @@ class RK4Plant:
                 f = f + self.system.momentum_drift(x, self.L0)
             return f
 
+    def _one_system(self) -> bool:
+        """Whether the plant's model has one set of parameters (not one per run): then the
+        active runs' rows alone can be stepped."""
+        params = getattr(self.system, "params", None)
+        return params is not None and all(np.ndim(v) == 0 for v in params.values())
+
     def step(self, sup: Supervisor) -> None:
         act = sup.active.copy()
         if self.steps >= self.max_steps:
             idx = np.flatnonzero(act)
             sup.fail(idx, [self._stalled(sup, i, "the step budget ran out") for i in idx])
+            return
+        idx = sup.active_indices()
+        if 0 < len(idx) <= self.B // 2 and self._one_system():
+            self._step_rows(sup, idx)  # the batch compacted to the runs still going
             return
         t, q, T = self.t, self.q, self.T
         k1 = self._f(sup, q, self._u)
@@ -158,6 +168,56 @@ class RK4Plant:
             act &= ~bad
         self.q = np.where(act[:, None], q_new, q)
         self.t = np.where(act, np.where(lands, target, t + h[:, 0]), t)
+        self.steps += 1
+
+    def _f_rows(self, sup: Supervisor, idx: np.ndarray, x: np.ndarray, u: np.ndarray | None):
+        """q_dot of runs idx at their states x (len(idx), n) -- :meth:`_f` of those rows (the
+        supervisor's law is evaluated on a full-size state array, the other rows as they are)."""
+        if u is None:
+            full = self.q.copy()
+            full[idx] = x
+            u = sup.inputs(full)[0][idx]
+        with np.errstate(all="ignore"):
+            f = np.einsum("...ij,...j->...i", self.system.B(x), u)
+            if self.L0 is not None:
+                f = f + self.system.momentum_drift(x, self.L0[idx])
+            return f
+
+    def _step_rows(self, sup: Supervisor, idx: np.ndarray) -> None:
+        """:meth:`step` on the rows of the runs still going only (the same operations, row by
+        row, as on the whole batch)."""
+        t, q, T = self.t[idx], self.q[idx], self.T
+        act = np.ones(len(idx), bool)
+        k1 = self._f_rows(sup, idx, q, self._u[idx])
+        target = np.minimum(sup.t_end[idx], T)
+        with np.errstate(all="ignore"):
+            speed = np.max(np.abs(k1), axis=1)
+            h = np.minimum(self.dt, target - t)
+            h = np.where(speed * h > self.max_dq, self.max_dq / speed, h)
+        lands = h >= target - t - self.min_dt
+        stalled = (h < self.min_dt) & (t < T - 1e-12)
+        if stalled.any():
+            bad_i = idx[stalled]
+            why = f"its step fell below {self.min_dt:g} s"
+            sup.fail(bad_i, [self._stalled(sup, i, why) for i in bad_i])
+            act &= ~stalled
+        h = np.where(act, h, 0.0)[:, None]
+        k2 = self._f_rows(sup, idx, q + 0.5 * h * k1, None)
+        k3 = self._f_rows(sup, idx, q + 0.5 * h * k2, None)
+        k4 = self._f_rows(sup, idx, q + h * k3, None)
+        with np.errstate(all="ignore"):
+            q_new = q + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        bad = act & ~np.all(np.isfinite(q_new), axis=1)
+        if bad.any():
+            js = np.flatnonzero(bad)
+            sup.fail(
+                idx[js], [sup.finite_trip(int(idx[j]), float(t[j]), q_new[j], None) for j in js]
+            )
+            act &= ~bad
+        self.q = self.q.copy()
+        self.t = self.t.copy()
+        self.q[idx] = np.where(act[:, None], q_new, q)
+        self.t[idx] = np.where(act, np.where(lands, target, t + h[:, 0]), t)
         self.steps += 1
 
     def _stalled(self, sup: Supervisor, i: int, why: str) -> Trip:
