@@ -100,6 +100,14 @@ def bench_grid(workers: int) -> dict:
                 spec, Path(tmp) / "out", scheduler="local", workers=workers, progress=False
             )
         )
+        threads, threads_wall = _timed(
+            lambda: run_sweep(
+                spec, Path(tmp) / "thr", scheduler="threads", workers=workers, progress=False
+            )
+        )
+    same_sweeps = all(
+        sweep.columns[k] == threads.columns[k] for k in ("status", "reason", "final_theta")
+    )
     counts = {}
     for c in chunks:
         for k, v in c.counts().items():
@@ -113,6 +121,9 @@ def bench_grid(workers: int) -> dict:
         "diff": diff,
         "counts": counts,
         "sweep_wall": sweep_wall,
+        "threads_wall": threads_wall,
+        "threads_timing": threads.summary["timing"],
+        "same_sweeps": same_sweeps,
         "sweep_timing": sweep.summary["timing"],
         "sweep_counts": sweep.summary["counts"],
         "workers": workers,
@@ -183,7 +194,10 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         f"| numpy RK4Plant, one process, the first chunk ({r['chunk']} runs) | "
         f"{r['numpy_first_chunk']:.1f} | {60 * r['chunk'] / r['numpy_first_chunk']:,.0f} |",
         f"| `vcc-mj sweep space_roa_reduced`, LocalCluster of {r['workers']} workers, "
-        f"whole command | {r['sweep_wall']:.1f} | **{60 * r['n'] / r['sweep_wall']:,.0f}** |",
+        f"whole command | {r['sweep_wall']:.1f} | {60 * r['n'] / r['sweep_wall']:,.0f} |",
+        f"| `vcc-mj sweep space_roa_reduced --scheduler threads --workers {r['workers']}` "
+        f"(in process), whole command | {r['threads_wall']:.1f} | "
+        f"**{60 * r['n'] / r['threads_wall']:,.0f}** |",
         "",
     ]
     tm = r["sweep_timing"]
@@ -200,7 +214,12 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         f"3,600 configs, {tm['plan_s']:.1f} s planned the chunks and {tm['cluster_start_s']:.1f}"
         f" s started the cluster; the other {compute:.1f} s ran the chunks on {r['workers']} "
         f"workers ({tm['chunks_wall_s']:.1f} s of worker time, "
-        f"{60 * r['n'] / compute:,.0f} runs per minute of that) and wrote the results.",
+        f"{60 * r['n'] / compute:,.0f} runs per minute of that) and wrote the results. "
+        f"On threads the sweep starts no processes ({r['threads_timing']['validate_s']:.1f} s "
+        f"validating, {r['threads_timing']['chunks_wall_s']:.1f} s of chunks on "
+        f"{r['workers']} threads); its rows are "
+        + ("the LocalCluster's" if r["same_sweeps"] else "**not** the LocalCluster's")
+        + " (statuses, reasons, final theta).",
         "",
         "### Reading the numbers",
         "",
@@ -218,14 +237,21 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         f"Against the targets: the 3 x 3 global-schedule sweep takes "
         f"{g['sweep'] / 9 / s_mean:.2f} of one run's wall time per run (target: at most 1). "
         f"The 3,600-run grid ran at {60 * r['n'] / r['compiled_wall']:,.0f} runs per minute "
-        f"in one process, on one core, and the whole `vcc-mj sweep` command at "
-        f"{60 * r['n'] / r['sweep_wall']:,.0f} per minute on {r['workers']} workers (target: "
-        "30,000 per minute on 2 cores), with a fixed cost of "
-        f"{setup:.1f} s (validating 3,600 configs, starting the cluster) that alone is "
+        f"in one process, on one core; the whole `vcc-mj sweep` command at "
+        f"{60 * r['n'] / r['threads_wall']:,.0f} per minute on {r['workers']} threads and "
+        f"{60 * r['n'] / r['sweep_wall']:,.0f} on a LocalCluster of {r['workers']} workers "
+        "(target: 30,000 per minute on 2 cores). The LocalCluster's fixed cost, "
+        f"{setup:.1f} s (validating 3,600 configs, starting the cluster), is alone "
         f"{setup / (r['n'] / 500):.0%} of the 7.2 s the target allows, and its workers ran "
         f"the chunks {tm['chunks_wall_s'] / r['compiled_wall']:.1f}x as long as one process "
-        "did (the shared machine: other agents' processes on the same 2 cores). The 30,000 "
-        "per minute are not shown on this machine. (The reduced rows of the batch section "
+        "did (each loads numba and the kernel, and the shared machine runs other agents' "
+        "processes on the same 2 cores). "
+        + (
+            "The target is met by the threads scheduler in this run."
+            if 60 * r["n"] / r["threads_wall"] >= 30000
+            else "The 30,000 per minute of the whole command are not shown on this machine."
+        )
+        + " (The reduced rows of the batch section "
         "above, `scripts/bench_batch.py`, were measured on the numpy batch before these "
         "changes.)",
     ]

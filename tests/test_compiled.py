@@ -109,3 +109,25 @@ def test_global_schedule_rows_equal_rk4plant_rows():
     assert np.all(np.isfinite(fast.rest_time))
     for k in (*FIELDS, "cycles", "saturation_count"):
         np.testing.assert_array_equal(getattr(fast, k), getattr(ref, k), err_msg=k)
+
+
+def test_a_threads_sweep_gives_the_rows_of_an_inprocess_sweep(tmp_path):
+    """``--scheduler threads``: the chunks on threads of this process (the kernel releases the
+    GIL), the same rows as one chunk after another."""
+    from vcc_mj.sweep.runner import run_sweep
+    from vcc_mj.sweep.spec import parse_spec
+
+    spec = parse_spec(
+        {
+            "base": "space_robot",
+            "model": "reduced",
+            "overrides": ["simulation.T=1", "schedule.Ts=0.3"],
+            "grid": {"initial.psi1": {"linspace": [-2.0, -1.0, 3]}, "initial.psi2": [0.2, 0.8]},
+            "chunk_size": 2,
+        }
+    )
+    thr = run_sweep(spec, tmp_path / "t", scheduler="threads", workers=2, progress=False)
+    one = run_sweep(spec, tmp_path / "i", scheduler="inprocess", progress=False)
+    assert thr.summary["scheduler"] == "threads" and len(thr.computed) == 3
+    for key in ("status", "reason", "final_theta", "t_final", "peak_psi1_dot", "rest_time"):
+        np.testing.assert_array_equal(thr.columns[key], one.columns[key], err_msg=key)

@@ -505,10 +505,13 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--scheduler",
         default="local",
-        help="local (a LocalCluster, default), inprocess (no Dask), or a Dask scheduler "
-        "address such as tcp://host:8786",
+        help="local (a LocalCluster, default), inprocess (no Dask), threads (no Dask, a "
+        "thread per worker: the reduced model's compiled batch), or a Dask scheduler address "
+        "such as tcp://host:8786",
     )
-    s.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: CPUs)")
+    s.add_argument(
+        "--workers", type=int, default=None, help="LocalCluster workers or threads (default: CPUs)"
+    )
     s.add_argument("--resume", action="store_true", help="keep the finished chunks in --out")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.add_argument(

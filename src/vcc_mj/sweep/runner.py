@@ -38,8 +38,10 @@ from .io import (
 from .plan import Chunk, plan_chunks
 from .spec import SweepSpec
 
-#: ``scheduler`` values besides a scheduler address: a LocalCluster, or no Dask at all
-LOCAL, IN_PROCESS = "local", "inprocess"
+#: ``scheduler`` values besides a scheduler address: a LocalCluster, no Dask at all, or no Dask
+#: and a thread per worker in this process (the reduced model's compiled batch releases the
+#: GIL: its chunks run in parallel without starting worker processes)
+LOCAL, IN_PROCESS, THREADS = "local", "inprocess", "threads"
 #: Dask settings of the workers of the LocalCluster a sweep starts (a cluster given by address
 #: keeps its own). A worker runs its task in a thread beside its event loop, whose periodic
 #: work takes the GIL from the chunk's Python controller: the statistical profiler sampling
@@ -135,7 +137,7 @@ class _Executor:
     _own: list[Any] = field(default_factory=list)
 
     def __enter__(self) -> _Executor:
-        if self.scheduler == IN_PROCESS or self.client is not None:
+        if self.scheduler in (IN_PROCESS, THREADS) or self.client is not None:
             return self
         from dask.distributed import Client, LocalCluster
 
@@ -163,6 +165,9 @@ class _Executor:
         self._own.insert(0, self.client)
         return self
 
+    def _threads(self, chunks: list[Chunk], model: str) -> Iterator[tuple[Chunk, dict]]:
+        yield from _thread_results(chunks, model, self.workers or os.cpu_count() or 1)
+
     def __exit__(self, *exc: object) -> None:
         for obj in self._own:  # the client first, then its cluster
             try:
@@ -171,6 +176,9 @@ class _Executor:
                 pass
 
     def results(self, chunks: list[Chunk], model: str) -> Iterator[tuple[Chunk, dict]]:
+        if self.client is None and self.scheduler == THREADS and len(chunks) > 1:
+            yield from self._threads(chunks, model)
+            return
         if self.client is None:
             for ch in chunks:
                 yield ch, run_chunk(ch, model)
@@ -183,6 +191,22 @@ class _Executor:
             ): ch
             for ch in chunks
         }
+        try:
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def _thread_results(chunks: list[Chunk], model: str, workers: int) -> Iterator[tuple[Chunk, dict]]:
+    """The chunks on a pool of ``workers`` threads, each result as it finishes (the first chunk
+    alone first: it loads the compiled kernel once, before two threads could)."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    yield chunks[0], run_chunk(chunks[0], model)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(run_chunk, ch, model): ch for ch in chunks[1:]}
         try:
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
@@ -213,8 +237,10 @@ def run_sweep(
     out
         output folder: new or empty, or one this spec wrote before with ``resume=True``.
     scheduler
-        ``"local"`` (a LocalCluster of ``workers`` processes), ``"inprocess"`` (no Dask) or a
-        scheduler address (``tcp://host:8786``); ignored when ``client`` is given.
+        ``"local"`` (a LocalCluster of ``workers`` processes), ``"inprocess"`` (no Dask),
+        ``"threads"`` (no Dask, ``workers`` threads in this process: the reduced model's
+        compiled batch releases the GIL) or a scheduler address (``tcp://host:8786``); ignored
+        when ``client`` is given.
     workers
         LocalCluster size (default: the number of CPUs).
     resume
@@ -225,10 +251,11 @@ def run_sweep(
         called as ``on_chunk(chunk_index, chunks_done)`` after each chunk is on disk.
     """
     t0 = time.perf_counter()
-    if client is None and scheduler not in (LOCAL, IN_PROCESS) and ":" not in scheduler:
+    if client is None and scheduler not in (LOCAL, IN_PROCESS, THREADS) and ":" not in scheduler:
         raise ConfigError(
-            f"--scheduler {scheduler!r}: choose local (a LocalCluster), inprocess (no Dask) or "
-            "a Dask scheduler's address such as tcp://host:8786"
+            f"--scheduler {scheduler!r}: choose local (a LocalCluster), inprocess (no Dask), "
+            "threads (no Dask, a thread per worker) or a Dask scheduler's address such as "
+            "tcp://host:8786"
         )
     configs = spec.configs()  # every point validated before anything runs
     t_valid = time.perf_counter()
@@ -236,9 +263,7 @@ def run_sweep(
     t_plan = time.perf_counter()
     out = Path(out)
     check_out_dir(out, spec, resume=resume)
-    where = (
-        "client" if client is not None else "inprocess" if scheduler == IN_PROCESS else scheduler
-    )
+    where = "client" if client is not None else scheduler
     with _Executor(scheduler, workers, client) as ex:  # connected before anything is written
         t_up = time.perf_counter()
         write_manifest(out, spec, chunks, command=command)
@@ -333,4 +358,4 @@ def _rows(
     return out
 
 
-__all__ = ["IN_PROCESS", "LOCAL", "SweepOutcome", "run_chunk", "run_sweep"]
+__all__ = ["IN_PROCESS", "LOCAL", "THREADS", "SweepOutcome", "run_chunk", "run_sweep"]
