@@ -32,12 +32,11 @@ def _starts(cfg, n: int = 60, every: int = 7) -> np.ndarray:
     return np.column_stack([q0, np.full(len(q0), cfg.q0()[2])])
 
 
-def _check_equal(overrides: list[str], every: int) -> None:
+def _check_equal(overrides: list[str], q0: np.ndarray) -> None:
     """In one process the two paths evaluate the same formulas in the same order: measured
     bit-for-bit equal; asserted at the pins' tolerances (libm's atan2 in the kernel may round
     one unit differently from numpy's), statuses and reasons exactly."""
     cfg = load_config("space_robot", overrides)
-    q0 = _starts(cfg, every=every)
     fast = simulate_batch_reduced(cfg, q0=q0, dt=2e-3)
     ref = simulate_batch_reduced(cfg, q0=q0, dt=2e-3, compiled=False)
     assert fast.info["plant"] == "CompiledPlant" and ref.info["plant"] == "RK4Plant"
@@ -50,29 +49,43 @@ def _check_equal(overrides: list[str], every: int) -> None:
     for k, kind in BATCH_KINDS.items():
         if hasattr(fast, k):
             cmp.add(k, kind, getattr(fast, k), getattr(ref, k))
-    assert not cmp.failures(), cmp.failures()
-    np.testing.assert_array_equal(fast.saturation_count, ref.saturation_count)
-    assert fast.info["steps"] == ref.info["steps"]
     # every other number at the angles' tolerance (they were equal bit for bit on the machine
     # that wrote this: numpy's and libm's atan2 agreed on every state)
     for k in FIELDS:
         cmp.add(k, coordinate_kind("psi1"), getattr(fast, k), getattr(ref, k))
     assert not cmp.failures(), cmp.failures()
+    np.testing.assert_array_equal(fast.saturation_count, ref.saturation_count)
+    assert fast.info["steps"] == ref.info["steps"]
 
 
 def test_compiled_rows_equal_rk4plant_rows():
-    """The event schedule (its stage-1 event, the departure's event, P2 trips, stage 2):
-    every 300th cell of the grid and 4 departure starts on a shortened run (RK4Plant steps
-    in lockstep as often as its slowest run: ~9,000 steps of ~1 ms)."""
-    _check_equal(["schedule.kind=event", "schedule.depart=true", "simulation.T=2"], every=300)
+    """The grid's schedule (fixed, the departure first) on five starts: the paper's, two more
+    that run to the end, one on H(q0) = 0 (the departure's event, then the shifted switch)
+    and two that trip the P2 guard, on a shortened run (RK4Plant steps in lockstep as often
+    as its slowest run)."""
+    cfg = load_config("space_robot")
+    th = cfg.q0()[2]
+    starts = [[1.0, 0.0], [-0.45 * np.pi, 0.25 * np.pi], [-1.8, 1.0], [1.5, 2.0]]
+    q0 = np.array([cfg.q0(), *([a, b, th] for a, b in starts)])
+    _check_equal(["schedule.depart=true", "simulation.T=2"], q0)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("every", [300, 7], ids=["few", "grid_sample"])
-def test_compiled_rows_equal_rk4plant_rows_on_the_fixed_schedule(every):
-    """The grid's own schedule (fixed, departure first), the paper's T = 4 s: every 300th or
-    every 7th cell of the 60 x 60 grid (one of them runs out of its step budget)."""
-    _check_equal(["schedule.depart=true"], every=every)
+@pytest.mark.parametrize(
+    ("overrides", "every"),
+    [
+        (["schedule.depart=true"], 300),
+        (["schedule.depart=true"], 7),
+        (["schedule.kind=event", "schedule.depart=true", "simulation.T=6"], 300),
+    ],
+    ids=["fixed_few", "fixed_grid_sample", "event"],
+)
+def test_compiled_rows_equal_rk4plant_rows_on_samples_of_the_grid(overrides, every):
+    """Every 300th or every 7th cell of the 60 x 60 grid and the departure starts, the fixed
+    schedule at the paper's T = 4 s (one run runs out of its step budget) and the event
+    schedule (its stage-1 event)."""
+    cfg = load_config("space_robot", overrides)
+    _check_equal(overrides, _starts(cfg, every=every))
 
 
 def test_trip_messages_are_the_supervisors():
@@ -100,8 +113,9 @@ def test_global_schedule_rows_equal_rk4plant_rows():
     """Planned joint legs (their event JointsReached, u_limit's slowing of the N row), the
     plans made by the schedule at the instants the kernel hands back, runs leaving at rest:
     no atan2 on this path (no stage 1), so the two paths agree bit for bit."""
-    cfg = load_config("space_robot_global", ["simulation.T=6"])
-    q0 = np.array([[-2.0, 2.0, cfg.q0()[2]], [2.0, 0.0, cfg.q0()[2]]])
+    cfg = load_config("space_robot_global", ["simulation.T=5"])
+    # the two starts of the 3 x 3 sweep that converge first (2.3 s and 2.8 s)
+    q0 = np.array([[2.0, 2.0, cfg.q0()[2]], [0.0, -2.0, cfg.q0()[2]]])
     fast = simulate_batch_reduced(cfg, q0=q0)
     ref = simulate_batch_reduced(cfg, q0=q0, compiled=False)
     assert fast.info["plant"] == "CompiledPlant"
