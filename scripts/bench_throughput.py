@@ -54,8 +54,8 @@ def bench_global(full_numpy: bool = True) -> dict:
     out: dict = {"single": singles}
     with tempfile.TemporaryDirectory() as tmp:
         spec = load_spec(str(_global_spec(Path(tmp))))
-        sweep, wall = _timed(
-            lambda: run_sweep(spec, Path(tmp) / "out", scheduler="inprocess", progress=False)
+        sweep, wall = _timed(  # as `vcc-mj sweep` runs it (one chunk: in this process)
+            lambda: run_sweep(spec, Path(tmp) / "out", scheduler="local", progress=False)
         )
         out["sweep"] = wall
         out["sweep_rows"] = sweep.columns
@@ -155,7 +155,7 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         "|---|---|---|---|",
         f"| one run (`simulate_reduced`, mean of the 9 starts) | - | {s_mean:.3f} "
         f"(max {float(single.max()):.3f}) | 1 |",
-        f"| `vcc-mj sweep` of the 3 x 3 grid (in process, one chunk) | {g['sweep']:.2f} | "
+        f"| `vcc-mj sweep` of the 3 x 3 grid (one chunk: in process) | {g['sweep']:.2f} | "
         f"{g['sweep'] / 9:.3f} | **{g['sweep'] / 9 / s_mean:.2f}** |",
         f"| the batch, compiled (`simulate_batch_reduced`) | {comp_wall:.2f} | "
         f"{comp_wall / 9:.3f} | {comp_wall / 9 / s_mean:.2f} |",

@@ -145,3 +145,20 @@ def test_a_threads_sweep_gives_the_rows_of_an_inprocess_sweep(tmp_path):
     assert thr.summary["scheduler"] == "threads" and len(thr.computed) == 3
     for key in ("status", "reason", "final_theta", "t_final", "peak_psi1_dot", "rest_time"):
         np.testing.assert_array_equal(thr.columns[key], one.columns[key], err_msg=key)
+
+
+def test_a_sweep_of_one_chunk_starts_no_cluster(tmp_path):
+    """A cluster would parallelise nothing: the one chunk runs in this process."""
+    from vcc_mj.sweep.runner import run_sweep
+    from vcc_mj.sweep.spec import parse_spec
+
+    spec = parse_spec(
+        {
+            "base": "space_robot",
+            "model": "reduced",
+            "overrides": ["simulation.T=0.5", "schedule.Ts=0.3"],
+            "grid": {"initial.psi2": [0.2, 0.8]},
+        }
+    )
+    res = run_sweep(spec, tmp_path / "o", scheduler="local", progress=False)
+    assert res.summary["scheduler"] == "inprocess" and res.summary["counts"]["not_converged"] == 2

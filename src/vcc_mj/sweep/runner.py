@@ -263,6 +263,10 @@ def run_sweep(
     t_plan = time.perf_counter()
     out = Path(out)
     check_out_dir(out, spec, resume=resume)
+    if client is None and scheduler == LOCAL and len(chunks) == 1:
+        # one chunk: a cluster parallelises nothing and takes seconds to start (3.8 s against
+        # a 2.2 s chunk of nine runs, measured): the chunk runs in this process
+        scheduler = IN_PROCESS
     where = "client" if client is not None else scheduler
     with _Executor(scheduler, workers, client) as ex:  # connected before anything is written
         t_up = time.perf_counter()
