@@ -23,9 +23,10 @@ import numpy as np
 
 from ..core.stages import Segment
 from ..errors import interruption_name
+from .arrays import any_true
 from .plants import Plant
 from .rest import Settling
-from .supervisor import Supervisor, Tolerance, any_true
+from .supervisor import Supervisor, Tolerance
 
 
 class Sensor(Protocol):

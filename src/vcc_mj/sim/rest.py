@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from .supervisor import Supervisor, row_max
+from .arrays import row_max
+from .supervisor import Supervisor
 
 #: largest move [rad or m] a run at rest could still make before T: a tenth of the pins' 1e-9
 REST_TOL = 1e-10

@@ -52,43 +52,25 @@ segments exactly with :meth:`Supervisor.end_segment`.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..core.control import Controller, reference_margin
-from ..core.floatmath import div_quiet
-from ..core.schedules import CyclesSchedule, FixedSchedule, Schedule, stage1_converged
+from ..core.schedules import Schedule, stage1_converged
 from ..core.stages import Segment, Stage
-from .status import Reason, Status, Trip, format_state, num
-
-
-@dataclass(frozen=True)
-class GuardLimits:
-    """Thresholds of the guards (see the module docstring).
-
-    Attributes
-    ----------
-    singular_threshold
-        stop stage 1 when the normalised P2 margin falls below this.
-    H_tol, F_tol
-        stage 1 has converged once |H| <= H_tol and |F - F0| <= F_tol.
-    u_max
-        actuator speed range for the saturation count [input units]; None: not counted.
-    joint_speed_limit
-        largest believable speed of the actuated coordinates between two checks; None: off.
-    u_cap
-        a run whose |u| exceeds this has diverged; None: off.
-    """
-
-    singular_threshold: float = 1e-3
-    H_tol: float = 1e-6
-    F_tol: float = 1e-6
-    u_max: float | None = None
-    joint_speed_limit: float | None = None
-    u_cap: float | None = None
+from .arrays import (
+    NAN,
+    NO_RUNS,
+    ONE_RUN,
+    STAGE1,
+    nonzero,
+    per_run_times,
+)
+from .guards import GuardLimits, Guards, side_text
+from .outcomes import Outcomes
+from .status import Reason, Status, Trip, num
 
 
 @dataclass(frozen=True)
@@ -148,72 +130,7 @@ class Runs:
         return len(self.schedules)
 
 
-_NAN = float("nan")
-_STAGE1 = int(Stage.STAGE1)  # a plain int: comparing an int array with an IntEnum is slow
-
-#: Up to this many runs, a bool array is reduced in Python (``b.any()`` costs ~1 us, most of a
-#: single run's guard)
-_FEW = 8
-
-
-def _per_run(t: np.ndarray | float, B: int) -> np.ndarray:
-    """t as a (B,) array (plants hand over one already; broadcast_to costs ~10 us)."""
-    if isinstance(t, np.ndarray) and t.shape == (B,):
-        return t
-    return np.broadcast_to(np.asarray(t, float), (B,))
-
-
-def _below(x: float, bound: float) -> str:
-    """x with the digits it takes to read as different from ``bound`` (printed with :g): a
-    margin of 0.00099 below a threshold of 0.001 must not print as "0.001 < 0.001"."""
-    if not np.isfinite(x):
-        return f"{x:g}"
-    for digits in range(3, 18):
-        text = f"{x:.{digits}g}"
-        if float(text) != float(f"{bound:g}"):
-            return text
-    return repr(float(x))
-
-
-def any_true(b: np.ndarray) -> bool:
-    """b.any() of a bool array over runs, cheaper for a few runs."""
-    return True in b.tolist() if len(b) <= _FEW else bool(b.any())
-
-
-def all_true(b: np.ndarray) -> bool:
-    """b.all() of a bool array over runs, cheaper for a few runs."""
-    return False not in b.tolist() if len(b) <= _FEW else bool(b.all())
-
-
-def row_max(x: np.ndarray) -> np.ndarray:
-    """Largest entry of each row of x (runs, columns); NaN if any is (np.maximum of the columns,
-    folded in order: the same numbers for two columns as the paper robots' pairwise maximum)."""
-    out = x[:, 0]
-    for j in range(1, x.shape[1]):
-        out = np.maximum(out, x[:, j])
-    return out
-
-
-def _row_any(b: np.ndarray) -> np.ndarray:
-    """Whether any entry of each row of the bool array b (runs, columns) is set."""
-    out = b[:, 0]
-    for j in range(1, b.shape[1]):
-        out = out | b[:, j]
-    return out
-
-
-def _nonzero(b: np.ndarray) -> np.ndarray:
-    """np.flatnonzero(b) of a bool array (an empty int array without a call when none is set)."""
-    return np.flatnonzero(b) if any_true(b) else _NO_RUNS
-
-
-_NO_RUNS = np.zeros(0, int)
-_NO_RUNS.flags.writeable = False
-_ONE_RUN = np.zeros(1, int)  # the one run of a batch of one
-_ONE_RUN.flags.writeable = False
-
-
-class Supervisor:
+class Supervisor(Guards, Outcomes):
     """Schedules, guards and statuses of B runs (see the module docstring).
 
     Parameters
@@ -261,7 +178,7 @@ class Supervisor:
         self.t_end = np.full(B, self.T)
         self.holding = np.zeros(B, bool)
         self.active = np.ones(B, bool)
-        self.ev_prev = np.full(B, _NAN)
+        self.ev_prev = np.full(B, NAN)
         self.trips: list[Trip | None] = [None] * B
         #: outcome of the runs that reached their end (set by :meth:`conclude`)
         self.outcomes: list[tuple[Status, Reason | None, str | None] | None] = [None] * B
@@ -279,37 +196,37 @@ class Supervisor:
         # while _moving() returns that same array (it makes a new one when a segment changes)
         self._ev_plan: tuple[np.ndarray, list[tuple[np.ndarray, Any]]] | None = None
         self._due_margin = 1e-9 * max(1.0, self.T)
-        self._no_det = np.full(B, _NAN)
+        self._no_det = np.full(B, NAN)
         # P2 guard, per run
         self._side = np.ones(B)
-        self._scale = np.full(B, _NAN)
-        self._m_start = np.full(B, _NAN)
-        self._t_start = np.full(B, _NAN)
+        self._scale = np.full(B, NAN)
+        self._m_start = np.full(B, NAN)
+        self._t_start = np.full(B, NAN)
         self._first_start: list[dict[str, Any] | None] = [None] * B
         self.min_margin = np.full(B, np.inf)
-        self.t_min_margin = np.full(B, _NAN)
+        self.t_min_margin = np.full(B, NAN)
         # joint-jump guard
-        self._last_t = np.full(B, _NAN)
-        self._last_q = np.full((B, self.n_q), _NAN)
+        self._last_t = np.full(B, NAN)
+        self._last_q = np.full((B, self.n_q), NAN)
         # diagnostics
         self.peak_u = np.zeros((B, self.n_u))
         self.n_checked = np.zeros(B, int)
         self.n_saturated = np.zeros(B, int)
         self.saturated_per_input = np.zeros((B, self.n_u), int)
-        self.first_saturation = np.full(B, _NAN)
-        self.last_saturation = np.full(B, _NAN)
-        self.switch_time = np.full(B, _NAN)
-        self.H_switch = np.full(B, _NAN)
-        self.F_switch = np.full(B, _NAN)
-        self.N_switch = np.full(B, _NAN)
-        self.N_start = np.full(B, _NAN)
+        self.first_saturation = np.full(B, NAN)
+        self.last_saturation = np.full(B, NAN)
+        self.switch_time = np.full(B, NAN)
+        self.H_switch = np.full(B, NAN)
+        self.F_switch = np.full(B, NAN)
+        self.N_switch = np.full(B, NAN)
+        self.N_start = np.full(B, NAN)
         self.N_excursion = np.zeros(B)
-        self.converged_time = np.full(B, _NAN)
+        self.converged_time = np.full(B, NAN)
         #: runs that started within tolerance of their target: nothing to do, converged at t0
         self.at_target_start = np.zeros(B, bool)
         #: travel of each actuated joint over the run (sum of |dq| between supervised instants)
         self.joint_path = np.zeros((B, self.n_joints))
-        self._path_q = np.full((B, self.n_joints), _NAN)
+        self._path_q = np.full((B, self.n_joints), NAN)
         self._one_run = self._one_run_views()
 
     def _one_run_views(self) -> tuple[memoryview, ...] | None:
@@ -335,110 +252,6 @@ class Supervisor:
         if self._active_idx is None:
             self._active_idx = np.flatnonzero(self.active)
         return self._active_idx
-
-    def outcome(self, i: int) -> tuple[Status | None, Reason | None, str | None]:
-        """(status, reason, message) of run i; status None while it is still going."""
-        trip = self.trips[i]
-        if trip is not None:
-            return trip.status, trip.reason, trip.message
-        return self.outcomes[i] or (None, None, None)
-
-    @property
-    def status(self) -> list[Status | None]:
-        return [self.outcome(i)[0] for i in range(self.B)]
-
-    @property
-    def reason(self) -> list[Reason | None]:
-        return [self.outcome(i)[1] for i in range(self.B)]
-
-    def conclude(self, q: np.ndarray) -> None:
-        """Judge the runs that reached their end (no trip) at their final states q (B, 3):
-        converged if every coordinate is within :attr:`tolerance`, otherwise not converged with
-        the reason the schedule or the plant gives."""
-        err = self.errors(np.asarray(q, float))
-        tol = self.tolerance
-        theta_name = self.coordinates[-1]
-        for i in range(self.B):
-            if self.trips[i] is not None:
-                continue
-            e_th = abs(float(err[i, -1]))
-            e_j = np.abs(err[i, :-1])
-            if tol.within(err[i]):
-                self.outcomes[i] = (Status.CONVERGED, None, None)
-                continue
-            worst = int(np.argmax(e_j))
-            off = (
-                f"|{theta_name} - {theta_name}_r| = {e_th:.3g} (tolerance.theta = {tol.theta:g})"
-                if e_th > tol.theta
-                else f"|{self.coordinates[worst]} - target| = {e_j[worst]:.3g} "
-                f"(tolerance.joints = {tol.joints:g})"
-            )
-            reason, why = self._why_not(i)
-            self.outcomes[i] = (Status.NOT_CONVERGED, reason, f"not converged: {off}; {why}")
-
-    def _why_not(self, i: int) -> tuple[Reason, str]:
-        L0 = self.runs.L0
-        if L0 is not None and L0[i] != 0:
-            return Reason.ANGULAR_MOMENTUM, (
-                f"the robot carries angular momentum {L0[i]:.3g} kg m^2/s about its centre of "
-                "mass: no joint motion holds a posture, the body keeps turning"
-            )
-        if self.stage1_timed_out[i]:
-            return Reason.STAGE_TIMED_OUT, (
-                "the last stage 1 ended at its time limit (schedule.Ts_max), not at "
-                "convergence (|H| <= H_tol and |F - F0| <= F_tol)"
-            )
-        sched = self.schedules[i]
-        if isinstance(sched, CyclesSchedule) and sched.log and not sched.log[-1]["another_cycle"]:
-            last = sched.log[-1]
-            if sched.cycles >= sched.max_cycles:
-                return Reason.CYCLES_EXHAUSTED, (
-                    f"the schedule ran its schedule.max_cycles = {sched.max_cycles} cycles"
-                )
-            if not last["time_left"]:
-                took = last["t"] - sched.log[-2]["t"] if len(sched.log) > 1 else last["t"]
-                return Reason.NO_TIME_LEFT, (
-                    f"at t = {last['t']:.4g} s (|{self.coordinates[-1]} - "
-                    f"{self.coordinates[-1]}_r| = {abs(last['theta_error']):.3g} rad then) another "
-                    f"VCC cycle, the last of which took {took:.3g} s, would not have fitted in "
-                    f"the {self.T - last['t']:.3g} s left of simulation.T = {self.T:g} s"
-                )
-            if abs(last["theta_error"]) > sched.theta_tol:
-                return Reason.STALLED, self._stalled(sched, last)
-        if isinstance(sched, FixedSchedule) and np.isfinite(self.switch_time[i]):
-            return Reason.RUN_ENDED, (
-                f"the fixed switch at t = {self.switch_time[i]:.4g} s (schedule.Ts) left "
-                f"|H| = {abs(self.H_switch[i]):.3g} and |F - F0| = {abs(self.F_switch[i]):.3g}, "
-                "which stage 2 carries into the final posture (the paper's problem P3); "
-                "schedule.kind: event or cycles switches on the state instead"
-            )
-        return Reason.RUN_ENDED, (
-            f"the run ended at simulation.T = {self.T:g} s before the target was reached"
-        )
-
-    def _stalled(self, sched: CyclesSchedule, last: dict[str, Any]) -> str:
-        """Why a cycles (or global) schedule stopped trying while the body angle was off."""
-        if last.get("no_loop"):
-            why = (
-                "no loop of the joints fits: on both sides of the target the loop's N leg "
-                "would bring stage 1 near a P2 singular curve, or it would not reduce the "
-                f"error within schedule.loop_max_travel = {sched.loop_max_travel:g}"
-            )
-        elif "plan" in last:  # the global schedule's planned legs
-            why = (
-                f"the planner found no plan of joint legs within schedule.max_turns = "
-                f"{getattr(sched, 'max_turns', math.nan)} that reduces the error"
-            )
-        else:
-            why = "the schedule found no further cycle to run"
-        if "plan" not in last:
-            why += "; schedule.kind: global (docs/global.md) plans any start to any target"
-        return (
-            f"the run stalled at t = {last['t']:.4g} s with |{self.coordinates[-1]} - "
-            f"{self.coordinates[-1]}_r| = {abs(last['theta_error']):.3g} rad and held that "
-            f"posture for the remaining {self.T - last['t']:.3g} s of simulation.T = "
-            f"{self.T:g} s: {why}"
-        )
 
     def fail(self, idx: np.ndarray | list[int], trips: list[Trip]) -> None:
         """Stop runs ``idx`` (still active ones only) with their trips."""
@@ -476,7 +289,7 @@ class Supervisor:
                     Reason.INTERRUPTED,
                     msg,
                     float(t[i]),
-                    np.full(self.n_q, _NAN),
+                    np.full(self.n_q, NAN),
                     int(self.stage[i]),
                     self.coordinates,
                     status=Status.INTERRUPTED,
@@ -509,7 +322,7 @@ class Supervisor:
         self.segment_count[i] += 1
         self.stage[i] = int(seg.stage)
         self.t_end[i] = min(seg.t_end, self.T)
-        self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else _NAN
+        self.ev_prev[i] = float(seg.event(qi)) if seg.event is not None else NAN
         self._groups = self._moving_idx = self._with_event = None
         self._refs = {}
 
@@ -549,7 +362,7 @@ class Supervisor:
         idx, with_event = self._moving()
         if not len(idx):
             return []
-        t = _per_run(t, self.B)
+        t = per_run_times(t, self.B)
         if self.B == 1 and not self.varied:
             ending, crossed = self._due_one(float(t[0]), q, bool(len(with_event)))
         else:
@@ -588,7 +401,7 @@ class Supervisor:
             due |= crossed
         else:
             crossed = None
-        return _nonzero(due & (ti < self.T - 1e-12)), crossed
+        return nonzero(due & (ti < self.T - 1e-12)), crossed
 
     def _due_one(
         self, t: float, q: np.ndarray, with_event: bool
@@ -599,14 +412,14 @@ class Supervisor:
         due = t >= float(self.t_end[0]) - self._due_margin
         crossed = None
         if with_event:
-            ev = self._event_values(q, _ONE_RUN).item()
+            ev = self._event_values(q, ONE_RUN).item()
             prev = float(self.ev_prev[0])
             hit = prev > 0 and ev <= 0
             if ev == ev:  # NaN keeps the last value
                 self.ev_prev[0] = ev
             due = due or hit
             crossed = np.array([hit])
-        return (_ONE_RUN if due and t < self.T - 1e-12 else _NO_RUNS), crossed
+        return (ONE_RUN if due and t < self.T - 1e-12 else NO_RUNS), crossed
 
     def _moving(self) -> tuple[np.ndarray, np.ndarray]:
         """The active runs that do not hold their last segment, and those of them whose segment
@@ -637,10 +450,10 @@ class Supervisor:
         if len(idx) == 1 and not self.varied:  # one run: its event of its one state
             ev = self.segments[idx[0]].event
             if ev is None:
-                return np.array([_NAN])
+                return np.array([NAN])
             with np.errstate(all="ignore"):
                 return np.array([float(ev(q[idx[0]]))])
-        out = np.full(len(idx), _NAN)
+        out = np.full(len(idx), NAN)
         for js, ev in self._event_plan(idx):
             with np.errstate(all="ignore"):
                 if self.varied:  # the event of the batch's array-valued system, for every run
@@ -703,7 +516,7 @@ class Supervisor:
     def normalised_margin(self, i: int, qi: np.ndarray) -> float | None:
         """The normalised P2 margin mu of run i at the state qi (NaN where it is not finite);
         None where the guard does not watch it: outside stage 1, or once stage 1 converged."""
-        if self.stage[i] != _STAGE1:
+        if self.stage[i] != STAGE1:
             return None
         ctl = self.controllers[i]
         if stage1_converged(ctl.system, qi, self.H_tol, self.F_tol) <= 0:
@@ -793,254 +606,22 @@ class Supervisor:
             mt = self.m_target[i]
             self._m_start[i], self._t_start[i] = m0, float(t[i])
             self._side[i] = np.sign(m0) if m0 != 0 and np.isfinite(m0) else (np.sign(mt) or 1.0)
-            scale = max(abs(m0), abs(mt)) if np.isfinite(m0) else _NAN
-            self._scale[i] = scale if np.isfinite(scale) and scale > 0 else _NAN
+            scale = max(abs(m0), abs(mt)) if np.isfinite(m0) else NAN
+            self._scale[i] = scale if np.isfinite(scale) and scale > 0 else NAN
             if self._first_start[i] is None:
                 self._first_start[i] = {
                     "t": float(t[i]),
                     "p2_margin": num(m0),
-                    "side": _side_text(self._side[i]),
+                    "side": side_text(self._side[i]),
                 }
             if stage1_converged(ctl.system, qi, self.H_tol, self.F_tol) <= 0:
                 continue
-            mu = float(self._side[i] * m0 / self._scale[i]) if np.isfinite(self._scale[i]) else _NAN
+            mu = float(self._side[i] * m0 / self._scale[i]) if np.isfinite(self._scale[i]) else NAN
             self._observe(i, float(t[i]), mu)
             if not (np.isfinite(mu) and mu >= self.threshold):
                 trips.append(self.p2_trip(i, float(t[i]), qi, at_start=True))
                 failed.append(i)
         self.fail(failed, trips)
-
-    def _observe(self, i: int, t: float, mu: float) -> None:
-        if np.isfinite(mu) and mu < self.min_margin[i]:
-            self.min_margin[i], self.t_min_margin[i] = mu, t
-
-    def check(
-        self,
-        t: np.ndarray | float,
-        q: np.ndarray,
-        u: np.ndarray,
-        det: np.ndarray,
-        idx: np.ndarray | None = None,
-    ) -> None:
-        """Every guard at one supervised instant of runs ``idx`` (default: the active ones).
-
-        Parameters
-        ----------
-        t
-            time of each run [s], shape (B,) or scalar.
-        q, u, det
-            states (B, 3), the inputs (B, 2) and decoupling determinants (B,) that
-            :meth:`inputs` returned for them.
-        """
-        if idx is None and self._fast_one and not self.varied and self._check_one(t, q, u, det):
-            return
-        idx = self.active_indices() if idx is None else idx[self.active[idx]]
-        n = len(idx)
-        if not n:
-            return
-        t = _per_run(t, self.B)
-        # the common case -- every run active -- reads whole arrays instead of fancy indexing
-        every = n == self.B
-        qi, ui, ti = (q, u, t) if every else (q[idx], u[idx], t[idx])
-        a = np.abs(ui)
-        finite = np.isfinite(qi).all(axis=1) & np.isfinite(a).all(axis=1)
-        all_finite = all_true(finite)
-        if every and all_finite:
-            np.maximum(self.peak_u, a, out=self.peak_u)
-        else:
-            old = self.peak_u[idx]
-            peak = np.maximum(old, a)
-            self.peak_u[idx] = peak if all_finite else np.where(finite[:, None], peak, old)
-        nj = self.n_joints
-        moved = np.abs(qi[:, :nj] - (self._path_q if every else self._path_q[idx]))
-        if every and all_finite:
-            self.joint_path += moved
-            self._path_q[:] = qi[:, :nj]
-        else:
-            ok_idx = idx[finite]
-            self.joint_path[ok_idx] += moved[finite]
-            self._path_q[ok_idx] = qi[finite, :nj]
-        failed: list[int] = []
-        trips: list[Trip] = []
-        if not all_finite:
-            for j in np.flatnonzero(~finite):
-                failed.append(idx[j])
-                trips.append(self.finite_trip(idx[j], float(ti[j]), qi[j], ui[j]))
-        lim = self.limits
-        if lim.joint_speed_limit is not None:
-            last_t, last_q = (
-                (self._last_t, self._last_q) if every else (self._last_t[idx], self._last_q[idx])
-            )
-            dt = ti - last_t
-            moved = np.abs(qi[:, :nj] - last_q[:, :nj])
-            speed = row_max(moved) / dt  # max over the actuated joints
-            jump = (dt > 0) & (speed > lim.joint_speed_limit)
-            if not all_finite:
-                jump &= finite
-            if any_true(jump):
-                for j in np.flatnonzero(jump):
-                    failed.append(idx[j])
-                    trips.append(self._jump_trip(idx[j], float(ti[j]), qi[j], float(speed[j])))
-            if every:
-                self._last_t[:] = ti
-                self._last_q[:] = qi
-            else:
-                self._last_t[idx] = ti
-                self._last_q[idx] = qi
-        s = self.system
-        in1 = (self.stage if every else self.stage[idx]) == _STAGE1
-        if not all_finite:
-            in1 &= finite
-        if any_true(in1):
-            ctl = self.controller
-            if self.varied:
-                margin = np.asarray(ctl.singularity_margin(q, det))[idx]
-            elif n == 1:  # one state: cheaper without batch axes
-                margin = ctl.singularity_margin(qi[0], det[idx[0]])
-            else:
-                margin = np.asarray(ctl.singularity_margin(qi, det[idx]))
-            mu = (self._side if every else self._side[idx]) * margin
-            mu = mu / (self._scale if every else self._scale[idx])
-            # stage 1 has converged only where |H|/H_tol <= 1 (the first half of
-            # stage1_converged's test): evaluate F (costly) only there
-            near = in1 & (np.abs(self._of_states(s.H, q, qi, idx)) / self.H_tol <= 1.0)
-            conv = near
-            if any_true(near):
-                H_tol, F_tol = self.H_tol, self.F_tol
-                c = self._of_states(lambda x: stage1_converged(s, x, H_tol, F_tol), q, qi, idx)
-                conv = near & (c <= 0)
-            watch = in1 & ~conv
-            if any_true(watch):
-                w = idx[watch]
-                better = mu[watch] < self.min_margin[w]
-                self.min_margin[w[better]] = mu[watch][better]
-                self.t_min_margin[w[better]] = ti[watch][better]
-                low = watch & ~(mu >= self.threshold)  # NaN counts as low
-                for j in _nonzero(low):
-                    failed.append(idx[j])
-                    trips.append(self.p2_trip(idx[j], float(ti[j]), qi[j]))
-        N = np.abs(self._of_states(lambda x: s.N(x) - s.N0, q, qi, idx))
-        if every:
-            np.fmax(self.N_excursion, N, out=self.N_excursion)
-        else:
-            self.N_excursion[idx] = np.fmax(self.N_excursion[idx], N)
-        if lim.u_cap is not None:
-            cap = np.max(a, axis=1) > lim.u_cap
-            if not all_finite:
-                cap &= finite
-            for j in _nonzero(cap):
-                failed.append(idx[j])
-                trips.append(self._diverged_trip(idx[j], float(ti[j]), qi[j], ui[j]))
-        if failed:
-            first: dict[int, Trip] = {}
-            for i, trip in zip(failed, trips, strict=True):
-                first.setdefault(int(i), trip)  # the first guard in the order above wins
-            self.fail(list(first), list(first.values()))
-        if lim.u_max is not None:
-            ok = idx if not failed else idx[self.active[idx]]
-            over = (a if not failed else np.abs(u[ok])) > lim.u_max
-            any_over = _row_any(over)
-            if every and not failed:
-                self.n_checked += 1
-            else:
-                self.n_checked[ok] += 1
-            if any_true(any_over):
-                self.n_saturated[ok] += any_over
-                self.saturated_per_input[ok] += over
-                sat = ok[any_over]
-                first_t = self.first_saturation[sat]
-                self.first_saturation[sat] = np.where(np.isnan(first_t), t[sat], first_t)
-                self.last_saturation[sat] = t[sat]
-
-    def _check_one(
-        self, t: np.ndarray | float, q: np.ndarray, u: np.ndarray, det: np.ndarray
-    ) -> bool:
-        """:meth:`check` of a single run (B = 1) on plain floats, for the instants at which no
-        guard trips: the same tests and the same bookkeeping as the batch code below, without
-        numpy's ~1 us per operation on arrays of one run. Returns False, having changed
-        nothing, where a guard would trip (or a value is not finite): :meth:`check` then does
-        the instant, trips and messages included, the batch way. tests/test_fast_path.py holds
-        the two equal."""
-        active, stage, last_t, last_q, at, path, peak, N_max, n_checked = self._one_run  # B = 1
-        if not active[0]:
-            return True
-        ti = float(t.item(0)) if isinstance(t, np.ndarray) else float(t)
-        qi = q[0]
-        x0, x1, x2 = qi.tolist()
-        ((u0, u1),) = u.tolist()
-        a0, a1 = abs(u0), abs(u1)
-        if not (
-            math.isfinite(x0)
-            and math.isfinite(x1)
-            and math.isfinite(x2)
-            and math.isfinite(a0)
-            and math.isfinite(a1)
-        ):
-            return False
-        lim = self.limits
-        if lim.joint_speed_limit is not None:
-            dt = ti - last_t[0]
-            if dt > 0.0:  # NaN before the first check
-                if max(abs(x0 - last_q[0, 0]), abs(x1 - last_q[0, 1])) / dt > lim.joint_speed_limit:
-                    return False
-        s = self.system
-        watch, mu = False, _NAN
-        if stage[0] == _STAGE1:
-            margin = float(self.controller.singularity_margin(qi, det[0]))
-            mu = float(self._side[0]) * margin / float(self._scale[0])
-            # s._H on the floats: s.H(qi) without coords() again; numpy's division by 0
-            near = div_quiet(abs(s._H((x0, x1, x2))), self.H_tol) <= 1.0
-            watch = not (near and stage1_converged(s, qi, self.H_tol, self.F_tol) <= 0)
-            if watch and not (mu >= self.threshold):
-                return False
-        if lim.u_cap is not None and max(a0, a1) > lim.u_cap:
-            return False
-        # nothing trips: the bookkeeping
-        path[0, 0] += abs(x0 - at[0, 0])
-        path[0, 1] += abs(x1 - at[0, 1])
-        at[0, 0] = x0
-        at[0, 1] = x1
-        if not peak[0, 0] >= a0:
-            peak[0, 0] = a0
-        if not peak[0, 1] >= a1:
-            peak[0, 1] = a1
-        if lim.joint_speed_limit is not None:
-            last_t[0] = ti
-            last_q[0, 0] = x0
-            last_q[0, 1] = x1
-            last_q[0, 2] = x2
-        if watch and mu < float(self.min_margin[0]):
-            self.min_margin[0], self.t_min_margin[0] = mu, ti
-        N = abs(s._N((x0, x1, x2)) - s.N0)  # s.N(qi) - N0 without coords() again
-        if N > N_max[0]:
-            N_max[0] = N
-        if lim.u_max is not None:
-            n_checked[0] += 1
-            over0, over1 = a0 > lim.u_max, a1 > lim.u_max
-            if over0 or over1:
-                self.n_saturated[0] += 1
-                self.saturated_per_input[0] += (over0, over1)
-                if math.isnan(float(self.first_saturation[0])):
-                    self.first_saturation[0] = ti
-                self.last_saturation[0] = ti
-        return True
-
-    def _of_states(self, fn: Any, q: np.ndarray, qi: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """fn of the checked runs' states, shape (len(idx),): of every state if the runs have
-        different systems (the batch's array-valued one), of the one state without batch axes
-        if there is one (cheaper: the same numbers), else of the batch qi."""
-        if self.varied:
-            return np.asarray(fn(q))[idx]
-        if len(idx) == 1:
-            return np.array([fn(qi[0])], float)
-        return np.asarray(fn(qi))
-
-    def guard_arrays(self) -> dict[str, np.ndarray]:
-        """The per-run arrays the guards read and write besides the public ones (the P2
-        margin's side and scale, the joints at the last check, the events' last values): a
-        compiled plant that checks the uneventful instants itself
-        (:mod:`vcc_mj.sim.plants.compiled`) updates them in place."""
-        return {"side": self._side, "scale": self._scale, "path_q": self._path_q}
 
     def converged_mask(self, q: np.ndarray, idx: np.ndarray, tol: Tolerance) -> np.ndarray:
         """Runs of idx that hold the final stage with every coordinate within ``tol``."""
@@ -1053,165 +634,6 @@ class Supervisor:
         return self.system.errors(q)
 
     # ---- trips ---------------------------------------------------------------------------------
-    def finite_trip(self, i: int, t: float, q: np.ndarray, u: np.ndarray | None) -> Trip | None:
-        bad_q = not np.all(np.isfinite(q))
-        bad_u = u is not None and not np.all(np.isfinite(u))
-        if not (bad_q or bad_u):
-            return None
-        what = "state" if bad_q else "input"
-        stage = int(self.stage[i])
-        msg = (
-            f"the {what} stopped being finite at t = {t:.6g} s in stage {stage}: "
-            f"{format_state(self.coordinates, q)}"
-        )
-        if u is not None:
-            msg += f"; u = ({', '.join(f'{float(v):.6g}' for v in np.ravel(u))})"
-        msg += ". The trajectory up to the last finite sample is saved."
-        return Trip(
-            Reason.NON_FINITE, msg, t, np.array(q, float), stage, self.coordinates, {"what": what}
-        )
-
-    def _jump_trip(self, i: int, t: float, q: np.ndarray, speed: float) -> Trip:
-        stage = int(self.stage[i])
-        lim = self.limits.joint_speed_limit
-        msg = (
-            f"the simulation is numerically unstable at t = {t:.6g} s in stage {stage}: the "
-            f"joints moved at {speed:.3g} per second between t = {self._last_t[i]:.6g} s and t, "
-            f"beyond {lim:g} (2 x mujoco.u_max) that the clamped servos allow; state "
-            f"{format_state(self.coordinates, q)}. Try a smaller mujoco.timestep, a lower "
-            "mujoco.kv or the RK4/implicitfast integrator. The trajectory up to t is saved."
-        )
-        return Trip(
-            Reason.UNSTABLE,
-            msg,
-            t,
-            np.array(q, float),
-            stage,
-            self.coordinates,
-            {"joint_speed": speed},
-        )
-
-    def _diverged_trip(self, i: int, t: float, q: np.ndarray, u: np.ndarray) -> Trip:
-        stage = int(self.stage[i])
-        peak = float(np.max(np.abs(u)))
-        msg = (
-            f"the input diverged at t = {t:.6g} s in stage {stage}: max |u| = {peak:.3g} beyond "
-            f"the batch's cap {self.limits.u_cap:g}; state {format_state(self.coordinates, q)}"
-        )
-        return Trip(
-            Reason.DIVERGED, msg, t, np.array(q, float), stage, self.coordinates, {"peak_u": peak}
-        )
-
-    def p2_trip(self, i: int, t: float, q: np.ndarray, *, at_start: bool = False) -> Trip:
-        """The P2 failure of run i at (t, q), with the numbers and the side of the curve."""
-        q = np.asarray(q, float)
-        ctl = self.controllers[i]
-        s = ctl.system
-        with np.errstate(all="ignore"):
-            m = float(ctl.p2_margin(q))
-        scale = self._scale[i]
-        mu = float(self._side[i] * m / scale) if np.isfinite(scale) else _NAN
-        H = float(s.H(q))
-        m_target, m_start, t_start = self.m_target[i], self._m_start[i], self._t_start[i]
-        start_side = _side_text(self._side[i])
-        target_side = _side_text(np.sign(m_target) or 1.0)
-        same = np.sign(m_target) == self._side[i]
-        details: dict[str, Any] = {
-            "p2_margin": num(m),
-            "normalised_margin": num(mu),
-            "singular_threshold": self.threshold,
-            "p2_margin_at_stage1_start": num(m_start),
-            "p2_margin_at_target": num(m_target),
-            "stage1_start_time": num(t_start),
-            "start_side": start_side,
-            "target_side": target_side,
-            "H": num(H),
-        }
-        D_text = ""
-        D_of = getattr(s, "D", None)  # the paper's D of eqs. (44), (54); the chained form has none
-        if D_of is not None:
-            with np.errstate(all="ignore"):
-                D = float(D_of(q))
-            details["D"] = num(D)
-            D_text = f", D = {D:.3g}"
-        if at_start:
-            where = (
-                f"stage 1 starts on a P2 singular curve at t = {t:.6g} s: det(R1)/H = {m:.3g} "
-                f"is {_below(abs(mu), self.threshold)} of the margin at the target "
-                f"({m_target:.3g}), below simulation.singular_threshold = {self.threshold:g}"
-            )
-        else:
-            where = (
-                f"P2 singularity before convergence at t = {t:.6g} s in stage 1: the normalised "
-                f"margin det(R1)/H / max(|start value| = {abs(m_start):.3g}, |target "
-                f"value| = {abs(m_target):.3g}) fell to {_below(mu, self.threshold)} < "
-                f"simulation.singular_threshold = {self.threshold:g}"
-            )
-            if mu < 0:  # a sampled check (MuJoCo's control instants) can miss the threshold
-                where += " (it had already crossed zero, the D = 0 curve, since the last check)"
-        if same:
-            side = (
-                f"The run started (t = {t_start:.4g} s) on the target's side of the singular "
-                f"curve ({start_side}); the uncontrolled zero dynamics N carried it onto a D = 0 "
-                "curve."
-            )
-        else:
-            side = (
-                f"The run started (t = {t_start:.4g} s) on the side {start_side}, while the "
-                f"target is on the side {target_side}: a D = 0 curve (Fig. 5) lies between them, "
-                "and stage 1 cannot cross it."
-            )
-        msg = (
-            f"{where}; state {format_state(self.coordinates, q)} (|H| = {abs(H):.3g} > "
-            f"schedule.H_tol = {self.H_tol:g}: not converged{D_text}). {side} The stage-1 "
-            "input grows like 1/det(R1) here. Choose an initial state between the singular "
-            "curves that contain the target, or another target. The partial trajectory is saved."
-        )
-        return Trip(Reason.SINGULAR_P2, msg, t, q, Stage.STAGE1, self.coordinates, details)
-
-    # ---- summaries -----------------------------------------------------------------------------
-    def guard_summary(self, i: int) -> dict[str, Any]:
-        """Diagnostics of run i for metrics.json (``guards`` key)."""
-        out: dict[str, Any] = {
-            "singular_threshold": self.threshold,
-            "H_tol": self.H_tol,
-            "F_tol": self.F_tol,
-            "p2_margin_at_target": num(self.m_target[i]),
-            "stage1_start": self._first_start[i],
-            "min_normalised_margin": (
-                num(self.min_margin[i]) if np.isfinite(self.min_margin[i]) else None
-            ),
-            "t_min_normalised_margin": (
-                float(self.t_min_margin[i]) if np.isfinite(self.t_min_margin[i]) else None
-            ),
-        }
-        u_max = self.limits.u_max
-        if u_max is not None:
-            n = int(self.n_checked[i])
-            first, last = self.first_saturation[i], self.last_saturation[i]
-            out["saturation"] = {
-                "u_max": u_max,
-                "instants": n,
-                "saturated_instants": int(self.n_saturated[i]),
-                "fraction": int(self.n_saturated[i]) / n if n else 0.0,
-                "first_time": None if math.isnan(first) else float(first),
-                "last_time": None if math.isnan(last) else float(last),
-                "per_input": self.saturated_per_input_of(i),
-                "peak_command": {
-                    k: float(v) for k, v in zip(self.inputs_names, self.peak_u[i], strict=True)
-                },
-            }
-        return out
-
-    def saturated_per_input_of(self, i: int) -> dict[str, int]:
-        """Per input: instants of run i with |u_i| > u_max."""
-        return {
-            k: int(v) for k, v in zip(self.inputs_names, self.saturated_per_input[i], strict=True)
-        }
 
 
-def _side_text(sign: float) -> str:
-    return "det(R1)/H > 0" if sign > 0 else "det(R1)/H < 0"
-
-
-__all__ = ["GuardLimits", "Runs", "Supervisor", "row_max"]
+__all__ = ["GuardLimits", "Runs", "Supervisor", "Tolerance"]

@@ -30,9 +30,10 @@ import numpy as np
 from mujoco.batch import Batch
 
 from ...multibody.model import RobotHandles
+from ..arrays import row_max
 from ..kinds import FEEDFORWARD
 from ..status import Reason, Trip, format_state
-from ..supervisor import Supervisor, row_max
+from ..supervisor import Supervisor
 from .feedforward import EffectiveDynamics
 
 #: how the servos' computed-torque feed-forward estimates u_dot (``mujoco.feedforward``; "none":
