@@ -1,0 +1,199 @@
+<!-- The hopper on rough ground: 180 steps 0.6 m wide from x = -6 m to 102 m, the top of each at a
+     height drawn uniformly in [-0.05, 0.05] m (numpy default_rng(2026)); the controller is not
+     told the heights. Otherwise as scene.xml. -->
+<mujoco model="hopping_robot_foot_rough_scene">
+  <include file="hopping_robot_foot.xml"/>
+  <option timestep="5e-05" integrator="RK4" gravity="0 -9.81 0"/>
+  <statistic center="0 2 0" extent="6"/>
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4" specular="0.1 0.1 0.1"/>
+    <global offwidth="1280" offheight="960"/>
+  </visual>
+  <asset>
+    <material name="step_mat" rgba="0.35 0.5 0.3 1"/>
+  </asset>
+  <worldbody>
+    <light name="top" pos="0 0 20" dir="0 0 -1" directional="true"/>
+    <geom name="step0" type="box" pos="-5.700 -0.5321 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step1" type="box" pos="-5.100 -0.4860 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step2" type="box" pos="-4.500 -0.5033 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step3" type="box" pos="-3.900 -0.5129 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step4" type="box" pos="-3.300 -0.5145 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step5" type="box" pos="-2.700 -0.4709 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step6" type="box" pos="-2.100 -0.4595 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step7" type="box" pos="-1.500 -0.5323 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step8" type="box" pos="-0.900 -0.4847 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step9" type="box" pos="-0.300 -0.5202 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step10" type="box" pos="0.300 -0.4533 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step11" type="box" pos="0.900 -0.4580 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step12" type="box" pos="1.500 -0.4864 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step13" type="box" pos="2.100 -0.4747 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step14" type="box" pos="2.700 -0.4985 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step15" type="box" pos="3.300 -0.4674 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step16" type="box" pos="3.900 -0.5052 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step17" type="box" pos="4.500 -0.5161 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step18" type="box" pos="5.100 -0.5222 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step19" type="box" pos="5.700 -0.5274 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step20" type="box" pos="6.300 -0.4974 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step21" type="box" pos="6.900 -0.5069 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step22" type="box" pos="7.500 -0.4837 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step23" type="box" pos="8.100 -0.5487 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step24" type="box" pos="8.700 -0.5052 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step25" type="box" pos="9.300 -0.5135 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step26" type="box" pos="9.900 -0.5305 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step27" type="box" pos="10.500 -0.4905 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step28" type="box" pos="11.100 -0.5065 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step29" type="box" pos="11.700 -0.5200 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step30" type="box" pos="12.300 -0.5291 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step31" type="box" pos="12.900 -0.4625 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step32" type="box" pos="13.500 -0.4703 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step33" type="box" pos="14.100 -0.4893 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step34" type="box" pos="14.700 -0.5155 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step35" type="box" pos="15.300 -0.4553 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step36" type="box" pos="15.900 -0.4937 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step37" type="box" pos="16.500 -0.5067 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step38" type="box" pos="17.100 -0.4600 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step39" type="box" pos="17.700 -0.5181 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step40" type="box" pos="18.300 -0.4804 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step41" type="box" pos="18.900 -0.5186 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step42" type="box" pos="19.500 -0.5238 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step43" type="box" pos="20.100 -0.4799 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step44" type="box" pos="20.700 -0.5272 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step45" type="box" pos="21.300 -0.5007 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step46" type="box" pos="21.900 -0.4920 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step47" type="box" pos="22.500 -0.5311 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step48" type="box" pos="23.100 -0.4769 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step49" type="box" pos="23.700 -0.4952 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step50" type="box" pos="24.300 -0.4878 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step51" type="box" pos="24.900 -0.5128 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step52" type="box" pos="25.500 -0.5080 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step53" type="box" pos="26.100 -0.5005 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step54" type="box" pos="26.700 -0.5030 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step55" type="box" pos="27.300 -0.4824 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step56" type="box" pos="27.900 -0.4923 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step57" type="box" pos="28.500 -0.5084 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step58" type="box" pos="29.100 -0.5498 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step59" type="box" pos="29.700 -0.4706 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step60" type="box" pos="30.300 -0.4981 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step61" type="box" pos="30.900 -0.5173 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step62" type="box" pos="31.500 -0.5000 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step63" type="box" pos="32.100 -0.5407 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step64" type="box" pos="32.700 -0.4595 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step65" type="box" pos="33.300 -0.4510 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step66" type="box" pos="33.900 -0.5441 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step67" type="box" pos="34.500 -0.5142 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step68" type="box" pos="35.100 -0.4770 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step69" type="box" pos="35.700 -0.5186 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step70" type="box" pos="36.300 -0.4933 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step71" type="box" pos="36.900 -0.5083 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step72" type="box" pos="37.500 -0.4726 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step73" type="box" pos="38.100 -0.4542 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step74" type="box" pos="38.700 -0.4612 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step75" type="box" pos="39.300 -0.4879 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step76" type="box" pos="39.900 -0.5340 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step77" type="box" pos="40.500 -0.4553 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step78" type="box" pos="41.100 -0.5476 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step79" type="box" pos="41.700 -0.5202 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step80" type="box" pos="42.300 -0.5218 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step81" type="box" pos="42.900 -0.4828 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step82" type="box" pos="43.500 -0.5013 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step83" type="box" pos="44.100 -0.5407 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step84" type="box" pos="44.700 -0.5487 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step85" type="box" pos="45.300 -0.4896 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step86" type="box" pos="45.900 -0.5009 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step87" type="box" pos="46.500 -0.4899 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step88" type="box" pos="47.100 -0.4936 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step89" type="box" pos="47.700 -0.4610 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step90" type="box" pos="48.300 -0.4582 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step91" type="box" pos="48.900 -0.5312 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step92" type="box" pos="49.500 -0.4558 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step93" type="box" pos="50.100 -0.4712 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step94" type="box" pos="50.700 -0.4861 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step95" type="box" pos="51.300 -0.4840 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step96" type="box" pos="51.900 -0.4954 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step97" type="box" pos="52.500 -0.4583 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step98" type="box" pos="53.100 -0.5267 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step99" type="box" pos="53.700 -0.4901 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step100" type="box" pos="54.300 -0.4686 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step101" type="box" pos="54.900 -0.5365 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step102" type="box" pos="55.500 -0.4884 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step103" type="box" pos="56.100 -0.5097 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step104" type="box" pos="56.700 -0.4734 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step105" type="box" pos="57.300 -0.5432 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step106" type="box" pos="57.900 -0.4893 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step107" type="box" pos="58.500 -0.4643 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step108" type="box" pos="59.100 -0.4872 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step109" type="box" pos="59.700 -0.5179 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step110" type="box" pos="60.300 -0.4844 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step111" type="box" pos="60.900 -0.5162 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step112" type="box" pos="61.500 -0.4831 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step113" type="box" pos="62.100 -0.5372 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step114" type="box" pos="62.700 -0.5220 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step115" type="box" pos="63.300 -0.5467 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step116" type="box" pos="63.900 -0.5416 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step117" type="box" pos="64.500 -0.4945 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step118" type="box" pos="65.100 -0.5268 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step119" type="box" pos="65.700 -0.4984 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step120" type="box" pos="66.300 -0.4840 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step121" type="box" pos="66.900 -0.4619 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step122" type="box" pos="67.500 -0.5145 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step123" type="box" pos="68.100 -0.5181 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step124" type="box" pos="68.700 -0.5186 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step125" type="box" pos="69.300 -0.5382 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step126" type="box" pos="69.900 -0.4837 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step127" type="box" pos="70.500 -0.4680 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step128" type="box" pos="71.100 -0.5027 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step129" type="box" pos="71.700 -0.4942 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step130" type="box" pos="72.300 -0.4542 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step131" type="box" pos="72.900 -0.4801 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step132" type="box" pos="73.500 -0.4755 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step133" type="box" pos="74.100 -0.4611 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step134" type="box" pos="74.700 -0.5284 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step135" type="box" pos="75.300 -0.4850 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step136" type="box" pos="75.900 -0.4783 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step137" type="box" pos="76.500 -0.4658 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step138" type="box" pos="77.100 -0.5156 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step139" type="box" pos="77.700 -0.4811 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step140" type="box" pos="78.300 -0.4896 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step141" type="box" pos="78.900 -0.5091 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step142" type="box" pos="79.500 -0.5398 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step143" type="box" pos="80.100 -0.5147 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step144" type="box" pos="80.700 -0.4537 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step145" type="box" pos="81.300 -0.5283 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step146" type="box" pos="81.900 -0.5386 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step147" type="box" pos="82.500 -0.5132 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step148" type="box" pos="83.100 -0.5399 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step149" type="box" pos="83.700 -0.5233 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step150" type="box" pos="84.300 -0.4586 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step151" type="box" pos="84.900 -0.5181 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step152" type="box" pos="85.500 -0.4914 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step153" type="box" pos="86.100 -0.5261 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step154" type="box" pos="86.700 -0.4832 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step155" type="box" pos="87.300 -0.5372 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step156" type="box" pos="87.900 -0.4710 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step157" type="box" pos="88.500 -0.5077 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step158" type="box" pos="89.100 -0.5316 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step159" type="box" pos="89.700 -0.4742 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step160" type="box" pos="90.300 -0.4946 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step161" type="box" pos="90.900 -0.5062 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step162" type="box" pos="91.500 -0.5259 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step163" type="box" pos="92.100 -0.4719 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step164" type="box" pos="92.700 -0.5135 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step165" type="box" pos="93.300 -0.5457 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step166" type="box" pos="93.900 -0.4535 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step167" type="box" pos="94.500 -0.5470 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step168" type="box" pos="95.100 -0.5380 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step169" type="box" pos="95.700 -0.5034 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step170" type="box" pos="96.300 -0.5292 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step171" type="box" pos="96.900 -0.5165 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step172" type="box" pos="97.500 -0.4932 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step173" type="box" pos="98.100 -0.4542 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step174" type="box" pos="98.700 -0.4564 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step175" type="box" pos="99.300 -0.5426 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step176" type="box" pos="99.900 -0.4647 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step177" type="box" pos="100.500 -0.5332 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step178" type="box" pos="101.100 -0.4689 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <geom name="step179" type="box" pos="101.700 -0.5204 0" size="0.300 0.5 0.5" material="step_mat" contype="0" conaffinity="3" friction="1 0.005 0.0001" condim="3"/>
+    <camera name="side" pos="0 2 14" xyaxes="1 0 0 0 1 0"/>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,165 @@
+"""The hopping robot with a foot: its MJCF against its module, its momentum map with the drift
+term against MuJoCo in flight, contact phases and a short gait."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from vcc_mj import robots
+from vcc_mj.core.hopper_flight import (
+    HopperBody,
+    body_turn,
+    gauss_nodes,
+    placement_angle,
+    plan_flight,
+    touchdown_time,
+)
+from vcc_mj.core.systems.hopping import HoppingRobot
+from vcc_mj.robots.hopper import CONTACT
+from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper
+
+ROBOT = robots.get("hopping_robot_foot")
+BODY = HopperBody.from_params(PAPER_PARAMS, CONTACT.m_foot)
+
+
+def test_the_mjcf_holds_the_contact_values_of_the_robot_module():
+    m = build_hopper()
+    spring = m.joint(CONTACT.spring_joint)
+    assert m.jnt_stiffness[spring.id] == CONTACT.spring_stiffness
+    assert m.dof_damping[spring.dofadr[0]] == CONTACT.spring_damping
+    assert m.qpos_spring[spring.qposadr[0]] == CONTACT.spring_preload
+    assert tuple(m.jnt_range[spring.id]) == (-CONTACT.spring_travel, 0.0)
+    foot = m.geom(CONTACT.foot_geom)
+    assert m.geom_size[foot.id][0] == CONTACT.foot_radius
+    assert m.geom_friction[foot.id][0] == CONTACT.friction
+    assert m.body_mass[m.body(CONTACT.foot_body).id] == CONTACT.m_foot
+    # the paper's m1 is the tip and the foot together
+    assert m.body_mass[m.body("lower_leg").id] + CONTACT.m_foot == pytest.approx(0.5, abs=1e-15)
+    for rough in (False, True):
+        mr = build_hopper(rough=rough)
+        assert np.array_equal(mr.opt.gravity, [0.0, -9.81, 0.0])
+        ground = [g for g in range(mr.ngeom) if mr.geom_bodyid[g] == 0 and mr.geom_conaffinity[g]]
+        assert len(ground) == (180 if rough else 1)
+
+
+def test_the_momentum_map_with_two_tip_masses_is_eq_34_at_rest_of_the_spring():
+    """With s = 0 the tip and the foot are the paper's m1: a, c, b of eq. (34) over m0."""
+    rng = np.random.default_rng(0)
+    red = HoppingRobot(PAPER_PARAMS, [0.0, 0.0, 0.0])
+    for _ in range(50):
+        l, psi = rng.uniform(0, 1.5), rng.uniform(-np.pi, np.pi)
+        a, b, c = red.abc([l, psi, 0.0])
+        A, C, B_l, _ = BODY.coefficients(l, psi)
+        assert A == pytest.approx(a, rel=1e-14) and C == pytest.approx(c, rel=1e-13, abs=1e-13)
+        assert B_l == pytest.approx(b, rel=1e-14, abs=1e-15)
+
+
+def _set_random(m, d, h, rng):
+    for n in ("base_x", "theta", "psi"):
+        d.qpos[h.qpos[n]] = rng.uniform(-1, 1)
+    d.qpos[h.qpos["base_y"]] = 10.0  # far above the ground: no contact
+    d.qpos[h.qpos["l"]] = rng.uniform(0.1, 1.2)
+    d.qpos[h.qpos[CONTACT.spring_joint]] = rng.uniform(-0.3, -0.01)
+    d.qvel[:] = rng.uniform(-3, 3, m.nv)
+
+
+def test_mujocos_momentum_and_positions_are_the_flight_models():
+    """At random states and rates (spring compressed too): L about the centre of mass, the
+    centre of mass and the foot. The only difference allowed in L is the point masses' own
+    rotational inertia (1e-9 kg m^2 each, 3 of them, at body rates <= ~10 rad/s)."""
+    m = build_hopper()
+    d = mujoco.MjData(m)
+    h = Handles.of(m)
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        _set_random(m, d, h, rng)
+        mujoco.mj_forward(m, d)
+        q = {n: d.qpos[h.qpos[n]] for n in h.qpos}
+        v = {n: d.qvel[h.dof[n]] for n in h.dof}
+        s, sd = q[CONTACT.spring_joint], v[CONTACT.spring_joint]
+        L = BODY.angular_momentum(q["l"], q["psi"], v["theta"], v["l"], v["psi"], s, sd)
+        assert abs(d.sensor("angmom").data[2] - L) <= 3e-8
+        p = BODY.points(q["l"], q["psi"], q["theta"], s)
+        base = d.xpos[h.base_body][:2]
+        np.testing.assert_allclose(p["com"], d.subtree_com[h.base_body][:2] - base, atol=1e-12)
+        np.testing.assert_allclose(p["foot"], d.xpos[h.foot_body][:2] - base, atol=1e-12)
+        # the drift form: theta_dot from L and the joint rates
+        rate = BODY.theta_rate(L, q["l"], q["psi"], v["l"], v["psi"], s, sd)
+        assert rate == pytest.approx(v["theta"], rel=1e-12, abs=1e-12)
+
+
+#: the trapezoids' error, 2.3e-7 rad measured (the servos' 0.5 ms transients after each set point)
+TOL = 1e-6
+
+
+def test_in_flight_with_momentum_the_body_turns_as_the_drift_model_says():
+    """MuJoCo in the air (the same gravity, no contact) with L != 0 while the servos move the
+    joints: the momentum stays constant to 1e-9 relative, and theta(t) integrated from the
+    measured joint rates by the drift model (trapezoids, every physics step) matches MuJoCo's
+    to TOL rad over 0.5 s. The instantaneous relation is exact to rounding (previous test); TOL
+    bounds the trapezoids' error at 0.05 ms steps; an error in the drift term (m0 L / a) would
+    show as ~L t / J_eff ~ 0.05 rad."""
+    m = build_hopper()
+    d = mujoco.MjData(m)
+    h = Handles.of(m)
+    d.qpos[h.qpos["base_y"]] = 30.0
+    d.qpos[h.qpos["l"]] = 0.5
+    d.qvel[h.dof["theta"]] = 0.4  # the body spinning: L != 0
+    d.qvel[h.dof["base_y"]] = 2.0
+    mujoco.mj_forward(m, d)
+    L0 = float(d.sensor("angmom").data[2])
+    assert abs(L0) > 0.5
+    theta_model = float(d.qpos[h.qpos["theta"]])
+    prev = None
+    Lmax = 0.0
+    n = round(1e-3 / m.opt.timestep)
+    dt = m.opt.timestep
+    for k in range(500 * n):
+        t = k * dt
+        if k % n == 0:  # 1 kHz set points, zero-order hold
+            d.ctrl[h.act["l_dot"]] = 0.8 * math.cos(9 * t)
+            d.ctrl[h.act["psi_dot"]] = 2.0 * math.sin(7 * t)
+        q = {nm: float(d.qpos[h.qpos[nm]]) for nm in h.qpos}
+        v = {nm: float(d.qvel[h.dof[nm]]) for nm in h.dof}
+        rate = BODY.theta_rate(L0, q["l"], q["psi"], v["l"], v["psi"], q["spring"], v["spring"])
+        if prev is not None:
+            theta_model += 0.5 * (rate + prev) * dt
+        prev = rate
+        mujoco.mj_step(m, d)
+        Lmax = max(Lmax, abs(float(d.sensor("angmom").data[2]) - L0))
+        assert d.ncon == 0
+    q = {nm: float(d.qpos[h.qpos[nm]]) for nm in h.qpos}
+    v = {nm: float(d.qvel[h.dof[nm]]) for nm in h.dof}
+    rate = BODY.theta_rate(L0, q["l"], q["psi"], v["l"], v["psi"], q["spring"], v["spring"])
+    theta_model += 0.5 * (rate + prev) * dt
+    assert Lmax <= 1e-9 * abs(L0)
+    assert abs(theta_model - q["theta"]) <= TOL, abs(theta_model - q["theta"])
+
+
+def test_the_flight_plan_lands_at_its_target_under_momentum():
+    """The plan's loop is solved so that the drift model's body turn lands at theta_T; the
+    64-node quadrature agrees with a 256-node one to 1e-12 rad."""
+    L = -0.3
+    plan = plan_flight(
+        BODY, L, 0.0, 0.55, (0.6, 0.05, 0.1), (0.8, 0.3), (0.5, -0.02, 0.0), retract=0.3
+    )
+    assert plan.solved and abs(plan.theta_T) < 1e-12
+    fine = 0.1 + body_turn(BODY, L, plan, 0.0, plan.t_end, nodes=gauss_nodes(256))
+    assert abs(fine) < 1e-12
+    l, p, dl, dp = plan.path(np.array([0.0, plan.t_end]))
+    np.testing.assert_allclose([l[0], p[0], l[1], p[1]], [0.6, 0.05, 0.5, -0.02], atol=1e-15)
+    np.testing.assert_allclose([dl[0], dp[0]], [0.8, 0.3], rtol=1e-12)
+
+
+def test_touchdown_time_and_placement():
+    # from rest with the foot's bottom h above the ground: t = sqrt(2 h / g)
+    h = 0.3
+    t = touchdown_time(3.0, 0.0, 9.81, -2.7 + 0.05, 0.05, 0.0)
+    assert t == pytest.approx(math.sqrt(2 * h / 9.81), rel=1e-12)
+    phi = placement_angle(BODY, 0.5, 0.1, 0.2)
+    assert float(BODY.foot_from_com(0.5, phi - 0.1, 0.1)[0]) == pytest.approx(0.2, abs=1e-12)
+    assert phi > 0
