@@ -74,7 +74,10 @@ def test_unknown_param_lists_allowed_keys():
         ("gains.lambda1=true", ("gains.lambda1", "boolean", "allowed: > 0")),
         ("params.M=[1, 2]", ("params.M", "list", "allowed: > 0 and <= 1e+09 [kg]")),
         ("gains=3", ("gains: expected a mapping", "3")),
-        ("system=space", ("system = 'space'", "chained_form, hopping_robot, hopping_robot_foot, space_robot")),
+        (
+            "system=space",
+            ("system = 'space'", "chained_form, hopping_robot, hopping_robot_foot, space_robot"),
+        ),
         ("schedule.kind=fixd", ("schedule.kind = 'fixd'", "did you mean 'fixed'")),
         ("schedule.depart=1", ("schedule.depart: expected true or false", "1")),
         ("video.fps=29.5", ("video.fps = 29.5 must be a whole number",)),

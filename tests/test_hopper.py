@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from vcc_mj import robots
+from vcc_mj.core.gait import GaitGains, HopCommand
 from vcc_mj.core.hopper_flight import (
     HopperBody,
     body_turn,
@@ -20,7 +21,8 @@ from vcc_mj.core.hopper_flight import (
 )
 from vcc_mj.core.systems.hopping import HoppingRobot
 from vcc_mj.robots.hopper import CONTACT
-from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper
+from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper, run_gait
+from vcc_mj.sim.status import Reason, Status
 
 ROBOT = robots.get("hopping_robot_foot")
 BODY = HopperBody.from_params(PAPER_PARAMS, CONTACT.m_foot)
@@ -163,3 +165,48 @@ def test_touchdown_time_and_placement():
     phi = placement_angle(BODY, 0.5, 0.1, 0.2)
     assert float(BODY.foot_from_com(0.5, phi - 0.1, 0.1)[0]) == pytest.approx(0.2, abs=1e-12)
     assert phi > 0
+
+
+# ---- the gait: phases from contacts, hop after hop -------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def forward_run():
+    """Four hops at 0.5 m/s from rest at a 3.6 m apex (about 2.6 s of MuJoCo)."""
+    return run_gait(HopCommand(apex_height=3.6, forward_speed=0.5), 4)
+
+
+def test_touchdown_and_liftoff_come_from_the_contact_force(forward_run):
+    """Touchdown is the first step with a foot contact force, lift-off the first without one
+    after the thrust: the stance lasts about half the spring-mass period pi sqrt(m0 / k)
+    (0.146 s; longer, as the leg also thrusts), never a clock's guess, and every flight is as
+    long as its ballistic lift-off state says (within 2 control periods)."""
+    res = forward_run
+    assert res.status == Status.CONVERGED, res.message
+    half_period = math.pi * math.sqrt(BODY.m0 / CONTACT.spring_stiffness)
+    hops = res.touchdowns()
+    assert len(hops) == 4
+    for h in hops[:-1]:
+        assert 0.9 * half_period < h.stance_time < 1.3 * half_period, h.stance_time
+    for h in hops[1:]:
+        flight = h.t_touchdown - h.t_liftoff
+        assert abs(flight - h.flight_time_planned) < 2e-3, (flight, h.flight_time_planned)
+
+
+def test_flight_momentum_is_constant_and_the_landing_on_command(forward_run):
+    """In every flight after a stance, MuJoCo's angular momentum about the centre of mass stays
+    at its lift-off value to 1e-6 relative (measured ~1e-10), and the flight lands the body and
+    the leg within 0.1 deg (1.75 mrad) of their commands (measured <= 2e-4 rad)."""
+    for h in forward_run.touchdowns()[1:]:
+        assert abs(h.L_liftoff) > 0.01  # a stance leaves momentum: the drift term is exercised
+        assert h.momentum_drift <= 1e-6, h.momentum_drift
+        assert abs(h.theta_error) <= 1.75e-3 and abs(h.leg_angle_error) <= 1.75e-3
+
+
+def test_a_fall_is_failed_with_reason_fell_and_the_hop_number():
+    """Asked for 2 m/s from rest with a placement gain 7x too large, the first stance throws
+    the foot far behind the centre of mass: it slips beyond 5 cm in hop 2, a fall."""
+    res = run_gait([HopCommand(3.6, 0.0), HopCommand(3.6, 2.0)], 6, gains=GaitGains(k_speed=1.0))
+    assert res.status == Status.FAILED and res.reason == Reason.FELL
+    assert "fell in hop 2" in res.message and "slipped" in res.message
+    assert len(res.hops) == 2 and res.hops[-1].reason == "fell"

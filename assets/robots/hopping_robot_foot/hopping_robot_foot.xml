@@ -75,7 +75,7 @@
                    stiffness="1200" springref="0.02" damping="1" solreflimit="0.002 1"/>
             <!-- m_foot [kg] -->
             <inertial pos="0 0 0" mass="0.05" diaginertia="1e-9 1e-9 1e-9"/>
-            <geom name="foot" type="sphere" size="0.05" contype="1" conaffinity="0"
+            <geom name="foot" type="sphere" size="0.05" contype="1" conaffinity="0" solref="0.002 1"
                   friction="1 0.005 0.0001" condim="3" material="foot_mat"/>
             <site name="foot"/>
           </body>

@@ -65,6 +65,8 @@ class Reason(StrEnum):
     STEP_COLLAPSED = "step_collapsed"
     #: the input grew beyond the batch's cap (e.g. lambda2 < lambda1, P1)
     DIVERGED = "diverged"
+    #: a hopping robot's body or leg touched the ground, or its foot slipped beyond its bound
+    FELL = "fell"
     #: Ctrl-C or SIGTERM
     INTERRUPTED = "interrupted"
 

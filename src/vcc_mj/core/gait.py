@@ -1,0 +1,137 @@
+"""A hopping gait's laws, per hop and per instant (Raibert's three parts), pure numpy.
+
+- Hop height by thrust: the thrust stroke of the next hop from the last apex error (an integral
+  law: the apex height grows with the energy the stroke adds, about k_spring |s| stroke).
+- Forward speed by foot placement: the foot at touchdown x_f = v T_s / 2 + k_v (v - v_cmd)
+  ahead of the centre of mass (Raibert 1986: the neutral point plus a speed correction).
+- Angular momentum by hip motion in stance: the waist's rate set point integrates the measured
+  angular momentum about the centre of mass, so that the hip's reaction against the ground
+  drives it towards zero (:class:`StanceMomentumLaw`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class HopCommand:
+    """What one hop is asked for.
+
+    Attributes
+    ----------
+    apex_height
+        height of the centre of mass above the ground at the flight's apex [m].
+    forward_speed
+        horizontal speed of the centre of mass [m/s].
+    body_attitude
+        the body angle theta at touchdown [rad].
+    """
+
+    apex_height: float
+    forward_speed: float = 0.0
+    body_attitude: float = 0.0
+
+
+@dataclass(frozen=True)
+class GaitGains:
+    """Gains of the gait's laws.
+
+    Attributes
+    ----------
+    k_speed
+        foot placement per forward-speed error [s] (Raibert's k_xdot).
+    k_height
+        thrust stroke per apex-height error [m/m].
+    k_momentum
+        stance: waist-rate set point growth per angular momentum [rad/s^2 per kg m^2/s].
+    touchdown_leg
+        the leg's extension l at touchdown [m].
+    retract
+        the leg's retraction at mid-flight [m] (the flight loop's l bump, and foot clearance).
+    thrust_speed
+        the leg's extension rate in the thrust phase [m/s].
+    stroke0, stroke_max
+        the first hop's thrust stroke and its bound [m].
+    replan_until
+        the flight plan is made again from the measured state at every control instant until
+        this long before touchdown [s]; then followed with position feedback.
+    k_track
+        joint position feedback on the plan in flight [1/s].
+    """
+
+    k_speed: float = 0.15
+    #: the placement's integral term per hop [s]: removes the steady-state speed error that
+    #: the neutral point v T_s / 2 of a point-mass model leaves on this robot
+    k_speed_i: float = 0.05
+    k_height: float = 0.1
+    k_momentum: float = 40.0
+    touchdown_leg: float = 1.0
+    retract: float = 0.85
+    thrust_speed: float = 1.0
+    stroke0: float = 0.008
+    stroke_max: float = 0.4
+    replan_until: float = 0.03
+    k_track: float = 60.0
+    #: the stance law: "attitude" (Raibert: the body held at its touchdown angle by the hip,
+    #: gain k_attitude [1/s]) or "momentum" (:class:`StanceMomentumLaw`)
+    stance_law: str = "attitude"
+    k_attitude: float = 20.0
+
+
+def foot_placement(
+    v: float, v_cmd: float, stance_time: float, k_speed: float, offset: float = 0.0
+) -> float:
+    """Raibert's foot placement [m]: the foot's distance ahead of the centre of mass at
+    touchdown, v T_s / 2 + k (v - v_cmd) + offset, for speed v [m/s] and stance duration
+    T_s [s]; ``offset`` [m] is the integral term's (:attr:`GaitGains.k_speed_i`)."""
+    return 0.5 * v * stance_time + k_speed * (v - v_cmd) + offset
+
+
+def next_stroke(stroke: float, apex: float, apex_cmd: float, gains: GaitGains) -> float:
+    """The next hop's thrust stroke [m] from this one's and its apex error, within
+    [0, stroke_max]."""
+    s = stroke + gains.k_height * (apex_cmd - apex)
+    return min(max(s, 0.0), gains.stroke_max)
+
+
+@dataclass
+class StanceMomentumLaw:
+    """The waist's rate set point in stance [rad/s]: psi_dot = k_p L / J_e + integral, the
+    integral growing at k_i L / J_e per second, L the angular momentum about the centre of
+    mass [kg m^2/s] and J_e the inertia [kg m^2] through which the hip turns the body against
+    the leg. With the foot held by friction, the leg's angle moves with the centre of mass, so
+    a faster waist turns the body back: dL/dt = -J_e d(psi_dot)/dt + (the ground's torque),
+    which the integral drives to zero."""
+
+    k_p: float
+    k_i: float
+    integral: float = field(default=0.0)
+
+    def rate(self, L: float, J_e: float, dt: float) -> float:
+        self.integral += self.k_i * L / J_e * dt
+        return self.integral + self.k_p * L / J_e
+
+
+def apex_of(y: float, vy: float, gravity: float) -> float:
+    """The apex height [m] of a ballistic centre of mass at height y [m] rising at vy [m/s]."""
+    return y + max(vy, 0.0) ** 2 / (2.0 * gravity)
+
+
+def flight_time_to(y: float, vy: float, gravity: float, y_end: float) -> float:
+    """Time [s] until a ballistic point at (y, vy) falls to y_end (the later root), NaN if
+    never."""
+    disc = vy * vy + 2.0 * gravity * (y - y_end)
+    return math.nan if disc < 0 else (vy + math.sqrt(disc)) / gravity
+
+
+__all__ = [
+    "GaitGains",
+    "HopCommand",
+    "StanceMomentumLaw",
+    "apex_of",
+    "flight_time_to",
+    "foot_placement",
+    "next_stroke",
+]

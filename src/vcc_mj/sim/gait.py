@@ -1,0 +1,467 @@
+"""The hopper's gait in MuJoCo: phases from the contacts, hop after hop.
+
+Every physics step the foot's contact with the ground is read from MuJoCo's contacts
+(``mj_contactForce``): touchdown is the first step with a foot contact of positive normal
+force, lift-off the first step without one (never a clock). In stance the spring's rate tells
+compression from thrust (its largest compression is the switch). Any contact of the body or the
+leg with the ground is a fall.
+
+The controllers, at the control rate:
+
+- flight: the plan of :func:`vcc_mj.core.hopper_flight.plan_flight`, made again at every control
+  instant from the measured state (the angular momentum L measured at lift-off -- constant in
+  flight --, the joints, the centre of mass) until ``replan_until`` before the touchdown time,
+  which the ballistic centre of mass and the planned touchdown posture give; then followed with
+  joint position feedback. It lands the leg at Raibert's foot-placement angle and the body at
+  the commanded attitude;
+- stance: the leg held, then lengthened by the thrust stroke (hop height); the waist's rate by
+  :class:`~vcc_mj.core.gait.StanceMomentumLaw` (the angular momentum towards zero).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ..core.gait import (
+    GaitGains,
+    HopCommand,
+    StanceMomentumLaw,
+    apex_of,
+    foot_placement,
+    next_stroke,
+)
+from ..core.hopper_flight import (
+    Flight,
+    HopperBody,
+    correct_flight,
+    placement_angle,
+    plan_flight,
+    touchdown_time,
+)
+from ..multibody.params import apply_fields
+from ..robots import get as get_robot
+from ..robots.hopper import CONTACT, Phase
+from .status import Reason, Status
+
+ROBOT_NAME = "hopping_robot_foot"
+#: the paper's hopping robot (configs/hopping_robot.yaml)
+PAPER_PARAMS = {"M": 2.0, "J": 2.0 / 3.0, "r": 1.0, "m1": 0.5, "m2": 0.1, "d": 1.0}
+POINT_INERTIA = 1e-9
+
+
+def build_hopper(
+    params: dict[str, float] | None = None, *, rough: bool = False, gravity: float = 9.81
+) -> mujoco.MjModel:
+    """The hopper's MuJoCo model: ``scene.xml`` (flat) or ``scene_rough.xml``, the robot's
+    parameters through its field map (paper values by default), gravity [m/s^2] along -y."""
+    robot = get_robot(ROBOT_NAME)
+    scene = robot.assets_dir() / CONTACT.scenes[1 if rough else 0]
+    spec = mujoco.MjSpec.from_file(str(scene))
+    apply_fields(spec, robot.fields(params or PAPER_PARAMS, POINT_INERTIA))
+    spec.option.gravity = np.array([0.0, -float(gravity), 0.0])
+    return spec.compile()
+
+
+@dataclass
+class Handles:
+    """Addresses in a compiled hopper model."""
+
+    qpos: dict[str, int]
+    dof: dict[str, int]
+    act: dict[str, int]
+    foot_geom: int
+    base_body: int
+    foot_body: int
+    robot_geoms: np.ndarray
+
+    @classmethod
+    def of(cls, m: mujoco.MjModel) -> Handles:
+        names = ("base_x", "base_y", "theta", "psi", "l", CONTACT.spring_joint)
+        robot_geoms = np.array(
+            [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.geom_contype[g]]
+        )
+        return cls(
+            qpos={n: int(m.joint(n).qposadr[0]) for n in names},
+            dof={n: int(m.joint(n).dofadr[0]) for n in names},
+            act={n: m.actuator(n).id for n in ("l_dot", "psi_dot")},
+            foot_geom=m.geom(CONTACT.foot_geom).id,
+            base_body=m.body("base").id,
+            foot_body=m.body(CONTACT.foot_body).id,
+            robot_geoms=robot_geoms,
+        )
+
+
+def ground_contact(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[float, int, bool]:
+    """(normal force of the foot on the ground [N], the id of another robot geom touching the
+    ground or -1, whether the foot has a contact at all), from MuJoCo's contacts of the last
+    step. A foot contact of zero force is a separating one (the foot leaving)."""
+    force = 0.0
+    fell = -1
+    touching = False
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        other = g2 if m.geom_bodyid[g1] == 0 else g1
+        if m.geom_bodyid[g1] != 0 and m.geom_bodyid[g2] != 0:
+            continue
+        if other == h.foot_geom:
+            touching = True
+            mujoco.mj_contactForce(m, d, i, f6)
+            force += float(f6[0])
+        else:
+            fell = other
+    return force, fell, touching
+
+
+@dataclass
+class HopRecord:
+    """One hop: from a lift-off (or the start) through its flight to the touchdown and the
+    stance that follows. Angles [rad], lengths [m], times [s], momentum [kg m^2/s]."""
+
+    hop: int
+    command: dict[str, float]
+    t_liftoff: float = math.nan
+    L_liftoff: float = math.nan
+    speed: float = math.nan  # horizontal centre-of-mass speed in this flight
+    apex_predicted: float = math.nan  # from the lift-off state (ballistic)
+    apex: float = math.nan  # the highest centre of mass of this flight, measured
+    flight_time_planned: float = math.nan
+    t_touchdown: float = math.nan
+    theta_cmd: float = math.nan
+    leg_angle_cmd: float = math.nan
+    theta_error: float = math.nan  # theta - theta_cmd at touchdown
+    leg_angle_error: float = math.nan  # (theta + psi) - phi_cmd at touchdown
+    #: max |L - L_liftoff| over this flight [kg m^2/s], and relative to max(|L_liftoff|, the
+    #: body's share max (a / m0) |theta_dot|)
+    momentum_deviation: float = math.nan
+    momentum_drift: float = math.nan
+    plan_solved: bool = False
+    loop: float = math.nan  # the lift-off plan's loop amplitude [rad]
+    stroke: float = math.nan  # the thrust stroke of the stance after this touchdown
+    stance_time: float = math.nan
+    foot_slip: float = math.nan  # the foot's largest horizontal travel in this stance
+    status: str = "ok"
+    reason: str | None = None
+
+
+@dataclass
+class GaitResult:
+    """The outcome of a gait run: per-hop records, the run's status and reason."""
+
+    hops: list[HopRecord]
+    status: Status
+    reason: Reason | None
+    message: str
+    t_end: float
+    wall_time_s: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def touchdowns(self) -> list[HopRecord]:
+        """The hops that reached their touchdown."""
+        return [h for h in self.hops if not math.isnan(h.t_touchdown)]
+
+    def table(self) -> list[dict[str, Any]]:
+        return [asdict(h) for h in self.hops]
+
+
+def _commands(commands: HopCommand | Sequence[HopCommand], n: int) -> list[HopCommand]:
+    if isinstance(commands, HopCommand):
+        return [commands] * n
+    cmds = list(commands)
+    return cmds + [cmds[-1]] * (n - len(cmds))
+
+
+def run_gait(
+    commands: HopCommand | Sequence[HopCommand],
+    hops: int,
+    *,
+    rough: bool = False,
+    gravity: float = 9.81,
+    gains: GaitGains | None = None,
+    params: dict[str, float] | None = None,
+    control_rate: float = 1000.0,
+    slip_bound: float = 0.05,
+) -> GaitResult:
+    """Hop ``hops`` times from rest at the first command's apex (the posture of a vertical
+    leg at ``touchdown_leg``, the body at its attitude, L = 0) and stop at the last hop's
+    touchdown. ``commands``: one for every hop or a list (the last one repeats).
+
+    Status: ``converged`` if every hop landed (the errors are in the records, judged by the
+    caller), ``failed`` with reason ``fell`` at the first fall (the hop's number in the message),
+    a foot slip beyond ``slip_bound`` [m] being a fall.
+    """
+    import time
+
+    wall0 = time.perf_counter()
+    gains = gains or GaitGains()
+    cmds = _commands(commands, hops)
+    p = params or PAPER_PARAMS
+    m = build_hopper(p, rough=rough, gravity=gravity)
+    d = mujoco.MjData(m)
+    h = Handles.of(m)
+    body = HopperBody.from_params(p, CONTACT.m_foot)
+    dt = m.opt.timestep
+    n_ctrl = max(1, round(1.0 / (control_rate * dt)))
+    dt_c = n_ctrl * dt
+    g = gravity
+
+    qa, va = h.qpos, h.dof
+
+    def q_of(n: str) -> float:
+        return float(d.qpos[qa[n]])
+
+    def v_of(n: str) -> float:
+        return float(d.qvel[va[n]])
+
+    def com() -> tuple[np.ndarray, np.ndarray]:
+        return d.subtree_com[h.base_body][:2].copy(), d.sensor("com_vel").data[:2].copy()
+
+    def momentum() -> float:
+        return float(d.sensor("angmom").data[2])
+
+    # ---- the start: at rest at the first command's apex, the leg vertical
+    c0 = cmds[0]
+    d.qpos[qa["l"]] = gains.touchdown_leg
+    d.qpos[qa["theta"]] = c0.body_attitude
+    d.qpos[qa["psi"]] = -c0.body_attitude
+    d.qpos[qa[CONTACT.spring_joint]] = 0.0
+    mujoco.mj_forward(m, d)
+    y_c = float(d.subtree_com[h.base_body][1])
+    d.qpos[qa["base_y"]] += c0.apex_height - y_c
+    d.qvel[va["base_x"]] = c0.forward_speed
+    mujoco.mj_forward(m, d)
+
+    records: list[HopRecord] = []
+    stroke = gains.stroke0
+    stance_time = 0.3  # the first placement's guess of the stance duration [s]
+    status, reason, message = Status.CONVERGED, None, ""
+
+    place = {"offset": 0.0}
+
+    def start_flight(hop: int, t: float) -> dict[str, Any]:
+        """At lift-off: L, the speed, the touchdown targets."""
+        cmd = cmds[hop]
+        rec = HopRecord(hop=hop + 1, command=asdict(cmd))
+        pc, vc = com()
+        rec.t_liftoff = t
+        rec.L_liftoff = momentum()
+        rec.speed = float(vc[0])
+        rec.apex_predicted = apex_of(float(pc[1]), float(vc[1]), g)
+        place["offset"] += gains.k_speed_i * (rec.speed - cmd.forward_speed)
+        x_f = foot_placement(
+            rec.speed, cmd.forward_speed, stance_time, gains.k_speed, place["offset"]
+        )
+        s = q_of(CONTACT.spring_joint)
+        phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
+        rec.theta_cmd = cmd.body_attitude
+        rec.leg_angle_cmd = phi
+        records.append(rec)
+        return {
+            "rec": rec,
+            "psi_T": phi - cmd.body_attitude,
+            "apex": float(pc[1]),
+            "L_scale": 0.0,
+            "L_dev": 0.0,
+            "plan": None,
+            "free": t == 0.0,
+        }
+
+    phase = Phase.FLIGHT
+    fl = start_flight(0, 0.0)
+    stance: dict[str, Any] = {}
+    hop = 0
+    step = 0
+    t = 0.0
+    t_max = 20.0 * hops + 10.0
+    while t < t_max:
+        if step % n_ctrl == 0:
+            t = float(d.time)
+            if phase is Phase.FLIGHT:
+                u = _flight_control(d, body, fl, gains, t, dt_c, g, q_of, v_of, com)
+            else:
+                u = _stance_control(body, stance, gains, dt_c, phase, q_of, v_of, momentum)
+            d.ctrl[h.act["l_dot"]] = u[0]
+            d.ctrl[h.act["psi_dot"]] = u[1]
+        mujoco.mj_step(m, d)
+        step += 1
+        t = float(d.time)
+        force, fell, touching = ground_contact(m, d, h)
+        if fell >= 0:
+            name = m.geom(fell).name
+            status, reason = Status.FAILED, Reason.FELL
+            message = f"fell in hop {hop + 1} at t = {t:.3f} s: {name} touched the ground"
+            records[-1].status, records[-1].reason = "failed", "fell"
+            break
+        if phase is Phase.FLIGHT:
+            y = float(d.subtree_com[h.base_body][1])
+            fl["apex"] = max(fl["apex"], y)
+            if not fl["free"] and not touching:
+                # the flight's momentum: the first step with no foot contact left (the lift-off
+                # step's RK4 stages may still see the separating contact)
+                fl["free"] = True
+                fl["rec"].L_liftoff = momentum()
+            if step % n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
+                # MuJoCo's momentum about the centre of mass against the lift-off value, and
+                # the body's share (a / m0) |theta_dot| that a drift is relative to
+                fl["L_dev"] = max(fl["L_dev"], abs(momentum() - fl["rec"].L_liftoff))
+                a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
+                fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(v_of("theta")))
+            rec = fl["rec"]
+            if force > 0.0:  # touchdown
+                rec.t_touchdown = t
+                th, ps = q_of("theta"), q_of("psi")
+                rec.theta_error = th - rec.theta_cmd
+                rec.leg_angle_error = th + ps - rec.leg_angle_cmd
+                rec.apex = fl["apex"]
+                scale = max(fl["L_scale"], abs(rec.L_liftoff))
+                rec.momentum_drift = fl["L_dev"] / scale if scale > 0 else math.nan
+                rec.momentum_deviation = fl["L_dev"]
+                # the hop height law: the next thrust from the apex of the flight just ended
+                stroke = next_stroke(stroke, rec.apex, rec.command["apex_height"], gains)
+                rec.stroke = stroke
+                rec.plan_solved = bool(fl.get("solved", False))
+                if hop + 1 >= hops:
+                    break
+                phase = Phase.COMPRESSION
+                stance = {
+                    "t0": t,
+                    "foot_x0": float(d.xpos[h.foot_body][0]),
+                    "phi0": th + ps,
+                    "theta0": th,
+                    "slip": 0.0,
+                    "law": StanceMomentumLaw(k_p=0.0, k_i=gains.k_momentum),
+                    "l_end": q_of("l") + stroke,
+                    "compressed": False,
+                }
+        else:
+            # slip: the contact point's travel, the foot centre's minus its rolling R dphi
+            phi = q_of("theta") + q_of("psi")
+            roll = -CONTACT.foot_radius * (phi - stance["phi0"])
+            slip = abs(float(d.xpos[h.foot_body][0]) - stance["foot_x0"] - roll)
+            stance["slip"] = max(stance["slip"], slip)
+            if stance["slip"] > slip_bound:
+                status, reason = Status.FAILED, Reason.FELL
+                message = (
+                    f"fell in hop {hop + 1} at t = {t:.3f} s: the foot slipped "
+                    f"{stance['slip']:.3f} m (bound {slip_bound} m)"
+                )
+                records[-1].status, records[-1].reason = "failed", "fell"
+                break
+            sd = v_of(CONTACT.spring_joint)
+            if phase is Phase.COMPRESSION and q_of(CONTACT.spring_joint) < -1e-3 and sd > 0:
+                phase = Phase.THRUST
+            # lift-off: the contact force gone after the thrust began (a zero force while the
+            # spring still shortens is the foot's bounce at impact, not a lift-off)
+            if force <= 0.0 and phase is Phase.THRUST:
+                prev = records[-1]
+                prev.stance_time = t - stance["t0"]
+                prev.foot_slip = stance["slip"]
+                stance_time = prev.stance_time
+                hop += 1
+                phase = Phase.FLIGHT
+                fl = start_flight(hop, t)
+    else:
+        status, reason, message = Status.NOT_CONVERGED, Reason.RUN_ENDED, "time ran out"
+    if status is Status.CONVERGED:
+        message = f"{len(records)} hops, every one landed"
+    return GaitResult(
+        hops=records,
+        status=status,
+        reason=reason,
+        message=message,
+        t_end=t,
+        wall_time_s=time.perf_counter() - wall0,
+        info={"control_rate": control_rate, "timestep": dt, "gravity": gravity, "rough": rough},
+    )
+
+
+def _flight_control(
+    d: mujoco.MjData,
+    body: HopperBody,
+    fl: dict[str, Any],
+    gains: GaitGains,
+    t: float,
+    dt_c: float,
+    g: float,
+    q_of: Any,
+    v_of: Any,
+    com: Any,
+) -> tuple[float, float]:
+    """The joints' rate set points in flight: the plan made at lift-off (the touchdown time
+    from the ballistic centre of mass and the touchdown posture), corrected from the measured
+    state at every instant until ``replan_until`` before touchdown; the set point moves the
+    joint from where it is to where the path is one control period later."""
+    rec: HopRecord = fl["rec"]
+    flight: Flight | None = fl["plan"]
+    s = q_of(CONTACT.spring_joint)
+    lT, psT, thT = gains.touchdown_leg, fl["psi_T"], rec.theta_cmd
+    L = rec.L_liftoff
+    q = (q_of("l"), q_of("psi"), q_of("theta"))
+    if flight is None:
+        pc, vc = com()
+        dy = float(body.foot_from_com(lT, psT, thT, s)[1])
+        tau = touchdown_time(float(pc[1]), float(vc[1]), g, dy, CONTACT.foot_radius, 0.0)
+        if math.isnan(tau) or tau <= dt_c:
+            return 0.0, 0.0
+        plan = plan_flight(
+            body,
+            L,
+            t,
+            tau,
+            q,
+            (v_of("l"), v_of("psi")),
+            (lT, psT, thT),
+            retract=gains.retract,
+            s=s,
+        )
+        flight = Flight(plan)
+        fl["solved"] = plan.solved
+        rec.loop = plan.loop
+        rec.flight_time_planned = (t - rec.t_liftoff) + tau
+    elif flight.plan.t_end - t > gains.replan_until:
+        flight, solved = correct_flight(body, L, flight.plan, t, q, thT, s=s)
+        fl["solved"] = solved
+    fl["plan"] = flight
+    l1, p1, _, _ = flight.path(t + dt_c)
+    return (float(l1) - q[0]) / dt_c, (float(p1) - q[1]) / dt_c
+
+
+def _stance_control(
+    body: HopperBody,
+    st: dict[str, Any],
+    gains: GaitGains,
+    dt_c: float,
+    phase: Phase,
+    q_of: Any,
+    v_of: Any,
+    momentum: Any,
+) -> tuple[float, float]:
+    l, ps = q_of("l"), q_of("psi")
+    if gains.stance_law == "momentum":
+        a, c, _, _ = body.coefficients(l, ps)
+        J_e = (a - c) / body.m0
+        u_p = st["law"].rate(momentum(), J_e, dt_c)
+    else:  # Raibert's attitude servo: theta_dot = -k (theta - theta at touchdown)
+        th = q_of("theta")
+        u_p = v_of("theta") + v_of("psi") + gains.k_attitude * (th - st["theta0"])
+    u_l = 0.0
+    if phase is Phase.THRUST and l < st["l_end"]:
+        u_l = min(gains.thrust_speed, (st["l_end"] - l) / dt_c)
+    return u_l, u_p
+
+
+__all__ = [
+    "GaitResult",
+    "Handles",
+    "HopRecord",
+    "build_hopper",
+    "ground_contact",
+    "run_gait",
+]
