@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from vcc_mj import robots
-from vcc_mj.core.gait import GaitGains, HopCommand
+from vcc_mj.core.gait import GaitGains, HopCommand, speed_profile
 from vcc_mj.core.hopper_flight import (
     HopperBody,
     body_turn,
+    correct_flight,
     gauss_nodes,
     placement_angle,
     plan_flight,
@@ -21,7 +22,7 @@ from vcc_mj.core.hopper_flight import (
 )
 from vcc_mj.core.systems.hopping import HoppingRobot
 from vcc_mj.robots.hopper import CONTACT
-from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper, run_gait
+from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper, gait_summary, run_gait
 from vcc_mj.sim.status import Reason, Status
 
 ROBOT = robots.get("hopping_robot_foot")
@@ -157,6 +158,27 @@ def test_the_flight_plan_lands_at_its_target_under_momentum():
     np.testing.assert_allclose([dl[0], dp[0]], [0.8, 0.3], rtol=1e-12)
 
 
+def test_a_correction_lands_at_its_target():
+    """A correction from a state off the plan (joints 1 cm / 0.02 rad off, theta 0.01 rad off)
+    lands at theta_T by the model, checked with a 256-node rule over the time left (the
+    64-node rule is converged to 1e-11 rad here; 32 nodes are 4e-6 rad off)."""
+    L = 0.2
+    plan = plan_flight(
+        BODY, L, 0.0, 0.55, (0.6, 0.05, 0.1), (0.8, 0.3), (0.5, -0.02, 0.0), retract=0.3
+    )
+    t = 0.2
+    l, p, _, _ = plan.path(t)
+    theta = 0.1 + body_turn(BODY, L, plan, 0.0, t) + 0.01
+    q = (float(l) + 0.01, float(p) - 0.02, theta)
+    flight, solved = correct_flight(BODY, L, plan, t, q, 0.0)
+    assert solved
+    fine = theta + body_turn(BODY, L, flight, t, plan.t_end, nodes=gauss_nodes(256))
+    assert abs(fine) < 1e-11
+    l1, p1, _, _ = flight.path(np.array([t, plan.t_end]))
+    np.testing.assert_allclose([l1[0], p1[0]], q[:2], atol=1e-15)
+    np.testing.assert_allclose([l1[1], p1[1]], [0.5, -0.02], atol=1e-15)
+
+
 def test_touchdown_time_and_placement():
     # from rest with the foot's bottom h above the ground: t = sqrt(2 h / g)
     h = 0.3
@@ -210,3 +232,29 @@ def test_a_fall_is_failed_with_reason_fell_and_the_hop_number():
     assert res.status == Status.FAILED and res.reason == Reason.FELL
     assert "fell in hop 2" in res.message and "slipped" in res.message
     assert len(res.hops) == 2 and res.hops[-1].reason == "fell"
+
+
+@pytest.mark.slow
+def test_one_hundred_hops_on_flat_ground_with_a_speed_step():
+    """100 hops, forward speed 0 -> 1 m/s -> 0 (a third each), apex 3.6 m, Earth's gravity:
+    no fall; every touchdown within 0.1 deg of the commanded attitude and leg angle
+    (measured <= 3e-4 rad); apex within 2 % after 5 hops of each command; the speed within
+    10 % of the step after 5 hops; momentum constant in every flight to 1e-6 relative."""
+    res = run_gait(speed_profile(100), 100)
+    s = gait_summary(res)
+    assert res.status == Status.CONVERGED and s["hops_landed"] == 100, res.message
+    assert s["touchdowns_within_0.1deg"] == 100
+    assert s["max_apex_error_rel_after_5_hops"] <= 0.02
+    for step in s["speed_steps"]:
+        assert step["max_error_after_5_hops_m_s"] <= 0.1, step
+    assert s["max_momentum_drift_rel"] <= 1e-6
+
+
+@pytest.mark.slow
+def test_rough_ground_hops_without_falling():
+    """The same 100 hops on steps of +-5 cm the controller does not know: >= 95 hops
+    without a fall (the touchdown errors grow with the step: the posture is reached at the
+    flat ground's touchdown time)."""
+    res = run_gait(speed_profile(100), 100, rough=True)
+    landed = len(res.touchdowns()) - (0 if res.reason is None else 1)
+    assert landed >= 95, res.message

@@ -44,8 +44,9 @@ class GaitGains:
         foot placement per forward-speed error [s] (Raibert's k_xdot).
     k_height
         thrust stroke per apex-height error [m/m].
-    k_momentum
-        stance: waist-rate set point growth per angular momentum [rad/s^2 per kg m^2/s].
+    k_momentum, k_momentum_p
+        stance: the waist-rate set point's growth [1/s^2] and proportional part [1/s] per
+        angular momentum over the inertia J_e (:class:`StanceMomentumLaw`).
     touchdown_leg
         the leg's extension l at touchdown [m].
     retract
@@ -65,18 +66,21 @@ class GaitGains:
     #: the placement's integral term per hop [s]: removes the steady-state speed error that
     #: the neutral point v T_s / 2 of a point-mass model leaves on this robot
     k_speed_i: float = 0.05
-    k_height: float = 0.1
-    k_momentum: float = 40.0
+    k_height: float = 0.5
+    #: thrust: the leg's extension rate per predicted apex error [1/s]
+    k_thrust: float = 30.0
+    k_momentum: float = 400.0
+    k_momentum_p: float = 0.0
     touchdown_leg: float = 1.0
     retract: float = 0.85
-    thrust_speed: float = 1.0
-    stroke0: float = 0.008
-    stroke_max: float = 0.4
+    thrust_speed: float = 4.0
+    stroke0: float = 0.0
+    stroke_max: float = 0.3
     replan_until: float = 0.03
     k_track: float = 60.0
     #: the stance law: "attitude" (Raibert: the body held at its touchdown angle by the hip,
     #: gain k_attitude [1/s]) or "momentum" (:class:`StanceMomentumLaw`)
-    stance_law: str = "attitude"
+    stance_law: str = "momentum"
     k_attitude: float = 20.0
 
 
@@ -90,10 +94,11 @@ def foot_placement(
 
 
 def next_stroke(stroke: float, apex: float, apex_cmd: float, gains: GaitGains) -> float:
-    """The next hop's thrust stroke [m] from this one's and its apex error, within
-    [0, stroke_max]."""
+    """The next stance's apex bias [m] (what the thrust aims above the command to make up for
+    the losses its energy balance does not see) from this one's and the apex error, within
+    [-stroke_max, stroke_max]."""
     s = stroke + gains.k_height * (apex_cmd - apex)
-    return min(max(s, 0.0), gains.stroke_max)
+    return min(max(s, -gains.stroke_max), gains.stroke_max)
 
 
 @dataclass
@@ -126,6 +131,17 @@ def flight_time_to(y: float, vy: float, gravity: float, y_end: float) -> float:
     return math.nan if disc < 0 else (vy + math.sqrt(disc)) / gravity
 
 
+def speed_profile(n: int, apex: float = 3.6, v: float = 1.0) -> list[HopCommand]:
+    """n hop commands at apex ``apex`` [m]: forward speed 0, then ``v`` [m/s], then 0 again,
+    a third of the hops each."""
+    k = n // 3
+    return (
+        [HopCommand(apex, 0.0)] * k
+        + [HopCommand(apex, v)] * k
+        + [HopCommand(apex, 0.0)] * (n - 2 * k)
+    )
+
+
 __all__ = [
     "GaitGains",
     "HopCommand",
@@ -134,4 +150,5 @@ __all__ = [
     "flight_time_to",
     "foot_placement",
     "next_stroke",
+    "speed_profile",
 ]

@@ -403,8 +403,19 @@ def correct_flight(
     def make(x: float) -> Flight:
         return Flight(plan, Correction(t, plan.t_end, e_l, e_p, x))
 
+    # the paths at the quadrature nodes: the plan's and the fading offsets' parts do not depend
+    # on the loop, which only adds x (loop, dloop); one evaluation of a, c, b per trial
+    sig, w = _NODES, _WEIGHTS
+    T = plan.t_end - t
+    l0, p0, dl0, dp0 = make(0.0).path(t + T * sig)
+    loop, dloop = _loop(sig)
+    dloop = dloop / T
+    m0L = body.m0 * L
+
     def residual(x: float) -> float:
-        return q[2] + body_turn(body, L, make(x), t, plan.t_end, s) - theta_T
+        a, c, b_l, _ = body.coefficients(l0, p0 + x * loop, s)
+        turn = T * float(np.sum(w * (m0L - c * (dp0 + x * dloop) - b_l * dl0) / a))
+        return q[2] + turn - theta_T
 
     x0 = 0.0 if previous is None else previous.loop * 0.0
     x, solved = _secant(residual, x0, x0 + 1e-3, loop_max)

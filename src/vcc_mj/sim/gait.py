@@ -105,6 +105,8 @@ def ground_contact(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[flo
     fell = -1
     touching = False
     f6 = np.zeros(6)
+    if d.ncon == 0:
+        return force, fell, touching
     for i in range(d.ncon):
         c = d.contact[i]
         g1, g2 = int(c.geom1), int(c.geom2)
@@ -223,6 +225,9 @@ def run_gait(
     def com() -> tuple[np.ndarray, np.ndarray]:
         return d.subtree_com[h.base_body][:2].copy(), d.sensor("com_vel").data[:2].copy()
 
+    def com_y() -> tuple[float, float]:
+        return float(d.subtree_com[h.base_body][1]), float(d.sensor("com_vel").data[1])
+
     def momentum() -> float:
         return float(d.sensor("angmom").data[2])
 
@@ -286,7 +291,9 @@ def run_gait(
             if phase is Phase.FLIGHT:
                 u = _flight_control(d, body, fl, gains, t, dt_c, g, q_of, v_of, com)
             else:
-                u = _stance_control(body, stance, gains, dt_c, phase, q_of, v_of, momentum)
+                u = _stance_control(
+                    body, stance, gains, dt_c, phase, q_of, v_of, momentum, com_y, g
+                )
             d.ctrl[h.act["l_dot"]] = u[0]
             d.ctrl[h.act["psi_dot"]] = u[1]
         mujoco.mj_step(m, d)
@@ -324,6 +331,7 @@ def run_gait(
                 rec.momentum_drift = fl["L_dev"] / scale if scale > 0 else math.nan
                 rec.momentum_deviation = fl["L_dev"]
                 # the hop height law: the next thrust from the apex of the flight just ended
+                # the hop height law's bias from the apex of the flight just ended
                 stroke = next_stroke(stroke, rec.apex, rec.command["apex_height"], gains)
                 rec.stroke = stroke
                 rec.plan_solved = bool(fl.get("solved", False))
@@ -336,8 +344,10 @@ def run_gait(
                     "phi0": th + ps,
                     "theta0": th,
                     "slip": 0.0,
-                    "law": StanceMomentumLaw(k_p=0.0, k_i=gains.k_momentum),
+                    "law": StanceMomentumLaw(k_p=gains.k_momentum_p, k_i=gains.k_momentum),
                     "l_end": q_of("l") + stroke,
+                    "apex_target": cmds[min(hop + 1, hops - 1)].apex_height + stroke,
+                    "l0": q_of("l"),
                     "compressed": False,
                 }
         else:
@@ -442,6 +452,8 @@ def _stance_control(
     q_of: Any,
     v_of: Any,
     momentum: Any,
+    com_y: Any,
+    g: float,
 ) -> tuple[float, float]:
     l, ps = q_of("l"), q_of("psi")
     if gains.stance_law == "momentum":
@@ -452,9 +464,84 @@ def _stance_control(
         th = q_of("theta")
         u_p = v_of("theta") + v_of("psi") + gains.k_attitude * (th - st["theta0"])
     u_l = 0.0
-    if phase is Phase.THRUST and l < st["l_end"]:
-        u_l = min(gains.thrust_speed, (st["l_end"] - l) / dt_c)
+    if phase is Phase.THRUST:
+        # thrust towards the apex the state promises: the centre of mass's vertical energy
+        # and the spring's energy above its preload, all turned into height
+        y, vy = com_y()
+        sp = q_of(CONTACT.spring_joint)
+        k, s0 = CONTACT.spring_stiffness, CONTACT.spring_preload
+        spring = 0.5 * k * ((s0 - sp) ** 2 - s0**2)
+        apex = y + (0.5 * body.m0 * vy * vy + spring) / (body.m0 * g)
+        u_l = gains.k_thrust * (st["apex_target"] - apex)
+        u_l = min(max(u_l, -gains.thrust_speed), gains.thrust_speed)
     return u_l, u_p
+
+
+DEG = math.pi / 180.0
+
+
+def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
+    """The numbers of a gait run: the touchdowns' attitude and leg-angle errors [rad] and how
+    many are within 1 and 0.1 deg, the apex error relative to its command after ``settle``
+    hops of each command, per command the forward-speed tracking (hops until within 0.1 m/s
+    for good, the largest error after ``settle`` hops), the flights' momentum drift (relative,
+    over the flights with |L| >= 1e-3 kg m^2/s; absolute over all), the largest foot slip."""
+    td = res.touchdowns()
+    worst = [max(abs(h.theta_error), abs(h.leg_angle_error)) for h in td]
+    out: dict = {
+        "status": str(res.status),
+        "reason": None if res.reason is None else str(res.reason),
+        "message": res.message,
+        "hops_landed": len(td),
+        "hops_without_fall": len(td) if res.reason is None else len(td) - 1,
+        "max_theta_error_rad": max(abs(h.theta_error) for h in td),
+        "max_leg_angle_error_rad": max(abs(h.leg_angle_error) for h in td),
+        "touchdowns_within_1deg": sum(w <= 1.0 * DEG for w in worst),
+        "touchdowns_within_0.1deg": sum(w <= 0.1 * DEG for w in worst),
+        "wall_time_s": res.wall_time_s,
+        "simulated_s": res.t_end,
+    }
+    # apex: every hop after the first few of each command
+    apex_err = []
+    speed_steps = []
+    seg_start = 0
+    for i in range(1, len(td) + 1):
+        if i == len(td) or td[i].command != td[seg_start].command:
+            seg = td[seg_start:i]
+            cmd = seg[0].command
+            steady = seg[settle:]
+            apex_err += [
+                abs(h.apex - h.command["apex_height"]) / h.command["apex_height"] for h in steady
+            ]
+            # the speed of the flight before touchdown h (measured at the lift-off before it)
+            v = [h.speed for h in seg]
+            ok = [abs(x - cmd["forward_speed"]) <= 0.1 * 1.0 for x in v]
+            first_ok = next((j for j in range(len(ok)) if all(ok[j:])), None)
+            speed_steps.append(
+                {
+                    "from_hop": seg[0].hop,
+                    "command_m_s": cmd["forward_speed"],
+                    "hops_to_within_10pct_for_good": first_ok,
+                    "max_error_after_5_hops_m_s": max(
+                        (abs(x - cmd["forward_speed"]) for x in v[settle:]), default=math.nan
+                    ),
+                }
+            )
+            seg_start = i
+    out["max_apex_error_rel_after_5_hops"] = max(apex_err, default=math.nan)
+    out["speed_steps"] = speed_steps
+    flights = [h for h in td if not math.isnan(h.momentum_drift)]
+    moving = [h for h in flights if abs(h.L_liftoff) >= 1e-3]
+    out["max_momentum_drift_rel"] = max((h.momentum_drift for h in moving), default=math.nan)
+    out["flights_with_L_over_1e-3"] = len(moving)
+    out["max_momentum_deviation_abs"] = max(
+        (h.momentum_deviation for h in flights), default=math.nan
+    )
+    out["max_abs_L_liftoff"] = max((abs(h.L_liftoff) for h in flights), default=math.nan)
+    out["max_foot_slip_m"] = max(
+        (h.foot_slip for h in td if not math.isnan(h.foot_slip)), default=math.nan
+    )
+    return out
 
 
 __all__ = [
@@ -462,6 +549,7 @@ __all__ = [
     "Handles",
     "HopRecord",
     "build_hopper",
+    "gait_summary",
     "ground_contact",
     "run_gait",
 ]
