@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
-from vcc_mj.core.gait import speed_profile
+from vcc_mj.core.gait import HopCommand, speed_profile
 from vcc_mj.sim.gait import gait_summary, run_gait
 
 SCENARIOS = {
@@ -32,14 +33,49 @@ SCENARIOS = {
 }
 
 
+def largest_turn(gravity: float, degrees: list[float]) -> dict:
+    """Hop 1 upright, then one flight that turns the body by each of ``degrees`` (a run of
+    two hops ending at the turn's touchdown): landed within 1 deg or not, and the errors."""
+    rows = []
+    for deg in degrees:
+        cmds = [HopCommand(3.6, 0.0, 0.0), HopCommand(3.6, 0.0, deg * math.pi / 180.0)]
+        res = run_gait(cmds, 2, gravity=gravity)
+        td = res.touchdowns()
+        h = td[-1] if len(td) == 2 else None
+        err = math.inf if h is None else max(abs(h.theta_error), abs(h.leg_angle_error))
+        rows.append(
+            {
+                "turn_deg": deg,
+                "landed": h is not None,
+                "max_error_rad": err,
+                "within_1deg": err <= math.pi / 180.0,
+                "flight_s": math.nan if h is None else h.t_touchdown - h.t_liftoff,
+                "loop_rad": math.nan if h is None else h.loop,
+            }
+        )
+    ok = [r["turn_deg"] for r in rows if r["within_1deg"]]
+    return {"gravity": gravity, "largest_within_1deg": max(ok, default=None), "turns": rows}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hops", type=int, default=100)
     ap.add_argument("--scenario", action="append", choices=sorted(SCENARIOS))
     ap.add_argument("--out", default="results/gait")
+    ap.add_argument(
+        "--turns",
+        action="store_true",
+        help="instead: the largest body turn landed within 1 deg in one flight, per gravity",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.turns:
+        degrees = [30.0, 60.0, 90.0, 120.0, 150.0, 180.0]
+        table = [largest_turn(g, degrees) for g in (9.81, 3.71, 1.62)]
+        (out / "turns.json").write_text(json.dumps(table, indent=1))
+        print(json.dumps(table, indent=1))
+        return 0
     for name in args.scenario or list(SCENARIOS):
         res = run_gait(speed_profile(args.hops), args.hops, **SCENARIOS[name])
         s = gait_summary(res)

@@ -215,7 +215,8 @@ def _loop(sig: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class FlightPlan:
-    """Joint paths from lift-off (``t0``) to touchdown (``t0 + tau``), sigma = (t - t0) / tau:
+    """Joint paths from lift-off (``t0``) to the touchdown posture at ``t0 + tau`` (held from
+    then until the touchdown time ``t_land``), sigma = (t - t0) / tau:
 
     l(sigma)   = Hermite(l0, tau l0_dot; l_T, 0) - retract 16 sigma^2 (1 - sigma)^2
     psi(sigma) = Hermite(psi0, tau psi0_dot; psi_T, 0) + loop k sigma^2 (1 - sigma)^2 (1 - 2 sigma)
@@ -239,11 +240,18 @@ class FlightPlan:
     #: the body's angle at touchdown the plan gives [rad] (the target when ``solved``)
     theta_T: float = math.nan
     solved: bool = False
+    #: the touchdown time [s] (NaN: the motion's end); the posture is held from t_end to it
+    land: float = math.nan
 
     @property
     def t_end(self) -> float:
-        """The touchdown time [s]."""
+        """The end of the joints' motion [s]."""
         return self.t0 + self.tau
+
+    @property
+    def t_land(self) -> float:
+        """The touchdown time [s]: the motion's end or later."""
+        return self.t_end if math.isnan(self.land) else self.land
 
     def path(self, t: ArrayLike) -> tuple[np.ndarray, ...]:
         """(l, psi, l_dot, psi_dot) at times t [s] (m, rad, m/s, rad/s); after the touchdown
@@ -323,12 +331,54 @@ def body_turn(
 ) -> float:
     """theta(t_b) - theta(t_a) [rad] along the joint paths of ``flight`` under the angular
     momentum L [kg m^2/s]: the integral of (m0 L - c psi_dot - b_l l_dot) / a over [t_a, t_b]
-    (the foot spring held at s), by Gauss-Legendre quadrature."""
+    (the foot spring held at s), by Gauss-Legendre quadrature up to the motion's end and in
+    closed form, m0 L (t_b - t_end) / a, while the posture is held after it."""
     sig, w = (_NODES, _WEIGHTS) if nodes is None else nodes
-    t = t_a + (t_b - t_a) * sig
+    plan = flight.plan if isinstance(flight, Flight) else flight
+    t_m = min(t_b, plan.t_end)
+    turn = 0.0
+    if t_m > t_a:
+        t = t_a + (t_m - t_a) * sig
+        l, p, dl, dp = flight.path(t)
+        a, c, b_l, _ = body.coefficients(l, p, s)
+        turn = float((t_m - t_a) * np.sum(w * (body.m0 * L - c * dp - b_l * dl) / a))
+    if t_b > t_m:
+        l, p, _, _ = flight.path(plan.t_end)
+        a = body.coefficients(float(l), float(p), s)[0]
+        turn += body.m0 * L * (t_b - max(t_m, t_a)) / float(a)
+    return turn
+
+
+def foot_clearance(
+    body: HopperBody,
+    L: float,
+    flight: Flight | FlightPlan,
+    t_a: float,
+    theta_a: float,
+    com_a: tuple[float, float],
+    gravity: float,
+    foot_radius: float,
+    *,
+    t_b: float | None = None,
+    ground: float = 0.0,
+    s: float = 0.0,
+    n: int = 400,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] from t_a to t_b (the touchdown time by default) and the height [m] of the
+    foot's lowest point above ``ground`` along the flight's joint paths: the centre of mass
+    ballistic from (y, vy) = ``com_a`` [m, m/s] at t_a, the body's angle from ``theta_a``
+    [rad] by the drift model (trapezoids on ``n`` intervals)."""
+    if t_b is None:
+        t_b = (flight.plan if isinstance(flight, Flight) else flight).t_land
+    t = np.linspace(t_a, t_b, n + 1)
     l, p, dl, dp = flight.path(t)
     a, c, b_l, _ = body.coefficients(l, p, s)
-    return float((t_b - t_a) * np.sum(w * (body.m0 * L - c * dp - b_l * dl) / a))
+    rate = (body.m0 * L - c * dp - b_l * dl) / a
+    theta = theta_a + np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
+    dy = body.foot_from_com(l, p, theta, s)[..., 1]
+    tau = t - t_a
+    y = com_a[0] + com_a[1] * tau - 0.5 * gravity * tau**2
+    return t, y + dy - foot_radius - ground
 
 
 def _secant(residual: Any, x0: float, x1: float, bound: float) -> tuple[float, bool]:
@@ -357,6 +407,7 @@ def plan_flight(
     retract: float,
     s: float = 0.0,
     loop_max: float = 3.0,
+    hold: float = 0.0,
 ) -> FlightPlan:
     """The flight plan from the state q0 = (l, psi, theta) with joint rates (l_dot, psi_dot)
     at time t0 [s] that lands, tau [s] later, at target = (l_T, psi_T, theta_T) under the
@@ -364,13 +415,17 @@ def plan_flight(
 
     The loop amplitude [rad] is found by the secant method on the body's turn (smooth and
     monotone in it near the solution) to 1e-12 rad; ``solved`` is False if that needs
-    |loop| > ``loop_max`` [rad] (the plan then has the bound's loop).
+    |loop| > ``loop_max`` [rad] (the plan then has the bound's loop). The joints reach the
+    target ``hold`` [s] before touchdown and hold it (the foot's approach is the centre of
+    mass's fall, and a touchdown that comes early finds the posture already there).
     """
     l0, p0, th0 = (float(v) for v in q0)
     lT, pT, thT = (float(v) for v in target)
 
     def make(x: float) -> FlightPlan:
-        return FlightPlan(t0, tau, l0, rates0[0], p0, rates0[1], lT, pT, retract, x)
+        return FlightPlan(
+            t0, tau - hold, l0, rates0[0], p0, rates0[1], lT, pT, retract, x, land=t0 + tau
+        )
 
     def residual(x: float) -> float:
         return th0 + body_turn(body, L, make(x), t0, t0 + tau, s) - thT
@@ -412,10 +467,13 @@ def correct_flight(
     dloop = dloop / T
     m0L = body.m0 * L
 
+    a_T = float(body.coefficients(plan.l_T, plan.psi_T, s)[0])
+    held = m0L * (plan.t_land - plan.t_end) / a_T  # the turn while the posture is held
+
     def residual(x: float) -> float:
         a, c, b_l, _ = body.coefficients(l0, p0 + x * loop, s)
         turn = T * float(np.sum(w * (m0L - c * (dp0 + x * dloop) - b_l * dl0) / a))
-        return q[2] + turn - theta_T
+        return q[2] + turn + held - theta_T
 
     x0 = 0.0 if previous is None else previous.loop * 0.0
     x, solved = _secant(residual, x0, x0 + 1e-3, loop_max)
@@ -429,6 +487,7 @@ __all__ = [
     "HopperBody",
     "body_turn",
     "correct_flight",
+    "foot_clearance",
     "gauss_nodes",
     "placement_angle",
     "plan_flight",

@@ -430,12 +430,14 @@ def _flight_control(
             (lT, psT, thT),
             retract=gains.retract,
             s=s,
+            loop_max=gains.loop_max,
+            hold=min(gains.hold, 0.5 * tau),
         )
         flight = Flight(plan)
         fl["solved"] = plan.solved
         rec.loop = plan.loop
         rec.flight_time_planned = (t - rec.t_liftoff) + tau
-    elif flight.plan.t_end - t > gains.replan_until:
+    elif flight.plan.t_end - t > gains.replan_until:  # (the motion's end, before touchdown)
         flight, solved = correct_flight(body, L, flight.plan, t, q, thT, s=s)
         fl["solved"] = solved
     fl["plan"] = flight
