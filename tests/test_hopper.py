@@ -95,14 +95,14 @@ def test_mujocos_momentum_and_positions_are_the_flight_models():
         assert rate == pytest.approx(v["theta"], rel=1e-12, abs=1e-12)
 
 
-#: the trapezoids' error at 0.05 ms steps (measured 7.9e-6 rad: the foot's spring rings on its
-#: stop at ~1 kHz under the 1e4 N s/m servos)
-TOL = 3e-5
+#: the trapezoids' error at 0.05 ms steps (measured 7.4e-7 rad: the foot's spring rings on its
+#: stop at ~1 kHz)
+TOL = 5e-6
 
 
 def test_in_flight_with_momentum_the_body_turns_as_the_drift_model_says():
     """MuJoCo in the air (the same gravity, no contact) with L != 0 while the servos move the
-    joints: the momentum stays constant to 1e-6 relative, and theta(t) integrated from the
+    joints: the momentum stays constant to 1e-9 relative, and theta(t) integrated from the
     measured joint rates by the drift model (trapezoids, every physics step) matches MuJoCo's
     to TOL rad over 0.5 s. The instantaneous relation is exact to rounding (previous test); TOL
     bounds the trapezoids' error at 0.05 ms steps; an error in the drift term (m0 L / a) would
@@ -141,12 +141,11 @@ def test_in_flight_with_momentum_the_body_turns_as_the_drift_model_says():
     v = {nm: float(d.qvel[h.dof[nm]]) for nm in h.dof}
     rate = BODY.theta_rate(L0, q["l"], q["psi"], v["l"], v["psi"], q["spring"], v["spring"])
     theta_model += 0.5 * (rate + prev) * dt
-    # the servos (kv 1e4) are stiff for RK4 at 0.05 ms: 7.7e-8 relative measured
-    assert Lmax <= 1e-6 * abs(L0)
-    # with L held at its initial value the model's rate is MuJoCo's at every step (up to L's
-    # drift over the inertia, 1.8e-7 / 2: 1e-7 rad/s), so the angle's difference is the
-    # trapezoids' error on the foot spring's fast oscillation against its stop
-    assert rate_err <= 1e-6, rate_err
+    assert Lmax <= 1e-9 * abs(L0)  # measured 8.6e-11
+    # with L held at its initial value the model's rate is MuJoCo's at every step (measured
+    # 5.8e-10 rad/s), so the angle's difference is the trapezoids' error on the foot spring's
+    # fast ringing against its stop
+    assert rate_err <= 1e-8, rate_err
     assert abs(theta_model - q["theta"]) <= TOL, abs(theta_model - q["theta"])
 
 
@@ -267,3 +266,14 @@ def test_rough_ground_hops_without_falling():
     res = run_gait(speed_profile(100), 100, rough=True)
     landed = len(res.touchdowns()) - (0 if res.reason is None else 1)
     assert landed >= 95, res.message
+
+
+def test_one_flight_turns_the_body_by_90_degrees_and_lands_on_command():
+    """Hop 1 upright, hop 2's flight (0.8 s) turns the body by 90 deg with the leg at its
+    placement angle at touchdown: both within 0.1 deg (measured 1e-6 rad). The loop reaches
+    ~2.5 rad of the waist, where the joints' holonomy is strongest (the leg over the body)."""
+    res = run_gait([HopCommand(3.6, 0.0, 0.0), HopCommand(3.6, 0.0, math.pi / 2)], 2)
+    assert res.status == Status.CONVERGED, res.message
+    h = res.touchdowns()[-1]
+    assert h.theta_cmd == math.pi / 2 and h.plan_solved
+    assert abs(h.theta_error) <= 1.75e-3 and abs(h.leg_angle_error) <= 1.75e-3

@@ -28,7 +28,7 @@
       <joint limited="false" armature="0" damping="0" frictionloss="0" stiffness="0"/>
       <site group="3" size="0.02"/>
       <default class="servo">
-        <velocity kv="10000" ctrlrange="-50 50"/>
+        <velocity kv="3000" ctrlrange="-50 50"/>
       </default>
       <default class="visual">
         <geom contype="0" conaffinity="0"/>

@@ -62,10 +62,10 @@ class GaitGains:
         joint position feedback on the plan in flight [1/s].
     """
 
-    k_speed: float = 0.15
+    k_speed: float = 0.2
     #: the placement's integral term per hop [s]: removes the steady-state speed error that
     #: the neutral point v T_s / 2 of a point-mass model leaves on this robot
-    k_speed_i: float = 0.05
+    k_speed_i: float = 0.02
     k_height: float = 0.5
     #: thrust: the leg's extension rate per predicted apex error [1/s]
     k_thrust: float = 30.0

@@ -57,6 +57,8 @@ class Contact:
     spring_preload: float = 0.02
     spring_travel: float = 0.5  # [m] largest compression
     friction: float = 1.0
+    #: lift-off needs the spring within this of its stop [m] as well as no contact force
+    liftoff_spring: float = 2e-3
     #: the geom group that touching the ground means a fall (body box, upper leg)
     fall_contype: int = 2
     #: scenes: flat ground, rough ground (steps of +-5 cm, unknown to the controller)

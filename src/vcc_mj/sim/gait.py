@@ -369,7 +369,13 @@ def run_gait(
                 phase = Phase.THRUST
             # lift-off: the contact force gone after the thrust began (a zero force while the
             # spring still shortens is the foot's bounce at impact, not a lift-off)
-            if force <= 0.0 and phase is Phase.THRUST:
+            # and the spring back on its stop (a foot that bounces off mid-thrust is still in
+            # stance)
+            if (
+                force <= 0.0
+                and phase is Phase.THRUST
+                and q_of(CONTACT.spring_joint) > -CONTACT.liftoff_spring
+            ):
                 prev = records[-1]
                 prev.stance_time = t - stance["t0"]
                 prev.foot_slip = stance["slip"]
