@@ -3,9 +3,10 @@
 <mujoco model="hopping_robot_foot_scene">
   <include file="hopping_robot_foot.xml"/>
 
-  <!-- RK4 at 0.05 ms as the paper's robots (docs/physics.md): angular momentum in flight is kept
-       to ~1e-9; the stance's stiff spring and contact are resolved at this step too -->
-  <option timestep="5e-05" integrator="RK4" gravity="0 -9.81 0"/>
+  <!-- RK4 at 0.025 ms: the flights' angular momentum stays constant to ~3e-7 of itself while
+       the servos swing the leg at 20 rad/s (at 0.05 ms: 3e-6); the stance's stiff spring and
+       contact are resolved at this step too -->
+  <option timestep="2.5e-05" integrator="RK4" gravity="0 -9.81 0"/>
 
   <statistic center="0 2 0" extent="6"/>
 

@@ -3,7 +3,7 @@
      told the heights. Otherwise as scene.xml. -->
 <mujoco model="hopping_robot_foot_rough_scene">
   <include file="hopping_robot_foot.xml"/>
-  <option timestep="5e-05" integrator="RK4" gravity="0 -9.81 0"/>
+  <option timestep="2.5e-05" integrator="RK4" gravity="0 -9.81 0"/>
   <statistic center="0 2 0" extent="6"/>
   <visual>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4" specular="0.1 0.1 0.1"/>

@@ -56,15 +56,22 @@ POINT_INERTIA = 1e-9
 
 
 def build_hopper(
-    params: dict[str, float] | None = None, *, rough: bool = False, gravity: float = 9.81
+    params: dict[str, float] | None = None,
+    *,
+    rough: bool = False,
+    gravity: float = 9.81,
+    timestep: float | None = None,
 ) -> mujoco.MjModel:
     """The hopper's MuJoCo model: ``scene.xml`` (flat) or ``scene_rough.xml``, the robot's
-    parameters through its field map (paper values by default), gravity [m/s^2] along -y."""
+    parameters through its field map (paper values by default), gravity [m/s^2] along -y, the
+    scene's timestep (RK4 at 0.05 ms) unless ``timestep`` [s] is given."""
     robot = get_robot(ROBOT_NAME)
     scene = robot.assets_dir() / CONTACT.scenes[1 if rough else 0]
     spec = mujoco.MjSpec.from_file(str(scene))
     apply_fields(spec, robot.fields(params or PAPER_PARAMS, POINT_INERTIA))
     spec.option.gravity = np.array([0.0, -float(gravity), 0.0])
+    if timestep is not None:
+        spec.option.timestep = float(timestep)
     return spec.compile()
 
 
@@ -190,6 +197,7 @@ def run_gait(
     params: dict[str, float] | None = None,
     control_rate: float = 1000.0,
     slip_bound: float = 0.05,
+    timestep: float | None = None,
 ) -> GaitResult:
     """Hop ``hops`` times from rest at the first command's apex (the posture of a vertical
     leg at ``touchdown_leg``, the body at its attitude, L = 0) and stop at the last hop's
@@ -205,7 +213,7 @@ def run_gait(
     gains = gains or GaitGains()
     cmds = _commands(commands, hops)
     p = params or PAPER_PARAMS
-    m = build_hopper(p, rough=rough, gravity=gravity)
+    m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep)
     d = mujoco.MjData(m)
     h = Handles.of(m)
     body = HopperBody.from_params(p, CONTACT.m_foot)
@@ -541,6 +549,9 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
     flights = [h for h in td if not math.isnan(h.momentum_drift)]
     moving = [h for h in flights if abs(h.L_liftoff) >= 1e-3]
     out["max_momentum_drift_rel"] = max((h.momentum_drift for h in moving), default=math.nan)
+    out["max_momentum_drift_rel_to_L"] = max(
+        (h.momentum_deviation / abs(h.L_liftoff) for h in moving), default=math.nan
+    )
     out["flights_with_L_over_1e-3"] = len(moving)
     out["max_momentum_deviation_abs"] = max(
         (h.momentum_deviation for h in flights), default=math.nan
