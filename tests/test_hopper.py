@@ -95,7 +95,7 @@ def test_mujocos_momentum_and_positions_are_the_flight_models():
         assert rate == pytest.approx(v["theta"], rel=1e-12, abs=1e-12)
 
 
-#: the trapezoids' error at 0.05 ms steps (measured 7.4e-7 rad: the foot's spring rings on its
+#: the trapezoids' error at 0.025 ms steps (measured 5.7e-7 rad: the foot's spring rings on its
 #: stop at ~1 kHz)
 TOL = 5e-6
 
@@ -141,7 +141,7 @@ def test_in_flight_with_momentum_the_body_turns_as_the_drift_model_says():
     v = {nm: float(d.qvel[h.dof[nm]]) for nm in h.dof}
     rate = BODY.theta_rate(L0, q["l"], q["psi"], v["l"], v["psi"], q["spring"], v["spring"])
     theta_model += 0.5 * (rate + prev) * dt
-    assert Lmax <= 1e-9 * abs(L0)  # measured 8.6e-11
+    assert Lmax <= 1e-9 * abs(L0)  # measured 4.0e-12
     # with L held at its initial value the model's rate is MuJoCo's at every step (measured
     # 5.8e-10 rad/s), so the angle's difference is the trapezoids' error on the foot spring's
     # fast ringing against its stop
