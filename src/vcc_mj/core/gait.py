@@ -78,8 +78,10 @@ class GaitGains:
     stroke_max: float = 0.3
     replan_until: float = 0.03
     k_track: float = 60.0
-    #: the touchdown posture is reached this long before the touchdown time [s] and held
+    #: the touchdown posture is reached this long before the touchdown time [s] and held,
+    #: or this fraction of the flight if longer (the Moon's flights)
     hold: float = 0.12
+    hold_fraction: float = 0.15
     #: the flight loop's largest amplitude [rad] (a 90 deg turn needs ~3.4)
     loop_max: float = 4.0
     #: the stance law: "attitude" (Raibert: the body held at its touchdown angle by the hip,

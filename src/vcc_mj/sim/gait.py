@@ -440,12 +440,14 @@ def _flight_control(
             t,
             tau,
             q,
-            (v_of("l"), v_of("psi")),
+            # the leg stops extending at lift-off (the thrust's rate carried on would push the
+            # foot back onto the ground); the waist keeps its rate
+            (min(v_of("l"), 0.0), v_of("psi")),
             (lT, psT, thT),
             retract=gains.retract,
             s=s,
             loop_max=gains.loop_max,
-            hold=min(gains.hold, 0.5 * tau),
+            hold=min(max(gains.hold, gains.hold_fraction * tau), 0.5 * tau),
         )
         flight = Flight(plan)
         fl["solved"] = plan.solved
