@@ -403,6 +403,10 @@ MUJOCO_SPEC = {
     # docs/servo_fidelity.md) and how it estimates u_dot; none: a plain velocity servo
     "feedforward": Choice(FEEDFORWARD, required=False, default="none"),
     "u_max": Num("rad/s or m/s", gt=0, required=False, default=50.0),
+    # time constant of a first-order low-pass between the set point u and the servo (MuJoCo's
+    # filter dynamics), 0: none. A step of u then reaches the stiff servo as a ramp, whose
+    # transient RK4 resolves: the Gymnasium environments set it (docs/envs.md, "Momentum")
+    "setpoint_filter": Num("s", ge=0, le=1.0, required=False, default=0.0),
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
 }
 
@@ -876,6 +880,16 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
             f"{steps:.6g}; allowed control_rate = 1/(k timestep), e.g. "
             f"{1 / (max(1, round(steps)) * mj['timestep']):g} Hz",
             fields=["mujoco.control_rate", "mujoco.timestep"],
+        )
+    if mj["setpoint_filter"] > 0 and (mj["ki"] > 0 or mj["feedforward"] != "none"):
+        # the integral part and the feed-forward act on u itself, the filtered servo on a
+        # lagged u: together they would pull the joint towards two different set points
+        raise ConfigError(
+            f"mujoco.setpoint_filter = {mj['setpoint_filter']:g} s with mujoco.ki = "
+            f"{mj['ki']:g}, mujoco.feedforward = {mj['feedforward']}: allowed a set-point "
+            "filter only on the plain velocity servo (ki: 0, feedforward: none), or "
+            "setpoint_filter: 0",
+            fields=["mujoco.setpoint_filter", "mujoco.ki", "mujoco.feedforward"],
         )
     _check_design(cfg)
 

@@ -42,6 +42,18 @@ from ..simulation import mujoco_plant, mujoco_timing
 #: Largest number of draws for a start and target whose VCC design exists before giving up.
 MAX_DRAWS = 100
 
+#: The environments' physics step [s] (RK4): 4e-5 s instead of the configs' 5e-5 s, so that
+#: h kv / I_eff = 0.56 on the space robot (docs/envs.md, "Momentum").
+TIMESTEP = 4e-5
+
+#: Time constant [s] of the low-pass between an action and the velocity servo
+#: (``mujoco.setpoint_filter``): an action is a step of the set point at every control period,
+#: and each step starts a transient of the stiff servo (time constant I_eff / kv ~ 0.07 ms) that
+#: RK4 resolves with an error, which leaves angular momentum the exact dynamics do not. Through
+#: a 2 ms filter the step reaches the servo as a ramp (docs/envs.md, "Momentum": the drift under
+#: random actions falls from 2e-3 to below 1e-6 of the base's momentum over 25 s).
+SETPOINT_FILTER = 2e-3
+
 
 def _as_coordinates(value: Any, coordinates: tuple[str, ...], what: str) -> np.ndarray:
     """A posture given as a mapping by coordinate name or as a sequence of n numbers."""
@@ -77,8 +89,15 @@ class VCCEnv(gym.Env):
     overrides
         ``KEY=VALUE`` overrides of the config (as ``vcc-mj run --set``).
     control_rate
-        steps per simulated second [Hz] (``mujoco.control_rate``; the physics step stays the
-        config's); None: the config's.
+        steps per simulated second [Hz] (``mujoco.control_rate``); None: the config's.
+    timestep
+        physics step [s] (``mujoco.timestep``); default :data:`TIMESTEP`; None: the config's.
+        ``overrides`` win over it.
+    setpoint_filter
+        time constant [s] of the low-pass between an action and the servo
+        (``mujoco.setpoint_filter``); default :data:`SETPOINT_FILTER` on a plain velocity servo
+        (``mujoco.ki`` = 0, ``feedforward: none``, as in the registered environments' configs),
+        none on the others; 0: none. ``overrides`` win over it.
     time_limit
         episode length [s] before truncation; None: ``simulation.T``.
     start_spread, target_spread
@@ -114,6 +133,8 @@ class VCCEnv(gym.Env):
         *,
         overrides: Sequence[str] = (),
         control_rate: float | None = 100.0,
+        timestep: float | None = TIMESTEP,
+        setpoint_filter: float | None = SETPOINT_FILTER,
         time_limit: float | None = None,
         start_spread: Sequence[float] | float = 0.0,
         target_spread: Sequence[float] | float = 0.0,
@@ -124,10 +145,19 @@ class VCCEnv(gym.Env):
         height: int = 360,
     ) -> None:
         extra = [] if control_rate is None else [f"mujoco.control_rate={float(control_rate)!r}"]
-        if isinstance(config, Config):
-            cfg = config.with_overrides([*overrides, *extra])
-        else:
-            cfg = load_config(config, [*overrides, *extra])
+
+        def load(physics: list[str]) -> Config:
+            # the environment's physics first: the caller's overrides win over it
+            if isinstance(config, Config):
+                return config.with_overrides([*physics, *overrides, *extra])
+            return load_config(config, [*physics, *overrides, *extra])
+
+        physics = [] if timestep is None else [f"mujoco.timestep={float(timestep)!r}"]
+        cfg = load(physics)
+        plain = float(cfg.mujoco["ki"]) == 0 and cfg.mujoco["feedforward"] == "none"
+        if setpoint_filter is not None and (plain or setpoint_filter != SETPOINT_FILTER):
+            physics.append(f"mujoco.setpoint_filter={float(setpoint_filter)!r}")
+            cfg = load(physics)
         if not robots.get(cfg.system).has_multibody:
             raise ConfigError(
                 f"system = {cfg.system}: the environments need a MuJoCo model "
@@ -342,4 +372,4 @@ class VCCEnv(gym.Env):
             self._scene = None
 
 
-__all__ = ["MAX_DRAWS", "VCCEnv"]
+__all__ = ["MAX_DRAWS", "SETPOINT_FILTER", "TIMESTEP", "VCCEnv"]

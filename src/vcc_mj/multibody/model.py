@@ -298,6 +298,9 @@ class RobotHandles:
         data.qvel[b[0]] += float(com_velocity[0])
         data.qvel[b[1]] += float(com_velocity[1])
         self.write_u(data, q1_dot)
+        # a filtered servo's set point (mujoco.setpoint_filter) starts at the joints' speeds
+        adr = model.actuator_actadr[self.actuator_ids]
+        data.act[adr[adr >= 0]] = np.asarray(q1_dot, float)[adr >= 0]
         if len(self.integral_ids):  # the integral parts start at the joints' positions
             adr = model.actuator_actadr[self.integral_ids]
             data.act[adr] = data.qpos[self.qpos_index[:-1]]

@@ -23,12 +23,20 @@ INTEGRAL_SUFFIX = "_integral"
 
 def set_servo(spec: mujoco.MjSpec, act: Any, mj: dict[str, Any]) -> None:
     """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
-    ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
-    for the paper's robots and for ``system: mjcf``)."""
+    ``kv``, set points clamped to +-``u_max``, with ``setpoint_filter`` > 0 the set point
+    low-passed before the servo (force kv (a - q_dot), tau a_dot = u - a: MuJoCo's filter
+    dynamics, a the activation), and with ``ki`` > 0 its integral part (one path for the
+    paper's robots and for ``system: mjcf``)."""
     u_max = float(mj["u_max"])
     act.set_to_velocity(kv=float(mj["kv"]))
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.ctrlrange = np.array([-u_max, u_max])
+    tau = float(mj.get("setpoint_filter", 0.0))
+    if tau > 0:
+        act.dyntype = mujoco.mjtDyn.mjDYN_FILTER
+        prm = np.zeros(len(act.dynprm))
+        prm[0] = tau
+        act.dynprm = prm
     if float(mj["ki"]) > 0:
         _add_integral_servo(spec, act, float(mj["ki"]), u_max)
 
