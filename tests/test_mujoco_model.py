@@ -37,6 +37,7 @@ from vcc_mj.multibody.params import (
     physical_fields,
     read_fields,
 )
+from vcc_mj.multibody.sensors import add_work_sensors
 from vcc_mj.scenario import make_system
 from vcc_mj.simulation import mujoco_timing
 
@@ -267,7 +268,9 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
     # every parameter and every model-side mujoco setting has a check here (the control rate
     # and the servos' feed-forward are the plant's: a clock and a force it computes at run time)
     model_keys = set(cfg.params) | (set(mj) - {"control_rate", "feedforward"})
-    assert model_keys == set(expected) | {"timestep", "integrator", "kv", "u_max", "ki"}
+    assert model_keys == set(expected) | {
+        "timestep", "integrator", "kv", "u_max", "ki", "setpoint_filter"
+    }  # fmt: skip
     for items in expected.values():
         for field, element, value in items:
             np.testing.assert_allclose(_field(model, field, element), value, rtol=1e-15, atol=0)
@@ -295,6 +298,9 @@ def test_every_config_parameter_reaches_the_compiled_model(name: str) -> None:
         # the servos' integral parts: gain ki on their activation, -ki on the joint position
         ("ki", 4e5, lambda m: m.nu == 4 and np.all(m.actuator_gainprm[2:, 0] == 4e5)),
         ("ki", 4e5, lambda m: np.all(m.actuator_biasprm[2:, 1] == -4e5)),
+        # the set-point filter: MuJoCo's filter dynamics with the time constant
+        ("setpoint_filter", 3e-3, lambda m: np.all(m.actuator_dyntype == 2)),
+        ("setpoint_filter", 3e-3, lambda m: np.all(m.actuator_dynprm[:, 0] == 3e-3)),
     ):
         assert check(build_model(cfg.with_overrides([f"mujoco.{key}={value}"]))), key
     with_ff = build_model(cfg.with_overrides(["mujoco.feedforward=backward"]))
@@ -462,6 +468,9 @@ def _legacy_build_model(cfg) -> mujoco.MjModel:
         act.set_to_velocity(kv=float(mj["kv"]))
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.ctrlrange = np.array([-mj["u_max"], mj["u_max"]], float)
+    # and the sensors of the joints' torques and work, which every model carries since
+    robot = robots.get(cfg.system)
+    add_work_sensors(spec, robot.coordinate_names()[: robot.n_joints])
     return spec.compile()
 
 

@@ -45,7 +45,9 @@ class SimulationResult:
         times [s] where the stage changed.
     extra
         model-specific columns (MuJoCo: ``L_z`` [kg m^2/s], ``com_x``, ``com_y`` [m],
-        ``base_share``, ``qdot_<coordinate>``, ``ctrl_<input>``).
+        ``base_share``, ``qdot_<coordinate>``, ``ctrl_<input>``, ``tau_<joint>`` (the joint's
+        mean torque over the control period before the sample [N m, or N on a slide]) and
+        ``work_<joint>`` (its mechanical work since the start [J])).
     whole_turns
         angles whose target is taken literally (``target.whole_turns``): their
         :meth:`final_error` is not wrapped.
@@ -232,6 +234,10 @@ class SimulationResult:
                 units[name] = rate(of(name[5:]))
             elif name.startswith("ctrl_"):
                 units[name] = units.get(name[5:], "")
+            elif name.startswith("tau_") and name[4:] in self.coordinates:  # torque or force
+                units[name] = "N" if of(name[4:]) == "m" else "N m"
+            elif name.startswith("work_") and name[5:] in self.coordinates:
+                units[name] = "J"
             else:
                 units[name] = _EXTRA_UNITS.get(name, "")
         return units

@@ -144,6 +144,13 @@ def assemble_mujoco(cfg: Config) -> Assembly:
 
 
 # ---- reduced model -------------------------------------------------------------------------------
+#: metrics.json ``mechanics`` of a reduced-model run: it has no torques to report
+NO_TORQUE = (
+    "the reduced model takes the joint speeds as its inputs (q_dot = u): it has no joint "
+    "torques and no mechanical work; --model mujoco reports them"
+)
+
+
 def simulate_reduced(
     cfg: Config,
     *,
@@ -188,6 +195,7 @@ def simulate_reduced(
         "tolerance": cfg.tolerance,
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
+        "mechanics": {"joint_torque": None, "mechanical_work": None, "note": NO_TORQUE},
     }
     out = _outcome(sup)
     schedule = runs.schedules[0]
@@ -428,13 +436,16 @@ def simulate_mujoco(
         ``model = "mujoco"``, sampled every ``simulation.output_dt`` (rounded to control
         instants); extra columns ``L_z`` (angular momentum about the CG [kg m^2/s]), ``com_x``,
         ``com_y`` [m], ``base_share`` (J_eff |theta_dot|), ``qdot_<coordinate>`` (MuJoCo's joint
-        speeds) and ``ctrl_<input>`` (the servo set points after the ctrlrange clamp). ``info``
+        speeds), ``ctrl_<input>`` (the servo set points after the ctrlrange clamp), ``tau_<joint>``
+        and ``work_<joint>`` (joint torque and work, :mod:`vcc_mj.sim.plants.work`). ``info``
         holds max_abs_angular_momentum, relative_momentum_drift, com_drift, integrator, timestep,
-        kv, control_rate, saturation_count and the rest. On failure the partial result has
+        kv, control_rate, saturation_count, ``mechanics`` (work, peak torques, the energy
+        balance) and the rest. On failure the partial result has
         ``status = "failed"`` and a ``reason``.
     """
     wall = time.perf_counter()
     runs, sup, plant, timing = _parts(assemble_mujoco(cfg))
+    work = plant.meter_work()  # joint torques and work on every physics step
     rec = _MujocoRecorder(max(1, round(cfg.simulation["output_dt"] / timing.dt_ctrl)))
     run(
         plant,
@@ -462,6 +473,7 @@ def simulate_mujoco(
         "tolerance": cfg.tolerance,
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
+        "mechanics": work.info(tuple(system.coordinates[:-1]), plant.torque_units()),
     }
     if cfg.flight is not None:  # a hop: where the centre of mass is at the end (touchdown)
         info["flight"] = {

@@ -29,6 +29,7 @@ from ..robots.base import assets_root
 from .mjcf import build_spec as build_mjcf_spec
 from .mjcf import robot_of
 from .params import apply_fields, check_system, multibody_of, physical_fields, visual_fields
+from .sensors import add_work_sensors
 from .servo import INTEGRAL_SUFFIX, INTEGRATORS, set_servo
 
 if TYPE_CHECKING:  # the config is only read here, never imported: it imports this package
@@ -72,7 +73,9 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
     """
     robot = robots.get(cfg.system)
     if robot.from_mjcf:  # the user's file as it is, with the config's numerical settings
-        return build_mjcf_spec(cfg)
+        spec = build_mjcf_spec(cfg)
+        add_work_sensors(spec, robot_of(cfg).actuated)  # the joints' torques and work
+        return spec
     system = check_system(cfg.system)
     names = multibody_of(system)
     mj = cfg.mujoco
@@ -100,6 +103,7 @@ def build_spec(cfg: Config) -> mujoco.MjSpec:
         joint.damping = np.array([float(plant["joint_damping"]), 0.0, 0.0])
         joint.armature = float(plant["armature"])
         joint.frictionloss = float(plant["friction"])
+    add_work_sensors(spec, robot.coordinate_names()[: robot.n_joints])
     return spec
 
 

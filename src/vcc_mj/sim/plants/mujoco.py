@@ -34,6 +34,7 @@ from ..kinds import FEEDFORWARD
 from ..status import Reason, Trip, format_state
 from ..supervisor import Supervisor, row_max
 from .feedforward import EffectiveDynamics
+from .work import WorkMeter
 
 #: how the servos' computed-torque feed-forward estimates u_dot (``mujoco.feedforward``; "none":
 #: no feed-forward). "backward": the last two set points, (u_k - u_k-1) / dt_ctrl; "predict":
@@ -103,8 +104,14 @@ class _SingleBackend:
     def forward(self) -> None:
         mujoco.mj_forward(self.model, self.data)
 
+    #: the torques and work of the actuated joints, on every physics step (None: not metered)
+    work: WorkMeter | None = None
+
     def step(self, ids: np.ndarray, nstep: int) -> None:
         if len(ids):
+            if self.work is not None:  # one physics step at a time, fields at each new state
+                self.work.step(nstep)
+                return
             mujoco.mj_step(self.model, self.data, nstep=nstep)
             mujoco.mj_step1(self.model, self.data)  # fields and sensors at the new state
 
@@ -367,6 +374,8 @@ class MujocoPlant:
             self.backend.load(i, data)
         self.backend.qfrc_applied[:] = 0.0  # no feed-forward force left from an earlier run
         self.backend.forward()
+        if self.work is not None:
+            self.work.reset()
         self.k = 0
         self._u_prev = np.minimum(np.maximum(np.asarray(u0, float), -self.u_max), self.u_max)
         self._u_pred = self._u_prev.copy()
@@ -479,19 +488,49 @@ class MujocoPlant:
         )
         return L, xc, yc, share, qvel
 
+    @property
+    def work(self) -> WorkMeter | None:
+        """The joint torques and work of a single run (:meth:`meter_work`), else None."""
+        return getattr(self.backend, "work", None)
+
+    def meter_work(self) -> WorkMeter:
+        """Meter the joint torques and the mechanical work of a single run on every physics
+        step (:class:`vcc_mj.sim.plants.work.WorkMeter`); the trajectory samples then carry
+        ``tau_<joint>`` and ``work_<joint>``. Its cost: each physics step also evaluates the
+        position and velocity stages at its end (~+30 % wall time)."""
+        b = self.backend
+        if not isinstance(b, _SingleBackend):
+            raise ValueError("joint work is metered on a single run (B = 1), not on a batch")
+        if b.work is None:
+            joints = tuple(self.h.coordinates[:-1])  # the actuated joints, by their names
+            b.work = WorkMeter(b.model, b.data, joints, self._act_dofs, self._base)
+        return b.work
+
+    def torque_units(self) -> tuple[str, ...]:
+        """Unit of each actuated joint's torque: ``N m`` on a hinge, ``N`` on a slide."""
+        slide = int(mujoco.mjtJoint.mjJNT_SLIDE)
+        joints = self.model.dof_jntid[self._act_dofs]
+        return tuple("N" if int(self.model.jnt_type[j]) == slide else "N m" for j in joints)
+
     def sample_names(
         self, coordinates: tuple[str, ...], inputs: tuple[str, ...]
     ) -> tuple[str, ...]:
         """Names of the values of :meth:`sample_of`, in its order: ``L_z`` [kg m^2/s],
         ``com_x``, ``com_y`` [m], ``base_share`` [kg m^2/s], ``qdot_<coordinate>`` per
-        coordinate and ``ctrl_<input>`` per input (the system's names, in its order)."""
+        coordinate and ``ctrl_<input>`` per input (the system's names, in its order); with
+        :meth:`meter_work`, ``tau_<joint>`` (the mean torque of the last control period [N m
+        or N]) and ``work_<joint>`` (the work so far [J]) per actuated joint."""
         if len(coordinates) != len(self.h.dof_index) or len(inputs) != len(self.h.actuator_ids):
             raise ValueError(
                 f"{len(coordinates)} coordinates and {len(inputs)} inputs for a robot with "
                 f"{len(self.h.dof_index)} and {len(self.h.actuator_ids)}"
             )
         qdot = tuple(f"qdot_{c}" for c in coordinates)
-        return ("L_z", "com_x", "com_y", "base_share", *qdot, *(f"ctrl_{u}" for u in inputs))
+        names = ("L_z", "com_x", "com_y", "base_share", *qdot, *(f"ctrl_{u}" for u in inputs))
+        if self.work is not None:  # by the joint (every coordinate but the body angle)
+            joints = coordinates[:-1]
+            names += (*(f"tau_{j}" for j in joints), *(f"work_{j}" for j in joints))
+        return names
 
     def sample_of(self, i: int) -> tuple[float, ...]:
         """Run i's read-outs as one trajectory sample on plain floats, named by
@@ -499,7 +538,9 @@ class MujocoPlant:
         :meth:`qdot` and :meth:`servo_setpoints` of run i."""
         L, xc, yc, share, qvel = self._readouts_of(i)
         ctrl = (self.backend.ctrl[i] if self._rows is None else self._rows.ctrl).tolist()
-        return (L, xc, yc, share, *self._pick_dofs(qvel), *self._pick_actuators(ctrl))
+        row = (L, xc, yc, share, *self._pick_dofs(qvel), *self._pick_actuators(ctrl))
+        work = self.work
+        return row if work is None else row + work.sample()
 
     def apply(self, u: np.ndarray, sup: Supervisor) -> None:
         # clamp here as MuJoCo would (it clamps internally, leaving ctrl as written), so that
