@@ -20,6 +20,7 @@ The public API (documented in docs/api.md)::
 :func:`run`            simulate and write, as ``vcc-mj run`` does
 :func:`render_video`   an MP4 of a run, offscreen (:class:`VideoReport`)
 :func:`export_mjcf`    the MJCF of the MuJoCo model a run uses
+:func:`read_trajectory` a run's trajectory.csv, .parquet or .h5: columns and units
 =====================  ======================================================================
 
 Names are imported on first use, so ``import vcc_mj`` stays cheap (the command line's start).
@@ -43,6 +44,7 @@ _EXPORTS = {
     "render_video": "api",
     "export_mjcf": "api",
     "MODELS": "api",
+    "read_trajectory": "trajectory_formats",
     "Config": "config",
     "SimulationResult": "result",
     "RunOutput": "runner",

@@ -172,8 +172,9 @@ def write_outputs(
     *,
     force: bool = False,
     figures: bool = True,
+    formats: Sequence[str] = ("csv",),
 ) -> RunOutput:
-    """Write a result's trajectory.csv, response.png (``figures``) and, last, metrics.json.
+    """Write a result's trajectory, response.png (``figures``) and, last, metrics.json.
 
     Parameters
     ----------
@@ -187,6 +188,10 @@ def write_outputs(
         replace the files of a non-empty folder.
     figures
         draw response.png.
+    formats
+        the trajectory's formats: ``"csv"`` (trajectory.csv), ``"parquet"``
+        (trajectory.parquet, needs the ``parquet`` extra), ``"hdf5"`` (trajectory.h5, the
+        ``hdf5`` extra); :func:`vcc_mj.trajectory_formats.read_trajectory` reads each.
 
     Returns
     -------
@@ -195,9 +200,11 @@ def write_outputs(
     """
     from .runner import prepare_out_dir
     from .runner import write_outputs as _write
+    from .trajectory_formats import parse_formats
 
+    formats = parse_formats(tuple(formats), "formats")
     out_dir, existing, _ = prepare_out_dir(out, cfg, result.model, force=force)
-    return _write(cfg, result, out_dir, figures=figures, replaced=existing)
+    return _write(cfg, result, out_dir, figures=figures, replaced=existing, formats=formats)
 
 
 def run(
@@ -208,6 +215,7 @@ def run(
     force: bool = False,
     figures: bool = True,
     progress: Callable[[float], None] | None = None,
+    formats: Sequence[str] = ("csv",),
 ) -> RunOutput:
     """:func:`simulate` and :func:`write_outputs` in one, as ``vcc-mj run`` does (a failed or
     interrupted run writes its partial results too).
@@ -218,7 +226,7 @@ def run(
         as for :func:`simulate`.
     out
         output folder (default: a new ``runs/<scenario>-<model>-<time>``).
-    force, figures
+    force, figures, formats
         as for :func:`write_outputs`.
 
     Returns
@@ -230,7 +238,7 @@ def run(
     from .runner import run as _run
 
     check_model(cfg, model, argument=_python_model)
-    return _run(cfg, model, out, force=force, figures=figures, progress=progress)
+    return _run(cfg, model, out, force=force, figures=figures, progress=progress, formats=formats)
 
 
 def render_video(

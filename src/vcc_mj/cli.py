@@ -91,6 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="write into a non-empty --out folder (replaces files)"
     )
     r.add_argument("--no-figures", action="store_true", help="skip the response figure")
+    r.add_argument(
+        "--format",
+        dest="formats",
+        default="csv",
+        metavar="FORMATS",
+        help="trajectory file formats, comma-separated: csv (default), parquet (needs "
+        "vcc-mj[parquet]), hdf5 (needs vcc-mj[hdf5])",
+    )
     r.add_argument("--video", action="store_true", help="render an MP4 (MuJoCo model only)")
     r.add_argument("--speed", type=float, default=None, help="video playback speed factor")
     r.add_argument(
@@ -358,6 +366,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
+    from .trajectory_formats import parse_formats
+
+    formats = parse_formats(args.formats)  # a missing library is said before the run
     _print_config_notes(cfg)
     from .diagnosis import diagnose
 
@@ -373,6 +384,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             figures=not args.no_figures,
             command=command,
             progress=tick,
+            formats=formats,
         )
     m = out.metrics
     if args.video and m["status"] != "interrupted":  # a failed run's video shows why

@@ -155,14 +155,18 @@ def write_outputs(
     figures: bool = True,
     command: Sequence[str] | None = None,
     replaced: Sequence[str] = (),
+    formats: Sequence[str] = ("csv",),
 ) -> RunOutput:
-    """Write trajectory.csv, the response figure (optional) and, last, metrics.json.
+    """Write the trajectory (``formats``: csv, parquet, hdf5;
+    :mod:`vcc_mj.trajectory_formats`), the response figure (optional) and, last, metrics.json.
 
     ``outputs_wall_time_s`` in metrics.json is the wall time [s] these outputs took (the
     figure's included), beside the simulation's ``wall_time_s``.
     """
+    from .trajectory_formats import write_trajectory
+
     t_wall = time.perf_counter()
-    files = [result.write_csv(out_dir / "trajectory.csv")]
+    files = write_trajectory(result, out_dir, formats)
     notes: dict[str, Any] = {}
     if figures and len(result.t) > 1:
         try:
@@ -207,14 +211,19 @@ def run(
     figures: bool = True,
     command: Sequence[str] | None = None,
     progress: Callable[[float], None] | None = None,
+    formats: Sequence[str] = ("csv",),
 ) -> RunOutput:
-    """Simulate and write every output; the returned metrics are those written to disk.
+    """Simulate and write every output; the returned metrics are those written to disk
+    (the trajectory in each of ``formats``, checked before anything runs).
 
     A failed or interrupted simulation is written like a successful one (its ``status`` says
     which); a crash of the simulator itself writes a metrics.json with ``reason =
     "internal_error"`` and re-raises.
     """
+    from .trajectory_formats import parse_formats
+
     check_model(cfg, model)
+    formats = parse_formats(tuple(formats), "formats")  # a missing library before the run
     out_dir, existing, created = prepare_out_dir(out, cfg, model, force=force)
     try:
         result = simulate(cfg, model, progress=progress)
@@ -229,4 +238,12 @@ def run(
     except Exception as exc:
         write_internal_error(cfg, model, out_dir, exc)
         raise
-    return write_outputs(cfg, result, out_dir, figures=figures, command=command, replaced=existing)
+    return write_outputs(
+        cfg,
+        result,
+        out_dir,
+        figures=figures,
+        command=command,
+        replaced=existing,
+        formats=formats,
+    )
