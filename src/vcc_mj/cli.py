@@ -122,7 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--plot",
         default=None,
         metavar="PNG",
-        help="draw the singular curves for this target, with the start (Fig. 5 style)",
+        help="draw the singular curves for this target, with the start and the reduced "
+        "model's predicted joint path, its switches or planned legs (Fig. 5 and 7 style)",
     )
     c.add_argument(
         "--no-predict",
@@ -447,13 +448,26 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for w in d.warnings:
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     if args.plot:
-        robot = robots.get(cfg.system)
-        if not robot.singular_curves:
-            raise ConfigError(f"--plot: {robot.title} has no singular curves (no D) to draw")
-        from .plotting import singular_map_figure
-        from .scenario import make_system
+        from .path_figure import applies, joint_path_figure
 
-        print(f"singular curves: {singular_map_figure(make_system(cfg), args.plot, q0=cfg.q0())}")
+        why = applies(cfg)
+        if why is not None:
+            raise ConfigError(f"--plot: {why}")
+        run = [d.predicted_run] if d.predicted_run is not None else []  # the predicted path
+        if run:
+            png = joint_path_figure(
+                cfg,
+                run,
+                args.plot,
+                labels=["predicted path (reduced model)"],
+                title=f"{cfg.scenario}: predicted joint path, {run[0].status}",
+            )
+        else:  # --no-predict, or a start at its target: the map and the start
+            from .plotting import singular_map_figure
+            from .scenario import make_system
+
+            png = singular_map_figure(make_system(cfg), args.plot, q0=cfg.q0())
+        print(f"singular curves: {png}")
     print(f"# valid; config hash {cfg.hash()[:16]}")
     if d.predicted_to_converge is False:
         return EXIT_FAILED if d.prediction["status"] == "failed" else EXIT_NOT_CONVERGED

@@ -68,6 +68,8 @@ class Diagnosis:
     u_peak: dict[str, float] = field(default_factory=dict)
     u_max: float | None = None
     prediction: dict[str, Any] = field(default_factory=dict)
+    #: the reduced-model run of the prediction (``predict=True``), for its path on the map
+    predicted_run: Any = field(default=None, repr=False, compare=False)
     warnings: list[str] = field(default_factory=list)
     #: the schedule passes through stage 1 (every kind but ``global``, whose joint legs have no
     #: stage 1: no P1 constraint to satisfy, no D = 0 curve on its path)
@@ -199,6 +201,7 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
         from .runner import simulate
 
         res = simulate(cfg, "reduced")
+        d.predicted_run = res
         m = res.metrics()
         d.u_peak = dict(m["peak_input"])
         d.prediction = {

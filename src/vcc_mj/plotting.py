@@ -6,7 +6,7 @@ backend (no display needed) and returns the path.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -241,6 +241,8 @@ def singular_map_figure(
     trajectories: Sequence[SimulationResult] = (),
     spans: Sequence[tuple[float, float]] | None = None,
     title: str | None = None,
+    marks: Callable[[plt.Axes], None] | None = None,
+    labels: Sequence[str] | None = None,
 ) -> Path:
     """The singular-curve map of any system in its own joint names (Fig. 5 for one robot).
 
@@ -249,7 +251,9 @@ def singular_map_figure(
     dotted: phi1 = phi1r, where D = 0 is the expected P1 zero. ``spans``: the window per
     coordinate (default: [-pi, pi] for an angle, [0, ...] for the hopping robot's l, each
     widened to hold the target and the start), widened to hold the trajectories
-    (``vcc-mj check --plot``, Fig. 5 and 7, docs/any_robot.md).
+    (``vcc-mj check --plot``, Fig. 5 and 7, docs/any_robot.md). ``labels``: the legend of
+    each trajectory (default ``trajectory (<model>)``); ``marks(ax)`` draws more on the map
+    before the legend (:mod:`vcc_mj.path_figure`: switches, legs and loops).
     """
     c1, c2 = system.coordinates[:2]
     if spans is None:
@@ -267,8 +271,11 @@ def singular_map_figure(
         spans = (span(0, c1), span(1, c2))
     (lo1, hi1), (lo2, hi2) = spans
     for res in trajectories:
-        lo1, hi1 = min(lo1, res.coord(c1).min()), max(hi1, res.coord(c1).max())
-        lo2, hi2 = min(lo2, res.coord(c2).min()), max(hi2, res.coord(c2).max())
+        # a margin of 3 % of the path's extent: its ends are not drawn on the frame
+        x, y = res.coord(c1), res.coord(c2)
+        mx, my = 0.03 * float(np.ptp(x)), 0.03 * float(np.ptp(y))
+        lo1, hi1 = min(lo1, x.min() - mx), max(hi1, x.max() + mx)
+        lo2, hi2 = min(lo2, y.min() - my), max(hi2, y.max() + my)
     p1, p2, D, margin = singular_curves(system, span1=(lo1, hi1), span2=(lo2, hi2))
     fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
     ax.contourf(p1, p2, np.sign(D), levels=[-2, 0, 2], colors=["#fbeeee", "#eef3fb"])
@@ -286,9 +293,11 @@ def singular_map_figure(
         ax.plot(
             res.coord(c1),
             res.coord(c2),
-            label=f"trajectory ({res.model})",
+            label=labels[k] if labels is not None else f"trajectory ({res.model})",
             **_style(res.model, _COLORS[k % len(_COLORS)]),
         )
+    if marks is not None:
+        marks(ax)
     unit = {c: "rad" if c in system.angles else "m" for c in (c1, c2)}
     ax.set_xlabel(f"{c1} [{unit[c1]}]  (H = {c1} - {c1}$_r$)")
     ax.set_ylabel(f"{c2} [{unit[c2]}]  (zero dynamics N)")
@@ -297,6 +306,7 @@ def singular_map_figure(
     ax.set_title(
         title or f"singular curves for {c1}$_r$ = {qr[0]:.4g}, {c2}$_r$ = {qr[1]:.4g}", fontsize=10
     )
-    ax.legend(fontsize=7, loc="lower left")
+    # with a path drawn, the legend goes where it hides least of it
+    ax.legend(fontsize=7, loc="best" if trajectories else "lower left", framealpha=0.85)
     ax.grid(alpha=0.3)
     return _save(fig, path)

@@ -158,7 +158,8 @@ def write_outputs(
     formats: Sequence[str] = ("csv",),
 ) -> RunOutput:
     """Write the trajectory (``formats``: csv, parquet, hdf5;
-    :mod:`vcc_mj.trajectory_formats`), the response figure (optional) and, last, metrics.json.
+    :mod:`vcc_mj.trajectory_formats`), the figures (optional: response.png and, for a robot
+    with a singular-curve map, path.png: :mod:`vcc_mj.path_figure`) and, last, metrics.json.
 
     ``outputs_wall_time_s`` in metrics.json is the wall time [s] these outputs took (the
     figure's included), beside the simulation's ``wall_time_s``.
@@ -175,6 +176,13 @@ def write_outputs(
             files.append(response_figure(result, out_dir / "response.png"))
         except Exception as exc:  # a figure must never cost the run its metrics
             notes["figure_error"] = f"{type(exc).__name__}: {exc}"
+        from .path_figure import applies, joint_path_figure
+
+        if applies(cfg) is None:  # the joint path on the singular-curve map
+            try:
+                files.append(joint_path_figure(cfg, [result], out_dir / "path.png"))
+            except Exception as exc:
+                notes["path_figure_error"] = f"{type(exc).__name__}: {exc}"
     doc = metrics_document(cfg, result, command=command)
     doc.update(notes)
     doc["files"] = [p.name for p in files] + ["metrics.json"]

@@ -77,6 +77,16 @@ def _refuse_noise(cfg: Config, model: str) -> None:
         )
 
 
+def _plans(runs: Runs) -> dict[str, Any]:
+    """``plans`` of a global schedule's run (each finished plan: when it ended, its family,
+    its legs as (joint index, value) moves, the model's rotation and the error then), for the
+    joint-path figure and the reader; nothing for the other schedules."""
+    log = getattr(runs.schedules[0], "log", None)
+    if not log or "plan" not in log[0]:
+        return {}
+    return {"plans": [dict(entry) for entry in log]}
+
+
 def _mjcf_info(cfg: Config) -> dict[str, Any]:
     """For ``system: mjcf``: the SHA-256 of each MJCF file of the robot (the physics is the
     file's, so the config's hash alone does not say which robot ran)."""
@@ -196,6 +206,7 @@ def simulate_reduced(
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
         "mechanics": {"joint_torque": None, "mechanical_work": None, "note": NO_TORQUE},
+        **_plans(runs),
     }
     out = _outcome(sup)
     schedule = runs.schedules[0]
@@ -474,6 +485,7 @@ def simulate_mujoco(
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
         "mechanics": work.info(tuple(system.coordinates[:-1]), plant.torque_units()),
+        **_plans(runs),
     }
     if cfg.flight is not None:  # a hop: where the centre of mass is at the end (touchdown)
         info["flight"] = {
