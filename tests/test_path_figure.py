@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vcc_mj import path_figure
 from vcc_mj.cli import main
 from vcc_mj.config import load_config
-from vcc_mj.diagnosis import diagnose
 from vcc_mj.path_figure import applies, plan_legs, switch_points
 from vcc_mj.simulation import simulate_reduced
 
@@ -71,12 +71,20 @@ def test_robots_without_a_map_say_why_and_write_no_path(tmp_path):
     assert not (out / "path.png").exists()
 
 
-def test_check_plot_draws_the_predicted_path(tmp_path, capsys):
+def test_check_plot_draws_the_predicted_path(tmp_path, capsys, monkeypatch):
+    """The diagnosis keeps its predicted run (Diagnosis.predicted_run), which the map draws."""
+    drawn = []
+    original = path_figure.joint_path_figure
+
+    def spy(cfg, results, path, **kw):
+        drawn.extend(results)
+        return original(cfg, results, path, **kw)
+
+    monkeypatch.setattr(path_figure, "joint_path_figure", spy)
     png = tmp_path / "map.png"
-    cfg = load_config("space_robot_global", ACROSS)
-    d = diagnose(cfg, predict=True)
-    assert d.predicted_run is not None and d.predicted_run.status == "converged"
     args = ["check", "space_robot_global", *SETS]
     assert main([*args, "--plot", str(png)]) == 0
     assert png.read_bytes()[:8] == PNG
+    assert [r.model for r in drawn] == ["reduced"] and drawn[0].status == "converged"
+    assert drawn[0].info["plans"]  # its legs are marked
     assert f"singular curves: {png}" in capsys.readouterr().out
