@@ -83,9 +83,10 @@ def test_closed_loop_work_balances_the_kinetic_energy_and_is_in_the_trajectory(t
     """space_robot_robust for 2 s (the first VCC stage, set points stepped at 1 kHz and at the
     switch): no damping, no gravity, so W_motors = Delta T. The servo's velocity feedback is
     integrated exactly, the rest (set point, feed-forward) by the trapezoid and the coupling of
-    the joints within a step to second order: measured 7.6e-7 of the positive work over 8 s,
-    bound 1e-5. Through the 2 ms set-point filter the filter's part is sampled (trapezoid on
-    kv a, a the filter's state): measured 2.8e-4, bound 2e-3."""
+    the joints within a step to second order: measured 1.0e-6 of the positive work over these
+    2 s (7.6e-7 over 8 s), bound 1e-5. Through the 2 ms set-point filter the filter's part is
+    sampled (trapezoid on kv a, a the filter's state): measured 1.0e-5 (2.8e-4 over 8 s),
+    bound 2e-3."""
     res = _mujoco([])
     mech = res.info["mechanics"]
     assert mech["damping_work"] == 0.0 and mech["gravity_work"] == 0.0
@@ -116,7 +117,8 @@ def test_closed_loop_work_balances_the_kinetic_energy_and_is_in_the_trajectory(t
 def test_damping_work_closes_the_balance():
     """With viscous damping on the actuated joints (plant.joint_damping = 0.5 N m s/rad) the
     motors' work is the kinetic energy plus what the dampers took (int b q_dot^2 dt > 0): the
-    balance closes within the same bound, and without the damping term it would not."""
+    balance closes within the same bound (measured 2.5e-7), and without the damping term it
+    would not (W = 26.0 J, W_damping = -25.0 J, Delta T = 0.99 J)."""
     mech = _mujoco(["plant.joint_damping=0.5"]).info["mechanics"]
     assert mech["damping_work"] < 0
     W, D, dT = mech["mechanical_work"], mech["damping_work"], mech["kinetic_energy_change"]
