@@ -93,8 +93,8 @@ def test_the_filter_is_what_keeps_the_momentum():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_action_episodes_keep_the_momentum_within_the_bound(env_id, seed):
     """Whole episodes (25 s space robot, 40 s hopping robot) of uniform random actions, a new
-    draw every step: max |L_z| / max J_eff |theta_dot| <= 1e-6, docs/envs.md's bound (measured
-    max over 100 seeds: see docs/envs.md)."""
+    draw every step: max |L_z| / max J_eff |theta_dot| <= 1e-6, docs/envs.md's bound (measured:
+    1.5e-7 at most over 100 seeds of the space robot, 5.0e-9 over 20 of the hopping robot)."""
     limit = float(envs.VCCEnv(envs.ENVS[env_id]["config"]).time_limit)  # the registered one
     out = random_action_drift(env_id, seed, limit)
     assert out["steps"] == round(limit / 0.01)  # the whole episode, no early end

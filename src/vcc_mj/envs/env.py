@@ -43,7 +43,8 @@ from ..simulation import mujoco_plant, mujoco_timing
 MAX_DRAWS = 100
 
 #: The environments' physics step [s] (RK4): 4e-5 s instead of the configs' 5e-5 s, so that
-#: h kv / I_eff = 0.56 on the space robot (docs/envs.md, "Momentum").
+#: h kv / I_eff = 0.56 on the space robot (docs/envs.md, "Momentum": with the filter, the
+#: largest action steps then leave 5.1e-7 of the base's momentum over 25 s instead of 1.5e-6).
 TIMESTEP = 4e-5
 
 #: Time constant [s] of the low-pass between an action and the velocity servo
@@ -51,7 +52,7 @@ TIMESTEP = 4e-5
 #: and each step starts a transient of the stiff servo (time constant I_eff / kv ~ 0.07 ms) that
 #: RK4 resolves with an error, which leaves angular momentum the exact dynamics do not. Through
 #: a 2 ms filter the step reaches the servo as a ramp (docs/envs.md, "Momentum": the drift under
-#: random actions falls from 2e-3 to below 1e-6 of the base's momentum over 25 s).
+#: random actions falls from 2.1e-3 to 1.5e-7 of the base's momentum over 25 s, 100 seeds).
 SETPOINT_FILTER = 2e-3
 
 
