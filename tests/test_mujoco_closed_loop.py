@@ -23,7 +23,7 @@ from vcc_mj.config import load_config
 from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.result import read_trajectory_csv
 from vcc_mj.runner import write_outputs
-from vcc_mj.simulation import simulate_mujoco, simulate_reduced
+from vcc_mj.simulation import mujoco_timing, simulate_mujoco, simulate_reduced
 
 ROBOTS = ("hopping_robot", "space_robot")
 
@@ -160,10 +160,12 @@ def test_interrupt_returns_the_partial_result(monkeypatch) -> None:
     cfg = load_config("space_robot", ["simulation.T=0.5"])
     calls = {"n": 0}
     real_step = mujoco.mj_step
+    # a single run steps one physics step per call (its joints' work is metered on each)
+    substeps = mujoco_timing(cfg).substeps
 
     def step(model, data, nstep=1):
-        calls["n"] += 1
-        if calls["n"] > 50:
+        calls["n"] += nstep
+        if calls["n"] > 50 * substeps:  # 50 control periods: t = 0.05 s
             raise KeyboardInterrupt
         real_step(model, data, nstep=nstep)
 
