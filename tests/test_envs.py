@@ -69,11 +69,13 @@ def test_random_actions_conserve_momentum_and_respect_the_actuator_range():
     big = np.array([1e3, -1e3])  # beyond the ctrlrange: the servo set point is clamped
     obs, *_, info = env.step(big)
     u_max = env.unwrapped.u_max
-    # the servos follow u_max, not 1e3 (kv = 2000: within a few percent after one step)
+    # the servos follow u_max, not 1e3 (through the 2 ms set-point filter: 1 - e^-5 of it
+    # after one 10 ms step, measured 0.993 u_max)
     assert abs(obs[3]) <= 1.05 * u_max and abs(obs[4]) <= 1.05 * u_max
     assert abs(obs[3]) > 0.5 * u_max
     # zero angular momentum at the start: the jump from rest to u_max in a few ms leaves RK4 an
-    # error below 1e-6 of the base's share (measured 6.8e-7), conserved from then on
+    # error below 1e-6 of the base's share (measured 6.8e-7 without the set-point filter,
+    # 4.8e-11 through it), conserved from then on
     L1 = info["angular_momentum"]
     assert abs(L1) <= 2e-6 * float(env.unwrapped._plant.base_share()[0])
     for _ in range(3):
