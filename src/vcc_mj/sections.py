@@ -49,6 +49,7 @@ class MujocoSettings(Section):
     ki: float  # the servos' integral gain [N m/rad or N/m]; 0: none
     feedforward: str  # the servos' computed-torque feed-forward: none, backward, predict
     u_max: float  # bound of the servos' set points (actuator ctrlrange) [rad/s or m/s]
+    setpoint_filter: float  # time constant of a low-pass before the plain servo [s]; 0: none
     point_inertia: float  # rotational inertia of a point-mass body [kg m^2]
 
 

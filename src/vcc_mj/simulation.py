@@ -79,6 +79,16 @@ def _refuse_noise(cfg: Config, model: str) -> None:
         )
 
 
+def _plans(runs: Runs) -> dict[str, Any]:
+    """``plans`` of a global schedule's run (each finished plan: when it ended, its family,
+    its legs as (joint index, value) moves, the model's rotation and the error then), for the
+    joint-path figure and the reader; nothing for the other schedules."""
+    log = getattr(runs.schedules[0], "log", None)
+    if not log or "plan" not in log[0]:
+        return {}
+    return {"plans": [dict(entry) for entry in log]}
+
+
 def _mjcf_info(cfg: Config) -> dict[str, Any]:
     """For ``system: mjcf``: the SHA-256 of each MJCF file of the robot (the physics is the
     file's, so the config's hash alone does not say which robot ran)."""
@@ -144,6 +154,13 @@ def assemble_mujoco(cfg: Config) -> Assembly:
 
 
 # ---- reduced model -------------------------------------------------------------------------------
+#: metrics.json ``mechanics`` of a reduced-model run: it has no torques to report
+NO_TORQUE = (
+    "the reduced model takes the joint speeds as its inputs (q_dot = u): it has no joint "
+    "torques and no mechanical work; --model mujoco reports them"
+)
+
+
 def simulate_reduced(
     cfg: Config,
     *,
@@ -188,6 +205,8 @@ def simulate_reduced(
         "tolerance": cfg.tolerance,
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
+        "mechanics": {"joint_torque": None, "mechanical_work": None, "note": NO_TORQUE},
+        **_plans(runs),
     }
     out = _outcome(sup)
     schedule = runs.schedules[0]
@@ -473,13 +492,16 @@ def simulate_mujoco(
         ``model = "mujoco"``, sampled every ``simulation.output_dt`` (rounded to control
         instants); extra columns ``L_z`` (angular momentum about the CG [kg m^2/s]), ``com_x``,
         ``com_y`` [m], ``base_share`` (J_eff |theta_dot|), ``qdot_<coordinate>`` (MuJoCo's joint
-        speeds) and ``ctrl_<input>`` (the servo set points after the ctrlrange clamp). ``info``
+        speeds), ``ctrl_<input>`` (the servo set points after the ctrlrange clamp), ``tau_<joint>``
+        and ``work_<joint>`` (joint torque and work, :mod:`vcc_mj.sim.plants.work`). ``info``
         holds max_abs_angular_momentum, relative_momentum_drift, com_drift, integrator, timestep,
-        kv, control_rate, saturation_count and the rest. On failure the partial result has
+        kv, control_rate, saturation_count, ``mechanics`` (work, peak torques, the energy
+        balance) and the rest. On failure the partial result has
         ``status = "failed"`` and a ``reason``.
     """
     wall = time.perf_counter()
     runs, sup, plant, timing = _parts(assemble_mujoco(cfg))
+    work = plant.meter_work()  # joint torques and work on every physics step
     rec = _MujocoRecorder(max(1, round(cfg.sections.simulation.output_dt / timing.dt_ctrl)))
     run(
         plant,
@@ -507,6 +529,8 @@ def simulate_mujoco(
         "tolerance": cfg.tolerance,
         **_mjcf_info(cfg),
         "guards": sup.guard_summary(0),
+        "mechanics": work.info(tuple(system.coordinates[:-1]), plant.torque_units()),
+        **_plans(runs),
     }
     if cfg.flight is not None:  # a hop: where the centre of mass is at the end (touchdown)
         info["flight"] = {

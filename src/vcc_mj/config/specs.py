@@ -115,6 +115,10 @@ MUJOCO_SPEC = {
     # docs/servo_fidelity.md) and how it estimates u_dot; none: a plain velocity servo
     "feedforward": Choice(FEEDFORWARD, required=False, default="none"),
     "u_max": Num("rad/s or m/s", gt=0, required=False, default=50.0),
+    # time constant of a first-order low-pass between the set point u and the servo (MuJoCo's
+    # filter dynamics), 0: none. A step of u then reaches the stiff servo as a ramp, whose
+    # transient RK4 resolves: the Gymnasium environments set it (docs/envs.md, "Momentum")
+    "setpoint_filter": Num("s", ge=0, le=1.0, required=False, default=0.0),
     "point_inertia": Num("kg m^2", gt=0, le=1e-3, required=False, default=1e-9),
 }
 

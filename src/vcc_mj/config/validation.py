@@ -436,6 +436,16 @@ def _check_consistency(cfg: dict[str, Any]) -> None:
             f"{1 / (max(1, round(steps)) * mj['timestep']):g} Hz",
             fields=["mujoco.control_rate", "mujoco.timestep"],
         )
+    if mj["setpoint_filter"] > 0 and (mj["ki"] > 0 or mj["feedforward"] != "none"):
+        # the integral part and the feed-forward act on u itself, the filtered servo on a
+        # lagged u: together they would pull the joint towards two different set points
+        raise ConfigError(
+            f"mujoco.setpoint_filter = {mj['setpoint_filter']:g} s with mujoco.ki = "
+            f"{mj['ki']:g}, mujoco.feedforward = {mj['feedforward']}: allowed a set-point "
+            "filter only on the plain velocity servo (ki: 0, feedforward: none), or "
+            "setpoint_filter: 0",
+            fields=["mujoco.setpoint_filter", "mujoco.ki", "mujoco.feedforward"],
+        )
     _check_design(cfg)
 
 

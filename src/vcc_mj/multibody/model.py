@@ -28,6 +28,7 @@ from ..robots.base import assets_root
 from .mjcf import build_spec as build_mjcf_spec
 from .mjcf import robot_of
 from .params import apply_fields, check_system, multibody_of, physical_fields, visual_fields
+from .sensors import add_work_sensors
 from .servo import INTEGRAL_SUFFIX, INTEGRATORS, set_servo
 from .source import ModelSource
 
@@ -69,7 +70,9 @@ def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
     """
     robot = robots.get(cfg.system)
     if robot.from_mjcf:  # the user's file as it is, with the config's numerical settings
-        return build_mjcf_spec(cfg)
+        spec = build_mjcf_spec(cfg)
+        add_work_sensors(spec, robot_of(cfg).actuated)  # the joints' torques and work
+        return spec
     system = check_system(cfg.system)
     names = multibody_of(system)
     mj = cfg.sections.mujoco
@@ -97,6 +100,7 @@ def build_spec(cfg: ModelSource) -> mujoco.MjSpec:
         joint.damping = np.array([plant.joint_damping, 0.0, 0.0])
         joint.armature = plant.armature
         joint.frictionloss = plant.friction
+    add_work_sensors(spec, robot.coordinate_names()[: robot.n_joints])
     return spec
 
 
@@ -295,6 +299,9 @@ class RobotHandles:
         data.qvel[b[0]] += float(com_velocity[0])
         data.qvel[b[1]] += float(com_velocity[1])
         self.write_u(data, q1_dot)
+        # a filtered servo's set point (mujoco.setpoint_filter) starts at the joints' speeds
+        adr = model.actuator_actadr[self.actuator_ids]
+        data.act[adr[adr >= 0]] = np.asarray(q1_dot, float)[adr >= 0]
         if len(self.integral_ids):  # the integral parts start at the joints' positions
             adr = model.actuator_actadr[self.integral_ids]
             data.act[adr] = data.qpos[self.qpos_index[:-1]]

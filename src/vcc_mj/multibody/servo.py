@@ -25,11 +25,18 @@ INTEGRAL_SUFFIX = "_integral"
 
 def set_servo(spec: mujoco.MjSpec, act: Any, mj: MujocoSettings) -> None:
     """Make ``act`` the servo of its joint as ``mujoco:`` says: a velocity servo of gain
-    ``kv``, set points clamped to +-``u_max``, and with ``ki`` > 0 its integral part (one path
-    for the paper's robots and for ``system: mjcf``)."""
+    ``kv``, set points clamped to +-``u_max``, with ``setpoint_filter`` > 0 the set point
+    low-passed before the servo (force kv (a - q_dot), tau a_dot = u - a: MuJoCo's filter
+    dynamics, a the activation), and with ``ki`` > 0 its integral part (one path for the
+    paper's robots and for ``system: mjcf``)."""
     act.set_to_velocity(kv=mj.kv)
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.ctrlrange = np.array([-mj.u_max, mj.u_max])
+    if mj.setpoint_filter > 0:
+        act.dyntype = mujoco.mjtDyn.mjDYN_FILTER
+        prm = np.zeros(len(act.dynprm))
+        prm[0] = mj.setpoint_filter
+        act.dynprm = prm
     if mj.ki > 0:
         _add_integral_servo(spec, act, mj.ki, mj.u_max)
 
