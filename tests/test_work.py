@@ -29,8 +29,15 @@ def _hinge(ki: float = 0.0) -> tuple[mujoco.MjModel, mujoco.MjData]:
     spec = mujoco.MjSpec.from_string(HINGE.format(I=0.143, kv=2000.0))
     if ki > 0:  # the integral part as the configs add it: force ki (act - q), act_dot = u
         from vcc_mj.multibody.servo import set_servo
+        from vcc_mj.sections import MujocoSettings
 
-        mj = {"kv": 2000.0, "u_max": 50.0, "ki": ki, "setpoint_filter": 0.0}
+        mj = MujocoSettings.of(
+            {
+                **{"timestep": 5e-5, "integrator": "RK4", "control_rate": 1000.0},
+                **{"kv": 2000.0, "ki": ki, "feedforward": "none", "u_max": 50.0},
+                **{"setpoint_filter": 0.0, "point_inertia": 1e-9},
+            }
+        )
         set_servo(spec, spec.actuator("servo"), mj)
     add_work_sensors(spec, ["j"])
     model = spec.compile()
