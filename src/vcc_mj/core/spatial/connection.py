@@ -1,0 +1,194 @@
+"""The mechanical connection of a spatial free-floating robot and the attitude it moves.
+
+With zero angular momentum about the centre of mass, in the body frame,
+
+    L = I_lock(phi) omega + Sigma(phi) phi_dot = 0   =>   omega = A(phi) phi_dot,
+    A(phi) = -I_lock(phi)^-1 Sigma(phi)                               [rad/s per rad/s]
+
+(I_lock the locked inertia about the centre of mass [kg m^2], Sigma its coupling to the joints
+[kg m^2], omega the body's angular velocity in its own frame, the free joint's ``qvel[3:6]``).
+The attitude q moves by q_dot = q * (0, omega) / 2, so a joint path turns the body by its
+holonomy, the path-ordered exponential of A along it. A small loop turns it by the curvature
+
+    F_ij = d_i A_j - d_j A_i + A_i x A_j                               [rad per rad^2]
+
+times the loop's signed area in the (phi_i, phi_j) plane (first along +phi_i, then +phi_j),
+the Lie bracket of the joint directions: for a generic robot with n >= 2 joints the F_ij span
+all three axes (tests/test_spatial.py checks both against loops integrated on the model).
+
+:class:`SpatialMap` holds I_lock's six entries and Sigma's 3 n entries on the tensor basis of
+the joints -- per hinge (1, cos x, sin x, cos 2x, sin 2x), 5^n products -- which is exact for a
+tree of rigid bodies whose actuated joints are hinges (every entry is of degree two in each
+joint's rotation). :mod:`vcc_mj.multibody.spatial` fits it to MuJoCo's momentum matrix and
+checks it off its samples; here it is plain arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .rotations import qexp, qmul
+
+#: Basis functions per hinge (1, cos x, sin x, cos 2x, sin 2x).
+N_BASIS = 5
+#: The order of I_lock's entries in :attr:`SpatialMap.coef`.
+INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def hinge_basis(x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """The basis of one hinge at x (...) [rad] and its derivative, each of shape (..., 5)."""
+    x = np.asarray(x, float)
+    c1, s1, c2, s2 = np.cos(x), np.sin(x), np.cos(2 * x), np.sin(2 * x)
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    return (
+        np.stack([one, c1, s1, c2, s2], axis=-1),
+        np.stack([zero, -s1, c1, -2 * s2, 2 * c2], axis=-1),
+    )
+
+
+def tensor_basis(phi: ArrayLike, derivatives: bool = False) -> np.ndarray:
+    """The products of the hinges' bases at phi (..., n), shape (..., 5^n) (the first joint's
+    index slowest); with ``derivatives`` shape (..., 1 + n, 5^n): the products, then their
+    derivatives by each joint."""
+    phi = np.asarray(phi, float)
+    n = phi.shape[-1]
+    b, db = hinge_basis(phi)  # (..., n, 5)
+    if not derivatives:
+        out = b[..., 0, :]
+        for j in range(1, n):
+            out = (out[..., :, None] * b[..., j, None, :]).reshape(*out.shape[:-1], -1)
+        return out
+    # row 0 the values, row 1 + k the derivative by joint k: joint k's factor is its derivative
+    rows = []
+    for k in range(-1, n):
+        out = db[..., 0, :] if k == 0 else b[..., 0, :]
+        for j in range(1, n):
+            f = db[..., j, :] if j == k else b[..., j, :]
+            out = (out[..., :, None] * f[..., None, :]).reshape(*out.shape[:-1], -1)
+        rows.append(out)
+    return np.stack(rows, axis=-2)
+
+
+@dataclass(frozen=True, eq=False)  # compared and hashed by identity (cached per file)
+class SpatialMap:
+    """I_lock and Sigma of a spatial robot on the hinges' tensor basis (module docstring).
+
+    Attributes
+    ----------
+    joints
+        names of the actuated joints (hinges), in the order of phi.
+    coef
+        shape (5^n, 6 + 3 n): columns 0-5 I_lock's entries in :data:`INERTIA_ENTRIES` order,
+        then Sigma row-major (Sigma[r, j] at column 6 + n r + j), on the products of the
+        hinges' bases [kg m^2].
+    lower, upper
+        the joints' ranges [rad] (-inf, inf where a joint has none).
+    source
+        where the map came from (file name), for messages.
+    """
+
+    joints: tuple[str, ...]
+    coef: np.ndarray
+    lower: tuple[float, ...] = ()
+    upper: tuple[float, ...] = ()
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.joints)
+        c = np.asarray(self.coef, float)
+        if n < 2 or c.shape != (N_BASIS**n, 6 + 3 * n):
+            raise ValueError(
+                f"SpatialMap: {n} joints and coef of shape {c.shape}; expected n >= 2 joints "
+                f"and ({N_BASIS}^n, 6 + 3 n)"
+            )
+        if not np.all(np.isfinite(c)):
+            raise ValueError("SpatialMap.coef: not finite")
+        object.__setattr__(self, "coef", c)
+        object.__setattr__(self, "lower", tuple(self.lower) or (-np.inf,) * n)
+        object.__setattr__(self, "upper", tuple(self.upper) or (np.inf,) * n)
+
+    @property
+    def n(self) -> int:
+        """The number of actuated joints."""
+        return len(self.joints)
+
+    def _split(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = self.n
+        inertia = np.empty((*v.shape[:-1], 3, 3))
+        for c, (r, s) in enumerate(INERTIA_ENTRIES):
+            inertia[..., r, s] = inertia[..., s, r] = v[..., c]
+        return inertia, v[..., 6:].reshape(*v.shape[:-1], 3, n)
+
+    def inertia_and_coupling(self, phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """I_lock (..., 3, 3) and Sigma (..., 3, n) at joint values phi (..., n) [kg m^2], in
+        the body frame about the centre of mass."""
+        return self._split(tensor_basis(phi) @ self.coef)
+
+    def connection(self, phi: ArrayLike) -> np.ndarray:
+        """A = -I_lock^-1 Sigma (..., 3, n) at phi (..., n): omega = A phi_dot [rad/s per rad/s]."""
+        inertia, coupling = self.inertia_and_coupling(phi)
+        return -np.linalg.solve(inertia, coupling)
+
+    def connection_derivatives(self, phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """A (..., 3, n) and its derivatives dA (..., n, 3, n), dA[..., k, :, j] = d A_j / d phi_k,
+        at phi (..., n): d A = -I^-1 (d Sigma + d I A), exact on the basis."""
+        v = tensor_basis(phi, derivatives=True) @ self.coef  # (..., 1 + n, 6 + 3n)
+        inertia, coupling = self._split(v)
+        A = -np.linalg.solve(inertia[..., 0, :, :], coupling[..., 0, :, :])
+        rhs = coupling[..., 1:, :, :] + inertia[..., 1:, :, :] @ A[..., None, :, :]
+        return A, -np.linalg.solve(inertia[..., :1, :, :], rhs)
+
+    def curvature(self, phi: ArrayLike) -> np.ndarray:
+        """F (..., n, n, 3) at phi (..., n): F[..., i, j] = d_i A_j - d_j A_i + A_i x A_j
+        [rad per rad^2], the body's rotation per unit signed area of a small loop in the
+        (phi_i, phi_j) plane."""
+        A, dA = self.connection_derivatives(phi)
+        cols = np.swapaxes(A, -1, -2)  # (..., n, 3): A_j
+        d = np.swapaxes(dA, -1, -2)  # (..., n_k, n_j, 3): d_k A_j
+        cross = np.cross(cols[..., :, None, :], cols[..., None, :, :])
+        return d - np.swapaxes(d, -2, -3) + cross
+
+
+#: A joint path: s (...) in [0, 1] -> (phi, dphi/ds), each (..., n) [rad, rad per unit s].
+JointPath = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+_GAUSS = (0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0)
+
+
+def holonomy(
+    smap: SpatialMap, path: JointPath, steps: int, q0: ArrayLike | None = None
+) -> np.ndarray:
+    """The attitude (..., 4) at the end of the joint path (s from 0 to 1) from q0 (identity if
+    None): the product of exp(Omega_k) over ``steps`` equal steps of the fourth-order Magnus
+    integrator of q_dot = q (0, omega) / 2 with omega = A(phi) dphi/ds,
+
+        Omega_k = h (w1 + w2) / 2 + sqrt(3) h^2 (w1 x w2) / 12
+
+    (w1, w2 at the Gauss points of the step). Each step is an exact rotation, so the result
+    stays a unit quaternion; the error is O(h^4) (tests/test_spatial.py measures the order).
+    The path may carry batch dimensions (...): every path of a batch in one pass.
+    """
+    h = 1.0 / steps
+    q = None if q0 is None else np.asarray(q0, float)
+    for k in range(steps):
+        s = np.array([(k + _GAUSS[0]) * h, (k + _GAUSS[1]) * h])
+        phi, dphi = path(s)  # (2, ..., n)
+        w = (smap.connection(phi) @ dphi[..., None])[..., 0]  # (2, ..., 3)
+        step = qexp(0.5 * h * (w[0] + w[1]) + (np.sqrt(3.0) / 12.0) * h * h * np.cross(w[0], w[1]))
+        q = step if q is None else qmul(q, step)
+    return q
+
+
+__all__ = [
+    "INERTIA_ENTRIES",
+    "N_BASIS",
+    "JointPath",
+    "SpatialMap",
+    "hinge_basis",
+    "holonomy",
+    "tensor_basis",
+]
