@@ -267,11 +267,12 @@ def test_refuses_a_planar_base_and_a_missing_joint():
 
 
 def test_servo_stiffness_names_the_soft_posture(loaded):
-    """The README's table: the softest mode of I_eff over the 9^4 grid of the box is 0.0143
-    kg m^2 with both arms pitched onto their yaw axes (it is the yaw joints' mode), and kv 200
-    at 5e-5 s gives kv h / I_eff = 0.70."""
+    """The README's table: the softest mode of I_eff over the grid of the box is 0.0143 kg m^2
+    with both arms pitched onto their yaw axes (it is the yaw joints' mode), and kv 200 at
+    5e-5 s gives kv h / I_eff = 0.70 (a 5^4 grid here: it holds the README's 9^4 grid's
+    softest posture, the pitch limits)."""
     model, robot, _ = loaded
-    st = servo_stiffness(model, robot, kv=200, h=5e-5)
+    st = servo_stiffness(model, robot, kv=200, h=5e-5, points=5)
     assert st.inertia == pytest.approx(0.014285, rel=1e-4)
     assert st.ratio == pytest.approx(0.70, abs=0.005)
     assert abs(st.posture[1]) == 1.5 and abs(st.posture[3]) == 1.5

@@ -170,17 +170,36 @@ def holonomy(
 
     (w1, w2 at the Gauss points of the step). Each step is an exact rotation, so the result
     stays a unit quaternion; the error is O(h^4) (tests/test_spatial.py measures the order).
-    The path may carry batch dimensions (...): every path of a batch in one pass.
+    The path may carry batch dimensions (...): every path of a batch in one pass. The path does
+    not depend on the attitude, so omega is evaluated at every Gauss point at once and the
+    steps' rotations are multiplied pairwise in order (a tree: log2(steps) products).
     """
     h = 1.0 / steps
-    q = None if q0 is None else np.asarray(q0, float)
-    for k in range(steps):
-        s = np.array([(k + _GAUSS[0]) * h, (k + _GAUSS[1]) * h])
-        phi, dphi = path(s)  # (2, ..., n)
-        w = (smap.connection(phi) @ dphi[..., None])[..., 0]  # (2, ..., 3)
-        step = qexp(0.5 * h * (w[0] + w[1]) + (np.sqrt(3.0) / 12.0) * h * h * np.cross(w[0], w[1]))
-        q = step if q is None else qmul(q, step)
-    return q
+    # chunks of steps keep the basis array (points x 5^n) to a few tens of MB
+    k = np.arange(steps)
+    out = None
+    per_chunk = max(1, 4096 // max(1, _batch_size(path)))
+    for c0 in range(0, steps, per_chunk):
+        kk = k[c0 : c0 + per_chunk]
+        s = np.stack([(kk + _GAUSS[0]) * h, (kk + _GAUSS[1]) * h], axis=1).ravel()
+        phi, dphi = path(s)  # (2 K, ..., n)
+        w = (smap.connection(phi) @ dphi[..., None])[..., 0]
+        w = w.reshape(len(kk), 2, *w.shape[1:])
+        w1, w2 = w[:, 0], w[:, 1]
+        q = qexp(0.5 * h * (w1 + w2) + (np.sqrt(3.0) / 12.0) * h * h * np.cross(w1, w2))
+        while q.shape[0] > 1:  # ordered pairwise products: (q0 q1)(q2 q3)...
+            if q.shape[0] % 2:
+                q = np.concatenate([qmul(q[:-1:2], q[1::2]), q[-1:]], axis=0)
+            else:
+                q = qmul(q[0::2], q[1::2])
+        out = q[0] if out is None else qmul(out, q[0])
+    return out if q0 is None else qmul(np.asarray(q0, float), out)
+
+
+def _batch_size(path: JointPath) -> int:
+    """How many paths a (batched) path holds: its output's size per s over n."""
+    phi, _ = path(np.zeros(1))
+    return max(1, phi[0].size // phi.shape[-1])
 
 
 __all__ = [

@@ -63,7 +63,7 @@ def qlog(q: ArrayLike) -> np.ndarray:
     # angle = 2 atan2(|v|, w) is accurate at both ends (acos(w) is not near w = 1)
     ang = 2.0 * np.arctan2(s, w)
     small = s < 1e-12
-    return np.where(small, 2.0 * v / np.where(small, 1.0, w), v * ang / np.where(small, 1.0, s))
+    return np.where(small, 2.0 * v / np.where(small, w, 1.0), v * ang / np.where(small, 1.0, s))
 
 
 def geodesic(p: ArrayLike, q: ArrayLike) -> np.ndarray:

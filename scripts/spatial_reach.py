@@ -1,0 +1,167 @@
+"""Attitude manoeuvres of the two-arm satellite on its reduced model: Haar-uniform pairs.
+
+Each pair draws a start and a target attitude uniformly on SO(3) (the Haar measure: normalised
+Gaussian quaternions) and start and target joints uniformly in the joint box (the planner's
+margin kept); ``--flips`` more pairs turn by exactly pi (about random axes and about the body's
+x, y, z). The planner (vcc_mj.core.spatial.planner) plans legs and loops on the model, the
+"plant" is a fine integration of the executed path, and it re-plans from that attitude until the
+geodesic error is within ``--tol``. Per pair: the status, the geodesic and joint errors, the
+manoeuvre time at the joint-speed bound, the largest joint speed and the least distance to a
+joint limit along the executed timeline, and the CPU time.
+
+    python scripts/spatial_reach.py --pairs 1000 --flips 30 --seed 0
+
+writes results/spatial_reach/pairs.csv and a summary (JSON) to results/spatial_reach/summary.json
+(``--summary`` elsewhere, e.g. docs/spatial_reach.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vcc_mj.core.spatial.planner import SpatialPlanner, Status
+from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
+from vcc_mj.multibody.spatial import load_spatial
+
+SCENE = "assets/robots/two_arm_satellite/scene.xml"
+JOINTS = ("yaw1", "pitch1", "yaw2", "pitch2")
+
+
+def timeline_checks(planner: SpatialPlanner, outcome, u_max: float) -> tuple[float, float]:
+    """The largest joint speed [rad/s] and the least distance to a joint limit [rad] along
+    every plan's segments, each traversed with its fastest joint at u_max (ds/dt = u_max /
+    max_j |dphi_j/ds|), sampled at 513 points per segment."""
+    lo, hi = np.asarray(planner.smap.lower), np.asarray(planner.smap.upper)
+    vmax, margin = 0.0, np.inf
+    s = np.linspace(0, 1, 513)
+    for plan in outcome.plans:
+        for seg in plan.segments:
+            phi, dphi = seg(s)
+            scale = np.max(np.abs(dphi), axis=-1, keepdims=True)
+            rate = np.divide(u_max, scale, out=np.zeros_like(scale), where=scale > 0)
+            vmax = max(vmax, float(np.max(np.abs(dphi * rate))))
+            margin = min(margin, float(np.min(np.minimum(phi - lo, hi - phi))))
+    return vmax, margin
+
+
+def pairs(rng: np.random.Generator, n: int, flips: int, planner: SpatialPlanner):
+    """(kind, q0, phi0, qt, phit) for n Haar pairs and ``flips`` exact half turns."""
+    for _ in range(n):
+        q0, qt = haar_quaternions(rng, 2)
+        yield (
+            "haar",
+            q0,
+            rng.uniform(planner.lo, planner.hi),
+            qt,
+            rng.uniform(planner.lo, planner.hi),
+        )
+    axes = [np.eye(3)[k % 3] for k in range(min(flips, 6))]
+    while len(axes) < flips:
+        v = rng.standard_normal(3)
+        axes.append(v / np.linalg.norm(v))
+    for axis in axes:
+        q0 = haar_quaternions(rng, 1)[0]
+        # a half turn about a body axis (x, y, z) or a random one
+        qt = qmul(q0, qexp(np.pi * axis))
+        yield (
+            "flip",
+            q0,
+            rng.uniform(planner.lo, planner.hi),
+            qt,
+            rng.uniform(planner.lo, planner.hi),
+        )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=1000)
+    ap.add_argument("--flips", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=1e-4, help="geodesic tolerance [rad]")
+    ap.add_argument("--u-max", type=float, default=2.0, help="joint-speed bound [rad/s]")
+    ap.add_argument("--out", type=Path, default=Path("results/spatial_reach"))
+    ap.add_argument("--summary", type=Path, default=None)
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    _, _, smap = load_spatial(SCENE, "base", JOINTS)
+    planner = SpatialPlanner(smap)
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    path = args.out / "pairs.csv"
+    with path.open("w", newline="") as fh:
+        w = None
+        for i, (kind, q0, p0, qt, pt) in enumerate(pairs(rng, args.pairs, args.flips, planner)):
+            t0 = time.process_time()
+            out = planner.manoeuvre(q0, p0, qt, pt, u_max=args.u_max, tol=args.tol)
+            cpu = time.process_time() - t0
+            vmax, margin = timeline_checks(planner, out, args.u_max)
+            row = {
+                "i": i,
+                "kind": kind,
+                "angle": float(geodesic(q0, qt)),
+                "status": out.status.value,
+                "reason": out.reason,
+                "error": out.error,
+                "joint_error": out.joint_error,
+                "time": out.time,
+                "plans": len(out.plans),
+                "loops": sum(p.loops for p in out.plans),
+                "max_speed": vmax,
+                "limit_margin": margin,
+                "cpu": cpu,
+            }
+            rows.append(row)
+            if w is None:
+                w = csv.DictWriter(fh, fieldnames=list(row))
+                w.writeheader()
+            w.writerow(row)
+            fh.flush()
+            print(
+                f"{i} {kind} {row['angle']:.3f} {row['status']} {out.error:.2e} "
+                f"T={out.time:.1f}s cpu={cpu:.1f}s {out.reason}",
+                flush=True,
+            )
+    ok = [r for r in rows if r["status"] == Status.CONVERGED.value]
+    err = np.array([r["error"] for r in rows])
+    summary = {
+        "robot": "two_arm_satellite",
+        "pairs": args.pairs,
+        "flips": args.flips,
+        "seed": args.seed,
+        "tol_rad": args.tol,
+        "u_max_rad_s": args.u_max,
+        "converged": len(ok),
+        "total": len(rows),
+        "converged_above_tol": sum(r["error"] > args.tol for r in ok),
+        "error_max_rad": float(err[np.isfinite(err)].max()) if np.isfinite(err).any() else None,
+        "joint_error_max_rad": max(r["joint_error"] for r in rows),
+        "time_s": {
+            "median": float(np.median([r["time"] for r in ok])) if ok else None,
+            "max": max((r["time"] for r in ok), default=None),
+        },
+        "max_speed_rad_s": max(r["max_speed"] for r in rows),
+        "least_limit_margin_rad": min(r["limit_margin"] for r in rows),
+        "plans_max": max(r["plans"] for r in rows),
+        "cpu_s_median": float(np.median([r["cpu"] for r in rows])),
+        "failures": [
+            {k: r[k] for k in ("i", "kind", "angle", "error", "reason")}
+            for r in rows
+            if r["status"] != Status.CONVERGED.value
+        ],
+    }
+    text = json.dumps(summary, indent=1)
+    (args.out / "summary.json").write_text(text + "\n")
+    if args.summary:
+        args.summary.write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
