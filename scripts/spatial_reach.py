@@ -7,7 +7,9 @@ x, y, z). The planner (vcc_mj.core.spatial.planner) plans legs and loops on the 
 "plant" is a fine integration of the executed path, and it re-plans from that attitude until the
 geodesic error is within ``--tol``. Per pair: the status, the geodesic and joint errors, the
 manoeuvre time at the joint-speed bound, the largest joint speed and the least distance to a
-joint limit along the executed timeline, and the CPU time.
+joint limit along the executed timeline, and the CPU time. The time is at the speed bound
+alone (``time``) and with every segment from rest to rest at 20 rad/s^2 (``time_accel20``,
+what the MuJoCo servos are driven with, scripts/spatial_mujoco.py).
 
     python scripts/spatial_reach.py --pairs 1000 --flips 30 --seed 0
 
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vcc_mj.core.spatial.paths import speed_norm
 from vcc_mj.core.spatial.planner import SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.multibody.spatial import load_spatial
@@ -35,15 +38,15 @@ JOINTS = ("yaw1", "pitch1", "yaw2", "pitch2")
 
 def timeline_checks(planner: SpatialPlanner, outcome, u_max: float) -> tuple[float, float]:
     """The largest joint speed [rad/s] and the least distance to a joint limit [rad] along
-    every plan's segments, each traversed with its fastest joint at u_max (ds/dt = u_max /
-    max_j |dphi_j/ds|), sampled at 513 points per segment."""
+    every plan's segments, each at its cruise speed (ds/dt = u_max / |dphi/ds|, the norm of
+    vcc_mj.core.spatial.paths.speed_norm; the ramps are slower), at 513 points per segment."""
     lo, hi = np.asarray(planner.smap.lower), np.asarray(planner.smap.upper)
     vmax, margin = 0.0, np.inf
     s = np.linspace(0, 1, 513)
     for plan in outcome.plans:
         for seg in plan.segments:
             phi, dphi = seg(s)
-            scale = np.max(np.abs(dphi), axis=-1, keepdims=True)
+            scale = speed_norm(dphi)[..., None]
             rate = np.divide(u_max, scale, out=np.zeros_like(scale), where=scale > 0)
             vmax = max(vmax, float(np.max(np.abs(dphi * rate))))
             margin = min(margin, float(np.min(np.minimum(phi - lo, hi - phi))))
@@ -78,6 +81,45 @@ def pairs(rng: np.random.Generator, n: int, flips: int, planner: SpatialPlanner)
         )
 
 
+def summarise(rows: list[dict], args) -> dict:
+    """The summary of per-pair rows (as written, or read back from pairs.csv)."""
+    ok = [r for r in rows if r["status"] == Status.CONVERGED.value]
+    err = np.array([r["error"] for r in rows])
+    summary = {
+        "robot": "two_arm_satellite",
+        "pairs": args.pairs,
+        "flips": args.flips,
+        "seed": args.seed,
+        "tol_rad": args.tol,
+        "u_max_rad_s": args.u_max,
+        "converged": len(ok),
+        "total": len(rows),
+        "converged_above_tol": sum(r["error"] > args.tol for r in ok),
+        "error_max_rad": float(err[np.isfinite(err)].max()) if np.isfinite(err).any() else None,
+        "joint_error_max_rad": max(r["joint_error"] for r in rows),
+        "time_s": {
+            "median": float(np.median([r["time"] for r in ok])) if ok else None,
+            "max": max((r["time"] for r in ok), default=None),
+        },
+        "time_accel20_s": {
+            "median": float(np.median([r["time_accel20"] for r in ok])) if ok else None,
+            "max": max((r["time_accel20"] for r in ok), default=None),
+            "within_60s": sum(r["time_accel20"] <= 60.0 for r in ok),
+        },
+        "within_60s": sum(r["time"] <= 60.0 for r in ok),
+        "max_speed_rad_s": max(r["max_speed"] for r in rows),
+        "least_limit_margin_rad": min(r["limit_margin"] for r in rows),
+        "plans_max": max(r["plans"] for r in rows),
+        "cpu_s_median": float(np.median([r["cpu"] for r in rows])),
+        "failures": [
+            {k: r[k] for k in ("i", "kind", "angle", "error", "reason")}
+            for r in rows
+            if r["status"] != Status.CONVERGED.value
+        ],
+    }
+    return summary
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=1000)
@@ -87,7 +129,21 @@ def main(argv=None) -> int:
     ap.add_argument("--u-max", type=float, default=2.0, help="joint-speed bound [rad/s]")
     ap.add_argument("--out", type=Path, default=Path("results/spatial_reach"))
     ap.add_argument("--summary", type=Path, default=None)
+    ap.add_argument("--from-csv", type=Path, default=None, help="summarise a pairs.csv only")
     args = ap.parse_args(argv)
+    if args.from_csv:
+        rows = list(csv.DictReader(args.from_csv.open()))
+        for r in rows:
+            for k, v in r.items():
+                if k not in ("kind", "status", "reason"):
+                    r[k] = float(v)
+        args.pairs = sum(r["kind"] == "haar" for r in rows)
+        args.flips = sum(r["kind"] == "flip" for r in rows)
+        text = json.dumps(summarise(rows, args), indent=1)
+        if args.summary:
+            args.summary.write_text(text + "\n")
+        print(text)
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     _, _, smap = load_spatial(SCENE, "base", JOINTS)
     planner = SpatialPlanner(smap)
@@ -110,6 +166,7 @@ def main(argv=None) -> int:
                 "error": out.error,
                 "joint_error": out.joint_error,
                 "time": out.time,
+                "time_accel20": sum(p.duration(args.u_max, 20.0) for p in out.plans),
                 "plans": len(out.plans),
                 "loops": sum(p.loops for p in out.plans),
                 "max_speed": vmax,
@@ -127,34 +184,7 @@ def main(argv=None) -> int:
                 f"T={out.time:.1f}s cpu={cpu:.1f}s {out.reason}",
                 flush=True,
             )
-    ok = [r for r in rows if r["status"] == Status.CONVERGED.value]
-    err = np.array([r["error"] for r in rows])
-    summary = {
-        "robot": "two_arm_satellite",
-        "pairs": args.pairs,
-        "flips": args.flips,
-        "seed": args.seed,
-        "tol_rad": args.tol,
-        "u_max_rad_s": args.u_max,
-        "converged": len(ok),
-        "total": len(rows),
-        "converged_above_tol": sum(r["error"] > args.tol for r in ok),
-        "error_max_rad": float(err[np.isfinite(err)].max()) if np.isfinite(err).any() else None,
-        "joint_error_max_rad": max(r["joint_error"] for r in rows),
-        "time_s": {
-            "median": float(np.median([r["time"] for r in ok])) if ok else None,
-            "max": max((r["time"] for r in ok), default=None),
-        },
-        "max_speed_rad_s": max(r["max_speed"] for r in rows),
-        "least_limit_margin_rad": min(r["limit_margin"] for r in rows),
-        "plans_max": max(r["plans"] for r in rows),
-        "cpu_s_median": float(np.median([r["cpu"] for r in rows])),
-        "failures": [
-            {k: r[k] for k in ("i", "kind", "angle", "error", "reason")}
-            for r in rows
-            if r["status"] != Status.CONVERGED.value
-        ],
-    }
+    summary = summarise(rows, args)
     text = json.dumps(summary, indent=1)
     (args.out / "summary.json").write_text(text + "\n")
     if args.summary:

@@ -10,7 +10,15 @@ import numpy as np
 import pytest
 
 from vcc_mj.core.spatial.connection import holonomy
-from vcc_mj.core.spatial.paths import Leg, Loop, duration
+from vcc_mj.core.spatial.paths import (
+    Leg,
+    Loop,
+    arc_at,
+    cruise_speed,
+    duration,
+    ramp_time,
+    speed_norm,
+)
 from vcc_mj.core.spatial.planner import CHECK_STEPS, SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.multibody.spatial import load_spatial
@@ -45,9 +53,61 @@ def test_loops_are_closed_inside_the_box_and_reverse_to_the_inverse(planner):
     assert geodesic(P, [1.0, 0, 0, 0]) > 1e-3
 
 
-def test_a_leg_takes_its_largest_joint_excursion_over_the_speed_bound():
-    leg = Leg(np.array([0.0, 0.5, -1.0, 0.2]), np.array([1.0, -0.5, 0.2, 0.2]))
-    assert duration(leg, u_max=2.0) == pytest.approx(0.6, rel=1e-12)  # 1.2 rad at 2 rad/s
+def test_a_leg_is_timed_by_the_joint_rate_norm():
+    """A leg's time at the speed bound is its length in the p-norm of the joint rates over
+    u_max: at least the largest excursion over u_max (every joint within the bound) and at most
+    4^(1/8) times it."""
+    d = np.array([1.0, -1.0, 1.2, 0.0])
+    leg = Leg(np.array([0.0, 0.5, -1.0, 0.2]), np.array([0.0, 0.5, -1.0, 0.2]) + d)
+    T = duration(leg, u_max=2.0)
+    assert T == pytest.approx(float(speed_norm(d)) / 2.0, rel=1e-12)
+    assert 0.6 < T < 0.6 * 4 ** (1 / 8)
+    assert float(speed_norm(d)) == pytest.approx(
+        float(np.sum(np.abs(d) ** 8) ** (1 / 8)), rel=1e-14
+    )
+
+
+def test_trapezoidal_profile_from_rest_to_rest():
+    """The arc length of the trapezoid: 0 at rest, the whole length at ramp_time, its rate
+    continuous, within the cruise speed, and the slope of the arc (central differences)."""
+    L, v, a = 3.0, 2.0, 10.0
+    T = ramp_time(L, v, a)
+    assert T == pytest.approx(L / v + v / a, rel=1e-14)
+    t = np.linspace(0, T, 20001)
+    arc, rate = arc_at(t, L, v, a)
+    assert arc[0] == 0.0 and arc[-1] == pytest.approx(L, abs=1e-12)
+    assert rate[0] == 0.0 and rate[-1] == pytest.approx(0.0, abs=1e-9) and rate.max() <= v
+    np.testing.assert_allclose(np.gradient(arc, t)[1:-1], rate[1:-1], atol=2e-3)
+    assert np.max(np.abs(np.diff(rate))) <= a * (t[1] - t[0]) * (1 + 1e-9)  # no jump
+    # too short to reach v: a triangle
+    assert ramp_time(0.1, v, a) == pytest.approx(2 * np.sqrt(0.1 / a), rel=1e-14)
+
+
+def test_cruise_speed_caps_the_acceleration_on_a_bend():
+    """On a circle of radius R (two joints) at speed v the joints accelerate by about v^2 / R:
+    the cruise speed is below sqrt(a R) (when that is below u_max), and traversing the circle at
+    it (the arc length in the rate norm growing at v) the joints' accelerations, by second
+    differences in time, stay within a."""
+    R = 0.1
+    center = np.zeros(4)
+
+    def circle(s):
+        w = 2 * np.pi * np.asarray(s)[..., None]
+        e0, e1 = np.eye(4)[0], np.eye(4)[1]
+        return center + R * (np.cos(w) * e0 + np.sin(w) * e1), 2 * np.pi * R * (
+            -np.sin(w) * e0 + np.cos(w) * e1
+        )
+
+    v = cruise_speed(circle, u_max=2.0, accel=10.0, samples=4001)
+    assert 0.5 * np.sqrt(10.0 * R) < v <= np.sqrt(10.0 * R) * (1 + 1e-3)
+    s = np.linspace(0, 1, 40001)
+    rate = speed_norm(circle(s)[1])
+    ell = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))])
+    t = np.linspace(0, ell[-1] / v, 4001)
+    phi = circle(np.interp(v * t, ell, s))[0]
+    acc = np.diff(phi, 2, axis=0) / (t[1] - t[0]) ** 2
+    assert np.max(np.abs(acc)) <= 10.0 * 1.01
+    assert cruise_speed(circle, u_max=0.5, accel=10.0) == 0.5
 
 
 @pytest.mark.parametrize(

@@ -18,7 +18,8 @@ Jacobian by forward differences on a batch. The joints end exactly at their targ
 tolerance: on the reduced model the "measurement" is a fine integration of the executed path
 (8x the plan's steps), in MuJoCo the plant's quaternion. Every joint stays strictly inside its
 range (the loops' tanh, the legs are straight in a convex box) and is traversed with its
-fastest joint at u_max (:func:`vcc_mj.core.spatial.paths.duration`).
+fastest joint at most u_max, each segment from rest to rest on a trapezoidal speed profile
+(:func:`vcc_mj.core.spatial.paths.ramp_time`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ from .rotations import geodesic, qconj, qexp, qlog, qmul
 
 #: Magnus steps per loop and per leg of a plan.
 PLAN_STEPS = 64
+#: The joints' acceleration on every segment's trapezoidal speed profile [rad/s^2] by default:
+#: none (the speed bound alone; a plant whose servos need continuous set points passes one).
+ACCEL = np.inf
 #: A goal rotation below this [rad] is planned as a correction (a loop and a reversed one).
 SMALL_GOAL = 0.1
 #: The fine integration that checks a plan (the reduced model's "measurement").
@@ -66,9 +70,10 @@ class Plan:
     residual: float
     loops: int
 
-    def duration(self, u_max: float) -> float:
-        """The time to traverse the plan at the joint-speed bound [s]."""
-        return sum(duration(p, u_max) for p in self.segments)
+    def duration(self, u_max: float, accel: float = ACCEL) -> float:
+        """The time to traverse the plan at the joint-speed bound [s], every segment from rest
+        to rest at ``accel`` [rad/s^2] (:func:`vcc_mj.core.spatial.paths.ramp_time`)."""
+        return sum(duration(p, u_max, accel) for p in self.segments)
 
 
 @dataclass
@@ -113,14 +118,25 @@ class SpatialPlanner:
         how many random loop shapes to start Newton from.
     seed
         the library's seed (the plan is deterministic for a given seed).
+    shape_scale
+        the library loops' coefficients relative to the box's half-widths [-] (larger loops
+        turn the body more but saturate the tanh: sharper bends, slower at an acceleration
+        bound).
     """
 
     def __init__(
-        self, smap: SpatialMap, margin: float = 0.05, library: int = 256, seed: int = 0
+        self,
+        smap: SpatialMap,
+        margin: float = 0.05,
+        library: int = 256,
+        seed: int = 0,
+        shape_scale: float = 1.0,
     ) -> None:
         self.smap = smap
         #: Newton starts the last :meth:`plan` tried
         self.tries = 0
+        # where the loops being solved start and end (None: the box centre)
+        self._base: np.ndarray | None = None
         lo = np.where(np.isfinite(smap.lower), smap.lower, -np.pi)
         hi = np.where(np.isfinite(smap.upper), smap.upper, np.pi)
         self.center = 0.5 * (lo + hi)
@@ -131,7 +147,7 @@ class SpatialPlanner:
         rng = np.random.default_rng(seed)
         n = smap.n
         # shapes: first harmonics of the size of the box, second harmonics smaller
-        scale = np.array([1.0, 1.0, 0.4, 0.4])[:, None] * self.half
+        scale = shape_scale * np.array([1.0, 1.0, 0.4, 0.4])[:, None] * self.half
         coef = rng.normal(size=(library, 2 * HARMONICS, n)) * scale
         self.library = coef
         #: coefficients beyond this [rad] saturate the tanh (a start that gets there is dropped)
@@ -139,7 +155,7 @@ class SpatialPlanner:
         self.library_rot = qlog(holonomy(smap, self._loop(coef), PLAN_STEPS))
 
     def _loop(self, coef: np.ndarray) -> Loop:
-        return Loop(self.center, self.half, coef)
+        return Loop(self.center, self.half, coef, self._base)
 
     def _loops_holonomy(self, p: np.ndarray, kind: str, m: int, steps: int) -> np.ndarray:
         """The holonomy of the loop section for parameters p (..., k)."""
@@ -238,13 +254,30 @@ class SpatialPlanner:
             raise ValueError(
                 f"target joints {phi_target} outside the box [{self.lo}, {self.hi}] (margin kept)"
             )
-        legs = (Leg(phi_start, self.center), Leg(self.center, phi_target))
+        # a correction's loops are based at the target joints: no legs out and back (the
+        # shorter the path, the more exactly a plant executes it); at the box centre if that
+        # fails (a target joint near its limit leaves the loops little room)
+        small = correction or (
+            geodesic(q_start, q_target) < SMALL_GOAL
+            and np.max(np.abs(phi_start - phi_target)) < SMALL_GOAL
+        )
+        bases = [np.clip(phi_target, self.lo + 1e-3, self.hi - 1e-3), None] if small else [None]
+        self.tries = 0
+        for base in bases:
+            plan = self._plan_at(base, q_start, phi_start, q_target, phi_target, tol, small)
+            if plan is not None:
+                return plan
+        return None
+
+    def _plan_at(self, base, q_start, phi_start, q_target, phi_target, tol, small):
+        self._base = base
+        at = self.center if base is None else base
+        legs = (Leg(phi_start, at), Leg(at, phi_target))
         H1 = holonomy(self.smap, legs[0], CHECK_STEPS)
         H2 = holonomy(self.smap, legs[1], CHECK_STEPS)
         # q_start H1 G H2 = q_target  =>  G = H1^-1 q_start^-1 q_target H2^-1
         goal = qmul(qmul(qconj(H1), qmul(qconj(q_start), q_target)), qconj(H2))
-        self.tries = 0
-        for kind, m, p0 in self._starts(goal, correction):
+        for kind, m, p0 in self._starts(goal, small):
             self.tries += 1
             got = self._solve(goal, p0, kind, m, tol)
             if got is None or got[1] > 10 * tol:
@@ -256,7 +289,10 @@ class SpatialPlanner:
             else:
                 c = p.reshape(2, 2 * HARMONICS, n)
                 loops = (self._loop(c[0]), self._loop(c[1]))
-            return Plan((legs[0], *loops, legs[1]), err, len(loops))
+            segments = (legs[0], *loops, legs[1])
+            # legs of zero length (a correction at the target joints) are left out
+            keep = [g for g in segments if not isinstance(g, Leg) or np.any(g.end != g.start)]
+            return Plan(tuple(keep), err, len(loops))
         return None
 
     def _starts(self, goal: np.ndarray, correction: bool):
@@ -264,10 +300,12 @@ class SpatialPlanner:
         w = qlog(goal)
         if correction or np.linalg.norm(w) < SMALL_GOAL:
             # a library loop and its reverse: the identity, nearest goal when goal is small;
-            # the smaller shapes first (shorter corrections)
+            # the smaller shapes first, scaled to the goal (a loop turns the body by its area,
+            # and a small path is executed more exactly by a plant)
             order = np.argsort(np.linalg.norm(self.library, axis=(1, 2)))
+            f = float(np.clip(np.sqrt(np.linalg.norm(w) / SMALL_GOAL), 0.1, 0.5))
             for k in order[:8]:
-                c = 0.5 * self.library[k]
+                c = f * self.library[k]
                 rev = self._loop(c).reversed().coef
                 yield "pair", 2, np.concatenate([c.ravel(), rev.ravel()])
             return
@@ -297,13 +335,15 @@ class SpatialPlanner:
         phi_target: ArrayLike,
         u_max: float = 2.0,
         tol: float = 1e-4,
+        accel: float = ACCEL,
         max_plans: int = 4,
         plant=None,
     ) -> Outcome:
         """Plan, execute, measure, re-plan until the geodesic error is within ``tol`` [rad].
 
-        ``plant(q, plan) -> q_after`` executes a plan from q and returns the measured attitude
-        (default :meth:`measure`). The joints end at phi_target exactly on the model."""
+        ``plant(q, plan) -> q_after`` executes a plan from q and returns the measured attitude,
+        or ``(q_after, phi_after)`` with the measured joints (default :meth:`measure`: the
+        joints end at phi_target exactly on the model)."""
         plant = plant or self.measure
         q = np.asarray(q_start, float)
         phi = np.asarray(phi_start, float)
@@ -313,10 +353,13 @@ class SpatialPlanner:
             if plan is None:
                 out.reason = f"plan {i + 1}: no loop of the library converged (Newton)"
                 break
-            q = plant(q, plan)
-            phi = np.asarray(plan.segments[-1].end, float)
+            got = plant(q, plan)
+            if isinstance(got, tuple):
+                q, phi = np.asarray(got[0], float), np.asarray(got[1], float)
+            else:
+                q, phi = np.asarray(got, float), np.asarray(plan.segments[-1].end, float)
             out.plans.append(plan)
-            out.time += plan.duration(u_max)
+            out.time += plan.duration(u_max, accel)
             out.error = float(geodesic(q, q_target))
             out.errors.append(out.error)
             out.joint_error = float(np.max(np.abs(phi - np.asarray(phi_target, float))))
@@ -335,6 +378,7 @@ def random_rotation_about(rng: np.random.Generator, angle: float) -> np.ndarray:
 
 
 __all__ = [
+    "ACCEL",
     "CHECK_STEPS",
     "PLAN_STEPS",
     "Outcome",
