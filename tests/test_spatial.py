@@ -100,7 +100,15 @@ def test_connection_matches_mj_angmomMat_off_grid(loaded):
         np.testing.assert_allclose(smap.connection(phi), A_mj, rtol=0, atol=1e-9)
 
 
-def test_connection_against_mujoco_free_motion(loaded):
+@pytest.mark.parametrize(
+    ("scene", "joints"),
+    [
+        (SCENE, JOINTS),
+        ("assets/robots/three_appendage_satellite/scene.xml", ("hinge1", "hinge2", "hinge3")),
+    ],
+    ids=["two_arm", "three_appendage"],
+)
+def test_connection_against_mujoco_free_motion(scene, joints):
     """MuJoCo's own motion: the satellite set moving with joint velocities phi_dot and the body
     rate the model gives for zero momentum, then left alone (servos off). Every step the
     measured body rate qvel[3:6] equals A(phi) phi_dot, and the attitude the model integrates
@@ -108,16 +116,17 @@ def test_connection_against_mujoco_free_motion(loaded):
     for 1e-9: the momentum MuJoCo conserves is zero to rounding at the start and RK4 at 1e-4 s
     keeps it to ~1e-13; the joint path between samples is cubic Hermite (error ~h^4 phi'''' ~
     1e-15 rad); the model's own Magnus integration on the samples ~1e-14."""
-    _, _, smap = loaded
-    model = mujoco.MjModel.from_xml_path(str(resolve_path(SCENE)))
+    _, _, smap = load_spatial(scene, "base", joints)
+    n = len(joints)
+    model = mujoco.MjModel.from_xml_path(str(resolve_path(scene)))
     model.opt.timestep = 1e-4
     model.actuator_gainprm[:, 0] = 0.0  # servos off: no joint torque at all
     model.actuator_biasprm[:, 2] = 0.0
     data = mujoco.MjData(model)
     rng = np.random.default_rng(3)
     q0 = haar_quaternions(rng, 1)[0]
-    phi0 = rng.uniform(-0.5, 0.5, 4)
-    dphi0 = rng.uniform(-1.0, 1.0, 4)
+    phi0 = rng.uniform(-0.5, 0.5, n)
+    dphi0 = rng.uniform(-1.0, 1.0, n)
     data.qpos[3:7] = q0
     data.qpos[7:] = phi0
     data.qvel[3:6] = smap.connection(phi0) @ dphi0

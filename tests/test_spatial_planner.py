@@ -168,3 +168,19 @@ def test_not_converged_says_why(planner):
     assert "2 plans and still" in out.reason
     assert out.error == pytest.approx(1e-3, rel=1e-3)
     assert len(out.errors) == 2
+
+
+def test_the_three_appendage_satellite_turns_from_any_attitude_to_any_other():
+    """The same planner on the smaller example (three hinges, 5^3 basis): Haar pairs with random
+    joints converge within 1e-4 rad on the model's fine integration, within 60 s at 2 rad/s."""
+    smap = load_spatial(
+        "assets/robots/three_appendage_satellite/scene.xml", "base", ("hinge1", "hinge2", "hinge3")
+    )[2]
+    small = SpatialPlanner(smap)
+    rng = np.random.default_rng(6)
+    for _ in range(3):
+        q0, qt = haar_quaternions(rng, 2)
+        p0, pt = rng.uniform(small.lo, small.hi, (2, 3))
+        out = small.manoeuvre(q0, p0, qt, pt, u_max=2.0, tol=1e-4)
+        assert out.status is Status.CONVERGED, out.reason
+        assert out.error <= 1e-4 and out.time <= 60.0

@@ -13,9 +13,13 @@ import numpy as np
 import pytest
 
 from vcc_mj.multibody.mjcf import resolve_path
+from vcc_mj.multibody.spatial import load_spatial
 
 SCENE = "assets/robots/two_arm_satellite/scene.xml"
 JOINTS = ("yaw1", "pitch1", "yaw2", "pitch2")
+#: the smaller example: three single-hinge appendages on non-parallel axes
+SMALL = "assets/robots/three_appendage_satellite/scene.xml"
+SMALL_JOINTS = ("hinge1", "hinge2", "hinge3")
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +40,7 @@ def test_free_base_four_hinges_zero_gravity(model):
     assert model.body_subtreemass[1] == pytest.approx(32.6, abs=1e-12)
 
 
-def _contacts(model: mujoco.MjModel, phis: np.ndarray) -> int:
+def _contacts(model: mujoco.MjModel, phis: np.ndarray, joints=JOINTS) -> int:
     """Most contacts found between the robot's geoms at any of the postures phis (k, 4), with
     every robot geom switched to collide (parent-child pairs are MuJoCo's own exclusion)."""
     m = model
@@ -47,7 +51,7 @@ def _contacts(model: mujoco.MjModel, phis: np.ndarray) -> int:
     m.body_contype[1:] = 1
     m.body_conaffinity[1:] = 1
     d = mujoco.MjData(m)
-    adr = [int(m.joint(n).qposadr[0]) for n in JOINTS]
+    adr = [int(m.joint(n).qposadr[0]) for n in joints]
     worst = 0
     for phi in phis:
         d.qpos[:] = m.qpos0
@@ -68,3 +72,22 @@ def test_no_self_collision_in_the_joint_box():
     assert _contacts(m, phis) == 0
     # the check can fail: beyond the yaw range a link sweeps into the cube's side
     assert _contacts(m, np.array([[2.6, 0.0, 0.0, 0.0]])) > 0
+
+
+def test_the_small_example_has_no_self_collision_and_a_full_bracket_span():
+    m = mujoco.MjModel.from_xml_path(str(resolve_path(SMALL)))
+    assert m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    np.testing.assert_array_equal(m.opt.gravity, 0.0)
+    assert m.body_subtreemass[1] == pytest.approx(18.4, abs=1e-12)
+    lo = np.array([m.joint(n).range[0] for n in SMALL_JOINTS])
+    hi = np.array([m.joint(n).range[1] for n in SMALL_JOINTS])
+    rng = np.random.default_rng(8)
+    corners = np.array(np.meshgrid(*zip(lo, hi, strict=True))).reshape(3, -1).T
+    phis = np.vstack([corners, rng.uniform(lo, hi, (300, 3))])
+    assert _contacts(m, phis, SMALL_JOINTS) == 0
+    # the check can fail: appendage 1 swung back along the cube's +y side
+    assert _contacts(m, np.array([[2.3, 0.0, 0.0]]), SMALL_JOINTS) > 0
+    # three joints, three brackets: they span R^3 at a generic posture
+    smap = load_spatial(SMALL, "base", SMALL_JOINTS)[2]
+    F = smap.curvature(np.array([0.4, -0.3, 0.2]))
+    assert np.linalg.svd(F[np.triu_indices(3, 1)], compute_uv=False)[2] > 1e-3
