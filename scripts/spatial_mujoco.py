@@ -6,8 +6,8 @@ kv 200, RK4 at 5e-5 s, zero gravity) by set points at 1 kHz
 
     u = phi_ref_dot(t) + k_p (phi_ref(t) - phi)             [rad/s],  k_p = 100 /s
 
-along the plan's timeline (each segment from rest to rest, its fastest joint at most u_max on
-the trapezoidal profile of vcc_mj.core.spatial.paths.ramp_time), then held at the
+along the plan's timeline (each segment from rest to rest within u_max and 20 rad/s^2 on every
+joint: vcc_mj.core.spatial.paths.SpeedProfile), then held at the
 target joints for ``--settle`` s; the planner re-plans from MuJoCo's quaternion and joints
 until the geodesic error is within ``--tol``. Per pair: status, geodesic and joint errors, the
 manoeuvre time, the largest joint speed, and the relative angular-momentum drift
@@ -25,13 +25,7 @@ import time
 import mujoco
 import numpy as np
 
-from vcc_mj.core.spatial.paths import (
-    arc_at,
-    cruise_speed,
-    ramp_time,
-    speed_norm,
-    speed_profile,
-)
+from vcc_mj.core.spatial.paths import SpeedProfile
 from vcc_mj.core.spatial.planner import SpatialPlanner
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.multibody.mjcf import resolve_path
@@ -61,11 +55,6 @@ class MujocoExecutor:
         self.max_speed = 0.0
         self.time = 0.0
 
-    def _timeline(self, seg):
-        """s and the arc length at it (joint-rate norm), cumulative trapezoids [rad]."""
-        s, v = speed_profile(seg, 4097)
-        return s, np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(s))])
-
     def _track(self, phi_ref, dphi_ref) -> None:
         d = self.data
         d.ctrl[:] = dphi_ref + K_P * (phi_ref - d.qpos[7:])
@@ -79,15 +68,11 @@ class MujocoExecutor:
 
     def __call__(self, q, plan):
         for seg in plan.segments:
-            s, arc = self._timeline(seg)
-            v = cruise_speed(seg, self.u_max, ACCEL)
-            T = ramp_time(float(arc[-1]), v, ACCEL)
-            for tk in np.arange(CONTROL_DT, T + CONTROL_DT / 2, CONTROL_DT):
-                ell, rate = arc_at(tk, float(arc[-1]), v, ACCEL)
-                sk = float(np.interp(ell, arc, s))
+            prof = SpeedProfile(seg, self.u_max, ACCEL)
+            for tk in np.arange(CONTROL_DT, prof.duration + CONTROL_DT / 2, CONTROL_DT):
+                sk, sdot = prof.at(tk)
                 phi, dphi = seg(np.array([sk]))
-                scale = float(speed_norm(dphi[0]))
-                self._track(phi[0], dphi[0] * (float(rate) / scale if scale > 0 else 0.0))
+                self._track(phi[0], dphi[0] * sdot)
         end = np.asarray(plan.segments[-1].end, float)
         for _ in range(round(self.settle / CONTROL_DT)):
             self._track(end, np.zeros_like(end))

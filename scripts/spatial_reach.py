@@ -111,6 +111,19 @@ def summarise(rows: list[dict], args) -> dict:
         "least_limit_margin_rad": min(r["limit_margin"] for r in rows),
         "plans_max": max(r["plans"] for r in rows),
         "cpu_s_median": float(np.median([r["cpu"] for r in rows])),
+        "by_angle": [
+            {
+                "deg": [lo, lo + 30],
+                "pairs": len(b),
+                "converged": sum(r["status"] == Status.CONVERGED.value for r in b),
+                "time_median_s": float(np.median([r["time"] for r in b])) if b else None,
+                "time_accel20_median_s": (
+                    float(np.median([r["time_accel20"] for r in b])) if b else None
+                ),
+            }
+            for lo in range(0, 180, 30)
+            for b in [[r for r in rows if lo <= np.degrees(r["angle"]) < lo + 30 + (lo == 150)]]
+        ],
         "failures": [
             {k: r[k] for k in ("i", "kind", "angle", "error", "reason")}
             for r in rows
@@ -130,6 +143,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/spatial_reach"))
     ap.add_argument("--summary", type=Path, default=None)
     ap.add_argument("--from-csv", type=Path, default=None, help="summarise a pairs.csv only")
+    ap.add_argument(
+        "--drop-accel",
+        action="store_true",
+        help="leave time_accel20 out of the summary (a pairs.csv timed by an older profile)",
+    )
     args = ap.parse_args(argv)
     if args.from_csv:
         rows = list(csv.DictReader(args.from_csv.open()))
@@ -137,6 +155,9 @@ def main(argv=None) -> int:
             for k, v in r.items():
                 if k not in ("kind", "status", "reason"):
                     r[k] = float(v)
+        if args.drop_accel:
+            for r in rows:
+                r["time_accel20"] = float("nan")
         args.pairs = sum(r["kind"] == "haar" for r in rows)
         args.flips = sum(r["kind"] == "flip" for r in rows)
         text = json.dumps(summarise(rows, args), indent=1)

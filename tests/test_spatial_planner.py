@@ -10,15 +10,7 @@ import numpy as np
 import pytest
 
 from vcc_mj.core.spatial.connection import holonomy
-from vcc_mj.core.spatial.paths import (
-    Leg,
-    Loop,
-    arc_at,
-    cruise_speed,
-    duration,
-    ramp_time,
-    speed_norm,
-)
+from vcc_mj.core.spatial.paths import Leg, Loop, SpeedProfile, duration, path_length, speed_norm
 from vcc_mj.core.spatial.planner import CHECK_STEPS, SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.multibody.spatial import load_spatial
@@ -67,47 +59,42 @@ def test_a_leg_is_timed_by_the_joint_rate_norm():
     )
 
 
-def test_trapezoidal_profile_from_rest_to_rest():
-    """The arc length of the trapezoid: 0 at rest, the whole length at ramp_time, its rate
-    continuous, within the cruise speed, and the slope of the arc (central differences)."""
-    L, v, a = 3.0, 2.0, 10.0
-    T = ramp_time(L, v, a)
-    assert T == pytest.approx(L / v + v / a, rel=1e-14)
-    t = np.linspace(0, T, 20001)
-    arc, rate = arc_at(t, L, v, a)
-    assert arc[0] == 0.0 and arc[-1] == pytest.approx(L, abs=1e-12)
-    assert rate[0] == 0.0 and rate[-1] == pytest.approx(0.0, abs=1e-9) and rate.max() <= v
-    np.testing.assert_allclose(np.gradient(arc, t)[1:-1], rate[1:-1], atol=2e-3)
-    assert np.max(np.abs(np.diff(rate))) <= a * (t[1] - t[0]) * (1 + 1e-9)  # no jump
-    # too short to reach v: a triangle
-    assert ramp_time(0.1, v, a) == pytest.approx(2 * np.sqrt(0.1 / a), rel=1e-14)
+def test_speed_profile_on_a_leg_is_the_trapezoid():
+    """On a straight leg (no bend) the profile accelerates at accel / 2 (half the budget goes
+    to the bends) to u_max and back: T = L / v + 2 v / accel, from rest to rest."""
+    d = np.array([3.0, 0.0, 0.0, 0.0])
+    leg = Leg(np.zeros(4), d)
+    prof = SpeedProfile(leg, u_max=2.0, accel=10.0, samples=4001)
+    assert prof.duration == pytest.approx(3.0 / 2.0 + 2 * 2.0 / 10.0, rel=1e-3)
+    assert prof.v[0] == 0.0 and prof.v[-1] == 0.0 and prof.v.max() == pytest.approx(2.0)
+    assert prof.at(0.0) == (0.0, 0.0)
+    assert prof.at(prof.duration)[0] == 1.0
 
 
-def test_cruise_speed_caps_the_acceleration_on_a_bend():
-    """On a circle of radius R (two joints) at speed v the joints accelerate by about v^2 / R:
-    the cruise speed is below sqrt(a R) (when that is below u_max), and traversing the circle at
-    it (the arc length in the rate norm growing at v) the joints' accelerations, by second
-    differences in time, stay within a."""
+def test_speed_profile_honours_both_bounds_on_a_bend():
+    """On a small circle (R = 0.1 rad, two joints) traversed on its profile, every joint's
+    speed stays within u_max and its acceleration (second differences in time) within accel,
+    and the speed at the bend is about sqrt(accel R / 2)."""
     R = 0.1
-    center = np.zeros(4)
 
     def circle(s):
         w = 2 * np.pi * np.asarray(s)[..., None]
         e0, e1 = np.eye(4)[0], np.eye(4)[1]
-        return center + R * (np.cos(w) * e0 + np.sin(w) * e1), 2 * np.pi * R * (
+        return R * (np.cos(w) * e0 + np.sin(w) * e1), 2 * np.pi * R * (
             -np.sin(w) * e0 + np.cos(w) * e1
         )
 
-    v = cruise_speed(circle, u_max=2.0, accel=10.0, samples=4001)
-    assert 0.5 * np.sqrt(10.0 * R) < v <= np.sqrt(10.0 * R) * (1 + 1e-3)
-    s = np.linspace(0, 1, 40001)
-    rate = speed_norm(circle(s)[1])
-    ell = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))])
-    t = np.linspace(0, ell[-1] / v, 4001)
-    phi = circle(np.interp(v * t, ell, s))[0]
-    acc = np.diff(phi, 2, axis=0) / (t[1] - t[0]) ** 2
-    assert np.max(np.abs(acc)) <= 10.0 * 1.01
-    assert cruise_speed(circle, u_max=0.5, accel=10.0) == 0.5
+    prof = SpeedProfile(circle, u_max=2.0, accel=10.0, samples=4001)
+    t = np.linspace(0, prof.duration, 8001)
+    phi = np.array([circle(np.array([prof.at(tk)[0]]))[0][0] for tk in t])
+    h = t[1] - t[0]
+    vel = np.diff(phi, axis=0) / h
+    acc = np.diff(phi, 2, axis=0) / h**2
+    assert np.max(np.abs(vel)) <= 2.0
+    assert np.max(np.abs(acc)) <= 10.0 * 1.02
+    assert 0.5 * np.sqrt(5.0 * R) < prof.v.max() <= 1.01 * np.sqrt(5.0 * R)
+    # the speed bound alone: the whole circle at u_max in the rate norm
+    assert duration(circle, u_max=2.0) == pytest.approx(path_length(circle) / 2.0)
 
 
 @pytest.mark.parametrize(

@@ -5,9 +5,9 @@ dimensions where its parameters have them (a batch of loops integrates in one pa
 :func:`vcc_mj.core.spatial.connection.holonomy`). The attitude a path turns the body by does not
 depend on how fast it is traversed (the holonomy is geometric), so a manoeuvre is planned as a
 curve and timed afterwards along its length in the joint-rate norm |.| of :func:`speed_norm`
-(a smooth bound of the largest joint's rate), each segment from rest to rest on a trapezoidal
-profile of that length with cruise speed u_max (:func:`ramp_time`, :func:`arc_at`): the joints'
-rates are |phi_dot_j| <= |phi_dot| <= u_max at every instant, continuous across segments.
+(a smooth bound of the largest joint's rate) at u_max, so |phi_dot_j| <= |phi_dot| <= u_max at
+every instant; or, for a plant whose servos need continuous set points, from rest to rest
+within an acceleration bound too (:class:`SpeedProfile`).
 """
 
 from __future__ import annotations
@@ -119,70 +119,88 @@ def path_length(path, samples: int = 257) -> float:
     return float(h / 3 * (v[0] + v[-1] + 4 * v[1:-1:2].sum() + 2 * v[2:-1:2].sum()))
 
 
-def ramp_time(length: float, u_max: float, accel: float) -> float:
-    """The time [s] of a trapezoidal speed profile over ``length`` [rad] (joint-rate norm):
-    from rest to rest, accelerating at ``accel`` [rad/s^2] to u_max [rad/s] (a triangle when
-    the path is too short to reach it). Every segment starts and ends at rest, so the joints'
-    set points are continuous across segments (a velocity servo cannot follow a jump)."""
-    if length <= u_max * u_max / accel:
-        return 2.0 * float(np.sqrt(length / accel))
-    return length / u_max + u_max / accel
+class SpeedProfile:
+    """The fastest timing of a path from rest to rest with |phi_dot_j| <= u_max [rad/s] and
+    |phi_ddot_j| <= accel [rad/s^2] on every joint (a velocity servo cannot follow a jump).
+
+    Along the length ell in the joint-rate norm (|dphi/d ell|_inf <= 1), phi_ddot =
+    phi_ell ell_ddot + phi_ell_ell ell_dot^2: half the acceleration budget goes to each term,
+    so the speed is capped where the path bends, v <= sqrt(accel / 2 / max_j |phi_ell_ell|), and
+    the speed changes at most by accel / 2 (a forward pass from rest, a backward pass to rest on
+    ``samples`` points: the time-optimal profile under these caps, to the grid's resolution).
+    With accel inf the path runs at u_max throughout (a leg's time is its length over u_max).
+
+    Attributes
+    ----------
+    s, ell, v, t
+        (samples,): the path parameter, the length [rad], the speed d ell/dt [rad/s] and the
+        time [s] at each grid point.
+    """
+
+    def __init__(self, path, u_max: float, accel: float = np.inf, samples: int = 1025) -> None:
+        s, rate = speed_profile(path, samples)
+        ell = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))])
+        self.s, self.ell, self.rate = s, ell, rate
+        if ell[-1] <= 0:
+            self.v, self.t = np.zeros_like(s), np.zeros_like(s)
+            return
+        if np.isinf(accel):
+            self.v = np.full_like(s, u_max)
+            self.t = ell / u_max
+            return
+        phi = path(s)[0]
+        d1 = np.gradient(phi, ell, axis=0)
+        bend = np.max(np.abs(np.gradient(d1, ell, axis=0)), axis=-1)
+        cap = np.minimum(u_max, np.sqrt(0.5 * accel / np.maximum(bend, 1e-300)))
+        v = cap.copy()
+        v[0] = v[-1] = 0.0
+        dl = np.diff(ell)
+        for i in range(1, len(v)):  # from rest: v^2 grows by at most 2 (accel/2) d ell
+            v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + accel * dl[i - 1]))
+        for i in range(len(v) - 2, -1, -1):  # to rest
+            v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + accel * dl[i]))
+        self.v = v
+        # time: d ell over the mean speed of each interval (the speed is linear in time there)
+        self.t = np.concatenate([[0.0], np.cumsum(2.0 * dl / np.maximum(v[1:] + v[:-1], 1e-300))])
+
+    @property
+    def duration(self) -> float:
+        """The time to traverse the path [s]."""
+        return float(self.t[-1])
+
+    def at(self, t: float) -> tuple[float, float]:
+        """(s, ds/dt) at time t [s] (clamped to the path's time): within each grid interval
+        the speed is linear in time (constant acceleration), the length quadratic."""
+        t = min(max(float(t), 0.0), self.duration)
+        if self.duration <= 0:
+            return float(self.s[-1] if t > 0 else self.s[0]), 0.0
+        i = int(min(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2))
+        tau = t - self.t[i]
+        span = self.t[i + 1] - self.t[i]
+        acc = (self.v[i + 1] - self.v[i]) / span if span > 0 else 0.0
+        ell = self.ell[i] + self.v[i] * tau + 0.5 * acc * tau * tau
+        vk = self.v[i] + acc * tau
+        sk = float(np.interp(ell, self.ell, self.s))
+        rate = float(np.interp(sk, self.s, self.rate))
+        return sk, (vk / rate if rate > 0 else 0.0)
 
 
-def cruise_speed(path, u_max: float, accel: float, samples: int = 513) -> float:
-    """The segment's cruise speed [rad/s]: u_max, or less where the path bends so sharply that
-    at u_max the joints would accelerate by more than ``accel`` [rad/s^2] (a small loop at
-    full speed): v = min(u_max, sqrt(accel / max_j |d^2 phi_j / d ell^2|)), ell the length in
-    the joint-rate norm (second differences on ``samples`` points)."""
+def duration(path, u_max: float, accel: float = np.inf) -> float:
+    """The time [s] to traverse ``path`` within the joint-speed bound u_max [rad/s] and (if
+    finite) the joint acceleration bound ``accel`` [rad/s^2] (:class:`SpeedProfile`; with accel
+    inf its length over u_max, by Simpson's rule)."""
     if np.isinf(accel):
-        return u_max
-    s, v = speed_profile(path, samples)
-    phi = path(s)[0]
-    ell = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(s))])
-    if ell[-1] <= 0:
-        return u_max
-    d1 = np.gradient(phi, ell, axis=0)
-    d2 = np.gradient(d1, ell, axis=0)
-    bend = float(np.max(np.abs(d2[1:-1]))) if len(s) > 2 else 0.0
-    return u_max if bend <= 0 else min(u_max, float(np.sqrt(accel / bend)))
-
-
-def duration(path, u_max: float, accel: float = np.inf, samples: int = 257) -> float:
-    """The time [s] to traverse ``path`` with the joint-rate norm at most u_max [rad/s] (module
-    docstring), on the trapezoidal profile of :func:`ramp_time` at the segment's
-    :func:`cruise_speed` (``accel`` inf: at u_max throughout)."""
-    length = path_length(path, samples)
-    if np.isinf(accel):
-        return length / u_max
-    return ramp_time(length, cruise_speed(path, u_max, accel), accel)
-
-
-def arc_at(
-    t: ArrayLike, length: float, u_max: float, accel: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The distance travelled along a path [rad] (joint-rate norm) and its rate [rad/s] at
-    times t [s] of the trapezoidal profile of :func:`ramp_time`."""
-    t = np.asarray(t, float)
-    T = ramp_time(length, u_max, accel)
-    v = min(u_max, float(np.sqrt(length * accel)))  # the cruise (or peak) speed
-    t1 = v / accel
-    t = np.clip(t, 0.0, T)
-    up = 0.5 * accel * t * t
-    cruise = 0.5 * accel * t1 * t1 + v * (t - t1)
-    down = length - 0.5 * accel * (T - t) ** 2
-    arc = np.where(t < t1, up, np.where(t <= T - t1, cruise, down))
-    return arc, np.maximum(0.0, np.minimum(np.minimum(accel * t, v), accel * (T - t)))
+        return path_length(path) / u_max
+    return SpeedProfile(path, u_max, accel).duration
 
 
 __all__ = [
     "HARMONICS",
     "Leg",
     "Loop",
-    "arc_at",
-    "cruise_speed",
+    "SpeedProfile",
     "duration",
     "path_length",
-    "ramp_time",
     "speed_norm",
     "speed_profile",
 ]

@@ -18,8 +18,8 @@ Jacobian by forward differences on a batch. The joints end exactly at their targ
 tolerance: on the reduced model the "measurement" is a fine integration of the executed path
 (8x the plan's steps), in MuJoCo the plant's quaternion. Every joint stays strictly inside its
 range (the loops' tanh, the legs are straight in a convex box) and is traversed with its
-fastest joint at most u_max, each segment from rest to rest on a trapezoidal speed profile
-(:func:`vcc_mj.core.spatial.paths.ramp_time`).
+fastest joint at most u_max (and, if asked, each segment from rest to rest within an
+acceleration bound: :class:`vcc_mj.core.spatial.paths.SpeedProfile`).
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ from .rotations import geodesic, qconj, qexp, qlog, qmul
 
 #: Magnus steps per loop and per leg of a plan.
 PLAN_STEPS = 64
-#: The joints' acceleration on every segment's trapezoidal speed profile [rad/s^2] by default:
-#: none (the speed bound alone; a plant whose servos need continuous set points passes one).
+#: The joints' acceleration bound of every segment's timing [rad/s^2] by default: none (the
+#: speed bound alone; a plant whose servos need continuous set points passes one).
 ACCEL = np.inf
 #: A goal rotation below this [rad] is planned as a correction (a loop and a reversed one).
 SMALL_GOAL = 0.1
@@ -71,8 +71,9 @@ class Plan:
     loops: int
 
     def duration(self, u_max: float, accel: float = ACCEL) -> float:
-        """The time to traverse the plan at the joint-speed bound [s], every segment from rest
-        to rest at ``accel`` [rad/s^2] (:func:`vcc_mj.core.spatial.paths.ramp_time`)."""
+        """The time to traverse the plan at the joint-speed bound [s] (and, if ``accel`` is
+        finite, every segment from rest to rest within that joint acceleration [rad/s^2]:
+        :class:`vcc_mj.core.spatial.paths.SpeedProfile`)."""
         return sum(duration(p, u_max, accel) for p in self.segments)
 
 
