@@ -42,9 +42,13 @@ CONTROL_DT = 1e-3
 class MujocoExecutor:
     """Executes plans on one MjData, keeping the statistics of the whole manoeuvre."""
 
-    def __init__(self, smap, q0, phi0, u_max: float, settle: float) -> None:
+    def __init__(self, smap, q0, phi0, u_max: float, settle: float, factors=None) -> None:
         self.model = mujoco.MjModel.from_xml_path(str(resolve_path(SCENE)))
+        if factors is not None:  # the plant's masses and inertias off the model's
+            self.model.body_mass[1:] *= factors[:, 0]
+            self.model.body_inertia[1:] *= factors[:, 1:]
         self.data = mujoco.MjData(self.model)
+        mujoco.mj_setConst(self.model, self.data)
         self.smap, self.u_max, self.settle = smap, u_max, settle
         self.data.qpos[3:7] = q0
         self.data.qpos[7:] = phi0
@@ -87,6 +91,12 @@ def main(argv=None) -> int:
     ap.add_argument("--u-max", type=float, default=1.8, help="planned joint-speed bound [rad/s]")
     ap.add_argument("--settle", type=float, default=0.3)
     ap.add_argument("--flip", action="store_true", help="the first pair a half turn about z")
+    ap.add_argument(
+        "--spread",
+        type=float,
+        default=0.0,
+        help="plant-model mismatch: every body's mass and principal inertias times U(1 -+ spread)",
+    )
     args = ap.parse_args(argv)
     _, _, smap = load_spatial(SCENE, "base", JOINTS)
     planner = SpatialPlanner(smap)
@@ -97,7 +107,9 @@ def main(argv=None) -> int:
         if args.flip and i == 0:
             qt = qmul(q0, qexp([0.0, 0.0, np.pi]))
         p0, pt = rng.uniform(planner.lo, planner.hi, (2, 4))
-        ex = MujocoExecutor(smap, q0, p0, args.u_max, args.settle)
+        nb = smap.n + 1  # the body and one body per hinge (the bundled robots)
+        factors = rng.uniform(1 - args.spread, 1 + args.spread, (nb, 4)) if args.spread else None
+        ex = MujocoExecutor(smap, q0, p0, args.u_max, args.settle, factors)
         t0 = time.time()
         out = planner.manoeuvre(
             q0, p0, qt, pt, u_max=args.u_max, tol=args.tol, accel=ACCEL, plant=ex
@@ -114,6 +126,7 @@ def main(argv=None) -> int:
             "max_speed": ex.max_speed,
             "drift": ex.max_L / ex.max_share,
             "wall_s": time.time() - t0,
+            "spread": args.spread,
         }
         rows.append(row)
         print(json.dumps(row), flush=True)
