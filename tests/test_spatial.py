@@ -17,6 +17,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from vcc_mj.core.spatial.connection import holonomy
 from vcc_mj.core.spatial.rotations import (
+    attitude_field,
     attitude_from,
     geodesic,
     haar_quaternions,
@@ -76,6 +77,19 @@ def test_attitude_from_forms_and_errors():
     ]:
         with pytest.raises(ValueError, match=words):
             attitude_from(bad)
+
+
+def test_attitude_field_names_the_field():
+    np.testing.assert_allclose(
+        attitude_field({"axis": [1, 0, 0], "angle": np.pi / 2}, "target.attitude"),
+        [np.sqrt(0.5), np.sqrt(0.5), 0, 0],
+        atol=1e-15,
+    )
+    with pytest.raises(ConfigError, match=r"initial.attitude = \[1, 1, 0, 0\]: .*unit norm") as e:
+        attitude_field([1, 1, 0, 0], "initial.attitude")
+    assert e.value.fields == ("initial.attitude",)
+    with pytest.raises(ConfigError, match="rotation vector"):
+        attitude_field("upside down", "target.attitude")
 
 
 # ---- the fit ----

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ...errors import ConfigError
+
 
 def qmul(p: ArrayLike, q: ArrayLike) -> np.ndarray:
     """Hamilton product p * q of quaternions (..., 4) [-]."""
@@ -140,7 +142,22 @@ def attitude_from(value: ArrayLike | dict) -> np.ndarray:
     return v / n
 
 
+def attitude_field(value: ArrayLike | dict, field: str) -> np.ndarray:
+    """:func:`attitude_from` for a config field (``initial.attitude``, ``target.attitude``):
+    its error becomes a :class:`~vcc_mj.errors.ConfigError` naming the field, the value and the
+    forms allowed."""
+    try:
+        return attitude_from(value)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ConfigError(
+            f"{field} = {value!r}: {exc}; allowed: a unit quaternion [w, x, y, z], a rotation "
+            "vector [x, y, z] (rad) or {axis: [x, y, z], angle: a} (rad)",
+            fields=(field,),
+        ) from None
+
+
 __all__ = [
+    "attitude_field",
     "attitude_from",
     "geodesic",
     "haar_quaternions",
