@@ -70,6 +70,23 @@ def test_compiled_rows_equal_rk4plant_rows():
     _check_equal(["schedule.depart=true", "simulation.T=2"], q0)
 
 
+def test_progress_reports_hand_back_instants_without_changing_a_row():
+    """With a progress callback the kernel hands an instant back to the loop every 0.1 s of
+    simulated time (a bar that moves); the loop's bookkeeping there is the kernel's, so every
+    row is bit for bit the row without reports."""
+    cfg = load_config("space_robot", ["schedule.depart=true", "simulation.T=2"])
+    th = cfg.q0()[2]
+    q0 = np.array([cfg.q0(), [-0.45 * np.pi, 0.25 * np.pi, th], [1.5, 2.0, th]])
+    seen: list[float] = []
+    with_bar = simulate_batch_reduced(cfg, q0=q0, dt=2e-3, progress=seen.append)
+    quiet = simulate_batch_reduced(cfg, q0=q0, dt=2e-3)
+    assert with_bar.info["plant"] == quiet.info["plant"] == "CompiledPlant"
+    assert len(seen) >= 15 and seen == sorted(seen)  # 2 s at 0.1 s (less the tripped runs')
+    for k in ("q_final", *FIELDS):
+        np.testing.assert_array_equal(getattr(with_bar, k), getattr(quiet, k), err_msg=k)
+    assert list(with_bar.reason) == list(quiet.reason)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("overrides", "every"),

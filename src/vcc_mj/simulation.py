@@ -35,7 +35,7 @@ from .core.systems.base import per_run
 from .errors import ConfigError
 from .result import SimulationResult
 from .scenario import batch_size, guard_limits, make_runs, plant_system
-from .sim.loop import GaussianSensor, Recorder, run
+from .sim.loop import PROGRESS_EVERY, GaussianSensor, Recorder, run
 from .sim.plants.reduced import ReferencePlant, RK4Plant
 from .sim.rest import REST_TOL, Settling
 from .sim.results import BatchResult
@@ -296,6 +296,7 @@ def simulate_batch_reduced(
     plant = _reduced_plant(
         compiled, runs, sup, system, recorder, stop_when_converged, settling, dt=dt,
         max_dq=max_dq, min_dt=min_dt, max_steps=max_steps,
+        report_every=None if progress is None else PROGRESS_EVERY,
     )  # fmt: skip
     run(
         plant,
@@ -346,8 +347,11 @@ def _reduced_plant(
     )
     if why is None and stop_when_converged is not None:
         why = "stop_when_converged stops runs at every step"
+    report_every = steps.pop("report_every", None)
     if why is None:
-        return comp.CompiledPlant(system, runs.B, runs.T, settling=settling, **steps)
+        return comp.CompiledPlant(
+            system, runs.B, runs.T, settling=settling, report_every=report_every, **steps
+        )
     if compiled:
         raise ConfigError(f"the compiled reduced batch does not cover this batch: {why}")
     plant = RK4Plant(system, runs.B, runs.T, L0=runs.L0, **steps)

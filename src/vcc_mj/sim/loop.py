@@ -62,6 +62,10 @@ class Recorder(Protocol):
         ...
 
 
+#: simulated seconds between two progress reports of a run or batch [s]
+PROGRESS_EVERY = 0.1
+
+
 def run(
     plant: Plant,
     sup: Supervisor,
@@ -71,7 +75,7 @@ def run(
     sensor: Sensor | None = None,
     stop_when_converged: tuple[float, float] | None = None,
     progress: Callable[[float], None] | None = None,
-    progress_every: float = 0.1,
+    progress_every: float = PROGRESS_EVERY,
     settling: Settling | None = None,
 ) -> None:
     """Close the loop of ``plant`` under ``sup`` until every run has stopped.
@@ -216,4 +220,4 @@ def _sample_stopped_at_start(sup: Supervisor, plant: Plant, recorder: Recorder) 
     recorder.sample(sup, plant, stopped, u, np.ones(len(stopped), bool))
 
 
-__all__ = ["GaussianSensor", "Recorder", "Sensor", "run"]
+__all__ = ["PROGRESS_EVERY", "GaussianSensor", "Recorder", "Sensor", "run"]

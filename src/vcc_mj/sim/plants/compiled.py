@@ -63,8 +63,8 @@ AT_INSTANT, STALLED, NOT_FINITE, BUDGET = 0, 1, 2, 3
     A0, A1, A2, A12, B0, B1, BC12, C0, C2, QR0, QR1, QR2, F0, N0, W1, R_, W4, HALF_R, PHI,
     C_LIN, C_ATAN, K_, SMALL, E_, E2, ALPHA, GAMMA, ETA, LAM1, LAM2, LAM3, H_TOL, F_TOL, THR,
     U_MAX, U_CAP, TOL_TH, TOL_J, WRAP0, WRAP1, WRAP2, T_, DT, MAX_DQ, MIN_DT, MAX_STEPS,
-    DUE_MARGIN, REST_TOL, U_LIM, N_CONST,
-) = range(50)  # fmt: skip
+    DUE_MARGIN, REST_TOL, U_LIM, REPORT_T, N_CONST,
+) = range(51)  # fmt: skip
 
 
 def available() -> bool:
@@ -131,6 +131,7 @@ def _constants(sup: Supervisor, plant: CompiledPlant, rest_tol: float | None) ->
     c[REST_TOL] = nan if rest_tol is None else float(rest_tol)
     u_limit = sup.controller.u_limit
     c[U_LIM] = nan if u_limit is None else float(u_limit)
+    c[REPORT_T] = math.inf  # no progress to report: hand back only where something happens
     return c
 
 
@@ -347,6 +348,8 @@ def _advance(
             # ---- the next instant: hand it to the loop if anything may happen there
             if ti >= T - 1e-12:
                 break
+            if ti >= c[REPORT_T]:  # a progress report is due: the loop takes this instant
+                break
             if not hold and ti >= t_end - c[DUE_MARGIN]:
                 break
             ev = math.nan
@@ -465,8 +468,12 @@ class CompiledPlant:
         min_dt: float = 1e-9,
         max_steps: int | None = None,
         settling: Any = None,
+        report_every: float | None = None,
     ) -> None:
         self.system = system
+        #: simulated seconds between the instants handed back for a progress report (None:
+        #: only where something happens); the loop's bookkeeping there is the kernel's
+        self.report_every = report_every
         self.B, self.T = B, float(T)
         self.dt, self.max_dq, self.min_dt = float(dt), float(max_dq), float(min_dt)
         self.max_steps = int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
@@ -523,6 +530,8 @@ class CompiledPlant:
         conv = settling.converged_time if settling is not None else np.full(self.B, np.nan)
         self.t = self.t.copy()  # the loop's t of this instant stays as it was
         self.q = self.q.copy()
+        if self.report_every is not None and self._c is not None:
+            self._c[REPORT_T] = float(np.min(self.t[idx])) + self.report_every
         advance(
             self._c, self.q, self.t, self._u, idx.astype(np.int64), seg, self._steps, code,
             q_bad, sup.ev_prev, sup.peak_u, sup.joint_path, arrays["path_q"], sup.N_excursion,
