@@ -83,18 +83,10 @@ def field_map(p: Mapping[str, np.ndarray], point_inertia: float) -> Fields:
 def visual_map(
     f: Mapping[FieldKey, np.ndarray], size: Callable[[str, float], np.ndarray], k: float
 ) -> Fields:
-    """The leg capsules from joint to joint, the m2 sphere on its mass; the foot sphere is
-    contact geometry and keeps its size."""
-    origin = np.zeros(3)
-    knee = f[("body", "lower_leg", "pos")]
-    return {
-        ("geom", "upper_leg_capsule", "fromto"): np.concatenate([origin, knee]),
-        ("geom", "upper_leg_capsule", "size"): size("upper_leg_capsule", k),
-        ("geom", "m2_sphere", "pos"): f[("body", "upper_leg", "ipos")],
-        ("geom", "m2_sphere", "size"): size("m2_sphere", k),
-        ("geom", "lower_leg_capsule", "fromto"): np.concatenate([0.0 - knee, origin]),
-        ("geom", "lower_leg_capsule", "size"): size("lower_leg_capsule", k),
-    }
+    """The paper robot's visual geometry (:func:`vcc_mj.robots.hopping.visual_map`) but the
+    foot sphere: it is contact geometry here and keeps its size."""
+    visuals = PAPER_HOPPER.multibody.visual_map(f, size, k)
+    return {key: v for key, v in visuals.items() if key[1] != "foot_sphere"}
 
 
 ROBOT = Robot(

@@ -45,8 +45,9 @@ from ...core.schedules import (
 )
 from ...core.stages import Stage
 from ...core.systems.space import SpaceRobot
-from ..status import Reason, Trip, format_state
+from ..status import Trip
 from ..supervisor import Runs, Supervisor
+from .reduced import stalled_trip
 
 try:  # the compiled path is optional: without numba the batch is RK4Plant's
     import numba
@@ -557,18 +558,7 @@ class CompiledPlant:
             sup.fail(out, [self._stalled(sup, i, "the step budget ran out") for i in out])
 
     def _stalled(self, sup: Supervisor, i: int, why: str) -> Trip:
-        msg = (
-            f"the batch integrator stalled at t = {self.t[i]:.6g} s in stage {sup.stage[i]}: "
-            f"{why}; state {format_state(sup.coordinates, self.q[i])}"
-        )
-        return Trip(
-            Reason.STEP_COLLAPSED,
-            msg,
-            float(self.t[i]),
-            self.q[i].copy(),
-            int(sup.stage[i]),
-            sup.coordinates,
-        )
+        return stalled_trip(sup, i, float(self.t[i]), self.q[i], why)
 
     def info(self) -> dict[str, Any]:
         return {

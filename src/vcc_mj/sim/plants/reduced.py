@@ -44,6 +44,17 @@ _EPS = np.finfo(float).eps
 _NEAR_P2 = 1e-2
 
 
+def stalled_trip(sup: Supervisor, i: int, t: float, q: np.ndarray, why: str) -> Trip:
+    """The trip of run i whose batch integrator could not go on at time t [s], state q."""
+    msg = (
+        f"the batch integrator stalled at t = {t:.6g} s in stage {sup.stage[i]}: "
+        f"{why}; state {format_state(sup.coordinates, q)}"
+    )
+    return Trip(
+        Reason.STEP_COLLAPSED, msg, t, np.array(q, float), int(sup.stage[i]), sup.coordinates
+    )
+
+
 class RK4Plant:
     """B runs of the reduced model on a vectorised RK4.
 
@@ -221,18 +232,7 @@ class RK4Plant:
         self.steps += 1
 
     def _stalled(self, sup: Supervisor, i: int, why: str) -> Trip:
-        msg = (
-            f"the batch integrator stalled at t = {self.t[i]:.6g} s in stage {sup.stage[i]}: "
-            f"{why}; state {format_state(sup.coordinates, self.q[i])}"
-        )
-        return Trip(
-            Reason.STEP_COLLAPSED,
-            msg,
-            float(self.t[i]),
-            self.q[i].copy(),
-            int(sup.stage[i]),
-            sup.coordinates,
-        )
+        return stalled_trip(sup, i, float(self.t[i]), self.q[i], why)
 
     def info(self) -> dict[str, Any]:
         return {
@@ -503,4 +503,4 @@ class ReferencePlant:
         return ts, qs, us, stages
 
 
-__all__ = ["RK4Plant", "ReferencePlant", "closed_loop_rhs"]
+__all__ = ["RK4Plant", "ReferencePlant", "closed_loop_rhs", "stalled_trip"]
