@@ -9,6 +9,11 @@ if os.environ.get("VCC_MJ_ROUNDING_NOISE"):  # before anything computes (tests/r
     import rounding_noise
 
     rounding_noise.install(int(os.environ["VCC_MJ_ROUNDING_NOISE"]))
+    # numba cannot compile the noisy wrappers: the batches run on the numpy plant, whose rows
+    # the compiled one equals (docs/testing.md)
+    from vcc_mj.sim.plants import compiled
+
+    compiled.numba = None
 
 import numpy as np
 import pytest

@@ -71,7 +71,9 @@ POLICY: dict[Kind, Tolerance] = {
     ),
     Kind.DRIFT: Tolerance(1e-11, 2e-3, "as the momentum it divides; claimed to 1e-6 .. 1e-5"),
     Kind.COM: Tolerance(1e-10, 1e-5, "moved <= 7.3e-8 of itself; claimed to 1e-5 m"),
-    Kind.MARGIN: Tolerance(1e-9, 1e-9, "moved <= 8.3e-12; the guard trips at 1e-3"),
+    Kind.MARGIN: Tolerance(
+        1.2e-7, 0.0, "a minimum over control instants: 1.1e-9 under the noise; trips at 1e-3"
+    ),
     Kind.COUNT: Tolerance(0.0, 0.0, "an integer: equal or a different behaviour"),
 }
 
