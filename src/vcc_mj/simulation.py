@@ -36,7 +36,7 @@ from .errors import ConfigError
 from .result import SimulationResult
 from .scenario import batch_size, guard_limits, make_runs, plant_system
 from .sim.loop import PROGRESS_EVERY, GaussianSensor, Recorder, run
-from .sim.plants.reduced import ReferencePlant, RK4Plant
+from .sim.plants.reduced import DT, MAX_DQ, MIN_DT, ReferencePlant, RK4Plant
 from .sim.rest import REST_TOL, Settling
 from .sim.results import BatchResult
 from .sim.supervisor import Runs, Supervisor, Tolerance
@@ -235,9 +235,9 @@ def simulate_batch_reduced(
     gains: Mapping[str, ArrayLike] | None = None,
     schedules: Sequence[Mapping[str, Any]] | None = None,
     *,
-    dt: float = 1e-3,
-    max_dq: float = 0.02,
-    min_dt: float = 1e-9,
+    dt: float = DT,
+    max_dq: float = MAX_DQ,
+    min_dt: float = MIN_DT,
     u_cap: float = 1e6,
     max_steps: int | None = None,
     stop_when_converged: tuple[float, float] | None = None,

@@ -47,7 +47,8 @@ from ...core.stages import Stage
 from ...core.systems.space import SpaceRobot
 from ..status import Trip
 from ..supervisor import Runs, Supervisor
-from .reduced import stalled_trip
+from . import reduced
+from .reduced import stalled_trip, step_budget
 
 try:  # the compiled path is optional: without numba the batch is RK4Plant's
     import numba
@@ -464,9 +465,9 @@ class CompiledPlant:
         B: int,
         T: float,
         *,
-        dt: float = 1e-3,
-        max_dq: float = 0.02,
-        min_dt: float = 1e-9,
+        dt: float = reduced.DT,
+        max_dq: float = reduced.MAX_DQ,
+        min_dt: float = reduced.MIN_DT,
         max_steps: int | None = None,
         settling: Any = None,
         report_every: float | None = None,
@@ -477,7 +478,7 @@ class CompiledPlant:
         self.report_every = report_every
         self.B, self.T = B, float(T)
         self.dt, self.max_dq, self.min_dt = float(dt), float(max_dq), float(min_dt)
-        self.max_steps = int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
+        self.max_steps = step_budget(T, dt, max_steps)
         self.settling = settling
         self.t = np.zeros(B)
         self.q = np.zeros((B, 3))

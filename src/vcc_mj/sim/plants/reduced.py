@@ -55,6 +55,18 @@ def stalled_trip(sup: Supervisor, i: int, t: float, q: np.ndarray, why: str) -> 
     )
 
 
+#: the batch integrator's largest step [s], largest change of a coordinate in one step, and the
+#: step below which a run is stalled [s] (shared by every reduced batch plant)
+DT, MAX_DQ, MIN_DT = 1e-3, 0.02, 1e-9
+
+
+def step_budget(T: float, dt: float, max_steps: int | None = None) -> int:
+    """The steps a batch may take before the runs still going stop as stalled: ``max_steps``,
+    or by default ``20 T / dt`` (+100): a run that creeps along at tiny steps must not hold up
+    the batch."""
+    return int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
+
+
 class RK4Plant:
     """B runs of the reduced model on a vectorised RK4.
 
@@ -84,9 +96,9 @@ class RK4Plant:
         B: int,
         T: float,
         *,
-        dt: float = 1e-3,
-        max_dq: float = 0.02,
-        min_dt: float = 1e-9,
+        dt: float = DT,
+        max_dq: float = MAX_DQ,
+        min_dt: float = MIN_DT,
         max_steps: int | None = None,
         L0: np.ndarray | None = None,
     ) -> None:
@@ -94,7 +106,7 @@ class RK4Plant:
         self.L0 = L0
         self.B, self.T = B, float(T)
         self.dt, self.max_dq, self.min_dt = float(dt), float(max_dq), float(min_dt)
-        self.max_steps = int(20 * T / dt) + 100 if max_steps is None else int(max_steps)
+        self.max_steps = step_budget(T, dt, max_steps)
         self.t = np.zeros(B)
         self.q = np.zeros((B, len(system.coordinates)))
         self.steps = 0
@@ -503,4 +515,13 @@ class ReferencePlant:
         return ts, qs, us, stages
 
 
-__all__ = ["RK4Plant", "ReferencePlant", "closed_loop_rhs", "stalled_trip"]
+__all__ = [
+    "DT",
+    "MAX_DQ",
+    "MIN_DT",
+    "RK4Plant",
+    "ReferencePlant",
+    "closed_loop_rhs",
+    "stalled_trip",
+    "step_budget",
+]
