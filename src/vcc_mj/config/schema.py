@@ -171,14 +171,26 @@ def show_key(key: Any) -> str:
     return text if re.fullmatch(r"[A-Za-z0-9_]+", text) else repr(key)
 
 
-def refuse_unknown_keys(raw: Mapping[Any, Any], allowed: Any, section: str) -> None:
-    """A key of ``section`` outside ``allowed`` (names) is refused, with a "did you mean"."""
+def refuse_unknown_keys(
+    raw: Mapping[Any, Any], allowed: Any, section: str, *, kind: str = "key", quote: bool = False
+) -> None:
+    """A key of ``section`` outside ``allowed`` (names) is refused, with a "did you mean".
+
+    ``section`` "" names the key alone (a document's top level); ``kind`` is what the message
+    calls it ("top-level key"); ``quote`` names it as a repr after the section (``spec: 'x'``).
+    """
     for key in raw:
         if key not in allowed:
+            if quote:
+                name, field = f"{section}: {key!r}", str(key)
+            elif section:
+                name, field = f"{section}.{show_key(key)}", f"{section}.{key}"
+            else:
+                name, field = show_key(key), str(key)
             raise ConfigError(
-                f"{section}.{show_key(key)}: unknown key{did_you_mean(str(key), allowed)}; "
+                f"{name}: unknown {kind}{did_you_mean(str(key), allowed)}; "
                 f"allowed keys: {', '.join(allowed) or '(none)'}",
-                fields=[f"{section}.{key}"],
+                fields=[field],
             )
 
 

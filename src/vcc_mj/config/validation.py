@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from .. import robots
-from ..errors import ConfigError, did_you_mean
+from ..errors import ConfigError
 from ..sections import Sections
 from .overrides import apply_overrides
-from .schema import Choice, Num, Text, WholeTurns, check_section, refuse_unknown_keys, show_key
+from .schema import Choice, Num, Text, WholeTurns, check_section, refuse_unknown_keys
 from .specs import (
     CONTROLLER_SPEC,
     FLIGHT_SPEC,
@@ -201,13 +201,7 @@ def validate(raw: Any) -> Config:
         raise ConfigError("the config is empty: expected a mapping of sections (system, ...)")
     if not isinstance(raw, Mapping):
         raise ConfigError(f"the config must be a mapping of sections, got {type(raw).__name__}")
-    for key in raw:
-        if key not in TOP_SPEC:
-            raise ConfigError(
-                f"{show_key(key)}: unknown top-level key{did_you_mean(str(key), TOP_SPEC)}; "
-                f"allowed keys: {', '.join(TOP_SPEC)}",
-                fields=[str(key)],
-            )
+    refuse_unknown_keys(raw, TOP_SPEC, "", kind="top-level key")
     if "system" not in raw:
         raise ConfigError(
             f"system: required field is missing (choose one of {', '.join(robots.names())})",

@@ -39,6 +39,7 @@ from ..config import (
     parse_number,
     read_raw_config,
     read_yaml,
+    refuse_unknown_keys,
     validate,
 )
 from ..errors import ConfigError, did_you_mean
@@ -236,13 +237,7 @@ def parse_spec(doc: Any, source: str = "spec") -> SweepSpec:
     """Validate a spec mapping (see the module docstring)."""
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{source}: expected a mapping with base, model and grid or random")
-    for key in doc:
-        if key not in SPEC_KEYS:
-            raise ConfigError(
-                f"{source}: {key!r}: unknown key{did_you_mean(str(key), SPEC_KEYS)}; allowed "
-                f"keys: {', '.join(SPEC_KEYS)}",
-                fields=[str(key)],
-            )
+    refuse_unknown_keys(doc, SPEC_KEYS, source, quote=True)
     base = doc.get("base")
     if not isinstance(base, str) or not base.strip():
         raise ConfigError(
