@@ -30,6 +30,7 @@ import numpy as np
 from vcc_mj.core.spatial.paths import speed_norm
 from vcc_mj.core.spatial.planner import SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
+from vcc_mj.core.spatial.sinusoids import SinusoidSteering
 from vcc_mj.multibody.spatial import load_spatial
 
 SCENE = "assets/robots/two_arm_satellite/scene.xml"
@@ -87,6 +88,7 @@ def summarise(rows: list[dict], args) -> dict:
     err = np.array([r["error"] for r in rows])
     summary = {
         "robot": "two_arm_satellite",
+        "method": args.method,
         "pairs": args.pairs,
         "flips": args.flips,
         "seed": args.seed,
@@ -140,6 +142,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tol", type=float, default=1e-4, help="geodesic tolerance [rad]")
     ap.add_argument("--u-max", type=float, default=2.0, help="joint-speed bound [rad/s]")
+    ap.add_argument(
+        "--method",
+        choices=("planner", "sinusoids"),
+        default="planner",
+        help="the planner (legs and solved loops) or the baseline (iterated first-order "
+        "sinusoidal steering, vcc_mj.core.spatial.sinusoids)",
+    )
+    ap.add_argument(
+        "--max-time", type=float, default=60.0, help="the baseline's manoeuvre time limit [s]"
+    )
     ap.add_argument("--out", type=Path, default=Path("results/spatial_reach"))
     ap.add_argument("--summary", type=Path, default=None)
     ap.add_argument("--from-csv", type=Path, default=None, help="summarise a pairs.csv only")
@@ -168,6 +180,7 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     _, _, smap = load_spatial(SCENE, "base", JOINTS)
     planner = SpatialPlanner(smap)
+    method = planner if args.method == "planner" else SinusoidSteering(smap, max_time=args.max_time)
     rng = np.random.default_rng(args.seed)
     rows = []
     path = args.out / "pairs.csv"
@@ -175,7 +188,7 @@ def main(argv=None) -> int:
         w = None
         for i, (kind, q0, p0, qt, pt) in enumerate(pairs(rng, args.pairs, args.flips, planner)):
             t0 = time.process_time()
-            out = planner.manoeuvre(q0, p0, qt, pt, u_max=args.u_max, tol=args.tol)
+            out = method.manoeuvre(q0, p0, qt, pt, u_max=args.u_max, tol=args.tol)
             cpu = time.process_time() - t0
             vmax, margin = timeline_checks(planner, out, args.u_max)
             row = {

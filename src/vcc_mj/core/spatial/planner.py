@@ -321,12 +321,8 @@ class SpatialPlanner:
             yield "repeat", m, self.library[k].ravel().copy()
 
     def measure(self, q_start: ArrayLike, plan: Plan) -> np.ndarray:
-        """The attitude after ``plan`` from q_start by the fine integration (CHECK_STEPS per
-        segment): the reduced model's plant."""
-        q = np.asarray(q_start, float)
-        for seg in plan.segments:
-            q = holonomy(self.smap, seg, CHECK_STEPS, q)
-        return q
+        """The attitude after ``plan`` from q_start on the model (:func:`measure_plan`)."""
+        return measure_plan(self.smap, q_start, plan)
 
     def manoeuvre(
         self,
@@ -372,6 +368,15 @@ class SpatialPlanner:
         return out
 
 
+def measure_plan(smap: SpatialMap, q_start: ArrayLike, plan: Plan) -> np.ndarray:
+    """The attitude after ``plan`` from q_start by the fine integration (:data:`CHECK_STEPS`
+    per segment): the reduced model's plant."""
+    q = np.asarray(q_start, float)
+    for seg in plan.segments:
+        q = holonomy(smap, seg, CHECK_STEPS, q)
+    return q
+
+
 def random_rotation_about(rng: np.random.Generator, angle: float) -> np.ndarray:
     """A rotation by ``angle`` [rad] about a uniformly random axis (unit quaternion)."""
     v = rng.standard_normal(3)
@@ -386,5 +391,6 @@ __all__ = [
     "Plan",
     "SpatialPlanner",
     "Status",
+    "measure_plan",
     "random_rotation_about",
 ]
