@@ -13,6 +13,7 @@ Writes ``results/gait/<scenario>.json`` (per-hop records and the summary) and pr
 summaries. Usage::
 
     python scripts/gait_measure.py [--hops 100] [--scenario flat ...] [--out results/gait]
+    python scripts/gait_measure.py --alternating 90 --hops 12
 """
 
 from __future__ import annotations
@@ -57,6 +58,35 @@ def largest_turn(gravity: float, degrees: list[float]) -> dict:
     return {"gravity": gravity, "largest_within_1deg": max(ok, default=None), "turns": rows}
 
 
+def alternating(apexes: list[float], degrees: float, hops: int) -> list[dict]:
+    """Attitude commands 0, +Delta, 0, -Delta, ... (a change of Delta between successive
+    touchdowns) over ``hops`` hops at each apex command: the run's status, and per touchdown
+    the attitude and leg-angle errors [rad] and the flight's length [s]."""
+    rows = []
+    seq = (0.0, 1.0, 0.0, -1.0)
+    for apex in apexes:
+        cmds = [HopCommand(apex, 0.0, seq[i % 4] * math.radians(degrees)) for i in range(hops)]
+        res = run_gait(cmds, hops)
+        td = res.touchdowns()
+        errs = [max(abs(h.theta_error), abs(h.leg_angle_error)) for h in td]
+        rows.append(
+            {
+                "apex_m": apex,
+                "change_deg": degrees,
+                "status": str(res.status),
+                "message": res.message,
+                "touchdowns": len(td),
+                "max_error_rad": max(errs[1:], default=math.nan),
+                "within_1deg": sum(e <= math.radians(1.0) for e in errs),
+                "errors_rad": errs,
+                "flights_s": [h.t_touchdown - h.t_liftoff for h in td],
+                "apex_measured_m": [h.apex for h in td],
+            }
+        )
+        print(json.dumps({k: v for k, v in rows[-1].items() if "_s" not in k}), flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hops", type=int, default=100)
@@ -67,9 +97,20 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="instead: the largest body turn landed within 1 deg in one flight, per gravity",
     )
+    ap.add_argument(
+        "--alternating",
+        type=float,
+        metavar="DEG",
+        help="instead: attitude commands 0, +DEG, 0, -DEG, ... over --hops hops at apex "
+        "commands 3.6 to 4.6 m",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.alternating is not None:
+        rows = alternating([3.6, 3.8, 4.0, 4.1, 4.2, 4.6], args.alternating, args.hops)
+        (out / f"alternating_{args.alternating:g}.json").write_text(json.dumps(rows, indent=1))
+        return 0
     if args.turns:
         degrees = [30.0, 60.0, 90.0, 120.0, 150.0, 180.0]
         table = [largest_turn(g, degrees) for g in (9.81, 3.71, 1.62)]

@@ -282,8 +282,8 @@ def test_one_flight_turns_the_body_by_90_degrees_and_lands_on_command():
 @pytest.mark.slow
 def test_the_attitude_alternates_by_45_degrees_between_touchdowns():
     """Hop after hop the body lands upright, then at 45 deg, then upright...: every touchdown
-    within 0.1 deg of its commands (measured <= 5.7e-5 rad). (At 60 deg and more the landing
-    is on command too, but the stance that follows does not hold: the foot slips.)"""
+    within 0.1 deg of its commands (measured <= 5.7e-5 rad). (90 deg changes:
+    tests/test_hopper_turns.py, at a higher apex.)"""
     cmds = [HopCommand(3.6, 0.0, (i % 2) * math.pi / 4) for i in range(8)]
     res = run_gait(cmds, 8)
     assert res.status == Status.CONVERGED, res.message

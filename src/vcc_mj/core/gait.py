@@ -73,6 +73,9 @@ class GaitGains:
     k_momentum_p: float = 0.0
     touchdown_leg: float = 1.0
     retract: float = 0.85
+    #: the flight's leg path stays at or above this [m] (its joint stop is at 0): a leg still
+    #: shortening at lift-off gets a smaller retraction
+    l_min: float = 0.1
     thrust_speed: float = 4.0
     stroke0: float = 0.0
     stroke_max: float = 0.3

@@ -395,6 +395,18 @@ def _secant(residual: Any, x0: float, x1: float, bound: float) -> tuple[float, b
     return x1, abs(f1) < 1e-12
 
 
+def largest_retraction(l0: float, dl0: float, l_T: float, l_min: float) -> float:
+    """The largest retraction r [m] for which the leg's path of :class:`FlightPlan`,
+    Hermite(l0, dl0; l_T, 0) - r 16 sigma^2 (1 - sigma)^2, stays >= ``l_min`` [m] on
+    sigma in [0, 1] (``dl0`` the initial slope in sigma, tau l0_dot [m]); 0 if the Hermite part
+    alone dips below it. On a grid of 2001 points (the bound is approached, not crossed, to
+    ~1e-6 m)."""
+    sig = np.linspace(0.0, 1.0, 2001)[1:-1]
+    h00, h10, h01, _, _, _ = _hermite(sig)
+    base = l0 * h00 + dl0 * h10 + l_T * h01
+    return max(0.0, float(np.min((base - l_min) / (16 * sig**2 * (1 - sig) ** 2))))
+
+
 def plan_flight(
     body: HopperBody,
     L: float,
@@ -408,6 +420,7 @@ def plan_flight(
     s: float = 0.0,
     loop_max: float = 3.0,
     hold: float = 0.0,
+    l_min: float | None = None,
 ) -> FlightPlan:
     """The flight plan from the state q0 = (l, psi, theta) with joint rates (l_dot, psi_dot)
     at time t0 [s] that lands, tau [s] later, at target = (l_T, psi_T, theta_T) under the
@@ -418,9 +431,14 @@ def plan_flight(
     |loop| > ``loop_max`` [rad] (the plan then has the bound's loop). The joints reach the
     target ``hold`` [s] before touchdown and hold it (the foot's approach is the centre of
     mass's fall, and a touchdown that comes early finds the posture already there).
+    With ``l_min`` [m], the retraction is reduced where needed so that the leg's path stays at
+    or above it (a leg still shortening at lift-off would otherwise be driven into its joint
+    stop at l = 0, and the holonomy flown would not be the plan's).
     """
     l0, p0, th0 = (float(v) for v in q0)
     lT, pT, thT = (float(v) for v in target)
+    if l_min is not None and retract > 0.0:
+        retract = min(retract, largest_retraction(l0, rates0[0] * (tau - hold), lT, l_min))
 
     def make(x: float) -> FlightPlan:
         return FlightPlan(
@@ -489,6 +507,7 @@ __all__ = [
     "correct_flight",
     "foot_clearance",
     "gauss_nodes",
+    "largest_retraction",
     "placement_angle",
     "plan_flight",
     "touchdown_time",

@@ -329,7 +329,7 @@ def run_gait(
                 a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
                 fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(v_of("theta")))
             rec = fl["rec"]
-            if force > 0.0:  # touchdown
+            if force > 0.0 and fl["free"]:  # touchdown: a new contact, after a free step
                 rec.t_touchdown = t
                 th, ps = q_of("theta"), q_of("psi")
                 rec.theta_error = th - rec.theta_cmd
@@ -448,6 +448,7 @@ def _flight_control(
             s=s,
             loop_max=gains.loop_max,
             hold=min(max(gains.hold, gains.hold_fraction * tau), 0.5 * tau),
+            l_min=gains.l_min,
         )
         flight = Flight(plan)
         fl["solved"] = plan.solved
