@@ -24,6 +24,8 @@ from vcc_mj.errors import ConfigError
 from vcc_mj.simulation import simulate_reduced
 
 BASES = {name: read_raw_config(name)[0] for name in bundled_config_names()}
+#: the VCC posture runs among them (a gait config has no initial, target, gains: it hops)
+VCC_BASES = {name: raw for name, raw in BASES.items() if "gait" not in raw}
 
 FUZZ = settings(
     max_examples=150,
@@ -164,7 +166,7 @@ class _StepBudget:
 def valid_numeric_variants(draw) -> dict:
     """A bundled config with its numbers perturbed by factors of up to 10 either way (and signs
     of the angles flipped): mostly valid, some singular."""
-    cfg = copy.deepcopy(BASES[draw(st.sampled_from(sorted(BASES)))])
+    cfg = copy.deepcopy(VCC_BASES[draw(st.sampled_from(sorted(VCC_BASES)))])
     factor = st.floats(0.1, 10.0)
     for sec in ("params", "gains"):
         for k in list(cfg.get(sec, {})):

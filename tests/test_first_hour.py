@@ -302,6 +302,9 @@ def test_check_prints_the_diagnosis_of_every_bundled_config(name, capsys):
     assert main(["check", name, "--no-predict"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "# valid" in out
+    if load_config(name).gait is not None:  # a hopping gait: no VCC stages to diagnose
+        assert "no VCC stages to diagnose" in out
+        return
     if load_config(name).schedule["kind"] == "global":  # joint legs only: no stage 1 to diagnose
         assert "no stage 1" in out and "P2 margin" not in out
         return

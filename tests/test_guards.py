@@ -57,7 +57,10 @@ def test_paper_scenarios_are_not_flagged(name):
     assert g["singular_threshold"] == 1e-3
 
 
-@pytest.mark.parametrize("name", [n for n in bundled_config_names() if n not in PAPER])
+@pytest.mark.parametrize(
+    "name",
+    [n for n in bundled_config_names() if n not in PAPER and load_config(n).gait is None],
+)
 def test_other_bundled_scenarios_stay_far_from_the_threshold(name):
     """Every other shipped scenario keeps its margin 100x above the threshold (measured: the
     converged space robot's cycles dip to 0.54, the lowest). Schedules that never run stage 1

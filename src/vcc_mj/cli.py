@@ -322,6 +322,17 @@ def _summary_line(m: dict, out_dir: object, total_wall: float) -> str:
     )
 
 
+def _gait_summary_line(m: dict, out_dir: object, total_wall: float) -> str:
+    """One line for a gait run: status, hops landed, the largest touchdown errors, where."""
+    s = m["gait"]["summary"]
+    return (
+        f"{m['scenario']} [{m['model']}]: {m['status']}, {s['hops_landed']} hops landed, "
+        f"touchdown errors <= {s['max_theta_error_rad']:.2e} rad (attitude), "
+        f"{s['max_leg_angle_error_rad']:.2e} rad (leg angle) at t = {m['final_time']:.3f} s "
+        f"(wall {total_wall:.2f} s) -> {out_dir}"
+    )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
     from .config import load_config, read_raw_config
@@ -343,7 +354,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             "'config_hash'); give a YAML config as CONFIG instead"
         )
     cfg = load_config(source, args.overrides)
-    model = args.model or (str(saved.get("model", "reduced")) if saved else "reduced")
+    gait = cfg.gait is not None  # a hopping gait in MuJoCo (vcc_mj.config.gait)
+    default_model = "mujoco" if gait else "reduced"
+    model = args.model or (str(saved.get("model", default_model)) if saved else default_model)
     if saved is not None:
         msg = f"rerunning the config saved in {path} on the {model} model"
         changed = _changed_mjcf_files(saved, cfg)
@@ -373,10 +386,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _print_config_notes(cfg)
     from .diagnosis import diagnose
 
-    for w in diagnose(cfg).warnings:  # the paper's conditions, before anything runs
+    for w in [] if gait else diagnose(cfg).warnings:  # the paper's conditions, before a run
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
-    with time_bar(f"{cfg.scenario} [{model}]", cfg.simulation["T"]) as tick:
+    if gait:
+        from .sim.gait_run import expected_duration
+
+        duration = expected_duration(cfg)
+    else:
+        duration = cfg.simulation["T"]
+    with time_bar(f"{cfg.scenario} [{model}]", duration) as tick:
         out = run(
             cfg,
             model,
@@ -389,11 +408,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     m = out.metrics
     if args.video and m["status"] != "interrupted":  # a failed run's video shows why
-        from .video import render_result_video
+        if gait:
+            from .gait_video import render_gait_video as render_result_video
+        else:
+            from .video import render_result_video
 
         note = render_result_video(cfg, out, speed=args.speed)
         print(note)
-    print(_summary_line(m, out.out_dir, time.perf_counter() - t_start))
+    if gait:
+        print(_gait_summary_line(m, out.out_dir, time.perf_counter() - t_start))
+    else:
+        print(_summary_line(m, out.out_dir, time.perf_counter() - t_start))
     for line in [*_notes(m), *_winding_notes(m)]:
         print(line, file=sys.stderr)
     if m["status"] == "converged":
@@ -441,6 +466,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     _print_config_notes(cfg)
     if args.show_config:
         print(yaml.safe_dump(cfg.to_dict(), sort_keys=False), end="")
+    if cfg.gait is not None:  # no VCC conditions to diagnose: the config is valid
+        print(
+            f"# valid: {cfg.scenario} is a gait of {cfg.gait['hops']} hops in MuJoCo (no VCC "
+            f"stages to diagnose); run it with vcc-mj run {args.config}"
+        )
+        return EXIT_OK
     d = diagnose(cfg, predict=not args.no_predict)
     for line in d.lines():
         if not line.startswith("warning: "):

@@ -230,7 +230,9 @@ class SimulationResult:
         units |= {"H": sig.get("H", ""), "F": sig.get("F", ""), "N": sig.get("N", "")}
         units |= {"stage": "", "p2_margin": ""}
         for name in self.extra:
-            if name.startswith("qdot_"):
+            if name in _EXTRA_UNITS:  # (a gait's floating base and foot spring)
+                units[name] = _EXTRA_UNITS[name]
+            elif name.startswith("qdot_"):
                 units[name] = rate(of(name[5:]))
             elif name.startswith("ctrl_"):
                 units[name] = units.get(name[5:], "")
@@ -268,6 +270,9 @@ class SimulationResult:
 
 #: units of the MuJoCo read-outs
 _EXTRA_UNITS = {"L_z": "kg m^2/s", "com_x": "m", "com_y": "m", "base_share": "kg m^2/s"}
+# a gait's (vcc_mj.sim.gait_run): the floating base's slides and the foot spring
+_EXTRA_UNITS |= {n: "m" for n in ("base_x", "base_y", "spring")}
+_EXTRA_UNITS |= {f"qdot_{n}": "m/s" for n in ("base_x", "base_y", "spring")}
 
 
 def _nanmin_abs(x: np.ndarray) -> float | None:

@@ -47,6 +47,11 @@ def check_model(
     command line, ``model='mujoco'`` in Python)."""
     if model not in MODELS:
         raise ConfigError(f"{argument(model)}: choose one of {', '.join(MODELS)}")
+    if cfg.gait is not None and model != "mujoco":  # contacts: there is no reduced gait
+        raise ConfigError(
+            f"{argument(model)}: a gait config runs in MuJoCo (the ground's contacts); use "
+            f"{argument('mujoco')}"
+        )
     robot = robots.get(cfg.system)
     if model == "mujoco" and not robot.has_multibody:
         raise ConfigError(
@@ -63,6 +68,10 @@ def simulate(
     ``progress`` is called with the simulated time [s] as the run advances.
     """
     check_model(cfg, model)
+    if cfg.gait is not None:  # a hopping gait (vcc_mj.config.gait)
+        from .sim.gait_run import simulate_gait
+
+        return simulate_gait(cfg, progress=progress)
     if model == "reduced":
         from .simulation import simulate_reduced
 
@@ -169,7 +178,7 @@ def write_outputs(
     t_wall = time.perf_counter()
     files = write_trajectory(result, out_dir, formats)
     notes: dict[str, Any] = {}
-    if figures and len(result.t) > 1:
+    if figures and len(result.t) > 1 and cfg.gait is None:  # (the VCC run's figures)
         try:
             from .plotting import response_figure
 

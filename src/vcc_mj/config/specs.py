@@ -197,4 +197,6 @@ TOP_SPEC = (
     "video",
     "mjcf",
     "flight",
+    # a hopping gait in MuJoCo instead of a VCC run (vcc_mj.config.gait)
+    "gait",
 )

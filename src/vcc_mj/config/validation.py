@@ -18,6 +18,7 @@ import numpy as np
 from .. import robots
 from ..errors import ConfigError, did_you_mean
 from ..sections import Sections
+from .gait import check_gait_config
 from .overrides import apply_overrides
 from .schema import Choice, Num, Text, WholeTurns, check_section, refuse_unknown_keys, show_key
 from .specs import (
@@ -114,6 +115,12 @@ class Config:
     @property
     def sensors(self) -> dict[str, Any]:
         return dict(self.raw["sensors"])
+
+    @property
+    def gait(self) -> dict[str, Any] | None:
+        """``gait:`` (hops, per-hop commands, ground, gravity) or None: a VCC posture run."""
+        g = self.raw.get("gait")
+        return None if g is None else copy.deepcopy(g)
 
     @property
     def flight(self) -> dict[str, float] | None:
@@ -214,6 +221,8 @@ def validate(raw: Any) -> Config:
             fields=["system"],
         )
     system = Choice(robots.names()).check(raw.get("system"), "system")
+    if "gait" in raw:  # a hopping gait: its own sections (vcc_mj.config.gait)
+        return Config(check_gait_config(raw, system, _param_spec(system)))
     robot = robots.get(system)
     _refuse_missing_fields(raw, robot)
     out: dict[str, Any] = {"system": system}

@@ -50,9 +50,53 @@ from ..robots.hopper import CONTACT, Phase
 from .status import Reason, Status
 
 ROBOT_NAME = "hopping_robot_foot"
+#: the joints a gait trajectory samples: the floating base, the waist, the leg, the spring
+TRAJECTORY_JOINTS = ("base_x", "base_y", "theta", "psi", "l", CONTACT.spring_joint)
 #: the paper's hopping robot (configs/hopping_robot.yaml)
 PAPER_PARAMS = {"M": 2.0, "J": 2.0 / 3.0, "r": 1.0, "m1": 0.5, "m2": 0.1, "d": 1.0}
 POINT_INERTIA = 1e-9
+
+
+@dataclass(frozen=True)
+class Steps:
+    """A rough ground: ``n`` steps ``width`` [m] wide side by side, the first centred at
+    ``x0`` [m], the top of each at a height drawn uniformly in [-height, height] [m] by
+    ``numpy.random.default_rng(seed)``; ``scene_rough.xml`` is ``Steps(0.05, 2026)``."""
+
+    height: float = 0.05
+    seed: int = 2026
+    n: int = 180
+    width: float = 0.6
+    x0: float = -6.0
+
+    def tops(self) -> np.ndarray:
+        """The steps' top heights [m], in order along +x."""
+        return np.random.default_rng(self.seed).uniform(-self.height, self.height, self.n)
+
+    def centres(self) -> np.ndarray:
+        """The steps' centres along x [m]."""
+        return self.x0 + self.width * np.arange(self.n)
+
+
+def _add_steps(spec: mujoco.MjSpec, steps: Steps) -> None:
+    """Replace the flat scene's ground plane by ``steps`` (boxes 1 m deep in y that collide
+    like the plane: with the foot, and with the body and legs as a fall)."""
+    plane = spec.geom("ground")
+    friction, conaffinity = np.array(plane.friction), int(plane.conaffinity)
+    spec.delete(plane)
+    half = 0.5 * steps.width
+    for i, (x, top) in enumerate(zip(steps.centres(), steps.tops(), strict=True)):
+        spec.worldbody.add_geom(
+            name=f"step{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[float(x), float(top) - 0.5, 0.0],
+            size=[half, 0.5, 0.5],
+            contype=0,
+            conaffinity=conaffinity,
+            friction=friction,
+            condim=3,
+            rgba=[0.35, 0.5, 0.3, 1.0],
+        )
 
 
 def build_hopper(
@@ -61,13 +105,17 @@ def build_hopper(
     rough: bool = False,
     gravity: float = 9.81,
     timestep: float | None = None,
+    steps: Steps | None = None,
 ) -> mujoco.MjModel:
     """The hopper's MuJoCo model: ``scene.xml`` (flat) or ``scene_rough.xml``, the robot's
     parameters through its field map (paper values by default), gravity [m/s^2] along -y, the
-    scene's timestep (RK4 at 0.05 ms) unless ``timestep`` [s] is given."""
+    scene's timestep (RK4 at 0.05 ms) unless ``timestep`` [s] is given. ``steps``: the flat
+    scene with its plane replaced by another rough ground (``rough`` is then ignored)."""
     robot = get_robot(ROBOT_NAME)
-    scene = robot.assets_dir() / CONTACT.scenes[1 if rough else 0]
+    scene = robot.assets_dir() / CONTACT.scenes[1 if rough and steps is None else 0]
     spec = mujoco.MjSpec.from_file(str(scene))
+    if steps is not None:
+        _add_steps(spec, steps)
     apply_fields(spec, robot.fields(params or PAPER_PARAMS, POINT_INERTIA))
     spec.option.gravity = np.array([0.0, -float(gravity), 0.0])
     if timestep is not None:
@@ -171,6 +219,11 @@ class GaitResult:
     t_end: float
     wall_time_s: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+    #: sampled states by column (``run_gait(record_every=...)``): time [s], the joints of
+    #: :data:`TRAJECTORY_JOINTS` [m, rad] and their rates (``qdot_<joint>``), the servo set
+    #: points (``ctrl_l_dot`` [m/s], ``ctrl_psi_dot`` [rad/s]), the centre of mass (``com_x``,
+    #: ``com_y`` [m]), its angular momentum ``L_z`` [kg m^2/s], the :class:`Phase` and the hop
+    trajectory: dict[str, np.ndarray] = field(default_factory=dict)
 
     def touchdowns(self) -> list[HopRecord]:
         """The hops that reached their touchdown."""
@@ -198,6 +251,9 @@ def run_gait(
     control_rate: float = 1000.0,
     slip_bound: float = 0.05,
     timestep: float | None = None,
+    steps: Steps | None = None,
+    record_every: int = 0,
+    progress: Any = None,
 ) -> GaitResult:
     """Hop ``hops`` times from rest at the first command's apex (the posture of a vertical
     leg at ``touchdown_leg``, the body at its attitude, L = 0) and stop at the last hop's
@@ -206,6 +262,11 @@ def run_gait(
     Status: ``converged`` if every hop landed (the errors are in the records, judged by the
     caller), ``failed`` with reason ``fell`` at the first fall (the hop's number in the message),
     a foot slip beyond ``slip_bound`` [m] being a fall.
+
+    ``steps``: another rough ground than ``scene_rough.xml`` (:class:`Steps`).
+    ``record_every``: sample the state every that many control periods into
+    :attr:`GaitResult.trajectory` (0: none). ``progress``: called with the simulated time [s]
+    at every touchdown.
     """
     import time
 
@@ -213,7 +274,7 @@ def run_gait(
     gains = gains or GaitGains()
     cmds = _commands(commands, hops)
     p = params or PAPER_PARAMS
-    m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep)
+    m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep, steps=steps)
     d = mujoco.MjData(m)
     h = Handles.of(m)
     body = HopperBody.from_params(p, CONTACT.m_foot)
@@ -288,6 +349,23 @@ def run_gait(
 
     phase = Phase.FLIGHT
     fl = start_flight(0, 0.0)
+    rows: list[list[float]] = []
+
+    def sample() -> None:
+        rows.append(
+            [
+                float(d.time),
+                *(float(d.qpos[qa[n]]) for n in TRAJECTORY_JOINTS),
+                *(float(d.qvel[va[n]]) for n in TRAJECTORY_JOINTS),
+                float(d.ctrl[h.act["l_dot"]]),
+                float(d.ctrl[h.act["psi_dot"]]),
+                *(float(v) for v in d.subtree_com[h.base_body][:2]),
+                momentum(),
+                float(phase),
+                float(hop + 1),
+            ]
+        )
+
     stance: dict[str, Any] = {}
     hop = 0
     step = 0
@@ -296,6 +374,8 @@ def run_gait(
     while t < t_max:
         if step % n_ctrl == 0:
             t = float(d.time)
+            if record_every and (step // n_ctrl) % record_every == 0:
+                sample()
             if phase is Phase.FLIGHT:
                 u = _flight_control(d, body, fl, gains, t, dt_c, g, q_of, v_of, com)
             else:
@@ -343,6 +423,8 @@ def run_gait(
                 stroke = next_stroke(stroke, rec.apex, rec.command["apex_height"], gains)
                 rec.stroke = stroke
                 rec.plan_solved = bool(fl.get("solved", False))
+                if progress is not None:
+                    progress(t)
                 if hop + 1 >= hops:
                     break
                 phase = Phase.COMPRESSION
@@ -395,6 +477,11 @@ def run_gait(
         status, reason, message = Status.NOT_CONVERGED, Reason.RUN_ENDED, "time ran out"
     if status is Status.CONVERGED:
         message = f"{len(records)} hops, every one landed"
+    if record_every:
+        sample()  # the last state: the touchdown or the fall
+    columns = ("time", *TRAJECTORY_JOINTS, *(f"qdot_{n}" for n in TRAJECTORY_JOINTS))
+    columns += ("ctrl_l_dot", "ctrl_psi_dot", "com_x", "com_y", "L_z", "phase", "hop")
+    table = np.array(rows, float).reshape(-1, len(columns))
     return GaitResult(
         hops=records,
         status=status,
@@ -403,6 +490,7 @@ def run_gait(
         t_end=t,
         wall_time_s=time.perf_counter() - wall0,
         info={"control_rate": control_rate, "timestep": dt, "gravity": gravity, "rough": rough},
+        trajectory={c: table[:, i] for i, c in enumerate(columns)} if record_every else {},
     )
 
 
@@ -513,8 +601,8 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
         "message": res.message,
         "hops_landed": len(td),
         "hops_without_fall": len(td) if res.reason is None else len(td) - 1,
-        "max_theta_error_rad": max(abs(h.theta_error) for h in td),
-        "max_leg_angle_error_rad": max(abs(h.leg_angle_error) for h in td),
+        "max_theta_error_rad": max((abs(h.theta_error) for h in td), default=math.nan),
+        "max_leg_angle_error_rad": max((abs(h.leg_angle_error) for h in td), default=math.nan),
         "touchdowns_within_1deg": sum(w <= 1.0 * DEG for w in worst),
         "touchdowns_within_0.1deg": sum(w <= 0.1 * DEG for w in worst),
         "wall_time_s": res.wall_time_s,
@@ -567,9 +655,11 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
 
 
 __all__ = [
+    "TRAJECTORY_JOINTS",
     "GaitResult",
     "Handles",
     "HopRecord",
+    "Steps",
     "build_hopper",
     "gait_summary",
     "ground_contact",
