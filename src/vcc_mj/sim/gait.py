@@ -240,6 +240,315 @@ def _commands(commands: HopCommand | Sequence[HopCommand], n: int) -> list[HopCo
     return cmds + [cmds[-1]] * (n - len(cmds))
 
 
+class GaitRun:
+    """One gait run, a control period at a time: :meth:`control` is the gait controller (the
+    servos' rate set points from the measured state and the controller's memory: the flight
+    plan, the stance law, the thrust bias, the placement's integral), :meth:`advance` holds a
+    set point for one control period of physics steps and detects the events (touchdown,
+    lift-off, the spring's largest compression, a fall) at every step. :func:`run_gait` is
+    ``while not run.done: run.advance(run.control())``; an environment may advance other set
+    points (the controller then plans from the state they leave).
+
+    Parameters as :func:`run_gait`.
+    """
+
+    def __init__(
+        self,
+        commands: HopCommand | Sequence[HopCommand],
+        hops: int,
+        *,
+        rough: bool = False,
+        gravity: float = 9.81,
+        gains: GaitGains | None = None,
+        params: dict[str, float] | None = None,
+        control_rate: float = 1000.0,
+        slip_bound: float = 0.05,
+        timestep: float | None = None,
+        steps: Steps | None = None,
+        record_every: int = 0,
+        progress: Any = None,
+    ) -> None:
+        import time
+
+        self.wall0 = time.perf_counter()
+        self.gains = gains = gains or GaitGains()
+        self.hops = hops
+        self.cmds = _commands(commands, hops)
+        p = params or PAPER_PARAMS
+        self.m = m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep, steps=steps)
+        self.d = d = mujoco.MjData(m)
+        self.h = h = Handles.of(m)
+        self.body = HopperBody.from_params(p, CONTACT.m_foot)
+        self.dt = m.opt.timestep
+        self.n_ctrl = max(1, round(1.0 / (control_rate * self.dt)))
+        self.dt_c = self.n_ctrl * self.dt
+        self.g = gravity
+        self.slip_bound = slip_bound
+        self.record_every = record_every
+        self.progress = progress
+        self.info = {
+            "control_rate": control_rate,
+            "timestep": self.dt,
+            "gravity": gravity,
+            "rough": rough,
+        }
+        qa, va = h.qpos, h.dof
+
+        # ---- the start: at rest at the first command's apex, the leg vertical
+        c0 = self.cmds[0]
+        d.qpos[qa["l"]] = gains.touchdown_leg
+        d.qpos[qa["theta"]] = c0.body_attitude
+        d.qpos[qa["psi"]] = -c0.body_attitude
+        d.qpos[qa[CONTACT.spring_joint]] = 0.0
+        mujoco.mj_forward(m, d)
+        y_c = float(d.subtree_com[h.base_body][1])
+        d.qpos[qa["base_y"]] += c0.apex_height - y_c
+        d.qvel[va["base_x"]] = c0.forward_speed
+        mujoco.mj_forward(m, d)
+
+        self.records: list[HopRecord] = []
+        self.stroke = gains.stroke0
+        self.stance_time = 0.3  # the first placement's guess of the stance duration [s]
+        self.status: Status = Status.CONVERGED
+        self.reason: Reason | None = None
+        self.message = ""
+        self.place_offset = 0.0
+        self.phase = Phase.FLIGHT
+        self.hop = 0
+        self.fl = self.start_flight(0, 0.0)
+        self.rows: list[list[float]] = []
+        self.stance: dict[str, Any] = {}
+        self.step_count = 0
+        self.t = 0.0
+        self.t_max = 20.0 * hops + 10.0
+        #: the last physics step's foot contact force [N]
+        self.force = 0.0
+        self.done = False
+
+    # ---- read-outs ------------------------------------------------------------------------
+    def q_of(self, n: str) -> float:
+        """The joint ``n``'s position [m or rad]."""
+        return float(self.d.qpos[self.h.qpos[n]])
+
+    def v_of(self, n: str) -> float:
+        """The joint ``n``'s rate [m/s or rad/s]."""
+        return float(self.d.qvel[self.h.dof[n]])
+
+    def com(self) -> tuple[np.ndarray, np.ndarray]:
+        """The centre of mass (x, y) [m] and its velocity [m/s]."""
+        d, h = self.d, self.h
+        return d.subtree_com[h.base_body][:2].copy(), d.sensor("com_vel").data[:2].copy()
+
+    def com_y(self) -> tuple[float, float]:
+        d, h = self.d, self.h
+        return float(d.subtree_com[h.base_body][1]), float(d.sensor("com_vel").data[1])
+
+    def momentum(self) -> float:
+        """L about the centre of mass [kg m^2/s]."""
+        return float(self.d.sensor("angmom").data[2])
+
+    @property
+    def command(self) -> HopCommand:
+        """The command of the hop under way."""
+        return self.cmds[min(self.hop, self.hops - 1)]
+
+    # ---- the controller -------------------------------------------------------------------
+    def start_flight(self, hop: int, t: float) -> dict[str, Any]:
+        """At lift-off: L, the speed, the touchdown targets."""
+        gains, body = self.gains, self.body
+        cmd = self.cmds[hop]
+        rec = HopRecord(hop=hop + 1, command=asdict(cmd))
+        pc, vc = self.com()
+        rec.t_liftoff = t
+        rec.L_liftoff = self.momentum()
+        rec.speed = float(vc[0])
+        rec.apex_predicted = apex_of(float(pc[1]), float(vc[1]), self.g)
+        self.place_offset += gains.k_speed_i * (rec.speed - cmd.forward_speed)
+        x_f = foot_placement(
+            rec.speed, cmd.forward_speed, self.stance_time, gains.k_speed, self.place_offset
+        )
+        s = self.q_of(CONTACT.spring_joint)
+        phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
+        rec.theta_cmd = cmd.body_attitude
+        rec.leg_angle_cmd = phi
+        self.records.append(rec)
+        return {
+            "rec": rec,
+            "psi_T": phi - cmd.body_attitude,
+            "apex": float(pc[1]),
+            "L_scale": 0.0,
+            "L_dev": 0.0,
+            "plan": None,
+            "free": t == 0.0,
+        }
+
+    def control(self) -> tuple[float, float]:
+        """The gait controller's set points (l_dot [m/s], psi_dot [rad/s]) now: the flight
+        plan in flight, the stance law and the thrust in stance. Call once per control period
+        (it advances the controller's memory)."""
+        t = float(self.d.time)
+        if self.phase is Phase.FLIGHT:
+            return _flight_control(
+                self.d, self.body, self.fl, self.gains, t, self.dt_c, self.g,
+                self.q_of, self.v_of, self.com,
+            )  # fmt: skip
+        return _stance_control(
+            self.body, self.stance, self.gains, self.dt_c, self.phase,
+            self.q_of, self.v_of, self.momentum, self.com_y, self.g,
+        )  # fmt: skip
+
+    def sample(self) -> None:
+        d, h = self.d, self.h
+        self.rows.append(
+            [
+                float(d.time),
+                *(float(d.qpos[h.qpos[n]]) for n in TRAJECTORY_JOINTS),
+                *(float(d.qvel[h.dof[n]]) for n in TRAJECTORY_JOINTS),
+                float(d.ctrl[h.act["l_dot"]]),
+                float(d.ctrl[h.act["psi_dot"]]),
+                *(float(v) for v in d.subtree_com[h.base_body][:2]),
+                self.momentum(),
+                float(self.phase),
+                float(self.hop + 1),
+            ]
+        )
+
+    # ---- the physics and its events ---------------------------------------------------------
+    def advance(self, u: Sequence[float]) -> bool:
+        """Hold the set points ``u`` = (l_dot [m/s], psi_dot [rad/s]) for one control period
+        (the servos clamp them to their ctrlrange), detecting the events at every physics step;
+        returns :attr:`done` (the last hop's touchdown, a fall, or the time ran out)."""
+        if self.done:
+            raise RuntimeError("the gait run is over")
+        d, h = self.d, self.h
+        if self.record_every and (self.step_count // self.n_ctrl) % self.record_every == 0:
+            self.sample()
+        d.ctrl[h.act["l_dot"]] = float(u[0])
+        d.ctrl[h.act["psi_dot"]] = float(u[1])
+        for _ in range(self.n_ctrl):
+            mujoco.mj_step(self.m, d)
+            self.step_count += 1
+            self.t = float(d.time)
+            if self._events() or self.t >= self.t_max:
+                if not self.done:  # the time ran out
+                    self.status, self.reason = Status.NOT_CONVERGED, Reason.RUN_ENDED
+                    self.message = "time ran out"
+                self.done = True
+                break
+        return self.done
+
+    def _fall(self, message: str) -> bool:
+        self.status, self.reason = Status.FAILED, Reason.FELL
+        self.message = f"fell in hop {self.hop + 1} at t = {self.t:.3f} s: {message}"
+        self.records[-1].status, self.records[-1].reason = "failed", "fell"
+        self.done = True
+        return True
+
+    def _events(self) -> bool:
+        """The events of the physics step just made; True if the run ends."""
+        m, d, h, gains, body, t = self.m, self.d, self.h, self.gains, self.body, self.t
+        q_of = self.q_of
+        force, fell, touching = ground_contact(m, d, h)
+        self.force = force
+        if fell >= 0:
+            return self._fall(f"{m.geom(fell).name} touched the ground")
+        if self.phase is Phase.FLIGHT:
+            fl = self.fl
+            fl["apex"] = max(fl["apex"], float(d.subtree_com[h.base_body][1]))
+            if not fl["free"] and not touching:
+                # the flight's momentum: the first step with no foot contact left (the lift-off
+                # step's RK4 stages may still see the separating contact)
+                fl["free"] = True
+                fl["rec"].L_liftoff = self.momentum()
+            if self.step_count % self.n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
+                # MuJoCo's momentum about the centre of mass against the lift-off value, and
+                # the body's share (a / m0) |theta_dot| that a drift is relative to
+                fl["L_dev"] = max(fl["L_dev"], abs(self.momentum() - fl["rec"].L_liftoff))
+                a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
+                fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(self.v_of("theta")))
+            rec = fl["rec"]
+            if force > 0.0 and fl["free"]:  # touchdown: a new contact, after a free step
+                rec.t_touchdown = t
+                th, ps = q_of("theta"), q_of("psi")
+                rec.theta_error = th - rec.theta_cmd
+                rec.leg_angle_error = th + ps - rec.leg_angle_cmd
+                rec.apex = fl["apex"]
+                scale = max(fl["L_scale"], abs(rec.L_liftoff))
+                rec.momentum_drift = fl["L_dev"] / scale if scale > 0 else math.nan
+                rec.momentum_deviation = fl["L_dev"]
+                # the hop height law's bias from the apex of the flight just ended
+                self.stroke = next_stroke(self.stroke, rec.apex, rec.command["apex_height"], gains)
+                rec.stroke = self.stroke
+                rec.plan_solved = bool(fl.get("solved", False))
+                if self.progress is not None:
+                    self.progress(t)
+                if self.hop + 1 >= self.hops:
+                    self.done = True
+                    return True
+                self.phase = Phase.COMPRESSION
+                self.stance = {
+                    "t0": t,
+                    "foot_x0": float(d.xpos[h.foot_body][0]),
+                    "phi0": th + ps,
+                    "theta0": th,
+                    "slip": 0.0,
+                    "law": StanceMomentumLaw(k_p=gains.k_momentum_p, k_i=gains.k_momentum),
+                    "l_end": q_of("l") + self.stroke,
+                    "apex_target": self.cmds[min(self.hop + 1, self.hops - 1)].apex_height
+                    + self.stroke,
+                    "l0": q_of("l"),
+                    "compressed": False,
+                }
+            return False
+        st = self.stance
+        # slip: the contact point's travel, the foot centre's minus its rolling R dphi
+        phi = q_of("theta") + q_of("psi")
+        roll = -CONTACT.foot_radius * (phi - st["phi0"])
+        slip = abs(float(d.xpos[h.foot_body][0]) - st["foot_x0"] - roll)
+        st["slip"] = max(st["slip"], slip)
+        if st["slip"] > self.slip_bound:
+            return self._fall(f"the foot slipped {st['slip']:.3f} m (bound {self.slip_bound} m)")
+        s, sd = q_of(CONTACT.spring_joint), self.v_of(CONTACT.spring_joint)
+        if self.phase is Phase.COMPRESSION and s < -1e-3 and sd > 0:
+            self.phase = Phase.THRUST
+        # lift-off: the contact force gone after the thrust began (a zero force while the
+        # spring still shortens is the foot's bounce at impact, not a lift-off) and the spring
+        # back on its stop (a foot that bounces off mid-thrust is still in stance)
+        if force <= 0.0 and self.phase is Phase.THRUST and s > -CONTACT.liftoff_spring:
+            prev = self.records[-1]
+            prev.stance_time = t - st["t0"]
+            prev.foot_slip = st["slip"]
+            self.stance_time = prev.stance_time
+            self.hop += 1
+            self.phase = Phase.FLIGHT
+            self.fl = self.start_flight(self.hop, t)
+        return False
+
+    def result(self) -> GaitResult:
+        """The run's outcome (after :attr:`done`, or so far)."""
+        import time
+
+        if self.status is Status.CONVERGED:
+            self.message = f"{len(self.records)} hops, every one landed"
+        rows = list(self.rows)
+        if self.record_every:
+            self.sample()  # the last state: the touchdown or the fall
+            rows, self.rows = list(self.rows), rows
+        columns = ("time", *TRAJECTORY_JOINTS, *(f"qdot_{n}" for n in TRAJECTORY_JOINTS))
+        columns += ("ctrl_l_dot", "ctrl_psi_dot", "com_x", "com_y", "L_z", "phase", "hop")
+        table = np.array(rows, float).reshape(-1, len(columns))
+        return GaitResult(
+            hops=self.records,
+            status=self.status,
+            reason=self.reason,
+            message=self.message,
+            t_end=self.t,
+            wall_time_s=time.perf_counter() - self.wall0,
+            info=dict(self.info),
+            trajectory={c: table[:, i] for i, c in enumerate(columns)} if self.record_every else {},
+        )
+
+
 def run_gait(
     commands: HopCommand | Sequence[HopCommand],
     hops: int,
@@ -268,230 +577,23 @@ def run_gait(
     :attr:`GaitResult.trajectory` (0: none). ``progress``: called with the simulated time [s]
     at every touchdown.
     """
-    import time
-
-    wall0 = time.perf_counter()
-    gains = gains or GaitGains()
-    cmds = _commands(commands, hops)
-    p = params or PAPER_PARAMS
-    m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep, steps=steps)
-    d = mujoco.MjData(m)
-    h = Handles.of(m)
-    body = HopperBody.from_params(p, CONTACT.m_foot)
-    dt = m.opt.timestep
-    n_ctrl = max(1, round(1.0 / (control_rate * dt)))
-    dt_c = n_ctrl * dt
-    g = gravity
-
-    qa, va = h.qpos, h.dof
-
-    def q_of(n: str) -> float:
-        return float(d.qpos[qa[n]])
-
-    def v_of(n: str) -> float:
-        return float(d.qvel[va[n]])
-
-    def com() -> tuple[np.ndarray, np.ndarray]:
-        return d.subtree_com[h.base_body][:2].copy(), d.sensor("com_vel").data[:2].copy()
-
-    def com_y() -> tuple[float, float]:
-        return float(d.subtree_com[h.base_body][1]), float(d.sensor("com_vel").data[1])
-
-    def momentum() -> float:
-        return float(d.sensor("angmom").data[2])
-
-    # ---- the start: at rest at the first command's apex, the leg vertical
-    c0 = cmds[0]
-    d.qpos[qa["l"]] = gains.touchdown_leg
-    d.qpos[qa["theta"]] = c0.body_attitude
-    d.qpos[qa["psi"]] = -c0.body_attitude
-    d.qpos[qa[CONTACT.spring_joint]] = 0.0
-    mujoco.mj_forward(m, d)
-    y_c = float(d.subtree_com[h.base_body][1])
-    d.qpos[qa["base_y"]] += c0.apex_height - y_c
-    d.qvel[va["base_x"]] = c0.forward_speed
-    mujoco.mj_forward(m, d)
-
-    records: list[HopRecord] = []
-    stroke = gains.stroke0
-    stance_time = 0.3  # the first placement's guess of the stance duration [s]
-    status, reason, message = Status.CONVERGED, None, ""
-
-    place = {"offset": 0.0}
-
-    def start_flight(hop: int, t: float) -> dict[str, Any]:
-        """At lift-off: L, the speed, the touchdown targets."""
-        cmd = cmds[hop]
-        rec = HopRecord(hop=hop + 1, command=asdict(cmd))
-        pc, vc = com()
-        rec.t_liftoff = t
-        rec.L_liftoff = momentum()
-        rec.speed = float(vc[0])
-        rec.apex_predicted = apex_of(float(pc[1]), float(vc[1]), g)
-        place["offset"] += gains.k_speed_i * (rec.speed - cmd.forward_speed)
-        x_f = foot_placement(
-            rec.speed, cmd.forward_speed, stance_time, gains.k_speed, place["offset"]
-        )
-        s = q_of(CONTACT.spring_joint)
-        phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
-        rec.theta_cmd = cmd.body_attitude
-        rec.leg_angle_cmd = phi
-        records.append(rec)
-        return {
-            "rec": rec,
-            "psi_T": phi - cmd.body_attitude,
-            "apex": float(pc[1]),
-            "L_scale": 0.0,
-            "L_dev": 0.0,
-            "plan": None,
-            "free": t == 0.0,
-        }
-
-    phase = Phase.FLIGHT
-    fl = start_flight(0, 0.0)
-    rows: list[list[float]] = []
-
-    def sample() -> None:
-        rows.append(
-            [
-                float(d.time),
-                *(float(d.qpos[qa[n]]) for n in TRAJECTORY_JOINTS),
-                *(float(d.qvel[va[n]]) for n in TRAJECTORY_JOINTS),
-                float(d.ctrl[h.act["l_dot"]]),
-                float(d.ctrl[h.act["psi_dot"]]),
-                *(float(v) for v in d.subtree_com[h.base_body][:2]),
-                momentum(),
-                float(phase),
-                float(hop + 1),
-            ]
-        )
-
-    stance: dict[str, Any] = {}
-    hop = 0
-    step = 0
-    t = 0.0
-    t_max = 20.0 * hops + 10.0
-    while t < t_max:
-        if step % n_ctrl == 0:
-            t = float(d.time)
-            if record_every and (step // n_ctrl) % record_every == 0:
-                sample()
-            if phase is Phase.FLIGHT:
-                u = _flight_control(d, body, fl, gains, t, dt_c, g, q_of, v_of, com)
-            else:
-                u = _stance_control(
-                    body, stance, gains, dt_c, phase, q_of, v_of, momentum, com_y, g
-                )
-            d.ctrl[h.act["l_dot"]] = u[0]
-            d.ctrl[h.act["psi_dot"]] = u[1]
-        mujoco.mj_step(m, d)
-        step += 1
-        t = float(d.time)
-        force, fell, touching = ground_contact(m, d, h)
-        if fell >= 0:
-            name = m.geom(fell).name
-            status, reason = Status.FAILED, Reason.FELL
-            message = f"fell in hop {hop + 1} at t = {t:.3f} s: {name} touched the ground"
-            records[-1].status, records[-1].reason = "failed", "fell"
-            break
-        if phase is Phase.FLIGHT:
-            y = float(d.subtree_com[h.base_body][1])
-            fl["apex"] = max(fl["apex"], y)
-            if not fl["free"] and not touching:
-                # the flight's momentum: the first step with no foot contact left (the lift-off
-                # step's RK4 stages may still see the separating contact)
-                fl["free"] = True
-                fl["rec"].L_liftoff = momentum()
-            if step % n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
-                # MuJoCo's momentum about the centre of mass against the lift-off value, and
-                # the body's share (a / m0) |theta_dot| that a drift is relative to
-                fl["L_dev"] = max(fl["L_dev"], abs(momentum() - fl["rec"].L_liftoff))
-                a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
-                fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(v_of("theta")))
-            rec = fl["rec"]
-            if force > 0.0 and fl["free"]:  # touchdown: a new contact, after a free step
-                rec.t_touchdown = t
-                th, ps = q_of("theta"), q_of("psi")
-                rec.theta_error = th - rec.theta_cmd
-                rec.leg_angle_error = th + ps - rec.leg_angle_cmd
-                rec.apex = fl["apex"]
-                scale = max(fl["L_scale"], abs(rec.L_liftoff))
-                rec.momentum_drift = fl["L_dev"] / scale if scale > 0 else math.nan
-                rec.momentum_deviation = fl["L_dev"]
-                # the hop height law: the next thrust from the apex of the flight just ended
-                # the hop height law's bias from the apex of the flight just ended
-                stroke = next_stroke(stroke, rec.apex, rec.command["apex_height"], gains)
-                rec.stroke = stroke
-                rec.plan_solved = bool(fl.get("solved", False))
-                if progress is not None:
-                    progress(t)
-                if hop + 1 >= hops:
-                    break
-                phase = Phase.COMPRESSION
-                stance = {
-                    "t0": t,
-                    "foot_x0": float(d.xpos[h.foot_body][0]),
-                    "phi0": th + ps,
-                    "theta0": th,
-                    "slip": 0.0,
-                    "law": StanceMomentumLaw(k_p=gains.k_momentum_p, k_i=gains.k_momentum),
-                    "l_end": q_of("l") + stroke,
-                    "apex_target": cmds[min(hop + 1, hops - 1)].apex_height + stroke,
-                    "l0": q_of("l"),
-                    "compressed": False,
-                }
-        else:
-            # slip: the contact point's travel, the foot centre's minus its rolling R dphi
-            phi = q_of("theta") + q_of("psi")
-            roll = -CONTACT.foot_radius * (phi - stance["phi0"])
-            slip = abs(float(d.xpos[h.foot_body][0]) - stance["foot_x0"] - roll)
-            stance["slip"] = max(stance["slip"], slip)
-            if stance["slip"] > slip_bound:
-                status, reason = Status.FAILED, Reason.FELL
-                message = (
-                    f"fell in hop {hop + 1} at t = {t:.3f} s: the foot slipped "
-                    f"{stance['slip']:.3f} m (bound {slip_bound} m)"
-                )
-                records[-1].status, records[-1].reason = "failed", "fell"
-                break
-            sd = v_of(CONTACT.spring_joint)
-            if phase is Phase.COMPRESSION and q_of(CONTACT.spring_joint) < -1e-3 and sd > 0:
-                phase = Phase.THRUST
-            # lift-off: the contact force gone after the thrust began (a zero force while the
-            # spring still shortens is the foot's bounce at impact, not a lift-off)
-            # and the spring back on its stop (a foot that bounces off mid-thrust is still in
-            # stance)
-            if (
-                force <= 0.0
-                and phase is Phase.THRUST
-                and q_of(CONTACT.spring_joint) > -CONTACT.liftoff_spring
-            ):
-                prev = records[-1]
-                prev.stance_time = t - stance["t0"]
-                prev.foot_slip = stance["slip"]
-                stance_time = prev.stance_time
-                hop += 1
-                phase = Phase.FLIGHT
-                fl = start_flight(hop, t)
-    else:
-        status, reason, message = Status.NOT_CONVERGED, Reason.RUN_ENDED, "time ran out"
-    if status is Status.CONVERGED:
-        message = f"{len(records)} hops, every one landed"
-    if record_every:
-        sample()  # the last state: the touchdown or the fall
-    columns = ("time", *TRAJECTORY_JOINTS, *(f"qdot_{n}" for n in TRAJECTORY_JOINTS))
-    columns += ("ctrl_l_dot", "ctrl_psi_dot", "com_x", "com_y", "L_z", "phase", "hop")
-    table = np.array(rows, float).reshape(-1, len(columns))
-    return GaitResult(
-        hops=records,
-        status=status,
-        reason=reason,
-        message=message,
-        t_end=t,
-        wall_time_s=time.perf_counter() - wall0,
-        info={"control_rate": control_rate, "timestep": dt, "gravity": gravity, "rough": rough},
-        trajectory={c: table[:, i] for i, c in enumerate(columns)} if record_every else {},
+    run = GaitRun(
+        commands,
+        hops,
+        rough=rough,
+        gravity=gravity,
+        gains=gains,
+        params=params,
+        control_rate=control_rate,
+        slip_bound=slip_bound,
+        timestep=timestep,
+        steps=steps,
+        record_every=record_every,
+        progress=progress,
     )
+    while not run.done:
+        run.advance(run.control())
+    return run.result()
 
 
 def _flight_control(
@@ -657,6 +759,7 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
 __all__ = [
     "TRAJECTORY_JOINTS",
     "GaitResult",
+    "GaitRun",
     "Handles",
     "HopRecord",
     "Steps",
