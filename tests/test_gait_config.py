@@ -135,6 +135,7 @@ def test_a_gait_runs_trajectory_has_the_joints_the_base_and_the_phases(short_run
     assert tr["com_y"][0] == pytest.approx(4.2) and tr["com_y"].min() < 3.2
 
 
+@pytest.mark.slow
 def test_a_fall_from_a_config_is_failed_with_reason_fell_and_its_hop():
     """Landed upside down (a 180 deg turn in one flight, apex 3.6 m), the stance cannot hold
     the robot on its head: the foot slips beyond 5 cm in hop 2's stance. The run fails with

@@ -8,6 +8,7 @@ id                                  config (``VCCEnv(config=...)``)    draws at 
 ==================================  =================================  ========================
 ``vcc_mj/SpaceRobotReorient-v0``    ``space_robot_robust``              :data:`SPACE_DRAWS`
 ``vcc_mj/HoppingRobotFlight-v0``    ``hopping_robot_robust``            :data:`HOPPING_DRAWS`
+``vcc_mj/HoppingRobotGait-v0``      ``hopping_robot_gait``              the rough ground's steps
 ==================================  =================================  ========================
 
 Both step at 100 Hz (``control_rate``) and truncate at the config's ``simulation.T`` (25 s and
@@ -28,6 +29,7 @@ except ImportError as exc:  # pragma: no cover - depends on the installed extras
     ) from exc
 
 from .env import VCCEnv
+from .gait import GAIT_OVERRIDES, GaitPolicy, HoppingGaitEnv
 from .policy import VCCPolicy
 
 #: Start and target draws of the space robot: uniform within these half widths [rad] of
@@ -54,13 +56,35 @@ ENVS: dict[str, dict[str, Any]] = {
 }
 
 
+#: The hopper with a foot hopping on a ground (:mod:`vcc_mj.envs.gait`; docs/hopping.md):
+#: its own entry point, the gait controller as the reference policy (:class:`GaitPolicy`).
+GAIT_ENVS: dict[str, dict[str, Any]] = {
+    "vcc_mj/HoppingRobotGait-v0": {"config": "hopping_robot_gait", "overrides": GAIT_OVERRIDES},
+}
+
+
 def register() -> None:
     """Register the environments with Gymnasium (done on import; a second call is a no-op)."""
     for env_id, kwargs in ENVS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point="vcc_mj.envs.env:VCCEnv", kwargs=kwargs)
+    for env_id, kwargs in GAIT_ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id, entry_point="vcc_mj.envs.gait:HoppingGaitEnv", kwargs=kwargs
+            )
 
 
 register()
 
-__all__ = ["ENVS", "HOPPING_DRAWS", "SPACE_DRAWS", "VCCEnv", "VCCPolicy", "register"]
+__all__ = [
+    "ENVS",
+    "GAIT_ENVS",
+    "HOPPING_DRAWS",
+    "SPACE_DRAWS",
+    "GaitPolicy",
+    "HoppingGaitEnv",
+    "VCCEnv",
+    "VCCPolicy",
+    "register",
+]
