@@ -14,6 +14,7 @@ summaries. Usage::
 
     python scripts/gait_measure.py [--hops 100] [--scenario flat ...] [--out results/gait]
     python scripts/gait_measure.py --alternating 90 --hops 12
+    python scripts/gait_measure.py --rough-seeds 1 2 3 4 5
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import math
 from pathlib import Path
 
 from vcc_mj.core.gait import HopCommand, speed_profile
-from vcc_mj.sim.gait import gait_summary, run_gait
+from vcc_mj.sim.gait import Steps, gait_summary, run_gait
 
 SCENARIOS = {
     "flat": {"rough": False, "gravity": 9.81},
@@ -87,6 +88,19 @@ def alternating(apexes: list[float], degrees: float, hops: int) -> list[dict]:
     return rows
 
 
+def rough_layouts(seeds: list[int], hops: int, height: float = 0.05) -> list[dict]:
+    """The flat scenario's commands (0 -> 1 m/s -> 0) on rough grounds of steps of
+    +-``height`` [m] drawn from each seed (:class:`vcc_mj.sim.gait.Steps`): hops without a
+    fall, and the summary, per layout."""
+    rows = []
+    for seed in seeds:
+        res = run_gait(speed_profile(hops), hops, steps=Steps(height, seed))
+        s = gait_summary(res)
+        rows.append({"seed": seed, "step_height_m": height, "summary": s})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hops", type=int, default=100)
@@ -104,9 +118,21 @@ def main(argv: list[str] | None = None) -> int:
         help="instead: attitude commands 0, +DEG, 0, -DEG, ... over --hops hops at apex "
         "commands 3.6 to 4.6 m",
     )
+    ap.add_argument(
+        "--rough-seeds",
+        type=int,
+        nargs="+",
+        metavar="SEED",
+        help="instead: the flat scenario on rough grounds of +-5 cm steps drawn from each seed",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.rough_seeds:
+        rows = rough_layouts(args.rough_seeds, args.hops)
+        name = "_".join(str(k) for k in args.rough_seeds)
+        (out / f"rough_seeds_{name}.json").write_text(json.dumps(rows, indent=1))
+        return 0
     if args.alternating is not None:
         rows = alternating([3.6, 3.8, 4.0, 4.1, 4.2, 4.6], args.alternating, args.hops)
         (out / f"alternating_{args.alternating:g}.json").write_text(json.dumps(rows, indent=1))
