@@ -181,3 +181,15 @@ def test_the_gait_video_renders_frames_of_the_run(short_run):
     assert len(frames) == len(settings.frame_times(0.0, float(out.result.t[-1])))
     assert frames[0].shape == (120, 160, 3)
     assert np.any(frames[0] != frames[len(frames) // 2])
+
+
+def test_the_python_api_runs_a_gait_config_in_mujoco_only():
+    """vcc_mj.api: the default model (reduced) is refused naming the argument; a diagnosis
+    (VCC's) says a gait config has none."""
+    from vcc_mj import api
+
+    cfg = api.load(NAME)
+    with pytest.raises(ConfigError, match=r"model='reduced': a gait config runs in MuJoCo"):
+        api.simulate(cfg)
+    with pytest.raises(ConfigError, match="no VCC stages to diagnose"):
+        api.check(cfg)

@@ -18,6 +18,7 @@ import numpy as np
 from . import robots
 from .config import Config, starts_at_target
 from .core.control import reference_margin
+from .errors import ConfigError
 from .scenario import make_runs, make_system
 
 
@@ -151,7 +152,13 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
 
     They are VCC's (its P2 margins, its first input): for a baseline (``controller.kind``) they
     describe what VCC would meet on the same start, and warn of nothing (the baselines invert
-    no decoupling matrix)."""
+    no decoupling matrix). A ``gait:`` config has none: a ConfigError says so."""
+    if cfg.gait is not None:
+        raise ConfigError(
+            f"{cfg.scenario} is a gait config (a hopping gait in MuJoCo): it has no VCC stages "
+            "to diagnose; its fields are valid, run it with vcc-mj run",
+            fields=("gait",),
+        )
     vcc = cfg.controller["kind"] == "vcc"
     runs = make_runs(cfg if vcc else cfg.with_overrides(["controller.kind=vcc"]))
     ctl = runs.controller
