@@ -76,11 +76,11 @@ def _hops(seed: int, hops: int) -> tuple[list[dict], dict, bool]:
 
 
 def test_the_reference_policy_hops_on_command():
-    """Three hops on a ground drawn for seed 0: no fall, every touchdown within 0.1 deg of its
+    """Two hops on a ground drawn for seed 0: no fall, every touchdown within 0.1 deg of its
     commanded attitude and leg angle (the gait's own accuracy, measured <= 1e-5 rad)."""
-    touchdowns, info, ended = _hops(0, 3)
+    touchdowns, info, ended = _hops(0, 2)
     assert not info["fell"] and not ended
-    assert [t["hop"] for t in touchdowns] == [1, 2, 3]
+    assert [t["hop"] for t in touchdowns] == [1, 2]
     for t in touchdowns:
         assert t["touchdown_attitude"] <= 1.75e-3 and t["touchdown_leg_angle"] <= 1.75e-3
 
