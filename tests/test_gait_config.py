@@ -140,7 +140,7 @@ def test_a_fall_from_a_config_is_failed_with_reason_fell_and_its_hop():
     """Landed upside down (a 180 deg turn in one flight, apex 3.6 m), the stance cannot hold
     the robot on its head: the foot slips beyond 5 cm in hop 2's stance. The run fails with
     reason fell and the hop's number, and the hop's record says so."""
-    from vcc_mj.sim.gait_run import simulate_gait
+    from vcc_mj.gait_simulation import simulate_gait
 
     overrides = ["gait.hops=3", "gait.apex_height=3.6", "gait.forward_speed=0"]
     cfg = load_config(NAME).with_overrides([*overrides, "gait.body_attitude=[0, pi]"])

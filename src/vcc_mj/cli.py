@@ -390,7 +390,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"vcc-mj: warning: {w}", file=sys.stderr)
     command = ["vcc-mj", *(sys.argv[1:] if args.argv is None else args.argv)]
     if gait:
-        from .sim.gait_run import expected_duration
+        from .gait_simulation import expected_duration
 
         duration = expected_duration(cfg)
     else:

@@ -270,7 +270,7 @@ class SimulationResult:
 
 #: units of the MuJoCo read-outs
 _EXTRA_UNITS = {"L_z": "kg m^2/s", "com_x": "m", "com_y": "m", "base_share": "kg m^2/s"}
-# a gait's (vcc_mj.sim.gait_run): the floating base's slides and the foot spring
+# a gait's (vcc_mj.gait_simulation): the floating base's slides and the foot spring
 _EXTRA_UNITS |= {n: "m" for n in ("base_x", "base_y", "spring")}
 _EXTRA_UNITS |= {f"qdot_{n}": "m/s" for n in ("base_x", "base_y", "spring")}
 

@@ -69,7 +69,7 @@ def simulate(
     """
     check_model(cfg, model)
     if cfg.gait is not None:  # a hopping gait (vcc_mj.config.gait)
-        from .sim.gait_run import simulate_gait
+        from .gait_simulation import simulate_gait
 
         return simulate_gait(cfg, progress=progress)
     if model == "reduced":

@@ -34,8 +34,8 @@ from gymnasium import spaces
 
 from ..config import Config, load_config
 from ..errors import ConfigError
+from ..gait_simulation import commands_of
 from ..sim.gait import TRAJECTORY_JOINTS, GaitRun, Steps
-from ..sim.gait_run import commands_of
 from ..sim.status import Status
 
 #: the observation's entries: (name, unit, what), in order

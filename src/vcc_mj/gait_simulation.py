@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from ..config import Config
-from ..config.gait import hop_commands
-from ..core.gait import HopCommand
-from ..result import SimulationResult
-from ..robots.hopper import CONTACT, ROBOT
-from .gait import GaitResult, Steps, gait_summary, run_gait
+from .config import Config
+from .config.gait import hop_commands
+from .core.gait import HopCommand
+from .result import SimulationResult
+from .robots.hopper import CONTACT, ROBOT
+from .sim.gait import GaitResult, Steps, gait_summary, run_gait
 
 #: the trajectory's sample interval [control periods of 1 ms]: 500 samples per simulated second
 RECORD_EVERY = 2
