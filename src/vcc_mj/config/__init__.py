@@ -60,6 +60,7 @@ from .validation import (
     Config,
     starts_at_target,
     validate,
+    validate_variant,
 )
 
 __all__ = [
@@ -104,4 +105,5 @@ __all__ = [
     "show_key",
     "starts_at_target",
     "validate",
+    "validate_variant",
 ]

@@ -9,7 +9,7 @@ import functools
 import hashlib
 import json
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Container, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -168,17 +168,27 @@ class Config:
 
 
 def _param_spec(system: str) -> dict[str, Num]:
-    """The ``params:`` fields of a robot: each parameter's unit and range."""
-    return {
-        p.name: Num(p.unit, gt=p.gt, ge=p.ge, le=p.upper, why=p.why)
-        for p in robots.get(system).params
-    }
+    """The ``params:`` fields of a robot: each parameter's unit and range (not to be edited:
+    the dict is the robot's, made once)."""
+    return _param_spec_of(robots.get(system))
 
 
 def _coordinate_spec(system: str) -> dict[str, Num]:
     """The ``initial:`` / ``target:`` fields of a robot: each coordinate's unit and lower
-    bound (the hopping robot's leg length l >= 0)."""
-    return {c.name: Num(c.unit, ge=c.lower, why=c.why) for c in robots.get(system).coordinates}
+    bound (the hopping robot's leg length l >= 0; not to be edited, as :func:`_param_spec`)."""
+    return _coordinate_spec_of(robots.get(system))
+
+
+# by the robot itself (robots compare by identity): a robot put in the registry in place of
+# another gets specs of its own
+@functools.lru_cache(maxsize=64)
+def _param_spec_of(robot: robots.Robot) -> dict[str, Num]:
+    return {p.name: Num(p.unit, gt=p.gt, ge=p.ge, le=p.upper, why=p.why) for p in robot.params}
+
+
+@functools.lru_cache(maxsize=64)
+def _coordinate_spec_of(robot: robots.Robot) -> dict[str, Num]:
+    return {c.name: Num(c.unit, ge=c.lower, why=c.why) for c in robot.coordinates}
 
 
 #: Largest number of output samples T / output_dt (memory of the trajectory).
@@ -197,6 +207,55 @@ def validate(raw: Any) -> Config:
     ConfigError
         naming the field, the value and the allowed range.
     """
+    return _resolve(raw, None)
+
+
+#: top-level keys that change how every section is read (the robot, its joints): a variant
+#: that changes one of them is validated from scratch
+_WHOLE_CONFIG_KEYS = frozenset({"system", "mjcf"})
+
+
+def validate_variant(base: Config, raw: Any, changed: Iterable[str]) -> Config:
+    """``validate(raw)`` -- the same :class:`Config`, or the same :class:`ConfigError` -- for a
+    raw config equal to the one ``base`` was validated from except in the top-level sections
+    ``changed``.
+
+    The sections not in ``changed`` are taken from ``base`` as it resolved them (their checks
+    read only their own section and the robot, which are the same); the changed sections, the
+    top-level keys, the missing fields and every cross-field rule (:func:`_check_consistency`,
+    the design at the point's start) are checked as :func:`validate` checks them. A sweep's
+    points differ from its base in a key or two: its 3,600 points took 1.1 s to validate in
+    full, most of it re-checking sections no point changes.
+
+    Parameters
+    ----------
+    base
+        the validated config of the raw mapping the variant was made from.
+    raw
+        the variant (the caller's promise: equal to ``base``'s raw mapping outside ``changed``).
+    changed
+        the top-level keys in which ``raw`` may differ (e.g. ``{"initial"}``).
+    """
+    changed = set(changed)
+    if (
+        not isinstance(raw, Mapping)
+        or changed & _WHOLE_CONFIG_KEYS
+        or raw.get("system") != base.system
+        or robots.get(base.system).from_mjcf
+    ):
+        return validate(raw)
+    reuse = {k: v for k, v in base.raw.items() if k not in changed}
+    return _resolve(raw, (reuse, base.notes))
+
+
+def _resolve(raw: Any, reuse: tuple[dict[str, Any], tuple[str, ...]] | None) -> Config:
+    """:func:`validate`, taking the sections in ``reuse[0]`` as resolved already (and the
+    schedule's notes from ``reuse[1]`` with the schedule): see :func:`validate_variant`."""
+    done, done_notes = reuse if reuse is not None else ({}, ())
+
+    def section(name: str, check: Any) -> Any:
+        return done[name] if name in done else check()
+
     if raw is None:
         raise ConfigError("the config is empty: expected a mapping of sections (system, ...)")
     if not isinstance(raw, Mapping):
@@ -215,7 +274,7 @@ def validate(raw: Any) -> Config:
         )
     system = Choice(robots.names()).check(raw.get("system"), "system")
     robot = robots.get(system)
-    _refuse_missing_fields(raw, robot)
+    _refuse_missing_fields(raw, robot, done)
     out: dict[str, Any] = {"system": system}
     out["scenario"] = Text(name=True).check(raw.get("scenario", system), "scenario")
     if "description" in raw:
@@ -229,32 +288,54 @@ def validate(raw: Any) -> Config:
         )
     else:
         coord_spec = _coordinate_spec(system)
-    out["params"] = check_section(raw.get("params"), _param_spec(system), "params")
-    initial_spec = dict(coord_spec)
-    if robot.has_mass:  # a kinematic test system has no momentum
-        initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
-    out["initial"] = check_section(raw.get("initial"), initial_spec, "initial")
-    angles = tuple(c for c, f in coord_spec.items() if f.unit == "rad")
-    target_spec = {**coord_spec, "whole_turns": WholeTurns(angles, tuple(coord_spec), system)}
-    out["target"] = check_section(raw.get("target"), target_spec, "target")
-    if not out["target"].get("whole_turns", True):  # false or []: as if absent
-        del out["target"]["whole_turns"]
-    out["gains"] = check_section(raw.get("gains"), GAIN_SPEC, "gains")
-    out["schedule"] = check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
+    out["params"] = section(
+        "params", lambda: check_section(raw.get("params"), _param_spec(system), "params")
+    )
+
+    def initial() -> dict[str, Any]:
+        initial_spec = dict(coord_spec)
+        if robot.has_mass:  # a kinematic test system has no momentum
+            initial_spec["angular_momentum"] = Num("kg m^2/s", ge=-1e3, le=1e3, required=False)
+        return check_section(raw.get("initial"), initial_spec, "initial")
+
+    def target() -> dict[str, Any]:
+        angles = tuple(c for c, f in coord_spec.items() if f.unit == "rad")
+        target_spec = {**coord_spec, "whole_turns": WholeTurns(angles, tuple(coord_spec), system)}
+        out = check_section(raw.get("target"), target_spec, "target")
+        if not out.get("whole_turns", True):  # false or []: as if absent
+            del out["whole_turns"]
+        return out
+
+    out["initial"] = section("initial", initial)
+    out["target"] = section("target", target)
+    out["gains"] = section("gains", lambda: check_section(raw.get("gains"), GAIN_SPEC, "gains"))
+    out["schedule"] = section(
+        "schedule", lambda: check_section(raw.get("schedule"), SCHEDULE_SPEC, "schedule")
+    )
     kind = out["schedule"]["kind"]
     reads = ", ".join(sorted(SCHEDULE_KEYS_USED[kind] - {"kind"}))
-    notes = [
-        f"schedule.{key} = {raw['schedule'][key]!r} is ignored by schedule.kind: {kind} (it "
-        f"reads {reads}); remove it, or choose the kind that uses it"
-        for key in ignored_schedule_keys(raw.get("schedule"), kind)
-    ]
-    out["simulation"] = check_section(raw.get("simulation"), SIMULATION_SPEC, "simulation")
-    out["mujoco"] = check_section(raw.get("mujoco"), MUJOCO_SPEC, "mujoco")
-    out["plant"] = _check_plant(raw.get("plant"), system)
-    out["sensors"] = check_section(raw.get("sensors"), SENSOR_SPEC, "sensors")
-    out["tolerance"] = check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
-    out["controller"] = check_section(raw.get("controller"), CONTROLLER_SPEC, "controller")
-    out["video"] = check_section(raw.get("video"), VIDEO_SPEC, "video")
+    notes = (
+        list(done_notes)
+        if "schedule" in done
+        else [
+            f"schedule.{key} = {raw['schedule'][key]!r} is ignored by schedule.kind: {kind} (it "
+            f"reads {reads}); remove it, or choose the kind that uses it"
+            for key in ignored_schedule_keys(raw.get("schedule"), kind)
+        ]
+    )
+    for name, spec in (
+        ("simulation", SIMULATION_SPEC),
+        ("mujoco", MUJOCO_SPEC),
+        ("plant", None),
+        ("sensors", SENSOR_SPEC),
+        ("tolerance", TOLERANCE_SPEC),
+        ("controller", CONTROLLER_SPEC),
+        ("video", VIDEO_SPEC),
+    ):
+        if spec is None:
+            out[name] = section(name, lambda: _check_plant(raw.get("plant"), system))
+        else:
+            out[name] = section(name, lambda n=name, s=spec: check_section(raw.get(n), s, n))
     if raw.get("flight") is not None:  # only when given: other configs resolve as before
         if not robot.has_mass:
             allowed = [r.name for r in robots.REGISTRY.values() if r.has_mass]
@@ -263,7 +344,9 @@ def validate(raw: Any) -> Config:
                 f"{', '.join(allowed)}",
                 fields=["flight"],
             )
-        out["flight"] = check_section(raw.get("flight"), FLIGHT_SPEC, "flight")
+        out["flight"] = section(
+            "flight", lambda: check_section(raw.get("flight"), FLIGHT_SPEC, "flight")
+        )
         T, dur = out["simulation"]["T"], out["flight"]["duration"]
         if T > dur * (1 + 1e-12):
             raise ConfigError(
@@ -276,12 +359,18 @@ def validate(raw: Any) -> Config:
     return Config(out, notes=tuple(notes))
 
 
-def _refuse_missing_fields(raw: Mapping[str, Any], robot: robots.Robot) -> None:
+def _refuse_missing_fields(
+    raw: Mapping[str, Any], robot: robots.Robot, resolved: Container[str] = ()
+) -> None:
     """Two or more required fields absent: one error naming them all (one alone gets the
-    section's own message), so that a config is completed in one edit."""
+    section's own message), so that a config is completed in one edit. The sections in
+    ``resolved`` are a validated base's (:func:`validate_variant`): none of their fields is
+    missing."""
     missing: list[str] = []
 
     def absent(section: str, spec: Mapping[str, Any]) -> None:
+        if section in resolved:
+            return
         sec = raw.get(section)
         if sec is not None and not isinstance(sec, Mapping):
             return  # the section's own check says what it should be
@@ -310,7 +399,8 @@ def _refuse_missing_fields(raw: Mapping[str, Any], robot: robots.Robot) -> None:
     absent("gains", GAIN_SPEC)
     sch = raw.get("schedule")
     kind = sch.get("kind", "fixed") if isinstance(sch, Mapping) else "fixed"
-    if kind == "fixed" and (sch is None or (isinstance(sch, Mapping) and "Ts" not in sch)):
+    no_Ts = sch is None or (isinstance(sch, Mapping) and "Ts" not in sch)
+    if "schedule" not in resolved and kind == "fixed" and no_Ts:
         missing.append(f"schedule.Ts (allowed {SCHEDULE_SPEC['Ts'].describe()}; kind: fixed)")
     for section, spec in (("simulation", SIMULATION_SPEC), ("mujoco", MUJOCO_SPEC)):
         absent(section, spec)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..io import atomic_path, atomic_write, write_json
+from ..io import atomic_path, atomic_write, json_safe, write_json
 from ..provenance import provenance
 from ..sim.status import Status
 from .plan import Chunk
@@ -79,11 +79,25 @@ def _chunk_path(out: Path, index: int) -> Path:
 
 
 def write_chunk(out: Path, spec: SweepSpec, chunk: Chunk, cols: dict[str, list[Any]]) -> None:
-    """One finished chunk, atomically."""
-    write_json(
-        _chunk_path(out, chunk.index),
-        {"spec_hash": spec.hash(), "chunk": chunk.index, "runs": list(chunk.runs), "columns": cols},
-    )
+    """One finished chunk, atomically: compact JSON (read by programs only; written by
+    json's C encoder, which ``indent`` would replace by its Python one, 5x slower)."""
+    doc = {
+        "spec_hash": spec.hash(),
+        "chunk": chunk.index,
+        "runs": list(chunk.runs),
+        "columns": {k: _safe_column(v) for k, v in cols.items()},
+    }
+    atomic_write(_chunk_path(out, chunk.index), lambda f: json.dump(doc, f, allow_nan=False))
+
+
+def _safe_column(col: list[Any]) -> list[Any]:
+    """``col`` as :func:`vcc_mj.io.json_safe` makes it (NaN and inf as strings), looking at
+    each value only if a column of numbers holds one that is not finite."""
+    try:
+        finite = bool(np.isfinite(np.asarray(col, float)).all())
+    except (TypeError, ValueError):  # words (status, reason)
+        finite = False
+    return col if finite else json_safe(col)
 
 
 def _number(v: Any) -> Any:

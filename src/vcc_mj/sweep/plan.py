@@ -53,7 +53,7 @@ class Chunk:
 
 def group_key(cfg: Config, model: str) -> str:
     """Everything of ``cfg`` one batch holds fixed, as canonical JSON."""
-    raw = cfg.to_dict()
+    raw = dict(cfg.raw)  # shallow: the sections changed below are replaced, never edited
     raw.pop("description", None)
     raw["initial"] = {k: v for k, v in raw["initial"].items() if k not in cfg.coordinates}
     raw.pop("gains", None)

@@ -347,18 +347,25 @@ def _timing(
 def _rows(
     spec: SweepSpec, configs: list[Config], chunks: list[Chunk], done: dict[int, dict]
 ) -> dict[str, list[Any]]:
-    """The finished runs as columns, in the order of the points: run, swept keys, results."""
-    per_run: dict[int, dict[str, Any]] = {}
-    for i, cols in done.items():
-        for j, run in enumerate(chunks[i].runs):
-            per_run[run] = {k: v[j] for k, v in cols.items()} | {"chunk": i}
-    runs = sorted(per_run)
-    out: dict[str, list[Any]] = {"run": runs}
+    """The finished runs as columns, in the order of the points: run, swept keys, results
+    (each column put in order at once: no row of its own per run)."""
+    if not done:
+        return {"run": [], **{key: [] for key in spec.keys}}
+    order = sorted(done)
+    runs = np.concatenate([np.asarray(chunks[i].runs, np.int64) for i in order])
+    perm = np.argsort(runs, kind="stable")
+    out: dict[str, list[Any]] = {"run": runs[perm].tolist()}
     for key in spec.keys:
-        out[key] = [spec.points[r][key] for r in runs]
-    names = list(next(iter(per_run.values()))) if per_run else []
-    for name in names:
-        out[name] = [per_run[r][name] for r in runs]
+        out[key] = [spec.points[r][key] for r in out["run"]]
+    take = perm.tolist()
+    joined: dict[str, list[Any]] = {name: [] for name in done[order[0]]}
+    joined["chunk"] = []
+    for i in order:
+        for name, col in done[i].items():
+            joined[name] += col
+        joined["chunk"] += [i] * chunks[i].B
+    for name, col in joined.items():
+        out[name] = [col[j] for j in take]
     return out
 
 

@@ -20,7 +20,6 @@ Every point becomes a whole config (base, overrides, then the point's values), v
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 import json
@@ -40,6 +39,7 @@ from ..config import (
     read_raw_config,
     read_yaml,
     validate,
+    validate_variant,
 )
 from ..errors import ConfigError, did_you_mean
 from ..sim.kinds import MODELS
@@ -63,12 +63,20 @@ class SweepSpec:
     points: tuple[dict[str, Any], ...]
     chunk_size: int = DEFAULT_CHUNK
     raw: dict[str, Any] = field(default_factory=dict)
+    #: the hash, computed at its first use (a sweep asks for it at every chunk it writes)
+    _hash: dict[str, str] = field(default_factory=dict, compare=False, repr=False)
 
     def __len__(self) -> int:
         return len(self.points)
 
     def hash(self) -> str:
-        """SHA-256 of what decides the rows: base config, model, overrides, points, chunking."""
+        """SHA-256 of what decides the rows: base config, model, overrides, points, chunking
+        (of the base config as this spec first read it)."""
+        if "sha256" not in self._hash:
+            self._hash["sha256"] = self._compute_hash()
+        return self._hash["sha256"]
+
+    def _compute_hash(self) -> str:
         blob = json.dumps(
             {
                 "base": self.base_raw(),
@@ -91,24 +99,32 @@ class SweepSpec:
         """The validated config of every point (raises :class:`ConfigError` naming the point)."""
         raw0 = apply_overrides(self.base_raw(), self.overrides)
         try:
-            validate(raw0)
+            cfg0 = validate(raw0)
         except ConfigError as exc:
             raise ConfigError(f"sweep base {self.base!r} with overrides: {exc}") from None
         out = []
         for i, point in enumerate(self.points):
-            raw = copy.deepcopy(raw0)
+            # the base shared but for the sections on the swept keys' paths, which are copied
+            # (a deep copy of the whole config per point cost more than validating it)
+            raw = dict(raw0)
+            copied: set[int] = set()
             for key, value in point.items():
-                set_dotted(raw, key, value)
+                set_dotted(raw, key, value, copied)
             try:
-                out.append(validate(raw))
+                out.append(validate_variant(cfg0, raw, {k.split(".")[0] for k in point}))
             except ConfigError as exc:
                 where = ", ".join(f"{k} = {v!r}" for k, v in point.items())
                 raise ConfigError(f"sweep point {i} ({where}): {exc}", fields=exc.fields) from None
         return out
 
 
-def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
-    """``raw[a][b][c] = value`` for ``key = "a.b.c"`` (sections made where missing)."""
+def set_dotted(raw: dict[str, Any], key: str, value: Any, copied: set[int] | None = None) -> None:
+    """``raw[a][b][c] = value`` for ``key = "a.b.c"`` (sections made where missing).
+
+    With ``copied`` (the ids of the sections this mapping owns already), every section on the
+    path not in it is replaced by a copy first (its id added): ``raw``, a shallow copy of a
+    shared mapping, is changed without changing what it shares.
+    """
     parts = key.split(".")
     node = raw
     for i, part in enumerate(parts[:-1]):
@@ -119,6 +135,9 @@ def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
             raise ConfigError(
                 f"{key}: {'.'.join(parts[: i + 1])} is a value, not a section", fields=[key]
             )
+        if copied is not None and id(child) not in copied:
+            child = node[part] = dict(child)
+            copied.add(id(child))
         node = child
     node[parts[-1]] = value
 
