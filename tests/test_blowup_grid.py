@@ -218,9 +218,9 @@ def test_mujoco_batch_ends_every_start_near_the_curve_with_a_status(u_max):
 def test_a_reference_step_that_does_not_advance_time_ends_the_run(monkeypatch):
     """DOP853 always advances by ten spacings of t at least; should a step end where it began,
     the run stops there (integration_failed) instead of keeping a repeated time."""
-    import vcc_mj.sim.plants.reduced as reduced_plant
+    import scipy.integrate  # the reference plant imports DOP853 from it at each run's start
 
-    class Stuck(reduced_plant.DOP853):
+    class Stuck(scipy.integrate.DOP853):
         steps = 0
 
         def _step_impl(self):
@@ -231,7 +231,7 @@ def test_a_reference_step_that_does_not_advance_time_ends_the_run(monkeypatch):
                 self.t = t_before
             return out
 
-    monkeypatch.setattr(reduced_plant, "DOP853", Stuck)
+    monkeypatch.setattr(scipy.integrate, "DOP853", Stuck)
     res = simulate_reduced(load_config("space_robot", _length(T_REDUCED)))
     assert res.status == "failed" and res.reason == "integration_failed"
     assert "did not advance time" in res.message

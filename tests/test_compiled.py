@@ -5,6 +5,8 @@ the event schedule; and batches it does not cover fall back to RK4Plant, saying 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from pins import BATCH_KINDS, Comparison, coordinate_kind
@@ -32,11 +34,11 @@ def _starts(cfg, n: int = 60, every: int = 7) -> np.ndarray:
     return np.column_stack([q0, np.full(len(q0), cfg.q0()[2])])
 
 
-def _check_equal(overrides: list[str], q0: np.ndarray) -> None:
+def _check_equal(overrides: list[str], q0: np.ndarray, name: str = "space_robot") -> Any:
     """In one process the two paths evaluate the same formulas in the same order: measured
     bit-for-bit equal; asserted at the pins' tolerances (libm's atan2 in the kernel may round
     one unit differently from numpy's), statuses and reasons exactly."""
-    cfg = load_config("space_robot", overrides)
+    cfg = load_config(name, overrides)
     fast = simulate_batch_reduced(cfg, q0=q0, dt=2e-3)
     ref = simulate_batch_reduced(cfg, q0=q0, dt=2e-3, compiled=False)
     assert fast.info["plant"] == "CompiledPlant" and ref.info["plant"] == "RK4Plant"
@@ -55,7 +57,9 @@ def _check_equal(overrides: list[str], q0: np.ndarray) -> None:
         cmp.add(k, coordinate_kind("psi1"), getattr(fast, k), getattr(ref, k))
     assert not cmp.failures(), cmp.failures()
     np.testing.assert_array_equal(fast.saturation_count, ref.saturation_count)
+    np.testing.assert_array_equal(fast.cycles, ref.cycles)
     assert fast.info["steps"] == ref.info["steps"]
+    return fast
 
 
 def test_compiled_rows_equal_rk4plant_rows():
@@ -105,6 +109,49 @@ def test_compiled_rows_equal_rk4plant_rows_on_samples_of_the_grid(overrides, eve
     _check_equal(overrides, _starts(cfg, every=every))
 
 
+#: starts of the converged schedule: the paper's, three that converge first on the 30 x 30
+#: grid (about 10 s), one on H(q0) = 0 (its first cycle starts with the departure), one that
+#: trips the P2 guard and one that needs a second cycle
+CYCLES_STARTS = [
+    (-0.65 * np.pi, 0.25 * np.pi),
+    (-2.40855437, 2.40855437),
+    (-0.9424778, -0.52359878),
+    (-0.73303829, -1.15191731),
+    (-0.45 * np.pi, 0.2),
+    (1.0, 0.0),
+    (-1.8, 1.0),
+]
+#: looser tolerances that end each event of the converged schedule within a few seconds
+QUICK_CYCLES = ["schedule.H_tol=1e-2", "schedule.F_tol=1e-3", "schedule.N_tol=1e-3"]
+QUICK_CYCLES += ["schedule.theta_tol=1e-3", "tolerance.theta=1e-2", "tolerance.joints=1e-2"]
+
+
+def _cycles_starts(cfg, rows: list[int]) -> np.ndarray:
+    th = cfg.q0()[2]
+    return np.array([[*CYCLES_STARTS[i], th] for i in rows])
+
+
+def test_cycles_schedule_rows_equal_rk4plant_rows():
+    """The converged schedule (space_robot_converged: departure, stage 1 to its event, stage 2
+    to the joints' target -- the event AtTarget -- and another cycle if theta is off, u_limit's
+    uniform scaling) on the compiled plant: RK4Plant's rows, on a short run with looser
+    tolerances (RK4Plant steps the whole batch to the slowest run's end)."""
+    overrides = [*QUICK_CYCLES, "simulation.T=5"]
+    cfg = load_config("space_robot_converged", overrides)
+    fast = _check_equal(overrides, _cycles_starts(cfg, [0, 4, 5]), "space_robot_converged")
+    assert list(fast.status_names()) == ["converged", "converged", "failed"]
+    assert fast.converged_time[0] < 5 and fast.cycles[1] == 1
+
+
+@pytest.mark.slow
+def test_cycles_schedule_rows_equal_rk4plant_rows_at_the_configs_tolerances():
+    """The converged schedule as configured (T = 20 s): runs converging after 10-18 s, one
+    of them in a second cycle, a P2 trip and stage 1 timed out."""
+    cfg = load_config("space_robot_converged")
+    fast = _check_equal([], _cycles_starts(cfg, list(range(7))), "space_robot_converged")
+    assert max(fast.cycles) == 2 and "converged" in fast.status_names()
+
+
 def test_trip_messages_are_the_supervisors():
     """A P2 trip found by the compiled plant is the supervisor's: the same message."""
     cfg = load_config("space_robot", ["simulation.T=1"])
@@ -119,6 +166,8 @@ def test_batches_it_does_not_cover_fall_back():
     cfg = load_config("space_robot", ["simulation.T=0.2", "schedule.Ts=0.1"])
     res = simulate_batch_reduced(cfg, params={"r": [0.15, 0.2]})
     assert res.info["plant"] == "RK4Plant" and "vary" in res.info["not_compiled"]
+    loops = load_config("space_robot_converged", ["simulation.T=0.2", "schedule.loop_size=0.3"])
+    assert "loops" in simulate_batch_reduced(loops).info["not_compiled"]
     hop = load_config("hopping_robot", ["simulation.T=0.2", "schedule.Ts=0.1"])
     assert simulate_batch_reduced(hop).info["plant"] == "RK4Plant"
     with pytest.raises(ConfigError, match="does not cover"):
@@ -179,3 +228,20 @@ def test_a_sweep_of_one_chunk_starts_no_cluster(tmp_path):
     )
     res = run_sweep(spec, tmp_path / "o", scheduler="local", progress=False)
     assert res.summary["scheduler"] == "inprocess" and res.summary["counts"]["not_converged"] == 2
+
+
+def test_auto_runs_compiled_chunks_on_threads_and_the_rest_on_a_cluster():
+    """``--scheduler auto`` (the default): threads where the first chunk is a compiled batch,
+    a LocalCluster of processes for the numpy batch (parameters varying in a chunk) and for
+    MuJoCo -- only where the chunks run changes, never a row."""
+    from vcc_mj.sweep.plan import plan_chunks
+    from vcc_mj.sweep.runner import choose_scheduler
+    from vcc_mj.sweep.spec import parse_spec
+
+    def chosen(model: str, grid: dict) -> str:
+        spec = parse_spec({"base": "space_robot", "model": model, "grid": grid})
+        return choose_scheduler(spec, plan_chunks(spec.configs(), model, spec.chunk_size))
+
+    assert chosen("reduced", {"initial.psi2": [0.2, 0.8]}) == "threads"
+    assert chosen("reduced", {"params.r": [0.15, 0.2]}) == "local"
+    assert chosen("mujoco", {"initial.psi2": [0.2, 0.8]}) == "local"

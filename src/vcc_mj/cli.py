@@ -530,10 +530,10 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--out", default=None, help="output folder (default: sweeps/<spec>-<time>)")
     s.add_argument(
         "--scheduler",
-        default="local",
-        help="local (a LocalCluster, default), inprocess (no Dask), threads (no Dask, a "
-        "thread per worker: the reduced model's compiled batch), or a Dask scheduler address "
-        "such as tcp://host:8786",
+        default="auto",
+        help="auto (default: threads where the chunks are the reduced model's compiled batch, "
+        "else local), local (a LocalCluster), inprocess (no Dask), threads (no Dask, a "
+        "thread per worker), or a Dask scheduler address such as tcp://host:8786",
     )
     s.add_argument(
         "--workers", type=int, default=None, help="LocalCluster workers or threads (default: CPUs)"
@@ -598,7 +598,7 @@ def _sweep_interrupted(args: argparse.Namespace, out: object, by: str) -> str:
     except (OSError, ValueError, KeyError):
         kept = "the chunks finished so far are saved"
     again = ["vcc-mj", "sweep", args.spec, "--out", str(out), "--resume"]
-    if args.scheduler != "local":
+    if args.scheduler != "auto":
         again += ["--scheduler", args.scheduler]
     if args.workers is not None:
         again += ["--workers", str(args.workers)]

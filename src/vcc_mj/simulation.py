@@ -282,16 +282,7 @@ def simulate_batch_reduced(
         ConfigError.
     """
     wall = time.perf_counter()
-    _refuse_noise(cfg, "reduced")
-    q0 = _starts(cfg, q0, params, gains, schedules, plant_params)
-    runs = make_runs(cfg, q0, params, gains, schedules)
-    mismatch = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
-    sup = supervisor(cfg, runs, "reduced", u_cap=u_cap)
-    system = (
-        plant_system(cfg, mismatch)
-        if cfg.plant["params"] or plant_params
-        else runs.controller.system
-    )
+    runs, sup, system = _reduced_batch(cfg, q0, params, gains, schedules, plant_params, u_cap)
     settling = Settling(runs.B, rest_tol)
     plant = _reduced_plant(
         compiled, runs, sup, system, recorder, stop_when_converged, settling, dt=dt,
@@ -324,6 +315,45 @@ def simulate_batch_reduced(
     res = BatchResult.from_supervisor(sup, q, t, info)
     res.rest_time = settling.rest_time
     return res
+
+
+def _reduced_batch(
+    cfg: Config,
+    q0: ArrayLike | None,
+    params: Mapping[str, ArrayLike] | None,
+    gains: Mapping[str, ArrayLike] | None,
+    schedules: Sequence[Mapping[str, Any]] | None,
+    plant_params: Mapping[str, ArrayLike] | None,
+    u_cap: float,
+) -> tuple[Runs, Supervisor, Any]:
+    """The runs, supervisor and simulated system of a reduced batch."""
+    _refuse_noise(cfg, "reduced")
+    q0 = _starts(cfg, q0, params, gains, schedules, plant_params)
+    runs = make_runs(cfg, q0, params, gains, schedules)
+    mismatch = {**per_run(params, runs.B), **per_run(plant_params, runs.B)}
+    sup = supervisor(cfg, runs, "reduced", u_cap=u_cap)
+    system = (
+        plant_system(cfg, mismatch)
+        if cfg.plant["params"] or plant_params
+        else runs.controller.system
+    )
+    return runs, sup, system
+
+
+def compiled_reason(
+    cfg: Config,
+    q0: ArrayLike | None = None,
+    params: Mapping[str, ArrayLike] | None = None,
+    gains: Mapping[str, ArrayLike] | None = None,
+    schedules: Sequence[Mapping[str, Any]] | None = None,
+) -> str | None:
+    """None if :func:`simulate_batch_reduced` of these arguments (its defaults otherwise) runs
+    on the compiled plant, else why not (``info["not_compiled"]`` of the batch); nothing is
+    simulated."""
+    from .sim.plants import compiled as comp
+
+    runs, sup, system = _reduced_batch(cfg, q0, params, gains, schedules, None, 1e6)
+    return comp.covers(runs, sup, system)
 
 
 def _reduced_plant(
@@ -672,6 +702,7 @@ def bare_batch_stepping(
 
 __all__ = [
     "bare_batch_stepping",
+    "compiled_reason",
     "mujoco_plant",
     "mujoco_timing",
     "simulate_batch_mujoco",

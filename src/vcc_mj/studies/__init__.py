@@ -35,6 +35,7 @@ STUDIES: dict[str, str] = {
     "n_joints": "n_joints",
     "envs_success": "envs_success",
     "plot_roa": "plot_roa",
+    "design_atlas": "design_atlas",
 }
 
 #: modules a study needs beyond the dependencies, and the extra that brings them

@@ -3,10 +3,11 @@ that run as tasks on Dask distributed (a LocalCluster, an existing cluster) or i
 
 from .io import read_results
 from .plan import Chunk, plan_chunks
-from .runner import IN_PROCESS, LOCAL, THREADS, SweepOutcome, run_chunk, run_sweep
+from .runner import AUTO, IN_PROCESS, LOCAL, THREADS, SweepOutcome, run_chunk, run_sweep
 from .spec import SweepSpec, bundled_spec_names, load_spec, parse_spec
 
 __all__ = [
+    "AUTO",
     "IN_PROCESS",
     "LOCAL",
     "THREADS",

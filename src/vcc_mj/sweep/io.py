@@ -187,6 +187,15 @@ def write_summary(
     return doc
 
 
+def preload_map() -> None:
+    """Import what :func:`write_map` draws with (a sweep does it in a thread while its chunks
+    run: the import holds the GIL, the compiled chunks do not)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
+
 def write_map(path: Path, spec: SweepSpec, columns: dict[str, list[Any]]) -> Path | None:
     """log10 |theta - theta_r| over the two swept keys; runs stopped early in grey."""
     import matplotlib
@@ -244,6 +253,7 @@ def write_map(path: Path, spec: SweepSpec, columns: dict[str, list[Any]]) -> Pat
 __all__ = [
     "check_out_dir",
     "finished_chunks",
+    "preload_map",
     "read_results",
     "write_chunk",
     "write_manifest",

@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ from ..progress import on_terminal
 from .io import (
     check_out_dir,
     finished_chunks,
+    preload_map,
     write_chunk,
     write_manifest,
     write_map,
@@ -40,8 +42,9 @@ from .spec import SweepSpec
 
 #: ``scheduler`` values besides a scheduler address: a LocalCluster, no Dask at all, or no Dask
 #: and a thread per worker in this process (the reduced model's compiled batch releases the
-#: GIL: its chunks run in parallel without starting worker processes)
-LOCAL, IN_PROCESS, THREADS = "local", "inprocess", "threads"
+#: GIL: its chunks run in parallel without starting worker processes), or the choice between
+#: threads and a LocalCluster made by the sweep (:func:`choose_scheduler`)
+LOCAL, IN_PROCESS, THREADS, AUTO = "local", "inprocess", "threads", "auto"
 #: Dask settings of the workers of the LocalCluster a sweep starts (a cluster given by address
 #: keeps its own). A worker runs its task in a thread beside its event loop, whose periodic
 #: work takes the GIL from the chunk's Python controller: the statistical profiler sampling
@@ -199,14 +202,29 @@ class _Executor:
                 fut.cancel()
 
 
+def first_run(chunk: Chunk) -> Chunk:
+    """The chunk's first run alone, as a chunk of its own (same index)."""
+    return Chunk(
+        index=chunk.index,
+        runs=chunk.runs[:1],
+        cfg=chunk.cfg,
+        q0=chunk.q0[:1],
+        params={k: v[:1] for k, v in chunk.params.items()},
+        gains={k: v[:1] for k, v in chunk.gains.items()},
+        schedules=None if chunk.schedules is None else chunk.schedules[:1],
+    )
+
+
 def _thread_results(chunks: list[Chunk], model: str, workers: int) -> Iterator[tuple[Chunk, dict]]:
-    """The chunks on a pool of ``workers`` threads, each result as it finishes (the first chunk
-    alone first: it loads the compiled kernel once, before two threads could)."""
+    """The chunks on a pool of ``workers`` threads, each result as it finishes. The first
+    chunk's first run goes alone first (its result is not used): it imports the simulation
+    and loads the compiled kernel once, before two threads could, so that no chunk runs alone
+    (the whole first chunk alone left a core idle for a ninth of the space_roa_reduced grid)."""
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
-    yield chunks[0], run_chunk(chunks[0], model)
+    run_chunk(first_run(chunks[0]), model)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_chunk, ch, model): ch for ch in chunks[1:]}
+        futures = {pool.submit(run_chunk, ch, model): ch for ch in chunks}
         try:
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
@@ -215,11 +233,32 @@ def _thread_results(chunks: list[Chunk], model: str, workers: int) -> Iterator[t
                 fut.cancel()
 
 
+def choose_scheduler(spec: SweepSpec, chunks: list[Chunk]) -> str:
+    """What ``scheduler="auto"`` runs on: threads in this process where the first chunk is a
+    compiled reduced batch (its kernel releases the GIL; a LocalCluster takes seconds to start
+    and every worker loads the kernel again: 21.1 s against 14.0 s for the 3,600 runs of
+    specs/space_roa_reduced.yaml, measured), else a LocalCluster of processes (MuJoCo, and the
+    numpy batch, which holds the GIL between its small array operations)."""
+    if spec.model != "reduced" or not chunks:
+        return LOCAL
+    from ..simulation import compiled_reason
+
+    ch = first_run(chunks[0])
+    why = compiled_reason(
+        validate(ch.cfg),
+        q0=ch.q0,
+        params=ch.params or None,
+        gains=ch.gains or None,
+        schedules=ch.schedules,
+    )
+    return THREADS if why is None else LOCAL
+
+
 def run_sweep(
     spec: SweepSpec,
     out: str | Path,
     *,
-    scheduler: str = LOCAL,
+    scheduler: str = AUTO,
     workers: int | None = None,
     resume: bool = False,
     client: Any = None,
@@ -237,7 +276,9 @@ def run_sweep(
     out
         output folder: new or empty, or one this spec wrote before with ``resume=True``.
     scheduler
-        ``"local"`` (a LocalCluster of ``workers`` processes), ``"inprocess"`` (no Dask),
+        ``"auto"`` (threads where the chunks are compiled reduced batches, else a
+        LocalCluster: :func:`choose_scheduler`), ``"local"`` (a LocalCluster of ``workers``
+        processes), ``"inprocess"`` (no Dask),
         ``"threads"`` (no Dask, ``workers`` threads in this process: the reduced model's
         compiled batch releases the GIL) or a scheduler address (``tcp://host:8786``); ignored
         when ``client`` is given.
@@ -251,11 +292,12 @@ def run_sweep(
         called as ``on_chunk(chunk_index, chunks_done)`` after each chunk is on disk.
     """
     t0 = time.perf_counter()
-    if client is None and scheduler not in (LOCAL, IN_PROCESS, THREADS) and ":" not in scheduler:
+    named = (LOCAL, IN_PROCESS, THREADS, AUTO)
+    if client is None and scheduler not in named and ":" not in scheduler:
         raise ConfigError(
-            f"--scheduler {scheduler!r}: choose local (a LocalCluster), inprocess (no Dask), "
-            "threads (no Dask, a thread per worker) or a Dask scheduler's address such as "
-            "tcp://host:8786"
+            f"--scheduler {scheduler!r}: choose auto (threads for the compiled reduced batch, "
+            "else local), local (a LocalCluster), inprocess (no Dask), threads (no Dask, a "
+            "thread per worker) or a Dask scheduler's address such as tcp://host:8786"
         )
     configs = spec.configs()  # every point validated before anything runs
     t_valid = time.perf_counter()
@@ -263,6 +305,8 @@ def run_sweep(
     t_plan = time.perf_counter()
     out = Path(out)
     check_out_dir(out, spec, resume=resume)
+    if client is None and scheduler == AUTO:
+        scheduler = choose_scheduler(spec, chunks)
     if client is None and scheduler == LOCAL and len(chunks) == 1:
         # one chunk: a cluster parallelises nothing and takes seconds to start (3.8 s against
         # a 2.2 s chunk of nine runs, measured): the chunk runs in this process
@@ -273,6 +317,11 @@ def run_sweep(
         write_manifest(out, spec, chunks, command=command)
         done = finished_chunks(out, spec, len(chunks)) if resume else {}
         todo = [ch for ch in chunks if ch.index not in done]
+        preload = None
+        if len(spec.keys) == 2 and todo:
+            # matplotlib's import (0.8 s) while the chunks run, not after them
+            preload = threading.Thread(target=preload_map, name="vcc-sweep-map", daemon=True)
+            preload.start()
         computed: list[int] = []
         bar = None
         if progress and on_terminal():  # as every bar of the package: only on a terminal
@@ -317,6 +366,8 @@ def run_sweep(
                 timing=_timing(t0, t_valid, t_plan, t_up, [done[i] for i in computed]),
             )
             write_results(out, columns)
+            if preload is not None:
+                preload.join()
     if len(spec.keys) == 2:
         write_map(out / "map.png", spec, columns)
     return SweepOutcome(out, columns, summary, computed, sorted(set(done) - set(computed)))
@@ -369,4 +420,14 @@ def _rows(
     return out
 
 
-__all__ = ["IN_PROCESS", "LOCAL", "THREADS", "SweepOutcome", "run_chunk", "run_sweep"]
+__all__ = [
+    "AUTO",
+    "IN_PROCESS",
+    "LOCAL",
+    "THREADS",
+    "SweepOutcome",
+    "choose_scheduler",
+    "first_run",
+    "run_chunk",
+    "run_sweep",
+]

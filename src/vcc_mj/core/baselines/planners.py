@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..systems.base import ReducedSystem
 from .curvature import curvature, ellipse_area, rectangle_holonomy
@@ -140,6 +139,8 @@ def plan_rectangle(
     (bracketed on a grid, refined by brentq), else the grid's closest; of the two signs the one
     with an exact root and the shorter loop wins.
     """
+    from scipy.optimize import brentq  # here, not at import: scipy.optimize takes 0.6 s
+
     k0 = abs(float(curvature(system, *corner)))
     reach = size1 if k0 == 0.0 else min(size1, math.sqrt(abs(error) / k0))
     grid = np.linspace(-size2, size2, _GRID)

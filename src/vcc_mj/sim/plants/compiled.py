@@ -19,8 +19,11 @@ supervisor does it as for any plant: schedules, trips and their messages are the
 Covered: the reduced space robot (:class:`vcc_mj.core.systems.space.SpaceRobot`, one set of
 parameters for the batch, no angular momentum, the controller's model as the plant) under VCC
 with or without ``u_limit``, on the fixed and event schedules with or without the departure
-first (events ``Departed``, ``Stage1Converged``) and on the global schedule (its legs' event
-``JointsReached``; the planning is the schedule's, at the instants the loop does).
+first (events ``Departed``, ``Stage1Converged``), on the cycles schedule without loops (the
+converged schedule of ``space_robot_converged``: departures, stage 1 to its event, stage 2 to
+``AtTarget``, the next cycle decided by the schedule at the instant the loop does) and on the
+global schedule (its legs' event ``JointsReached``; the planning is the schedule's, at the
+instants the loop does).
 :func:`covers` says whether a batch is covered; :func:`vcc_mj.simulation.simulate_batch_reduced`
 falls back to :class:`RK4Plant` where it is not (or where numba is not installed). The numbers
 equal RK4Plant's to rounding: the same formulas in the same order, but libm's atan2 for numpy's
@@ -37,6 +40,8 @@ import numpy as np
 from ...core.control import VCCController
 from ...core.reorient import GlobalSchedule, JointsReached, joint_count
 from ...core.schedules import (
+    AtTarget,
+    CyclesSchedule,
     Departed,
     DepartureFirst,
     EventSchedule,
@@ -55,7 +60,7 @@ except ImportError:  # pragma: no cover - the fallback is tested by forcing it
     numba = None
 
 #: event kinds of a segment, as the kernel reads them
-EV_NONE, EV_DEPARTED, EV_STAGE1, EV_JOINTS = 0, 1, 2, 3
+EV_NONE, EV_DEPARTED, EV_STAGE1, EV_JOINTS, EV_AT_TARGET = 0, 1, 2, 3, 4
 #: what stopped a run in the kernel
 AT_INSTANT, STALLED, NOT_FINITE, BUDGET = 0, 1, 2, 3
 
@@ -93,6 +98,14 @@ def covers(runs: Runs, sup: Supervisor, plant_system: Any, *, recorder: Any = No
     for s in runs.schedules:
         inner = s.inner if type(s) is DepartureFirst else s
         if type(inner) is GlobalSchedule and joint_count(ctl.system) == 2:
+            continue
+        if type(inner) is CyclesSchedule:
+            if inner.loop_size is not None:
+                return "the cycles schedule's loops are not covered"
+            if type(inner.stage1_event) is not Stage1Converged:
+                return "stage 1's event has anti-windup bounds"
+            if inner.N_excursion_max or inner.F_growth_max:
+                return "stage 1's event has anti-windup bounds"
             continue
         if type(inner) not in (FixedSchedule, EventSchedule):
             return f"schedule {type(inner).__name__} is not covered"
@@ -152,6 +165,8 @@ def _segments(sup: Supervisor, idx: np.ndarray) -> np.ndarray:
             elif type(ev) is JointsReached:  # its H_at = q_r,H + H_ref, as it computes it
                 H_at = float(sup.system.qr[0]) + float(ev.H_ref)
                 kind, e1, e2, e3 = EV_JOINTS, H_at, float(ev.N_ref), float(ev.tol)
+            elif type(ev) is AtTarget:
+                kind, e1, e2 = EV_AT_TARGET, float(ev.H_tol), float(ev.N_tol)
             else:  # pragma: no cover - covers() admits no other event
                 raise TypeError(f"event {type(ev).__name__} is not covered")
         final = hold or (sup.t_end[i] >= sup.T - 1e-12 and (ev is None or hold))
@@ -363,6 +378,9 @@ def _advance(
             elif ev_kind == EV_JOINTS:
                 hj, nj = abs(x0 - e1), abs(x1 - e2)
                 ev = (math.nan if math.isnan(hj) or math.isnan(nj) else max(hj, nj)) / e3 - 1.0
+            elif ev_kind == EV_AT_TARGET:  # AtTarget: max(|H| / H_tol, |N - N0| / N_tol) - 1
+                ht, nt = abs(x0 - c[QR0]) / e1, abs(x1 - c[N0]) / e2
+                ev = (math.nan if math.isnan(ht) or math.isnan(nt) else max(ht, nt)) - 1.0
             if ev_kind != EV_NONE and ev_prev[i] > 0 and ev <= 0:
                 break
             w0, w1, det, nb0, nb1 = _law(c, x0, x1, x2, stage, H_ref, N_ref, lam2)

@@ -25,12 +25,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.integrate import DOP853, OdeSolution
-from scipy.optimize import brentq
 
+if TYPE_CHECKING:
+    from scipy.integrate import DOP853
+
+# scipy.integrate and scipy.optimize are imported where a single run uses them: they take 0.7 s
+# to import, more than a whole compiled batch of a sweep's chunk, which needs neither
 from ...core.control import Controller
 from ...core.stages import Segment
 from ...core.systems.base import ReducedSystem
@@ -274,6 +277,8 @@ class _Piece:
         grid = np.arange(np.ceil(t0 / dt_out - 1e-9) * dt_out, t1, dt_out)
         grid = grid[(grid > t0 + 1e-12) & (grid < t1 - 1e-12)]
         ts = np.concatenate([[t0], grid, [t1]])
+        from scipy.integrate import OdeSolution
+
         sol = OdeSolution([t0, *self.ts], self.interpolants)
         qs = sol(ts).T
         qs[0] = self.q0  # exact end points, not interpolated ones
@@ -295,6 +300,8 @@ def _root(fn: Callable[[float, np.ndarray], float], interp: Any, t0: float, t1: 
         return t0
     if g(t1) > 0:
         return t1
+    from scipy.optimize import brentq
+
     tol = 4 * _EPS
     x = float(brentq(g, t0, t1, xtol=tol, rtol=tol))
     # brentq stops with the crossing within tol (1 + |x|) of its root
@@ -395,6 +402,8 @@ class ReferencePlant:
 
         t_end = min(float(sup.t_end[0]), self.T)
         self.pieces.append(_Piece(seg, self.t, self.q.copy()))
+        from scipy.integrate import DOP853
+
         self._solver = DOP853(rhs, self.t, self.q, t_end, rtol=self.rtol, atol=self.atol)
         self._seg = seg
         self._events = sup.continuous_events(0)
