@@ -308,6 +308,12 @@ def main() -> None:
         "region-of-attraction grid and its sweep (scripts/bench_throughput.py)",
     )
     ap.add_argument(
+        "--table",
+        action="store_true",
+        help="also measure the throughput table: closed-loop physics steps per second for "
+        "1, 100 and 1000 runs of each robot, reduced and MuJoCo (scripts/bench_throughput.py)",
+    )
+    ap.add_argument(
         "--runs",
         type=int,
         default=None,
@@ -333,6 +339,16 @@ def main() -> None:
         print(text)
         if args.write:
             write_section(Path(args.write), "throughput", text, title=TITLE)
+            print(f"wrote {args.write}")
+    if args.table:
+        from bench_throughput import bench_table, report_table
+
+        t0 = time.perf_counter()
+        cells = bench_table(args.workers)
+        text = report_table(cells, info, args.workers, time.perf_counter() - t0)
+        print(text)
+        if args.write:
+            write_section(Path(args.write), "throughput-table", text, title=TITLE)
             print(f"wrote {args.write}")
     if args.sweep:
         text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info, args.runs)

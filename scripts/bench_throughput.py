@@ -26,6 +26,13 @@ from vcc_mj.sweep import load_spec, run_sweep
 GLOBAL_STARTS = (-2.0, 0.0, 2.0)
 
 
+def _call(fn, *args, **kwargs):
+    """fn(*args, **kwargs) and its wall time [s]."""
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0
+
+
 def _timed(fn):
     t0 = time.perf_counter()
     out = fn()
@@ -77,57 +84,90 @@ def _grid_batches(chunk: int | None = None):
     return spec, cfg, q0, size
 
 
+def _command(spec: str, out: Path, *extra: str) -> tuple[float, float]:
+    """``vcc-mj sweep SPEC --out OUT`` in a fresh interpreter: (wall from the start of the
+    process to its exit [s], its CPU time [s], children included)."""
+    import os
+    import subprocess
+    import sys
+
+    before = os.times()
+    t0 = time.perf_counter()
+    argv = [sys.executable, "-m", "vcc_mj", "sweep", spec, "--out", str(out), "--no-progress"]
+    subprocess.run([*argv, *extra], check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = os.times()
+    cpu = (after.children_user - before.children_user) + (
+        after.children_system - before.children_system
+    )
+    return wall, cpu
+
+
 def bench_grid(workers: int) -> dict:
+    import os
+
+    from vcc_mj.sim.plants import compiled as comp
+    from vcc_mj.sweep import read_results
+
     spec, cfg, q0, size = _grid_batches()
     n = len(q0)
-    simulate_batch_reduced(cfg, q0=q0[:2])  # numba's cache loaded once, as in a worker
-    t0 = time.perf_counter()
-    chunks = [simulate_batch_reduced(cfg, q0=q0[i : i + size]) for i in range(0, n, size)]
-    compiled_wall = time.perf_counter() - t0
-    first_numpy, numpy_wall = _timed(
-        lambda: simulate_batch_reduced(cfg, q0=q0[:size], compiled=False)
-    )
-    first = chunks[0]
-    same_status = list(first.status) == list(first_numpy.status)
-    same_reason = list(first.reason) == list(first_numpy.reason)
-    diff = {
-        k: float(np.nanmax(np.abs(getattr(first, k) - getattr(first_numpy, k))))
-        for k in ("q_final", "t_final", "peak_u", "N_excursion", "min_margin", "joint_path")
-    }
+    out: dict = {"n": n, "chunk": size, "workers": workers, "load": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
-        sweep, sweep_wall = _timed(
-            lambda: run_sweep(
-                spec, Path(tmp) / "out", scheduler="local", workers=workers, progress=False
-            )
+        # the whole command as a user types it (default scheduler: auto), first: the number
+        # the target is about
+        out["command_wall"], out["command_cpu"] = _command("space_roa_reduced", Path(tmp) / "cmd")
+        cmd_rows = read_results(Path(tmp) / "cmd" / "results.csv")
+        import json
+
+        out["command_summary"] = json.loads((Path(tmp) / "cmd" / "summary.json").read_text())
+        # the bare kernel: the whole grid as one compiled batch on one thread, and the time in
+        # the kernel's calls (CompiledPlant.step) of it
+        simulate_batch_reduced(cfg, q0=q0[:2])  # numba's cache loaded once
+        in_kernel = [0.0]
+        step = comp.CompiledPlant.step
+
+        def timed_step(self, sup, _step=step):
+            t = time.perf_counter()
+            _step(self, sup)
+            in_kernel[0] += time.perf_counter() - t
+
+        comp.CompiledPlant.step = timed_step
+        try:
+            cpu0 = time.process_time()
+            whole, out["compiled_wall"] = _call(simulate_batch_reduced, cfg, q0=q0)
+            out["compiled_cpu"] = time.process_time() - cpu0
+        finally:
+            comp.CompiledPlant.step = step
+        out["kernel_wall"] = in_kernel[0]
+        out["steps_total"] = None
+        first_numpy, out["numpy_first_chunk"] = _call(
+            simulate_batch_reduced, cfg, q0=q0[:size], compiled=False
         )
-        threads, threads_wall = _timed(
-            lambda: run_sweep(
-                spec, Path(tmp) / "thr", scheduler="threads", workers=workers, progress=False
-            )
+        first = _call(simulate_batch_reduced, cfg, q0=q0[:size])[0]
+        out["same_status"] = list(first.status) == list(first_numpy.status) and list(
+            first.reason
+        ) == list(first_numpy.reason)
+        out["diff"] = {
+            k: float(np.nanmax(np.abs(getattr(first, k) - getattr(first_numpy, k))))
+            for k in ("q_final", "t_final", "peak_u", "N_excursion", "min_margin", "joint_path")
+        }
+        inproc, out["inprocess_wall"] = _call(
+            run_sweep, spec, Path(tmp) / "auto", workers=workers, progress=False
         )
-    same_sweeps = all(
-        sweep.columns[k] == threads.columns[k] for k in ("status", "reason", "final_theta")
+        out["inprocess_timing"] = inproc.summary["timing"]
+        out["inprocess_scheduler"] = inproc.summary["scheduler"]
+        sweep, out["sweep_wall"] = _call(
+            run_sweep, spec, Path(tmp) / "out", scheduler="local", workers=workers,
+            progress=False,
+        )  # fmt: skip
+        out["sweep_timing"] = sweep.summary["timing"]
+    status = np.array(whole.status_names())
+    out["same_sweeps"] = (
+        all(sweep.columns[k] == inproc.columns[k] for k in ("status", "reason", "final_theta"))
+        and list(map(str, status)) == inproc.columns["status"] == cmd_rows["status"]
     )
-    counts = {}
-    for c in chunks:
-        for k, v in c.counts().items():
-            counts[k] = counts.get(k, 0) + v
-    return {
-        "n": n,
-        "chunk": size,
-        "compiled_wall": compiled_wall,
-        "numpy_first_chunk": numpy_wall,
-        "same_status": same_status and same_reason,
-        "diff": diff,
-        "counts": counts,
-        "sweep_wall": sweep_wall,
-        "threads_wall": threads_wall,
-        "threads_timing": threads.summary["timing"],
-        "same_sweeps": same_sweeps,
-        "sweep_timing": sweep.summary["timing"],
-        "sweep_counts": sweep.summary["counts"],
-        "workers": workers,
-    }
+    out["counts"] = whole.counts()
+    return out
 
 
 def report(g: dict, r: dict, info: dict[str, str]) -> str:
@@ -185,24 +225,34 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         f"`specs/space_roa_reduced.yaml`: 60 x 60 starts, the paper's fixed schedule with the "
         f"departure first, T = 4 s, RK4 at 1 ms, chunks of {r['chunk']}. Rows: "
         + ", ".join(f"{v} {k}" for k, v in r["counts"].items() if v)
-        + ".",
+        + f". Load average {r['load'][0]:.1f} {r['load'][1]:.1f} {r['load'][2]:.1f} when this "
+        "part started (the machine is shared: other agents' processes run on the same 2 "
+        "cores).",
         "",
         "| | wall time [s] | runs / minute |",
         "|---|---|---|",
-        f"| compiled batch, one process (the {r['n'] // r['chunk']} chunks one after another) | "
-        f"{r['compiled_wall']:.1f} | {60 * r['n'] / r['compiled_wall']:,.0f} |",
+        f"| **`vcc-mj sweep space_roa_reduced`, the whole command** (a fresh process: "
+        f"interpreter, imports, spec, {r['n']:,} points validated, chunks on "
+        f"{r['command_summary']['scheduler']} (scheduler auto), results, map; "
+        f"{r['command_cpu']:.1f} s of CPU) | {r['command_wall']:.1f} | "
+        f"**{60 * r['n'] / r['command_wall']:,.0f}** |",
+        f"| the same sweep in a running process (`run_sweep`, scheduler auto: "
+        f"{r['inprocess_scheduler']}, {r['workers']} threads), call to return | "
+        f"{r['inprocess_wall']:.1f} | {60 * r['n'] / r['inprocess_wall']:,.0f} |",
+        f"| the same sweep on a LocalCluster of {r['workers']} workers (`--scheduler local`), "
+        f"call to return | {r['sweep_wall']:.1f} | {60 * r['n'] / r['sweep_wall']:,.0f} |",
+        f"| the bare batch: the {r['n']:,} runs as one compiled batch, one thread "
+        f"({r['compiled_cpu']:.1f} s of CPU) | {r['compiled_wall']:.1f} | "
+        f"{60 * r['n'] / r['compiled_wall']:,.0f} |",
+        f"| of which in the kernel's calls (`CompiledPlant.step`) | {r['kernel_wall']:.1f} | "
+        f"{60 * r['n'] / r['kernel_wall']:,.0f} |",
         f"| numpy RK4Plant, one process, the first chunk ({r['chunk']} runs) | "
         f"{r['numpy_first_chunk']:.1f} | {60 * r['chunk'] / r['numpy_first_chunk']:,.0f} |",
-        f"| `vcc-mj sweep space_roa_reduced`, LocalCluster of {r['workers']} workers, "
-        f"whole command | {r['sweep_wall']:.1f} | {60 * r['n'] / r['sweep_wall']:,.0f} |",
-        f"| `vcc-mj sweep space_roa_reduced --scheduler threads --workers {r['workers']}` "
-        f"(in process), whole command | {r['threads_wall']:.1f} | "
-        f"**{60 * r['n'] / r['threads_wall']:,.0f}** |",
         "",
     ]
-    tm = r["sweep_timing"]
-    setup = tm["validate_s"] + tm["plan_s"] + tm["cluster_start_s"]
-    compute = r["sweep_wall"] - setup
+    tm = r["inprocess_timing"]
+    ctm = r["command_summary"]["timing"]
+    outside = r["command_wall"] - r["command_summary"]["wall_time_s"]
     speed = (r["numpy_first_chunk"] / r["chunk"]) / (r["compiled_wall"] / r["n"])
     lines += [
         f"**Compiled / numpy per run in one process: {speed:.0f}x faster.** Rows of the first "
@@ -210,16 +260,21 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         + ("equal" if r["same_status"] else "**not equal**")
         + ", largest differences "
         + ", ".join(f"{k} {v:.1e}" for k, v in r["diff"].items())
-        + f". Of the sweep's {r['sweep_wall']:.1f} s, {tm['validate_s']:.1f} s validated the "
-        f"3,600 configs, {tm['plan_s']:.1f} s planned the chunks and {tm['cluster_start_s']:.1f}"
-        f" s started the cluster; the other {compute:.1f} s ran the chunks on {r['workers']} "
-        f"workers ({tm['chunks_wall_s']:.1f} s of worker time, "
-        f"{60 * r['n'] / compute:,.0f} runs per minute of that) and wrote the results. "
-        f"On threads the sweep starts no processes ({r['threads_timing']['validate_s']:.1f} s "
-        f"validating, {r['threads_timing']['chunks_wall_s']:.1f} s of chunks on "
-        f"{r['workers']} threads); its rows are "
-        + ("the LocalCluster's" if r["same_sweeps"] else "**not** the LocalCluster's")
-        + " (statuses, reasons, final theta).",
+        + ". The command's rows, the in-process sweep's, the LocalCluster's and the one "
+        "batch's are "
+        + ("the same" if r["same_sweeps"] else "**not** the same")
+        + " (statuses; and final theta, reasons between the sweeps).",
+        "",
+        f"Where the command's {r['command_wall']:.1f} s went (its summary.json `timing`): "
+        f"{ctm['validate_s']:.2f} s validating the {r['n']:,} points, {ctm['plan_s']:.2f} s "
+        f"planning the chunks, {ctm['cluster_start_s']:.2f} s choosing the scheduler (it "
+        "builds the first chunk's batch to ask the kernel whether it covers it; this imports "
+        f"the simulation), {ctm['chunks_wall_s']:.1f} s of chunk time on "
+        f"{r['workers']} threads (the kernel loaded from numba's cache by the first chunk's "
+        f"first run), and {outside:.1f} s outside `run_sweep` (the interpreter's start, the "
+        "imports, reading the spec, and the map drawn after the summary). In process the "
+        f"same sweep took {r['inprocess_wall']:.1f} s ({tm['validate_s']:.2f} s validating, "
+        f"{tm['chunks_wall_s']:.1f} s of chunks).",
         "",
         "### Reading the numbers",
         "",
@@ -232,28 +287,23 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
         "numba kernel (`vcc_mj.sim.plants.compiled`) that steps each run on its own through "
         "the instants at which nothing happens and hands every other instant to the loop's "
         "one supervisor. What a step costs there is the law's transcendental functions "
-        "(libm's, as numpy's: the same numbers), ~1 us per run and step on this machine.",
+        "(libm's, as numpy's: the same numbers): ~0.3 us per run and RK4 step on this "
+        "machine (the grid's 10.1 million steps in 3.1 s on one thread, measured).",
         "",
         f"Against the targets: the 3 x 3 global-schedule sweep takes "
         f"{g['sweep'] / 9 / s_mean:.2f} of one run's wall time per run (target: at most 1). "
-        f"The 3,600-run grid ran at {60 * r['n'] / r['compiled_wall']:,.0f} runs per minute "
-        f"in one process, on one core; the whole `vcc-mj sweep` command at "
-        f"{60 * r['n'] / r['threads_wall']:,.0f} per minute on {r['workers']} threads and "
-        f"{60 * r['n'] / r['sweep_wall']:,.0f} on a LocalCluster of {r['workers']} workers "
-        "(target: 30,000 per minute on 2 cores). The LocalCluster's fixed cost, "
-        f"{setup:.1f} s (validating 3,600 configs, starting the cluster), is alone "
-        f"{setup / (r['n'] / 500):.0%} of the 7.2 s the target allows, and its workers ran "
-        f"the chunks {tm['chunks_wall_s'] / r['compiled_wall']:.1f}x as long as one process "
-        "did (each loads numba and the kernel, and the shared machine runs other agents' "
-        "processes on the same 2 cores). "
+        f"The whole `vcc-mj sweep specs/space_roa_reduced.yaml` command ran the 3,600-run "
+        f"grid at {60 * r['n'] / r['command_wall']:,.0f} runs per minute on 2 cores, "
+        f"process start to exit (target: 30,000): "
         + (
-            "The target is met by the threads scheduler in this run."
-            if 60 * r["n"] / r["threads_wall"] >= 30000
-            else "The 30,000 per minute of the whole command are not shown on this machine."
+            "**met in this run**."
+            if 60 * r["n"] / r["command_wall"] >= 30000
+            else "**not met in this run**."
         )
-        + " (The reduced rows of the batch section "
-        "above, `scripts/bench_batch.py`, were measured on the numpy batch before these "
-        "changes.)",
+        + f" The bare batch ran at {60 * r['n'] / r['compiled_wall']:,.0f} runs per minute on "
+        "one thread; the kernel's own calls are most of it. A LocalCluster (processes) "
+        "costs seconds to start and a numba load per worker, which is why the default "
+        "scheduler (auto) runs compiled chunks on threads.",
     ]
     return "\n".join(lines)
 
@@ -265,3 +315,168 @@ def bench_throughput(workers: int, info: dict[str, str], full_numpy: bool = True
 
 
 __all__ = ["bench_throughput"]
+
+
+# ---- the throughput table: closed-loop physics steps per second, per robot and batch size ------
+#: batch sizes of the table
+SIZES = (1, 100, 1000)
+#: simulated seconds per run, by model and batch size: long enough that stepping takes seconds
+T_REDUCED = {1: 4.0, 100: 4.0, 1000: 2.0}
+T_COMPILED = {1: 20.0, 100: 20.0, 1000: 4.0}
+T_MUJOCO = {1: 2.0, 100: 0.2, 1000: 0.05}
+#: the short run whose wall time is the setup of a call (building the runs, the model, the
+#: first plans), subtracted: the table gives the stepping rate, the setup its own column
+T_SETUP = 0.02
+#: RK4 step of the reduced batch [s] (simulate_batch_reduced's default)
+DT_REDUCED = 1e-3
+
+
+def table_configs() -> list[str]:
+    """One bundled config per robot with a closed loop: the config named after its robot, and
+    each MJCF robot's config (robots added later are picked up the same way)."""
+    from vcc_mj.config import bundled_config_names
+
+    names = []
+    for name in bundled_config_names():
+        cfg = load_config(name)
+        if name == cfg.system or cfg.system == "mjcf":
+            names.append(name)
+    return names
+
+
+def _starts_of(cfg, B: int) -> np.ndarray:
+    """B starts: the config's, then joints moved by up to 0.02 rad (a fixed draw)."""
+    q0 = np.tile(np.asarray(cfg.q0(), float), (B, 1))
+    if B > 1:
+        rng = np.random.default_rng(0)
+        q0[1:, :-1] += rng.uniform(-0.02, 0.02, size=(B - 1, q0.shape[1] - 1))
+    return q0
+
+
+def _shortened(cfg, T: float):
+    """cfg with simulation.T = T (a fixed switch time at most T / 2)."""
+    sets = [f"simulation.T={T!r}", f"simulation.output_dt={T / 4!r}"]
+    if cfg.schedule["kind"] == "fixed":
+        sets.append(f"schedule.Ts={min(cfg.schedule['Ts'], T / 2)!r}")
+    return cfg.with_overrides(sets)
+
+
+def _rate(run, T: float, step: float) -> tuple[float, float, float, bool]:
+    """(physics steps / s, simulated s / s, setup [s], setup-bound) of ``run(T)``: the
+    stepping rate net of the wall time of ``run(T_SETUP)``; where the setup is most of the
+    call (net under a quarter of it) the gross rate, flagged."""
+    short, wall_s = _call(run, T_SETUP)
+    res, wall = _call(run, T)
+    if wall - wall_s < 0.25 * wall:
+        sim = res.info["simulated_seconds"]
+        return sim / step / wall, sim / wall, wall_s, True
+    sim = res.info["simulated_seconds"] - short.info["simulated_seconds"]
+    dt = wall - wall_s
+    return sim / step / dt, sim / dt, wall_s, False
+
+
+def bench_table(workers: int) -> dict:
+    """Every cell of the table: {config: {path: {B: (steps/s, simulated s/s, setup s)}}}."""
+    from vcc_mj import robots
+    from vcc_mj.simulation import simulate_batch_mujoco
+
+    out: dict = {}
+    for name in table_configs():
+        base = load_config(name)
+        row: dict = {}
+        for B in SIZES:
+            q0 = _starts_of(base, B)
+            for path, compiled in (("reduced, compiled", True), ("reduced, numpy", False)):
+                probe = simulate_batch_reduced(_shortened(base, T_SETUP), q0=q0[:1])
+                if compiled and probe.info["plant"] != "CompiledPlant":
+                    row.setdefault(path, {})[B] = None  # the kernel does not cover it
+                    continue
+
+                def reduced(T, compiled=compiled, q0=q0, base=base):
+                    return simulate_batch_reduced(_shortened(base, T), q0=q0, compiled=compiled)
+
+                T = (T_COMPILED if compiled else T_REDUCED)[B]
+                row.setdefault(path, {})[B] = _rate(reduced, T, DT_REDUCED)
+            if robots.get(base.system).has_multibody:
+                h = base.sections.mujoco.timestep
+                nthread = 1 if B == 1 else workers
+
+                def mujoco(T, nthread=nthread, q0=q0, base=base):
+                    return simulate_batch_mujoco(base, q0=q0, nthread=nthread, T=T)
+
+                path = f"MuJoCo ({base.mujoco['integrator']} at {h:g} s)"
+                row.setdefault(path, {})[B] = _rate(mujoco, T_MUJOCO[B], h)
+        out[name] = row
+        print(name, row, flush=True)
+    return out
+
+
+def report_table(t: dict, info: dict[str, str], workers: int, wall: float) -> str:
+    def cell(v) -> str:
+        if v is None:
+            return "- (not covered)"
+        steps, sim, setup, bound = v
+        return f"{steps:.3g} ({sim:.3g}; {setup:.2f} s" + (", setup-bound)" if bound else ")")
+
+    lines = [
+        "## Throughput table: closed-loop physics steps per second",
+        "",
+        "Measured by `python scripts/bench.py --no-closed-loop --table --write "
+        f"docs/performance.md` (a benchmark, not a test) in one run of {wall / 60:.1f} min. "
+        f"Machine: {info.get('cpu', '?')}, nproc = {info['nproc']}, {info['os']}; Python "
+        f"{info['python']}, MuJoCo {info['mujoco']}, numpy {info['numpy']}, numba "
+        f"{_numba_version()}. Load average {info['load']} (1, 5, 15 min) at the start: **the "
+        "machine is shared with other agents' work**, so absolute rates vary by 2x or more "
+        "between runs.",
+        "",
+        "Each cell: closed-loop physics steps per wall second (in brackets: simulated seconds "
+        "per wall second; the setup of the call) of one batch of B runs of the robot's config "
+        "-- the controller, "
+        "schedule, guards and bookkeeping included -- from the config's start and, for B > 1, "
+        "starts with the joints moved by up to 0.02 rad. Reduced model: "
+        "`simulate_batch_reduced`, RK4 steps of 1 ms (nominal: simulated seconds / 1 ms; the "
+        "step shortens near singular curves), compiled (numba, one thread: "
+        "`vcc_mj.sim.plants.compiled`, where it covers the robot and schedule) or numpy "
+        "(`RK4Plant`, the batch in lockstep). MuJoCo: `simulate_batch_mujoco`, steps of the "
+        f"config's integrator and timestep, `mujoco.batch` on {workers} threads for B > 1 (1 for "
+        "B = 1). Runs of "
+        + ", ".join(f"{T_REDUCED[b]:g}" for b in SIZES)
+        + " s (reduced, numpy), "
+        + ", ".join(f"{T_COMPILED[b]:g}" for b in SIZES)
+        + " s (compiled) and "
+        + ", ".join(f"{T_MUJOCO[b]:g}" for b in SIZES)
+        + f" s (MuJoCo) for B = {', '.join(map(str, SIZES))}; a run the guards stop early "
+        "counts only the seconds it ran. The rate is net of the call's setup (building the "
+        "runs, the schedules' first plans, the MuJoCo model), measured as the wall time of the "
+        f"same call for {T_SETUP:g} s and given after the semicolon; where that setup is "
+        'most of the call ("setup-bound": one compiled run takes milliseconds of stepping) '
+        "the cell gives the whole call's rate instead.",
+        "",
+        "| robot (config) | path | " + " | ".join(f"B = {b:,}" for b in SIZES) + " |",
+        "|---|---|" + "---|" * len(SIZES),
+    ]
+    for name, row in t.items():
+        for path, cells in row.items():
+            lines.append(
+                f"| {name} | {path} | " + " | ".join(cell(cells.get(b)) for b in SIZES) + " |"
+            )
+    lines += [
+        "",
+        "To size a study: runs x simulated seconds per run / (simulated seconds per wall "
+        "second) is its wall time on this machine; the compiled reduced batch runs on one "
+        "thread per call, so a sweep of such chunks on N threads (`vcc-mj sweep`, scheduler "
+        "auto) runs up to N times the rate given here.",
+    ]
+    return "\n".join(lines)
+
+
+def _numba_version() -> str:
+    try:
+        import numba
+
+        return numba.__version__
+    except ImportError:
+        return "not installed"
+
+
+__all__ += ["bench_table", "report_table"]

@@ -98,6 +98,7 @@ WRITES_DOCS = {
     "switch_time": [],
     "any_robot_map": [],
     "envs_success": [],
+    "design_atlas": [],
 }
 
 
@@ -177,6 +178,8 @@ STUDIES = [
     ("hopping_design", ["--n", "3", "--mujoco-n", "2"], 2 * 3 * 3),
     # 2 robots x (2 switch times + the paper's) x 2 models
     ("switch_time", ["--n", "2"], 2 * 3 * 2),
+    # 2 x 2 x 1 designs x 4 x 4 starts
+    ("design_atlas", ["--quick"], 2 * 2 * 4 * 4),
 ]
 
 
