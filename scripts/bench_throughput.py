@@ -329,6 +329,9 @@ T_MUJOCO = {1: 2.0, 100: 0.2, 1000: 0.05}
 T_SETUP = 0.02
 #: RK4 step of the reduced batch [s] (simulate_batch_reduced's default)
 DT_REDUCED = 1e-3
+#: a cell whose setup (one run's, times B) would take longer than this [s] is not measured
+#: (the global schedule plans every run's legs at its start: ~1 s a run on the three-joint robot)
+SETUP_BUDGET = 60.0
 
 
 def table_configs() -> list[str]:
@@ -384,6 +387,17 @@ def bench_table(workers: int) -> dict:
     for name in table_configs():
         base = load_config(name)
         row: dict = {}
+        setup: dict[str, float] = {}  # per path: the setup of one run [s]
+
+        def measure(path, B, run, T, step, row=row, setup=setup) -> None:
+            if setup.get(path, 0.0) * B > SETUP_BUDGET:
+                row.setdefault(path, {})[B] = ("skipped", setup[path])
+                return
+            cell = _rate(run, T, step)
+            row.setdefault(path, {})[B] = cell
+            if B == 1:
+                setup[path] = cell[2]
+
         for B in SIZES:
             q0 = _starts_of(base, B)
             for path, compiled in (("reduced, compiled", True), ("reduced, numpy", False)):
@@ -396,7 +410,7 @@ def bench_table(workers: int) -> dict:
                     return simulate_batch_reduced(_shortened(base, T), q0=q0, compiled=compiled)
 
                 T = (T_COMPILED if compiled else T_REDUCED)[B]
-                row.setdefault(path, {})[B] = _rate(reduced, T, DT_REDUCED)
+                measure(path, B, reduced, T, DT_REDUCED)
             if robots.get(base.system).has_multibody:
                 h = base.sections.mujoco.timestep
                 nthread = 1 if B == 1 else workers
@@ -405,7 +419,7 @@ def bench_table(workers: int) -> dict:
                     return simulate_batch_mujoco(base, q0=q0, nthread=nthread, T=T)
 
                 path = f"MuJoCo ({base.mujoco['integrator']} at {h:g} s)"
-                row.setdefault(path, {})[B] = _rate(mujoco, T_MUJOCO[B], h)
+                measure(path, B, mujoco, T_MUJOCO[B], h)
         out[name] = row
         print(name, row, flush=True)
     return out
@@ -415,6 +429,8 @@ def report_table(t: dict, info: dict[str, str], workers: int, wall: float) -> st
     def cell(v) -> str:
         if v is None:
             return "- (not covered)"
+        if v[0] == "skipped":
+            return f"not measured (setup {v[1]:.2f} s per run)"
         steps, sim, setup, bound = v
         return f"{steps:.3g} ({sim:.3g}; {setup:.2f} s" + (", setup-bound)" if bound else ")")
 
