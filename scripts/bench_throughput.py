@@ -300,6 +300,9 @@ def report(g: dict, r: dict, info: dict[str, str]) -> str:
             if 60 * r["n"] / r["command_wall"] >= 30000
             else "**not met in this run**."
         )
+        + f" The command used {r['command_cpu']:.1f} s of CPU time, "
+        f"{r['command_cpu'] / r['command_wall']:.2f} cores on average over its wall time: "
+        "the shared machine gave it that much of its 2 cores."
         + f" The bare batch ran at {60 * r['n'] / r['compiled_wall']:,.0f} runs per minute on "
         "one thread; the kernel's own calls are most of it. A LocalCluster (processes) "
         "costs seconds to start and a numba load per worker, which is why the default "
@@ -463,10 +466,11 @@ def report_table(t: dict, info: dict[str, str], workers: int, wall: float) -> st
         + ", ".join(f"{T_MUJOCO[b]:g}" for b in SIZES)
         + f" s (MuJoCo) for B = {', '.join(map(str, SIZES))}; a run the guards stop early "
         "counts only the seconds it ran. The rate is net of the call's setup (building the "
-        "runs, the schedules' first plans, the MuJoCo model), measured as the wall time of the "
-        f"same call for {T_SETUP:g} s and given after the semicolon; where that setup is "
-        'most of the call ("setup-bound": one compiled run takes milliseconds of stepping) '
-        "the cell gives the whole call's rate instead.",
+        "runs, the schedules' first plans, the MuJoCo model): the difference of the call and "
+        f"the same call for {T_SETUP:g} s of simulated time, whose wall time is given after "
+        f"the semicolon (setup plus {T_SETUP:g} s of stepping: for 1,000 MuJoCo runs, "
+        f"{1000 * T_SETUP:g} simulated seconds, most of it); where that short call is most "
+        'of the call ("setup-bound") the cell gives the whole call\'s rate instead.',
         "",
         "| robot (config) | path | " + " | ".join(f"B = {b:,}" for b in SIZES) + " |",
         "|---|---|" + "---|" * len(SIZES),
