@@ -108,3 +108,13 @@ def test_a_specs_configs_equal_each_points_full_validation():
     for cfg, point in zip(spec.configs(), spec.points, strict=True):
         want = validate(_full(raw0, point))
         assert cfg == want and cfg.notes == want.notes
+
+
+def test_a_spec_made_from_another_has_its_own_hash():
+    """The hash is cached per spec: a spec replaced from another (fewer points) is hashed anew."""
+    import dataclasses
+
+    full = parse_spec({"base": "space_robot", "grid": {"initial.psi2": [0.1, 0.2, 0.3]}})
+    h = full.hash()
+    part = dataclasses.replace(full, points=full.points[:2])
+    assert part.hash() != h and full.hash() == h

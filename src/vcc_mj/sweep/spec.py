@@ -63,8 +63,9 @@ class SweepSpec:
     points: tuple[dict[str, Any], ...]
     chunk_size: int = DEFAULT_CHUNK
     raw: dict[str, Any] = field(default_factory=dict)
-    #: the hash, computed at its first use (a sweep asks for it at every chunk it writes)
-    _hash: dict[str, str] = field(default_factory=dict, compare=False, repr=False)
+    #: the hash, computed at its first use (a sweep asks for it at every chunk it writes); not
+    #: an argument, so that ``dataclasses.replace`` gives the new spec a cache of its own
+    _hash: dict[str, str] = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __len__(self) -> int:
         return len(self.points)
