@@ -35,6 +35,8 @@ from vcc_mj.multibody.spatial import load_spatial
 
 SCENE = "assets/robots/two_arm_satellite/scene.xml"
 JOINTS = ("yaw1", "pitch1", "yaw2", "pitch2")
+#: failures a summary lists (the count is always there)
+FAILURES_LISTED = 10
 
 
 def timeline_checks(planner: SpatialPlanner, outcome, u_max: float) -> tuple[float, float]:
@@ -85,6 +87,7 @@ def pairs(rng: np.random.Generator, n: int, flips: int, planner: SpatialPlanner)
 def summarise(rows: list[dict], args) -> dict:
     """The summary of per-pair rows (as written, or read back from pairs.csv)."""
     ok = [r for r in rows if r["status"] == Status.CONVERGED.value]
+    failed = [r for r in rows if r["status"] != Status.CONVERGED.value]
     err = np.array([r["error"] for r in rows])
     summary = {
         "robot": "two_arm_satellite",
@@ -126,10 +129,11 @@ def summarise(rows: list[dict], args) -> dict:
             for lo in range(0, 180, 30)
             for b in [[r for r in rows if lo <= np.degrees(r["angle"]) < lo + 30 + (lo == 150)]]
         ],
+        "failures_total": len(failed),
+        # the first few (every one is in pairs.csv)
         "failures": [
             {k: r[k] for k in ("i", "kind", "angle", "error", "reason")}
-            for r in rows
-            if r["status"] != Status.CONVERGED.value
+            for r in failed[:FAILURES_LISTED]
         ],
     }
     return summary
