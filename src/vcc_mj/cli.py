@@ -310,6 +310,12 @@ def _winding_notes(metrics: dict) -> list[str]:
 
 def _summary_line(m: dict, out_dir: object, total_wall: float) -> str:
     """One line: status, the body coordinate's error (theta; q3 for the chained form), where."""
+    if "geodesic_error" in m:  # a spatial run: the attitude's geodesic error
+        return (
+            f"{m['scenario']} [{m['model']}]: {m['status']}, geodesic error "
+            f"{m['geodesic_error']:.3e} rad, joints within {m['joint_error']:.1e} rad at t = "
+            f"{m['final_time']:g} s (wall {total_wall:.2f} s) -> {out_dir}"
+        )
     body = list(m["final_state"])[-1]
     unit = " rad" if body == "theta" else ""
     parts = [f"simulation {m['wall_time_s']:.2f} s"]
@@ -365,6 +371,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"--speed {args.speed:g} sets the video's playback speed: add --video (with "
             "--model mujoco), or drop --speed"
         )
+    if args.video and robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:
+        raise ConfigError("--video: not available for a spatial robot yet; drop --video")
     if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
     from .trajectory_formats import parse_formats

@@ -152,6 +152,10 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
     They are VCC's (its P2 margins, its first input): for a baseline (``controller.kind``) they
     describe what VCC would meet on the same start, and warn of nothing (the baselines invert
     no decoupling matrix)."""
+    if robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:  # its own check
+        from .sim.spatial import diagnose_spatial
+
+        return diagnose_spatial(cfg, predict=predict)  # type: ignore[return-value]
     vcc = cfg.controller["kind"] == "vcc"
     runs = make_runs(cfg if vcc else cfg.with_overrides(["controller.kind=vcc"]))
     ctl = runs.controller

@@ -63,6 +63,10 @@ def simulate(
     ``progress`` is called with the simulated time [s] as the run advances.
     """
     check_model(cfg, model)
+    if robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:  # attitudes on SO(3)
+        from .sim.spatial import simulate_spatial
+
+        return simulate_spatial(cfg, model, progress=progress)
     if model == "reduced":
         from .simulation import simulate_reduced
 
@@ -169,7 +173,9 @@ def write_outputs(
     t_wall = time.perf_counter()
     files = write_trajectory(result, out_dir, formats)
     notes: dict[str, Any] = {}
-    if figures and len(result.t) > 1:
+    # the response figure and the singular-curve map are of a planar run
+    planar = robots.get(cfg.system).base_kind is robots.BaseKind.PLANAR
+    if figures and planar and len(result.t) > 1:
         try:
             from .plotting import response_figure
 

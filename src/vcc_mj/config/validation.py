@@ -201,6 +201,10 @@ def validate(raw: Any) -> Config:
         raise ConfigError("the config is empty: expected a mapping of sections (system, ...)")
     if not isinstance(raw, Mapping):
         raise ConfigError(f"the config must be a mapping of sections, got {type(raw).__name__}")
+    if _is_spatial(raw.get("system")):  # attitudes on SO(3): sections of their own
+        from .spatial import validate_spatial
+
+        return validate_spatial(raw)
     for key in raw:
         if key not in TOP_SPEC:
             raise ConfigError(
@@ -274,6 +278,15 @@ def validate(raw: Any) -> Config:
 
     _check_consistency(out)
     return Config(out, notes=tuple(notes))
+
+
+def _is_spatial(system: Any) -> bool:
+    """Whether ``system`` names a registered robot with a spatial base (a free joint)."""
+    return (
+        isinstance(system, str)
+        and system in robots.REGISTRY
+        and robots.get(system).base_kind is robots.BaseKind.SPATIAL
+    )
 
 
 def _refuse_missing_fields(raw: Mapping[str, Any], robot: robots.Robot) -> None:

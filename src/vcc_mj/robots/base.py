@@ -30,7 +30,7 @@ Fields = dict[FieldKey, np.ndarray]
 
 class BaseKind(enum.Enum):
     """How the robot's base moves: in a plane (x, y slides and a hinge theta) or in space (a
-    free joint, attitude on SO(3)). Every robot of the package is planar today."""
+    free joint, attitude on SO(3): :attr:`Robot.free_base` names its MJCF elements)."""
 
     PLANAR = "planar"
     SPATIAL = "spatial"
@@ -196,6 +196,22 @@ class Multibody:
     camera: str = "track"
 
 
+@dataclass(frozen=True)
+class FreeBase:
+    """The MJCF names of a spatial robot (:attr:`BaseKind.SPATIAL`), whose base body floats
+    on a free joint and whose actuated hinges are in its subtree (its reduced model is fitted
+    from MuJoCo: :func:`vcc_mj.multibody.spatial.load_spatial`)."""
+
+    #: the free joint of the base body
+    joint: str
+    #: the actuated hinges, in the order of phi
+    actuated: tuple[str, ...]
+    #: the velocity servos, one per hinge in the same order
+    actuators: tuple[str, ...]
+    #: the subtree angular-momentum sensor of the whole robot
+    momentum_sensor: str = "angmom"
+
+
 @dataclass(frozen=True, eq=False)  # one value per robot: equal means identical
 class Robot:
     """A robot: its vocabulary and the constructors of its models.
@@ -226,7 +242,10 @@ class Robot:
     singular_curves
         stage 1 has singular curves D(q) = 0 to map (the chained form has none: no P2).
     base_kind
-        :class:`BaseKind` of the base; only planar bases are simulated today.
+        :class:`BaseKind` of the base.
+    free_base
+        a spatial robot's MJCF names (:class:`FreeBase`); its coordinates are its hinges (the
+        attitude is a unit quaternion, not a coordinate of q).
     signal_units
         units of H, F, N and of the non-angle coordinates in the trajectory file.
     baseline_sizes
@@ -247,6 +266,7 @@ class Robot:
     has_mass: bool = True
     singular_curves: bool = True
     base_kind: BaseKind = BaseKind.PLANAR
+    free_base: FreeBase | None = None
     signal_units: Mapping[str, str] = field(default_factory=dict)
     baseline_sizes: tuple[float, float] | None = None
     joint_box: tuple[tuple[float, float], ...] | None = None
@@ -272,7 +292,8 @@ class Robot:
         MJCF says."""
         if self.from_mjcf:
             return None
-        n_base = 1 if self.base_kind is BaseKind.PLANAR else 3
+        # a spatial robot's attitude is a quaternion beside q, not one of its coordinates
+        n_base = 1 if self.base_kind is BaseKind.PLANAR else 0
         return len(self.coordinates) - n_base
 
     @property
@@ -287,7 +308,7 @@ class Robot:
     @property
     def has_multibody(self) -> bool:
         """Whether the robot has a MuJoCo model (a shipped MJCF or the config's)."""
-        return self.multibody is not None or self.from_mjcf
+        return self.multibody is not None or self.from_mjcf or self.free_base is not None
 
     def no_multibody(self) -> str:
         """Why the robot has no MuJoCo model, for an error message."""
@@ -347,6 +368,7 @@ __all__ = [
     "CoordinateKind",
     "FieldKey",
     "Fields",
+    "FreeBase",
     "Multibody",
     "Param",
     "Robot",

@@ -339,18 +339,23 @@ class SpatialPlanner:
         accel: float = ACCEL,
         max_plans: int = 4,
         plant=None,
+        first: Plan | None = None,
     ) -> Outcome:
         """Plan, execute, measure, re-plan until the geodesic error is within ``tol`` [rad].
 
         ``plant(q, plan) -> q_after`` executes a plan from q and returns the measured attitude,
         or ``(q_after, phi_after)`` with the measured joints (default :meth:`measure`: the
-        joints end at phi_target exactly on the model)."""
+        joints end at phi_target exactly on the model). ``first``: the first plan, if the
+        caller has made it (from the same start and target)."""
         plant = plant or self.measure
         q = np.asarray(q_start, float)
         phi = np.asarray(phi_start, float)
         out = Outcome(Status.NOT_CONVERGED, "", np.inf, np.inf, 0.0)
         for i in range(max_plans):
-            plan = self.plan(q, phi, q_target, phi_target, correction=i > 0)
+            if i == 0 and first is not None:
+                plan = first
+            else:
+                plan = self.plan(q, phi, q_target, phi_target, correction=i > 0)
             if plan is None:
                 out.reason = f"plan {i + 1}: no loop of the library converged (Newton)"
                 break
