@@ -10,6 +10,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from vcc_mj import robots
 from vcc_mj.config import (
     SCHEDULE_SPEC,
     SIMULATION_SPEC,
@@ -24,6 +25,10 @@ from vcc_mj.errors import ConfigError
 from vcc_mj.simulation import simulate_reduced
 
 BASES = {name: read_raw_config(name)[0] for name in bundled_config_names()}
+#: the planar robots' configs (simulate_reduced runs them; a spatial one runs by sim.spatial)
+PLANAR_BASES = {
+    k: v for k, v in BASES.items() if robots.get(v["system"]).base_kind is robots.BaseKind.PLANAR
+}
 
 FUZZ = settings(
     max_examples=150,
@@ -164,7 +169,7 @@ class _StepBudget:
 def valid_numeric_variants(draw) -> dict:
     """A bundled config with its numbers perturbed by factors of up to 10 either way (and signs
     of the angles flipped): mostly valid, some singular."""
-    cfg = copy.deepcopy(BASES[draw(st.sampled_from(sorted(BASES)))])
+    cfg = copy.deepcopy(PLANAR_BASES[draw(st.sampled_from(sorted(PLANAR_BASES)))])
     factor = st.floats(0.1, 10.0)
     for sec in ("params", "gains"):
         for k in list(cfg.get(sec, {})):

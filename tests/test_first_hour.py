@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import vcc_mj.plotting as plotting
+from vcc_mj import robots
 from vcc_mj.cli import EXIT_NOT_CONVERGED, EXIT_OK, EXIT_USAGE, main
 from vcc_mj.config import bundled_config_names, load_config, read_raw_config
 from vcc_mj.result import SimulationResult, read_trajectory_csv
@@ -302,6 +303,10 @@ def test_check_prints_the_diagnosis_of_every_bundled_config(name, capsys):
     assert main(["check", name, "--no-predict"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "# valid" in out
+    if robots.get(load_config(name).system).base_kind is robots.BaseKind.SPATIAL:
+        # a spatial robot: its first plan and the servos' stiffness over it (sim/spatial.py)
+        assert "first plan: " in out and "servo stiffness kv h / I_eff: " in out
+        return
     if load_config(name).schedule["kind"] == "global":  # joint legs only: no stage 1 to diagnose
         assert "no stage 1" in out and "P2 margin" not in out
         return

@@ -10,6 +10,7 @@ from conftest import COMPLETED
 from scipy.optimize import brentq
 
 import vcc_mj.sim.plants.reduced as reduced_plant
+from vcc_mj import robots
 from vcc_mj.config import bundled_config_names, load_config
 from vcc_mj.core.stages import Segment, Stage
 from vcc_mj.scenario import build, guard_limits, make_runs
@@ -57,7 +58,15 @@ def test_paper_scenarios_are_not_flagged(name):
     assert g["singular_threshold"] == 1e-3
 
 
-@pytest.mark.parametrize("name", [n for n in bundled_config_names() if n not in PAPER])
+#: the planar robots' other configs (a spatial robot has no stage 1 and no P2 margin)
+OTHERS = [
+    n
+    for n in bundled_config_names()
+    if n not in PAPER and robots.get(load_config(n).system).base_kind is robots.BaseKind.PLANAR
+]
+
+
+@pytest.mark.parametrize("name", OTHERS)
 def test_other_bundled_scenarios_stay_far_from_the_threshold(name):
     """Every other shipped scenario keeps its margin 100x above the threshold (measured: the
     converged space robot's cycles dip to 0.54, the lowest). Schedules that never run stage 1

@@ -174,16 +174,15 @@ def _state(raw: Any, robot: robots.Robot, section: str, margin: float) -> dict[s
     return out
 
 
-def validate_spatial(raw: Mapping[str, Any]) -> Any:
-    """The resolved :class:`~vcc_mj.config.validation.Config` of a spatial robot's config.
+def resolve_spatial(raw: Mapping[str, Any]) -> dict[str, Any]:
+    """The resolved mapping of a spatial robot's config (what
+    :class:`~vcc_mj.config.validation.Config` holds).
 
     Raises
     ------
     ConfigError
         naming the field, the value and the allowed range.
     """
-    from .validation import Config
-
     for key in raw:
         if key not in SPATIAL_TOP:
             raise ConfigError(
@@ -222,7 +221,7 @@ def validate_spatial(raw: Mapping[str, Any]) -> Any:
             f"{1 / (max(1, round(steps)) * mj['timestep']):g} Hz",
             fields=["mujoco.control_rate", "mujoco.timestep"],
         )
-    return Config(out)
+    return out
 
 
 __all__ = [
@@ -233,5 +232,5 @@ __all__ = [
     "SPATIAL_TOP",
     "TOLERANCE_SPEC",
     "parse_attitude",
-    "validate_spatial",
+    "resolve_spatial",
 ]

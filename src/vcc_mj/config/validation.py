@@ -202,9 +202,9 @@ def validate(raw: Any) -> Config:
     if not isinstance(raw, Mapping):
         raise ConfigError(f"the config must be a mapping of sections, got {type(raw).__name__}")
     if _is_spatial(raw.get("system")):  # attitudes on SO(3): sections of their own
-        from .spatial import validate_spatial
+        from .spatial import resolve_spatial
 
-        return validate_spatial(raw)
+        return Config(resolve_spatial(raw))
     for key in raw:
         if key not in TOP_SPEC:
             raise ConfigError(

@@ -174,8 +174,9 @@ class ServoCheck:
             f"mujoco.kv = {self.kv:g} N m s/rad at mujoco.timestep = {self.timestep:g} s: the "
             f"velocity servos' stiffness kv h / I_eff = {self.ratio:.3g} exceeds "
             f"{self.integrator}'s stability limit {self.limit:g} at the posture "
-            f"{_posture(self.posture)} the plan visits (I_eff = {self.inertia:.3g} kg m^2, the "
-            f"softest mode, mostly {self.joint}); the servos would blow up there. Allowed: kv "
+            f"{_posture(self.posture)} the run visits (its start or its first plan; I_eff = "
+            f"{self.inertia:.3g} kg m^2, the softest mode, mostly {self.joint}); the servos "
+            "would blow up there. Allowed: kv "
             f"<= {kv_max:.4g} at this timestep, or a smaller mujoco.timestep, or an implicit "
             "mujoco.integrator",
             fields=("mujoco.kv", "mujoco.timestep"),
@@ -193,13 +194,24 @@ def plan_postures(plan: Plan, points: int = _POSTURES_PER_SEGMENT) -> np.ndarray
 
 
 def servo_check(
-    model: mujoco.MjModel, srobot: Any, plan: Plan, kv: float, timestep: float, integrator: str
+    model: mujoco.MjModel,
+    srobot: Any,
+    plan: Plan,
+    kv: float,
+    timestep: float,
+    integrator: str,
+    start: np.ndarray | None = None,
 ) -> ServoCheck:
-    """The servos' stiffness against the step over ``plan``'s postures (see
-    :class:`ServoCheck`), with its warnings: above :data:`STIFFNESS_WARN` of the limit on the
-    plan, and above the limit anywhere in the joint box (5 points per joint)."""
-    on_plan = servo_stiffness(model, srobot, kv, timestep, postures=plan_postures(plan))
-    box = servo_stiffness(model, srobot, kv, timestep, points=5)
+    """The servos' stiffness against the step over ``plan``'s postures and the plant's
+    ``start`` posture (the plan starts inside the planner's margin, the robot where it is)
+    (see :class:`ServoCheck`), with its warnings: above :data:`STIFFNESS_WARN` of the limit
+    there, and above the limit anywhere in the joint box (its limits and centre: the softest
+    postures are at the limits)."""
+    postures = plan_postures(plan)
+    if start is not None:
+        postures = np.concatenate([np.asarray(start, float)[None], postures])
+    on_plan = servo_stiffness(model, srobot, kv, timestep, postures=postures)
+    box = servo_stiffness(model, srobot, kv, timestep, points=3)
     limit = STABILITY_LIMIT.get(integrator)
     warnings = []
     if limit is not None and STIFFNESS_WARN * limit < on_plan.ratio <= limit:
@@ -240,7 +252,6 @@ class _Recorder:
         self.n = n
         self.max_speed = 0.0
         self.max_L = 0.0
-        self.max_share = 0.0
 
     def add(self, t, q, phi, dphi, omega, ctrl, L, err, plan) -> None:
         self.rows.append(np.concatenate([[t], q, phi, dphi, omega, ctrl, L, [err, plan]]))
@@ -275,6 +286,13 @@ class _Plant:
 
     def true_state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.q.copy(), self.phi.copy()
+
+    def sample_start(self) -> None:
+        """The sample at t = 0 (at rest, zero momentum)."""
+        n = len(self.sc.actuated)
+        q, phi = self.true_state()
+        err = float(geodesic(q, self.sc.q_target))
+        self.rec.add(0.0, q, phi, np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(3), err, 0)
 
     def _tick(self) -> None:
         self.k += 1
@@ -392,14 +410,6 @@ class MujocoPlant(_Plant):
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
-        warned = [int(w.number) for w in d.warning]
-        if any(warned):
-            names = [mujoco.mjtWarning(i).name for i, w in enumerate(warned) if w]
-            raise _Stop(
-                Status.FAILED,
-                Reason.MUJOCO_WARNING,
-                f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
-            )
         speed = float(np.max(np.abs(d.qvel[self.jv])))
         if speed > _UNSTABLE_FACTOR * self.u_range:
             raise _Stop(
@@ -410,13 +420,20 @@ class MujocoPlant(_Plant):
                 "numerically unstable (mujoco.kv h / I_eff too large)",
             )
         L = d.sensor(self.sensor).data.copy()
-        inertia, _ = self.smap.inertia_and_coupling(d.qpos[self.jq])
         omega = d.qvel[self.va + 3 : self.va + 6]
         rec = self.rec
         rec.max_L = max(rec.max_L, float(np.linalg.norm(L)))
-        rec.max_share = max(rec.max_share, float(np.linalg.norm(inertia @ omega)))
         rec.max_speed = max(rec.max_speed, speed)
         if self.k % self.every == 0:
+            # MuJoCo's warnings at the samples (reading them costs more than a step)
+            warned = [int(w.number) for w in d.warning]
+            if any(warned):
+                names = [mujoco.mjtWarning(i).name for i, w in enumerate(warned) if w]
+                raise _Stop(
+                    Status.FAILED,
+                    Reason.MUJOCO_WARNING,
+                    f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
+                )
             q, phi = self.true_state()
             err = float(geodesic(q, self.sc.q_target))
             rec.add(self.t, q, phi, d.qvel[self.jv], omega, d.ctrl, L, err, self.plans)
@@ -570,6 +587,7 @@ def simulate_spatial(
                 float(sc.mujoco["kv"]),
                 float(sc.mujoco["timestep"]),
                 str(sc.mujoco["integrator"]),
+                sc.phi0,
             )
             refused = check.refusal()
             if refused is not None:
@@ -579,6 +597,7 @@ def simulate_spatial(
     p = sc.planner
     status, reason, message = Status.NOT_CONVERGED, None, None
     out = None
+    plant.sample_start()
     try:
         out = planner.manoeuvre(
             sc.q0,
@@ -629,7 +648,16 @@ def simulate_spatial(
     names, units = _columns(sc.actuated)
     rows = plant.rec.rows
     data = np.array(rows) if rows else np.zeros((0, len(names)))
-    drift = plant.rec.max_L / plant.rec.max_share if plant.rec.max_share > 0 else None
+    # the drift's scale: the base's share of the momentum |I_lock omega| at its largest over
+    # the samples (a smooth quantity: the model evaluated on them in one batch)
+    n = len(sc.actuated)
+    if len(data):
+        inertia, _ = smap.inertia_and_coupling(data[:, 5 : 5 + n])
+        omega = data[:, 5 + 2 * n : 8 + 2 * n]
+        share = float(np.max(np.linalg.norm((inertia @ omega[..., None])[..., 0], axis=-1)))
+    else:
+        share = 0.0
+    drift = plant.rec.max_L / share if share > 0 else None
     info: dict[str, Any] = {
         "final_state": {j: float(v) for j, v in zip(sc.actuated, phi, strict=True)},
         "target_state": {j: float(v) for j, v in zip(sc.actuated, sc.phi_target, strict=True)},
@@ -736,6 +764,7 @@ def diagnose_spatial(cfg: Any, *, predict: bool = False) -> SpatialDiagnosis:
         float(sc.mujoco["kv"]),
         float(sc.mujoco["timestep"]),
         str(sc.mujoco["integrator"]),
+        sc.phi0,
     )
     limit = "no limit (implicit)" if check.limit is None else f"limit {check.limit:g}"
     lines.append(
