@@ -8,7 +8,12 @@ id                                  config (``VCCEnv(config=...)``)    draws at 
 ==================================  =================================  ========================
 ``vcc_mj/SpaceRobotReorient-v0``    ``space_robot_robust``              :data:`SPACE_DRAWS`
 ``vcc_mj/HoppingRobotFlight-v0``    ``hopping_robot_robust``            :data:`HOPPING_DRAWS`
+``vcc_mj/SatelliteReorient3D-v0``   ``two_arm_satellite``               Haar attitudes
 ==================================  =================================  ========================
+
+The spatial one (:class:`~vcc_mj.envs.satellite.SatelliteEnv`) turns the two-arm satellite on
+SO(3): quaternion and joints observed, joint speeds commanded, the spatial planner
+(:class:`~vcc_mj.envs.satellite.SatellitePolicy`) its reference policy.
 
 Both step at 100 Hz (``control_rate``) and truncate at the config's ``simulation.T`` (25 s and
 40 s: the robust configs' run length, ``time_limit``); every keyword of
@@ -29,6 +34,7 @@ except ImportError as exc:  # pragma: no cover - depends on the installed extras
 
 from .env import VCCEnv
 from .policy import VCCPolicy
+from .satellite import SatelliteEnv, SatellitePolicy
 
 #: Start and target draws of the space robot: uniform within these half widths [rad] of
 #: (psi1, psi2, theta) around the paper's start and target.
@@ -54,13 +60,34 @@ ENVS: dict[str, dict[str, Any]] = {
 }
 
 
+#: The spatial environments (:class:`SatelliteEnv`).
+SPATIAL_ENVS: dict[str, dict[str, Any]] = {
+    "vcc_mj/SatelliteReorient3D-v0": {"config": "two_arm_satellite"},
+}
+
+
 def register() -> None:
     """Register the environments with Gymnasium (done on import; a second call is a no-op)."""
     for env_id, kwargs in ENVS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point="vcc_mj.envs.env:VCCEnv", kwargs=kwargs)
+    for env_id, kwargs in SPATIAL_ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id, entry_point="vcc_mj.envs.satellite:SatelliteEnv", kwargs=kwargs
+            )
 
 
 register()
 
-__all__ = ["ENVS", "HOPPING_DRAWS", "SPACE_DRAWS", "VCCEnv", "VCCPolicy", "register"]
+__all__ = [
+    "ENVS",
+    "HOPPING_DRAWS",
+    "SPACE_DRAWS",
+    "SPATIAL_ENVS",
+    "SatelliteEnv",
+    "SatellitePolicy",
+    "VCCEnv",
+    "VCCPolicy",
+    "register",
+]

@@ -67,7 +67,7 @@ _POSTURES_PER_SEGMENT = 17
 _UNSTABLE_FACTOR = 5.0
 
 
-class _Stop(Exception):
+class PlantStop(Exception):
     """Stops a manoeuvre inside a plan's execution (time budget, a plant fault)."""
 
     def __init__(self, status: Status, reason: Reason, message: str) -> None:
@@ -298,7 +298,7 @@ class _Plant:
         self.k += 1
         self.t = self.k * self.dt
         if self.t > self.sc.T + 1e-9:
-            raise _Stop(
+            raise PlantStop(
                 Status.NOT_CONVERGED,
                 Reason.RUN_ENDED,
                 f"the manoeuvre reached simulation.T = {self.sc.T:g} s before the attitude was "
@@ -399,20 +399,45 @@ class MujocoPlant(_Plant):
         d = self.data
         return d.qpos[self.qa + 3 : self.qa + 7].copy(), d.qpos[self.jq].copy()
 
-    def _track(self, phi_ref: np.ndarray, dphi_ref: np.ndarray) -> None:
+    def reset_to(self, q: np.ndarray, phi: np.ndarray) -> None:
+        """At rest at the attitude q and the joints phi, t = 0, the record cleared."""
         d, m = self.data, self.model
-        d.ctrl[:] = dphi_ref + self.kp * (phi_ref - d.qpos[self.jq])
+        mujoco.mj_resetData(m, d)
+        d.qpos[self.qa + 3 : self.qa + 7] = q
+        d.qpos[self.jq] = phi
+        mujoco.mj_forward(m, d)
+        self.t, self.k, self.plans = 0.0, 0, 0
+        self.rec = _Recorder(len(self.sc.actuated))
+
+    def joint_speeds(self) -> np.ndarray:
+        """The hinges' speeds [rad/s]."""
+        return self.data.qvel[self.jv].copy()
+
+    def _track(self, phi_ref: np.ndarray, dphi_ref: np.ndarray) -> None:
+        self.command(dphi_ref + self.kp * (phi_ref - self.data.qpos[self.jq]))
+
+    def command(self, u: np.ndarray) -> None:
+        """The servos' set points u (n,) [rad/s] (clamped to their ctrlrange by MuJoCo) for
+        one control period, with the plant's fault checks and its record.
+
+        Raises
+        ------
+        PlantStop
+            on a non-finite state, a MuJoCo warning, a blow-up, or past ``simulation.T``.
+        """
+        d, m = self.data, self.model
+        d.ctrl[:] = u
         mujoco.mj_step(m, d, nstep=self.sub)
         self._tick()
         if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
-            raise _Stop(
+            raise PlantStop(
                 Status.FAILED,
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
         speed = float(np.max(np.abs(d.qvel[self.jv])))
         if speed > _UNSTABLE_FACTOR * self.u_range:
-            raise _Stop(
+            raise PlantStop(
                 Status.FAILED,
                 Reason.UNSTABLE,
                 f"a joint moves at {speed:.3g} rad/s at t = {self.t:g} s, {_UNSTABLE_FACTOR:g} "
@@ -429,7 +454,7 @@ class MujocoPlant(_Plant):
             warned = [int(w.number) for w in d.warning]
             if any(warned):
                 names = [mujoco.mjtWarning(i).name for i, w in enumerate(warned) if w]
-                raise _Stop(
+                raise PlantStop(
                     Status.FAILED,
                     Reason.MUJOCO_WARNING,
                     f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
@@ -611,7 +636,7 @@ def simulate_spatial(
             plant=plant,
             first=first,
         )
-    except _Stop as stop:
+    except PlantStop as stop:
         status, reason, message = stop.status, stop.reason, stop.message
     except KeyboardInterrupt as exc:
         from ..errors import interruption_name
@@ -793,6 +818,7 @@ __all__ = [
     "STABILITY_LIMIT",
     "STIFFNESS_WARN",
     "MujocoPlant",
+    "PlantStop",
     "ReducedPlant",
     "ServoCheck",
     "SpatialDiagnosis",
