@@ -21,7 +21,13 @@ from vcc_mj.config import load_config, read_raw_config, validate
 from vcc_mj.core.spatial.rotations import geodesic, qexp
 from vcc_mj.errors import ConfigError
 from vcc_mj.multibody.spatial import load_spatial
-from vcc_mj.sim.spatial import STABILITY_LIMIT, SpatialScenario, servo_check, simulate_spatial
+from vcc_mj.sim.spatial import (
+    STABILITY_LIMIT,
+    ReducedPlant,
+    SpatialScenario,
+    servo_check,
+    simulate_spatial,
+)
 
 NAME = "two_arm_satellite"
 
@@ -145,6 +151,23 @@ def test_a_run_is_converged_only_within_the_tolerance():
     assert m["status"] == "not_converged" and m["reason"] == "cycles_exhausted"
     assert 1e-12 < m["geodesic_error"] < 1e-6
     assert "planner.max_plans = 1" in m["message"]
+
+
+def test_the_reduced_plant_turns_the_body_as_the_planners_own_integration():
+    """Two integrations of one executed plan: the reduced plant's (Magnus between the control
+    instants of the rest-to-rest timeline) and the planner's check (CHECK_STEPS per segment).
+    Both are fourth order on the same path, so they agree to their truncation error (~1e-9)."""
+    cfg = load_config(NAME, ["target.attitude=[0, 0.4, 0]", "planner.library=32"])
+    sc = SpatialScenario.of(cfg)
+    _, _, smap = load_spatial(sc.scene, sc.base, sc.actuated)
+    planner = sc.planner_of(smap)
+    plan = planner.plan(sc.q0, sc.phi0, sc.q_target, sc.phi_target)
+    plant = ReducedPlant(sc, smap, None)
+    q, phi = plant(sc.q0, plan)
+    assert float(geodesic(q, planner.measure(sc.q0, plan))) < 1e-8
+    np.testing.assert_allclose(phi, plan.segments[-1].end, rtol=0, atol=1e-14)  # interpolation
+    # the executed path took the plan's time at the speed and acceleration bounds
+    assert plant.t == pytest.approx(plan.duration(1.8, 20.0) + 0.3, abs=5e-3)
 
 
 def test_a_mujoco_run_out_of_time_stops_not_converged_with_its_trajectory():
