@@ -132,6 +132,7 @@ def test_a_run_on_the_reduced_model_writes_metrics_and_trajectory(tmp_path, caps
     assert header.startswith("time [s],q_w,q_x,q_y,q_z,yaw1 [rad]")
     assert "geodesic_error [rad]" in header
     assert m["config"]["target"]["attitude"] == list(qt)
+    assert (out / "response.png").stat().st_size > 0 and "figure_error" not in m
 
 
 def test_a_run_is_converged_only_within_the_tolerance():

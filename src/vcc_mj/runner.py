@@ -173,18 +173,23 @@ def write_outputs(
     t_wall = time.perf_counter()
     files = write_trajectory(result, out_dir, formats)
     notes: dict[str, Any] = {}
-    # the response figure and the singular-curve map are of a planar run
     planar = robots.get(cfg.system).base_kind is robots.BaseKind.PLANAR
-    if figures and planar and len(result.t) > 1:
+    if figures and len(result.t) > 1:
         try:
-            from .plotting import response_figure
+            if planar:
+                from .plotting import response_figure
 
-            files.append(response_figure(result, out_dir / "response.png"))
+                files.append(response_figure(result, out_dir / "response.png"))
+            else:  # a spatial run: the geodesic error, the joints
+                from .spatial_plot import spatial_response_figure
+
+                files.append(spatial_response_figure(result, out_dir / "response.png"))
         except Exception as exc:  # a figure must never cost the run its metrics
             notes["figure_error"] = f"{type(exc).__name__}: {exc}"
         from .path_figure import applies, joint_path_figure
 
-        if applies(cfg) is None:  # the joint path on the singular-curve map
+        # the joint path on the singular-curve map (a planar robot's)
+        if planar and applies(cfg) is None:
             try:
                 files.append(joint_path_figure(cfg, [result], out_dir / "path.png"))
             except Exception as exc:
