@@ -254,6 +254,11 @@ def _cmd_export_mjcf(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"export-mjcf: {robot.no_multibody()}; give a {robots.with_multibody()} config"
         )
+    if robot.base_kind is robots.BaseKind.SPATIAL:  # no parameters: the file is the model
+        raise ConfigError(
+            f"export-mjcf: {robot.title}'s model is its MJCF file as shipped, "
+            f"{robot.scene_path()} (the config sets only mujoco.timestep, integrator and kv)"
+        )
     path = Path(args.out if args.out is not None else f"{cfg.scenario}.xml")
     if path.exists() and not args.force:
         raise ConfigError(f"--out {str(path)!r}: the file exists; pass --force to replace it")
@@ -647,6 +652,11 @@ def _cmd_view(args: argparse.Namespace) -> int:
     robot = robots.get(cfg.system)
     if not robot.has_multibody:
         raise ConfigError(f"view: {robot.title} has no MuJoCo model; choose a robot config")
+    if robot.base_kind is robots.BaseKind.SPATIAL:
+        raise ConfigError(
+            f"view: not available for a spatial robot yet; vcc-mj run {args.config} --model "
+            "mujoco writes its trajectory and response.png"
+        )
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
     try:
