@@ -229,3 +229,17 @@ def test_the_bundled_half_turn_converges_in_mujoco(tmp_path):
     assert m["geodesic_error"] <= 1e-4 and m["joint_error"] <= 1e-4
     assert m["relative_momentum_drift"] <= 1e-6
     assert m["manoeuvre_time"] <= 60.0 and m["max_joint_speed"] <= 2.0
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["run", NAME, "--model", "mujoco", "--video"], "--video: not available for a spatial"),
+        (["view", NAME], "view: not available for a spatial robot"),
+        (["export-mjcf", NAME], "its MJCF file as shipped"),
+    ],
+)
+def test_what_a_spatial_robot_lacks_is_a_clear_refusal(argv, words, capsys):
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
