@@ -10,6 +10,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from vcc_mj import robots
 from vcc_mj.config import (
     SCHEDULE_SPEC,
     SIMULATION_SPEC,
@@ -24,8 +25,13 @@ from vcc_mj.errors import ConfigError
 from vcc_mj.simulation import simulate_reduced
 
 BASES = {name: read_raw_config(name)[0] for name in bundled_config_names()}
-#: the VCC posture runs among them (a gait config has no initial, target, gains: it hops)
-VCC_BASES = {name: raw for name, raw in BASES.items() if "gait" not in raw}
+#: the VCC posture runs among them: planar robots (a spatial one runs by sim.spatial) and no
+#: gait config (it has no initial, target, gains: it hops)
+VCC_BASES = {
+    name: raw
+    for name, raw in BASES.items()
+    if "gait" not in raw and robots.get(raw["system"]).base_kind is robots.BaseKind.PLANAR
+}
 
 FUZZ = settings(
     max_examples=150,

@@ -254,6 +254,11 @@ def _cmd_export_mjcf(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"export-mjcf: {robot.no_multibody()}; give a {robots.with_multibody()} config"
         )
+    if robot.base_kind is robots.BaseKind.SPATIAL:  # no parameters: the file is the model
+        raise ConfigError(
+            f"export-mjcf: {robot.title}'s model is its MJCF file as shipped, "
+            f"{robot.scene_path()} (the config sets only mujoco.timestep, integrator and kv)"
+        )
     path = Path(args.out if args.out is not None else f"{cfg.scenario}.xml")
     if path.exists() and not args.force:
         raise ConfigError(f"--out {str(path)!r}: the file exists; pass --force to replace it")
@@ -310,6 +315,12 @@ def _winding_notes(metrics: dict) -> list[str]:
 
 def _summary_line(m: dict, out_dir: object, total_wall: float) -> str:
     """One line: status, the body coordinate's error (theta; q3 for the chained form), where."""
+    if "geodesic_error" in m:  # a spatial run: the attitude's geodesic error
+        return (
+            f"{m['scenario']} [{m['model']}]: {m['status']}, geodesic error "
+            f"{m['geodesic_error']:.3e} rad, joints within {m['joint_error']:.1e} rad at t = "
+            f"{m['final_time']:g} s (wall {total_wall:.2f} s) -> {out_dir}"
+        )
     body = list(m["final_state"])[-1]
     unit = " rad" if body == "theta" else ""
     parts = [f"simulation {m['wall_time_s']:.2f} s"]
@@ -378,6 +389,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"--speed {args.speed:g} sets the video's playback speed: add --video (with "
             "--model mujoco), or drop --speed"
         )
+    if args.video and robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:
+        raise ConfigError("--video: not available for a spatial robot yet; drop --video")
     if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
     from .trajectory_formats import parse_formats
@@ -670,6 +683,11 @@ def _cmd_view(args: argparse.Namespace) -> int:
     robot = robots.get(cfg.system)
     if not robot.has_multibody:
         raise ConfigError(f"view: {robot.title} has no MuJoCo model; choose a robot config")
+    if robot.base_kind is robots.BaseKind.SPATIAL:
+        raise ConfigError(
+            f"view: not available for a spatial robot yet; vcc-mj run {args.config} --model "
+            "mujoco writes its trajectory and response.png"
+        )
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
     try:

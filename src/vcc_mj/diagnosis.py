@@ -152,13 +152,18 @@ def diagnose(cfg: Config, *, predict: bool = False) -> Diagnosis:
 
     They are VCC's (its P2 margins, its first input): for a baseline (``controller.kind``) they
     describe what VCC would meet on the same start, and warn of nothing (the baselines invert
-    no decoupling matrix). A ``gait:`` config has none: a ConfigError says so."""
+    no decoupling matrix). A ``gait:`` config has none: a ConfigError says so. A spatial
+    robot has its own (:func:`vcc_mj.sim.spatial.diagnose_spatial`)."""
     if cfg.gait is not None:
         raise ConfigError(
             f"{cfg.scenario} is a gait config (a hopping gait in MuJoCo): it has no VCC stages "
             "to diagnose; its fields are valid, run it with vcc-mj run",
             fields=("gait",),
         )
+    if robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:  # its own check
+        from .sim.spatial import diagnose_spatial
+
+        return diagnose_spatial(cfg, predict=predict)  # type: ignore[return-value]
     vcc = cfg.controller["kind"] == "vcc"
     runs = make_runs(cfg if vcc else cfg.with_overrides(["controller.kind=vcc"]))
     ctl = runs.controller

@@ -267,6 +267,10 @@ def _resolve(raw: Any, reuse: tuple[dict[str, Any], tuple[str, ...]] | None) -> 
         raise ConfigError("the config is empty: expected a mapping of sections (system, ...)")
     if not isinstance(raw, Mapping):
         raise ConfigError(f"the config must be a mapping of sections, got {type(raw).__name__}")
+    if _is_spatial(raw.get("system")):  # attitudes on SO(3): sections of their own
+        from .spatial import resolve_spatial
+
+        return Config(resolve_spatial(raw))
     refuse_unknown_keys(raw, TOP_SPEC, "", kind="top-level key")
     if "system" not in raw:
         raise ConfigError(
@@ -360,6 +364,15 @@ def _resolve(raw: Any, reuse: tuple[dict[str, Any], tuple[str, ...]] | None) -> 
 
     _check_consistency(out)
     return Config(out, notes=tuple(notes))
+
+
+def _is_spatial(system: Any) -> bool:
+    """Whether ``system`` names a registered robot with a spatial base (a free joint)."""
+    return (
+        isinstance(system, str)
+        and system in robots.REGISTRY
+        and robots.get(system).base_kind is robots.BaseKind.SPATIAL
+    )
 
 
 def _refuse_missing_fields(
