@@ -71,6 +71,34 @@ def test_speed_profile_on_a_leg_is_the_trapezoid():
     assert prof.at(prof.duration)[0] == 1.0
 
 
+def _scalar_at(prof: SpeedProfile, t: float) -> tuple[float, float]:
+    """The profile at one time, written out on Python floats (the formula of
+    :meth:`SpeedProfile.at`): the reference the one-pass timeline is held to."""
+    t = min(max(float(t), 0.0), prof.duration)
+    i = int(min(np.searchsorted(prof.t, t, side="right") - 1, len(prof.t) - 2))
+    tau = t - prof.t[i]
+    span = prof.t[i + 1] - prof.t[i]
+    acc = (prof.v[i + 1] - prof.v[i]) / span if span > 0 else 0.0
+    ell = prof.ell[i] + prof.v[i] * tau + 0.5 * acc * tau * tau
+    vk = prof.v[i] + acc * tau
+    sk = float(np.interp(ell, prof.ell, prof.s))
+    rate = float(np.interp(sk, prof.s, prof.rate))
+    return sk, (vk / rate if rate > 0 else 0.0)
+
+
+def test_the_timeline_of_many_instants_is_the_profile_at_each(planner):
+    # a plant's control instants in one pass (SpeedProfile.timeline) against one at a time:
+    # the same arithmetic on the same doubles, so equal bit for bit (one process)
+    loop = Loop(planner.center, planner.half, np.random.default_rng(3).normal(size=(4, 4)))
+    prof = SpeedProfile(loop, u_max=1.8, accel=20.0)
+    t = np.arange(0.001, prof.duration + 0.0005, 0.001)
+    s, sdot = prof.timeline(t)
+    ref = np.array([_scalar_at(prof, tk) for tk in t])
+    assert np.array_equal(s, ref[:, 0]) and np.array_equal(sdot, ref[:, 1])
+    assert prof.at(t[7]) == (s[7], sdot[7])
+    assert np.all(np.diff(s) > 0) and s[-1] <= 1.0 and sdot[0] > 0
+
+
 def test_speed_profile_honours_both_bounds_on_a_bend():
     """On a small circle (R = 0.1 rad, two joints) traversed on its profile, every joint's
     speed stays within u_max and its acceleration (second differences in time) within accel,

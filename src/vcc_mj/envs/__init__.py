@@ -19,8 +19,9 @@ every keyword of :class:`VCCEnv` can be given to ``gymnasium.make``. The gait's
 (:class:`~vcc_mj.envs.gait.GaitPolicy`) its reference policy. The spatial one
 (:class:`~vcc_mj.envs.satellite.SatelliteEnv`) turns the two-arm satellite on SO(3):
 quaternion and joints observed, joint speeds commanded, the spatial planner
-(:class:`~vcc_mj.envs.satellite.SatellitePolicy`) its reference policy. docs/envs.md has the observation, action,
-reward and the success rate of :class:`VCCPolicy` (measured by ``vcc-mj study envs_success``).
+(:class:`~vcc_mj.envs.satellite.SatellitePolicy`) its reference policy. docs/envs.md has the
+observation, action, reward and the success rate of :class:`VCCPolicy` (measured by
+``vcc-mj study envs_success``).
 """
 
 from __future__ import annotations

@@ -387,6 +387,10 @@ class MujocoPlant(_Plant):
         self.jq = np.array([int(m.joint(j).qposadr[0]) for j in sc.actuated])
         self.jv = np.array([int(m.joint(j).dofadr[0]) for j in sc.actuated])
         self.sensor = robots.get(sc.system).free_base.momentum_sensor
+        #: MuJoCo's warning counters, a view (no accessor call per instant)
+        self.warnings = self.data.warning.number
+        #: where the momentum sensor's three values are in sensordata
+        self.L_adr = int(m.sensor_adr[m.sensor(self.sensor).id])
         self.u_range = float(np.max(np.abs(m.actuator_ctrlrange)))
         d = self.data
         d.qpos[self.qa + 3 : self.qa + 7] = sc.q0
@@ -420,6 +424,9 @@ class MujocoPlant(_Plant):
         """The servos' set points u (n,) [rad/s] (clamped to their ctrlrange by MuJoCo) for
         one control period, with the plant's fault checks and its record.
 
+        Every instant pays for these besides the physics, so they are few numpy calls on
+        views fixed at construction (the hinges' qvel, the momentum sensor's slice).
+
         Raises
         ------
         PlantStop
@@ -429,13 +436,13 @@ class MujocoPlant(_Plant):
         d.ctrl[:] = u
         mujoco.mj_step(m, d, nstep=self.sub)
         self._tick()
-        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             raise PlantStop(
                 Status.FAILED,
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
-        speed = float(np.max(np.abs(d.qvel[self.jv])))
+        speed = float(np.abs(d.qvel[self.jv]).max())
         if speed > _UNSTABLE_FACTOR * self.u_range:
             raise PlantStop(
                 Status.FAILED,
@@ -444,32 +451,35 @@ class MujocoPlant(_Plant):
                 f"times the servos' set-point range {self.u_range:g} rad/s: the servos are "
                 "numerically unstable (mujoco.kv h / I_eff too large)",
             )
-        L = d.sensor(self.sensor).data.copy()
-        omega = d.qvel[self.va + 3 : self.va + 6]
         rec = self.rec
-        rec.max_L = max(rec.max_L, float(np.linalg.norm(L)))
-        rec.max_speed = max(rec.max_speed, speed)
+        L = d.sensordata[self.L_adr : self.L_adr + 3]
+        L2 = float(L @ L)
+        if L2 > rec.max_L * rec.max_L:
+            rec.max_L = L2**0.5
+        if speed > rec.max_speed:
+            rec.max_speed = speed
+        if self.warnings.any():
+            names = [mujoco.mjtWarning(i).name for i, w in enumerate(self.warnings) if w]
+            raise PlantStop(
+                Status.FAILED,
+                Reason.MUJOCO_WARNING,
+                f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
+            )
         if self.k % self.every == 0:
-            # MuJoCo's warnings at the samples (reading them costs more than a step)
-            warned = [int(w.number) for w in d.warning]
-            if any(warned):
-                names = [mujoco.mjtWarning(i).name for i, w in enumerate(warned) if w]
-                raise PlantStop(
-                    Status.FAILED,
-                    Reason.MUJOCO_WARNING,
-                    f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
-                )
             q, phi = self.true_state()
             err = float(geodesic(q, self.sc.q_target))
-            rec.add(self.t, q, phi, d.qvel[self.jv], omega, d.ctrl, L, err, self.plans)
+            omega = d.qvel[self.va + 3 : self.va + 6]
+            rec.add(self.t, q, phi, d.qvel[self.jv], omega, d.ctrl, L.copy(), err, self.plans)
 
     def execute(self, plan: Plan) -> None:
         for seg in plan.segments:
             prof = SpeedProfile(seg, self.sc.planner["u_max"], self.sc.planner["accel"])
-            for tk in np.arange(self.dt, prof.duration + self.dt / 2, self.dt):
-                sk, sdot = prof.at(tk)
-                phi, dphi = seg(np.array([sk]))
-                self._track(phi[0], dphi[0] * sdot)
+            # the set points of every control instant of the segment, in one pass
+            sk, sdot = prof.timeline(np.arange(self.dt, prof.duration + self.dt / 2, self.dt))
+            phi, dphi = seg(sk)
+            dphi = dphi * sdot[:, None]
+            for k in range(len(sk)):
+                self._track(phi[k], dphi[k])
         end = np.asarray(plan.segments[-1].end, float)
         for _ in range(round(self.sc.planner["settle"] / self.dt)):
             self._track(end, np.zeros_like(end))

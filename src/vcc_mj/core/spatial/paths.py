@@ -171,18 +171,24 @@ class SpeedProfile:
     def at(self, t: float) -> tuple[float, float]:
         """(s, ds/dt) at time t [s] (clamped to the path's time): within each grid interval
         the speed is linear in time (constant acceleration), the length quadratic."""
-        t = min(max(float(t), 0.0), self.duration)
+        s, sdot = self.timeline(np.array([float(t)]))
+        return float(s[0]), float(sdot[0])
+
+    def timeline(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """(s, ds/dt) at the times t (k,) [s], each as :meth:`at` (one pass over the times:
+        what a plant's control instants along a segment need)."""
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
         if self.duration <= 0:
-            return float(self.s[-1] if t > 0 else self.s[0]), 0.0
-        i = int(min(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2))
+            return np.where(t > 0, self.s[-1], self.s[0]), np.zeros_like(t)
+        i = np.minimum(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2)
         tau = t - self.t[i]
         span = self.t[i + 1] - self.t[i]
-        acc = (self.v[i + 1] - self.v[i]) / span if span > 0 else 0.0
+        acc = np.divide(self.v[i + 1] - self.v[i], span, out=np.zeros_like(span), where=span > 0)
         ell = self.ell[i] + self.v[i] * tau + 0.5 * acc * tau * tau
         vk = self.v[i] + acc * tau
-        sk = float(np.interp(ell, self.ell, self.s))
-        rate = float(np.interp(sk, self.s, self.rate))
-        return sk, (vk / rate if rate > 0 else 0.0)
+        sk = np.interp(ell, self.ell, self.s)
+        rate = np.interp(sk, self.s, self.rate)
+        return sk, np.divide(vk, rate, out=np.zeros_like(vk), where=rate > 0)
 
 
 def duration(path, u_max: float, accel: float = np.inf) -> float:

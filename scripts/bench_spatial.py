@@ -1,0 +1,184 @@
+"""Benchmark of the spatial closed loop in MuJoCo against bare ``mj_step`` (not a test).
+
+One manoeuvre of a spatial config (default ``two_arm_satellite``: a half turn) through
+:func:`vcc_mj.sim.spatial.simulate_spatial` on MuJoCo -- planning, the servos' set points along
+the plan's timeline at the control rate, the plant's checks and its record, the re-plans from
+the measured attitude -- and, in the same process right after, bare ``mj_step`` of the same
+model from the same start for the same number of physics steps (the best of ``--repeat``).
+The ratio is the closed loop's wall time per physics step over bare stepping's; it is given
+with and without the planner's own time (its solves, measured by wrapping
+``SpatialPlanner.plan``), since planning is done once per plan, not per step.
+
+    python scripts/bench_spatial.py [--config two_arm_satellite] [--repeat 3]
+                                    [--write docs/performance.md]
+
+``--write`` replaces only this script's section ("spatial") of the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import mujoco
+import numpy as np
+
+from vcc_mj.config import load_config
+from vcc_mj.core.spatial import planner as planner_module
+from vcc_mj.io import write_section
+from vcc_mj.sim import spatial
+
+
+class _TimedMujoco:
+    """The mujoco module with its ``mj_step`` timed (what the loop spends in the physics)."""
+
+    def __init__(self, module) -> None:
+        self.module = module
+        self.seconds = 0.0
+
+    def __getattr__(self, name: str):
+        return getattr(self.module, name)
+
+    def mj_step(self, *args, **kwargs) -> None:
+        t0 = time.perf_counter()
+        self.module.mj_step(*args, **kwargs)
+        self.seconds += time.perf_counter() - t0
+
+
+def bare_seconds(cfg, steps: int, repeat: int) -> float:
+    """The best wall time [s] of ``steps`` bare mj_step of the config's plant model from its
+    start state, the servos' set points zero."""
+    sc = spatial.SpatialScenario.of(cfg)
+    m = spatial.plant_model(sc)
+    best = np.inf
+    for _ in range(repeat):
+        d = mujoco.MjData(m)
+        jb = m.joint(sc.base)
+        d.qpos[int(jb.qposadr[0]) + 3 : int(jb.qposadr[0]) + 7] = sc.q0
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=steps)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="two_arm_satellite")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--write", default=None, help="also write this markdown file's section")
+    args = ap.parse_args(argv)
+    cfg = load_config(args.config)
+
+    planning = [0.0]
+    plan = planner_module.SpatialPlanner.plan
+
+    def timed_plan(self, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return plan(self, *a, **k)
+        finally:
+            planning[0] += time.perf_counter() - t0
+
+    planner_module.SpatialPlanner.plan = timed_plan  # type: ignore[method-assign]
+    best = None
+    for _ in range(args.repeat):
+        planning[0] = 0.0
+        t0 = time.perf_counter()
+        res = spatial.simulate_spatial(cfg, "mujoco")
+        wall = time.perf_counter() - t0
+        if best is None or wall < best[0]:
+            best = (wall, planning[0], res)
+    # one more run with its physics timed inside the loop: the same motion's mj_step (the bare
+    # stepping above holds the start posture, so the arms' collision pairs may differ)
+    timed = _TimedMujoco(spatial.mujoco)
+    spatial.mujoco = timed  # type: ignore[assignment]
+    try:
+        planning[0] = 0.0
+        t0 = time.perf_counter()
+        spatial.simulate_spatial(cfg, "mujoco")
+        timed_wall, timed_plan = time.perf_counter() - t0, planning[0]
+    finally:
+        spatial.mujoco = timed.module  # type: ignore[assignment]
+        planner_module.SpatialPlanner.plan = plan  # type: ignore[method-assign]
+    wall, plan_s, res = best
+    sc = spatial.SpatialScenario.of(cfg)
+    timestep = float(sc.mujoco["timestep"])
+    steps = round(res.info["manoeuvre_time"] / timestep)
+    bare = bare_seconds(cfg, steps, args.repeat)
+    out = {
+        "config": args.config,
+        "status": res.status.value,
+        "geodesic_error_rad": res.info["geodesic_error"],
+        "manoeuvre_s": res.info["manoeuvre_time"],
+        "plans": res.info["plans"],
+        "physics_steps": steps,
+        "integrator": sc.mujoco["integrator"],
+        "timestep_s": timestep,
+        "control_rate_hz": sc.mujoco["control_rate"],
+        "closed_loop_wall_s": wall,
+        "planning_wall_s": plan_s,
+        "bare_mj_step_wall_s": bare,
+        "ratio": wall / bare,
+        "ratio_without_planning": (wall - plan_s) / bare,
+        "timed_run": {
+            "wall_s": timed_wall,
+            "planning_wall_s": timed_plan,
+            "physics_in_loop_s": timed.seconds,
+            "loop_over_its_physics": (timed_wall - timed_plan) / timed.seconds,
+        },
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+    }
+    print(json.dumps(out, indent=1))
+    if args.write:
+        write_section(args.write, "spatial", report(out, args.repeat))
+        print(f"wrote {args.write}")
+    return 0
+
+
+def report(r: dict, repeat: int) -> str:
+    """The markdown section of one measurement."""
+    load = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    steps = r["physics_steps"]
+    t = r["timed_run"]
+    bare, whole, plan = r["bare_mj_step_wall_s"], r["closed_loop_wall_s"], r["planning_wall_s"]
+    loop = whole - plan
+    instants = round(r["manoeuvre_s"] * r["control_rate_hz"])
+    sub = round(1 / (r["timestep_s"] * r["control_rate_hz"]))
+    cpu = platform.processor() or platform.machine()
+    rows = [
+        ("bare `mj_step`", bare, "1"),
+        ("the closed loop without the planner's solves", loop, f"**{loop / bare:.2f}**"),
+        ("the whole run (`simulate_spatial`)", whole, f"{whole / bare:.2f}"),
+    ]
+    table = "\n".join(f"| {a} | {w:.2f} | {1e6 * w / steps:.2f} | {x} |" for a, w, x in rows)
+    return f"""## The spatial closed loop: `vcc-mj run {r["config"]} --model mujoco`
+
+`python scripts/bench_spatial.py --repeat {repeat} --write docs/performance.md`: one manoeuvre
+({r["status"]}, {r["plans"]} plans, {r["manoeuvre_s"]:.1f} s simulated, geodesic error
+{r["geodesic_error_rad"]:.2e} rad) against bare `mj_step` of the same model for the same
+{steps:,} physics steps ({r["integrator"]} at {r["timestep_s"]:g} s, set points at
+{r["control_rate_hz"]:g} Hz), the best of {repeat} in one process. {cpu}, {os.cpu_count()}
+cores, load average {load} when it ended; MuJoCo {r["mujoco"]}, numpy {r["numpy"]}.
+
+| | wall time [s] | per physics step [us] | against bare `mj_step` |
+|---|---|---|---|
+{table}
+
+In one more run with its `mj_step` calls timed, the physics of the manoeuvre's own motion
+took {t["physics_in_loop_s"]:.2f} s (bare stepping at the start posture: {bare:.2f} s), and the
+loop without the planner's solves cost **{t["loop_over_its_physics"]:.2f}x its own physics**.
+The planner's solves ({r["plans"]} plans) took {plan:.2f} s: once per plan, not per step, so
+they are given apart. Per control instant the loop adds {1e6 * (loop - bare) / instants:.0f} us
+to its {sub} physics steps: a segment's set points are evaluated for all its instants at once
+(`SpeedProfile.timeline`), and each instant reads fixed views of MuJoCo's arrays (the hinges'
+speeds, the momentum sensor, the warning counters).
+"""
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
