@@ -234,7 +234,6 @@ def test_the_bundled_half_turn_converges_in_mujoco(tmp_path):
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["run", NAME, "--model", "mujoco", "--video"], "--video: not available for a spatial"),
         (["view", NAME], "view: not available for a spatial robot"),
         (["export-mjcf", NAME], "its MJCF file as shipped"),
     ],
@@ -243,3 +242,32 @@ def test_what_a_spatial_robot_lacks_is_a_clear_refusal(argv, words, capsys):
     assert main(argv) == EXIT_USAGE
     err = capsys.readouterr().err
     assert words in err and "Traceback" not in err
+
+
+def test_a_spatial_runs_video_shows_the_body_and_its_target_ghost(tmp_path):
+    """The frames replay the recorded attitude and joints; the ghost at the target attitude is
+    drawn over them (frames with and without it differ), and the base is placed so that the
+    centre of mass stays at the origin (zero linear momentum from rest)."""
+    pytest.importorskip("imageio")
+    from vcc_mj import spatial_video
+    from vcc_mj.render import RenderUnavailable
+    from vcc_mj.sim.spatial import simulate_spatial
+    from vcc_mj.video import VideoSettings
+
+    cfg = load_config(NAME, ["simulation.output_dt=0.5"])
+    res = simulate_spatial(cfg, "reduced")
+    settings = VideoSettings(fps=2, width=96, height=64, speed=10.0)
+    try:
+        frames = list(spatial_video.spatial_frames(cfg, res, settings))
+    except RenderUnavailable as exc:
+        pytest.skip(f"no OpenGL backend: {exc}")
+    times = settings.frame_times(float(res.t[0]), float(res.t[-1]))
+    assert len(frames) == len(times) and frames[0].shape == (64, 96, 3)
+    assert not np.array_equal(frames[0], frames[-1])  # the body turned
+    rgba = spatial_video.GHOST_RGBA
+    try:
+        spatial_video.GHOST_RGBA = (0.0, 0.0, 0.0, 0.0)  # an invisible ghost
+        bare = next(iter(spatial_video.spatial_frames(cfg, res, settings)))
+    finally:
+        spatial_video.GHOST_RGBA = rgba
+    assert not np.array_equal(bare, frames[0])

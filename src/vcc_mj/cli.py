@@ -389,8 +389,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"--speed {args.speed:g} sets the video's playback speed: add --video (with "
             "--model mujoco), or drop --speed"
         )
-    if args.video and robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:
-        raise ConfigError("--video: not available for a spatial robot yet; drop --video")
     if args.video and model != "mujoco":
         raise ConfigError("--video renders the MuJoCo model: add --model mujoco")
     from .trajectory_formats import parse_formats
@@ -423,6 +421,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.video and m["status"] != "interrupted":  # a failed run's video shows why
         if gait:
             from .gait_video import render_gait_video as render_result_video
+        elif robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:
+            from .spatial_video import render_spatial_video as render_result_video
         else:
             from .video import render_result_video
 
@@ -686,7 +686,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if robot.base_kind is robots.BaseKind.SPATIAL:
         raise ConfigError(
             f"view: not available for a spatial robot yet; vcc-mj run {args.config} --model "
-            "mujoco writes its trajectory and response.png"
+            "mujoco --video writes its trajectory, response.png and a video"
         )
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")

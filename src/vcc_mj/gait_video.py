@@ -5,7 +5,6 @@ that follows the centre of mass along x (the ground stays in view), encoded by
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -13,11 +12,10 @@ from typing import Any
 import numpy as np
 
 from .config import Config
-from .gl_backend import gl_note, prepare_rendering
-from .render import RenderUnavailable
+from .replay import encode, replay_frames
 from .result import SimulationResult
 from .sim.gait import TRAJECTORY_JOINTS, Steps, build_hopper
-from .video import VideoReport, VideoSettings, VideoSkipped, write_mp4
+from .video import VideoReport, VideoSettings, VideoSkipped
 
 #: the camera's distance from the plane of motion [m] and its height above the ground [m]
 CAMERA_DISTANCE = 11.0
@@ -44,37 +42,24 @@ def gait_frames(
     """
     if len(result.t) < 2:
         raise VideoSkipped("the run has fewer than two samples")
-    prepare_rendering()
-    if gl_note():
-        raise RenderUnavailable(gl_note())
-    import mujoco
-
     g = cfg.gait
     steps = Steps(g["step_height"], g["seed"]) if g["ground"] == "rough" else None
     m = build_hopper(cfg.params, gravity=g["gravity"], steps=steps)
-    d = mujoco.MjData(m)
     cols = _columns(result)
     adr = [int(m.joint(n).qposadr[0]) for n in TRAJECTORY_JOINTS]
+
+    def pose(d: Any, t: float) -> None:
+        for a, n in zip(adr, TRAJECTORY_JOINTS, strict=True):
+            d.qpos[a] = float(np.interp(t, result.t, cols[n]))
+
+    def camera(cam: Any, d: Any) -> None:
+        # looking straight along -z at the plane of motion (the model's x right, y up),
+        # following the centre of mass along x
+        cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
+        cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
+
     times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
-    try:
-        renderer = mujoco.Renderer(m, settings.height, settings.width)
-    except Exception as exc:  # no context: EGL/GLFW missing
-        raise RenderUnavailable(f"no OpenGL context: {exc}") from None
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    # looking straight along -z at the plane of motion, +y (up) at the top of the image
-    cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
-    try:
-        for t in times:
-            for a, n in zip(adr, TRAJECTORY_JOINTS, strict=True):
-                d.qpos[a] = float(np.interp(t, result.t, cols[n]))
-            mujoco.mj_forward(m, d)
-            # look along -z at the plane of motion (the model's x right, y up)
-            cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
-            renderer.update_scene(d, camera=cam)
-            yield renderer.render().copy()
-    finally:
-        renderer.close()
+    return replay_frames(m, times, pose, settings, camera=camera)
 
 
 def make_gait_video(
@@ -82,25 +67,8 @@ def make_gait_video(
 ) -> VideoReport:
     """Render and encode a gait run to ``path``; a missing backend or imageio skips it with
     the reason in the note (the run's outputs are not touched)."""
-    t_wall = time.perf_counter()
     settings = VideoSettings.from_config(cfg, speed=speed)
-    try:
-        frames = gait_frames(cfg, result, settings)
-        first = next(frames)
-
-        def chain() -> Iterator[np.ndarray]:
-            yield first
-            yield from frames
-
-        out, n = write_mp4(chain(), path, settings.fps)
-    except (RenderUnavailable, VideoSkipped) as exc:
-        return VideoReport(None, 0, f"video skipped: {exc}", time.perf_counter() - t_wall)
-    wall = time.perf_counter() - t_wall
-    note = (
-        f"video: {out} ({n} frames, {settings.width}x{settings.height} at {settings.fps} fps, "
-        f"{n / settings.fps:.1f} s, x{settings.speed:g} real time, rendered in {wall:.1f} s)"
-    )
-    return VideoReport(out, n, note, wall, n / wall if wall > 0 else float("nan"))
+    return encode(lambda: gait_frames(cfg, result, settings), path, settings)
 
 
 def render_gait_video(cfg: Config, run_output: Any, speed: float | None = None) -> str:

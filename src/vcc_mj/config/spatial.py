@@ -27,10 +27,10 @@ import numpy as np
 
 from .. import robots
 from ..core.spatial.rotations import attitude_field
-from ..errors import ConfigError, did_you_mean
+from ..errors import ConfigError
 from .expressions import parse_number
-from .schema import Choice, Num, Text, check_section, refuse_unknown_keys, show_key
-from .specs import INTEGRATORS, SENSOR_SPEC
+from .schema import Choice, Num, Text, check_section, refuse_unknown_keys
+from .specs import INTEGRATORS, SENSOR_SPEC, VIDEO_SPEC
 
 #: The top-level keys of a spatial config.
 SPATIAL_TOP = (
@@ -45,6 +45,7 @@ SPATIAL_TOP = (
     "plant",
     "sensors",
     "tolerance",
+    "video",
 )
 
 #: The velocity servos' set points are clamped by the MJCF's ctrlrange (4 rad/s on the bundled
@@ -183,13 +184,7 @@ def resolve_spatial(raw: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         naming the field, the value and the allowed range.
     """
-    for key in raw:
-        if key not in SPATIAL_TOP:
-            raise ConfigError(
-                f"{show_key(key)}: unknown top-level key for a spatial robot"
-                f"{did_you_mean(str(key), SPATIAL_TOP)}; allowed keys: {', '.join(SPATIAL_TOP)}",
-                fields=[str(key)],
-            )
+    refuse_unknown_keys(raw, SPATIAL_TOP, "", kind="top-level key for a spatial robot")
     system = raw["system"]
     robot = robots.get(system)
     out: dict[str, Any] = {"system": system}
@@ -205,6 +200,7 @@ def resolve_spatial(raw: Mapping[str, Any]) -> dict[str, Any]:
     out["plant"] = check_section(raw.get("plant"), PLANT_SPEC, "plant")
     out["sensors"] = check_section(raw.get("sensors"), SENSOR_SPEC, "sensors")
     out["tolerance"] = check_section(raw.get("tolerance"), TOLERANCE_SPEC, "tolerance")
+    out["video"] = check_section(raw.get("video"), VIDEO_SPEC, "video")
     sim, mj = out["simulation"], out["mujoco"]
     if sim["output_dt"] > sim["T"]:
         raise ConfigError(

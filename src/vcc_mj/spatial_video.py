@@ -1,0 +1,110 @@
+"""The video of a spatial run: the robot's scene in MuJoCo at the recorded attitude and joints
+of every frame, and a ghost of the body at the target attitude.
+
+The trajectory holds the attitude and the joints, not the base's position: with zero linear
+momentum from rest the centre of mass stays where it started, so each frame places the base
+so that the centre of mass is at the origin (exact up to that constant). The ghost is the base
+body's box at the target attitude, translucent, with the edge of its +z face marked, around
+the same centre: when the manoeuvre ends within tolerance the body fills it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import Config
+from .replay import encode, replay_frames
+from .video import VideoReport, VideoSettings, VideoSkipped
+
+#: the ghost's colour (RGBA)
+GHOST_RGBA = (0.35, 0.85, 0.45, 0.3)
+#: the camera's azimuth and elevation [deg] (it looks at the centre of mass)
+CAMERA_AZIMUTH, CAMERA_ELEVATION = 135.0, -25.0
+
+
+def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterator[np.ndarray]:
+    """Frames (height, width, 3) uint8 of a spatial run (a
+    :class:`vcc_mj.sim.spatial.SpatialResult`) at the video's frame times.
+
+    Raises
+    ------
+    RenderUnavailable
+        no OpenGL backend (when the generator is first advanced).
+    VideoSkipped
+        fewer than two samples.
+    """
+    import mujoco
+
+    from .core.spatial.rotations import qmat, qnormalize
+    from .sim import spatial
+
+    if len(result.t) < 2:
+        raise VideoSkipped("the run has fewer than two samples")
+    sc = spatial.SpatialScenario.of(cfg)
+    m = spatial.plant_model(sc)
+    cols = result.columns()
+    base = m.joint(sc.base)
+    qa = int(base.qposadr[0])
+    body = int(base.bodyid[0])
+    jq = [int(m.joint(j).qposadr[0]) for j in sc.actuated]
+    box = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_type[g] == 6]
+    half = np.array(m.geom_size[box[0]] if box else [0.2, 0.2, 0.2], float)
+    target = qmat(np.asarray(sc.q_target, float))
+
+    def pose(d: Any, t: float) -> None:
+        q = np.array([np.interp(t, result.t, cols[f"q_{a}"]) for a in "wxyz"])
+        d.qpos[qa + 3 : qa + 7] = qnormalize(q)
+        for a, j in zip(jq, sc.actuated, strict=True):
+            d.qpos[a] = float(np.interp(t, result.t, cols[j]))
+        d.qpos[qa : qa + 3] = 0.0
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        d.qpos[qa : qa + 3] = -d.subtree_com[body]
+
+    def decorate(scene: Any, d: Any, t: float) -> None:
+        centre = d.xpos[body]
+        for size, offset in ((half, 0.0), (np.array([half[0], half[1], 0.004]), half[2])):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_BOX,
+                size * (1.02 if offset == 0.0 else 1.0),
+                centre + target[:, 2] * offset,
+                target.ravel(),
+                np.array(GHOST_RGBA if offset == 0.0 else (*GHOST_RGBA[:3], 0.8), np.float32),
+            )
+            scene.ngeom += 1
+
+    # the arms' reach sets the distance: the whole robot in view, whatever its size
+    reach = float(m.stat.extent)
+
+    def camera(cam: Any, d: Any) -> None:
+        cam.azimuth, cam.elevation, cam.distance = CAMERA_AZIMUTH, CAMERA_ELEVATION, 1.6 * reach
+        cam.lookat[:] = 0.0  # the centre of mass
+
+    times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
+    return replay_frames(m, times, pose, settings, camera=camera, decorate=decorate)
+
+
+def make_spatial_video(
+    cfg: Config, result: Any, path: str | Path, *, speed: float | None = None
+) -> VideoReport:
+    """Render and encode a spatial run to ``path``; a missing backend or imageio skips it
+    with the reason in the note (the run's outputs are not touched)."""
+    settings = VideoSettings.from_config(cfg, speed=speed)
+    return encode(lambda: spatial_frames(cfg, result, settings), path, settings)
+
+
+def render_spatial_video(cfg: Config, run_output: Any, speed: float | None = None) -> str:
+    """``run_output.out_dir / "video.mp4"`` of a finished spatial run (a
+    :class:`vcc_mj.runner.RunOutput`); returns the note."""
+    out = Path(run_output.out_dir) / "video.mp4"
+    return make_spatial_video(cfg, run_output.result, out, speed=speed).note
+
+
+__all__ = ["make_spatial_video", "render_spatial_video", "spatial_frames"]
