@@ -150,10 +150,25 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     command = " ".join(["python", *sys.argv])
+    # the pairs of this seed and setting already in the file are not run again: an interrupted
+    # measurement resumes where it stopped (the draws are made in order either way)
+    done = set()
+    if out.exists():
+        for line in out.read_text().splitlines():
+            if line.strip():
+                r = json.loads(line)
+                if (r.get("seed"), r.get("spread"), r.get("noise")) == (
+                    args.seed,
+                    args.spread,
+                    args.noise,
+                ):
+                    done.add(r["i"])
     with out.open("a") as f:
         for i, pair in enumerate(
             draw_pairs(rng, args.pairs, robot.joint_box, cfg.raw["planner"]["margin"])
         ):
+            if i in done:
+                continue
             row = run_pair(cfg.raw, robot, i, *pair, args.model)
             row |= {
                 "seed": args.seed,
