@@ -420,14 +420,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     m = out.metrics
     if args.video and m["status"] != "interrupted":  # a failed run's video shows why
         if gait:
-            from .gait_video import render_gait_video as render_result_video
+            from .gait_video import make_gait_video as make_video
         elif robots.get(cfg.system).base_kind is robots.BaseKind.SPATIAL:
-            from .spatial_video import render_spatial_video as render_result_video
+            from .spatial_video import make_spatial_video as make_video
         else:
-            from .video import render_result_video
-
-        note = render_result_video(cfg, out, speed=args.speed)
-        print(note)
+            from .video import make_video
+        print(make_video(cfg, out.result, out.out_dir / "video.mp4", speed=args.speed).note)
     if gait:
         print(_gait_summary_line(m, out.out_dir, time.perf_counter() - t_start))
     else:

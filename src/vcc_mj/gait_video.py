@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config
-from .replay import encode, replay_frames
+from .replay import replay_frames, replay_video
 from .result import SimulationResult
 from .sim.gait import TRAJECTORY_JOINTS, Steps, build_hopper
 from .video import VideoReport, VideoSettings, VideoSkipped
@@ -65,17 +65,8 @@ def gait_frames(
 def make_gait_video(
     cfg: Config, result: SimulationResult, path: str | Path, *, speed: float | None = None
 ) -> VideoReport:
-    """Render and encode a gait run to ``path``; a missing backend or imageio skips it with
-    the reason in the note (the run's outputs are not touched)."""
-    settings = VideoSettings.from_config(cfg, speed=speed)
-    return encode(lambda: gait_frames(cfg, result, settings), path, settings)
+    """Render and encode a gait run to ``path`` (:func:`vcc_mj.replay.replay_video`)."""
+    return replay_video(lambda settings: gait_frames(cfg, result, settings), cfg, path, speed)
 
 
-def render_gait_video(cfg: Config, run_output: Any, speed: float | None = None) -> str:
-    """``run_output.out_dir / "video.mp4"`` of a finished gait run (a
-    :class:`vcc_mj.runner.RunOutput`); returns the note."""
-    out = Path(run_output.out_dir) / "video.mp4"
-    return make_gait_video(cfg, run_output.result, out, speed=speed).note
-
-
-__all__ = ["gait_frames", "make_gait_video", "render_gait_video"]
+__all__ = ["gait_frames", "make_gait_video"]

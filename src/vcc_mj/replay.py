@@ -97,4 +97,17 @@ def encode(
     return VideoReport(out, n, note, wall, n / wall if wall > 0 else float("nan"))
 
 
-__all__ = ["encode", "replay_frames"]
+def replay_video(
+    frames: Callable[[VideoSettings], Iterator[np.ndarray]],
+    cfg: Any,
+    path: str | Path,
+    speed: float | None = None,
+) -> VideoReport:
+    """Encode ``frames(settings)`` to ``path`` at the config's ``video:`` settings (``speed``
+    overriding its playback speed); a missing backend or imageio skips it with the reason in
+    the note (the run's outputs are not touched)."""
+    settings = VideoSettings.from_config(cfg, speed=speed)
+    return encode(lambda: frames(settings), path, settings)
+
+
+__all__ = ["encode", "replay_frames", "replay_video"]

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config
-from .replay import encode, replay_frames
+from .replay import replay_frames, replay_video
 from .video import VideoReport, VideoSettings, VideoSkipped
 
 #: the ghost's colour (RGBA)
@@ -94,17 +94,8 @@ def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterato
 def make_spatial_video(
     cfg: Config, result: Any, path: str | Path, *, speed: float | None = None
 ) -> VideoReport:
-    """Render and encode a spatial run to ``path``; a missing backend or imageio skips it
-    with the reason in the note (the run's outputs are not touched)."""
-    settings = VideoSettings.from_config(cfg, speed=speed)
-    return encode(lambda: spatial_frames(cfg, result, settings), path, settings)
+    """Render and encode a spatial run to ``path`` (:func:`vcc_mj.replay.replay_video`)."""
+    return replay_video(lambda settings: spatial_frames(cfg, result, settings), cfg, path, speed)
 
 
-def render_spatial_video(cfg: Config, run_output: Any, speed: float | None = None) -> str:
-    """``run_output.out_dir / "video.mp4"`` of a finished spatial run (a
-    :class:`vcc_mj.runner.RunOutput`); returns the note."""
-    out = Path(run_output.out_dir) / "video.mp4"
-    return make_spatial_video(cfg, run_output.result, out, speed=speed).note
-
-
-__all__ = ["make_spatial_video", "render_spatial_video", "spatial_frames"]
+__all__ = ["make_spatial_video", "spatial_frames"]
