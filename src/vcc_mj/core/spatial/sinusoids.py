@@ -73,7 +73,9 @@ class SinusoidSteering:
         seed: int = 0,
     ) -> None:
         if not 0.0 < radius < 1.0:
-            raise ValueError(f"radius must be in (0, 1) of the half-width, got {radius}")
+            raise ValueError(
+                f"radius must be in (0, 1) (of half the room a joint plane has), got {radius}"
+            )
         self.smap = smap
         self.radius = float(radius)
         self.max_time = float(max_time)
@@ -121,8 +123,8 @@ class SinusoidSteering:
 
     def cycle(self, q: ArrayLike, goal: ArrayLike, base: np.ndarray, radius: float) -> Plan:
         """The circles that turn the body from q towards ``goal`` at the joints ``base``, by
-        the first-order bracket approximation, no circle's radius above ``radius`` times the
-        room its plane has at the base; ``residual`` is that approximation's remaining error
+        the first-order bracket approximation, no circle's radius above ``radius`` times half
+        the room its plane has at the base; ``residual`` is that approximation's remaining error
         [rad] (zero unless the circles were capped)."""
         e = qlog(qmul(qconj(np.asarray(q, float)), np.asarray(goal, float)))
         M = self.brackets(base)
