@@ -165,7 +165,7 @@ def main(argv=None) -> int:
                     done.add(r["i"])
     with out.open("a") as f:
         for i, pair in enumerate(
-            draw_pairs(rng, args.pairs, robot.joint_box, cfg.raw["planner"]["margin"])
+            draw_pairs(rng, args.pairs, robot.joint_ranges(), cfg.raw["planner"]["margin"])
         ):
             if i in done:
                 continue

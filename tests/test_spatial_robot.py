@@ -91,3 +91,29 @@ def test_the_small_example_has_no_self_collision_and_a_full_bracket_span():
     smap = load_spatial(SMALL, "base", SMALL_JOINTS)[2]
     F = smap.curvature(np.array([0.4, -0.3, 0.2]))
     assert np.linalg.svd(F[np.triu_indices(3, 1)], compute_uv=False)[2] > 1e-3
+
+
+@pytest.mark.parametrize(
+    ("name", "scene", "joints"),
+    [
+        ("two_arm_satellite", SCENE, JOINTS),
+        ("three_appendage_satellite", SMALL, SMALL_JOINTS),
+    ],
+)
+def test_the_robot_module_reads_its_joint_ranges_from_the_mjcf(name, scene, joints):
+    # the config's joint validation, the environment's draws and the studies' boxes read
+    # these: a range edited in the MJCF must reach them without a second copy to update
+    from vcc_mj import robots
+
+    m = mujoco.MjModel.from_xml_path(str(resolve_path(scene)))
+    ranges = robots.get(name).joint_ranges()
+    assert ranges == tuple((float(m.joint(j).range[0]), float(m.joint(j).range[1])) for j in joints)
+    assert all(lo < 0 < hi for lo, hi in ranges)
+
+
+def test_a_target_outside_the_mjcf_range_is_refused_naming_it():
+    from vcc_mj.config import load_config
+    from vcc_mj.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"target\.pitch1.*\[-1\.5, 1\.5\]"):
+        load_config("configs/two_arm_satellite.yaml", overrides=["target.pitch1=1.49"])

@@ -142,7 +142,7 @@ def _state_spec(robot: robots.Robot, margin: float, target: bool) -> dict[str, N
     """The hinges of ``initial:`` / ``target:``: within the joint ranges (the target also
     ``planner.margin`` inside them: the planner keeps that distance from every limit)."""
     spec = {}
-    box = robot.joint_box or ((-np.pi, np.pi),) * len(robot.coordinates)
+    box = robot.joint_ranges()
     for c, (lo, hi) in zip(robot.coordinates, box, strict=True):
         if target:
             spec[c.name] = Num(

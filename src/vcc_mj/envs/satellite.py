@@ -112,8 +112,9 @@ class SatelliteEnv(gym.Env):
         u = self.plant.u_range
         self.action_space = spaces.Box(-u, u, (n,), np.float64)
         self.observation_space = spaces.Box(-np.inf, np.inf, (8 + 3 * n,), np.float64)
-        lo = np.array([b[0] for b in robot.joint_box]) + self.sc.planner["margin"]
-        hi = np.array([b[1] for b in robot.joint_box]) - self.sc.planner["margin"]
+        box = np.array(robot.joint_ranges())  # the MJCF's joint ranges
+        lo = box[:, 0] + self.sc.planner["margin"]
+        hi = box[:, 1] - self.sc.planner["margin"]
         self.box = (lo, hi)
         self.q_target = self.sc.q_target
         self.phi_target = self.sc.phi_target

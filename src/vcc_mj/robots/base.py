@@ -11,6 +11,7 @@ comparing robot names. This module imports nothing of the package but the pure c
 from __future__ import annotations
 
 import enum
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -252,7 +253,8 @@ class Robot:
         the baselines' loop sizes (size1, size2) [joint units] where the config gives none: about
         the joint ranges the paper's starts span; None: the baselines' own defaults.
     joint_box
-        ((lo1, hi1), (lo2, hi2)) of the actuated joints that maps of starts scan.
+        ((lo1, hi1), (lo2, hi2)) of the actuated joints that maps of starts scan (a spatial
+        robot's come from its MJCF: :meth:`joint_ranges`).
     """
 
     name: str
@@ -328,6 +330,17 @@ class Robot:
         """The scene MJCF (includes the robot; options, light, backdrop)."""
         return self.assets_dir() / "scene.xml"
 
+    def joint_ranges(self) -> tuple[tuple[float, float], ...]:
+        """(lo, hi) of every actuated joint [rad]: a spatial robot's from its MJCF's joint
+        ranges (compiled once per file version; an unlimited hinge spans [-pi, pi]), else
+        :attr:`joint_box`."""
+        if self.free_base is not None:
+            path = self.robot_path()
+            return _mjcf_ranges(str(path), path.stat().st_mtime_ns, self.free_base.actuated)
+        if self.joint_box is None:
+            raise ValueError(f"{self.name} has no joint box")
+        return self.joint_box
+
     # ---- models -------------------------------------------------------------------------------
     def reduced_system(self, params: Mapping[str, Any], qr: ArrayLike) -> ReducedSystem:
         """The hand-derived reduced model with its VCC design for the target q_r."""
@@ -358,6 +371,19 @@ class Robot:
     ) -> dict[str, np.ndarray]:
         """Plant-over-model ratios of this robot's parameters (:func:`parameter_factors`)."""
         return parameter_factors(self.param_names, rng, level, n, spread=spread, pool=pool)
+
+
+@functools.cache
+def _mjcf_ranges(path: str, stamp: int, joints: tuple[str, ...]) -> tuple[tuple[float, float], ...]:
+    import mujoco  # only a spatial robot's ranges need the compiled model
+
+    model = mujoco.MjModel.from_xml_path(path)
+    out = []
+    for name in joints:
+        j = model.joint(name)
+        lo, hi = (float(j.range[0]), float(j.range[1])) if j.limited[0] else (-np.pi, np.pi)
+        out.append((lo, hi))
+    return tuple(out)
 
 
 __all__ = [

@@ -20,5 +20,4 @@ ROBOT = Robot(
         joint="base", actuated=_JOINTS, actuators=tuple(f"{j}_dot" for j in _JOINTS)
     ),
     singular_curves=False,
-    joint_box=((-1.3, 1.3),) * 3,
 )

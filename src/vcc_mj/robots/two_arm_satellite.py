@@ -24,6 +24,4 @@ ROBOT = Robot(
         joint="base", actuated=_JOINTS, actuators=tuple(f"{j}_dot" for j in _JOINTS)
     ),
     singular_curves=False,
-    # the yaw and pitch ranges of the MJCF (|yaw| <= 1.4, |pitch| <= 1.5 rad)
-    joint_box=((-1.4, 1.4), (-1.5, 1.5), (-1.4, 1.4), (-1.5, 1.5)),
 )
