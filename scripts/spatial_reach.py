@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vcc_mj.core.spatial.paths import speed_norm
+from vcc_mj.core.spatial.paths import joint_path_length, speed_norm
 from vcc_mj.core.spatial.planner import SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.core.spatial.sinusoids import SinusoidSteering
@@ -112,6 +112,10 @@ def summarise(rows: list[dict], args) -> dict:
             "within_60s": sum(r["time_accel20"] <= 60.0 for r in ok),
         },
         "within_60s": sum(r["time"] <= 60.0 for r in ok),
+        "path_length_rad": {
+            "median": float(np.median([r["path_length"] for r in ok])) if ok else None,
+            "max": max((r["path_length"] for r in ok), default=None),
+        },
         "max_speed_rad_s": max(r["max_speed"] for r in rows),
         "least_limit_margin_rad": min(r["limit_margin"] for r in rows),
         "plans_max": max(r["plans"] for r in rows),
@@ -124,6 +128,9 @@ def summarise(rows: list[dict], args) -> dict:
                 "time_median_s": float(np.median([r["time"] for r in b])) if b else None,
                 "time_accel20_median_s": (
                     float(np.median([r["time_accel20"] for r in b])) if b else None
+                ),
+                "path_length_median_rad": (
+                    float(np.median([r["path_length"] for r in b])) if b else None
                 ),
             }
             for lo in range(0, 180, 30)
@@ -207,6 +214,8 @@ def main(argv=None) -> int:
                 "time_accel20": sum(p.duration(args.u_max, 20.0) for p in out.plans),
                 "plans": len(out.plans),
                 "loops": sum(p.loops for p in out.plans),
+                # the Euclidean length the joints travel over every plan [rad]
+                "path_length": sum(joint_path_length(g) for p in out.plans for g in p.segments),
                 "max_speed": vmax,
                 "limit_margin": margin,
                 "cpu": cpu,

@@ -10,7 +10,15 @@ import numpy as np
 import pytest
 
 from vcc_mj.core.spatial.connection import holonomy
-from vcc_mj.core.spatial.paths import Leg, Loop, SpeedProfile, duration, path_length, speed_norm
+from vcc_mj.core.spatial.paths import (
+    Leg,
+    Loop,
+    SpeedProfile,
+    duration,
+    joint_path_length,
+    path_length,
+    speed_norm,
+)
 from vcc_mj.core.spatial.planner import CHECK_STEPS, SpatialPlanner, Status
 from vcc_mj.core.spatial.rotations import geodesic, haar_quaternions, qexp, qmul
 from vcc_mj.multibody.spatial import load_spatial
@@ -123,6 +131,33 @@ def test_speed_profile_honours_both_bounds_on_a_bend():
     assert 0.5 * np.sqrt(5.0 * R) < prof.v.max() <= 1.01 * np.sqrt(5.0 * R)
     # the speed bound alone: the whole circle at u_max in the rate norm
     assert duration(circle, u_max=2.0) == pytest.approx(path_length(circle) / 2.0)
+
+
+def test_the_joint_path_length_is_the_euclidean_length_in_joint_space():
+    # a straight leg: exactly the distance between its ends (Simpson is exact on a constant)
+    a, b = np.array([0.1, -0.2, 0.3, 0.0]), np.array([-0.4, 0.5, 0.3, 1.2])
+    assert joint_path_length(Leg(a, b)) == pytest.approx(np.linalg.norm(b - a), rel=1e-14)
+    # a circle of radius R in the plane of two joints: 2 pi R (a constant integrand again)
+    R = 0.3
+
+    def circle(s):
+        w = 2 * np.pi * np.asarray(s, float)[..., None]
+        e0, e1 = np.eye(4)[0], np.eye(4)[1]
+        return R * (np.cos(w) * e0 + np.sin(w) * e1), 2 * np.pi * R * (
+            -np.sin(w) * e0 + np.cos(w) * e1
+        )
+
+    assert joint_path_length(circle) == pytest.approx(2 * np.pi * R, rel=1e-12)
+    # a loop's integrand varies: Simpson converges to a fine trapezoid sum of the same path
+    loop = Loop(np.zeros(4), np.full(4, 1.2), 0.2 * np.arange(16.0).reshape(4, 4) / 16)
+    s = np.linspace(0.0, 1.0, 200001)
+    v = np.linalg.norm(loop(s)[1], axis=-1)
+    fine = float(np.sum((v[1:] + v[:-1]) / 2) * (s[1] - s[0]))
+    # (measured 1.7e-5 relative at the default 257 samples, 1e-13 at 4097: Simpson's h^4)
+    assert joint_path_length(loop) == pytest.approx(fine, rel=1e-4)
+    assert joint_path_length(loop, samples=4097) == pytest.approx(fine, rel=1e-9)
+    # in the rate norm (a smoothed max over the joints) the same loop is shorter
+    assert path_length(loop) < joint_path_length(loop)
 
 
 @pytest.mark.parametrize(

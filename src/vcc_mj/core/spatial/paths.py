@@ -111,12 +111,23 @@ def speed_profile(path, samples: int = 257) -> tuple[np.ndarray, np.ndarray]:
     return s, speed_norm(path(s)[1])
 
 
+def _simpson(v: np.ndarray) -> float:
+    """Simpson's rule over s in [0, 1] on an odd number of equally spaced samples."""
+    h = 1.0 / (len(v) - 1)
+    return float(h / 3 * (v[0] + v[-1] + 4 * v[1:-1:2].sum() + 2 * v[2:-1:2].sum()))
+
+
 def path_length(path, samples: int = 257) -> float:
     """The path's length in the joint-rate norm, integral of |dphi/ds| ds [rad] (Simpson's
-    rule on a smooth integrand)."""
-    s, v = speed_profile(path, samples)
-    h = s[1] - s[0]
-    return float(h / 3 * (v[0] + v[-1] + 4 * v[1:-1:2].sum() + 2 * v[2:-1:2].sum()))
+    rule on a smooth integrand): the time at the speed bound is this over u_max."""
+    return _simpson(speed_profile(path, samples)[1])
+
+
+def joint_path_length(path, samples: int = 257) -> float:
+    """The path's Euclidean length in joint space, integral of |dphi/ds|_2 ds [rad] (what
+    the joints travel together; Simpson's rule)."""
+    s = np.linspace(0.0, 1.0, samples)
+    return _simpson(np.linalg.norm(path(s)[1], axis=-1))
 
 
 class SpeedProfile:
@@ -206,6 +217,7 @@ __all__ = [
     "Loop",
     "SpeedProfile",
     "duration",
+    "joint_path_length",
     "path_length",
     "speed_norm",
     "speed_profile",
