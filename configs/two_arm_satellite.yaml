@@ -35,7 +35,7 @@ simulation:
   T: 120.0        # [s] the longest manoeuvre (every plan's time and settle included)
   output_dt: 0.01
 mujoco:
-  timestep: 5.0e-5   # [s] RK4: kv h / I_eff <= 0.70 over the joint box (docs/spatial.md)
+  timestep: 5.0e-5   # [s] RK4, kv 200: chosen by measurement (docs/physics.md, two_arm_satellite)
   integrator: RK4
   control_rate: 1000 # [Hz]
   kv: 200            # [N m s/rad]

@@ -11,8 +11,11 @@ angular-momentum drift and the wall time per simulated second.
 
 The choice: the cheapest setting (fewest physics steps per simulated second, then the smallest
 wall time) whose every run converged with a relative drift at least 100x under the 1e-6 the
-MuJoCo runs must hold, and whose servo stiffness is at most half the integrator's limit over the
-whole joint box (a re-plan may go anywhere in it; a heavier or lighter plant moves I_eff).
+MuJoCo runs must hold, whose servo stiffness is at most half the integrator's limit over the
+whole joint box (a re-plan may go anywhere in it; a heavier or lighter plant moves I_eff), and
+whose servos' lag costs at most one re-plan (the others are kept for a plant off the model: with
++-10 % on the masses and inertias the first plan misses by up to 0.3 rad and the draws use up
+to 4 plans at the shipped setting).
 
     nice -n 10 python scripts/spatial_physics.py --pairs 2 --seed 31 \
         --rows results/spatial_physics.jsonl --summary docs/spatial_physics.json \
@@ -52,6 +55,8 @@ GRID = [
 DRIFT_REQUIRED, DRIFT_MARGIN = 1e-6, 100.0
 #: the share of the stability limit the choice allows over the joint box
 STIFFNESS_SHARE = 0.5
+#: the most plans the choice allows a nominal run (the first and one re-plan)
+PLANS_MOST = 2
 SECTION = "spatial-physics"
 
 
@@ -150,6 +155,7 @@ def summarise(rows: list[dict], raw) -> dict:
             and e["largest_relative_drift"] is not None
             and e["largest_relative_drift"] <= DRIFT_REQUIRED / DRIFT_MARGIN
             and (e["limit"] is None or e["box_ratio"] <= STIFFNESS_SHARE * e["limit"])
+            and e["plans_most"] <= PLANS_MOST
         )
 
     ok = [e for e in out if eligible(e)]
@@ -194,18 +200,26 @@ def section(doc: dict) -> str:
             f"**The choice: {c['integrator']} at {c['timestep']:g} s, kv = {c['kv']:g}** -- the "
             "cheapest setting (fewest physics steps per simulated second) whose every run "
             f"converged, whose relative drift stayed {DRIFT_MARGIN:g}x under the "
-            f"{DRIFT_REQUIRED:g} the MuJoCo runs must hold, and whose servo stiffness over the "
+            f"{DRIFT_REQUIRED:g} the MuJoCo runs must hold, whose servo stiffness over the "
             f"whole joint box is at most {STIFFNESS_SHARE:g} of the integrator's limit (a "
             "re-plan may go anywhere in the box; a plant heavier or lighter than the model "
-            "moves I_eff)."
+            f"moves I_eff), and whose servos' lag costs at most {PLANS_MOST - 1} re-plan (the "
+            "others are kept for a plant off the model: with +-10 % on the masses and inertias "
+            "the first plan misses by up to 0.3 rad, docs/spatial.md)."
         )
     lines += [
         "",
-        "What the rows say: a softer servo (kv 50) lags the planned path more, so the first "
-        "plan misses by more and the re-plans make up for it; a stiffer one (kv 800) needs a "
-        "smaller step to stay under RK4's limit 2.785 at the softest posture (an arm pitched "
-        "onto its yaw axis, where I_eff nearly vanishes); the first-order integrators drift "
-        "by orders of magnitude more at the same step.",
+        "What the rows say. The servo gain sets the tracking: the first plan's error is the "
+        "executed path's departure from the planned one, about 1.7e-3 rad at kv 50, 4.4e-4 at "
+        "kv 200 and 1.5e-4 at kv 800, whatever the step, and a softer servo needs one re-plan "
+        "more. The step sets the drift (RK4 is fourth order: 18-27x less per halving at kv "
+        "200, 16x in the limit) and, with the gain, the servos' stiffness kv h / I_eff, whose worst is at an arm "
+        "pitched onto its yaw axis (I_eff nearly vanishes): kv 800 is refused at 1e-4 s and "
+        "above, and at 5e-5 s its box ratio is over RK4's limit 2.785 (a re-plan there would "
+        "blow up). A coarser RK4 step at kv 50 (2e-4 s, 4x fewer steps) converges on these "
+        "runs with a drift of 6e-10, but spends a re-plan on the servos' lag. Euler and "
+        "implicitfast, first order in the momentum, drift by 1e-4 of it and leave 2 of 3 runs "
+        "off target after 4 plans.",
     ]
     return "\n".join(lines)
 
