@@ -25,7 +25,7 @@ import math
 from pathlib import Path
 
 from vcc_mj.core.gait import HopCommand, speed_profile
-from vcc_mj.sim.gait import Steps, gait_summary, run_gait
+from vcc_mj.sim.gait import GaitOptions, Steps, gait_summary, run_gait
 
 SCENARIOS = {
     "flat": {"rough": False, "gravity": 9.81},
@@ -41,7 +41,7 @@ def largest_turn(gravity: float, degrees: list[float]) -> dict:
     rows = []
     for deg in degrees:
         cmds = [HopCommand(3.6, 0.0, 0.0), HopCommand(3.6, 0.0, deg * math.pi / 180.0)]
-        res = run_gait(cmds, 2, gravity=gravity)
+        res = run_gait(cmds, 2, GaitOptions(gravity=gravity))
         td = res.touchdowns()
         h = td[-1] if len(td) == 2 else None
         err = math.inf if h is None else max(abs(h.theta_error), abs(h.leg_angle_error))
@@ -94,7 +94,7 @@ def rough_layouts(seeds: list[int], hops: int, height: float = 0.05) -> list[dic
     fall, and the summary, per layout."""
     rows = []
     for seed in seeds:
-        res = run_gait(speed_profile(hops), hops, steps=Steps(height, seed))
+        res = run_gait(speed_profile(hops), hops, GaitOptions(steps=Steps(height, seed)))
         s = gait_summary(res)
         rows.append({"seed": seed, "step_height_m": height, "summary": s})
         print(json.dumps(rows[-1]), flush=True)
@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(table, indent=1))
         return 0
     for name in args.scenario or list(SCENARIOS):
-        res = run_gait(speed_profile(args.hops), args.hops, **SCENARIOS[name])
+        res = run_gait(speed_profile(args.hops), args.hops, GaitOptions(**SCENARIOS[name]))
         s = gait_summary(res)
         (out / f"{name}.json").write_text(
             json.dumps(

@@ -22,7 +22,14 @@ from vcc_mj.core.hopper_flight import (
 )
 from vcc_mj.core.systems.hopping import HoppingRobot
 from vcc_mj.robots.hopper import CONTACT
-from vcc_mj.sim.gait import PAPER_PARAMS, Handles, build_hopper, gait_summary, run_gait
+from vcc_mj.sim.gait import (
+    PAPER_PARAMS,
+    GaitOptions,
+    Handles,
+    build_hopper,
+    gait_summary,
+    run_gait,
+)
 from vcc_mj.sim.status import Reason, Status
 
 ROBOT = robots.get("hopping_robot_foot")
@@ -235,7 +242,9 @@ def test_a_fall_is_failed_with_reason_fell_and_the_hop_number():
     """Asked for 2 m/s from rest with a placement gain 7x too large, the stances throw the
     foot far behind the centre of mass until it slips beyond 5 cm: a fall, in the hop the
     message names (the last record's)."""
-    res = run_gait([HopCommand(3.6, 0.0), HopCommand(3.6, 2.0)], 6, gains=GaitGains(k_speed=1.0))
+    res = run_gait(
+        [HopCommand(3.6, 0.0), HopCommand(3.6, 2.0)], 6, GaitOptions(gains=GaitGains(k_speed=1.0))
+    )
     assert res.status == Status.FAILED and res.reason == Reason.FELL
     assert f"fell in hop {len(res.hops)} " in res.message and "slipped" in res.message
     assert len(res.hops) < 6 and res.hops[-1].reason == "fell"
@@ -263,7 +272,7 @@ def test_rough_ground_hops_without_falling():
     """The same 100 hops on steps of +-5 cm the controller does not know: >= 95 hops
     without a fall (the touchdown errors grow with the step: the posture is reached at the
     flat ground's touchdown time)."""
-    res = run_gait(speed_profile(100), 100, rough=True)
+    res = run_gait(speed_profile(100), 100, GaitOptions(rough=True))
     landed = len(res.touchdowns()) - (0 if res.reason is None else 1)
     assert landed >= 95, res.message
 

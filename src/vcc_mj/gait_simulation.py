@@ -22,7 +22,7 @@ from .config.gait import hop_commands
 from .core.gait import HopCommand
 from .result import SimulationResult
 from .robots.hopper import CONTACT, ROBOT
-from .sim.gait import GaitResult, Steps, gait_summary, run_gait
+from .sim.gait import GaitOptions, GaitResult, Steps, gait_summary, run_gait
 
 #: the trajectory's sample interval [control periods of 1 ms]: 500 samples per simulated second
 RECORD_EVERY = 2
@@ -67,15 +67,14 @@ def gait_of(cfg: Config, progress: Callable[[float], None] | None = None) -> Gai
     ``gait.seed``), sampling its trajectory."""
     g = cfg.gait
     steps = Steps(g["step_height"], g["seed"]) if g["ground"] == "rough" else None
-    return run_gait(
-        commands_of(cfg),
-        int(g["hops"]),
+    options = GaitOptions(
         gravity=float(g["gravity"]),
         params=cfg.params,
         steps=steps,
         record_every=RECORD_EVERY,
         progress=progress,
     )
+    return run_gait(commands_of(cfg), int(g["hops"]), options)
 
 
 def simulate_gait(

@@ -35,7 +35,7 @@ from gymnasium import spaces
 from ..config import Config, load_config
 from ..errors import ConfigError
 from ..gait_simulation import commands_of
-from ..sim.gait import TRAJECTORY_JOINTS, GaitRun, Steps
+from ..sim.gait import TRAJECTORY_JOINTS, GaitOptions, GaitRun, Steps
 from ..sim.status import Status
 
 #: the observation's entries: (name, unit, what), in order
@@ -143,13 +143,8 @@ class HoppingGaitEnv(gym.Env):
         if g["ground"] == "rough":
             seed = g["seed"] if ground_seed is None else int(ground_seed)
             steps = Steps(g["step_height"], seed)
-        return GaitRun(
-            commands_of(self.config),
-            int(g["hops"]),
-            gravity=float(g["gravity"]),
-            params=self.config.params,
-            steps=steps,
-        )
+        options = GaitOptions(gravity=float(g["gravity"]), params=self.config.params, steps=steps)
+        return GaitRun(commands_of(self.config), int(g["hops"]), options)
 
     # ---- episode ---------------------------------------------------------------------------
     def reset(

@@ -21,7 +21,7 @@ The controllers, at the control rate:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -78,6 +78,49 @@ class Steps:
         return self.x0 + self.width * np.arange(self.n)
 
 
+@dataclass(frozen=True)
+class GaitOptions:
+    """How a gait run is set up (:class:`GaitRun`, :func:`run_gait`), all but its commands.
+
+    Attributes
+    ----------
+    rough
+        ``scene_rough.xml``'s steps instead of the flat ground (ignored if ``steps`` is given).
+    gravity
+        along -y [m/s^2].
+    gains
+        the gait controller's gains (:class:`~vcc_mj.core.gait.GaitGains`).
+    params
+        the robot's parameters (M [kg], J [kg m^2], r [m], m1, m2 [kg], d [m]); None: the
+        paper's (:data:`PAPER_PARAMS`).
+    control_rate
+        the controller's rate [Hz]: a set point is held for round(1 / (rate * timestep))
+        physics steps.
+    slip_bound
+        a foot slip in a stance beyond this [m] is a fall.
+    timestep
+        the physics step [s]; None: the scene's (RK4 at 0.025 ms).
+    steps
+        a rough ground other than ``scene_rough.xml`` (:class:`Steps`); None: ``rough`` decides.
+    record_every
+        sample the state every that many control periods into
+        :attr:`GaitResult.trajectory` (0: none).
+    progress
+        called with the simulated time [s] at every touchdown (None: not).
+    """
+
+    rough: bool = False
+    gravity: float = 9.81
+    gains: GaitGains = field(default_factory=GaitGains)
+    params: Mapping[str, float] | None = None
+    control_rate: float = 1000.0
+    slip_bound: float = 0.05
+    timestep: float | None = None
+    steps: Steps | None = None
+    record_every: int = 0
+    progress: Callable[[float], None] | None = None
+
+
 def _add_steps(spec: mujoco.MjSpec, steps: Steps) -> None:
     """Replace the flat scene's ground plane by ``steps`` (boxes 1 m deep in y that collide
     like the plane: with the foot, and with the body and legs as a fall)."""
@@ -100,7 +143,7 @@ def _add_steps(spec: mujoco.MjSpec, steps: Steps) -> None:
 
 
 def build_hopper(
-    params: dict[str, float] | None = None,
+    params: Mapping[str, float] | None = None,
     *,
     rough: bool = False,
     gravity: float = 9.81,
@@ -249,48 +292,41 @@ class GaitRun:
     ``while not run.done: run.advance(run.control())``; an environment may advance other set
     points (the controller then plans from the state they leave).
 
-    Parameters as :func:`run_gait`.
+    Parameters as :func:`run_gait`; the run's :class:`GaitOptions` is :attr:`options`.
     """
 
     def __init__(
         self,
         commands: HopCommand | Sequence[HopCommand],
         hops: int,
-        *,
-        rough: bool = False,
-        gravity: float = 9.81,
-        gains: GaitGains | None = None,
-        params: dict[str, float] | None = None,
-        control_rate: float = 1000.0,
-        slip_bound: float = 0.05,
-        timestep: float | None = None,
-        steps: Steps | None = None,
-        record_every: int = 0,
-        progress: Any = None,
+        options: GaitOptions | None = None,
     ) -> None:
         import time
 
         self.wall0 = time.perf_counter()
-        self.gains = gains = gains or GaitGains()
+        self.options = o = options or GaitOptions()
+        self.gains = gains = o.gains
         self.hops = hops
         self.cmds = _commands(commands, hops)
-        p = params or PAPER_PARAMS
-        self.m = m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep, steps=steps)
+        p = o.params or PAPER_PARAMS
+        self.m = m = build_hopper(
+            p, rough=o.rough, gravity=o.gravity, timestep=o.timestep, steps=o.steps
+        )
         self.d = d = mujoco.MjData(m)
         self.h = h = Handles.of(m)
         self.body = HopperBody.from_params(p, CONTACT.m_foot)
         self.dt = m.opt.timestep
-        self.n_ctrl = max(1, round(1.0 / (control_rate * self.dt)))
+        self.n_ctrl = max(1, round(1.0 / (o.control_rate * self.dt)))
         self.dt_c = self.n_ctrl * self.dt
-        self.g = gravity
-        self.slip_bound = slip_bound
-        self.record_every = record_every
-        self.progress = progress
+        self.g = o.gravity
+        self.slip_bound = o.slip_bound
+        self.record_every = o.record_every
+        self.progress = o.progress
         self.info = {
-            "control_rate": control_rate,
+            "control_rate": o.control_rate,
             "timestep": self.dt,
-            "gravity": gravity,
-            "rough": rough,
+            "gravity": o.gravity,
+            "rough": o.rough,
         }
         qa, va = h.qpos, h.dof
 
@@ -552,45 +588,19 @@ class GaitRun:
 def run_gait(
     commands: HopCommand | Sequence[HopCommand],
     hops: int,
-    *,
-    rough: bool = False,
-    gravity: float = 9.81,
-    gains: GaitGains | None = None,
-    params: dict[str, float] | None = None,
-    control_rate: float = 1000.0,
-    slip_bound: float = 0.05,
-    timestep: float | None = None,
-    steps: Steps | None = None,
-    record_every: int = 0,
-    progress: Any = None,
+    options: GaitOptions | None = None,
 ) -> GaitResult:
     """Hop ``hops`` times from rest at the first command's apex (the posture of a vertical
     leg at ``touchdown_leg``, the body at its attitude, L = 0) and stop at the last hop's
-    touchdown. ``commands``: one for every hop or a list (the last one repeats).
+    touchdown. ``commands``: one for every hop or a list (the last one repeats); ``options``:
+    the ground, gravity, gains, robot, rates and recording (:class:`GaitOptions`, its defaults
+    if None).
 
     Status: ``converged`` if every hop landed (the errors are in the records, judged by the
     caller), ``failed`` with reason ``fell`` at the first fall (the hop's number in the message),
-    a foot slip beyond ``slip_bound`` [m] being a fall.
-
-    ``steps``: another rough ground than ``scene_rough.xml`` (:class:`Steps`).
-    ``record_every``: sample the state every that many control periods into
-    :attr:`GaitResult.trajectory` (0: none). ``progress``: called with the simulated time [s]
-    at every touchdown.
+    a foot slip beyond :attr:`GaitOptions.slip_bound` being a fall.
     """
-    run = GaitRun(
-        commands,
-        hops,
-        rough=rough,
-        gravity=gravity,
-        gains=gains,
-        params=params,
-        control_rate=control_rate,
-        slip_bound=slip_bound,
-        timestep=timestep,
-        steps=steps,
-        record_every=record_every,
-        progress=progress,
-    )
+    run = GaitRun(commands, hops, options)
     while not run.done:
         run.advance(run.control())
     return run.result()
@@ -758,6 +768,7 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
 
 __all__ = [
     "TRAJECTORY_JOINTS",
+    "GaitOptions",
     "GaitResult",
     "GaitRun",
     "Handles",
