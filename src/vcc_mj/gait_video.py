@@ -15,7 +15,7 @@ from .config import Config
 from .replay import replay_frames, replay_video
 from .result import SimulationResult
 from .sim.gait import TRAJECTORY_JOINTS, Steps, build_hopper
-from .video import VideoReport, VideoSettings, VideoSkipped
+from .video import VideoReport, VideoSettings
 
 #: the camera's distance from the plane of motion [m] and its height above the ground [m]
 CAMERA_DISTANCE = 11.0
@@ -38,10 +38,8 @@ def gait_frames(
     RenderUnavailable
         no OpenGL backend (when the generator is first advanced).
     VideoSkipped
-        fewer than two samples.
+        fewer than two samples (:func:`vcc_mj.replay.replay_frames`).
     """
-    if len(result.t) < 2:
-        raise VideoSkipped("the run has fewer than two samples")
     g = cfg.gait
     steps = Steps(g["step_height"], g["seed"]) if g["ground"] == "rough" else None
     m = build_hopper(cfg.params, gravity=g["gravity"], steps=steps)
@@ -58,8 +56,7 @@ def gait_frames(
         cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
         cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
 
-    times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
-    return replay_frames(m, times, pose, settings, camera=camera)
+    return replay_frames(m, result.t, pose, settings, camera=camera)
 
 
 def make_gait_video(

@@ -24,23 +24,43 @@ from .video import VideoReport, VideoSettings, VideoSkipped, write_mp4
 
 def replay_frames(
     model: Any,
-    times: np.ndarray,
+    samples: np.ndarray,
     pose: Callable[[Any, float], None],
     settings: VideoSettings,
     *,
     camera: Callable[[Any, Any], None] | str | None = None,
     decorate: Callable[[Any, Any, float], None] | None = None,
 ) -> Iterator[np.ndarray]:
-    """Frames (height, width, 3) uint8 of ``model`` at the simulated ``times`` [s].
+    """Frames (height, width, 3) uint8 of ``model`` replaying a run recorded at the times
+    ``samples`` [s]: one frame at each of the video's frame times from the first sample to the
+    last (:meth:`VideoSettings.frame_times`), the pose set by ``pose(data, t)``.
 
     ``camera``: a function that aims a free :class:`mujoco.MjvCamera` at each frame, or the
     name of one of the model's cameras, or None (MuJoCo's default view).
 
     Raises
     ------
+    VideoSkipped
+        fewer than two samples (at once: nothing is rendered).
     RenderUnavailable
         no OpenGL backend (when the generator is first advanced).
     """
+    t = np.asarray(samples, float)
+    if len(t) < 2:
+        raise VideoSkipped("the run has fewer than two samples")
+    times = settings.frame_times(float(t[0]), float(t[-1]))
+    return _render(model, times, pose, settings, camera, decorate)
+
+
+def _render(
+    model: Any,
+    times: np.ndarray,
+    pose: Callable[[Any, float], None],
+    settings: VideoSettings,
+    camera: Callable[[Any, Any], None] | str | None,
+    decorate: Callable[[Any, Any, float], None] | None,
+) -> Iterator[np.ndarray]:
+    """The frames of :func:`replay_frames` at the simulated ``times`` [s]."""
     prepare_rendering()
     if gl_note():
         raise RenderUnavailable(gl_note())

@@ -18,7 +18,7 @@ import numpy as np
 
 from .config import Config
 from .replay import replay_frames, replay_video
-from .video import VideoReport, VideoSettings, VideoSkipped
+from .video import VideoReport, VideoSettings
 
 #: the ghost's colour (RGBA)
 GHOST_RGBA = (0.35, 0.85, 0.45, 0.3)
@@ -35,15 +35,13 @@ def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterato
     RenderUnavailable
         no OpenGL backend (when the generator is first advanced).
     VideoSkipped
-        fewer than two samples.
+        fewer than two samples (:func:`vcc_mj.replay.replay_frames`).
     """
     import mujoco
 
     from .core.spatial.rotations import qmat, qnormalize
     from .sim import spatial
 
-    if len(result.t) < 2:
-        raise VideoSkipped("the run has fewer than two samples")
     sc = spatial.SpatialScenario.of(cfg)
     m = spatial.plant_model(sc)
     cols = result.columns()
@@ -87,8 +85,7 @@ def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterato
         cam.azimuth, cam.elevation, cam.distance = CAMERA_AZIMUTH, CAMERA_ELEVATION, 1.6 * reach
         cam.lookat[:] = 0.0  # the centre of mass
 
-    times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
-    return replay_frames(m, times, pose, settings, camera=camera, decorate=decorate)
+    return replay_frames(m, result.t, pose, settings, camera=camera, decorate=decorate)
 
 
 def make_spatial_video(
