@@ -98,6 +98,7 @@ def rough_layouts(seeds: list[int], hops: int, height: float = 0.05) -> list[dic
         s = gait_summary(res)
         rows.append({"seed": seed, "step_height_m": height, "summary": s})
         print(json.dumps(rows[-1]), flush=True)
+        rows[-1]["hops"] = res.table()
     return rows
 
 

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 
@@ -91,6 +92,12 @@ class GaitGains:
     #: gain k_attitude [1/s]) or "momentum" (:class:`StanceMomentumLaw`)
     stance_law: str = "momentum"
     k_attitude: float = 20.0
+    #: a foot contact whose normal is tilted from the vertical by more than this [rad] is on a
+    #: step's edge (a flat top's normal is vertical); the controller remembers the edge
+    edge_tilt: float = 0.05
+    #: the foothold keeps the foot's centre this far [m] onto a remembered edge's higher step,
+    #: or the foot's radius plus this far from it over the lower one (:func:`foothold_shift`)
+    edge_margin: float = 0.02
 
 
 def foot_placement(
@@ -100,6 +107,28 @@ def foot_placement(
     touchdown, v T_s / 2 + k (v - v_cmd) + offset, for speed v [m/s] and stance duration
     T_s [s]; ``offset`` [m] is the integral term's (:attr:`GaitGains.k_speed_i`)."""
     return 0.5 * v * stance_time + k_speed * (v - v_cmd) + offset
+
+
+def foothold_shift(
+    x_foot: float, edges: Sequence[tuple[float, int]], radius: float, margin: float
+) -> float:
+    """The shift [m] of a planned foothold ``x_foot`` [m] that keeps a round foot of ``radius``
+    [m] off the step edges met so far, 0 if it is clear of them all.
+
+    ``edges``: (x of the edge [m], +1 if the higher step is on its +x side else -1). A foot
+    whose centre lands less than ``radius`` beyond an edge, over the lower step, meets the
+    higher step's corner: a contact normal tilted towards the horizontal, which a leg pushing
+    down cannot load within the friction cone (the foot slides off the corner). The foothold
+    is clear when its centre is at least ``margin`` onto the higher step or ``radius + margin``
+    out over the lower one; otherwise it moves to the nearer of the two.
+    """
+    shift = 0.0
+    for x_e, side in edges:
+        u = side * (x_foot + shift - x_e)  # + onto the higher step
+        if -(radius + margin) < u < margin:
+            up, down = margin - u, -(radius + margin) - u
+            shift += side * (up if abs(up) <= abs(down) else down)
+    return shift
 
 
 def next_stroke(stroke: float, apex: float, apex_cmd: float, gains: GaitGains) -> float:
@@ -158,6 +187,7 @@ __all__ = [
     "apex_of",
     "flight_time_to",
     "foot_placement",
+    "foothold_shift",
     "next_stroke",
     "speed_profile",
 ]

@@ -34,6 +34,7 @@ from ..core.gait import (
     StanceMomentumLaw,
     apex_of,
     foot_placement,
+    foothold_shift,
     next_stroke,
 )
 from ..core.hopper_flight import (
@@ -220,6 +221,26 @@ def ground_contact(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[flo
     return force, fell, touching
 
 
+def foot_edge(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[float, float, int]:
+    """The foot's contact with the ground of the largest normal force in the last step: (its
+    normal's tilt from the vertical [rad], asin |n_x| in the plane of motion, the contact's x
+    [m], +1 if the contact is on the foot centre's +x side else -1); (0, nan, 0) without one.
+    On a step's corner or riser the contact is beside the foot's centre, on the higher step's
+    side."""
+    best, out = 0.0, (0.0, math.nan, 0)
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if h.foot_geom not in (int(c.geom1), int(c.geom2)):
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        if f6[0] > best:
+            x = float(c.pos[0])
+            side = 1 if x > float(d.xpos[h.foot_body][0]) else -1
+            best, out = float(f6[0]), (math.asin(min(abs(float(c.frame[0])), 1.0)), x, side)
+    return out
+
+
 @dataclass
 class HopRecord:
     """One hop: from a lift-off (or the start) through its flight to the touchdown and the
@@ -247,6 +268,11 @@ class HopRecord:
     stroke: float = math.nan  # the thrust stroke of the stance after this touchdown
     stance_time: float = math.nan
     foot_slip: float = math.nan  # the foot's largest horizontal travel in this stance
+    #: the largest tilt of the foot's contact normal from the vertical in this stance [rad]
+    #: (a step's edge: > GaitGains.edge_tilt)
+    contact_tilt: float = math.nan
+    #: the foothold's shift off the step edges met before this touchdown [m]
+    foothold_shift: float = 0.0
     status: str = "ok"
     reason: str | None = None
 
@@ -327,6 +353,7 @@ class GaitRun:
             "timestep": self.dt,
             "gravity": o.gravity,
             "rough": o.rough,
+            "edge_tilt": o.gains.edge_tilt,
         }
         qa, va = h.qpos, h.dof
 
@@ -349,6 +376,8 @@ class GaitRun:
         self.reason: Reason | None = None
         self.message = ""
         self.place_offset = 0.0
+        #: the step edges the foot has met: (x [m], +1 if the higher step is on +x else -1)
+        self.edges: list[tuple[float, int]] = []
         self.phase = Phase.FLIGHT
         self.hop = 0
         self.fl = self.start_flight(0, 0.0)
@@ -405,6 +434,19 @@ class GaitRun:
         )
         s = self.q_of(CONTACT.spring_joint)
         phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
+        if self.edges:
+            # where the foot lands (the ballistic centre of mass at the touchdown time of the
+            # flat ground, plus x_f), kept off the edges met so far
+            dy = float(body.foot_from_com(gains.touchdown_leg, phi - cmd.body_attitude,
+                                          cmd.body_attitude, s)[1])  # fmt: skip
+            tau = touchdown_time(float(pc[1]), float(vc[1]), self.g, dy, CONTACT.foot_radius, 0.0)
+            if not math.isnan(tau):
+                x_land = float(pc[0]) + float(vc[0]) * tau + x_f
+                shift = foothold_shift(x_land, self.edges, CONTACT.foot_radius, gains.edge_margin)
+                if shift != 0.0:
+                    x_f += shift
+                    rec.foothold_shift = shift
+                    phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
         rec.theta_cmd = cmd.body_attitude
         rec.leg_angle_cmd = phi
         self.records.append(rec)
@@ -477,6 +519,9 @@ class GaitRun:
         self.status, self.reason = Status.FAILED, Reason.FELL
         self.message = f"fell in hop {self.hop + 1} at t = {self.t:.3f} s: {message}"
         self.records[-1].status, self.records[-1].reason = "failed", "fell"
+        if self.phase is not Phase.FLIGHT:  # the stance so far
+            self.records[-1].foot_slip = self.stance["slip"]
+            self.records[-1].contact_tilt = self.stance["tilt"]
         self.done = True
         return True
 
@@ -534,9 +579,13 @@ class GaitRun:
                     + self.stroke,
                     "l0": q_of("l"),
                     "compressed": False,
+                    "tilt": 0.0,
                 }
+                self._sense_edge()
             return False
         st = self.stance
+        if self.step_count % self.n_ctrl == 0:
+            self._sense_edge()
         # slip: the contact point's travel, the foot centre's minus its rolling R dphi
         phi = q_of("theta") + q_of("psi")
         roll = -CONTACT.foot_radius * (phi - st["phi0"])
@@ -554,11 +603,23 @@ class GaitRun:
             prev = self.records[-1]
             prev.stance_time = t - st["t0"]
             prev.foot_slip = st["slip"]
+            prev.contact_tilt = st["tilt"]
             self.stance_time = prev.stance_time
             self.hop += 1
             self.phase = Phase.FLIGHT
             self.fl = self.start_flight(self.hop, t)
         return False
+
+    def _sense_edge(self) -> None:
+        """The foot's contact normal now (at the touchdown step and every control instant of
+        the stance): tilted beyond ``edge_tilt``, its contact is a step's edge, remembered."""
+        tilt, x, side = foot_edge(self.m, self.d, self.h)
+        st = self.stance
+        st["tilt"] = max(st["tilt"], tilt)
+        if tilt > self.gains.edge_tilt and not any(
+            abs(x - x_e) < CONTACT.foot_radius for x_e, _ in self.edges
+        ):
+            self.edges.append((x, side))
 
     def result(self) -> GaitResult:
         """The run's outcome (after :attr:`done`, or so far)."""
@@ -763,6 +824,11 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
     out["max_foot_slip_m"] = max(
         (h.foot_slip for h in td if not math.isnan(h.foot_slip)), default=math.nan
     )
+    # step edges: the stances whose contact normal tilted beyond edge_tilt, and the footholds
+    # moved off an edge met before
+    edge_tilt = float(res.info.get("edge_tilt", math.inf))
+    out["stances_on_an_edge"] = sum(h.contact_tilt > edge_tilt for h in res.hops)
+    out["footholds_shifted"] = sum(h.foothold_shift != 0.0 for h in res.hops)
     return out
 
 
