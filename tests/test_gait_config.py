@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 
 from vcc_mj.cli import EXIT_OK, EXIT_USAGE, main
 from vcc_mj.config import load_config, read_raw_config, validate
-from vcc_mj.config.gait import hop_commands
+from vcc_mj.config.gait import GAIT_GAINS, hop_commands
 from vcc_mj.errors import ConfigError
 from vcc_mj.result import read_trajectory_csv
 from vcc_mj.runner import run
@@ -90,6 +91,46 @@ def test_the_command_line_refuses_a_bad_gait_field_with_exit_2_and_no_traceback(
     assert "a gait config runs in MuJoCo" in capsys.readouterr().err
     assert main(["check", NAME]) == EXIT_OK
     assert "is a gait of 16 hops" in capsys.readouterr().out
+
+
+def test_the_gains_default_to_the_controllers_and_a_set_gain_reaches_the_run():
+    """gait.gains absent: every gain is GaitGains()'s (the same run as run_gait's default);
+    a gain set in the config or by --set is the one the gait's options carry."""
+    from vcc_mj.core.gait import GaitGains
+    from vcc_mj.gait_simulation import gains_of
+
+    cfg = load_config(NAME)
+    assert gains_of(cfg) == GaitGains()
+    assert set(cfg.gait["gains"]) == set(GAIT_GAINS) == set(asdict(GaitGains())) - {"touchdown_leg"}
+    tuned = load_config(NAME, ["gait.gains.k_speed=0.3", "gait.gains.stance_law=attitude"])
+    assert gains_of(tuned) == GaitGains(k_speed=0.3, stance_law="attitude")
+    assert validate(tuned.to_dict()).raw == tuned.raw
+
+
+@pytest.mark.parametrize(
+    ("gains", "parts"),
+    [
+        ({"k_height": 2}, ("gait.gains.k_height = 2 is out of range", "< 2 [m/m]", "diverges")),
+        ({"thrust_speed": 60}, ("gait.gains.thrust_speed = 60", "<= 50 [m/s]", "ctrlrange")),
+        ({"k_speed": -0.1}, ("gait.gains.k_speed = -0.1 is out of range", ">= 0", "[s]")),
+        ({"edge_tilt": 0}, ("gait.gains.edge_tilt = 0 is out of range", "> 0", "[rad]")),
+        ({"stance_law": "pd"}, ("gait.gains.stance_law = 'pd'", "momentum, attitude")),
+        ({"k_sped": 0.2}, ("gait.gains.k_sped: unknown key", "did you mean 'k_speed'")),
+        ({"touchdown_leg": 0.9}, ("gait.gains.touchdown_leg: unknown key",)),
+        ({"stroke0": 0.5}, ("gait.gains.stroke0 = 0.5", "+-gait.gains.stroke_max = 0.3")),
+    ],
+)
+def test_a_bad_gain_is_a_config_error_naming_it_and_its_range(gains, parts):
+    refused(raw(gains=gains), *parts)
+
+
+def test_the_command_line_refuses_a_bad_gain_with_exit_2_and_no_traceback(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", NAME, "--set", "gait.gains.k_thrust=0", "--out", str(out)])
+    assert code == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "gait.gains.k_thrust = 0 is out of range: allowed > 0 and <= 1000 [1/s]" in err
+    assert "Traceback" not in err and not out.exists()
 
 
 @pytest.fixture(scope="module")

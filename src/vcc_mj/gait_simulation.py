@@ -19,7 +19,7 @@ import numpy as np
 
 from .config import Config
 from .config.gait import hop_commands
-from .core.gait import HopCommand
+from .core.gait import GaitGains, HopCommand
 from .result import SimulationResult
 from .robots.hopper import CONTACT, ROBOT
 from .sim.gait import GaitOptions, GaitResult, Steps, gait_summary, run_gait
@@ -62,6 +62,11 @@ def commands_of(cfg: Config) -> list[HopCommand]:
     return [HopCommand(**c) for c in hop_commands(cfg.gait)]
 
 
+def gains_of(cfg: Config) -> GaitGains:
+    """The config's gait controller gains (``gait.gains``, defaults :class:`GaitGains`'s)."""
+    return GaitGains(**cfg.gait["gains"])
+
+
 def gait_of(cfg: Config, progress: Callable[[float], None] | None = None) -> GaitResult:
     """Run the config's gait (flat ground, or the steps of ``gait.step_height`` and
     ``gait.seed``), sampling its trajectory."""
@@ -69,6 +74,7 @@ def gait_of(cfg: Config, progress: Callable[[float], None] | None = None) -> Gai
     steps = Steps(g["step_height"], g["seed"]) if g["ground"] == "rough" else None
     options = GaitOptions(
         gravity=float(g["gravity"]),
+        gains=gains_of(cfg),
         params=cfg.params,
         steps=steps,
         record_every=RECORD_EVERY,
@@ -140,4 +146,11 @@ def expected_duration(cfg: Config) -> float:
     return total
 
 
-__all__ = ["RECORD_EVERY", "commands_of", "expected_duration", "hop_metrics", "simulate_gait"]
+__all__ = [
+    "RECORD_EVERY",
+    "commands_of",
+    "expected_duration",
+    "gains_of",
+    "hop_metrics",
+    "simulate_gait",
+]

@@ -37,66 +37,80 @@ class HopCommand:
 
 @dataclass(frozen=True)
 class GaitGains:
-    """Gains of the gait's laws.
+    """Gains of the gait's laws (the ``gait.gains:`` config section, docs/hopping.md).
 
     Attributes
     ----------
     k_speed
-        foot placement per forward-speed error [s] (Raibert's k_xdot).
+        placement: the foot's offset per forward-speed error [s] (Raibert's k_xdot).
+    k_speed_i
+        placement: the integral term's growth per hop per speed error [s]; it removes the
+        steady-state speed error that the neutral point v T_s / 2 of a point-mass model
+        leaves on this robot.
+    stance_time0
+        the first placement's guess of the stance's duration T_s [s] (then the last one's).
     k_height
-        thrust stroke per apex-height error [m/m].
+        hop height: the thrust's apex bias per apex error of the last flight [m/m].
+    k_thrust
+        thrust: the leg's extension rate per predicted apex error [1/s].
+    thrust_speed
+        the largest extension rate of the leg in the thrust phase [m/s].
+    stroke0, stroke_max
+        the first hop's apex bias and its bound [m].
+    stance_law
+        the stance's waist law: "momentum" (:class:`StanceMomentumLaw`, the angular momentum
+        towards zero) or "attitude" (Raibert: the body held at its touchdown angle, gain
+        ``k_attitude``).
     k_momentum, k_momentum_p
         stance: the waist-rate set point's growth [1/s^2] and proportional part [1/s] per
         angular momentum over the inertia J_e (:class:`StanceMomentumLaw`).
+    k_attitude
+        stance, "attitude" law: the body's rate per attitude error [1/s].
     touchdown_leg
         the leg's extension l at touchdown [m].
     retract
-        the leg's retraction at mid-flight [m] (the flight loop's l bump, and foot clearance).
-    thrust_speed
-        the leg's extension rate in the thrust phase [m/s].
-    stroke0, stroke_max
-        the first hop's thrust stroke and its bound [m].
+        flight: the leg's retraction at mid-flight [m] (the loop's l bump, and foot clearance).
+    l_min
+        flight: the leg's path stays at or above this [m] (its joint stop is at 0): a leg
+        still shortening at lift-off gets a smaller retraction.
     replan_until
-        the flight plan is made again from the measured state at every control instant until
-        this long before touchdown [s]; then followed with position feedback.
-    k_track
-        joint position feedback on the plan in flight [1/s].
+        flight: the plan is made again from the measured state at every control instant
+        until this long before its motion ends [s]; then followed as it is.
+    hold, hold_fraction
+        flight: the touchdown posture is reached ``hold`` [s] before the touchdown time and
+        held, or ``hold_fraction`` of the flight if longer (the Moon's flights); at most half
+        of it.
+    loop_max
+        flight: the loop's largest amplitude [rad] (a 90 deg turn needs ~3.4).
+    edge_tilt
+        a foot contact whose normal is tilted from the vertical by more than this [rad] is on
+        a step's edge (a flat top's normal is vertical); the controller remembers the edge.
+    edge_margin
+        the foothold keeps the foot's centre this far [m] onto a remembered edge's higher
+        step, or the foot's radius plus this far from it over the lower one
+        (:func:`foothold_shift`).
     """
 
     k_speed: float = 0.2
-    #: the placement's integral term per hop [s]: removes the steady-state speed error that
-    #: the neutral point v T_s / 2 of a point-mass model leaves on this robot
     k_speed_i: float = 0.02
+    stance_time0: float = 0.3
     k_height: float = 0.5
-    #: thrust: the leg's extension rate per predicted apex error [1/s]
     k_thrust: float = 30.0
-    k_momentum: float = 400.0
-    k_momentum_p: float = 0.0
-    touchdown_leg: float = 1.0
-    retract: float = 0.85
-    #: the flight's leg path stays at or above this [m] (its joint stop is at 0): a leg still
-    #: shortening at lift-off gets a smaller retraction
-    l_min: float = 0.1
     thrust_speed: float = 4.0
     stroke0: float = 0.0
     stroke_max: float = 0.3
+    stance_law: str = "momentum"
+    k_momentum: float = 400.0
+    k_momentum_p: float = 0.0
+    k_attitude: float = 20.0
+    touchdown_leg: float = 1.0
+    retract: float = 0.85
+    l_min: float = 0.1
     replan_until: float = 0.03
-    k_track: float = 60.0
-    #: the touchdown posture is reached this long before the touchdown time [s] and held,
-    #: or this fraction of the flight if longer (the Moon's flights)
     hold: float = 0.12
     hold_fraction: float = 0.15
-    #: the flight loop's largest amplitude [rad] (a 90 deg turn needs ~3.4)
     loop_max: float = 4.0
-    #: the stance law: "attitude" (Raibert: the body held at its touchdown angle by the hip,
-    #: gain k_attitude [1/s]) or "momentum" (:class:`StanceMomentumLaw`)
-    stance_law: str = "momentum"
-    k_attitude: float = 20.0
-    #: a foot contact whose normal is tilted from the vertical by more than this [rad] is on a
-    #: step's edge (a flat top's normal is vertical); the controller remembers the edge
     edge_tilt: float = 0.05
-    #: the foothold keeps the foot's centre this far [m] onto a remembered edge's higher step,
-    #: or the foot's radius plus this far from it over the lower one (:func:`foothold_shift`)
     edge_margin: float = 0.02
 
 

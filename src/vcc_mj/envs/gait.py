@@ -34,7 +34,7 @@ from gymnasium import spaces
 
 from ..config import Config, load_config
 from ..errors import ConfigError
-from ..gait_simulation import commands_of
+from ..gait_simulation import commands_of, gains_of
 from ..sim.gait import TRAJECTORY_JOINTS, GaitOptions, GaitRun, Steps
 from ..sim.status import Status
 
@@ -143,7 +143,12 @@ class HoppingGaitEnv(gym.Env):
         if g["ground"] == "rough":
             seed = g["seed"] if ground_seed is None else int(ground_seed)
             steps = Steps(g["step_height"], seed)
-        options = GaitOptions(gravity=float(g["gravity"]), params=self.config.params, steps=steps)
+        options = GaitOptions(
+            gravity=float(g["gravity"]),
+            gains=gains_of(self.config),
+            params=self.config.params,
+            steps=steps,
+        )
         return GaitRun(commands_of(self.config), int(g["hops"]), options)
 
     # ---- episode ---------------------------------------------------------------------------

@@ -371,7 +371,7 @@ class GaitRun:
 
         self.records: list[HopRecord] = []
         self.stroke = gains.stroke0
-        self.stance_time = 0.3  # the first placement's guess of the stance duration [s]
+        self.stance_time = gains.stance_time0  # then the last stance's duration [s]
         self.status: Status = Status.CONVERGED
         self.reason: Reason | None = None
         self.message = ""
