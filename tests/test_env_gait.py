@@ -4,6 +4,7 @@ gait controller as its reference policy hopping without a fall on grounds drawn 
 from __future__ import annotations
 
 import math
+import os
 import warnings
 
 import gymnasium as gym
@@ -111,3 +112,64 @@ def test_random_actions_end_in_a_fall_with_its_penalty():
             break
     assert terminated and info["fell"] and info["reward_terms"]["fall"] == -10.0
     assert "fell in hop" in info["failure"]
+
+
+def _rendering(env) -> np.ndarray:
+    from vcc_mj.render import RenderUnavailable
+
+    try:
+        return env.render()
+    except RenderUnavailable as exc:
+        if os.environ.get("VCC_MJ_SKIP_GL_TESTS"):
+            pytest.skip(f"no OpenGL backend: {exc}")
+        raise
+
+
+def test_rgb_array_frames_follow_the_robot_and_leave_the_episode_as_it_was():
+    """render_mode="rgb_array": Gymnasium's metadata (the mode, one frame per 1 ms step), an
+    HxWx3 uint8 frame of the scene; 300 steps later (0.3 s: the robot has fallen the 0.4 m
+    from its apex to its first touchdown) another image; and the episode is the same as one
+    that never renders (rendering works on a copy of the state: the observations equal bit
+    for bit)."""
+    env = gym.make(ENV_ID, render_mode="rgb_array", width=160, height=120)
+    assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 1000
+    plain = gym.make(ENV_ID)
+    policy, plain_policy = envs.GaitPolicy(env), envs.GaitPolicy(plain)
+    obs, _ = env.reset(seed=0)
+    ref, _ = plain.reset(seed=0)
+    first = _rendering(env)
+    assert first.shape == (120, 160, 3) and first.dtype == np.uint8
+    assert first.std() > 1.0  # not a blank image
+    for i in range(300):
+        obs, *_ = env.step(policy(obs))
+        ref, *_ = plain.step(plain_policy(ref))
+        if i % 100 == 0:
+            _rendering(env)
+    later = _rendering(env)
+    assert np.array_equal(obs, ref)
+    assert later.shape == first.shape and np.any(later != first)
+    env.reset(seed=1)  # a new ground: the renderer follows the new model
+    assert _rendering(env).shape == (120, 160, 3)
+    env.close()
+    plain.close()
+
+
+def test_check_env_passes_with_rgb_array_rendering():
+    env = gym.make(ENV_ID, render_mode="rgb_array", width=64, height=48)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)  # renders after a reset too
+    other = [str(w.message) for w in caught if not any(a in str(w.message) for a in ACCEPTED)]
+    assert other == []
+    env.close()
+
+
+def test_a_human_window_and_oversized_frames_are_refused():
+    with pytest.raises(ValueError, match=r"allowed None or 'rgb_array'.*needs a window"):
+        HoppingGaitEnv(render_mode="human")
+    with pytest.raises(ValueError, match="allowed 1 to 1280 by 1 to 960"):
+        HoppingGaitEnv(render_mode="rgb_array", width=2000)
+    env = HoppingGaitEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="without a render_mode"):
+        assert env.render() is None

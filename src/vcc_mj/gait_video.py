@@ -22,6 +22,14 @@ CAMERA_DISTANCE = 11.0
 CAMERA_HEIGHT = 2.5
 
 
+def follow_camera(cam: Any, d: Any) -> None:
+    """Aim the free camera ``cam`` at the plane of motion from the side (the model's x right,
+    y up, looking along -z), following the centre of mass of ``d`` along x, the ground in
+    view."""
+    cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
+    cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
+
+
 def _columns(result: SimulationResult) -> dict[str, np.ndarray]:
     cols = {c: result.q[:, i] for i, c in enumerate(result.coordinates)}
     cols.update(result.extra)
@@ -50,13 +58,7 @@ def gait_frames(
         for a, n in zip(adr, TRAJECTORY_JOINTS, strict=True):
             d.qpos[a] = float(np.interp(t, result.t, cols[n]))
 
-    def camera(cam: Any, d: Any) -> None:
-        # looking straight along -z at the plane of motion (the model's x right, y up),
-        # following the centre of mass along x
-        cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
-        cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
-
-    return replay_frames(m, result.t, pose, settings, camera=camera)
+    return replay_frames(m, result.t, pose, settings, camera=follow_camera)
 
 
 def make_gait_video(
@@ -66,4 +68,4 @@ def make_gait_video(
     return replay_video(lambda settings: gait_frames(cfg, result, settings), cfg, path, speed)
 
 
-__all__ = ["gait_frames", "make_gait_video"]
+__all__ = ["follow_camera", "gait_frames", "make_gait_video"]

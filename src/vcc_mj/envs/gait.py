@@ -68,6 +68,9 @@ ACTION: tuple[tuple[str, str, str], ...] = (
     ("l_dot", "m/s", "velocity servo of slide l: the leg's rate set point (the thrust)"),
     ("psi_dot", "rad/s", "velocity servo of hinge psi: the waist's rate set point"),
 )
+#: the largest image of render() [px]: the scene's offscreen buffer (scene.xml's offwidth,
+#: offheight)
+MAX_SIZE = (1280, 960)
 #: the reward's penalty for a fall
 FALL_PENALTY = 10.0
 #: what the registered environment changes in ``hopping_robot_gait``: 20 hops at a 3.6 m apex,
@@ -95,13 +98,20 @@ class HoppingGaitEnv(gym.Env):
     draw_ground
         on a rough ground, draw the steps' seed at every reset from ``self.np_random`` (False:
         the config's ``gait.seed``); ``reset(options={"ground_seed": k})`` fixes it.
+    render_mode
+        None or ``"rgb_array"``: :meth:`render` returns the scene now as a (height, width, 3)
+        uint8 image, offscreen (EGL, no display needed), the camera beside the plane of
+        motion following the centre of mass (as ``vcc-mj run --video``). ``"human"`` (a
+        window) is refused: it needs a display, which the project's machines do not have.
+    width, height
+        image size of :meth:`render` [px], at most the scene's offscreen buffer (1280 x 960).
 
     Notes
     -----
     The robot starts at rest at the first hop's apex, the leg vertical (as ``vcc-mj run``).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 1000}
 
     def __init__(
         self,
@@ -110,7 +120,22 @@ class HoppingGaitEnv(gym.Env):
         overrides: Sequence[str] = (),
         time_limit: float | None = None,
         draw_ground: bool = True,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
     ) -> None:
+        #: (model, a copy's data, renderer, camera) once render() has made them
+        self._renderer: Any = None
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode = {render_mode!r}: allowed None or 'rgb_array' ('human' needs a "
+                "window on a display; render 'rgb_array' frames, or `vcc-mj run --video`)"
+            )
+        if not (1 <= int(width) <= MAX_SIZE[0] and 1 <= int(height) <= MAX_SIZE[1]):
+            raise ValueError(
+                f"width, height = {width}, {height}: allowed 1 to {MAX_SIZE[0]} by 1 to "
+                f"{MAX_SIZE[1]} [px] (the scene's offscreen buffer)"
+            )
         cfg = (
             config.with_overrides(list(overrides))
             if isinstance(config, Config)
@@ -136,6 +161,10 @@ class HoppingGaitEnv(gym.Env):
         )
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(OBSERVATION),), np.float64)
         self.dt = probe.dt_c
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        # one frame per step at real time (Gymnasium's convention)
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
 
     def _make_run(self, ground_seed: int | None) -> GaitRun:
         g = self.config.gait
@@ -239,6 +268,52 @@ class HoppingGaitEnv(gym.Env):
             run.done or (self.time_limit is not None and self.time >= self.time_limit - 1e-9)
         )
         return self._obs(), float(sum(terms.values())), terminated, truncated, info
+
+    # ---- rendering -------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """The scene now, (height, width, 3) uint8 (``render_mode="rgb_array"``), from a copy
+        of the state: rendering does not change the episode.
+
+        Raises
+        ------
+        RenderUnavailable
+            no OpenGL backend.
+        """
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode: make the env with 'rgb_array'")
+            return None
+        run = self.run
+        if run is None:
+            raise RuntimeError("call reset() before render()")
+        import mujoco
+
+        from ..gait_video import follow_camera
+        from ..gl_backend import gl_note, prepare_rendering
+        from ..render import RenderUnavailable
+
+        if self._renderer is None or self._renderer[0] is not run.m:  # a new ground: a model
+            self.close()
+            prepare_rendering()
+            if gl_note():
+                raise RenderUnavailable(gl_note())
+            try:
+                renderer = mujoco.Renderer(run.m, self.height, self.width)
+            except Exception as exc:  # no context: EGL missing
+                raise RenderUnavailable(f"no OpenGL context: {exc}") from None
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self._renderer = (run.m, mujoco.MjData(run.m), renderer, cam)
+        m, d, renderer, cam = self._renderer
+        d.qpos[:], d.qvel[:], d.time = run.d.qpos, run.d.qvel, run.d.time
+        mujoco.mj_forward(m, d)
+        follow_camera(cam, d)
+        renderer.update_scene(d, camera=cam)
+        return renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer[2].close()
+            self._renderer = None
 
 
 class GaitPolicy:
