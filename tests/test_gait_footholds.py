@@ -83,3 +83,30 @@ def test_the_contact_normal_tells_a_corner_from_a_flat_top():
     assert tilt == pytest.approx(0.0, abs=1e-12) and x == pytest.approx(edge + 0.3, abs=1e-9)
     _foot_at(m, d, h, edge + 0.3, top + R + 0.1)  # in the air: no contact
     assert foot_edge(m, d, h)[2] == 0 and np.isnan(foot_edge(m, d, h)[1])
+
+
+@pytest.mark.slow
+def test_a_remembered_edge_keeps_the_foot_off_the_corner_it_slid_down():
+    """Seed 2's 6.6 cm riser 8 cm behind the start, the higher step under the robot, hopping
+    back at 0.07 m/s (the drift that walked the 100-hop run onto it): hop 3 lands beyond the
+    edge, on the higher step's corner (the normal tilted towards the horizontal) and slides
+    4.4 cm down it. Without the edge remembered (edge_tilt = pi/2: no contact is an edge),
+    the slide throws the robot back onto the corner: hop 4 slips 5 cm, a fall (measured).
+    With it, hop 4's foothold moves off the edge (4.0 cm) and the hops go on; measured slips
+    <= 1.3 mm after hop 3."""
+    from vcc_mj.core.gait import HopCommand
+    from vcc_mj.sim.gait import GaitOptions, run_gait
+    from vcc_mj.sim.status import Reason, Status
+
+    steps = Steps(0.05, 2, x0=-0.08 - 29.7)  # the edge of steps 49 and 50 at x = -0.08 m
+    cmd = HopCommand(3.6, -0.07)
+    blind = run_gait(cmd, 5, GaitOptions(steps=steps, gains=GaitGains(edge_tilt=math.pi / 2)))
+    assert blind.status is Status.FAILED and blind.reason is Reason.FELL
+    assert "fell in hop 4" in blind.message and "slipped" in blind.message
+    res = run_gait(cmd, 6, GaitOptions(steps=steps))
+    assert res.status is Status.CONVERGED, res.message
+    h = res.hops
+    assert h[2].contact_tilt > GaitGains().edge_tilt and h[2].foot_slip > 0.03
+    assert h[3].foothold_shift > 0.0  # towards the higher step (+x), clear of the corner
+    assert all(x.contact_tilt <= GaitGains().edge_tilt for x in h[3:5])
+    assert max(x.foot_slip for x in h[3:5]) < 0.005

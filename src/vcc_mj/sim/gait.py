@@ -15,7 +15,11 @@ The controllers, at the control rate:
   joint position feedback. It lands the leg at Raibert's foot-placement angle and the body at
   the commanded attitude;
 - stance: the leg held, then lengthened by the thrust stroke (hop height); the waist's rate by
-  :class:`~vcc_mj.core.gait.StanceMomentumLaw` (the angular momentum towards zero).
+  :class:`~vcc_mj.core.gait.StanceMomentumLaw` (the angular momentum towards zero);
+- step edges: a stance whose foot contact normal tilts beyond ``GaitGains.edge_tilt`` is on a
+  step's edge (:func:`foot_edge`), remembered; later footholds are moved off the edges met
+  (:func:`~vcc_mj.core.gait.foothold_shift`): a round foot landing just beyond an edge sits on
+  the higher step's corner and slides off it.
 """
 
 from __future__ import annotations
