@@ -15,11 +15,19 @@ from .config import Config
 from .replay import replay_frames, replay_video
 from .result import SimulationResult
 from .sim.gait import TRAJECTORY_JOINTS, Steps, build_hopper
-from .video import VideoReport, VideoSettings, VideoSkipped
+from .video import VideoReport, VideoSettings
 
 #: the camera's distance from the plane of motion [m] and its height above the ground [m]
 CAMERA_DISTANCE = 11.0
 CAMERA_HEIGHT = 2.5
+
+
+def follow_camera(cam: Any, d: Any) -> None:
+    """Aim the free camera ``cam`` at the plane of motion from the side (the model's x right,
+    y up, looking along -z), following the centre of mass of ``d`` along x, the ground in
+    view."""
+    cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
+    cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
 
 
 def _columns(result: SimulationResult) -> dict[str, np.ndarray]:
@@ -38,10 +46,8 @@ def gait_frames(
     RenderUnavailable
         no OpenGL backend (when the generator is first advanced).
     VideoSkipped
-        fewer than two samples.
+        fewer than two samples (:func:`vcc_mj.replay.replay_frames`).
     """
-    if len(result.t) < 2:
-        raise VideoSkipped("the run has fewer than two samples")
     g = cfg.gait
     steps = Steps(g["step_height"], g["seed"]) if g["ground"] == "rough" else None
     m = build_hopper(cfg.params, gravity=g["gravity"], steps=steps)
@@ -52,14 +58,7 @@ def gait_frames(
         for a, n in zip(adr, TRAJECTORY_JOINTS, strict=True):
             d.qpos[a] = float(np.interp(t, result.t, cols[n]))
 
-    def camera(cam: Any, d: Any) -> None:
-        # looking straight along -z at the plane of motion (the model's x right, y up),
-        # following the centre of mass along x
-        cam.azimuth, cam.elevation, cam.distance = 90.0, -90.0, CAMERA_DISTANCE
-        cam.lookat[:] = [float(d.subtree_com[1][0]), CAMERA_HEIGHT, 0.0]
-
-    times = settings.frame_times(float(result.t[0]), float(result.t[-1]))
-    return replay_frames(m, times, pose, settings, camera=camera)
+    return replay_frames(m, result.t, pose, settings, camera=follow_camera)
 
 
 def make_gait_video(
@@ -69,4 +68,4 @@ def make_gait_video(
     return replay_video(lambda settings: gait_frames(cfg, result, settings), cfg, path, speed)
 
 
-__all__ = ["gait_frames", "make_gait_video"]
+__all__ = ["follow_camera", "gait_frames", "make_gait_video"]

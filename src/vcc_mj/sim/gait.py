@@ -15,13 +15,17 @@ The controllers, at the control rate:
   joint position feedback. It lands the leg at Raibert's foot-placement angle and the body at
   the commanded attitude;
 - stance: the leg held, then lengthened by the thrust stroke (hop height); the waist's rate by
-  :class:`~vcc_mj.core.gait.StanceMomentumLaw` (the angular momentum towards zero).
+  :class:`~vcc_mj.core.gait.StanceMomentumLaw` (the angular momentum towards zero);
+- step edges: a stance whose foot contact normal tilts beyond ``GaitGains.edge_tilt`` is on a
+  step's edge (:func:`foot_edge`), remembered; later footholds are moved off the edges met
+  (:func:`~vcc_mj.core.gait.foothold_shift`): a round foot landing just beyond an edge sits on
+  the higher step's corner and slides off it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -34,6 +38,7 @@ from ..core.gait import (
     StanceMomentumLaw,
     apex_of,
     foot_placement,
+    foothold_shift,
     next_stroke,
 )
 from ..core.hopper_flight import (
@@ -78,6 +83,49 @@ class Steps:
         return self.x0 + self.width * np.arange(self.n)
 
 
+@dataclass(frozen=True)
+class GaitOptions:
+    """How a gait run is set up (:class:`GaitRun`, :func:`run_gait`), all but its commands.
+
+    Attributes
+    ----------
+    rough
+        ``scene_rough.xml``'s steps instead of the flat ground (ignored if ``steps`` is given).
+    gravity
+        along -y [m/s^2].
+    gains
+        the gait controller's gains (:class:`~vcc_mj.core.gait.GaitGains`).
+    params
+        the robot's parameters (M [kg], J [kg m^2], r [m], m1, m2 [kg], d [m]); None: the
+        paper's (:data:`PAPER_PARAMS`).
+    control_rate
+        the controller's rate [Hz]: a set point is held for round(1 / (rate * timestep))
+        physics steps.
+    slip_bound
+        a foot slip in a stance beyond this [m] is a fall.
+    timestep
+        the physics step [s]; None: the scene's (RK4 at 0.025 ms).
+    steps
+        a rough ground other than ``scene_rough.xml`` (:class:`Steps`); None: ``rough`` decides.
+    record_every
+        sample the state every that many control periods into
+        :attr:`GaitResult.trajectory` (0: none).
+    progress
+        called with the simulated time [s] at every touchdown (None: not).
+    """
+
+    rough: bool = False
+    gravity: float = 9.81
+    gains: GaitGains = field(default_factory=GaitGains)
+    params: Mapping[str, float] | None = None
+    control_rate: float = 1000.0
+    slip_bound: float = 0.05
+    timestep: float | None = None
+    steps: Steps | None = None
+    record_every: int = 0
+    progress: Callable[[float], None] | None = None
+
+
 def _add_steps(spec: mujoco.MjSpec, steps: Steps) -> None:
     """Replace the flat scene's ground plane by ``steps`` (boxes 1 m deep in y that collide
     like the plane: with the foot, and with the body and legs as a fall)."""
@@ -100,7 +148,7 @@ def _add_steps(spec: mujoco.MjSpec, steps: Steps) -> None:
 
 
 def build_hopper(
-    params: dict[str, float] | None = None,
+    params: Mapping[str, float] | None = None,
     *,
     rough: bool = False,
     gravity: float = 9.81,
@@ -177,6 +225,26 @@ def ground_contact(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[flo
     return force, fell, touching
 
 
+def foot_edge(m: mujoco.MjModel, d: mujoco.MjData, h: Handles) -> tuple[float, float, int]:
+    """The foot's contact with the ground of the largest normal force in the last step: (its
+    normal's tilt from the vertical [rad], asin |n_x| in the plane of motion, the contact's x
+    [m], +1 if the contact is on the foot centre's +x side else -1); (0, nan, 0) without one.
+    On a step's corner or riser the contact is beside the foot's centre, on the higher step's
+    side."""
+    best, out = 0.0, (0.0, math.nan, 0)
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if h.foot_geom not in (int(c.geom1), int(c.geom2)):
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        if f6[0] > best:
+            x = float(c.pos[0])
+            side = 1 if x > float(d.xpos[h.foot_body][0]) else -1
+            best, out = float(f6[0]), (math.asin(min(abs(float(c.frame[0])), 1.0)), x, side)
+    return out
+
+
 @dataclass
 class HopRecord:
     """One hop: from a lift-off (or the start) through its flight to the touchdown and the
@@ -204,6 +272,11 @@ class HopRecord:
     stroke: float = math.nan  # the thrust stroke of the stance after this touchdown
     stance_time: float = math.nan
     foot_slip: float = math.nan  # the foot's largest horizontal travel in this stance
+    #: the largest tilt of the foot's contact normal from the vertical in this stance [rad]
+    #: (a step's edge: > GaitGains.edge_tilt)
+    contact_tilt: float = math.nan
+    #: the foothold's shift off the step edges met before this touchdown [m]
+    foothold_shift: float = 0.0
     status: str = "ok"
     reason: str | None = None
 
@@ -249,48 +322,42 @@ class GaitRun:
     ``while not run.done: run.advance(run.control())``; an environment may advance other set
     points (the controller then plans from the state they leave).
 
-    Parameters as :func:`run_gait`.
+    Parameters as :func:`run_gait`; the run's :class:`GaitOptions` is :attr:`options`.
     """
 
     def __init__(
         self,
         commands: HopCommand | Sequence[HopCommand],
         hops: int,
-        *,
-        rough: bool = False,
-        gravity: float = 9.81,
-        gains: GaitGains | None = None,
-        params: dict[str, float] | None = None,
-        control_rate: float = 1000.0,
-        slip_bound: float = 0.05,
-        timestep: float | None = None,
-        steps: Steps | None = None,
-        record_every: int = 0,
-        progress: Any = None,
+        options: GaitOptions | None = None,
     ) -> None:
         import time
 
         self.wall0 = time.perf_counter()
-        self.gains = gains = gains or GaitGains()
+        self.options = o = options or GaitOptions()
+        self.gains = gains = o.gains
         self.hops = hops
         self.cmds = _commands(commands, hops)
-        p = params or PAPER_PARAMS
-        self.m = m = build_hopper(p, rough=rough, gravity=gravity, timestep=timestep, steps=steps)
+        p = o.params or PAPER_PARAMS
+        self.m = m = build_hopper(
+            p, rough=o.rough, gravity=o.gravity, timestep=o.timestep, steps=o.steps
+        )
         self.d = d = mujoco.MjData(m)
         self.h = h = Handles.of(m)
         self.body = HopperBody.from_params(p, CONTACT.m_foot)
         self.dt = m.opt.timestep
-        self.n_ctrl = max(1, round(1.0 / (control_rate * self.dt)))
+        self.n_ctrl = max(1, round(1.0 / (o.control_rate * self.dt)))
         self.dt_c = self.n_ctrl * self.dt
-        self.g = gravity
-        self.slip_bound = slip_bound
-        self.record_every = record_every
-        self.progress = progress
+        self.g = o.gravity
+        self.slip_bound = o.slip_bound
+        self.record_every = o.record_every
+        self.progress = o.progress
         self.info = {
-            "control_rate": control_rate,
+            "control_rate": o.control_rate,
             "timestep": self.dt,
-            "gravity": gravity,
-            "rough": rough,
+            "gravity": o.gravity,
+            "rough": o.rough,
+            "edge_tilt": o.gains.edge_tilt,
         }
         qa, va = h.qpos, h.dof
 
@@ -308,11 +375,13 @@ class GaitRun:
 
         self.records: list[HopRecord] = []
         self.stroke = gains.stroke0
-        self.stance_time = 0.3  # the first placement's guess of the stance duration [s]
+        self.stance_time = gains.stance_time0  # then the last stance's duration [s]
         self.status: Status = Status.CONVERGED
         self.reason: Reason | None = None
         self.message = ""
         self.place_offset = 0.0
+        #: the step edges the foot has met: (x [m], +1 if the higher step is on +x else -1)
+        self.edges: list[tuple[float, int]] = []
         self.phase = Phase.FLIGHT
         self.hop = 0
         self.fl = self.start_flight(0, 0.0)
@@ -369,6 +438,19 @@ class GaitRun:
         )
         s = self.q_of(CONTACT.spring_joint)
         phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
+        if self.edges:
+            # where the foot lands (the ballistic centre of mass at the touchdown time of the
+            # flat ground, plus x_f), kept off the edges met so far
+            dy = float(body.foot_from_com(gains.touchdown_leg, phi - cmd.body_attitude,
+                                          cmd.body_attitude, s)[1])  # fmt: skip
+            tau = touchdown_time(float(pc[1]), float(vc[1]), self.g, dy, CONTACT.foot_radius, 0.0)
+            if not math.isnan(tau):
+                x_land = float(pc[0]) + float(vc[0]) * tau + x_f
+                shift = foothold_shift(x_land, self.edges, CONTACT.foot_radius, gains.edge_margin)
+                if shift != 0.0:
+                    x_f += shift
+                    rec.foothold_shift = shift
+                    phi = placement_angle(body, gains.touchdown_leg, cmd.body_attitude, x_f, s)
         rec.theta_cmd = cmd.body_attitude
         rec.leg_angle_cmd = phi
         self.records.append(rec)
@@ -441,6 +523,9 @@ class GaitRun:
         self.status, self.reason = Status.FAILED, Reason.FELL
         self.message = f"fell in hop {self.hop + 1} at t = {self.t:.3f} s: {message}"
         self.records[-1].status, self.records[-1].reason = "failed", "fell"
+        if self.phase is not Phase.FLIGHT:  # the stance so far
+            self.records[-1].foot_slip = self.stance["slip"]
+            self.records[-1].contact_tilt = self.stance["tilt"]
         self.done = True
         return True
 
@@ -498,9 +583,13 @@ class GaitRun:
                     + self.stroke,
                     "l0": q_of("l"),
                     "compressed": False,
+                    "tilt": 0.0,
                 }
+                self._sense_edge()
             return False
         st = self.stance
+        if self.step_count % self.n_ctrl == 0:
+            self._sense_edge()
         # slip: the contact point's travel, the foot centre's minus its rolling R dphi
         phi = q_of("theta") + q_of("psi")
         roll = -CONTACT.foot_radius * (phi - st["phi0"])
@@ -518,11 +607,23 @@ class GaitRun:
             prev = self.records[-1]
             prev.stance_time = t - st["t0"]
             prev.foot_slip = st["slip"]
+            prev.contact_tilt = st["tilt"]
             self.stance_time = prev.stance_time
             self.hop += 1
             self.phase = Phase.FLIGHT
             self.fl = self.start_flight(self.hop, t)
         return False
+
+    def _sense_edge(self) -> None:
+        """The foot's contact normal now (at the touchdown step and every control instant of
+        the stance): tilted beyond ``edge_tilt``, its contact is a step's edge, remembered."""
+        tilt, x, side = foot_edge(self.m, self.d, self.h)
+        st = self.stance
+        st["tilt"] = max(st["tilt"], tilt)
+        if tilt > self.gains.edge_tilt and not any(
+            abs(x - x_e) < CONTACT.foot_radius for x_e, _ in self.edges
+        ):
+            self.edges.append((x, side))
 
     def result(self) -> GaitResult:
         """The run's outcome (after :attr:`done`, or so far)."""
@@ -552,45 +653,19 @@ class GaitRun:
 def run_gait(
     commands: HopCommand | Sequence[HopCommand],
     hops: int,
-    *,
-    rough: bool = False,
-    gravity: float = 9.81,
-    gains: GaitGains | None = None,
-    params: dict[str, float] | None = None,
-    control_rate: float = 1000.0,
-    slip_bound: float = 0.05,
-    timestep: float | None = None,
-    steps: Steps | None = None,
-    record_every: int = 0,
-    progress: Any = None,
+    options: GaitOptions | None = None,
 ) -> GaitResult:
     """Hop ``hops`` times from rest at the first command's apex (the posture of a vertical
     leg at ``touchdown_leg``, the body at its attitude, L = 0) and stop at the last hop's
-    touchdown. ``commands``: one for every hop or a list (the last one repeats).
+    touchdown. ``commands``: one for every hop or a list (the last one repeats); ``options``:
+    the ground, gravity, gains, robot, rates and recording (:class:`GaitOptions`, its defaults
+    if None).
 
     Status: ``converged`` if every hop landed (the errors are in the records, judged by the
     caller), ``failed`` with reason ``fell`` at the first fall (the hop's number in the message),
-    a foot slip beyond ``slip_bound`` [m] being a fall.
-
-    ``steps``: another rough ground than ``scene_rough.xml`` (:class:`Steps`).
-    ``record_every``: sample the state every that many control periods into
-    :attr:`GaitResult.trajectory` (0: none). ``progress``: called with the simulated time [s]
-    at every touchdown.
+    a foot slip beyond :attr:`GaitOptions.slip_bound` being a fall.
     """
-    run = GaitRun(
-        commands,
-        hops,
-        rough=rough,
-        gravity=gravity,
-        gains=gains,
-        params=params,
-        control_rate=control_rate,
-        slip_bound=slip_bound,
-        timestep=timestep,
-        steps=steps,
-        record_every=record_every,
-        progress=progress,
-    )
+    run = GaitRun(commands, hops, options)
     while not run.done:
         run.advance(run.control())
     return run.result()
@@ -753,11 +828,17 @@ def gait_summary(res: GaitResult, settle: int = 5) -> dict[str, Any]:
     out["max_foot_slip_m"] = max(
         (h.foot_slip for h in td if not math.isnan(h.foot_slip)), default=math.nan
     )
+    # step edges: the stances whose contact normal tilted beyond edge_tilt, and the footholds
+    # moved off an edge met before
+    edge_tilt = float(res.info.get("edge_tilt", math.inf))
+    out["stances_on_an_edge"] = sum(h.contact_tilt > edge_tilt for h in res.hops)
+    out["footholds_shifted"] = sum(h.foothold_shift != 0.0 for h in res.hops)
     return out
 
 
 __all__ = [
     "TRAJECTORY_JOINTS",
+    "GaitOptions",
     "GaitResult",
     "GaitRun",
     "Handles",
