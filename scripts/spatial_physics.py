@@ -210,16 +210,16 @@ def section(doc: dict) -> str:
     lines += [
         "",
         "What the rows say. The servo gain sets the tracking: the first plan's error is the "
-        "executed path's departure from the planned one, about 1.7e-3 rad at kv 50, 4.4e-4 at "
-        "kv 200 and 1.5e-4 at kv 800, whatever the step, and a softer servo needs one re-plan "
-        "more. The step sets the drift (RK4 is fourth order: 18-27x less per halving at kv "
-        "200, 16x in the limit) and, with the gain, the servos' stiffness kv h / I_eff, whose worst is at an arm "
-        "pitched onto its yaw axis (I_eff nearly vanishes): kv 800 is refused at 1e-4 s and "
-        "above, and at 5e-5 s its box ratio is over RK4's limit 2.785 (a re-plan there would "
-        "blow up). A coarser RK4 step at kv 50 (2e-4 s, 4x fewer steps) converges on these "
-        "runs with a drift of 6e-10, but spends a re-plan on the servos' lag. Euler and "
-        "implicitfast, first order in the momentum, drift by 1e-4 of it and leave 2 of 3 runs "
-        "off target after 4 plans.",
+        "executed path's departure from the planned one, about 1.7e-3 rad at kv 50, 4.4e-4 at"
+        " kv 200 and 1.5e-4 at kv 800, whatever the step, and a softer servo needs one re-"
+        "plan more. The step sets the drift (RK4 is fourth order: 18-27x less per halving at "
+        "kv 200, 16x in the limit) and, with the gain, the servos' stiffness kv h / I_eff, "
+        "whose worst is at an arm pitched onto its yaw axis (I_eff nearly vanishes): kv 800 "
+        "is refused at 1e-4 s and above, and at 5e-5 s its box ratio is over RK4's limit "
+        "2.785 (a re-plan there would blow up). A coarser RK4 step at kv 50 (2e-4 s, 4x fewer"
+        " steps) converges on these runs with a drift of 6e-10, but spends a re-plan on the "
+        "servos' lag. Euler and implicitfast, first order in the momentum, drift by 1e-4 of "
+        "it and leave 2 of 3 runs off target after 4 plans.",
     ]
     return "\n".join(lines)
 
