@@ -302,6 +302,11 @@ def main() -> None:
     )
     ap.add_argument("--no-closed-loop", action="store_true", help="only the --sweep case")
     ap.add_argument(
+        "--split",
+        action="store_true",
+        help="with --sweep: also the first two chunks' runs on 1 worker and on --workers",
+    )
+    ap.add_argument(
         "--throughput",
         action="store_true",
         help="also time many reduced runs: a batch against one run, the compiled batch of the "
@@ -351,130 +356,15 @@ def main() -> None:
             write_section(Path(args.write), "throughput-table", text, title=TITLE)
             print(f"wrote {args.write}")
     if args.sweep:
-        text = bench_sweep(args.sweep, args.workers, args.bare_fraction, info, args.runs)
+        from bench_sweep import bench_sweep
+
+        text = bench_sweep(
+            args.sweep, args.workers, args.bare_fraction, info, args.runs, args.split
+        )
         print(text)
         if args.write:
             write_section(Path(args.write), "sweep", text, title=TITLE)
             print(f"wrote {args.write}")
-
-
-def bench_sweep(
-    spec_path: str, workers: int, fraction: float, info: dict[str, str], runs: int | None = None
-) -> str:
-    """Wall time of a whole `vcc-mj sweep` (LocalCluster, the CLI's code path) and its ratio
-    to bare batch stepping of the same physics on the same cores, in one run."""
-    import dataclasses
-    import tempfile
-
-    from vcc_mj.simulation import bare_batch_stepping
-    from vcc_mj.sweep import load_spec, run_sweep
-
-    full = load_spec(spec_path)
-    spec = full if runs is None else dataclasses.replace(full, points=full.points[:runs])
-    cfg = spec.configs()[0]
-    n = len(spec)
-    T = float(cfg.simulation["T"])
-    load0 = os.getloadavg()
-    before = bare_batch_stepping(cfg, n, nthread=workers, T=fraction * T)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        res = run_sweep(spec, Path(tmp) / "out", scheduler="local", workers=workers)
-        wall = time.perf_counter() - t0
-    after = bare_batch_stepping(cfg, n, nthread=workers, T=fraction * T)
-    sim_s = float(sum(res.columns["t_final"]))
-    bare_rate = 0.5 * (
-        before["simulated_seconds_per_wall_second"] + after["simulated_seconds_per_wall_second"]
-    )
-    rate = sim_s / wall
-    counts = ", ".join(f"{v} {k}" for k, v in res.summary["counts"].items() if v)
-    mj = cfg.mujoco
-    spread = (
-        abs(
-            before["simulated_seconds_per_wall_second"] - after["simulated_seconds_per_wall_second"]
-        )
-        / bare_rate
-    )
-    return "\n".join(
-        [
-            f"## A whole sweep: `vcc-mj sweep {spec_path}`",
-            "",
-            f"Measured by `python scripts/bench.py --no-closed-loop --sweep {spec_path} "
-            + (f"--runs {n} " if n != len(full) else "")
-            + "--write docs/performance.md`: the sweep exactly as the command runs it (spec "
-            "validated, chunks planned, a Dask LocalCluster of "
-            f"{workers} worker processes started and stopped, every chunk written, results.csv, "
-            "summary.json and map.png), timed from the call to its return; bare stepping of "
-            f"the same batch ({n} runs, `mujoco.batch` with nthread = {workers}, ctrl at zero) "
-            f"for {fraction:g} T right before and after it.",
-            "",
-            f"{n} runs of `{spec.base}` ({spec.model}), {mj['integrator']} at "
-            f"{mj['timestep']:g} s, control {mj['control_rate']:g} Hz, kv {mj['kv']:g}, "
-            f"chunks of {spec.chunk_size}: {counts}; simulated {sim_s:.0f} s of {n * T:.0f} s "
-            "(runs the P2 guard stops end early).",
-            "",
-            "| | vcc-mj sweep | bare batch stepping |",
-            "|---|---|---|",
-            f"| wall time [s] | **{wall:.0f}** ({wall / 60:.1f} min) | "
-            f"{before['wall_time_s']:.1f} / {after['wall_time_s']:.1f} (for {fraction:g} T, "
-            "before / after) |",
-            f"| simulated s / wall s | {rate:.2f} | {bare_rate:.2f} (before "
-            f"{before['simulated_seconds_per_wall_second']:.2f}, after "
-            f"{after['simulated_seconds_per_wall_second']:.2f}) |",
-            f"| runs / wall s | {n / wall:.1f} | - |",
-            f"| the sweep's {sim_s:.0f} simulated s at the bare rate [s] | - | "
-            f"**{sim_s / bare_rate:.0f}** |",
-            "",
-            f"The last row is the floor under any controller on these {workers} cores: MuJoCo's "
-            f"stepping alone of the runs' simulated time at this physics setting "
-            f"({sim_s / bare_rate:.0f} s against the sweep's 120 s target).",
-            "",
-            *(
-                []
-                if n == len(full)
-                else [
-                    f"**Only the first {n} of the spec's {len(full)} runs were timed** (`--runs "
-                    f"{n}`: the shared machine's load made the whole sweep too long for the "
-                    f"session); at the measured {n / wall:.2f} runs / wall s the whole sweep "
-                    f"would take about {len(full) / (n / wall) / 60:.0f} min here "
-                    "(extrapolated, not measured; the first rows of the grid need not stop early "
-                    "as often as the whole).",
-                    "",
-                ]
-            ),
-            f"**Ratio sweep / bare stepping (simulated seconds per wall second): "
-            f"{rate / bare_rate:.2f}.** The bare rate moved by {100 * spread:.0f} % between "
-            "its two measurements (the machine's load), which is how precisely the ratio is "
-            f"known. Machine: {info.get('cpu', '?')}, nproc = {os.cpu_count()}; load average "
-            f"{load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f} at the start; MuJoCo "
-            f"{mujoco.__version__}.",
-            "",
-            *_sweep_time_split(res.summary, wall, sim_s, bare_rate, workers),
-        ]
-    )
-
-
-def _sweep_time_split(
-    summary: dict, wall: float, sim_s: float, bare_rate: float, workers: int
-) -> list[str]:
-    """Where the sweep's wall time went, from its summary.json ``timing``."""
-    tm = summary["timing"]
-    chunks, physics = tm["chunks_wall_s"], tm["chunks_physics_s"]
-    setup = tm["validate_s"] + tm["plan_s"] + tm["cluster_start_s"]
-    in_chunks = chunks / workers  # the chunks' wall time per worker
-    step_rate = sim_s / (physics / workers)
-    return [
-        "Where its wall time went (summary.json `timing`): "
-        f"{tm['validate_s']:.1f} s validating the points, {tm['plan_s']:.1f} s planning the "
-        f"chunks, {tm['cluster_start_s']:.1f} s starting the cluster ({100 * setup / wall:.0f} % "
-        f"of the wall time in all); the chunks' batch simulations took {chunks:.0f} s of worker "
-        f"time ({in_chunks:.0f} s per worker, {100 * in_chunks / wall:.0f} % of the wall time; "
-        "the rest is the tasks' transfer, the workers' imports, writing each chunk and the "
-        f"results, and the workers waiting for each other at the end), of which "
-        f"{100 * physics / chunks:.0f} % in MuJoCo's stepping (the controller, the read-outs "
-        f"and the bookkeeping of the batch: {100 * (1 - physics / chunks):.0f} %). Stepping "
-        f"alone ran at {step_rate:.1f} simulated s per wall s on {workers} workers, "
-        f"{step_rate / bare_rate:.2f} x the bare rate.",
-    ]
 
 
 TITLE = "Performance"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -27,6 +28,7 @@ import numpy as np
 from ..config import Config, validate
 from ..errors import ConfigError
 from ..progress import on_terminal
+from .floor import chunk_floor
 from .io import (
     check_out_dir,
     finished_chunks,
@@ -75,12 +77,15 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         gains=chunk.gains or None,
         schedules=chunk.schedules,
     )
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     if model == "mujoco":
         res = simulate_batch_mujoco(cfg, nthread=nthread, **kwargs)
     else:
         res = simulate_batch_reduced(cfg, **kwargs)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    floor = {"floor_s": math.nan, "bare_rate": math.nan}
+    if model == "mujoco":  # the chunk's floor, measured here and now (vcc_mj.sweep.floor)
+        floor = chunk_floor(cfg, float(res.info["simulated_seconds"]), nthread)
     B = chunk.B
     coords = cfg.coordinates
     inputs = make_system(cfg).inputs
@@ -114,6 +119,14 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         chunk_wall_time_s=np.full(B, wall),
         # of which in MuJoCo's stepping (NaN: the reduced model)
         chunk_physics_time_s=np.full(B, res.info.get("physics_wall_time_s", np.nan)),
+        # the CPU time of the chunk's thread: its wall time less what the machine's other
+        # processes took of its core
+        chunk_cpu_time_s=np.full(B, cpu),
+        # the chunk's simulated seconds at the bare stepping rate of its worker (NaN: the
+        # reduced model)
+        chunk_floor_s=np.full(B, floor["floor_s"]),
+        chunk_simulated_s=np.full(B, float(res.info.get("simulated_seconds", np.nan))),
+        chunk_worker=[f"{socket.gethostname()}:{os.getpid()}"] * B,  # its process
     )
     return {k: np.asarray(v).tolist() for k, v in cols.items()}
 
@@ -170,6 +183,14 @@ class _Executor:
 
     def _threads(self, chunks: list[Chunk], model: str) -> Iterator[tuple[Chunk, dict]]:
         yield from _thread_results(chunks, model, self.workers or os.cpu_count() or 1)
+
+    def n_workers(self) -> int:
+        """How many chunks run at once: the cluster's workers, the threads, or 1."""
+        if self.client is not None:
+            return max(1, len(self.client.scheduler_info().get("workers", {})))
+        if self.scheduler == THREADS:
+            return self.workers or os.cpu_count() or 1
+        return 1
 
     def __exit__(self, *exc: object) -> None:
         for obj in self._own:  # the client first, then its cluster
@@ -352,6 +373,7 @@ def run_sweep(
             if bar is not None:
                 bar.close()
             columns = _rows(spec, configs, chunks, done)
+            wall = time.perf_counter() - t0
             summary = write_summary(
                 out,
                 spec,
@@ -360,10 +382,11 @@ def run_sweep(
                 chunks=len(chunks),
                 chunks_done=len(done),
                 computed=len(computed),
-                wall_time_s=time.perf_counter() - t0,
+                wall_time_s=wall,
                 scheduler=where,
                 workers=workers,
                 timing=_timing(t0, t_valid, t_plan, t_up, [done[i] for i in computed]),
+                floor=_floor([done[i] for i in computed], ex.n_workers(), wall),
             )
             write_results(out, columns)
             if preload is not None:
@@ -392,7 +415,43 @@ def _timing(
     physics = total("chunk_physics_time_s")
     if chunks and math.isfinite(physics):  # MuJoCo chunks computed by this call
         out["chunks_physics_s"] = physics
+        out["chunks_floor_s"] = total("chunk_floor_s")
+    out["chunks_cpu_s"] = total("chunk_cpu_time_s")
     return out
+
+
+def _floor(chunks: list[dict[str, list]], workers: int, wall: float) -> dict[str, Any] | None:
+    """The floor of the chunks this call computed (MuJoCo; None: no chunk has one): their
+    simulated seconds at the bare stepping rate each chunk's worker measured after it
+    (:mod:`vcc_mj.sweep.floor`), as wall time on ``workers`` workers, its ratio to this call's
+    wall time, and the split by worker -- each worker's chunks, their wall, CPU, physics and
+    floor time [s] and simulated seconds."""
+    floors = [c for c in chunks if c.get("chunk_floor_s") and math.isfinite(c["chunk_floor_s"][0])]
+    if not floors:
+        return None
+    split: dict[str, dict[str, float]] = {}
+    keys = (
+        ("wall_s", "chunk_wall_time_s"),
+        ("cpu_s", "chunk_cpu_time_s"),
+        ("physics_s", "chunk_physics_time_s"),
+        ("floor_s", "chunk_floor_s"),
+        ("simulated_s", "chunk_simulated_s"),
+    )
+    for c in floors:
+        w = split.setdefault(c["chunk_worker"][0], {"chunks": 0, **{k: 0.0 for k, _ in keys}})
+        w["chunks"] += 1
+        for k, col in keys:
+            w[k] += float(c[col][0])
+    floor_s = sum(w["floor_s"] for w in split.values())
+    simulated = sum(w["simulated_s"] for w in split.values())
+    return {
+        "workers": workers,
+        "simulated_s": simulated,
+        "floor_wall_s": floor_s / workers,
+        # 1: the sweep ran as fast as bare stepping of its simulated seconds on its workers
+        "floor_to_wall": floor_s / workers / wall if wall > 0 else math.nan,
+        "per_worker": {k: split[k] for k in sorted(split)},
+    }
 
 
 def _rows(
