@@ -99,3 +99,22 @@ def test_the_sweeps_own_cluster_quiets_its_workers_periodic_work():
         )
     assert list(seen.values()) == [LOCAL_WORKER_CONFIG]
     assert dask.config.get("distributed.worker.profile.enabled")  # the caller's is untouched
+
+
+def test_the_sweeps_own_cluster_starts_its_workers_without_the_malloc_trim_threshold(
+    monkeypatch,
+):
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_ for its workers (glibc's mmap threshold then
+    stays fixed: large allocations map fresh pages at every call); the sweep's LocalCluster
+    starts them without it -- also when this process has it, as after another cluster's
+    nanny wrote it here -- and leaves this process's environment as it was."""
+    from vcc_mj.sweep.runner import LOCAL_WORKER_UNSET_ENV, _Executor
+
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    before = dict(os.environ)
+    with _Executor("local", 1) as ex:
+        seen = ex.client.run(lambda: {k: os.environ.get(k) for k in LOCAL_WORKER_UNSET_ENV})
+        threads = ex.client.run(lambda: os.environ.get("OMP_NUM_THREADS"))
+    assert list(seen.values()) == [dict.fromkeys(LOCAL_WORKER_UNSET_ENV)]
+    assert list(threads.values()) == ["1"]  # the rest of the nanny's environment stays
+    assert dict(os.environ) == before

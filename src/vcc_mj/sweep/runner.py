@@ -64,6 +64,40 @@ LOCAL_WORKER_CONFIG = {
     "distributed.worker.memory.pause": False,
 }
 
+#: variables of Dask's ``distributed.nanny.pre-spawn-environ`` the sweep's LocalCluster starts
+#: its workers without. MALLOC_TRIM_THRESHOLD_ (65536 by Dask's default) switches off glibc's
+#: dynamic mmap threshold: every allocation of 128 KiB or more then maps fresh pages and faults
+#: them in, on every call (measured with scripts/bench_sweep_ab.py, in CPU time, interleaved:
+#: bare stepping in a plain process with it / without it 1.02, 6 of 6 pairs above 1.02).
+#: A chunk keeps no data on its worker, which is what the trimming is for.
+LOCAL_WORKER_UNSET_ENV = ("MALLOC_TRIM_THRESHOLD_",)
+
+
+def local_cluster(n_workers: int) -> Any:
+    """The LocalCluster a sweep starts: ``n_workers`` processes of one thread, with
+    :data:`LOCAL_WORKER_CONFIG` and without :data:`LOCAL_WORKER_UNSET_ENV`. The caller's
+    ``os.environ`` is as it was after the start (a nanny writes its pre-spawn environment into
+    the process that runs it)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    unset = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in LOCAL_WORKER_UNSET_ENV}
+    saved = dict(os.environ)
+    try:
+        for k in LOCAL_WORKER_UNSET_ENV:  # a spawned worker inherits this process's environment
+            os.environ.pop(k, None)
+        with dask.config.set({**LOCAL_WORKER_CONFIG, **unset}):  # the workers take it at start
+            return LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+
 
 def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]]:
     """One batch simulation of ``chunk``: per-run columns (a task; runs on a Dask worker)."""
@@ -155,19 +189,10 @@ class _Executor:
     def __enter__(self) -> _Executor:
         if self.scheduler in (IN_PROCESS, THREADS) or self.client is not None:
             return self
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
 
         if self.scheduler == LOCAL:
-            import dask
-
-            with dask.config.set(LOCAL_WORKER_CONFIG):  # the workers take it when they start
-                cluster = LocalCluster(
-                    n_workers=self.workers or os.cpu_count() or 1,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
+            cluster = local_cluster(self.workers or os.cpu_count() or 1)
             self._own.append(cluster)
             self.client = Client(cluster)
         else:
@@ -483,10 +508,13 @@ __all__ = [
     "AUTO",
     "IN_PROCESS",
     "LOCAL",
+    "LOCAL_WORKER_CONFIG",
+    "LOCAL_WORKER_UNSET_ENV",
     "THREADS",
     "SweepOutcome",
     "choose_scheduler",
     "first_run",
+    "local_cluster",
     "run_chunk",
     "run_sweep",
 ]
