@@ -186,6 +186,11 @@ class Supervisor(Guards, Outcomes):
         self.events: list[list[dict[str, Any]]] = [[] for _ in range(B)]
         self.switch_times: list[list[float]] = [[] for _ in range(B)]
         self._groups: dict[tuple, np.ndarray] | None = None
+        # each run's control key as a code into _keys, set when it enters a segment: groups()
+        # then groups the active runs in numpy, not by a key call per run at every change
+        self._keys: list[tuple] = [self.segments[0].control_key()]
+        self._key_codes: dict[tuple, int] = {self._keys[0]: 0}
+        self._key_code = np.zeros(B, np.intp)
         #: joint-move segments with their per-run references, by group (reset with _groups)
         self._refs: dict[tuple, Segment] = {}
         self._active_idx: np.ndarray | None = None
@@ -319,6 +324,12 @@ class Supervisor(Guards, Outcomes):
 
     def _enter(self, i: int, t: float, qi: np.ndarray, seg: Segment) -> None:
         self.segments[i] = seg
+        key = seg.control_key()
+        code = self._key_codes.get(key)
+        if code is None:
+            code = self._key_codes[key] = len(self._keys)
+            self._keys.append(key)
+        self._key_code[i] = code
         self.segment_count[i] += 1
         self.stage[i] = int(seg.stage)
         self.t_end[i] = min(seg.t_end, self.T)
@@ -528,10 +539,13 @@ class Supervisor(Guards, Outcomes):
     def groups(self) -> dict[tuple, np.ndarray]:
         """Active runs by control key (stage, lambda2, H_ref): one input evaluation per group."""
         if self._groups is None:
-            keys: dict[tuple, list[int]] = {}
-            for i in np.flatnonzero(self.active):
-                keys.setdefault(self.segments[i].control_key(), []).append(i)
-            self._groups = {k: np.array(v) for k, v in keys.items()}
+            act = np.flatnonzero(self.active)
+            codes = self._key_code[act]
+            order = np.argsort(codes, kind="stable")  # each group's runs stay ascending
+            cuts = np.flatnonzero(np.diff(codes[order])) + 1
+            parts = np.split(act[order], cuts) if len(act) else []
+            parts.sort(key=lambda a: a[0])  # the groups in the order of their first run
+            self._groups = {self._keys[self._key_code[a[0]]]: a for a in parts}
         return self._groups
 
     def inputs(self, q: np.ndarray, *, quiet: bool = False) -> tuple[np.ndarray, np.ndarray]:
