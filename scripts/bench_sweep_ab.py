@@ -155,6 +155,10 @@ class Plain:
 
     def __init__(self, env: dict[str, str] | None = None) -> None:
         saved = dict(os.environ)
+        # a LocalCluster's nanny writes its pre-spawn environment into this process's
+        # os.environ (distributed.nanny): a plain process starts without it unless given
+        for k in NANNY_ENV:
+            os.environ.pop(k, None)
         os.environ.update(env or {})
         try:
             self.conn, child = mp.get_context("spawn").Pipe()
@@ -212,6 +216,8 @@ def cluster(nanny_env: bool) -> tuple[Any, Any]:
     conf = dict(LOCAL_WORKER_CONFIG)
     if not nanny_env:  # None unsets a pre-spawn variable (distributed.nanny)
         conf.update({f"distributed.nanny.pre-spawn-environ.{k}": None for k in NANNY_ENV})
+        for k in NANNY_ENV:  # and what an earlier cluster's nanny left in os.environ
+            os.environ.pop(k, None)
     with dask.config.set(conf):
         c = LocalCluster(
             n_workers=2,
@@ -252,7 +258,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--chunks", default="600,1800", help="closed-loop chunk sizes (e)")
     ap.add_argument("--chunk-T", type=float, default=0.05, help="closed-loop T (e) [s]")
-    ap.add_argument("--only", default="abcde")
+    ap.add_argument("--only", default="abcdef", help="which factors (f: (b) on the closed loop)")
     ap.add_argument("--json", default=None, help="also write the raw numbers here")
     args = ap.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -263,14 +269,15 @@ def main() -> None:
     plain = Plain()
     plain2 = Plain()
     plain_env = Plain(NANNY_ENV)
-    c_nanny, cl_nanny = cluster(nanny_env=True)
-    dw = [DaskWorker(cl_nanny, a) for a in sorted(cl_nanny.scheduler_info()["workers"])]
+    plain_malloc = Plain({"MALLOC_TRIM_THRESHOLD_": NANNY_ENV["MALLOC_TRIM_THRESHOLD_"]})
+    plain_threads = Plain({k: v for k, v in NANNY_ENV.items() if k.endswith("_THREADS")})
     c_clean, cl_clean = cluster(nanny_env=False)
     dw_clean = [DaskWorker(cl_clean, a) for a in sorted(cl_clean.scheduler_info()["workers"])]
-    env_seen = cl_nanny.run(
-        lambda: {k: os.environ.get(k) for k in NANNY_ENV}, workers=[dw[0].address]
-    )
-    out["dask_worker_env"] = env_seen
+    c_nanny, cl_nanny = cluster(nanny_env=True)
+    dw = [DaskWorker(cl_nanny, a) for a in sorted(cl_nanny.scheduler_info()["workers"])]
+    for name, cl in (("dask_worker_env", cl_nanny), ("dask_no_nanny_env_worker_env", cl_clean)):
+        out[name] = cl.run(lambda: {k: os.environ.get(k) for k in NANNY_ENV})
+        print(name, out[name])
     arms: dict[str, list[Any]] = {}
 
     def add(name: str, value: Any) -> None:
@@ -278,7 +285,10 @@ def main() -> None:
 
     single = {
         "plain": plain,
+        "plain_again": plain2,  # A/A: how much two identical plain processes differ
         "plain_nanny_env": plain_env,
+        "plain_malloc_only": plain_malloc,
+        "plain_threads_only": plain_threads,
         "dask": dw[0],
         "dask_no_nanny_env": dw_clean[0],
     }
@@ -291,14 +301,20 @@ def main() -> None:
     sizes = [int(s) for s in args.chunks.split(",")]
     for rep in range(args.repeat):
         if set("ab") & set(args.only):
-            for name, w in single.items():
+            names = list(single)
+            names = names[rep % len(names) :] + names[: rep % len(names)]  # rotated: no arm
+            for name in names:  # always first or last
+                w = single[name]
                 r = w.call("step_bare", "n1")
                 add(f"bare_{name}", r["wall"])
                 add(f"bare_{name}_cpu", r["cpu"])
         if "d" in args.only:
-            for mode in ("none", "all", "half"):
-                add(f"ids_{mode}", plain.call("step_bare", "n1", mode)["us_per_step"])
-            add("ids_all_bound", plain.call("step_bare", "n1_bound", "all", True)["us_per_step"])
+            arms_d = [("none", "n1", "none", False), ("all", "n1", "all", False)]
+            arms_d += [("half", "n1", "half", False), ("all_bound", "n1_bound", "all", True)]
+            for name, key, mode, bind in arms_d[rep % 4 :] + arms_d[: rep % 4]:  # rotated
+                r = plain.call("step_bare", key, mode, bind)
+                add(f"ids_{name}", r["us_per_step"])
+                add(f"ids_{name}_cpu", 1e6 * r["cpu"] / r["steps"])
         if "c" in args.only:
             r1 = plain.call("step_bare", "n2")
             add("one_proc_nthread2", r1["wall"])
@@ -309,6 +325,12 @@ def main() -> None:
             r3 = together(dw, "step_bare", [("half",), ("half",)])
             add("two_dask_workers_nthread1", max(r["wall"] for r in r3))
             add("two_dask_workers_nthread1_cpu", sum(r["cpu"] for r in r3))
+        if "f" in args.only:  # the closed loop of a chunk in a plain process, env or not
+            for name, w in (("plain", plain), ("plain_malloc_only", plain_malloc)):
+                for size in sizes:
+                    r = w.call("closed_loop", spec, size, args.chunk_T)
+                    add(f"closed_{size}_{name}_cpu", r["cpu"])
+                    add(f"closed_{size}_{name}_wall", r["wall"])
         if "e" in args.only:
             for size in sizes:
                 r = dw[0].call("closed_loop", spec, size, args.chunk_T)
@@ -347,7 +369,32 @@ def main() -> None:
 
     maybe("(a) dask worker / plain process, wall", "bare_dask", "bare_plain")
     maybe("(a) dask worker / plain process, cpu", "bare_dask_cpu", "bare_plain_cpu")
+    maybe(
+        "A/A: plain process / another plain process, cpu", "bare_plain_again_cpu", "bare_plain_cpu"
+    )
     maybe("(b) plain with nanny env / plain, cpu", "bare_plain_nanny_env_cpu", "bare_plain_cpu")
+    maybe(
+        "(b) MALLOC_TRIM_THRESHOLD_ only / plain, cpu",
+        "bare_plain_malloc_only_cpu",
+        "bare_plain_cpu",
+    )
+    maybe("(b) *_NUM_THREADS only / plain, cpu", "bare_plain_threads_only_cpu", "bare_plain_cpu")
+    maybe(
+        "(a) dask worker without nanny env / plain, cpu",
+        "bare_dask_no_nanny_env_cpu",
+        "bare_plain_cpu",
+    )
+    maybe(
+        "(a) dask worker / dask without nanny env, cpu",
+        "bare_dask_cpu",
+        "bare_dask_no_nanny_env_cpu",
+    )
+    for size in sizes:
+        maybe(
+            f"(b) closed loop {size} runs, MALLOC_TRIM_THRESHOLD_ / plain, cpu",
+            f"closed_{size}_plain_malloc_only_cpu",
+            f"closed_{size}_plain_cpu",
+        )
     maybe(
         "(c) 2 processes / 1 process nthread=2, cpu",
         "two_proc_nthread1_cpu",
@@ -360,6 +407,11 @@ def main() -> None:
     )
     maybe(
         "(c) 2 dask workers / 1 process nthread=2", "two_dask_workers_nthread1", "one_proc_nthread2"
+    )
+    maybe("(d) ids=all / ids=None, cpu per step", "ids_all_cpu", "ids_none_cpu")
+    maybe("(d) ids=half / ids=None, cpu per step", "ids_half_cpu", "ids_none_cpu")
+    maybe(
+        "(d) ids=all + bound fields / ids=None, cpu per step", "ids_all_bound_cpu", "ids_none_cpu"
     )
     maybe("(d) ids=all / ids=None per step", "ids_all", "ids_none")
     maybe("(d) ids=half / ids=None per step", "ids_half", "ids_none")
@@ -379,7 +431,7 @@ def main() -> None:
     out["text"] = text
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1, default=str))
-    for w in (plain, plain2, plain_env):
+    for w in (plain, plain2, plain_env, plain_malloc, plain_threads):
         w.close()
     for obj in (cl_nanny, c_nanny, cl_clean, c_clean):
         obj.close()

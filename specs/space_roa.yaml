@@ -18,6 +18,10 @@ grid:
   initial.psi1: {linspace: [-pi + pi/60, pi - pi/60, 60]}
   initial.psi2: {linspace: [-pi + pi/60, pi - pi/60, 60]}
 # runs per task: the controller's per-instant cost is paid once per batch, so larger batches
-# spend a smaller share of the time outside the physics (docs/performance.md); 6 chunks keep
-# both workers of a 2-core LocalCluster busy to the end (chunks deal the grid round robin)
-chunk_size: 600
+# spend a smaller share of the time outside the physics (docs/performance.md): 1.9 % of the
+# stepping's CPU time for 1800 runs, 3.7 % for 600 (scripts/bench_sweep_phases.py). Two
+# chunks of 1800 keep both workers of a 2-core LocalCluster busy to the end: the grid dealt
+# round robin gives each chunk every other start: their simulated seconds differ by 0.1 %
+# on the reduced model of the same grid (6 chunks of 600 on 2 workers: 0.4 %). On W workers,
+# ceil(3600 / W) keeps each of them busy.
+chunk_size: 1800

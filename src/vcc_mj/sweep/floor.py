@@ -16,7 +16,7 @@ import time
 from typing import Any
 
 #: share of a chunk's physics steps its floor measurement steps (its cost to the sweep)
-FLOOR_SHARE = 0.005
+FLOOR_SHARE = 0.0025
 #: runs of the bare batch (its per-step cost does not depend on the batch's size, measured:
 #: scripts/bench_sweep_ab.py) and the bounds of the physics steps it takes
 FLOOR_RUNS = 64

@@ -67,9 +67,11 @@ LOCAL_WORKER_CONFIG = {
 #: variables of Dask's ``distributed.nanny.pre-spawn-environ`` the sweep's LocalCluster starts
 #: its workers without. MALLOC_TRIM_THRESHOLD_ (65536 by Dask's default) switches off glibc's
 #: dynamic mmap threshold: every allocation of 128 KiB or more then maps fresh pages and faults
-#: them in, on every call (measured with scripts/bench_sweep_ab.py, in CPU time, interleaved:
-#: bare stepping in a plain process with it / without it 1.02, 6 of 6 pairs above 1.02).
-#: A chunk keeps no data on its worker, which is what the trimming is for.
+#: them in, at every call. A chunk keeps no data on its worker (what the trimming is for), and
+#: its closed loop allocates such arrays at every control instant: 1206 minor page faults in 10
+#: instants of a 600-run chunk with it, 203 without. Its cost is small (scripts/bench_sweep_ab.py,
+#: CPU time, interleaved: the closed loop with / without it 1.013 for 600 runs, 1.019 for 1800,
+#: against a spread of +-1-3 % between two identical processes; bare stepping 1.002).
 LOCAL_WORKER_UNSET_ENV = ("MALLOC_TRIM_THRESHOLD_",)
 
 
