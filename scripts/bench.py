@@ -304,7 +304,8 @@ def main() -> None:
     ap.add_argument(
         "--split",
         action="store_true",
-        help="with --sweep: also the first two chunks' runs on 1 worker and on --workers",
+        help="with --sweep: also two chunks of the first runs (<= 600 each) on 1 worker and on "
+        "--workers",
     )
     ap.add_argument(
         "--throughput",

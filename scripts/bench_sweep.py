@@ -11,8 +11,8 @@ spec's model:
 * in each worker right after each of its chunks (summary.json ``floor``,
   :mod:`vcc_mj.sweep.floor`): the same core, neighbours and load as the chunk.
 
-``--split``: the first two chunks' runs again, on a LocalCluster of 1 worker and of 2 (the
-1-vs-2-worker split of the same chunks).
+``--split``: two chunks of the spec's first runs (at most 600 each) again, on a LocalCluster of 1
+worker and of ``workers`` (the 1-vs-2-worker split of the same chunks).
 """
 
 from __future__ import annotations
@@ -171,11 +171,17 @@ def bench_sweep(
     return "\n".join(lines)
 
 
+#: runs per chunk of ``--split`` at most (two chunks: a few minutes on 1 worker)
+SPLIT_CHUNK = 600
+
+
 def _split(spec: Any, workers: int) -> list[str]:
-    """The first two chunks' runs on 1 worker and on ``workers`` (the same chunks)."""
+    """Two chunks of the spec's first runs (at most :data:`SPLIT_CHUNK` each) on 1 worker and
+    on ``workers``: the same chunks."""
     from vcc_mj.sweep import run_sweep
 
-    sub = dataclasses.replace(spec, points=spec.points[: 2 * spec.chunk_size])
+    size = min(spec.chunk_size, SPLIT_CHUNK)
+    sub = dataclasses.replace(spec, points=spec.points[: 2 * size], chunk_size=size)
     rows = []
     for w in (1, workers):
         with tempfile.TemporaryDirectory() as tmp:
@@ -186,7 +192,7 @@ def _split(spec: Any, workers: int) -> list[str]:
         rows.append((w, wall, sim, res.summary["floor"]["floor_to_wall"]))
     (w1, wall1, sim1, f1), (w2, wall2, sim2, f2) = rows
     return [
-        f"1 against {workers} workers on the same two chunks ({len(sub)} runs, "
+        f"1 against {workers} workers on the same two chunks (the spec's first {len(sub)} runs, "
         f"{sim1:.0f} simulated s; `--split`):",
         "",
         "| workers | wall [s] | simulated s / wall s | floor in the workers / wall |",
