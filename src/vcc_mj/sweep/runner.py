@@ -54,7 +54,11 @@ LOCAL, IN_PROCESS, THREADS, AUTO = "local", "inprocess", "threads", "auto"
 #: spilling (a chunk keeps no data on a worker). Measured on the 3,600-run space_roa sweep
 #: in two chunks of 1800: each chunk took 144-147 s with Dask's defaults, 135-139 s without
 #: the profiler, 126-128 s with these settings -- as long as the same chunk in a plain
-#: process next to another (127 s).
+#: process next to another (127 s). The system monitor (psutil's CPU, memory and disk counters
+#: every 0.5 s, for the dashboard) samples every 10 s, without the disk: a worker's bare stepping
+#: took 1.011-1.016 of a plain process's CPU time with Dask's monitor, 1.005-1.010 with this one
+#: (quiet / Dask's: paired median 0.995 in two runs of 15 rotated pairs;
+#: scripts/bench_sweep_monitor.py).
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
@@ -62,6 +66,8 @@ LOCAL_WORKER_CONFIG = {
     "distributed.worker.memory.target": False,
     "distributed.worker.memory.spill": False,
     "distributed.worker.memory.pause": False,
+    "distributed.admin.system-monitor.interval": "10s",
+    "distributed.admin.system-monitor.disk": False,
 }
 
 #: variables of Dask's ``distributed.nanny.pre-spawn-environ`` the sweep's LocalCluster starts
