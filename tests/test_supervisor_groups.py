@@ -56,7 +56,7 @@ def test_groups_equal_the_definition_at_every_instant_mujoco(monkeypatch):
 def test_groups_equal_the_definition_at_every_instant_reduced(monkeypatch):
     seen = _checked(monkeypatch)
     cfg = load_config(
-        "space_robot", ["simulation.T=1.0", "schedule.Ts=0.4", "schedule.depart=true"]
+        "space_robot", ["simulation.T=0.3", "schedule.Ts=0.1", "schedule.depart=true"]
     )
-    simulate_batch_reduced(cfg, q0=_starts(cfg, 16))
-    assert seen[0] > 0
+    simulate_batch_reduced(cfg, q0=_starts(cfg, 8), compiled=False)  # numpy: the loop steps
+    assert seen[0] > 100
