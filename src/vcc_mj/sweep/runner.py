@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -27,6 +28,7 @@ import numpy as np
 from ..config import Config, validate
 from ..errors import ConfigError
 from ..progress import on_terminal
+from .floor import chunk_floor
 from .io import (
     check_out_dir,
     finished_chunks,
@@ -52,7 +54,11 @@ LOCAL, IN_PROCESS, THREADS, AUTO = "local", "inprocess", "threads", "auto"
 #: spilling (a chunk keeps no data on a worker). Measured on the 3,600-run space_roa sweep
 #: in two chunks of 1800: each chunk took 144-147 s with Dask's defaults, 135-139 s without
 #: the profiler, 126-128 s with these settings -- as long as the same chunk in a plain
-#: process next to another (127 s).
+#: process next to another (127 s). The system monitor (psutil's CPU, memory and disk counters
+#: every 0.5 s, for the dashboard) samples every 10 s, without the disk: a worker's bare stepping
+#: took 1.011-1.016 of a plain process's CPU time with Dask's monitor, 1.005-1.010 with this one
+#: (quiet / Dask's: paired median 0.995 in two runs of 15 rotated pairs;
+#: scripts/bench_sweep_monitor.py).
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
@@ -60,7 +66,45 @@ LOCAL_WORKER_CONFIG = {
     "distributed.worker.memory.target": False,
     "distributed.worker.memory.spill": False,
     "distributed.worker.memory.pause": False,
+    "distributed.admin.system-monitor.interval": "10s",
+    "distributed.admin.system-monitor.disk": False,
 }
+
+#: variables of Dask's ``distributed.nanny.pre-spawn-environ`` the sweep's LocalCluster starts
+#: its workers without. MALLOC_TRIM_THRESHOLD_ (65536 by Dask's default) switches off glibc's
+#: dynamic mmap threshold: every allocation of 128 KiB or more then maps fresh pages and faults
+#: them in, at every call. A chunk keeps no data on its worker (what the trimming is for), and
+#: its closed loop allocates such arrays at every control instant: 1206 minor page faults in 10
+#: instants of a 600-run chunk with it, 203 without. Its cost is small (scripts/bench_sweep_ab.py,
+#: CPU time, interleaved: the closed loop with / without it 1.013 for 600 runs, 1.019 for 1800,
+#: against a spread of +-1-3 % between two identical processes; bare stepping 1.002).
+LOCAL_WORKER_UNSET_ENV = ("MALLOC_TRIM_THRESHOLD_",)
+
+
+def local_cluster(n_workers: int) -> Any:
+    """The LocalCluster a sweep starts: ``n_workers`` processes of one thread, with
+    :data:`LOCAL_WORKER_CONFIG` and without :data:`LOCAL_WORKER_UNSET_ENV`. The caller's
+    ``os.environ`` is as it was after the start (a nanny writes its pre-spawn environment into
+    the process that runs it)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    unset = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in LOCAL_WORKER_UNSET_ENV}
+    saved = dict(os.environ)
+    try:
+        for k in LOCAL_WORKER_UNSET_ENV:  # a spawned worker inherits this process's environment
+            os.environ.pop(k, None)
+        with dask.config.set({**LOCAL_WORKER_CONFIG, **unset}):  # the workers take it at start
+            return LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
 
 
 def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]]:
@@ -75,12 +119,15 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         gains=chunk.gains or None,
         schedules=chunk.schedules,
     )
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     if model == "mujoco":
         res = simulate_batch_mujoco(cfg, nthread=nthread, **kwargs)
     else:
         res = simulate_batch_reduced(cfg, **kwargs)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    floor = {"floor_s": math.nan, "bare_rate": math.nan}
+    if model == "mujoco":  # the chunk's floor, measured here and now (vcc_mj.sweep.floor)
+        floor = chunk_floor(cfg, float(res.info["simulated_seconds"]), nthread)
     B = chunk.B
     coords = cfg.coordinates
     inputs = make_system(cfg).inputs
@@ -114,6 +161,14 @@ def run_chunk(chunk: Chunk, model: str, nthread: int = 1) -> dict[str, list[Any]
         chunk_wall_time_s=np.full(B, wall),
         # of which in MuJoCo's stepping (NaN: the reduced model)
         chunk_physics_time_s=np.full(B, res.info.get("physics_wall_time_s", np.nan)),
+        # the CPU time of the chunk's thread: its wall time less what the machine's other
+        # processes took of its core
+        chunk_cpu_time_s=np.full(B, cpu),
+        # the chunk's simulated seconds at the bare stepping rate of its worker (NaN: the
+        # reduced model)
+        chunk_floor_s=np.full(B, floor["floor_s"]),
+        chunk_simulated_s=np.full(B, float(res.info.get("simulated_seconds", np.nan))),
+        chunk_worker=[f"{socket.gethostname()}:{os.getpid()}"] * B,  # its process
     )
     return {k: np.asarray(v).tolist() for k, v in cols.items()}
 
@@ -142,19 +197,10 @@ class _Executor:
     def __enter__(self) -> _Executor:
         if self.scheduler in (IN_PROCESS, THREADS) or self.client is not None:
             return self
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
 
         if self.scheduler == LOCAL:
-            import dask
-
-            with dask.config.set(LOCAL_WORKER_CONFIG):  # the workers take it when they start
-                cluster = LocalCluster(
-                    n_workers=self.workers or os.cpu_count() or 1,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
+            cluster = local_cluster(self.workers or os.cpu_count() or 1)
             self._own.append(cluster)
             self.client = Client(cluster)
         else:
@@ -170,6 +216,14 @@ class _Executor:
 
     def _threads(self, chunks: list[Chunk], model: str) -> Iterator[tuple[Chunk, dict]]:
         yield from _thread_results(chunks, model, self.workers or os.cpu_count() or 1)
+
+    def n_workers(self) -> int:
+        """How many chunks run at once: the cluster's workers, the threads, or 1."""
+        if self.client is not None:
+            return max(1, len(self.client.scheduler_info().get("workers", {})))
+        if self.scheduler == THREADS:
+            return self.workers or os.cpu_count() or 1
+        return 1
 
     def __exit__(self, *exc: object) -> None:
         for obj in self._own:  # the client first, then its cluster
@@ -352,6 +406,7 @@ def run_sweep(
             if bar is not None:
                 bar.close()
             columns = _rows(spec, configs, chunks, done)
+            wall = time.perf_counter() - t0
             summary = write_summary(
                 out,
                 spec,
@@ -360,10 +415,11 @@ def run_sweep(
                 chunks=len(chunks),
                 chunks_done=len(done),
                 computed=len(computed),
-                wall_time_s=time.perf_counter() - t0,
+                wall_time_s=wall,
                 scheduler=where,
                 workers=workers,
                 timing=_timing(t0, t_valid, t_plan, t_up, [done[i] for i in computed]),
+                floor=_floor([done[i] for i in computed], ex.n_workers(), wall),
             )
             write_results(out, columns)
             if preload is not None:
@@ -392,7 +448,43 @@ def _timing(
     physics = total("chunk_physics_time_s")
     if chunks and math.isfinite(physics):  # MuJoCo chunks computed by this call
         out["chunks_physics_s"] = physics
+        out["chunks_floor_s"] = total("chunk_floor_s")
+    out["chunks_cpu_s"] = total("chunk_cpu_time_s")
     return out
+
+
+def _floor(chunks: list[dict[str, list]], workers: int, wall: float) -> dict[str, Any] | None:
+    """The floor of the chunks this call computed (MuJoCo; None: no chunk has one): their
+    simulated seconds at the bare stepping rate each chunk's worker measured after it
+    (:mod:`vcc_mj.sweep.floor`), as wall time on ``workers`` workers, its ratio to this call's
+    wall time, and the split by worker -- each worker's chunks, their wall, CPU, physics and
+    floor time [s] and simulated seconds."""
+    floors = [c for c in chunks if c.get("chunk_floor_s") and math.isfinite(c["chunk_floor_s"][0])]
+    if not floors:
+        return None
+    split: dict[str, dict[str, float]] = {}
+    keys = (
+        ("wall_s", "chunk_wall_time_s"),
+        ("cpu_s", "chunk_cpu_time_s"),
+        ("physics_s", "chunk_physics_time_s"),
+        ("floor_s", "chunk_floor_s"),
+        ("simulated_s", "chunk_simulated_s"),
+    )
+    for c in floors:
+        w = split.setdefault(c["chunk_worker"][0], {"chunks": 0, **{k: 0.0 for k, _ in keys}})
+        w["chunks"] += 1
+        for k, col in keys:
+            w[k] += float(c[col][0])
+    floor_s = sum(w["floor_s"] for w in split.values())
+    simulated = sum(w["simulated_s"] for w in split.values())
+    return {
+        "workers": workers,
+        "simulated_s": simulated,
+        "floor_wall_s": floor_s / workers,
+        # 1: the sweep ran as fast as bare stepping of its simulated seconds on its workers
+        "floor_to_wall": floor_s / workers / wall if wall > 0 else math.nan,
+        "per_worker": {k: split[k] for k in sorted(split)},
+    }
 
 
 def _rows(
@@ -424,10 +516,13 @@ __all__ = [
     "AUTO",
     "IN_PROCESS",
     "LOCAL",
+    "LOCAL_WORKER_CONFIG",
+    "LOCAL_WORKER_UNSET_ENV",
     "THREADS",
     "SweepOutcome",
     "choose_scheduler",
     "first_run",
+    "local_cluster",
     "run_chunk",
     "run_sweep",
 ]
