@@ -216,6 +216,9 @@ def test_the_files_kv_passes_and_a_stiff_one_warns():
     assert "(0.000, -1.500, 0.000, 1.500) rad" in stiff.warnings[0]
     # an implicit integrator takes the servos' damping implicitly: no limit
     assert servo_check(model, srobot, plan, 850.0, 5e-5, "implicitfast", sc.phi0).refusal() is None
+    # the config's own servos: kv, timestep and integrator read from its mujoco section
+    stiff_sc = SpatialScenario.of(load_config(NAME, [*SOFT, "mujoco.kv=600"]))
+    assert stiff_sc.servo_check(model, srobot, plan) == stiff
 
 
 # ---- slow: MuJoCo to convergence -----------------------------------------------------------------

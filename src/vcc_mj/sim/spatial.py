@@ -134,6 +134,21 @@ class SpatialScenario:
         p = self.planner
         return SpatialPlanner(smap, margin=p["margin"], library=p["library"], seed=p["seed"])
 
+    def servo_check(self, model: mujoco.MjModel, srobot: Any, plan: Plan) -> ServoCheck:
+        """:func:`servo_check` of ``plan`` on ``model`` at this config's servos (``mujoco.kv``,
+        ``mujoco.timestep``, ``mujoco.integrator``) from its start joints ``phi0``: the one
+        place the run and ``vcc-mj check`` read those settings for it."""
+        m = self.mujoco
+        return servo_check(
+            model,
+            srobot,
+            plan,
+            float(m["kv"]),
+            float(m["timestep"]),
+            str(m["integrator"]),
+            self.phi0,
+        )
+
 
 # ---- the servos' stiffness against the step ---------------------------------------------------
 @dataclass(frozen=True)
@@ -615,15 +630,7 @@ def simulate_spatial(
     if model == "mujoco":
         plant: _Plant = MujocoPlant(sc, smap, progress)
         if first is not None:
-            check = servo_check(
-                plant.model,
-                srobot,
-                first,
-                float(sc.mujoco["kv"]),
-                float(sc.mujoco["timestep"]),
-                str(sc.mujoco["integrator"]),
-                sc.phi0,
-            )
+            check = sc.servo_check(plant.model, srobot, first)
             refused = check.refusal()
             if refused is not None:
                 raise refused
@@ -792,15 +799,7 @@ def diagnose_spatial(cfg: Any, *, predict: bool = False) -> SpatialDiagnosis:
         f"{plan.residual:.2g} rad on the model, {plan.duration(p['u_max'], p['accel']):.1f} s "
         f"at planner.u_max = {p['u_max']:g} rad/s, planner.accel = {p['accel']:g} rad/s^2"
     )
-    check = servo_check(
-        plant_model(sc),
-        srobot,
-        plan,
-        float(sc.mujoco["kv"]),
-        float(sc.mujoco["timestep"]),
-        str(sc.mujoco["integrator"]),
-        sc.phi0,
-    )
+    check = sc.servo_check(plant_model(sc), srobot, plan)
     limit = "no limit (implicit)" if check.limit is None else f"limit {check.limit:g}"
     lines.append(
         f"servo stiffness kv h / I_eff: {check.ratio:.3g} worst on the plan at "
