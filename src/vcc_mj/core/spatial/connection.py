@@ -37,6 +37,12 @@ from .rotations import qexp, qmul
 N_BASIS = 5
 #: The order of I_lock's entries in :attr:`SpatialMap.coef`.
 INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+#: A product of the hinges' bases whose coefficients are all at most this fraction of the
+#: largest coefficient is left out of the evaluation (:attr:`SpatialMap.support`): it is the
+#: fit's roundoff on a product the tree's kinematics makes zero. Measured on the bundled robots:
+#: the dropped ones at most 1.3e-16 of the largest, the kept ones at least 2e-3 of it; 545 of
+#: the two-arm satellite's 625 products are dropped, so the map costs an eighth to evaluate.
+SUPPORT_CUT = 1e-12
 
 
 def hinge_basis(x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -89,6 +95,9 @@ class SpatialMap:
         the joints' ranges [rad] (-inf, inf where a joint has none).
     source
         where the map came from (file name), for messages.
+    support
+        (derived) the indices of the products the map is evaluated on: those with a
+        coefficient above :data:`SUPPORT_CUT` of the largest (:meth:`basis`).
     """
 
     joints: tuple[str, ...]
@@ -110,6 +119,13 @@ class SpatialMap:
         object.__setattr__(self, "coef", c)
         object.__setattr__(self, "lower", tuple(self.lower) or (-np.inf,) * n)
         object.__setattr__(self, "upper", tuple(self.upper) or (np.inf,) * n)
+        big = np.max(np.abs(c), axis=1)
+        rows = np.flatnonzero(big > SUPPORT_CUT * np.max(big, initial=0.0))
+        object.__setattr__(self, "support", rows)
+        # each kept product's factor per hinge: its base-5 digits, the first joint slowest
+        digits = (rows[:, None] // N_BASIS ** np.arange(n - 1, -1, -1)) % N_BASIS
+        object.__setattr__(self, "_digits", digits)
+        object.__setattr__(self, "_coef", np.ascontiguousarray(c[rows]))
 
     @property
     def n(self) -> int:
@@ -123,10 +139,33 @@ class SpatialMap:
             inertia[..., r, s] = inertia[..., s, r] = v[..., c]
         return inertia, v[..., 6:].reshape(*v.shape[:-1], 3, n)
 
+    def basis(self, phi: ArrayLike, derivatives: bool = False) -> np.ndarray:
+        """:func:`tensor_basis` at phi (..., n) on the :attr:`support` only: shape
+        (..., len(support)), with ``derivatives`` (..., 1 + n, len(support)) (the products,
+        then their derivatives by each joint). ``basis(phi) @ coef[support]`` is the map."""
+        phi = np.asarray(phi, float)
+        n = self.n
+        b, db = hinge_basis(phi)  # (..., n, 5)
+        dig = self._digits  # type: ignore[attr-defined]
+        f = [b[..., j, dig[:, j]] for j in range(n)]
+        if not derivatives:
+            out = f[0]
+            for j in range(1, n):
+                out = out * f[j]
+            return out
+        df = [db[..., j, dig[:, j]] for j in range(n)]
+        rows = []
+        for k in range(-1, n):
+            out = df[0] if k == 0 else f[0]
+            for j in range(1, n):
+                out = out * (df[j] if j == k else f[j])
+            rows.append(out)
+        return np.stack(rows, axis=-2)
+
     def inertia_and_coupling(self, phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """I_lock (..., 3, 3) and Sigma (..., 3, n) at joint values phi (..., n) [kg m^2], in
         the body frame about the centre of mass."""
-        return self._split(tensor_basis(phi) @ self.coef)
+        return self._split(self.basis(phi) @ self._coef)  # type: ignore[attr-defined]
 
     def connection(self, phi: ArrayLike) -> np.ndarray:
         """A = -I_lock^-1 Sigma (..., 3, n) at phi (..., n): omega = A phi_dot [rad/s per rad/s]."""
@@ -136,7 +175,7 @@ class SpatialMap:
     def connection_derivatives(self, phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """A (..., 3, n) and its derivatives dA (..., n, 3, n), dA[..., k, :, j] = d A_j / d phi_k,
         at phi (..., n): d A = -I^-1 (d Sigma + d I A), exact on the basis."""
-        v = tensor_basis(phi, derivatives=True) @ self.coef  # (..., 1 + n, 6 + 3n)
+        v = self.basis(phi, derivatives=True) @ self._coef  # type: ignore[attr-defined]
         inertia, coupling = self._split(v)
         A = -np.linalg.solve(inertia[..., 0, :, :], coupling[..., 0, :, :])
         rhs = coupling[..., 1:, :, :] + inertia[..., 1:, :, :] @ A[..., None, :, :]
@@ -205,6 +244,7 @@ def _batch_size(path: JointPath) -> int:
 __all__ = [
     "INERTIA_ENTRIES",
     "N_BASIS",
+    "SUPPORT_CUT",
     "JointPath",
     "SpatialMap",
     "hinge_basis",

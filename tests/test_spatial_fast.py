@@ -1,0 +1,75 @@
+"""The spatial reduced model's fast evaluation against its reference (the dense tensor basis).
+
+:class:`~vcc_mj.core.spatial.connection.SpatialMap` evaluates I_lock and Sigma on the products
+of the hinges' bases that carry a coefficient (its ``support``); the dense product of every
+basis function with every coefficient is the reference. Both are evaluated here in one process.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vcc_mj.core.spatial.connection import (
+    N_BASIS,
+    SUPPORT_CUT,
+    SpatialMap,
+    tensor_basis,
+)
+from vcc_mj.multibody.mjcf import resolve_path
+from vcc_mj.multibody.spatial import load_spatial
+
+ROBOTS = {
+    "two_arm_satellite": ("yaw1", "pitch1", "yaw2", "pitch2"),
+    "three_appendage_satellite": ("hinge1", "hinge2", "hinge3"),
+}
+
+
+def _map(name: str) -> SpatialMap:
+    return load_spatial(resolve_path(f"assets/robots/{name}/scene.xml"), "base", ROBOTS[name])[2]
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_the_support_separates_the_coefficients_from_the_fits_roundoff(name):
+    smap = _map(name)
+    big = np.max(np.abs(smap.coef), axis=1)
+    kept = np.zeros(len(big), bool)
+    kept[smap.support] = True
+    # a gap of more than ten orders around the cut: the kept products are the kinematics'
+    # (>= 1e-3 of the largest), the dropped ones the fit's roundoff (<= 1e-15 of it)
+    assert big[kept].min() > 1e-3 * big.max() and big[~kept].max() < 1e-15 * big.max()
+    assert SUPPORT_CUT * big.max() < big[kept].min()
+    assert 0 < kept.sum() < N_BASIS**smap.n
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_the_map_on_its_support_equals_the_dense_basis(name):
+    """To 1e-14 of the largest entry: what the dropped products can add is their coefficients
+    (<= 1e-15 of the largest) times basis values of at most 1 in magnitude, plus roundoff."""
+    smap = _map(name)
+    phi = np.random.default_rng(3).uniform(-1.6, 1.6, (500, smap.n))
+    inertia, coupling = smap.inertia_and_coupling(phi)
+    ref = tensor_basis(phi) @ smap.coef  # I_lock's six entries, then Sigma row-major
+    n = smap.n
+    assert np.max(np.abs(coupling.reshape(-1, 3 * n) - ref[:, 6:])) <= 1e-14 * np.max(np.abs(ref))
+    assert np.max(np.abs(inertia[:, 0, 0] - ref[:, 0])) <= 1e-14 * np.max(np.abs(ref))
+    assert np.max(np.abs(inertia[:, 1, 2] - ref[:, 5])) <= 1e-14 * np.max(np.abs(ref))
+    ref = tensor_basis(phi, derivatives=True) @ smap.coef
+    fast = smap.basis(phi, derivatives=True) @ smap.coef[smap.support]
+    assert np.max(np.abs(fast - ref)) <= 1e-14 * np.max(np.abs(ref))
+
+
+def test_a_full_map_keeps_every_product():
+    """Random coefficients (no structural zero): every product is kept, and the support's
+    basis is the dense tensor basis itself (the same products in the same order)."""
+    rng = np.random.default_rng(0)
+    n = 3
+    coef = rng.normal(size=(N_BASIS**n, 6 + 3 * n))
+    smap = SpatialMap(("a", "b", "c"), coef)
+    assert np.array_equal(smap.support, np.arange(N_BASIS**n))
+    phi = rng.uniform(-3, 3, (7, 2, n))
+    assert smap.basis(phi).shape == (7, 2, N_BASIS**n)
+    assert np.allclose(smap.basis(phi), tensor_basis(phi), rtol=1e-15, atol=1e-15)
+    assert np.allclose(
+        smap.basis(phi, derivatives=True), tensor_basis(phi, derivatives=True), rtol=0, atol=1e-15
+    )
