@@ -260,16 +260,34 @@ def servo_check(
 # ---- the plants ---------------------------------------------------------------------------------
 class _Recorder:
     """Samples of a run (every ``output_dt``, rounded to control instants) and its
-    statistics."""
+    statistics.
+
+    The rows (:func:`_columns`' order) are filled in place in a buffer that doubles when full;
+    the geodesic error column is computed from the rows' quaternions in one batch when the
+    table is read (:meth:`table`), not per sample."""
 
     def __init__(self, n: int) -> None:
-        self.rows: list[np.ndarray] = []
         self.n = n
+        self.buf = np.empty((256, 13 + 3 * n))
+        self.size = 0
         self.max_speed = 0.0
         self.max_L = 0.0
 
-    def add(self, t, q, phi, dphi, omega, ctrl, L, err, plan) -> None:
-        self.rows.append(np.concatenate([[t], q, phi, dphi, omega, ctrl, L, [err, plan]]))
+    def row(self) -> np.ndarray:
+        """The next row (a view into the buffer) for the caller to fill."""
+        if self.size == len(self.buf):
+            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
+        self.size += 1
+        return self.buf[self.size - 1]
+
+    def add(self, t, q, phi, dphi, omega, ctrl, L, plan) -> None:
+        self.row()[:] = np.concatenate([[t], q, phi, dphi, omega, ctrl, L, [np.nan, plan]])
+
+    def table(self, q_target: np.ndarray) -> np.ndarray:
+        """The samples (rows, columns), their geodesic error from ``q_target`` filled in."""
+        data = self.buf[: self.size].copy()
+        data[:, -2] = geodesic(data[:, 1:5], q_target)
+        return data
 
 
 class _Plant:
@@ -306,8 +324,7 @@ class _Plant:
         """The sample at t = 0 (at rest, zero momentum)."""
         n = len(self.sc.actuated)
         q, phi = self.true_state()
-        err = float(geodesic(q, self.sc.q_target))
-        self.rec.add(0.0, q, phi, np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(3), err, 0)
+        self.rec.add(0.0, q, phi, np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(3), 0)
 
     def _tick(self) -> None:
         self.k += 1
@@ -366,8 +383,7 @@ class ReducedPlant(_Plant):
 
     def _sample(self, rate: np.ndarray, omega: np.ndarray) -> None:
         self.rec.max_speed = max(self.rec.max_speed, float(np.max(np.abs(rate))))
-        err = float(geodesic(self.q, self.sc.q_target))
-        self.rec.add(self.t, self.q, self.phi, rate, omega, rate, np.zeros(3), err, self.plans)
+        self.rec.add(self.t, self.q, self.phi, rate, omega, rate, np.zeros(3), self.plans)
 
 
 @dataclass(frozen=True)
@@ -413,6 +429,11 @@ class MujocoPlant(_Plant):
         mujoco.mj_forward(m, d)
         self.sub = round(self.dt / m.opt.timestep)
         self.kp = float(sc.planner["k_p"])
+        # what every control instant reads and writes, as views fixed here (a hinge block
+        # contiguous in qpos / qvel is a slice: a view, no copy per read)
+        self._phi = _contiguous(self.jq)
+        self._dphi = _contiguous(self.jv)
+        self._ctrl = d.ctrl
 
     def true_state(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data
@@ -433,7 +454,12 @@ class MujocoPlant(_Plant):
         return self.data.qvel[self.jv].copy()
 
     def _track(self, phi_ref: np.ndarray, dphi_ref: np.ndarray) -> None:
-        self.command(dphi_ref + self.kp * (phi_ref - self.data.qpos[self.jq]))
+        # u = dphi_ref + k_p (phi_ref - phi), written into MuJoCo's ctrl (no temporaries)
+        u = self._ctrl
+        np.subtract(phi_ref, self.data.qpos[self._phi], out=u)
+        u *= self.kp
+        u += dphi_ref
+        self._advance()
 
     def command(self, u: np.ndarray) -> None:
         """The servos' set points u (n,) [rad/s] (clamped to their ctrlrange by MuJoCo) for
@@ -447,17 +473,23 @@ class MujocoPlant(_Plant):
         PlantStop
             on a non-finite state, a MuJoCo warning, a blow-up, or past ``simulation.T``.
         """
-        d, m = self.data, self.model
-        d.ctrl[:] = u
-        mujoco.mj_step(m, d, nstep=self.sub)
+        self._ctrl[:] = u
+        self._advance()
+
+    def _advance(self) -> None:
+        """One control period at the set points in ``ctrl``: the physics, the checks, the
+        record (:meth:`command`)."""
+        d = self.data
+        mujoco.mj_step(self.model, d, nstep=self.sub)
         self._tick()
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        # a sum is finite only if every term is (a NaN or an infinity propagates)
+        if not np.isfinite(d.qpos.sum() + d.qvel.sum()):
             raise PlantStop(
                 Status.FAILED,
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
-        speed = float(np.abs(d.qvel[self.jv]).max())
+        speed = float(np.abs(d.qvel[self._dphi]).max())
         if speed > _UNSTABLE_FACTOR * self.u_range:
             raise PlantStop(
                 Status.FAILED,
@@ -481,10 +513,16 @@ class MujocoPlant(_Plant):
                 f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
             )
         if self.k % self.every == 0:
-            q, phi = self.true_state()
-            err = float(geodesic(q, self.sc.q_target))
-            omega = d.qvel[self.va + 3 : self.va + 6]
-            rec.add(self.t, q, phi, d.qvel[self.jv], omega, d.ctrl, L.copy(), err, self.plans)
+            n, qa, va = len(self.jq), self.qa, self.va
+            r = rec.row()
+            r[0] = self.t
+            r[1:5] = d.qpos[qa + 3 : qa + 7]
+            r[5 : 5 + n] = d.qpos[self._phi]
+            r[5 + n : 5 + 2 * n] = d.qvel[self._dphi]
+            r[5 + 2 * n : 8 + 2 * n] = d.qvel[va + 3 : va + 6]
+            r[8 + 2 * n : 8 + 3 * n] = self._ctrl
+            r[8 + 3 * n : 11 + 3 * n] = L
+            r[12 + 3 * n] = self.plans
 
     def execute(self, plan: Plan) -> None:
         for seg in plan.segments:
@@ -498,6 +536,15 @@ class MujocoPlant(_Plant):
         end = np.asarray(plan.segments[-1].end, float)
         for _ in range(round(self.sc.planner["settle"] / self.dt)):
             self._track(end, np.zeros_like(end))
+
+
+def _contiguous(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice if it is a run of consecutive integers (indexing by it is then a
+    view), else itself."""
+    i = np.asarray(index, int)
+    if len(i) and np.array_equal(i, np.arange(i[0], i[0] + len(i))):
+        return slice(int(i[0]), int(i[0]) + len(i))
+    return i
 
 
 #: names of the randomised quantities of each body: its mass and principal inertias
@@ -688,8 +735,7 @@ def simulate_spatial(
     if status is Status.NOT_CONVERGED and within:  # stopped on time, yet at the target
         status, reason, message = Status.CONVERGED, None, None
     names, units = _columns(sc.actuated)
-    rows = plant.rec.rows
-    data = np.array(rows) if rows else np.zeros((0, len(names)))
+    data = plant.rec.table(sc.q_target)
     # the drift's scale: the base's share of the momentum |I_lock omega| at its largest over
     # the samples (a smooth quantity: the model evaluated on them in one batch)
     n = len(sc.actuated)
