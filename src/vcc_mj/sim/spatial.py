@@ -33,6 +33,8 @@ integrator's stability limit and refused above it (naming the joint and the post
 
 from __future__ import annotations
 
+import math
+import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -429,11 +431,16 @@ class MujocoPlant(_Plant):
         mujoco.mj_forward(m, d)
         self.sub = round(self.dt / m.opt.timestep)
         self.kp = float(sc.planner["k_p"])
-        # what every control instant reads and writes, as views fixed here (a hinge block
-        # contiguous in qpos / qvel is a slice: a view, no copy per read)
+        # what every control instant reads and writes, fixed here: a hinge block contiguous
+        # in qpos / qvel is a slice (a view, no copy per read); the per-instant checks read
+        # the few numbers they need as Python floats (one tolist, then scalar arithmetic:
+        # cheaper than a numpy call per check on arrays of ten)
         self._phi = _contiguous(self.jq)
         self._dphi = _contiguous(self.jv)
         self._ctrl = d.ctrl
+        self._take_q = operator.itemgetter(*(int(i) for i in self.jq))
+        self._take_v = operator.itemgetter(*(int(i) for i in self.jv))
+        self._speed_limit = _UNSTABLE_FACTOR * self.u_range
 
     def true_state(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data
@@ -453,12 +460,11 @@ class MujocoPlant(_Plant):
         """The hinges' speeds [rad/s]."""
         return self.data.qvel[self.jv].copy()
 
-    def _track(self, phi_ref: np.ndarray, dphi_ref: np.ndarray) -> None:
-        # u = dphi_ref + k_p (phi_ref - phi), written into MuJoCo's ctrl (no temporaries)
-        u = self._ctrl
-        np.subtract(phi_ref, self.data.qpos[self._phi], out=u)
-        u *= self.kp
-        u += dphi_ref
+    def _track(self, phi_ref: list[float], dphi_ref: list[float]) -> None:
+        # u = dphi_ref + k_p (phi_ref - phi), in float64 as numpy would (the same operations)
+        kp = self.kp
+        phi = self._take_q(self.data.qpos.tolist())
+        self._ctrl[:] = [v + kp * (r - x) for r, v, x in zip(phi_ref, dphi_ref, phi, strict=True)]
         self._advance()
 
     def command(self, u: np.ndarray) -> None:
@@ -482,15 +488,16 @@ class MujocoPlant(_Plant):
         d = self.data
         mujoco.mj_step(self.model, d, nstep=self.sub)
         self._tick()
+        qvel = d.qvel.tolist()
         # a sum is finite only if every term is (a NaN or an infinity propagates)
-        if not np.isfinite(d.qpos.sum() + d.qvel.sum()):
+        if not math.isfinite(sum(d.qpos.tolist()) + sum(qvel)):
             raise PlantStop(
                 Status.FAILED,
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
-        speed = float(np.abs(d.qvel[self._dphi]).max())
-        if speed > _UNSTABLE_FACTOR * self.u_range:
+        speed = max(map(abs, self._take_v(qvel)))
+        if speed > self._speed_limit:
             raise PlantStop(
                 Status.FAILED,
                 Reason.UNSTABLE,
@@ -499,13 +506,14 @@ class MujocoPlant(_Plant):
                 "numerically unstable (mujoco.kv h / I_eff too large)",
             )
         rec = self.rec
-        L = d.sensordata[self.L_adr : self.L_adr + 3]
-        L2 = float(L @ L)
+        a = self.L_adr
+        Lx, Ly, Lz = d.sensordata[a : a + 3].tolist()
+        L2 = Lx * Lx + Ly * Ly + Lz * Lz
         if L2 > rec.max_L * rec.max_L:
             rec.max_L = L2**0.5
         if speed > rec.max_speed:
             rec.max_speed = speed
-        if self.warnings.any():
+        if any(self.warnings.tolist()):
             names = [mujoco.mjtWarning(i).name for i, w in enumerate(self.warnings) if w]
             raise PlantStop(
                 Status.FAILED,
@@ -521,7 +529,7 @@ class MujocoPlant(_Plant):
             r[5 + n : 5 + 2 * n] = d.qvel[self._dphi]
             r[5 + 2 * n : 8 + 2 * n] = d.qvel[va + 3 : va + 6]
             r[8 + 2 * n : 8 + 3 * n] = self._ctrl
-            r[8 + 3 * n : 11 + 3 * n] = L
+            r[8 + 3 * n : 11 + 3 * n] = d.sensordata[a : a + 3]
             r[12 + 3 * n] = self.plans
 
     def execute(self, plan: Plan) -> None:
@@ -531,11 +539,12 @@ class MujocoPlant(_Plant):
             sk, sdot = prof.timeline(np.arange(self.dt, prof.duration + self.dt / 2, self.dt))
             phi, dphi = seg(sk)
             dphi = dphi * sdot[:, None]
-            for k in range(len(sk)):
-                self._track(phi[k], dphi[k])
-        end = np.asarray(plan.segments[-1].end, float)
+            for phi_k, dphi_k in zip(phi.tolist(), dphi.tolist(), strict=True):
+                self._track(phi_k, dphi_k)
+        end = np.asarray(plan.segments[-1].end, float).tolist()
+        rest = [0.0] * len(end)
         for _ in range(round(self.sc.planner["settle"] / self.dt)):
-            self._track(end, np.zeros_like(end))
+            self._track(end, rest)
 
 
 def _contiguous(index: np.ndarray) -> slice | np.ndarray:
