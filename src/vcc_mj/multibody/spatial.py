@@ -256,14 +256,25 @@ def effective_inertia(model: mujoco.MjModel, robot: SpatialRobot, phi) -> np.nda
     """The joints' effective inertia at phi: the Schur complement M_pp - M_pb M_bb^-1 M_bp of
     the mass matrix over the free base (n, n) [kg m^2] (attitude-free: the mass matrix of a
     free-floating tree does not depend on the base's pose)."""
-    probe = _Probe(model, robot)
-    probe(phi)
-    M = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, probe.data, M)
+    return _schur(_Probe(model, robot), [phi])[0]
+
+
+def _schur(probe: _Probe, postures) -> np.ndarray:
+    """:func:`effective_inertia` at each of ``postures`` (k, n) (k, n, n), on one probe (its
+    MjData reused), the Schur complements in one batch."""
+    model, d = probe.model, probe.data
+    M = np.zeros((len(postures), model.nv, model.nv))
+    for i, phi in enumerate(postures):
+        d.qpos[:] = model.qpos0
+        d.qpos[probe.qadr_base : probe.qadr_base + 3] = 0.0
+        d.qpos[probe.qadr_base + 3 : probe.qadr_base + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qpos[probe.qadr] = phi
+        mujoco.mj_forward(model, d)
+        mujoco.mj_fullM(model, d, M[i])
     b = list(range(probe.dadr_base, probe.dadr_base + 6))
     p = probe.dadr
-    Mbb, Mbp, Mpp = M[np.ix_(b, b)], M[np.ix_(b, p)], M[np.ix_(p, p)]
-    return Mpp - Mbp.T @ np.linalg.solve(Mbb, Mbp)
+    Mbb, Mbp, Mpp = M[:, b][:, :, b], M[:, b][:, :, p], M[:, p][:, :, p]
+    return Mpp - np.swapaxes(Mbp, -1, -2) @ np.linalg.solve(Mbb, Mbp)
 
 
 def servo_stiffness(
@@ -278,13 +289,13 @@ def servo_stiffness(
             lo, hi = j.range if j.limited[0] else (-np.pi, np.pi)
             axes.append(np.linspace(lo, hi, points))
         postures = itertools.product(*axes)
-    best = (np.inf, None, None)
-    for phi in postures:
-        w, V = np.linalg.eigh(effective_inertia(model, robot, phi))
-        if w[0] < best[0]:
-            best = (float(w[0]), tuple(float(x) for x in phi), V[:, 0])
-    inertia, phi, mode = best
-    return Stiffness(kv * h / inertia, inertia, phi, robot.actuated[int(np.argmax(np.abs(mode)))])
+    postures = [tuple(float(x) for x in phi) for phi in postures]
+    w, V = np.linalg.eigh(_schur(_Probe(model, robot), postures))
+    k = int(np.argmin(w[:, 0]))  # the first of the softest, as a loop over them would keep
+    inertia, mode = float(w[k, 0]), V[k, :, 0]
+    return Stiffness(
+        kv * h / inertia, inertia, postures[k], robot.actuated[int(np.argmax(np.abs(mode)))]
+    )
 
 
 __all__ = [
