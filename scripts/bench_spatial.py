@@ -4,10 +4,12 @@ One manoeuvre of a spatial config (default ``two_arm_satellite``: a half turn) t
 :func:`vcc_mj.sim.spatial.simulate_spatial` on MuJoCo -- planning, the servos' set points along
 the plan's timeline at the control rate, the plant's checks and its record, the re-plans from
 the measured attitude -- and, in the same process right after, bare ``mj_step`` of the same
-model from the same start for the same number of physics steps (the best of ``--repeat``).
-The ratio is the closed loop's wall time per physics step over bare stepping's; it is given
-with and without the planner's own time (its solves, measured by wrapping
-``SpatialPlanner.plan``), since planning is done once per plan, not per step.
+model from the same start for the same number of physics steps, the two interleaved (a run,
+then the bare stepping, ``--repeat`` times: on a shared machine both see the same load) and
+each the best of its ``--repeat``. The ratio is the closed loop's wall time per physics step
+over bare stepping's; it is given with and without the planner's own time (its solves,
+measured by wrapping ``SpatialPlanner.plan``), since planning is done once per plan, not per
+step.
 
     python scripts/bench_spatial.py [--config two_arm_satellite] [--repeat 3]
                                     [--write docs/performance.md]
@@ -48,7 +50,7 @@ class _TimedMujoco:
         self.seconds += time.perf_counter() - t0
 
 
-def bare_seconds(cfg, steps: int, repeat: int) -> float:
+def bare_seconds(cfg, steps: int, repeat: int = 1) -> float:
     """The best wall time [s] of ``steps`` bare mj_step of the config's plant model from its
     start state, the servos' set points zero."""
     sc = spatial.SpatialScenario.of(cfg)
@@ -84,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
             planning[0] += time.perf_counter() - t0
 
     planner_module.SpatialPlanner.plan = timed_plan  # type: ignore[method-assign]
-    best = None
+    best, bare, steps = None, np.inf, 0
+    timestep = float(spatial.SpatialScenario.of(cfg).mujoco["timestep"])
     for _ in range(args.repeat):
         planning[0] = 0.0
         t0 = time.perf_counter()
@@ -92,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
         wall = time.perf_counter() - t0
         if best is None or wall < best[0]:
             best = (wall, planning[0], res)
+        steps = round(res.info["manoeuvre_time"] / timestep)
+        bare = min(bare, bare_seconds(cfg, steps))
     # one more run with its physics timed inside the loop: the same motion's mj_step (the bare
     # stepping above holds the start posture, so the arms' collision pairs may differ)
     timed = _TimedMujoco(spatial.mujoco)
@@ -106,9 +111,6 @@ def main(argv: list[str] | None = None) -> int:
         planner_module.SpatialPlanner.plan = plan  # type: ignore[method-assign]
     wall, plan_s, res = best
     sc = spatial.SpatialScenario.of(cfg)
-    timestep = float(sc.mujoco["timestep"])
-    steps = round(res.info["manoeuvre_time"] / timestep)
-    bare = bare_seconds(cfg, steps, args.repeat)
     out = {
         "config": args.config,
         "status": res.status.value,
@@ -162,8 +164,9 @@ def report(r: dict, repeat: int) -> str:
 ({r["status"]}, {r["plans"]} plans, {r["manoeuvre_s"]:.1f} s simulated, geodesic error
 {r["geodesic_error_rad"]:.2e} rad) against bare `mj_step` of the same model for the same
 {steps:,} physics steps ({r["integrator"]} at {r["timestep_s"]:g} s, set points at
-{r["control_rate_hz"]:g} Hz), the best of {repeat} in one process. {cpu}, {os.cpu_count()}
-cores, load average {load} when it ended; MuJoCo {r["mujoco"]}, numpy {r["numpy"]}.
+{r["control_rate_hz"]:g} Hz), each the best of {repeat} in one process, interleaved.
+{cpu}, {os.cpu_count()} cores, load average {load} when it ended; MuJoCo {r["mujoco"]},
+numpy {r["numpy"]}.
 
 | | wall time [s] | per physics step [us] | against bare `mj_step` |
 |---|---|---|---|

@@ -14,6 +14,7 @@ from vcc_mj.core.spatial.connection import (
     N_BASIS,
     SUPPORT_CUT,
     SpatialMap,
+    inverse_symmetric3,
     tensor_basis,
 )
 from vcc_mj.multibody.mjcf import resolve_path
@@ -73,3 +74,15 @@ def test_a_full_map_keeps_every_product():
     assert np.allclose(
         smap.basis(phi, derivatives=True), tensor_basis(phi, derivatives=True), rtol=0, atol=1e-15
     )
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_the_adjugate_inverse_equals_lapacks_on_the_locked_inertia(name):
+    """I_lock over the joint box (condition number below 1e2 here): the adjugate inverse
+    equals numpy's LU inverse to 1e-13 relative."""
+    smap = _map(name)
+    phi = np.random.default_rng(4).uniform(-1.6, 1.6, (300, smap.n))
+    inertia, _ = smap.inertia_and_coupling(phi)
+    assert np.max(np.linalg.cond(inertia)) < 1e2
+    ref = np.linalg.inv(inertia)
+    assert np.max(np.abs(inverse_symmetric3(inertia) - ref)) <= 1e-13 * np.max(np.abs(ref))

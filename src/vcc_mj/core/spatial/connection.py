@@ -170,16 +170,17 @@ class SpatialMap:
     def connection(self, phi: ArrayLike) -> np.ndarray:
         """A = -I_lock^-1 Sigma (..., 3, n) at phi (..., n): omega = A phi_dot [rad/s per rad/s]."""
         inertia, coupling = self.inertia_and_coupling(phi)
-        return -np.linalg.solve(inertia, coupling)
+        return -(inverse_symmetric3(inertia) @ coupling)
 
     def connection_derivatives(self, phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """A (..., 3, n) and its derivatives dA (..., n, 3, n), dA[..., k, :, j] = d A_j / d phi_k,
         at phi (..., n): d A = -I^-1 (d Sigma + d I A), exact on the basis."""
         v = self.basis(phi, derivatives=True) @ self._coef  # type: ignore[attr-defined]
         inertia, coupling = self._split(v)
-        A = -np.linalg.solve(inertia[..., 0, :, :], coupling[..., 0, :, :])
+        inv = inverse_symmetric3(inertia[..., 0, :, :])
+        A = -(inv @ coupling[..., 0, :, :])
         rhs = coupling[..., 1:, :, :] + inertia[..., 1:, :, :] @ A[..., None, :, :]
-        return A, -np.linalg.solve(inertia[..., :1, :, :], rhs)
+        return A, -(inv[..., None, :, :] @ rhs)
 
     def curvature(self, phi: ArrayLike) -> np.ndarray:
         """F (..., n, n, 3) at phi (..., n): F[..., i, j] = d_i A_j - d_j A_i + A_i x A_j
@@ -190,6 +191,21 @@ class SpatialMap:
         d = np.swapaxes(dA, -1, -2)  # (..., n_k, n_j, 3): d_k A_j
         cross = np.cross(cols[..., :, None, :], cols[..., None, :, :])
         return d - np.swapaxes(d, -2, -3) + cross
+
+
+def inverse_symmetric3(m: ArrayLike) -> np.ndarray:
+    """The inverse of symmetric 3 x 3 matrices (..., 3, 3) by their adjugate over the
+    determinant (a few elementwise operations on the whole batch: a batched LU solve costs
+    several times more on 3 x 3 blocks). For I_lock, positive definite and well conditioned,
+    it equals ``np.linalg.inv`` to rounding (tests/test_spatial_fast.py)."""
+    m = np.asarray(m, float)
+    a, b, c = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    d, e, f = m[..., 1, 1], m[..., 1, 2], m[..., 2, 2]
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * A + b * B + c * C
+    adj = np.stack([A, B, C, B, D, E, C, E, F], axis=-1).reshape(m.shape)
+    return adj / det[..., None, None]
 
 
 #: A joint path: s (...) in [0, 1] -> (phi, dphi/ds), each (..., n) [rad, rad per unit s].
@@ -249,5 +265,6 @@ __all__ = [
     "SpatialMap",
     "hinge_basis",
     "holonomy",
+    "inverse_symmetric3",
     "tensor_basis",
 ]
