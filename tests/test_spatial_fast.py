@@ -86,3 +86,69 @@ def test_the_adjugate_inverse_equals_lapacks_on_the_locked_inertia(name):
     assert np.max(np.linalg.cond(inertia)) < 1e2
     ref = np.linalg.inv(inertia)
     assert np.max(np.abs(inverse_symmetric3(inertia) - ref)) <= 1e-13 * np.max(np.abs(ref))
+
+
+# ---- the MuJoCo loop's per-instant arithmetic and record -----------------------------------------
+def _plant():
+    from vcc_mj.config import load_config
+    from vcc_mj.sim.spatial import MujocoPlant, SpatialScenario
+
+    sc = SpatialScenario.of(load_config("two_arm_satellite"))
+    return MujocoPlant(sc, _map("two_arm_satellite"), None)
+
+
+def test_the_set_point_is_the_servo_law_in_float64_bit_for_bit():
+    """u = dphi_ref + k_p (phi_ref - phi) as numpy computes it, written to MuJoCo's ctrl by
+    the loop's scalar path (the same operations in the same order)."""
+    plant = _plant()
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        phi_ref, dphi_ref = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
+        phi = plant.data.qpos[plant.jq].copy()
+        expected = dphi_ref + plant.kp * (phi_ref - phi)
+        plant._track(phi_ref.tolist(), dphi_ref.tolist())
+        assert np.array_equal(plant.data.ctrl, expected)
+
+
+def test_the_record_holds_the_state_and_its_geodesic_error():
+    """The sampled rows are MuJoCo's state at the sample instants; the error column is the
+    geodesic distance of each row's quaternion from the target (computed once for all)."""
+    from vcc_mj.core.spatial.rotations import geodesic
+
+    plant = _plant()
+    plant.sample_start()
+    n = 4
+    fastest = 0.0
+    for k in range(2 * plant.every):
+        plant.command(np.full(n, 0.5))
+        fastest = max(fastest, float(np.max(np.abs(plant.data.qvel[plant.jv]))))
+        if (k + 1) % plant.every == 0:
+            row = plant.rec.buf[plant.rec.size - 1]
+            d = plant.data
+            assert np.array_equal(row[1:5], d.qpos[plant.qa + 3 : plant.qa + 7])
+            assert np.array_equal(row[5 : 5 + n], d.qpos[plant.jq])
+            assert np.array_equal(row[5 + n : 5 + 2 * n], d.qvel[plant.jv])
+            assert np.array_equal(row[8 + 2 * n : 8 + 3 * n], d.ctrl)
+    table = plant.rec.table(plant.sc.q_target)
+    assert table.shape == (3, 13 + 3 * n)
+    assert np.allclose(table[:, 0], [0.0, plant.every * plant.dt, 2 * plant.every * plant.dt])
+    assert np.array_equal(table[:, -2], geodesic(table[:, 1:5], plant.sc.q_target))
+    assert plant.rec.max_speed == fastest  # over every instant, not only the samples
+
+
+def test_servo_stiffness_batched_equals_the_postures_one_by_one():
+    import mujoco
+
+    from vcc_mj.multibody.spatial import effective_inertia, servo_stiffness
+
+    joints = ROBOTS["two_arm_satellite"]
+    model, srobot, _ = load_spatial(
+        resolve_path("assets/robots/two_arm_satellite/scene.xml"), "base", joints
+    )
+    assert isinstance(model, mujoco.MjModel)
+    postures = np.random.default_rng(6).uniform(-1.4, 1.4, (12, 4))
+    got = servo_stiffness(model, srobot, 200.0, 5e-5, postures=postures)
+    soft = [np.linalg.eigvalsh(effective_inertia(model, srobot, p))[0] for p in postures]
+    k = int(np.argmin(soft))
+    assert got.inertia == pytest.approx(soft[k], rel=1e-12)
+    assert got.posture == tuple(postures[k])
