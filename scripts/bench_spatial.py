@@ -86,13 +86,14 @@ def main(argv: list[str] | None = None) -> int:
             planning[0] += time.perf_counter() - t0
 
     planner_module.SpatialPlanner.plan = timed_plan  # type: ignore[method-assign]
-    best, bare, steps = None, np.inf, 0
+    best, bare, steps, first = None, np.inf, 0, None
     timestep = float(spatial.SpatialScenario.of(cfg).mujoco["timestep"])
     for _ in range(args.repeat):
         planning[0] = 0.0
         t0 = time.perf_counter()
         res = spatial.simulate_spatial(cfg, "mujoco")
         wall = time.perf_counter() - t0
+        first = wall if first is None else first
         if best is None or wall < best[0]:
             best = (wall, planning[0], res)
         steps = round(res.info["manoeuvre_time"] / timestep)
@@ -126,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         "bare_mj_step_wall_s": bare,
         "ratio": wall / bare,
         "ratio_without_planning": (wall - plan_s) / bare,
+        "first_run_wall_s": first,
+        "first_run_ratio": first / bare,
         "timed_run": {
             "wall_s": timed_wall,
             "planning_wall_s": timed_plan,
@@ -152,10 +155,12 @@ def report(r: dict, repeat: int) -> str:
     instants = round(r["manoeuvre_s"] * r["control_rate_hz"])
     sub = round(1 / (r["timestep_s"] * r["control_rate_hz"]))
     cpu = platform.processor() or platform.machine()
+    first_ratio = f"{r['first_run_ratio']:.2f}"
     rows = [
         ("bare `mj_step`", bare, "1"),
         ("the closed loop without the planner's solves", loop, f"**{loop / bare:.2f}**"),
-        ("the whole run (`simulate_spatial`)", whole, f"{whole / bare:.2f}"),
+        ("the whole run (`simulate_spatial`)", whole, f"**{whole / bare:.2f}**"),
+        ("its first run (the reduced model fitted)", r["first_run_wall_s"], first_ratio),
     ]
     table = "\n".join(f"| {a} | {w:.2f} | {1e6 * w / steps:.2f} | {x} |" for a, w, x in rows)
     return f"""## The spatial closed loop: `vcc-mj run {r["config"]} --model mujoco`
@@ -175,11 +180,20 @@ numpy {r["numpy"]}.
 In one more run with its `mj_step` calls timed, the physics of the manoeuvre's own motion
 took {t["physics_in_loop_s"]:.2f} s (bare stepping at the start posture: {bare:.2f} s), and the
 loop without the planner's solves cost **{t["loop_over_its_physics"]:.2f}x its own physics**.
-The planner's solves ({r["plans"]} plans) took {plan:.2f} s: once per plan, not per step, so
-they are given apart. Per control instant the loop adds {1e6 * (loop - bare) / instants:.0f} us
-to its {sub} physics steps: a segment's set points are evaluated for all its instants at once
-(`SpeedProfile.timeline`), and each instant reads fixed views of MuJoCo's arrays (the hinges'
-speeds, the momentum sensor, the warning counters).
+The floor of every ratio is bare `mj_step` of the same model for the same number of steps,
+from the start posture with the servos' set points zero (no contact in either: the bundled
+robots' links cannot touch inside their ranges). The planner's solves ({r["plans"]} plans)
+took {plan:.2f} s, once per plan, not per step: given apart, and included in the whole run.
+The process's first run also fits the reduced model from MuJoCo's momentum matrix
+(`load_spatial`, cached per file for the later runs), as every `vcc-mj run` does.
+
+Per control instant the loop adds {1e6 * (loop - bare) / instants:.0f} us to its {sub} physics
+steps (one `mj_step` call with `nstep`): the set points of a segment are evaluated for all its
+instants at once (`SpeedProfile.timeline`); each instant computes the servo law, its fault
+checks and the momentum's maximum on a few Python floats read from MuJoCo's arrays, and a
+sample is written into a preallocated row buffer whose geodesic errors are computed once at
+the end. The solves evaluate the reduced model on the products of the hinges' bases that carry
+a coefficient (80 of 625 for this robot), I_lock inverted by its adjugate.
 """
 
 
