@@ -145,14 +145,17 @@ class SpatialMap:
         then their derivatives by each joint). ``basis(phi) @ coef[support]`` is the map."""
         phi = np.asarray(phi, float)
         n = self.n
-        b, db = hinge_basis(phi)  # (..., n, 5)
         dig = self._digits  # type: ignore[attr-defined]
-        f = [b[..., j, dig[:, j]] for j in range(n)]
-        if not derivatives:
-            out = f[0]
+        if not derivatives:  # the values alone (the holonomy's case): no derivative basis
+            x = phi
+            c1, s1, c2, s2 = np.cos(x), np.sin(x), np.cos(2 * x), np.sin(2 * x)
+            b = np.stack([np.ones_like(x), c1, s1, c2, s2], axis=-1)  # hinge_basis' values
+            out = b[..., 0, dig[:, 0]]
             for j in range(1, n):
-                out = out * f[j]
+                out = out * b[..., j, dig[:, j]]
             return out
+        b, db = hinge_basis(phi)  # (..., n, 5)
+        f = [b[..., j, dig[:, j]] for j in range(n)]
         df = [db[..., j, dig[:, j]] for j in range(n)]
         rows = []
         for k in range(-1, n):

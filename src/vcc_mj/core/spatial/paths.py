@@ -12,6 +12,7 @@ within an acceleration bound too (:class:`SpeedProfile`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,13 +153,16 @@ class SpeedProfile:
         d1 = np.gradient(phi, ell, axis=0)
         bend = np.max(np.abs(np.gradient(d1, ell, axis=0)), axis=-1)
         cap = np.minimum(u_max, np.sqrt(0.5 * accel / np.maximum(bend, 1e-300)))
-        v = cap.copy()
-        v[0] = v[-1] = 0.0
         dl = np.diff(ell)
-        for i in range(1, len(v)):  # from rest: v^2 grows by at most 2 (accel/2) d ell
-            v[i] = min(v[i], np.sqrt(v[i - 1] ** 2 + accel * dl[i - 1]))
-        for i in range(len(v) - 2, -1, -1):  # to rest
-            v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + accel * dl[i]))
+        # the two passes on Python floats (correctly rounded sqrt and squares, as numpy's):
+        # a thousand numpy scalar operations each cost more than the rest of the profile
+        w, step, a = cap.tolist(), dl.tolist(), float(accel)
+        w[0] = w[-1] = 0.0
+        for i in range(1, len(w)):  # from rest: v^2 grows by at most 2 (accel/2) d ell
+            w[i] = min(w[i], math.sqrt(w[i - 1] ** 2 + a * step[i - 1]))
+        for i in range(len(w) - 2, -1, -1):  # to rest
+            w[i] = min(w[i], math.sqrt(w[i + 1] ** 2 + a * step[i]))
+        v = np.array(w)
         self.v = v
         # time: d ell over the mean speed of each interval (the speed is linear in time there)
         self.t = np.concatenate([[0.0], np.cumsum(2.0 * dl / np.maximum(v[1:] + v[:-1], 1e-300))])
