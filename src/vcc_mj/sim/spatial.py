@@ -45,7 +45,6 @@ import numpy as np
 
 from .. import robots
 from ..core.spatial.connection import holonomy
-from ..core.spatial.paths import SpeedProfile
 from ..core.spatial.planner import CHECK_STEPS, Plan, SpatialPlanner
 from ..core.spatial.rotations import geodesic, qexp, qlog, qmul
 from ..errors import ConfigError
@@ -355,8 +354,8 @@ class ReducedPlant(_Plant):
 
     def execute(self, plan: Plan) -> None:
         n = len(self.sc.actuated)
-        for seg in plan.segments:
-            prof = SpeedProfile(seg, self.sc.planner["u_max"], self.sc.planner["accel"])
+        timing = plan.profiles(self.sc.planner["u_max"], self.sc.planner["accel"])
+        for seg, prof in zip(plan.segments, timing, strict=True):
             steps = max(1, int(np.ceil(prof.duration / self.dt)))
             # the control instants that are samples, and the segment's end
             ks = np.arange(1, steps + 1)
@@ -533,8 +532,8 @@ class MujocoPlant(_Plant):
             r[12 + 3 * n] = self.plans
 
     def execute(self, plan: Plan) -> None:
-        for seg in plan.segments:
-            prof = SpeedProfile(seg, self.sc.planner["u_max"], self.sc.planner["accel"])
+        timing = plan.profiles(self.sc.planner["u_max"], self.sc.planner["accel"])
+        for seg, prof in zip(plan.segments, timing, strict=True):
             # the set points of every control instant of the segment, in one pass
             sk, sdot = prof.timeline(np.arange(self.dt, prof.duration + self.dt / 2, self.dt))
             phi, dphi = seg(sk)

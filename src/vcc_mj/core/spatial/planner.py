@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .connection import SpatialMap, holonomy
-from .paths import HARMONICS, Leg, Loop, duration
+from .paths import HARMONICS, Leg, Loop, SpeedProfile, duration
 from .rotations import geodesic, qconj, qexp, qlog, qmul
 
 #: Magnus steps per loop and per leg of a plan.
@@ -69,12 +69,26 @@ class Plan:
     segments: tuple
     residual: float
     loops: int
+    # the segments' timings by (u_max, accel), made once (a plant executes a plan along them
+    # and the manoeuvre sums their durations)
+    _timings: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def profiles(self, u_max: float, accel: float = ACCEL) -> tuple[SpeedProfile, ...]:
+        """Each segment's :class:`~vcc_mj.core.spatial.paths.SpeedProfile` at the joint-speed
+        bound u_max [rad/s] and acceleration bound ``accel`` [rad/s^2] (computed once per
+        pair of bounds)."""
+        key = (float(u_max), float(accel))
+        if key not in self._timings:
+            self._timings[key] = tuple(SpeedProfile(p, u_max, accel) for p in self.segments)
+        return self._timings[key]
 
     def duration(self, u_max: float, accel: float = ACCEL) -> float:
         """The time to traverse the plan at the joint-speed bound [s] (and, if ``accel`` is
         finite, every segment from rest to rest within that joint acceleration [rad/s^2]:
         :class:`vcc_mj.core.spatial.paths.SpeedProfile`)."""
-        return sum(duration(p, u_max, accel) for p in self.segments)
+        if np.isinf(accel):
+            return sum(duration(p, u_max, accel) for p in self.segments)
+        return sum(prof.duration for prof in self.profiles(u_max, accel))
 
 
 @dataclass
