@@ -244,7 +244,13 @@ def holonomy(
         w = (smap.connection(phi) @ dphi[..., None])[..., 0]
         w = w.reshape(len(kk), 2, *w.shape[1:])
         w1, w2 = w[:, 0], w[:, 1]
-        q = qexp(0.5 * h * (w1 + w2) + (np.sqrt(3.0) / 12.0) * h * h * np.cross(w1, w2))
+        # w1 x w2 by components (np.cross's own arithmetic, without its axis handling)
+        a, b = w1, w2
+        cross = np.empty_like(a)
+        cross[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+        cross[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+        cross[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        q = qexp(0.5 * h * (w1 + w2) + (np.sqrt(3.0) / 12.0) * h * h * cross)
         while q.shape[0] > 1:  # ordered pairwise products: (q0 q1)(q2 q3)...
             if q.shape[0] % 2:
                 q = np.concatenate([qmul(q[:-1:2], q[1::2]), q[-1:]], axis=0)

@@ -21,8 +21,9 @@ def qmul(p: ArrayLike, q: ArrayLike) -> np.ndarray:
     qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     # written into one array (no stack of four temporaries; the products called often, in
     # the holonomy's tree of pairwise products)
-    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
-    out[..., 0] = pw * qw - px * qx - py * qy - pz * qz
+    w = pw * qw - px * qx - py * qy - pz * qz
+    out = np.empty((*w.shape, 4))
+    out[..., 0] = w
     out[..., 1] = pw * qx + px * qw + py * qz - pz * qy
     out[..., 2] = pw * qy - px * qz + py * qw + pz * qx
     out[..., 3] = pw * qz + px * qy - py * qx + pz * qw
