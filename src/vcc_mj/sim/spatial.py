@@ -33,6 +33,8 @@ integrator's stability limit and refused above it (naming the joint and the post
 
 from __future__ import annotations
 
+import math
+import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -43,7 +45,6 @@ import numpy as np
 
 from .. import robots
 from ..core.spatial.connection import holonomy
-from ..core.spatial.paths import SpeedProfile
 from ..core.spatial.planner import CHECK_STEPS, Plan, SpatialPlanner
 from ..core.spatial.rotations import geodesic, qexp, qlog, qmul
 from ..errors import ConfigError
@@ -133,6 +134,21 @@ class SpatialScenario:
     def planner_of(self, smap: Any) -> SpatialPlanner:
         p = self.planner
         return SpatialPlanner(smap, margin=p["margin"], library=p["library"], seed=p["seed"])
+
+    def servo_check(self, model: mujoco.MjModel, srobot: Any, plan: Plan) -> ServoCheck:
+        """:func:`servo_check` of ``plan`` on ``model`` at this config's servos (``mujoco.kv``,
+        ``mujoco.timestep``, ``mujoco.integrator``) from its start joints ``phi0``: the one
+        place the run and ``vcc-mj check`` read those settings for it."""
+        m = self.mujoco
+        return servo_check(
+            model,
+            srobot,
+            plan,
+            float(m["kv"]),
+            float(m["timestep"]),
+            str(m["integrator"]),
+            self.phi0,
+        )
 
 
 # ---- the servos' stiffness against the step ---------------------------------------------------
@@ -245,16 +261,34 @@ def servo_check(
 # ---- the plants ---------------------------------------------------------------------------------
 class _Recorder:
     """Samples of a run (every ``output_dt``, rounded to control instants) and its
-    statistics."""
+    statistics.
+
+    The rows (:func:`_columns`' order) are filled in place in a buffer that doubles when full;
+    the geodesic error column is computed from the rows' quaternions in one batch when the
+    table is read (:meth:`table`), not per sample."""
 
     def __init__(self, n: int) -> None:
-        self.rows: list[np.ndarray] = []
         self.n = n
+        self.buf = np.empty((256, 13 + 3 * n))
+        self.size = 0
         self.max_speed = 0.0
         self.max_L = 0.0
 
-    def add(self, t, q, phi, dphi, omega, ctrl, L, err, plan) -> None:
-        self.rows.append(np.concatenate([[t], q, phi, dphi, omega, ctrl, L, [err, plan]]))
+    def row(self) -> np.ndarray:
+        """The next row (a view into the buffer) for the caller to fill."""
+        if self.size == len(self.buf):
+            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
+        self.size += 1
+        return self.buf[self.size - 1]
+
+    def add(self, t, q, phi, dphi, omega, ctrl, L, plan) -> None:
+        self.row()[:] = np.concatenate([[t], q, phi, dphi, omega, ctrl, L, [np.nan, plan]])
+
+    def table(self, q_target: np.ndarray) -> np.ndarray:
+        """The samples (rows, columns), their geodesic error from ``q_target`` filled in."""
+        data = self.buf[: self.size].copy()
+        data[:, -2] = geodesic(data[:, 1:5], q_target)
+        return data
 
 
 class _Plant:
@@ -291,8 +325,7 @@ class _Plant:
         """The sample at t = 0 (at rest, zero momentum)."""
         n = len(self.sc.actuated)
         q, phi = self.true_state()
-        err = float(geodesic(q, self.sc.q_target))
-        self.rec.add(0.0, q, phi, np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(3), err, 0)
+        self.rec.add(0.0, q, phi, np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(3), 0)
 
     def _tick(self) -> None:
         self.k += 1
@@ -321,8 +354,8 @@ class ReducedPlant(_Plant):
 
     def execute(self, plan: Plan) -> None:
         n = len(self.sc.actuated)
-        for seg in plan.segments:
-            prof = SpeedProfile(seg, self.sc.planner["u_max"], self.sc.planner["accel"])
+        timing = plan.profiles(self.sc.planner["u_max"], self.sc.planner["accel"])
+        for seg, prof in zip(plan.segments, timing, strict=True):
             steps = max(1, int(np.ceil(prof.duration / self.dt)))
             # the control instants that are samples, and the segment's end
             ks = np.arange(1, steps + 1)
@@ -351,8 +384,7 @@ class ReducedPlant(_Plant):
 
     def _sample(self, rate: np.ndarray, omega: np.ndarray) -> None:
         self.rec.max_speed = max(self.rec.max_speed, float(np.max(np.abs(rate))))
-        err = float(geodesic(self.q, self.sc.q_target))
-        self.rec.add(self.t, self.q, self.phi, rate, omega, rate, np.zeros(3), err, self.plans)
+        self.rec.add(self.t, self.q, self.phi, rate, omega, rate, np.zeros(3), self.plans)
 
 
 @dataclass(frozen=True)
@@ -398,6 +430,16 @@ class MujocoPlant(_Plant):
         mujoco.mj_forward(m, d)
         self.sub = round(self.dt / m.opt.timestep)
         self.kp = float(sc.planner["k_p"])
+        # what every control instant reads and writes, fixed here: a hinge block contiguous
+        # in qpos / qvel is a slice (a view, no copy per read); the per-instant checks read
+        # the few numbers they need as Python floats (one tolist, then scalar arithmetic:
+        # cheaper than a numpy call per check on arrays of ten)
+        self._phi = _contiguous(self.jq)
+        self._dphi = _contiguous(self.jv)
+        self._ctrl = d.ctrl
+        self._take_q = operator.itemgetter(*(int(i) for i in self.jq))
+        self._take_v = operator.itemgetter(*(int(i) for i in self.jv))
+        self._speed_limit = _UNSTABLE_FACTOR * self.u_range
 
     def true_state(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data
@@ -417,8 +459,12 @@ class MujocoPlant(_Plant):
         """The hinges' speeds [rad/s]."""
         return self.data.qvel[self.jv].copy()
 
-    def _track(self, phi_ref: np.ndarray, dphi_ref: np.ndarray) -> None:
-        self.command(dphi_ref + self.kp * (phi_ref - self.data.qpos[self.jq]))
+    def _track(self, phi_ref: list[float], dphi_ref: list[float]) -> None:
+        # u = dphi_ref + k_p (phi_ref - phi), in float64 as numpy would (the same operations)
+        kp = self.kp
+        phi = self._take_q(self.data.qpos.tolist())
+        self._ctrl[:] = [v + kp * (r - x) for r, v, x in zip(phi_ref, dphi_ref, phi, strict=True)]
+        self._advance()
 
     def command(self, u: np.ndarray) -> None:
         """The servos' set points u (n,) [rad/s] (clamped to their ctrlrange by MuJoCo) for
@@ -432,18 +478,25 @@ class MujocoPlant(_Plant):
         PlantStop
             on a non-finite state, a MuJoCo warning, a blow-up, or past ``simulation.T``.
         """
-        d, m = self.data, self.model
-        d.ctrl[:] = u
-        mujoco.mj_step(m, d, nstep=self.sub)
+        self._ctrl[:] = u
+        self._advance()
+
+    def _advance(self) -> None:
+        """One control period at the set points in ``ctrl``: the physics, the checks, the
+        record (:meth:`command`)."""
+        d = self.data
+        mujoco.mj_step(self.model, d, nstep=self.sub)
         self._tick()
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        qvel = d.qvel.tolist()
+        # a sum is finite only if every term is (a NaN or an infinity propagates)
+        if not math.isfinite(sum(d.qpos.tolist()) + sum(qvel)):
             raise PlantStop(
                 Status.FAILED,
                 Reason.NON_FINITE,
                 f"MuJoCo's state is not finite at t = {self.t:g} s",
             )
-        speed = float(np.abs(d.qvel[self.jv]).max())
-        if speed > _UNSTABLE_FACTOR * self.u_range:
+        speed = max(map(abs, self._take_v(qvel)))
+        if speed > self._speed_limit:
             raise PlantStop(
                 Status.FAILED,
                 Reason.UNSTABLE,
@@ -452,13 +505,14 @@ class MujocoPlant(_Plant):
                 "numerically unstable (mujoco.kv h / I_eff too large)",
             )
         rec = self.rec
-        L = d.sensordata[self.L_adr : self.L_adr + 3]
-        L2 = float(L @ L)
+        a = self.L_adr
+        Lx, Ly, Lz = d.sensordata[a : a + 3].tolist()
+        L2 = Lx * Lx + Ly * Ly + Lz * Lz
         if L2 > rec.max_L * rec.max_L:
             rec.max_L = L2**0.5
         if speed > rec.max_speed:
             rec.max_speed = speed
-        if self.warnings.any():
+        if any(self.warnings.tolist()):
             names = [mujoco.mjtWarning(i).name for i, w in enumerate(self.warnings) if w]
             raise PlantStop(
                 Status.FAILED,
@@ -466,23 +520,39 @@ class MujocoPlant(_Plant):
                 f"MuJoCo warned ({', '.join(names)}) at t = {self.t:g} s",
             )
         if self.k % self.every == 0:
-            q, phi = self.true_state()
-            err = float(geodesic(q, self.sc.q_target))
-            omega = d.qvel[self.va + 3 : self.va + 6]
-            rec.add(self.t, q, phi, d.qvel[self.jv], omega, d.ctrl, L.copy(), err, self.plans)
+            n, qa, va = len(self.jq), self.qa, self.va
+            r = rec.row()
+            r[0] = self.t
+            r[1:5] = d.qpos[qa + 3 : qa + 7]
+            r[5 : 5 + n] = d.qpos[self._phi]
+            r[5 + n : 5 + 2 * n] = d.qvel[self._dphi]
+            r[5 + 2 * n : 8 + 2 * n] = d.qvel[va + 3 : va + 6]
+            r[8 + 2 * n : 8 + 3 * n] = self._ctrl
+            r[8 + 3 * n : 11 + 3 * n] = d.sensordata[a : a + 3]
+            r[12 + 3 * n] = self.plans
 
     def execute(self, plan: Plan) -> None:
-        for seg in plan.segments:
-            prof = SpeedProfile(seg, self.sc.planner["u_max"], self.sc.planner["accel"])
+        timing = plan.profiles(self.sc.planner["u_max"], self.sc.planner["accel"])
+        for seg, prof in zip(plan.segments, timing, strict=True):
             # the set points of every control instant of the segment, in one pass
             sk, sdot = prof.timeline(np.arange(self.dt, prof.duration + self.dt / 2, self.dt))
             phi, dphi = seg(sk)
             dphi = dphi * sdot[:, None]
-            for k in range(len(sk)):
-                self._track(phi[k], dphi[k])
-        end = np.asarray(plan.segments[-1].end, float)
+            for phi_k, dphi_k in zip(phi.tolist(), dphi.tolist(), strict=True):
+                self._track(phi_k, dphi_k)
+        end = np.asarray(plan.segments[-1].end, float).tolist()
+        rest = [0.0] * len(end)
         for _ in range(round(self.sc.planner["settle"] / self.dt)):
-            self._track(end, np.zeros_like(end))
+            self._track(end, rest)
+
+
+def _contiguous(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice if it is a run of consecutive integers (indexing by it is then a
+    view), else itself."""
+    i = np.asarray(index, int)
+    if len(i) and np.array_equal(i, np.arange(i[0], i[0] + len(i))):
+        return slice(int(i[0]), int(i[0]) + len(i))
+    return i
 
 
 #: names of the randomised quantities of each body: its mass and principal inertias
@@ -615,15 +685,7 @@ def simulate_spatial(
     if model == "mujoco":
         plant: _Plant = MujocoPlant(sc, smap, progress)
         if first is not None:
-            check = servo_check(
-                plant.model,
-                srobot,
-                first,
-                float(sc.mujoco["kv"]),
-                float(sc.mujoco["timestep"]),
-                str(sc.mujoco["integrator"]),
-                sc.phi0,
-            )
+            check = sc.servo_check(plant.model, srobot, first)
             refused = check.refusal()
             if refused is not None:
                 raise refused
@@ -681,8 +743,7 @@ def simulate_spatial(
     if status is Status.NOT_CONVERGED and within:  # stopped on time, yet at the target
         status, reason, message = Status.CONVERGED, None, None
     names, units = _columns(sc.actuated)
-    rows = plant.rec.rows
-    data = np.array(rows) if rows else np.zeros((0, len(names)))
+    data = plant.rec.table(sc.q_target)
     # the drift's scale: the base's share of the momentum |I_lock omega| at its largest over
     # the samples (a smooth quantity: the model evaluated on them in one batch)
     n = len(sc.actuated)
@@ -792,15 +853,7 @@ def diagnose_spatial(cfg: Any, *, predict: bool = False) -> SpatialDiagnosis:
         f"{plan.residual:.2g} rad on the model, {plan.duration(p['u_max'], p['accel']):.1f} s "
         f"at planner.u_max = {p['u_max']:g} rad/s, planner.accel = {p['accel']:g} rad/s^2"
     )
-    check = servo_check(
-        plant_model(sc),
-        srobot,
-        plan,
-        float(sc.mujoco["kv"]),
-        float(sc.mujoco["timestep"]),
-        str(sc.mujoco["integrator"]),
-        sc.phi0,
-    )
+    check = sc.servo_check(plant_model(sc), srobot, plan)
     limit = "no limit (implicit)" if check.limit is None else f"limit {check.limit:g}"
     lines.append(
         f"servo stiffness kv h / I_eff: {check.ratio:.3g} worst on the plan at "
