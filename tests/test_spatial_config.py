@@ -234,17 +234,41 @@ def test_the_bundled_half_turn_converges_in_mujoco(tmp_path):
     assert m["manoeuvre_time"] <= 60.0 and m["max_joint_speed"] <= 2.0
 
 
-@pytest.mark.parametrize(
-    "argv, words",
-    [
-        (["view", NAME], "view: not available for a spatial robot"),
-        (["export-mjcf", NAME], "its MJCF file as shipped"),
-    ],
-)
-def test_what_a_spatial_robot_lacks_is_a_clear_refusal(argv, words, capsys):
-    assert main(argv) == EXIT_USAGE
+def test_export_mjcf_of_a_spatial_robot_is_a_clear_refusal(capsys):
+    assert main(["export-mjcf", NAME]) == EXIT_USAGE
     err = capsys.readouterr().err
-    assert words in err and "Traceback" not in err
+    assert "its MJCF file as shipped" in err and "Traceback" not in err
+
+
+def test_view_of_a_spatial_robot_without_a_display_says_so(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", NAME]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "no display" in err and "--video" in err and "Traceback" not in err
+
+
+def test_a_watch_sees_every_control_instant_and_changes_nothing():
+    """The live viewer's hook (simulate_spatial's ``watch``): handed the MuJoCo plant once,
+    then called at every control instant with its time; the run is the same bit for bit."""
+    from vcc_mj.sim.spatial import simulate_spatial
+
+    cfg = load_config(NAME, ["target.attitude={axis: [0, 0, 1], angle: 0.3}"])
+    seen: dict = {"plants": [], "t": []}
+
+    def watch(plant):
+        seen["plants"].append(plant)
+        return seen["t"].append
+
+    watched = simulate_spatial(cfg, "mujoco", watch=watch).metrics()
+    plain = simulate_spatial(cfg, "mujoco").metrics()
+    assert len(seen["plants"]) == 1 and seen["plants"][0].data is not None
+    t = np.array(seen["t"])
+    dt = 1.0 / cfg.raw["mujoco"]["control_rate"]
+    np.testing.assert_allclose(np.diff(t), dt, rtol=1e-9)  # every instant, in order
+    assert t[-1] == pytest.approx(watched["manoeuvre_time"], abs=dt)
+    assert watched["geodesic_error"] == plain["geodesic_error"]
+    assert watched["status"] == plain["status"] == "converged"
 
 
 def test_a_spatial_runs_video_shows_the_body_and_its_target_ghost(tmp_path):
@@ -274,3 +298,58 @@ def test_a_spatial_runs_video_shows_the_body_and_its_target_ghost(tmp_path):
     finally:
         spatial_video.GHOST_RGBA = rgba
     assert not np.array_equal(bare, frames[0])
+
+
+class _FakeViewer:
+    """mujoco.viewer's passive handle as view_spatial uses it, without a window."""
+
+    def __init__(self, model, data, closes_after=None):
+        import contextlib
+
+        import mujoco
+
+        self.data, self.syncs, self.closes_after = data, 0, closes_after
+        self.user_scn = mujoco.MjvScene(model, maxgeom=10)
+        self.cam = mujoco.MjvCamera()
+        self.lock = contextlib.nullcontext
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
+
+    def is_running(self):
+        return self.closes_after is None or self.syncs < self.closes_after
+
+    def sync(self):
+        self.syncs += 1
+
+
+@pytest.mark.parametrize("closes_after", [None, 3])
+def test_the_live_view_of_a_spatial_run_paces_shows_the_ghost_and_stops_when_closed(
+    monkeypatch, closes_after
+):
+    import mujoco.viewer
+
+    from vcc_mj import viewer
+
+    made = []
+
+    def launch(model, data):
+        made.append(_FakeViewer(model, data, closes_after))
+        return made[-1]
+
+    monkeypatch.setattr(viewer, "display_problem", lambda: None)
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch)
+    cfg = load_config(NAME, ["target.attitude={axis: [0, 0, 1], angle: 0.3}"])
+    status, message = viewer.view_spatial(cfg, speed=1e3, keep_open=False)
+    (v,) = made
+    assert v.user_scn.ngeom == 2  # the target's box and the edge of its +z face
+    assert v.cam.distance > 0
+    if closes_after is None:
+        # at 1000x real time about one frame per 1/60 s of wall: a handful, not every instant
+        assert status == "converged" and 1 <= v.syncs < 2000
+    else:
+        assert status == "interrupted" and v.syncs == closes_after
+        assert "closing the viewer's window" in (message or "")

@@ -675,21 +675,17 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from .config import load_config
-    from .viewer import DisplayUnavailable, no_display_message, view
+    from .viewer import DisplayUnavailable, no_display_message, view, view_spatial
 
     cfg = load_config(args.config, args.overrides)
     robot = robots.get(cfg.system)
     if not robot.has_multibody:
         raise ConfigError(f"view: {robot.title} has no MuJoCo model; choose a robot config")
-    if robot.base_kind is robots.BaseKind.SPATIAL:
-        raise ConfigError(
-            f"view: not available for a spatial robot yet; vcc-mj run {args.config} --model "
-            "mujoco --video writes its trajectory, response.png and a video"
-        )
     if not args.speed > 0:
         raise ConfigError(f"--speed {args.speed:g}: allowed > 0 (x real time)")
+    show = view_spatial if robot.base_kind is robots.BaseKind.SPATIAL else view
     try:
-        status, message = view(cfg, speed=args.speed, keep_open=not args.close_at_end)
+        status, message = show(cfg, speed=args.speed, keep_open=not args.close_at_end)
     except DisplayUnavailable as exc:
         print(f"vcc-mj: {no_display_message(str(exc), args.config)}", file=sys.stderr)
         return EXIT_USAGE

@@ -26,6 +26,32 @@ GHOST_RGBA = (0.35, 0.85, 0.45, 0.3)
 CAMERA_AZIMUTH, CAMERA_ELEVATION = 135.0, -25.0
 
 
+def body_box(m: Any, body: int) -> np.ndarray:
+    """The half sizes [m] of the base body's box geom (the ghost's shape)."""
+    box = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_type[g] == 6]
+    return np.array(m.geom_size[box[0]] if box else [0.2, 0.2, 0.2], float)
+
+
+def add_target_ghost(scene: Any, centre: np.ndarray, target: np.ndarray, half: np.ndarray) -> None:
+    """The base body's box at the target attitude (rotation matrix ``target``) around
+    ``centre`` [m], translucent, its +z face's edge marked, into ``scene`` (an ``MjvScene``:
+    a video frame's or the live viewer's ``user_scn``)."""
+    import mujoco
+
+    for size, offset in ((half, 0.0), (np.array([half[0], half[1], 0.004]), half[2])):
+        if scene.ngeom >= scene.maxgeom:
+            return
+        mujoco.mjv_initGeom(
+            scene.geoms[scene.ngeom],
+            mujoco.mjtGeom.mjGEOM_BOX,
+            size * (1.02 if offset == 0.0 else 1.0),
+            np.asarray(centre, float) + target[:, 2] * offset,
+            np.asarray(target, float).ravel(),
+            np.array(GHOST_RGBA if offset == 0.0 else (*GHOST_RGBA[:3], 0.8), np.float32),
+        )
+        scene.ngeom += 1
+
+
 def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterator[np.ndarray]:
     """Frames (height, width, 3) uint8 of a spatial run (a
     :class:`vcc_mj.sim.spatial.SpatialResult`) at the video's frame times.
@@ -49,8 +75,7 @@ def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterato
     qa = int(base.qposadr[0])
     body = int(base.bodyid[0])
     jq = [int(m.joint(j).qposadr[0]) for j in sc.actuated]
-    box = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_type[g] == 6]
-    half = np.array(m.geom_size[box[0]] if box else [0.2, 0.2, 0.2], float)
+    half = body_box(m, body)
     target = qmat(np.asarray(sc.q_target, float))
 
     def pose(d: Any, t: float) -> None:
@@ -64,19 +89,7 @@ def spatial_frames(cfg: Config, result: Any, settings: VideoSettings) -> Iterato
         d.qpos[qa : qa + 3] = -d.subtree_com[body]
 
     def decorate(scene: Any, d: Any, t: float) -> None:
-        centre = d.xpos[body]
-        for size, offset in ((half, 0.0), (np.array([half[0], half[1], 0.004]), half[2])):
-            if scene.ngeom >= scene.maxgeom:
-                return
-            mujoco.mjv_initGeom(
-                scene.geoms[scene.ngeom],
-                mujoco.mjtGeom.mjGEOM_BOX,
-                size * (1.02 if offset == 0.0 else 1.0),
-                centre + target[:, 2] * offset,
-                target.ravel(),
-                np.array(GHOST_RGBA if offset == 0.0 else (*GHOST_RGBA[:3], 0.8), np.float32),
-            )
-            scene.ngeom += 1
+        add_target_ghost(scene, d.xpos[body], target, half)
 
     # the arms' reach sets the distance: the whole robot in view, whatever its size
     reach = float(m.stat.extent)
@@ -95,4 +108,4 @@ def make_spatial_video(
     return replay_video(lambda settings: spatial_frames(cfg, result, settings), cfg, path, speed)
 
 
-__all__ = ["make_spatial_video", "spatial_frames"]
+__all__ = ["add_target_ghost", "body_box", "make_spatial_video", "spatial_frames"]

@@ -4,8 +4,11 @@ The run is the one of :func:`vcc_mj.simulation.simulate_mujoco` -- the same runs
 plant (one ``MjData``) and :func:`vcc_mj.sim.loop.run` -- with a recorder that hands the
 ``MjData`` to ``mujoco.viewer``'s passive viewer about 60 times per second and holds the loop
 to real time (times ``speed``). A translucent cyan ghost shows the target posture, as in the
-videos. The viewer needs a display: without one, :func:`display_problem` says so and the CLI
-points to the offscreen video (``vcc-mj run CONFIG --model mujoco --video``).
+videos. A spatial robot's run (:func:`view_spatial`) is
+:func:`vcc_mj.sim.spatial.simulate_spatial` watched at every control instant, the target
+attitude as a ghost of the body. The viewer needs a display: without one,
+:func:`display_problem` says so and the CLI points to the offscreen video (``vcc-mj run CONFIG
+--model mujoco --video``).
 """
 
 from __future__ import annotations
@@ -28,6 +31,13 @@ VIEWER_FPS = 60.0
 
 class DisplayUnavailable(VCCError):
     """The live viewer cannot open a window here; the message says why and what to do."""
+
+
+class ViewerClosed(KeyboardInterrupt):
+    """The viewer's window was closed during the run: an interruption (the run ends
+    ``interrupted`` and keeps what it recorded), named as such in its message."""
+
+    signal_name = "closing the viewer's window"
 
 
 def no_display_message(why: str, config: str = "CONFIG") -> str:
@@ -83,7 +93,7 @@ class _LiveView:
         if ahead > 0:
             time.sleep(ahead)
         if not self.viewer.is_running():
-            raise KeyboardInterrupt("viewer closed")
+            raise ViewerClosed("viewer closed")
         self.viewer.sync()
         self.next_frame = max(wall, t_sim / self.speed) + 1.0 / VIEWER_FPS
 
@@ -191,4 +201,105 @@ def _show(
             time.sleep(1.0 / VIEWER_FPS)
 
 
-__all__ = ["DisplayUnavailable", "add_ghost", "display_problem", "no_display_message", "view"]
+class _SpatialLive:
+    """The watch of a spatial run (:func:`vcc_mj.sim.spatial.simulate_spatial`'s ``watch``):
+    opens the passive viewer on the MuJoCo plant's ``MjData`` with the target attitude as a
+    ghost, then at every control instant holds the run to real time (times ``speed``) and
+    hands the data to the viewer about :data:`VIEWER_FPS` times per second."""
+
+    def __init__(self, cfg: Config, speed: float) -> None:
+        self.cfg, self.speed = cfg, speed
+        self.handle: Any = None
+        self.viewer: Any = None
+        self.ui_threads: list[threading.Thread] = []
+
+    def __call__(self, plant: Any) -> Any:
+        import mujoco
+        import mujoco.viewer
+
+        from .core.spatial.rotations import qmat
+        from .spatial_video import CAMERA_AZIMUTH, CAMERA_ELEVATION, add_target_ghost, body_box
+
+        m, d = plant.model, plant.data
+        mujoco.mj_forward(m, d)
+        body = int(m.joint(plant.sc.base).bodyid[0])
+        centre = d.subtree_com[body].copy()  # it stays there: zero momentum from rest
+        before = set(threading.enumerate())
+        try:
+            self.handle = mujoco.viewer.launch_passive(m, d)
+        except RuntimeError as exc:  # macOS: the passive viewer runs only under mjpython
+            raise DisplayUnavailable(str(exc)) from None
+        self.ui_threads = [t for t in threading.enumerate() if t not in before]
+        self.viewer = self.handle.__enter__()
+        with self.viewer.lock():
+            target = qmat(np.asarray(plant.sc.q_target, float))
+            add_target_ghost(self.viewer.user_scn, centre, target, body_box(m, body))
+            cam = self.viewer.cam
+            cam.lookat[:] = centre
+            cam.azimuth, cam.elevation = CAMERA_AZIMUTH, CAMERA_ELEVATION
+            cam.distance = 1.6 * float(m.stat.extent)
+        wall0, next_frame = time.perf_counter(), [0.0]
+
+        def tick(t_sim: float) -> None:
+            wall = time.perf_counter() - wall0
+            if wall < next_frame[0] and t_sim / self.speed < next_frame[0]:
+                return
+            ahead = t_sim / self.speed - wall
+            if ahead > 0:
+                time.sleep(ahead)
+            if not self.viewer.is_running():
+                raise ViewerClosed("viewer closed")
+            self.viewer.sync()
+            next_frame[0] = max(wall, t_sim / self.speed) + 1.0 / VIEWER_FPS
+
+        return tick
+
+    def close(self, keep_open: bool) -> None:
+        if self.viewer is None:
+            return
+        if self.viewer.is_running():
+            self.viewer.sync()
+        while keep_open and self.viewer.is_running():
+            time.sleep(1.0 / VIEWER_FPS)
+        self.handle.__exit__(None, None, None)
+        for t in self.ui_threads:  # as in view(): let the window go before the interpreter
+            t.join(timeout=5.0)
+
+
+def view_spatial(
+    cfg: Config, *, speed: float = 1.0, keep_open: bool = True
+) -> tuple[str, str | None]:
+    """Run a spatial config on MuJoCo (:func:`vcc_mj.sim.spatial.simulate_spatial`: plans,
+    execution, re-plans), live in the passive viewer with the target attitude as a ghost.
+
+    Parameters and returns as :func:`view`; ``interrupted`` also when the window was closed
+    early.
+
+    Raises
+    ------
+    DisplayUnavailable
+        no window can be opened (:func:`display_problem`).
+    """
+    why = display_problem()
+    if why is not None:
+        raise DisplayUnavailable(why)
+    from .sim.spatial import simulate_spatial
+
+    live = _SpatialLive(cfg, speed)
+    try:
+        result = simulate_spatial(cfg, "mujoco", watch=live)
+    finally:
+        live.close(keep_open)
+    m = result.metrics()
+    return str(m["status"]), m.get("message")
+
+
+__all__ = [
+    "DisplayUnavailable",
+    "ViewerClosed",
+    "add_ghost",
+    "display_problem",
+    "no_display_message",
+    "view",
+    "view_spatial",
+]

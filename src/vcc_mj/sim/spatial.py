@@ -298,6 +298,8 @@ class _Plant:
 
     def __init__(self, sc: SpatialScenario, smap: Any, progress: Callable | None) -> None:
         self.sc, self.smap, self.progress = sc, smap, progress
+        # called after the physics of every control instant (the live viewer): None here
+        self.watch: Callable[[float], None] | None = None
         self.dt = 1.0 / float(sc.mujoco["control_rate"])
         self.every = max(1, round(sc.output_dt / self.dt))
         self.t = 0.0
@@ -339,6 +341,8 @@ class _Plant:
             )
         if self.progress is not None and self.k % 100 == 0:
             self.progress(self.t)
+        if self.watch is not None:
+            self.watch(self.t)
 
     def __call__(self, q: np.ndarray, plan: Plan) -> tuple[np.ndarray, np.ndarray]:
         self.plans += 1
@@ -660,6 +664,7 @@ def simulate_spatial(
     *,
     progress: Callable[[float], None] | None = None,
     first: Plan | None = None,
+    watch: Callable[[Any], Callable[[float], None]] | None = None,
 ) -> SpatialResult:
     """One manoeuvre of a spatial config on ``model`` (``"reduced"`` or ``"mujoco"``):
     planned, executed, measured and re-planned (``planner.max_plans`` plans at most).
@@ -668,6 +673,10 @@ def simulate_spatial(
     reading) has its geodesic error within ``tolerance.attitude`` and every joint within
     ``tolerance.joints`` (:meth:`Tolerance.within`). ``first``: the first plan, if the
     caller has made it already (the same planner on the same config makes the same plan).
+    ``watch``: on ``mujoco``, called once with the :class:`MujocoPlant` before the manoeuvre
+    starts (its ``model`` and ``data``), and what it returns is called with the time [s] after
+    the physics of every control instant (:func:`vcc_mj.viewer.view_spatial`); raising
+    ``KeyboardInterrupt`` there ends the run ``interrupted``.
 
     Raises
     ------
@@ -689,7 +698,11 @@ def simulate_spatial(
             refused = check.refusal()
             if refused is not None:
                 raise refused
+        if watch is not None:
+            plant.watch = watch(plant)
     else:
+        if watch is not None:
+            raise ValueError("watch: the reduced model has no MuJoCo data to watch")
         plant = ReducedPlant(sc, smap, progress)
     p = sc.planner
     status, reason, message = Status.NOT_CONVERGED, None, None
