@@ -540,7 +540,7 @@ def render(doc: dict[str, Any]) -> str:
     ]
     intro_end = md.index("## chained form")
     md[intro_end:intro_end] = [
-        "## Must show: each baseline from the paper's start in MuJoCo",
+        "## Each baseline from the paper's start in MuJoCo",
         "",
         *must,
         "",
