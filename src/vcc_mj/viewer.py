@@ -73,6 +73,13 @@ def display_problem() -> str | None:
     return None
 
 
+def require_display() -> None:
+    """Raise :class:`DisplayUnavailable` with :func:`display_problem`'s reason, if any."""
+    why = display_problem()
+    if why is not None:
+        raise DisplayUnavailable(why)
+
+
 class _LiveView:
     """A :class:`vcc_mj.sim.loop.Recorder` that shows the run in the viewer at real time."""
 
@@ -150,9 +157,7 @@ def view(cfg: Config, *, speed: float = 1.0, keep_open: bool = True) -> tuple[st
     DisplayUnavailable
         no window can be opened (:func:`display_problem`).
     """
-    why = display_problem()
-    if why is not None:
-        raise DisplayUnavailable(why)
+    require_display()
     import mujoco.viewer
 
     from .simulation import assemble_mujoco
@@ -280,9 +285,7 @@ def view_spatial(
     DisplayUnavailable
         no window can be opened (:func:`display_problem`).
     """
-    why = display_problem()
-    if why is not None:
-        raise DisplayUnavailable(why)
+    require_display()
     from .sim.spatial import simulate_spatial
 
     live = _SpatialLive(cfg, speed)
@@ -300,6 +303,7 @@ __all__ = [
     "add_ghost",
     "display_problem",
     "no_display_message",
+    "require_display",
     "view",
     "view_spatial",
 ]
