@@ -216,7 +216,7 @@ def main(argv=None) -> int:
                     run_design(length, mass, pairs, f, done, args)
         rows = [json.loads(x) for x in args.rows.read_text().splitlines() if x.strip()]
         doc = summarise([r for r in rows if r["i"] < args.pairs], args)
-        args.summary.write_text(json.dumps(doc, indent=1) + "\n")
+        args.summary.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
     text = section(doc)
     print(text)
     if args.write:

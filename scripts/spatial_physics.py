@@ -165,7 +165,7 @@ def summarise(rows: list[dict], raw) -> dict:
 
 def section(doc: dict) -> str:
     lines = [
-        "### two_arm_satellite (spatial, free joint)",
+        "## The spatial robot's setting: two_arm_satellite (free joint)",
         "",
         "Written by `python scripts/spatial_physics.py --pairs 2 --seed 31 --write "
         "docs/physics.md` (numbers in [spatial_physics.json](spatial_physics.json)): per "
@@ -257,7 +257,7 @@ def main(argv=None) -> int:
         rows = [json.loads(x) for x in rows_path.read_text().splitlines() if x.strip()]
         doc = {"rows": args.rows, "pairs": args.pairs, "seed": args.seed}
         doc |= summarise(rows, raw)
-        Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+        Path(args.summary).write_text(json.dumps(doc, separators=(",", ":")) + "\n")
     text = section(doc)
     print(text)
     if args.write:

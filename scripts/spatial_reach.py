@@ -183,10 +183,10 @@ def main(argv=None) -> int:
                 r["time_accel20"] = float("nan")
         args.pairs = sum(r["kind"] == "haar" for r in rows)
         args.flips = sum(r["kind"] == "flip" for r in rows)
-        text = json.dumps(summarise(rows, args), indent=1)
-        if args.summary:
-            args.summary.write_text(text + "\n")
-        print(text)
+        doc = summarise(rows, args)
+        if args.summary:  # compact: docs/ keeps its summaries small
+            args.summary.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        print(json.dumps(doc, indent=1))
         return 0
     args.out.mkdir(parents=True, exist_ok=True)
     _, _, smap = load_spatial(SCENE, "base", JOINTS)
@@ -234,8 +234,8 @@ def main(argv=None) -> int:
     summary = summarise(rows, args)
     text = json.dumps(summary, indent=1)
     (args.out / "summary.json").write_text(text + "\n")
-    if args.summary:
-        args.summary.write_text(text + "\n")
+    if args.summary:  # compact: docs/ keeps its summaries small
+        args.summary.write_text(json.dumps(summary, separators=(",", ":")) + "\n")
     print(text)
     return 0
 

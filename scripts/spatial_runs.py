@@ -135,10 +135,9 @@ def main(argv=None) -> int:
     if args.summarise:
         rows = [json.loads(x) for x in Path(args.summarise).read_text().splitlines() if x]
         doc = {"rows": args.summarise, **summarise(rows)}
-        text = json.dumps(doc, indent=1)
-        if args.summary:
-            Path(args.summary).write_text(text + "\n")
-        print(text)
+        if args.summary:  # compact: docs/ keeps its summaries small
+            Path(args.summary).write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        print(json.dumps(doc, indent=1))
         return 0
     raw = read_raw_config(args.config)[0]
     raw = apply_overrides(

@@ -62,11 +62,12 @@ ROW_KEYS = (
 POINT_INERTIAS = (1e-9, 1e-7, 1e-5)
 #: the section of docs/physics.md that `vcc-mj study physics_defaults` writes
 KEEP_BEGIN, KEEP_END = "<!-- begin physics-defaults -->", "<!-- end physics-defaults -->"
-#: every section of docs/physics.md another study writes: `vcc-mj study physics_defaults` and
-#: `vcc-mj study servo_fidelity`
+#: every section of docs/physics.md another study or script writes: `vcc-mj study
+#: physics_defaults`, `vcc-mj study servo_fidelity` and scripts/spatial_physics.py
 KEPT = (
     (KEEP_BEGIN, KEEP_END),
     ("<!-- begin servo-fidelity -->", "<!-- end servo-fidelity -->"),
+    ("<!-- begin spatial-physics -->", "<!-- end spatial-physics -->"),
 )
 
 
