@@ -128,6 +128,17 @@ class SpatialMap:
         object.__setattr__(self, "_coef", np.ascontiguousarray(c[rows]))
 
     @property
+    def support_digits(self) -> np.ndarray:
+        """(len(support), n) int: each supported product's factor per hinge (0-4 in the
+        order of :func:`hinge_basis`), the first joint first."""
+        return self._digits  # type: ignore[attr-defined]
+
+    @property
+    def support_coef(self) -> np.ndarray:
+        """(len(support), 6 + 3 n): :attr:`coef`'s rows on the :attr:`support` [kg m^2]."""
+        return self._coef  # type: ignore[attr-defined]
+
+    @property
     def n(self) -> int:
         """The number of actuated joints."""
         return len(self.joints)
@@ -214,7 +225,28 @@ def inverse_symmetric3(m: ArrayLike) -> np.ndarray:
 #: A joint path: s (...) in [0, 1] -> (phi, dphi/ds), each (..., n) [rad, rad per unit s].
 JointPath = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-_GAUSS = (0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0)
+#: The two Gauss points of a step, as fractions of it (the Magnus integrator of :func:`holonomy`).
+GAUSS_POINTS = (0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0)
+
+#: A compiled holonomy (smap, path, steps) -> (..., 4) from the identity, or None where it does
+#: not cover the path; registered from outside the core (:func:`use_compiled`), since the core
+#: is numpy only.
+_compiled: Callable[[SpatialMap, JointPath, int], np.ndarray | None] | None = None
+
+
+def use_compiled(fn: Callable[[SpatialMap, JointPath, int], np.ndarray | None] | None) -> None:
+    """Register ``fn`` as :func:`holonomy`'s fast path (None: the numpy path only).
+
+    :func:`vcc_mj.multibody.spatial_compiled.install` registers the numba kernel (the
+    ``fast`` extra): the same integration in the same order of products, equal to the numpy
+    path to rounding (~1e-15 rad; tests/test_spatial_compiled.py)."""
+    global _compiled
+    _compiled = fn
+
+
+def compiled() -> Callable[[SpatialMap, JointPath, int], np.ndarray | None] | None:
+    """The registered fast path of :func:`holonomy` (None: numpy only)."""
+    return _compiled
 
 
 def holonomy(
@@ -231,7 +263,14 @@ def holonomy(
     The path may carry batch dimensions (...): every path of a batch in one pass. The path does
     not depend on the attitude, so omega is evaluated at every Gauss point at once and the
     steps' rotations are multiplied pairwise in order (a tree: log2(steps) products).
+
+    A registered compiled path (:func:`use_compiled`) integrates the loops and legs it covers
+    the same way in one kernel (equal to rounding); any other path, or without it, runs here.
     """
+    if _compiled is not None:
+        got = _compiled(smap, path, steps)
+        if got is not None:
+            return got if q0 is None else qmul(np.asarray(q0, float), got)
     h = 1.0 / steps
     # chunks of steps keep the basis array (points x 5^n) to a few tens of MB
     k = np.arange(steps)
@@ -239,7 +278,7 @@ def holonomy(
     per_chunk = max(1, 4096 // max(1, _batch_size(path)))
     for c0 in range(0, steps, per_chunk):
         kk = k[c0 : c0 + per_chunk]
-        s = np.stack([(kk + _GAUSS[0]) * h, (kk + _GAUSS[1]) * h], axis=1).ravel()
+        s = np.stack([(kk + GAUSS_POINTS[0]) * h, (kk + GAUSS_POINTS[1]) * h], axis=1).ravel()
         phi, dphi = path(s)  # (2 K, ..., n)
         w = (smap.connection(phi) @ dphi[..., None])[..., 0]
         w = w.reshape(len(kk), 2, *w.shape[1:])
@@ -267,13 +306,16 @@ def _batch_size(path: JointPath) -> int:
 
 
 __all__ = [
+    "GAUSS_POINTS",
     "INERTIA_ENTRIES",
     "N_BASIS",
     "SUPPORT_CUT",
     "JointPath",
     "SpatialMap",
+    "compiled",
     "hinge_basis",
     "holonomy",
     "inverse_symmetric3",
     "tensor_basis",
+    "use_compiled",
 ]
