@@ -41,6 +41,7 @@ try:  # the compiled path is optional: without numba the holonomy is numpy's
 except ImportError:  # pragma: no cover - the fallback is tested by forcing it
     numba = None
 
+_FLAGS = {"reassoc", "contract"}
 #: path kinds, as the kernel reads them
 KIND_LOOP, KIND_LEG = 0, 1
 _G0, _G1 = connection.GAUSS_POINTS
@@ -57,12 +58,21 @@ def available() -> bool:
 
 
 def _jit(fn: Any) -> Any:
+    # the kernel, one cached function: its helpers are inlined into it (_inline), so a new
+    # process loads one object from numba's cache (each separately cached callee adds ~0.1 s
+    # to the load). ``reassoc`` lets LLVM sum in vector lanes (rounding only)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_FLAGS)(fn)
 
 
-@_jit
+def _inline(fn: Any) -> Any:
+    if numba is None:
+        return fn
+    return numba.njit(inline="always", error_model="numpy", fastmath=_FLAGS)(fn)
+
+
+@_inline
 def _qmul_into(out, i, p0, p1, p2, p3, q0, q1, q2, q3):
     # rotations.qmul's arithmetic, term by term in its order
     out[i, 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
@@ -71,23 +81,7 @@ def _qmul_into(out, i, p0, p1, p2, p3, q0, q1, q2, q3):
     out[i, 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
 
 
-def _dot_py(x, y):
-    # a dot product over the supported products, reassociated: summed in vector lanes (the
-    # numpy path's BLAS product sums in its own order too; the difference is rounding)
-    acc = 0.0
-    for i in range(y.shape[0]):
-        acc += x[i] * y[i]
-    return acc
-
-
-_dot = (
-    _dot_py
-    if numba is None
-    else numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc"})(_dot_py)
-)
-
-
-@_jit
+@_inline
 def _omega(kind, coef, b, center, half, beta, start, d, s, left, right, split, CT, entry, w, work,
            tabs):  # fmt: skip
     """omega = A(phi(s)) dphi/ds (3,) into w, of path b at s (work: scratch rows)."""
@@ -155,7 +149,10 @@ def _omega(kind, coef, b, center, half, beta, start, d, s, left, right, split, C
     for r in range(left.shape[0]):
         prod[r] = tabs[0, left[r]] * tabs[1, right[r]]
     for c in range(CT.shape[0]):
-        v[c] = _dot(prod, CT[c])
+        acc = 0.0
+        for r in range(left.shape[0]):
+            acc += prod[r] * CT[c, r]
+        v[c] = acc
     # omega = -I^-1 Sigma dphi, I^-1 by its adjugate over the determinant (inverse_symmetric3)
     a_, b_, c_ = v[entry[0, 0]], v[entry[0, 1]], v[entry[0, 2]]
     d_, e_, f_ = v[entry[1, 1]], v[entry[1, 2]], v[entry[2, 2]]
