@@ -10,10 +10,12 @@ if os.environ.get("VCC_MJ_ROUNDING_NOISE"):  # before anything computes (tests/r
 
     rounding_noise.install(int(os.environ["VCC_MJ_ROUNDING_NOISE"]))
     # numba cannot compile the noisy wrappers: the batches run on the numpy plant, whose rows
-    # the compiled one equals (docs/testing.md)
+    # the compiled one equals (docs/testing.md); the spatial holonomy runs on numpy
+    from vcc_mj.multibody import spatial_compiled
     from vcc_mj.sim.plants import compiled
 
     compiled.numba = None
+    spatial_compiled.numba = None
 
 import numpy as np
 import pytest
