@@ -31,6 +31,7 @@ import numpy as np
 from vcc_mj.config import load_config
 from vcc_mj.core.spatial import planner as planner_module
 from vcc_mj.io import write_section
+from vcc_mj.multibody import spatial_compiled
 from vcc_mj.sim import spatial
 
 
@@ -187,6 +188,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "mujoco": mujoco.__version__,
         "numpy": np.__version__,
+        "numba": spatial_compiled.numba.__version__ if spatial_compiled.available() else None,
     }
     print(json.dumps(out, indent=1))
     if args.write:
@@ -205,6 +207,7 @@ def report(r: dict, repeat: int) -> str:
     instants = round(r["manoeuvre_s"] * r["control_rate_hz"])
     sub = round(1 / (r["timestep_s"] * r["control_rate_hz"]))
     cpu = platform.processor() or platform.machine()
+    numba = f"numba {r['numba']}" if r.get("numba") else "here: not installed"
     cbare, cwhole, cplan = r["bare_mj_step_cpu_s"], r["closed_loop_cpu_s"], r["planning_cpu_s"]
     rw, rc = r["replay_wall_s"], r["replay_cpu_s"]
     rows = [
@@ -264,15 +267,18 @@ in one more run with its `mj_step` calls timed, the loop cost
 {t["loop_over_its_physics"]:.2f}x its own physics in wall time. The planner's solves
 ({r["plans"]} plans) took {cplan:.2f} s CPU ({plan:.2f} s wall), once per plan, not per step:
 given apart, and included in the whole run. The process's first run also fits the reduced
-model from MuJoCo's momentum matrix (`load_spatial`, cached per file for the later runs), as
-every `vcc-mj run` does.
+model from MuJoCo's momentum matrix (`load_spatial`, cached per file for the later runs) and,
+where numba is installed ({numba}), imports it and loads the compiled holonomy from its cache
+(about 1 s together on this machine; the first run after installing or changing the code
+compiles it instead, once), as every `vcc-mj run` does.
 
 Per instant the loop evaluates nothing of the plan: the set points of a segment are computed
 for all its instants at once (`SpeedProfile.timeline`); each instant computes the servo law,
 its fault checks and the momentum's maximum on a few Python floats read from MuJoCo's arrays,
 and a sample is written into a preallocated row buffer whose geodesic errors are computed once
 at the end. The solves evaluate the reduced model on the products of the hinges' bases that
-carry a coefficient (80 of 625 for this robot), I_lock inverted by its adjugate.
+carry a coefficient (80 of 625 for this robot), I_lock inverted by its adjugate, in the compiled
+holonomy where numba is installed (`vcc_mj.multibody.spatial_compiled`; else numpy's).
 """
 
 

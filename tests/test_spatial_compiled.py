@@ -5,8 +5,8 @@ the same ordered tree of products as :func:`vcc_mj.core.spatial.connection.holon
 differs is rounding (libm's sin, cos and tanh, the angle-sum and double-angle identities, a
 reassociated dot product for BLAS'). Each step's quaternion differs by a few ulp, and the
 product of up to 1024 of them by a few 1e-16 rad: 1e-14 rad bounds it with a margin of ~5 at
-the planner's steps (measured over 200 random loops: at most 2.0e-15 rad at 64 and 1024 steps on
-the two-arm satellite, 6e-16 on the three-appendage one; 6.5e-15 at 3 steps and 1.1e-14 at one,
+the planner's steps (measured over 200 random loops: at most 2.1e-15 rad at 64 and 1024 steps on
+the two-arm satellite, 9e-16 on the three-appendage one; 5.5e-15 at 3 steps and 1.2e-14 at one,
 where a single Magnus step turns the body by radians and its rounding grows with the angle).
 """
 
@@ -121,7 +121,7 @@ def test_without_numba_nothing_is_registered_and_the_kernel_declines(monkeypatch
 
 def test_the_bundled_half_turn_plans_the_same_either_way():
     """The planner's finite-difference Jacobians (steps of 1e-6) and Newton's null space take
-    the rounding's 1e-15 to ~2e-7 rad on the loops' coefficients (measured 1.6e-7): the same
+    the rounding's 1e-15 to ~2e-7 rad on the loops' coefficients (measured 2.6e-7): the same
     plan -- its segments, kinds and legs, Newton's starts -- within 1e-5 rad, both converged
     within the planner's tolerance."""
     cfg = load_config("two_arm_satellite")

@@ -13,9 +13,9 @@ steps, in each the same ordered pairwise tree). The formulas are the numpy path'
 differs is rounding: libm's sin, cos and tanh for numpy's, cos 2x and sin 2x and the second
 harmonic by their angle identities, each supported product as the product of two tables (the
 first n // 2 hinges' products times the others'), and its dot product with the coefficients
-reassociated (numpy's BLAS sums in an order of its own too). The attitudes agree to a few
-1e-16 rad at the planner's 64 and 1024 steps (tests/test_spatial_compiled.py bounds them by
-1e-14).
+reassociated and fused (numpy's BLAS sums in an order of its own too). The attitudes agree
+within ~2e-15 rad at the planner's 64 and 1024 steps (tests/test_spatial_compiled.py bounds
+them by 1e-14).
 
 The core is pure (numpy only), so the kernel lives here and :func:`install` registers it with
 the core (:func:`vcc_mj.core.spatial.connection.use_compiled`); :func:`vcc_mj.multibody.spatial.
@@ -59,8 +59,9 @@ def available() -> bool:
 
 def _jit(fn: Any) -> Any:
     # the kernel, one cached function: its helpers are inlined into it (_inline), so a new
-    # process loads one object from numba's cache (each separately cached callee adds ~0.1 s
-    # to the load). ``reassoc`` lets LLVM sum in vector lanes (rounding only)
+    # process loads one object from numba's cache. ``reassoc`` lets LLVM sum in vector
+    # lanes, ``contract`` fuse a multiply and an add (each changes rounding only: no
+    # assumption about infinities or NaNs)
     if numba is None:
         return fn
     return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_FLAGS)(fn)
