@@ -105,6 +105,9 @@ def test_a_path_the_kernel_does_not_cover_runs_on_numpy_bit_for_bit():
         pass
 
     assert spatial_compiled.holonomy(smap, Sub(leg.start, leg.end), 64) is None
+    # a loop with more rows of coefficients than Loop reads (it reads HARMONICS pairs)
+    wide = Loop(np.zeros(4), np.ones(4), np.zeros((2 * HARMONICS + 2, 4)))
+    assert spatial_compiled.holonomy(smap, wide, 64) is None
 
 
 def test_without_numba_nothing_is_registered_and_the_kernel_declines(monkeypatch):

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..core.spatial import connection
 from ..core.spatial.connection import INERTIA_ENTRIES, SpatialMap
-from ..core.spatial.paths import Leg, Loop
+from ..core.spatial.paths import HARMONICS, Leg, Loop
 
 try:  # the compiled path is optional: without numba the holonomy is numpy's
     import numba
@@ -269,7 +269,12 @@ def holonomy(smap: SpatialMap, path: Any, steps: int) -> np.ndarray | None:
         coef = np.asarray(path.coef, float)
         center = np.asarray(path.center, float)
         half = np.asarray(path.half, float)
-        if coef.ndim < 2 or coef.shape[-1] != n or center.shape != (n,) or half.shape != (n,):
+        if (
+            coef.ndim < 2
+            or coef.shape[-2:] != (2 * HARMONICS, n)
+            or center.shape != (n,)
+            or half.shape != (n,)
+        ):
             return None
         batch = coef.shape[:-2]
         beta = (
@@ -292,22 +297,11 @@ def holonomy(smap: SpatialMap, path: Any, steps: int) -> np.ndarray | None:
         if start.shape != (n,) or end.shape != (n,):
             return None
         d = end - start
+        # (a leg reads start and d only: the loop's arrays are placeholders of the right type)
         got = _holonomy(
-            KIND_LEG,
-            _EMPTY3,
-            start,
-            start,
-            start,
-            start,
-            d,
-            left,
-            right,
-            split,
-            CT,
-            _ENTRY,
-            int(steps),
-            4096,
-        )
+            KIND_LEG, _EMPTY3, start, start, start, start, d, left, right, split, CT, _ENTRY,
+            int(steps), 4096,
+        )  # fmt: skip
         return got[0]
     return None
 
