@@ -34,7 +34,6 @@ import numpy as np
 
 from ..core.spatial.connection import INERTIA_ENTRIES, N_BASIS, SpatialMap, hinge_basis
 from ..core.spatial.rotations import haar_quaternions, qmat
-from . import spatial_compiled
 from .mjcf import MjcfError, compile_spec, load_spec, resolve_path
 
 #: Largest residual of the fitted I_lock, Sigma at postures off the fit's grid, relative to
@@ -228,6 +227,9 @@ def load_spatial(
     """The compiled model, the checked robot and its :class:`SpatialMap` of an MJCF file
     (cached per file version). Registers the compiled holonomy with the core where numba is
     installed (:func:`vcc_mj.multibody.spatial_compiled.install`)."""
+    # imported here: importing this module (vcc_mj.envs does) does not import numba (0.45 s)
+    from . import spatial_compiled
+
     spatial_compiled.install()
     p = resolve_path(path)
     return _load(p, p.stat().st_mtime, base, tuple(actuated))
