@@ -225,7 +225,12 @@ def load_spatial(
     path: str | Path, base: str, actuated: tuple[str, ...]
 ) -> tuple[mujoco.MjModel, SpatialRobot, SpatialMap]:
     """The compiled model, the checked robot and its :class:`SpatialMap` of an MJCF file
-    (cached per file version)."""
+    (cached per file version). Registers the compiled holonomy with the core where numba is
+    installed (:func:`vcc_mj.multibody.spatial_compiled.install`)."""
+    # imported here: importing this module (vcc_mj.envs does) does not import numba (0.45 s)
+    from . import spatial_compiled
+
+    spatial_compiled.install()
     p = resolve_path(path)
     return _load(p, p.stat().st_mtime, base, tuple(actuated))
 
