@@ -2,9 +2,13 @@
 
 Every physics step the foot's contact with the ground is read from MuJoCo's contacts
 (``mj_contactForce``): touchdown is the first step with a foot contact of positive normal
-force, lift-off the first step without one (never a clock). In stance the spring's rate tells
-compression from thrust (its largest compression is the switch). Any contact of the body or the
-leg with the ground is a fall.
+force, lift-off the first state without one (never a clock). After ``mj_step`` (RK4) the
+contacts are those of the step's last stage, near the new state, but the sensors (``angmom``,
+``com_vel``) and ``subtree_com`` are still those of the state before the step; so at a
+lift-off or touchdown, in the flight until the foot has no contact left, and at every control
+instant the new state is evaluated (``mj_forward``) before its contact force or its angular
+momentum is read. In stance the spring's rate tells compression from thrust (its largest
+compression is the switch). Any contact of the body or the leg with the ground is a fall.
 
 The controllers, at the control rate:
 
@@ -392,6 +396,8 @@ class GaitRun:
         self.t_max = 20.0 * hops + 10.0
         #: the last physics step's foot contact force [N]
         self.force = 0.0
+        #: whether d's sensors and contacts are the current state's (mj_forward since mj_step)
+        self.evaluated = True
         self.done = False
 
     # ---- read-outs ------------------------------------------------------------------------
@@ -413,8 +419,18 @@ class GaitRun:
         return float(d.subtree_com[h.base_body][1]), float(d.sensor("com_vel").data[1])
 
     def momentum(self) -> float:
-        """L about the centre of mass [kg m^2/s]."""
+        """L about the centre of mass [kg m^2/s] from the ``angmom`` sensor: the current
+        state's after :meth:`evaluate` (and at every control instant), else the state's before
+        the last physics step."""
         return float(self.d.sensor("angmom").data[2])
+
+    def evaluate(self) -> None:
+        """Make d's contacts, sensors and centre of mass those of the current state
+        (``mj_forward``; ``mj_step`` leaves the sensors of the state before the step). The next
+        ``mj_step`` evaluates the same state again, so the motion is not changed by it."""
+        if not self.evaluated:
+            mujoco.mj_forward(self.m, self.d)
+            self.evaluated = True
 
     @property
     def command(self) -> HopCommand:
@@ -462,6 +478,7 @@ class GaitRun:
             "L_dev": 0.0,
             "plan": None,
             "free": t == 0.0,
+            "pushed": False,  # the separating foot's force back above zero before it left
         }
 
     def control(self) -> tuple[float, float]:
@@ -509,8 +526,13 @@ class GaitRun:
         d.ctrl[h.act["psi_dot"]] = float(u[1])
         for _ in range(self.n_ctrl):
             mujoco.mj_step(self.m, d)
+            self.evaluated = False
             self.step_count += 1
             self.t = float(d.time)
+            if self.step_count % self.n_ctrl == 0:
+                # a control instant: the momentum measured in flight and the controller's
+                # read-outs are the current state's
+                self.evaluate()
             if self._events() or self.t >= self.t_max:
                 if not self.done:  # the time ran out
                     self.status, self.reason = Status.NOT_CONVERGED, Reason.RUN_ENDED
@@ -539,12 +561,27 @@ class GaitRun:
             return self._fall(f"{m.geom(fell).name} touched the ground")
         if self.phase is Phase.FLIGHT:
             fl = self.fl
+            if not fl["free"] and fl["rec"].t_liftoff > 0:
+                # until the foot has no contact left, the state's own contacts: a separating
+                # contact that pushes again (its force back above zero) is the ground acting,
+                # and the flight's momentum is the first state after it without a force
+                self.evaluate()
+                force, fell, touching = ground_contact(m, d, h)
+                self.force = force
+                if fell >= 0:
+                    return self._fall(f"{m.geom(fell).name} touched the ground")
+                if force > 0.0:
+                    fl["pushed"] = True
+                elif fl["pushed"]:
+                    fl["pushed"] = False
+                    fl["rec"].L_liftoff = self.momentum()
+                    fl["L_dev"] = 0.0
+                else:  # the flight so far: measured at every step until the foot is clear
+                    fl["L_dev"] = max(fl["L_dev"], abs(self.momentum() - fl["rec"].L_liftoff))
+                if not touching:
+                    fl["free"] = True
+                force = 0.0  # not a touchdown: the foot has not left the ground yet
             fl["apex"] = max(fl["apex"], float(d.subtree_com[h.base_body][1]))
-            if not fl["free"] and not touching:
-                # the flight's momentum: the first step with no foot contact left (the lift-off
-                # step's RK4 stages may still see the separating contact)
-                fl["free"] = True
-                fl["rec"].L_liftoff = self.momentum()
             if self.step_count % self.n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
                 # MuJoCo's momentum about the centre of mass against the lift-off value, and
                 # the body's share (a / m0) |theta_dot| that a drift is relative to
@@ -552,6 +589,11 @@ class GaitRun:
                 a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
                 fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(self.v_of("theta")))
             rec = fl["rec"]
+            if force > 0.0 and fl["free"]:
+                # the last stage's contact: the touchdown if the new state has the force too
+                self.evaluate()
+                force = ground_contact(m, d, h)[0]
+                self.force = force
             if force > 0.0 and fl["free"]:  # touchdown: a new contact, after a free step
                 rec.t_touchdown = t
                 th, ps = q_of("theta"), q_of("psi")
@@ -604,6 +646,15 @@ class GaitRun:
         # spring still shortens is the foot's bounce at impact, not a lift-off) and the spring
         # back on its stop (a foot that bounces off mid-thrust is still in stance)
         if force <= 0.0 and self.phase is Phase.THRUST and s > -CONTACT.liftoff_spring:
+            # the step's last RK4 stage saw no force; the new state itself must have none (its
+            # contacts, mj_forward), and the flight's momentum is that state's
+            self.evaluate()
+            force, fell, _ = ground_contact(m, d, h)
+            self.force = force
+            if fell >= 0:
+                return self._fall(f"{m.geom(fell).name} touched the ground")
+            if force > 0.0:
+                return False
             prev = self.records[-1]
             prev.stance_time = t - st["t0"]
             prev.foot_slip = st["slip"]
