@@ -46,8 +46,9 @@ def test_after_mj_step_the_sensors_are_the_state_before_the_step():
 
 def test_the_flight_plan_and_its_reference_use_the_lift_off_states_momentum(monkeypatch):
     """At every lift-off of four hops at 0.8 m/s: the state has no foot contact force (its own
-    contacts, evaluated afresh), and the L the flight planner gets and the flight's reference
-    L_liftoff are that state's angular momentum (the same mj_forward: to 1e-12). Before, the
+    contacts, evaluated afresh), and the L the flight planner gets is that state's angular
+    momentum (the same mj_forward: to 1e-12), as is the flight's reference L_liftoff up to the
+    separating contact's last impulse. Before, the
     planner got the ``angmom`` sensor of the state one step earlier, still pushed by the
     ground: up to 5e-3 of |L| off on flat ground."""
     liftoffs: list[tuple[float, float, float]] = []  # (t, L of the state, its foot force)
@@ -77,5 +78,8 @@ def test_the_flight_plan_and_its_reference_use_the_lift_off_states_momentum(monk
         assert abs(L_state) > 0.01  # the stance left momentum: a stale value would differ
         assert rec.t_liftoff == t0
         assert L_plan == pytest.approx(L_state, rel=0.0, abs=1e-12)
-        assert rec.L_liftoff == pytest.approx(L_state, rel=0.0, abs=1e-12)
+        # the flight's reference: the first state without a foot contact, the lift-off
+        # state's L plus the separating contact's last effect (on flat ground: nil, measured)
+        assert rec.L_liftoff - rec.separation_impulse == pytest.approx(L_state, abs=1e-12)
+        assert abs(rec.separation_impulse) <= 1e-6 * abs(L_state)
         assert rec.momentum_drift <= 1e-6

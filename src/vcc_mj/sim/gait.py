@@ -2,7 +2,8 @@
 
 Every physics step the foot's contact with the ground is read from MuJoCo's contacts
 (``mj_contactForce``): touchdown is the first step with a foot contact of positive normal
-force, lift-off the first state without one (never a clock). After ``mj_step`` (RK4) the
+force, lift-off the first state without one (never a clock), and the flight's momentum that
+of the first state without a foot contact at all. After ``mj_step`` (RK4) the
 contacts are those of the step's last stage, near the new state, but the sensors (``angmom``,
 ``com_vel``) and ``subtree_com`` are still those of the state before the step; so at a
 lift-off or touchdown, in the flight until the foot has no contact left, and at every control
@@ -257,7 +258,11 @@ class HopRecord:
     hop: int
     command: dict[str, float]
     t_liftoff: float = math.nan
+    #: L of the first state without a foot contact (the flight's; the flight plan starts from
+    #: the lift-off state's, the first without a foot contact force)
     L_liftoff: float = math.nan
+    #: L_liftoff minus the lift-off state's L: the separating contact's last effect [kg m^2/s]
+    separation_impulse: float = math.nan
     speed: float = math.nan  # horizontal centre-of-mass speed in this flight
     apex_predicted: float = math.nan  # from the lift-off state (ballistic)
     apex: float = math.nan  # the highest centre of mass of this flight, measured
@@ -478,7 +483,6 @@ class GaitRun:
             "L_dev": 0.0,
             "plan": None,
             "free": t == 0.0,
-            "pushed": False,  # the separating foot's force back above zero before it left
         }
 
     def control(self) -> tuple[float, float]:
@@ -562,24 +566,22 @@ class GaitRun:
         if self.phase is Phase.FLIGHT:
             fl = self.fl
             if not fl["free"] and fl["rec"].t_liftoff > 0:
-                # until the foot has no contact left, the state's own contacts: a separating
-                # contact that pushes again (its force back above zero) is the ground acting,
-                # and the flight's momentum is the first state after it without a force
+                # until the foot has no contact left the ground can still act: a separating
+                # contact of zero force at a state can push within the next step's RK4 stages.
+                # The flight's momentum is that of the first state without a foot contact (its
+                # own contacts, evaluated); the plan made from the lift-off state's L follows it
+                # (its corrections read L_liftoff)
                 self.evaluate()
                 force, fell, touching = ground_contact(m, d, h)
                 self.force = force
                 if fell >= 0:
                     return self._fall(f"{m.geom(fell).name} touched the ground")
-                if force > 0.0:
-                    fl["pushed"] = True
-                elif fl["pushed"]:
-                    fl["pushed"] = False
-                    fl["rec"].L_liftoff = self.momentum()
-                    fl["L_dev"] = 0.0
-                else:  # the flight so far: measured at every step until the foot is clear
-                    fl["L_dev"] = max(fl["L_dev"], abs(self.momentum() - fl["rec"].L_liftoff))
                 if not touching:
                     fl["free"] = True
+                    rec = fl["rec"]
+                    L_free = self.momentum()
+                    rec.separation_impulse = L_free - rec.L_liftoff
+                    rec.L_liftoff = L_free
                 force = 0.0  # not a touchdown: the foot has not left the ground yet
             fl["apex"] = max(fl["apex"], float(d.subtree_com[h.base_body][1]))
             if self.step_count % self.n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
