@@ -271,10 +271,13 @@ def test_one_hundred_hops_on_flat_ground_with_a_speed_step():
 def test_rough_ground_hops_without_falling():
     """The same 100 hops on steps of +-5 cm the controller does not know: >= 95 hops
     without a fall (the touchdown errors grow with the step: the posture is reached at the
-    flat ground's touchdown time)."""
+    flat ground's touchdown time), and the momentum of every flight constant to 1e-6 of its
+    |L| from the first state without a foot contact (the ground acts only in stance; with L
+    read from the sensor of the state before the step, 1.8e-6 here)."""
     res = run_gait(speed_profile(100), 100, GaitOptions(rough=True))
     landed = len(res.touchdowns()) - (0 if res.reason is None else 1)
     assert landed >= 95, res.message
+    assert gait_summary(res)["max_momentum_drift_rel_to_L"] <= 1e-6
 
 
 def test_one_flight_turns_the_body_by_90_degrees_and_lands_on_command():

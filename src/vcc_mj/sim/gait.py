@@ -403,6 +403,8 @@ class GaitRun:
         self.force = 0.0
         #: whether d's sensors and contacts are the current state's (mj_forward since mj_step)
         self.evaluated = True
+        #: whether the last step's last RK4 stage had a foot contact
+        self.touched = False
         self.done = False
 
     # ---- read-outs ------------------------------------------------------------------------
@@ -533,10 +535,6 @@ class GaitRun:
             self.evaluated = False
             self.step_count += 1
             self.t = float(d.time)
-            if self.step_count % self.n_ctrl == 0:
-                # a control instant: the momentum measured in flight and the controller's
-                # read-outs are the current state's
-                self.evaluate()
             if self._events() or self.t >= self.t_max:
                 if not self.done:  # the time ran out
                     self.status, self.reason = Status.NOT_CONVERGED, Reason.RUN_ENDED
@@ -559,10 +557,18 @@ class GaitRun:
         """The events of the physics step just made; True if the run ends."""
         m, d, h, gains, body, t = self.m, self.d, self.h, self.gains, self.body, self.t
         q_of = self.q_of
-        force, fell, touching = ground_contact(m, d, h)
+        force, fell, touching = ground_contact(m, d, h)  # the step's last RK4 stage
         self.force = force
         if fell >= 0:
             return self._fall(f"{m.geom(fell).name} touched the ground")
+        # the step had no foot contact if neither its last stage nor the one before it (near
+        # the state it began from) had one: then the ground did not change L in it
+        untouched = not touching and not self.touched
+        self.touched = touching
+        if self.step_count % self.n_ctrl == 0:
+            # a control instant: the momentum measured in flight and the controller's
+            # read-outs are the current state's
+            self.evaluate()
         if self.phase is Phase.FLIGHT:
             fl = self.fl
             if not fl["free"] and fl["rec"].t_liftoff > 0:
@@ -584,9 +590,15 @@ class GaitRun:
                     rec.L_liftoff = L_free
                 force = 0.0  # not a touchdown: the foot has not left the ground yet
             fl["apex"] = max(fl["apex"], float(d.subtree_com[h.base_body][1]))
-            if self.step_count % self.n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
+            if (
+                self.step_count % self.n_ctrl == 0
+                and fl["rec"].t_liftoff > 0
+                and fl["free"]
+                and untouched
+            ):
                 # MuJoCo's momentum about the centre of mass against the lift-off value, and
-                # the body's share (a / m0) |theta_dot| that a drift is relative to
+                # the body's share (a / m0) |theta_dot| that a drift is relative to; not in a
+                # step the touching foot already pushed (the touchdown's)
                 fl["L_dev"] = max(fl["L_dev"], abs(self.momentum() - fl["rec"].L_liftoff))
                 a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
                 fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(self.v_of("theta")))
