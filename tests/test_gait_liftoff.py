@@ -83,3 +83,22 @@ def test_the_flight_plan_and_its_reference_use_the_lift_off_states_momentum(monk
         assert rec.L_liftoff - rec.separation_impulse == pytest.approx(L_state, abs=1e-12)
         assert abs(rec.separation_impulse) <= 1e-6 * abs(L_state)
         assert rec.momentum_drift <= 1e-6
+
+
+@pytest.mark.slow
+def test_on_seed_1s_steps_every_flight_keeps_its_momentum():
+    """The first 79 hops of the 100-hop run (0 -> 1 m/s -> 0) on ``Steps(0.05, 1)``: hop 79
+    lifts off after a stance on an edge, and its separating foot, of zero force at the
+    lift-off state, still pushes in the steps after it (the ground's last impulse, measured
+    1.1e-3 kg m^2/s against |L| = 0.05). With L read from the sensor (the state before the
+    step) the flight's reference missed it: 8.2e-3 of |L| in that flight. From the first
+    state without a foot contact, every flight's momentum is constant to 1e-6 of its |L|
+    (a control instant on the touchdown step is not counted: the ground already acts)."""
+    from vcc_mj.core.gait import speed_profile
+    from vcc_mj.sim.gait import GaitOptions, Steps, gait_summary
+
+    res = run_gait(speed_profile(100), 79, GaitOptions(steps=Steps(0.05, 1)))
+    assert res.status == Status.CONVERGED, res.message
+    hop79 = res.hops[78]
+    assert abs(hop79.separation_impulse) > 1e-4 * abs(hop79.L_liftoff)
+    assert gait_summary(res)["max_momentum_drift_rel_to_L"] <= 1e-6
