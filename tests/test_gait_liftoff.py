@@ -44,6 +44,27 @@ def test_after_mj_step_the_sensors_are_the_state_before_the_step():
     assert np.array_equal(d.sensor("com").data, new)
 
 
+def test_evaluating_the_state_between_steps_leaves_the_motion_as_it_was():
+    """GaitRun.evaluate (mj_forward after mj_step) only recomputes what the next mj_step
+    recomputes at its start: 0.1 s of a stance (the foot's contact active) with an mj_forward
+    every 7th step is the same, bit for bit, as without (the same process)."""
+    from vcc_mj.robots.hopper import Phase
+
+    run = GaitRun(HopCommand(3.6, 0.5, 0.0), 2)
+    while run.phase is Phase.FLIGHT:
+        run.advance(run.control())
+    m = run.m
+    d1, d2 = _state_of(m, run.d), _state_of(m, run.d)
+    d1.qacc_warmstart[:] = d2.qacc_warmstart[:] = run.d.qacc_warmstart
+    for k in range(4000):
+        mujoco.mj_step(m, d1)
+        mujoco.mj_step(m, d2)
+        if k % 7 == 0:
+            mujoco.mj_forward(m, d2)
+    assert d1.ncon > 0
+    assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)
+
+
 def test_the_flight_plan_and_its_reference_use_the_lift_off_states_momentum(monkeypatch):
     """At every lift-off of four hops at 0.8 m/s: the state has no foot contact force (its own
     contacts, evaluated afresh), and the L the flight planner gets is that state's angular

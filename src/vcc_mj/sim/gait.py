@@ -434,7 +434,8 @@ class GaitRun:
     def evaluate(self) -> None:
         """Make d's contacts, sensors and centre of mass those of the current state
         (``mj_forward``; ``mj_step`` leaves the sensors of the state before the step). The next
-        ``mj_step`` evaluates the same state again, so the motion is not changed by it."""
+        ``mj_step`` evaluates the same state again, so the motion is not changed by it (bit for
+        bit, tests/test_gait_liftoff.py)."""
         if not self.evaluated:
             mujoco.mj_forward(self.m, self.d)
             self.evaluated = True
