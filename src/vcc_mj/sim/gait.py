@@ -662,7 +662,7 @@ class GaitRun:
         # back on its stop (a foot that bounces off mid-thrust is still in stance)
         if force <= 0.0 and self.phase is Phase.THRUST and s > -CONTACT.liftoff_spring:
             # the step's last RK4 stage saw no force; the new state itself must have none (its
-            # contacts, mj_forward), and the flight's momentum is that state's
+            # contacts, mj_forward), and the flight plan starts from that state's L
             self.evaluate()
             force, fell, _ = ground_contact(m, d, h)
             self.force = force
