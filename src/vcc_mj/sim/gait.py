@@ -2,9 +2,14 @@
 
 Every physics step the foot's contact with the ground is read from MuJoCo's contacts
 (``mj_contactForce``): touchdown is the first step with a foot contact of positive normal
-force, lift-off the first step without one (never a clock). In stance the spring's rate tells
-compression from thrust (its largest compression is the switch). Any contact of the body or the
-leg with the ground is a fall.
+force, lift-off the first state without one (never a clock), and the flight's momentum that
+of the first state without a foot contact at all. After ``mj_step`` (RK4) the
+contacts are those of the step's last stage, near the new state, but the sensors (``angmom``,
+``com_vel``) and ``subtree_com`` are still those of the state before the step; so at a
+lift-off or touchdown, in the flight until the foot has no contact left, and at every control
+instant the new state is evaluated (``mj_forward``) before its contact force or its angular
+momentum is read. In stance the spring's rate tells compression from thrust (its largest
+compression is the switch). Any contact of the body or the leg with the ground is a fall.
 
 The controllers, at the control rate:
 
@@ -253,7 +258,11 @@ class HopRecord:
     hop: int
     command: dict[str, float]
     t_liftoff: float = math.nan
+    #: L of the first state without a foot contact (the flight's; the flight plan starts from
+    #: the lift-off state's, the first without a foot contact force)
     L_liftoff: float = math.nan
+    #: L_liftoff minus the lift-off state's L: the separating contact's last effect [kg m^2/s]
+    separation_impulse: float = math.nan
     speed: float = math.nan  # horizontal centre-of-mass speed in this flight
     apex_predicted: float = math.nan  # from the lift-off state (ballistic)
     apex: float = math.nan  # the highest centre of mass of this flight, measured
@@ -392,6 +401,10 @@ class GaitRun:
         self.t_max = 20.0 * hops + 10.0
         #: the last physics step's foot contact force [N]
         self.force = 0.0
+        #: whether d's sensors and contacts are the current state's (mj_forward since mj_step)
+        self.evaluated = True
+        #: whether the last step's last RK4 stage had a foot contact
+        self.touched = False
         self.done = False
 
     # ---- read-outs ------------------------------------------------------------------------
@@ -413,8 +426,19 @@ class GaitRun:
         return float(d.subtree_com[h.base_body][1]), float(d.sensor("com_vel").data[1])
 
     def momentum(self) -> float:
-        """L about the centre of mass [kg m^2/s]."""
+        """L about the centre of mass [kg m^2/s] from the ``angmom`` sensor: the current
+        state's after :meth:`evaluate` (and at every control instant), else the state's before
+        the last physics step."""
         return float(self.d.sensor("angmom").data[2])
+
+    def evaluate(self) -> None:
+        """Make d's contacts, sensors and centre of mass those of the current state
+        (``mj_forward``; ``mj_step`` leaves the sensors of the state before the step). The next
+        ``mj_step`` evaluates the same state again, so the motion is not changed by it (bit for
+        bit, tests/test_gait_liftoff.py)."""
+        if not self.evaluated:
+            mujoco.mj_forward(self.m, self.d)
+            self.evaluated = True
 
     @property
     def command(self) -> HopCommand:
@@ -509,6 +533,7 @@ class GaitRun:
         d.ctrl[h.act["psi_dot"]] = float(u[1])
         for _ in range(self.n_ctrl):
             mujoco.mj_step(self.m, d)
+            self.evaluated = False
             self.step_count += 1
             self.t = float(d.time)
             if self._events() or self.t >= self.t_max:
@@ -533,25 +558,57 @@ class GaitRun:
         """The events of the physics step just made; True if the run ends."""
         m, d, h, gains, body, t = self.m, self.d, self.h, self.gains, self.body, self.t
         q_of = self.q_of
-        force, fell, touching = ground_contact(m, d, h)
+        force, fell, touching = ground_contact(m, d, h)  # the step's last RK4 stage
         self.force = force
         if fell >= 0:
             return self._fall(f"{m.geom(fell).name} touched the ground")
+        # the step had no foot contact if neither its last stage nor the one before it (near
+        # the state it began from) had one: then the ground did not change L in it
+        untouched = not touching and not self.touched
+        self.touched = touching
+        if self.step_count % self.n_ctrl == 0:
+            # a control instant: the momentum measured in flight and the controller's
+            # read-outs are the current state's
+            self.evaluate()
         if self.phase is Phase.FLIGHT:
             fl = self.fl
+            if not fl["free"] and fl["rec"].t_liftoff > 0:
+                # until the foot has no contact left the ground can still act: a separating
+                # contact of zero force at a state can push within the next step's RK4 stages.
+                # The flight's momentum is that of the first state without a foot contact (its
+                # own contacts, evaluated); the plan made from the lift-off state's L follows it
+                # (its corrections read L_liftoff)
+                self.evaluate()
+                force, fell, touching = ground_contact(m, d, h)
+                self.force = force
+                if fell >= 0:
+                    return self._fall(f"{m.geom(fell).name} touched the ground")
+                if not touching:
+                    fl["free"] = True
+                    rec = fl["rec"]
+                    L_free = self.momentum()
+                    rec.separation_impulse = L_free - rec.L_liftoff
+                    rec.L_liftoff = L_free
+                force = 0.0  # not a touchdown: the foot has not left the ground yet
             fl["apex"] = max(fl["apex"], float(d.subtree_com[h.base_body][1]))
-            if not fl["free"] and not touching:
-                # the flight's momentum: the first step with no foot contact left (the lift-off
-                # step's RK4 stages may still see the separating contact)
-                fl["free"] = True
-                fl["rec"].L_liftoff = self.momentum()
-            if self.step_count % self.n_ctrl == 0 and fl["rec"].t_liftoff > 0 and fl["free"]:
+            if (
+                self.step_count % self.n_ctrl == 0
+                and fl["rec"].t_liftoff > 0
+                and fl["free"]
+                and untouched
+            ):
                 # MuJoCo's momentum about the centre of mass against the lift-off value, and
-                # the body's share (a / m0) |theta_dot| that a drift is relative to
+                # the body's share (a / m0) |theta_dot| that a drift is relative to; not in a
+                # step the touching foot already pushed (the touchdown's)
                 fl["L_dev"] = max(fl["L_dev"], abs(self.momentum() - fl["rec"].L_liftoff))
                 a = body.coefficients(q_of("l"), q_of("psi"), q_of(CONTACT.spring_joint))[0]
                 fl["L_scale"] = max(fl["L_scale"], a / body.m0 * abs(self.v_of("theta")))
             rec = fl["rec"]
+            if force > 0.0 and fl["free"]:
+                # the last stage's contact: the touchdown if the new state has the force too
+                self.evaluate()
+                force = ground_contact(m, d, h)[0]
+                self.force = force
             if force > 0.0 and fl["free"]:  # touchdown: a new contact, after a free step
                 rec.t_touchdown = t
                 th, ps = q_of("theta"), q_of("psi")
@@ -604,6 +661,15 @@ class GaitRun:
         # spring still shortens is the foot's bounce at impact, not a lift-off) and the spring
         # back on its stop (a foot that bounces off mid-thrust is still in stance)
         if force <= 0.0 and self.phase is Phase.THRUST and s > -CONTACT.liftoff_spring:
+            # the step's last RK4 stage saw no force; the new state itself must have none (its
+            # contacts, mj_forward), and the flight plan starts from that state's L
+            self.evaluate()
+            force, fell, _ = ground_contact(m, d, h)
+            self.force = force
+            if fell >= 0:
+                return self._fall(f"{m.geom(fell).name} touched the ground")
+            if force > 0.0:
+                return False
             prev = self.records[-1]
             prev.stance_time = t - st["t0"]
             prev.foot_slip = st["slip"]
