@@ -62,3 +62,52 @@ def bundled_run(name: str, model: str) -> SimulationResult:
     """One simulation of a bundled scenario, shared by every test that reads it (a MuJoCo run
     of a converged config costs 15-20 s; the tests only read its result)."""
     return simulate(load_config(name), model)
+
+
+class StandInViewer:
+    """mujoco.viewer's passive handle as view_spatial uses it, without a window."""
+
+    def __init__(self, model, data, closes_after=None):
+        import contextlib
+
+        import mujoco
+
+        self.data, self.syncs, self.closes_after = data, 0, closes_after
+        self.user_scn = mujoco.MjvScene(model, maxgeom=10)
+        self.cam = mujoco.MjvCamera()
+        self.lock = contextlib.nullcontext
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
+
+    def is_running(self):
+        return self.closes_after is None or self.syncs < self.closes_after
+
+    def sync(self):
+        self.syncs += 1
+
+
+@pytest.fixture
+def stand_in_viewer(monkeypatch):
+    """A display for ``vcc-mj view`` without one: ``mujoco.viewer.launch_passive`` returns a
+    :class:`StandInViewer`; call the fixture with how many frames until the window "closes"
+    (None: never); it returns the list of viewers opened."""
+    import mujoco.viewer
+
+    from vcc_mj import viewer
+
+    def make(closes_after=None):
+        made = []
+
+        def launch(model, data):
+            made.append(StandInViewer(model, data, closes_after))
+            return made[-1]
+
+        monkeypatch.setattr(viewer, "display_problem", lambda: None)
+        monkeypatch.setattr(mujoco.viewer, "launch_passive", launch)
+        return made
+
+    return make

@@ -226,6 +226,22 @@ def test_view_with_an_unreachable_display_says_so_and_exits_2(monkeypatch, capsy
     assert len(err.strip().splitlines()) == 1
 
 
+def test_the_live_view_of_a_planar_run_paces_shows_the_ghost_and_stops_when_closed(
+    stand_in_viewer,
+):
+    from vcc_mj import viewer
+    from vcc_mj.config import load_config
+
+    cfg = load_config("space_robot_converged")
+    made = stand_in_viewer(None)
+    status, _ = viewer.view(cfg, speed=1e3, keep_open=False)
+    assert status == "converged" and made[0].user_scn.ngeom > 0 and made[0].syncs >= 1
+    made = stand_in_viewer(2)
+    status, message = viewer.view(cfg, speed=1e3, keep_open=False)
+    assert status == "interrupted" and made[0].syncs == 2
+    assert "closing the viewer's window" in (message or "")
+
+
 def test_view_refuses_the_chained_form(capsys):
     assert main(["view", "chained_form"]) == 2
     assert "no MuJoCo model" in capsys.readouterr().err

@@ -300,48 +300,13 @@ def test_a_spatial_runs_video_shows_the_body_and_its_target_ghost(tmp_path):
     assert not np.array_equal(bare, frames[0])
 
 
-class _FakeViewer:
-    """mujoco.viewer's passive handle as view_spatial uses it, without a window."""
-
-    def __init__(self, model, data, closes_after=None):
-        import contextlib
-
-        import mujoco
-
-        self.data, self.syncs, self.closes_after = data, 0, closes_after
-        self.user_scn = mujoco.MjvScene(model, maxgeom=10)
-        self.cam = mujoco.MjvCamera()
-        self.lock = contextlib.nullcontext
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return None
-
-    def is_running(self):
-        return self.closes_after is None or self.syncs < self.closes_after
-
-    def sync(self):
-        self.syncs += 1
-
-
 @pytest.mark.parametrize("closes_after", [None, 3])
 def test_the_live_view_of_a_spatial_run_paces_shows_the_ghost_and_stops_when_closed(
-    monkeypatch, closes_after
+    stand_in_viewer, closes_after
 ):
-    import mujoco.viewer
-
     from vcc_mj import viewer
 
-    made = []
-
-    def launch(model, data):
-        made.append(_FakeViewer(model, data, closes_after))
-        return made[-1]
-
-    monkeypatch.setattr(viewer, "display_problem", lambda: None)
-    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch)
+    made = stand_in_viewer(closes_after)
     cfg = load_config(NAME, ["target.attitude={axis: [0, 0, 1], angle: 0.3}"])
     status, message = viewer.view_spatial(cfg, speed=1e3, keep_open=False)
     (v,) = made

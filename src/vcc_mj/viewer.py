@@ -80,19 +80,19 @@ def require_display() -> None:
         raise DisplayUnavailable(why)
 
 
-class _LiveView:
-    """A :class:`vcc_mj.sim.loop.Recorder` that shows the run in the viewer at real time."""
+class _Pacer:
+    """Holds a run to real time (times ``speed``) and hands the viewer a frame about
+    :data:`VIEWER_FPS` times per wall second; called with the simulated time [s]."""
 
-    def __init__(self, viewer: Any, dt_ctrl: float, speed: float) -> None:
-        self.viewer, self.dt, self.speed = viewer, dt_ctrl, speed
+    def __init__(self, viewer: Any, speed: float) -> None:
+        self.viewer, self.speed = viewer, speed
         self.wall0 = time.perf_counter()
         self.next_frame = 0.0
+        self.closed = False
 
-    def switched(self, sup: Any, plant: Any, changes: list) -> None:
-        return None
-
-    def sample(self, sup: Any, plant: Any, idx: np.ndarray, u: np.ndarray, last: Any) -> None:
-        t_sim = plant.k * self.dt
+    def __call__(self, t_sim: float) -> None:
+        if self.closed:  # the loop samples the interrupted instant once more: let it
+            return
         wall = time.perf_counter() - self.wall0
         if wall < self.next_frame and t_sim / self.speed < self.next_frame:
             return
@@ -100,9 +100,24 @@ class _LiveView:
         if ahead > 0:
             time.sleep(ahead)
         if not self.viewer.is_running():
+            self.closed = True
             raise ViewerClosed("viewer closed")
         self.viewer.sync()
         self.next_frame = max(wall, t_sim / self.speed) + 1.0 / VIEWER_FPS
+
+
+class _LiveView:
+    """A :class:`vcc_mj.sim.loop.Recorder` that shows the run in the viewer at real time."""
+
+    def __init__(self, viewer: Any, dt_ctrl: float, speed: float) -> None:
+        self.dt = dt_ctrl
+        self.pace = _Pacer(viewer, speed)
+
+    def switched(self, sup: Any, plant: Any, changes: list) -> None:
+        return None
+
+    def sample(self, sup: Any, plant: Any, idx: np.ndarray, u: np.ndarray, last: Any) -> None:
+        self.pace(plant.k * self.dt)
 
 
 def add_ghost(model: Any, handles: Any, scene: Any, q_target: np.ndarray) -> None:
@@ -243,21 +258,7 @@ class _SpatialLive:
             cam.lookat[:] = centre
             cam.azimuth, cam.elevation = CAMERA_AZIMUTH, CAMERA_ELEVATION
             cam.distance = 1.6 * float(m.stat.extent)
-        wall0, next_frame = time.perf_counter(), [0.0]
-
-        def tick(t_sim: float) -> None:
-            wall = time.perf_counter() - wall0
-            if wall < next_frame[0] and t_sim / self.speed < next_frame[0]:
-                return
-            ahead = t_sim / self.speed - wall
-            if ahead > 0:
-                time.sleep(ahead)
-            if not self.viewer.is_running():
-                raise ViewerClosed("viewer closed")
-            self.viewer.sync()
-            next_frame[0] = max(wall, t_sim / self.speed) + 1.0 / VIEWER_FPS
-
-        return tick
+        return _Pacer(self.viewer, self.speed)
 
     def close(self, keep_open: bool) -> None:
         if self.viewer is None:
